@@ -1,0 +1,224 @@
+"""Calibration tables: raw unit (V, A, V/V) to engineering unit, one YAML file per sensor.
+
+The one module that reads, validates and applies ``calibrations/*.yaml``.  A table has::
+
+    sensor: CXL25GP1                 # manufacturer model
+    serial: NOMINAL                  # or the certificate's serial number
+    calibration_date: null           # ISO date of the certificate
+    status: nominal                  # 'nominal' (datasheet) until a certificate replaces it
+    source: "..."                    # where the numbers come from
+    raw_units: V
+    units: m/s^2
+    form: linear | polynomial | table
+    gain, offset                     # linear:     eng = gain * raw + offset
+    coefficients: [c0, c1, ...]      # polynomial: eng = c0 + c1 raw + c2 raw^2 ... (ascending)
+    raw: [...], eng: [...]           # table:      piecewise-linear, raw strictly increasing
+    valid_raw_range: [lo, hi]
+
+Raw values outside ``valid_raw_range`` are flagged (error or warning, the caller's
+choice), never extrapolated silently.  The tables used are copied verbatim into the run.
+"""
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from drillrig.errors import CalibrationError, CalibrationRangeWarning, LookupNameError
+from drillrig.validate import check_choice, check_number, check_units, require_keys
+
+FORMS = ("linear", "polynomial", "table")
+STATUSES = ("nominal", "certified")
+OUT_OF_RANGE_POLICIES = ("error", "warn", "ignore")
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """One sensor's raw → engineering-unit transfer function."""
+
+    name: str
+    sensor: str
+    serial: str
+    calibration_date: str | None
+    status: str
+    source: str
+    raw_units: str
+    units: str
+    form: str
+    valid_raw_range: tuple[float, float]
+    gain: float = 1.0
+    offset: float = 0.0
+    coefficients: tuple[float, ...] = ()
+    table_raw: tuple[float, ...] = ()
+    table_eng: tuple[float, ...] = ()
+    text: str = ""  # the YAML it came from, stored verbatim in run files
+
+    # -- construction -------------------------------------------------------------------
+    @classmethod
+    def from_text(cls, text: str, name: str, where: str | None = None) -> Calibration:
+        where = where or f"calibration {name!r}"
+        try:
+            d = yaml.safe_load(text)
+        except yaml.YAMLError as e:
+            raise CalibrationError(f"{where}: not valid YAML: {e}") from None
+        exc = CalibrationError
+        require_keys(d, ("sensor", "raw_units", "units", "form", "valid_raw_range", "status"), where, exc)
+        form = check_choice(d["form"], FORMS, f"{where}: form", exc)
+        check_choice(d["status"], STATUSES, f"{where}: status", exc)
+        vr = d["valid_raw_range"]
+        if not (isinstance(vr, (list, tuple)) and len(vr) == 2):
+            raise CalibrationError(f"{where}: valid_raw_range must be [lo, hi], got {vr!r}")
+        lo = check_number(vr[0], f"{where}: valid_raw_range[0]", exc=exc)
+        hi = check_number(vr[1], f"{where}: valid_raw_range[1]", exc=exc)
+        if not lo < hi:
+            raise CalibrationError(f"{where}: valid_raw_range must have lo < hi, got {vr!r}")
+        kw: dict = {}
+        if form == "linear":
+            require_keys(d, ("gain", "offset"), where, exc)
+            kw["gain"] = check_number(d["gain"], f"{where}: gain", exc=exc)
+            kw["offset"] = check_number(d["offset"], f"{where}: offset", exc=exc)
+            if kw["gain"] == 0:
+                raise CalibrationError(f"{where}: gain is 0; a calibration must be monotonic")
+        elif form == "polynomial":
+            require_keys(d, ("coefficients",), where, exc)
+            c = tuple(check_number(v, f"{where}: coefficients[{i}]", exc=exc)
+                      for i, v in enumerate(d["coefficients"]))
+            kw["coefficients"] = c
+            grid = np.linspace(lo, hi, 1001)
+            slope = np.polynomial.polynomial.polyval(grid, np.polynomial.polynomial.polyder(c))
+            if not (np.all(slope > 0) or np.all(slope < 0)):
+                raise CalibrationError(f"{where}: polynomial is not monotonic over valid_raw_range {vr}; "
+                                       "fix the coefficients or narrow the range")
+        else:
+            require_keys(d, ("raw", "eng"), where, exc)
+            r = np.asarray(d["raw"], dtype=float)
+            e = np.asarray(d["eng"], dtype=float)
+            if r.shape != e.shape or r.size < 2:
+                raise CalibrationError(f"{where}: table needs raw and eng lists of equal length >= 2, "
+                                       f"got {r.size} and {e.size}")
+            if not np.all(np.diff(r) > 0):
+                i = int(np.argmin(np.diff(r) > 0))
+                raise CalibrationError(f"{where}: table raw values must increase strictly; "
+                                       f"raw[{i}]={r[i]} then raw[{i + 1}]={r[i + 1]}")
+            de = np.diff(e)
+            if not (np.all(de > 0) or np.all(de < 0)):
+                raise CalibrationError(f"{where}: table eng values are not monotonic in raw; "
+                                       "a sensor table must be invertible")
+            if lo < r[0] or hi > r[-1]:
+                raise CalibrationError(f"{where}: valid_raw_range {vr} reaches outside the table "
+                                       f"[{r[0]}, {r[-1]}]; a table is never extrapolated")
+            kw["table_raw"], kw["table_eng"] = tuple(r), tuple(e)
+        return cls(name=name, sensor=str(d["sensor"]), serial=str(d.get("serial", "")),
+                   calibration_date=None if d.get("calibration_date") is None else str(d["calibration_date"]),
+                   status=d["status"], source=str(d.get("source", "")), raw_units=str(d["raw_units"]),
+                   units=str(d["units"]), form=form, valid_raw_range=(lo, hi), text=text, **kw)
+
+    @classmethod
+    def from_file(cls, path: str | os.PathLike) -> Calibration:
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as e:
+            raise CalibrationError(f"{path}: cannot read calibration table: {e}") from None
+        return cls.from_text(text, path.stem, where=str(path))
+
+    # -- use ----------------------------------------------------------------------------
+    def out_of_range(self, raw: np.ndarray) -> np.ndarray:
+        lo, hi = self.valid_raw_range
+        raw = np.asarray(raw)
+        return (raw < lo) | (raw > hi) | ~np.isfinite(raw)
+
+    def apply(self, raw: np.ndarray, *, channel: str = "", on_out_of_range: str = "error") -> np.ndarray:
+        """Engineering values of ``raw``.
+
+        Samples outside ``valid_raw_range``: ``"error"`` raises :class:`CalibrationError`;
+        ``"warn"`` warns (:class:`CalibrationRangeWarning`) and, for tables, returns NaN there
+        rather than extrapolating; ``"ignore"`` does the same silently.
+        """
+        check_choice(on_out_of_range, OUT_OF_RANGE_POLICIES, "on_out_of_range")
+        raw = np.asarray(raw, dtype=np.float64)
+        bad = self.out_of_range(raw)
+        n_bad = int(np.count_nonzero(bad))
+        if n_bad:
+            lo, hi = self.valid_raw_range
+            first = int(np.argmax(bad))
+            msg = (f"channel {channel or '?'} (calibration {self.name!r}): {n_bad} of {raw.size} raw samples "
+                   f"outside the valid range [{lo}, {hi}] {self.raw_units}; first at sample {first} "
+                   f"(value {raw[first]!r})")
+            if on_out_of_range == "error":
+                raise CalibrationError(msg + ". Check the sensor and wiring, or process with out-of-range "
+                                             "samples flagged (on_out_of_range='warn').")
+            if on_out_of_range == "warn":
+                warnings.warn(msg, CalibrationRangeWarning, stacklevel=2)
+        if self.form == "linear":
+            return self.gain * raw + self.offset
+        if self.form == "polynomial":
+            return np.polynomial.polynomial.polyval(raw, self.coefficients)
+        return np.interp(raw, self.table_raw, self.table_eng, left=np.nan, right=np.nan)
+
+    def inverse(self, eng: np.ndarray) -> np.ndarray:
+        """Raw values that give ``eng`` (used to play engineering-unit scenarios back as raw signals)."""
+        eng = np.asarray(eng, dtype=np.float64)
+        if self.form == "linear":
+            return (eng - self.offset) / self.gain
+        if self.form == "polynomial":
+            grid = np.linspace(*self.valid_raw_range, 20001)
+            vals = np.polynomial.polynomial.polyval(grid, self.coefficients)
+        else:
+            grid, vals = np.asarray(self.table_raw), np.asarray(self.table_eng)
+        if vals[0] > vals[-1]:
+            grid, vals = grid[::-1], vals[::-1]
+        return np.interp(eng, vals, grid, left=np.nan, right=np.nan)
+
+    def check_units(self, units: str, where: str) -> None:
+        check_units(self.units, units, where, CalibrationError)
+
+
+class CalibrationSet(Mapping):
+    """Calibration tables by name (file stem), e.g. from ``calibrations/`` or from a run file."""
+
+    def __init__(self, tables: Mapping[str, Calibration], origin: str = ""):
+        self._tables = dict(tables)
+        self.origin = origin
+
+    @classmethod
+    def from_directory(cls, directory: str | os.PathLike) -> CalibrationSet:
+        d = Path(directory)
+        if not d.is_dir():
+            raise CalibrationError(f"{d}: calibration directory not found")
+        return cls({p.stem: Calibration.from_file(p) for p in sorted(d.glob("*.yaml"))}, origin=str(d))
+
+    @classmethod
+    def from_texts(cls, texts: Mapping[str, str], origin: str = "") -> CalibrationSet:
+        return cls({n: Calibration.from_text(t, n, where=f"{origin}: calibration {n!r}")
+                    for n, t in texts.items()}, origin=origin)
+
+    @classmethod
+    def from_run(cls, run) -> CalibrationSet:
+        """The tables stored in a run file (the ones that were used when it was recorded)."""
+        return cls.from_texts(run.calibration_texts, origin=str(run.path))
+
+    def __getitem__(self, name: str) -> Calibration:
+        try:
+            return self._tables[name]
+        except KeyError:
+            raise LookupNameError(f"{self.origin or 'calibration set'}: no calibration table {name!r}; "
+                                  f"known: {sorted(self._tables)}") from None
+
+    def __iter__(self):
+        return iter(self._tables)
+
+    def __len__(self):
+        return len(self._tables)
+
+    def subset(self, names) -> CalibrationSet:
+        return CalibrationSet({n: self[n] for n in names}, self.origin)
+
+    def texts(self) -> dict[str, str]:
+        """Verbatim YAML of each table, for storing in a run file."""
+        return {n: c.text for n, c in self._tables.items()}

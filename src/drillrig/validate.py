@@ -1,0 +1,69 @@
+"""Validators, in one place.
+
+Every message says where (file and key), what was allowed, what came, and what to do.
+``where`` is a human-readable location such as ``"daq_configs/plotdrill.yaml: modules.ni9237.rate"``.
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from drillrig.errors import ConfigError
+
+
+def _fail(where: str, allowed: str, got: Any, todo: str, exc=ConfigError):
+    raise exc(f"{where}: expected {allowed}, got {got!r}. {todo}".rstrip())
+
+
+def require_keys(mapping: Any, keys: Iterable[str], where: str, exc=ConfigError) -> None:
+    """Raise if ``mapping`` is not a mapping or lacks any of ``keys``."""
+    if not isinstance(mapping, Mapping):
+        _fail(where, "a mapping", type(mapping).__name__, "Write it as 'key: value' lines.", exc)
+    missing = [k for k in keys if k not in mapping]
+    if missing:
+        raise exc(f"{where}: missing required key(s) {missing}; present: {sorted(mapping)}. Add them.")
+
+
+def reject_unknown_keys(mapping: Mapping, allowed: Iterable[str], where: str, exc=ConfigError) -> None:
+    allowed = set(allowed)
+    unknown = sorted(set(mapping) - allowed)
+    if unknown:
+        raise exc(f"{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}. Check the spelling.")
+
+
+def check_choice(value: Any, allowed: Iterable[Any], where: str, exc=ConfigError) -> Any:
+    allowed = list(allowed)
+    if value not in allowed:
+        _fail(where, f"one of {allowed}", value, "Pick one of the allowed values.", exc)
+    return value
+
+
+def check_number(value: Any, where: str, *, lo: float | None = None, hi: float | None = None,
+                 units: str = "", exc=ConfigError, integer: bool = False) -> float:
+    """Check that ``value`` is a finite number in [lo, hi] and return it as float (or int)."""
+    import math
+
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not float(value).is_integer()):
+        _fail(where, kind + (f" in {units}" if units else ""), value, "Give a plain number.", exc)
+    if not math.isfinite(value):
+        _fail(where, "a finite number", value, "Give a finite value.", exc)
+    u = f" {units}" if units else ""
+    if lo is not None and value < lo or hi is not None and value > hi:
+        rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]{u}"
+        _fail(where, f"{kind} in {rng}", value, "Bring it inside the range.", exc)
+    return int(value) if integer else float(value)
+
+
+def check_units(got: str, want: str, where: str, exc=ConfigError) -> None:
+    if normalise_units(got) != normalise_units(want):
+        _fail(where, f"units {want!r}", got, "Use a table or channel with matching units.", exc)
+
+
+_UNIT_ALIASES = {"m/s2": "m/s^2", "m/s**2": "m/s^2", "ms-2": "m/s^2", "m/s²": "m/s^2",
+                 "deg/s": "deg/s", "°/s": "deg/s", "°": "deg", "v/v": "V/V", "mv/v": "mV/V"}
+
+
+def normalise_units(u: str) -> str:
+    s = str(u).replace(" ", "")
+    return _UNIT_ALIASES.get(s.lower(), _UNIT_ALIASES.get(s, s))
