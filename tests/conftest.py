@@ -1,0 +1,30 @@
+"""Shared fixtures: repository paths and small run files built through the schema module."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture
+def meta():
+    return {"run_id": "t1", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}
+
+
+@pytest.fixture
+def small_run(tmp_path, meta):
+    """A minimal acquired run with two raw channels."""
+    from drillrig.runfile import RunWriter
+
+    path = tmp_path / "small.h5"
+    with RunWriter(path, source="acquired", meta=meta) as w:
+        w.write_raw("a", np.arange(10.0), units="V", sample_rate_hz=100.0, physical_channel="cDAQ1Mod1/ai0")
+        w.write_raw("b", np.ones(10), units="A", sample_rate_hz=100.0)
+        w.add_event(0.05, "lowered", "row units down")
+    return path

@@ -1,0 +1,89 @@
+"""Calibration tables: every sensor of Table 4.2 has one, forms behave, bad tables and raw values are flagged."""
+import warnings
+
+import numpy as np
+import pytest
+
+from drillrig.calibration import Calibration, CalibrationSet
+from drillrig.daqconfig import DaqConfig
+from drillrig.errors import CalibrationError, CalibrationRangeWarning, LookupNameError
+
+BASE = """sensor: X
+status: nominal
+raw_units: V
+units: m
+valid_raw_range: [0.0, 4.0]
+"""
+
+
+def test_every_configured_channel_has_a_matching_table(repo):
+    cal = CalibrationSet.from_directory(repo / "calibrations")
+    cfg = DaqConfig.from_file(repo / "daq_configs" / "plotdrill.yaml")
+    from drillrig.signals import CANONICAL_SIGNALS
+
+    units_by_measurement = {"voltage": "V", "current": "A", "bridge": "V/V"}
+    for ch in cfg.channels:
+        table = cal[ch.sensor]
+        assert table.status == "nominal"
+        assert table.raw_units == units_by_measurement[ch.measurement], ch.name
+        if not ch.options.get("linkage"):  # pots give a shaft angle that linkage geometry converts
+            table.check_units(CANONICAL_SIGNALS[ch.signal].units, ch.name)
+
+
+def test_datasheet_values(repo):
+    cal = CalibrationSet.from_directory(repo / "calibrations")
+    g = 9.80665
+    # CXL25GP1: 2.5 V at 0 g, 80 mV/g
+    np.testing.assert_allclose(cal["cxl25gp1_ru"].apply(np.array([2.5, 2.58])), [0.0, g], atol=1e-9)
+    # GPT101: 4 mA = 0, 20 mA = 5000 psi
+    np.testing.assert_allclose(cal["gpt101_ru"].apply(np.array([0.004, 0.020])), [0.0, 5000 * 6894.757293168])
+    # SSM-1000: 3 mV/V = 1000 lbf
+    np.testing.assert_allclose(cal["ssm1000_pw"].apply(np.array([0.003])), [4448.2216152605])
+
+
+@pytest.mark.parametrize("body", [
+    "form: linear\ngain: 2.0\noffset: 1.0\n",
+    "form: polynomial\ncoefficients: [1.0, 2.0, 0.1]\n",
+    "form: table\nraw: [0.0, 1.0, 4.0]\neng: [1.0, 3.0, 10.0]\n",
+])
+def test_forms_and_inverse(body):
+    c = Calibration.from_text(BASE + body, "x")
+    raw = np.linspace(0.0, 4.0, 9)
+    eng = c.apply(raw)
+    expected = {"linear": 2 * raw + 1, "polynomial": 1 + 2 * raw + 0.1 * raw**2,
+                "table": np.interp(raw, [0, 1, 4], [1, 3, 10])}[c.form]
+    np.testing.assert_allclose(eng, expected)
+    np.testing.assert_allclose(c.inverse(eng), raw, atol=1e-3)
+
+
+def test_non_monotonic_table_is_refused():
+    with pytest.raises(CalibrationError, match="not monotonic"):
+        Calibration.from_text(BASE + "form: table\nraw: [0.0, 1.0, 4.0]\neng: [1.0, 3.0, 2.0]\n", "x")
+    with pytest.raises(CalibrationError, match="increase strictly"):
+        Calibration.from_text(BASE + "form: table\nraw: [0.0, 2.0, 1.0, 4.0]\neng: [1.0, 2.0, 3.0, 4.0]\n", "x")
+    with pytest.raises(CalibrationError, match="polynomial is not monotonic"):
+        Calibration.from_text(BASE + "form: polynomial\ncoefficients: [0.0, -1.0, 1.0]\n", "x")
+
+
+def test_unit_mismatch_is_refused(repo):
+    cal = CalibrationSet.from_directory(repo / "calibrations")
+    with pytest.raises(CalibrationError, match="units 'Pa'"):
+        cal["cxl25gp1_ru"].check_units("Pa", "ru_accel_z")
+
+
+def test_out_of_range_raw_is_flagged_never_extrapolated():
+    c = Calibration.from_text(BASE + "form: table\nraw: [0.0, 1.0, 4.0]\neng: [1.0, 3.0, 10.0]\n", "x")
+    raw = np.array([0.5, 5.0])
+    with pytest.raises(CalibrationError, match=r"channel ru.*1 of 2.*\[0.0, 4.0\]"):
+        c.apply(raw, channel="ru")
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        out = c.apply(raw, channel="ru", on_out_of_range="warn")
+    assert issubclass(w[0].category, CalibrationRangeWarning)
+    assert out[0] == 2.0 and np.isnan(out[1])
+
+
+def test_unknown_table_lists_known_names(repo):
+    cal = CalibrationSet.from_directory(repo / "calibrations")
+    with pytest.raises(LookupNameError, match="known: .*cxl25gp1_ru"):
+        cal["nope"]

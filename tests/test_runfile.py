@@ -1,0 +1,142 @@
+"""The run file contract (DESIGN.md section 3): what is written can be read back, bad files fail clearly."""
+import json
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from drillrig.errors import RunFileError
+from drillrig.runfile import SCHEMA_VERSION, RunWriter, open_run, write_results
+
+
+def test_written_run_reads_back_with_metadata(small_run, meta):
+    run = open_run(small_run)
+    assert run.source == "acquired"
+    assert {k: run.meta[k] for k in meta} == meta
+    assert run.raw_channels == ["a", "b"]
+    ch = run.raw("a")
+    np.testing.assert_array_equal(ch.data, np.arange(10.0))
+    assert ch.stats.units == "V" and ch.stats.sample_rate_hz == 100.0 and ch.stats.n_samples == 10
+    assert ch.stats.physical_channel == "cDAQ1Mod1/ai0"
+    np.testing.assert_allclose(ch.times(), np.arange(10) / 100.0)
+    ev = run.events
+    assert list(ev["kind"]) == ["lowered"] and ev["t_s"].iloc[0] == 0.05
+
+
+def test_raw_data_are_read_only(small_run):
+    data = open_run(small_run).raw("a").data
+    with pytest.raises(ValueError):
+        data[0] = 99.0
+
+
+def test_results_replace_earlier_results_and_record_provenance(small_run, repo):
+    for value in (1.0, 2.0):
+        write_results(small_run, processed={"ru_accel_z": (np.full(5, value), {"units": "m/s^2"})},
+                      processed_attrs={"t_start": 0.0, "t_end": 0.05},
+                      analysis={"psd": ({"frequency_hz": (np.arange(3.0), {})},
+                                        {"resolution_hz": 0.25, "overlap": 0.5, "window": "hann"})},
+                      provenance=[{"step": "calibrate", "params": {"v": value}}])
+    run = open_run(small_run)
+    p = run.processed
+    np.testing.assert_array_equal(p.signals["ru_accel_z"], np.full(5, 2.0))
+    assert p.sample_rate_hz == 100.0 and p.t_end == 0.05
+    assert run.provenance == [{"step": "calibrate", "params": {"v": 2.0}}]
+    np.testing.assert_array_equal(run.raw("a").data, np.arange(10.0))  # raw untouched
+    df = run.to_dataframe()
+    assert list(df.columns) == ["ru_accel_z"] and df.attrs["units"]["ru_accel_z"] == "m/s^2"
+    # the shared contract checker agrees
+    checker = repo.parent / "shared" / "tools" / "check_runfile.py"
+    if checker.exists():
+        r = subprocess.run([sys.executable, str(checker), str(small_run)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout
+
+
+def test_interrupted_result_write_leaves_earlier_results(small_run):
+    write_results(small_run, processed={"x": (np.ones(3), {"units": "m"})},
+                  processed_attrs={"t_start": 0.0, "t_end": 1.0})
+    not_numbers = np.array(["a", "b"])  # fails part-way, after "x" was staged
+    with pytest.raises(ValueError):
+        write_results(small_run, processed={"x": (np.zeros(3), {"units": "m"}), "y": (not_numbers, {})},
+                      processed_attrs={"t_start": 0.0, "t_end": 1.0})
+    np.testing.assert_array_equal(open_run(small_run).processed.signals["x"], np.ones(3))
+
+
+def test_not_hdf5_names_file(tmp_path):
+    bad = tmp_path / "junk.h5"
+    bad.write_bytes(b"not an hdf5 file at all")
+    with pytest.raises(RunFileError, match="junk.h5.*HDF5"):
+        open_run(bad)
+
+
+def test_truncated_file_names_file(small_run, tmp_path):
+    cut = tmp_path / "cut.h5"
+    cut.write_bytes(small_run.read_bytes()[:1500])
+    with pytest.raises(RunFileError, match="cut.h5"):
+        open_run(cut)
+
+
+def test_not_a_drillrig_run(tmp_path):
+    p = tmp_path / "other.h5"
+    with h5py.File(p, "w") as h:
+        h.attrs["schema"] = "someone.else"
+    with pytest.raises(RunFileError, match="not a drillrig run"):
+        open_run(p)
+
+
+def test_newer_schema_version_is_refused(small_run):
+    with h5py.File(small_run, "r+") as h:
+        h.attrs["schema_version"] = SCHEMA_VERSION + 1
+    with pytest.raises(RunFileError, match="newer"):
+        open_run(small_run)
+
+
+def test_missing_meta_attr_is_named(small_run):
+    with h5py.File(small_run, "r+") as h:
+        del h["meta"].attrs["depth_mm"]
+    with pytest.raises(RunFileError, match="depth_mm"):
+        open_run(small_run)
+
+
+def test_missing_raw_channel_is_named(small_run):
+    run = open_run(small_run)
+    with pytest.raises(RunFileError, match=r"ru_accel_z.*present: \['a', 'b'\]"):
+        run.require_raw(["a", "ru_accel_z"])
+    with pytest.raises(RunFileError, match="'zz' missing"):
+        run.raw("zz")
+
+
+def test_writer_refuses_to_overwrite(small_run, meta):
+    before = small_run.read_bytes()
+    with pytest.raises(RunFileError, match="exists"):
+        RunWriter(small_run, source="acquired", meta=meta)
+    assert small_run.read_bytes() == before
+
+
+def test_writer_requires_meta(tmp_path):
+    with pytest.raises(RunFileError, match="depth_mm"):
+        RunWriter(tmp_path / "x.h5", source="acquired", meta={"run_id": "x", "speed_mps": 1,
+                                                              "hydraulic_pressure_kpa": 1})
+
+
+def test_streaming_file_readable_while_open(tmp_path, meta):
+    p = tmp_path / "s.h5"
+    w = RunWriter(p, source="acquired", meta=meta, streaming=True)
+    w.add_raw_channel("a", units="V", sample_rate_hz=10.0)
+    w.start_streaming()
+    w.append_raw("a", np.arange(5.0))
+    w.flush()
+    assert open_run(p).raw_stats("a").n_samples == 5  # a second reader sees the flushed samples
+    w.append_raw("a", np.arange(5.0))
+    w.close()
+    assert open_run(p).raw_stats("a").n_samples == 10
+
+
+def test_truth_round_trip(tmp_path, meta):
+    p = tmp_path / "sim.h5"
+    with RunWriter(p, source="simulated", meta=meta) as w:
+        w.write_truth({"terrain/opener": np.linspace(0, 1, 4)}, attrs={"effects": {"furrow_input": True}})
+    data, attrs = open_run(p).truth()
+    np.testing.assert_allclose(data["terrain/opener"], np.linspace(0, 1, 4))
+    assert json.loads(attrs["effects"]) == {"furrow_input": True}
