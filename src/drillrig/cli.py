@@ -14,6 +14,7 @@ from drillrig.errors import DrillrigError
 # sub-command → module that registers it
 COMMANDS = {
     "process": "drillrig.processing.cli",
+    "demo": "drillrig.demo",
 }
 
 
