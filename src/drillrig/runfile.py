@@ -149,12 +149,13 @@ class RunWriter:
     # -- raw channels -------------------------------------------------------------------
     def add_raw_channel(self, name: str, *, units: str, sample_rate_hz: float, physical_channel: str = "",
                         sensor: str = "", dtype: str = "f8", chunk_samples: int = 8192,
-                        compression: str | None = None, **attrs) -> None:
+                        compression: str | None = None, shuffle: bool = False, **attrs) -> None:
         raw = self._h[_RAW]
         if name in raw:
             raise RunFileError(f"{self.path}: raw channel {name!r} defined twice")
+        # shuffle (byte-transposing each chunk before compression) shrinks noisy float data a further ~20 %
         ds = raw.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(chunk_samples,),
-                                compression=compression)
+                                compression=compression, shuffle=shuffle)
         _set_attrs(ds, {"units": units, "sample_rate_hz": float(sample_rate_hz),
                         "physical_channel": physical_channel, "sensor": sensor, "t0_s": 0.0, **attrs})
         self._raw_len[name] = 0
