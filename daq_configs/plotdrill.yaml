@@ -52,3 +52,29 @@ channels:
      measurement: current, range: [0.0, 0.02], shunt: INTERNAL}
   - {name: p_return, signal: p_return, physical_channel: cDAQ1Mod3/ai2, sensor: gpt101_return,
      measurement: current, range: [0.0, 0.02], shunt: INTERNAL}
+# Linkage geometry (processing step 4d; drillrig.processing.linkage).  Every dimension below is an
+# ESTIMATE for a P2070-class plot drill (the thesis gives no dimensions); replace with measured ones.
+geometry:
+  # Angle pots act through a mounting 4-bar (Fig. 4.1): crank on the pot shaft, rocker = the joint.
+  # theta2 = pot angle + crank_offset, theta4 = relative angle + rocker_offset, from the ground line.
+  # Near-parallelograms: ratio about 1 with a few degrees of nonlinearity at the ends of travel.
+  linkages:
+    boom_sf:                  # estimate: ratio ~0.96, -56..+56 deg for -60..+60 deg of pot
+      {ground_m: 0.160, crank_m: 0.050, coupler_m: 0.160, rocker_m: 0.052,
+       crank_offset_deg: 90.0, rocker_offset_deg: 90.0, branch: 1}
+    ru_link:                  # estimate: ratio ~1.04
+      {ground_m: 0.200, crank_m: 0.060, coupler_m: 0.200, rocker_m: 0.058,
+       crank_offset_deg: 90.0, rocker_offset_deg: 90.0, branch: 1}
+    wa_1:                     # estimate: ratio ~0.9, more nonlinear (shorter coupler)
+      {ground_m: 0.150, crank_m: 0.050, coupler_m: 0.152, rocker_m: 0.055,
+       crank_offset_deg: 90.0, rocker_offset_deg: 88.0, branch: 1}
+    wa_2:                     # estimate: same mounting as wa_1
+      {ground_m: 0.150, crank_m: 0.050, coupler_m: 0.152, rocker_m: 0.055,
+       crank_offset_deg: 90.0, rocker_offset_deg: 88.0, branch: 1}
+  # Row-unit cylinder (side view, origin at the top link's subframe pivot, x forward, z up).
+  # Estimate: pin-to-pin 0.25-0.51 m over -30..+30 deg of link angle, ~0.25 m/rad.
+  row_unit:
+    cyl_base_m: [-0.05, 0.33]         # estimate: subframe pin, 50 mm behind and 330 mm above the pivot
+    cyl_rod_on_link_m: [0.30, 0.03]   # estimate: link pin 300 mm along the top link, 30 mm above it
+    link_angle_offset_deg: 0.0        # estimate: top link horizontal at angle_ru_link = 0
+    stringpot_zero_length_m: 0.23     # estimate: SP1-12 reads 0 at 0.23 m pin-to-pin
