@@ -1,0 +1,86 @@
+"""End-to-end `drillrig process` of a 10-minute run of 20 channels at 2 kS/s (24 M samples).
+
+Prints wall time and peak memory (resident set, sampled) against the raw data size.
+Goal (issue 2): under 5 s and under 3x the raw data size on a 2-core machine.
+
+    .venv/bin/python benchmarks/bench_process.py [--minutes 10] [--keep DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def make_run(path: Path, minutes: float) -> int:
+    """The plot-drill config plus three spare NI-9220 channels (20 in all), synthetic scenario."""
+    import yaml
+
+    from drillrig.calibration import CalibrationSet
+    from drillrig.daqconfig import DaqConfig
+    from drillrig.synthetic import SyntheticScenario, write_raw_run
+
+    data = yaml.safe_load((REPO / "daq_configs" / "plotdrill.yaml").read_text())
+    base = next(c for c in data["channels"] if c["name"] == "ru_accel_z")
+    for i in range(3):  # spare accelerometers so the run has 20 channels, as in the issue's figure
+        data["channels"].append({**base, "name": f"spare_accel_{i}", "signal": "ru_accel_z",
+                                 "physical_channel": f"cDAQ1Mod1/ai{13 + i}"})
+    cfg_text = yaml.safe_dump(data, sort_keys=False)
+    cfg = DaqConfig.from_text(cfg_text, "bench config")
+    cal = CalibrationSet.from_directory(REPO / "calibrations")
+    scenario = SyntheticScenario(cfg, cal, speed_mps=2.2, pressure_kpa=5500, depth_mm=25,
+                                 duration_s=60 * minutes, seed=7)
+    write_raw_run(path, scenario)
+    return len(cfg.channels) * int(cfg.sample_rate_hz * 60 * minutes)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--keep", metavar="DIR")
+    args = ap.parse_args()
+    tmp = Path(args.keep or tempfile.mkdtemp())
+    run = tmp / "bench_run.h5"
+    if not run.exists():
+        t = time.perf_counter()
+        n = make_run(run, args.minutes)
+        print(f"made {run} ({n / 1e6:.1f} M samples) in {time.perf_counter() - t:.1f} s")
+    # A fresh process, so peak RSS belongs to processing alone.
+    code = textwrap.dedent(f"""
+        import resource, time, numpy as np
+        from drillrig.runfile import open_run
+        t0 = time.perf_counter()
+        import drillrig.processing as dp
+        t1 = time.perf_counter()
+        dp.process_run({str(run)!r})
+        t2 = time.perf_counter()
+        r = open_run({str(run)!r})
+        n = sum(r.raw_stats(c).n_samples for c in r.raw_channels)
+        print(n, t2 - t1, t1 - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+    """)
+    base_rss = int(subprocess.run([sys.executable, "-c",
+                                   "import resource, numpy, scipy.signal, h5py, pandas, drillrig.processing;"
+                                   "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss*1024)"],
+                                  capture_output=True, text=True, check=True).stdout)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    n, wall, imp, rss = int(out[0]), float(out[1]), float(out[2]), int(out[3])
+    raw_bytes_f64 = n * 8
+    print(f"samples: {n / 1e6:.1f} M ({n} raw samples, {raw_bytes_f64 / 2**20:.0f} MiB as float64, "
+          f"file {run.stat().st_size / 2**20:.0f} MiB)")
+    print(f"process_run wall time: {wall:.2f} s (imports {imp:.2f} s extra)")
+    print(f"peak RSS: {rss / 2**20:.0f} MiB; above the interpreter+libraries baseline ({base_rss / 2**20:.0f} MiB): "
+          f"{(rss - base_rss) / 2**20:.0f} MiB = {(rss - base_rss) / raw_bytes_f64:.2f} x raw (float64)")
+    if not args.keep:
+        os.remove(run)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,72 @@
+"""``drillrig process RUN.h5 …``: the CLI face of :func:`drillrig.processing.process_run`."""
+from __future__ import annotations
+
+import argparse
+
+from drillrig.errors import DrillrigError
+
+
+def parse_span(text: str) -> tuple[float, float]:
+    """``"T0:T1"`` in seconds → (t0, t1); the error names the text."""
+    try:
+        a, b = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected T0:T1 in seconds (e.g. 12.5:58), got {text!r}") from None
+    if not a < b:
+        raise argparse.ArgumentTypeError(f"expected T0 < T1, got {text!r}")
+    return a, b
+
+
+def register(sub) -> None:
+    p = sub.add_parser("process", help="calibrate, decimate, correct, trim and analyse run files",
+                       description="Process raw run files in place: writes /processed and /analysis beside "
+                                   "/raw (raw data are never modified) and prints a summary table.")
+    p.add_argument("runs", nargs="+", metavar="RUN.h5")
+    p.add_argument("--window", type=parse_span, metavar="T0:T1", help="steady-state window override (s)")
+    p.add_argument("--stationary", type=parse_span, metavar="T0:T1",
+                   help="stationary period for the initial attitude (s); default: before the lowering")
+    p.add_argument("--filter", choices=("default", "thesis30"), default="default",
+                   help="anti-alias FIR: default (>= 80 dB alias rejection) or the thesis' 30th order")
+    p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD resolution (Hz)")
+    p.add_argument("--allow-out-of-range", action="store_true",
+                   help="flag raw values outside a calibration's valid range instead of stopping")
+    p.add_argument("--plot", metavar="DIR", help="write PNG figures to DIR")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from drillrig.processing import ProcessingOptions, process_run
+
+    opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
+                             resolution_hz=args.resolution,
+                             on_out_of_range="warn" if args.allow_out_of_range else "error")
+    failed = 0
+    for path in args.runs:
+        try:
+            result = process_run(path, opts)
+        except DrillrigError as e:
+            if len(args.runs) == 1:
+                raise
+            print(f"{path}: error: {e}")
+            failed += 1
+            continue
+        print_summary(result)
+        if args.plot:
+            from drillrig.processing.plots import write_run_figures
+
+            for p in write_run_figures(result, args.plot):
+                print(f"  figure: {p}")
+    return 1 if failed else 0
+
+
+def print_summary(result) -> None:
+    t0, t1 = result.window_s
+    print(f"{result.path}  run {result.run_id}: steady window {t0:.2f}-{t1:.2f} s")
+    for t, kind, msg in result.events:
+        print(f"  event {t:8.2f} s  {kind}: {msg}")
+    table = result.summary_table()
+    print(f"  {'signal':<15}{'units':<7}{'RMS':>11}{'variance':>12}{'95% CI':>25}  main PSD peaks (Hz)")
+    for sig, r in table.iterrows():
+        ci = f"[{r['ci_low']:.3g}, {r['ci_high']:.3g}]"
+        print(f"  {sig:<15}{r['units']:<7}{r['rms']:>11.4g}{r['variance']:>12.4g}{ci:>25}  "
+              f"{r['peaks_hz']}")

@@ -1,0 +1,94 @@
+"""Figures a test engineer wants from one processed run: PSDs in dB/Hz (thesis Fig. 3.1),
+coherence with its spurious threshold (Fig. 4.12), variances with CI bars (Fig. 4.5)."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")  # files, not windows: runs headless in CI and on the test laptop
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from drillrig.processing.results import Coherence, Spectrum, VarianceTable  # noqa: E402
+
+PSD_GROUPS = {
+    "accelerations": ("ru_accel_z", "sf_accel_z", "boom_accel_z", "boom_accel_x"),
+    "angles": ("angle_boom_sf", "angle_ru_link", "angle_wa_1", "angle_wa_2"),
+    "forces_pressures": ("pw_force", "p_ru", "p_frame"),
+}
+
+
+def plot_psd(spectrum: Spectrum, signals, ax=None, fmax_hz: float = 20.0, label_prefix: str = ""):
+    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    keep = spectrum.frequency_hz <= fmax_hz
+    for s in signals:
+        if s in spectrum.psd:
+            ax.plot(spectrum.frequency_hz[keep], spectrum.db(s)[keep],
+                    label=f"{label_prefix}{s} [({spectrum.units.get(s, '')})²/Hz]")
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel("PSD (dB re 1 unit²/Hz)")
+    ax.set_title(f"{spectrum.run_id}: Welch PSD, {spectrum.resolution_hz} Hz resolution, "
+                 f"{int(100 * spectrum.overlap)} % overlap, {spectrum.window}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_coherence(coherence: Coherence, ax=None, fmax_hz: float = 20.0):
+    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    keep = coherence.frequency_hz <= fmax_hz
+    for (a, b), c in coherence.pairs.items():
+        ax.plot(coherence.frequency_hz[keep], c[keep], label=f"{a} – {b}")
+    ax.axhline(coherence.threshold, color="k", ls="--", lw=1,
+               label=f"95 % spurious threshold ({coherence.threshold:.3f})")
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel("Magnitude-squared coherence")
+    ax.set_title(f"{coherence.run_id}: coherence")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return ax
+
+
+def plot_variance(variance: VarianceTable, signals, ax=None):
+    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    rows = variance.rows.loc[[s for s in signals if s in variance.rows.index]]
+    x = np.arange(len(rows))
+    err = np.vstack([rows["variance"] - rows["ci_low"], rows["ci_high"] - rows["variance"]])
+    ax.bar(x, rows["variance"], yerr=err, capsize=4, color="tab:blue", alpha=0.7)
+    ax.set_xticks(x, [f"{s}\n[{u}]" for s, u in zip(rows.index, rows["units"])], fontsize=8)
+    ax.set_ylabel("Variance")
+    ax.set_title(f"{variance.run_id}: variance with {int(100 * variance.confidence)} % CI")
+    ax.grid(True, axis="y", alpha=0.3)
+    return ax
+
+
+def write_run_figures(result, out_dir: str | os.PathLike) -> list[Path]:
+    """PNG figures for one processed run; returns the paths written."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+
+    def save(fig, name):
+        p = out / f"{result.run_id}_{name}.png"
+        fig.tight_layout()
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+
+    for group, signals in PSD_GROUPS.items():
+        fig = plt.figure(figsize=(8, 4.5))
+        plot_psd(result.spectrum, signals, ax=fig.gca())
+        save(fig, f"psd_{group}")
+    if result.coherence is not None:
+        fig = plt.figure(figsize=(8, 4.5))
+        plot_coherence(result.coherence, ax=fig.gca())
+        save(fig, "coherence")
+    variance = result.variance
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    plot_variance(variance, ("ru_accel_z", "sf_accel_z", "boom_accel_z"), ax=axes[0])
+    plot_variance(variance, ("angle_boom_sf", "angle_ru_link", "angle_wa_1", "angle_wa_2"), ax=axes[1])
+    save(fig, "variance")
+    return paths
