@@ -133,11 +133,8 @@ class DecimationDesign:
 
 
 def _ratio(fs_in_hz: float, fs_out_hz: float) -> int:
-    fs_in_hz = check_number(fs_in_hz, "decimate: fs_in_hz", lo=0.0, units="Hz", exc=DecimationError)
-    fs_out_hz = check_number(fs_out_hz, "decimate: fs_out_hz", lo=0.0, units="Hz", exc=DecimationError)
-    if fs_in_hz <= 0 or fs_out_hz <= 0:
-        raise DecimationError(f"decimate: sample rates must be positive, got fs_in_hz={fs_in_hz:g}, "
-                              f"fs_out_hz={fs_out_hz:g}.")
+    fs_in_hz = check_number(fs_in_hz, "decimate: fs_in_hz", lo=1e-6, units="Hz", exc=DecimationError)
+    fs_out_hz = check_number(fs_out_hz, "decimate: fs_out_hz", lo=1e-6, units="Hz", exc=DecimationError)
     ratio = fs_in_hz / fs_out_hz
     r = round(ratio)
     if r < 1 or abs(ratio - r) > 1e-9 * ratio:
