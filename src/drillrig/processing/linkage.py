@@ -129,7 +129,7 @@ def detect_opener_trips(cyl_length_m, link_angle_rad, fs_hz: float, geom: RowUni
 
     ``cyl_length_m`` is the pin-to-pin length (:func:`cylinder_length_from_string_pot`).  The
     median departure over the record is taken as an installation offset (the dimensions are
-    estimates) and removed; a trip is a run of at least ``min_duration_s`` whose remaining
+    estimates; passing the string-pot extension itself only adds a constant) and removed; a trip is a run of at least ``min_duration_s`` whose remaining
     departure exceeds ``tolerance_m``.  The default 10 mm covers the pot's 3 % linearity
     (about 2 deg, i.e. ~10 mm of cylinder travel near mid-stroke).
 

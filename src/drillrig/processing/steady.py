@@ -10,7 +10,9 @@ Detection, from ``p_ru`` and ``angle_ru_link`` at rate ``fs_hz``:
    shorter than ``min_duration_s`` are ignored.  Its start is ``t_lowered_s``.
 2. Settling: the link-angle transient after lowering is fitted with a first-order step,
    ``c + A exp(-(t - t1) / tau)`` for ``t > t1`` (``c + A`` before); the angle is taken as
-   settled at ``t1 + n_tau * tau`` (4 tau: within 2 % of the step, the usual settling time).
+   settled at ``t1 + n_tau * tau`` (4 tau: within 2 % of the step, the usual settling time),
+   and not before the smoothed angle stays within max(2 % of the step, 4 sigma of its steady
+   scatter) of the fitted level for ``hold_s`` (for transients that are not first order).
    If the step is not visible above the noise the start is ``t_lowered + fallback_settle_s``
    ("several seconds after the row unit hydraulic pressure was applied").
    The fitted start scatters with the angle noise: std about 2 n_tau tau sigma / |A| (sigma the
@@ -53,13 +55,18 @@ def _sustained(mask: np.ndarray, n: int) -> np.ndarray:
     return ndimage.binary_opening(ndimage.binary_closing(padded, structure), structure)[n:-n]
 
 
+def _robust_std(x):
+    """Standard deviation from the median absolute deviation (insensitive to a lift or a spike)."""
+    return 1.4826 * np.median(np.abs(x - np.median(x)))
+
+
 def _step(t, c, a, t1, tau):
     return c + a * np.exp(-np.clip(t - t1, 0.0, None) / tau)
 
 
 def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressure_rise_pa: float = 1.0e6,
                          min_duration_s: float = 1.0, smooth_s: float = 0.2, n_tau: float = 4.0,
-                         max_settle_s: float = 30.0, fallback_settle_s: float = 3.0,
+                         max_settle_s: float = 30.0, hold_s: float = 2.0, fallback_settle_s: float = 3.0,
                          end_margin_s: float = 0.5) -> SteadyWindow:
     """Detect the steady-state window (see the module docstring for the method).
 
@@ -106,14 +113,27 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
                             f"{_TO_DO}") from None
     noise = np.std(y - _step(t, c, a, t1, tau))
     if abs(a) > 3 * noise:
-        t_start, method = t1 + n_tau * tau, "p_ru+angle_fit"
+        # A transient that is not first order (a ramp, a damped oscillation) can outlast the
+        # fitted 4 tau: also wait until the smoothed angle stays within max(2 % of the step,
+        # 4 sigma of its steady scatter) of the level for hold_s.
+        dev = ang_s[i_low:seg.stop] - c
+        band = max(0.02 * abs(a), 4 * _robust_std(dev[len(dev) // 2:]))
+        dev = np.abs(dev)
+        hold = int(round(hold_s * fs_hz))
+        outside = np.flatnonzero(dev > band)
+        # the first sample followed by hold samples inside the band
+        gaps = np.diff(np.append(outside, len(dev)))
+        long_gap = np.flatnonzero(gaps > hold)
+        t_band = (i_low + (outside[long_gap[0]] + 1 if outside.size else 0)) / fs_hz if long_gap.size else -np.inf
+        t_start, method = max(t1 + n_tau * tau, t_band), "p_ru+angle_fit"
     else:
         t_start, method = t_lowered + fallback_settle_s, "p_ru+fallback_settle"
 
     # 3. end: pressure release, or the link angle leaving its steady level, if earlier
     i_start = min(int(np.ceil(t_start * fs_hz)), i_release)
-    dev = np.abs(ang_s[i_start:i_release] - c)
-    sigma = 1.4826 * np.median(np.abs(dev - np.median(dev))) if dev.size else 0.0
+    dev = ang_s[i_start:i_release] - c
+    sigma = _robust_std(dev) if dev.size else 0.0
+    dev = np.abs(dev)
     away = np.flatnonzero(dev > max(abs(a) / 2, 6 * sigma))
     i_raise = i_release if i_release < len(p) else None
     if away.size:
