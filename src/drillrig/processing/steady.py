@@ -120,11 +120,10 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
         band = max(0.02 * abs(a), 4 * _robust_std(dev[len(dev) // 2:]))
         dev = np.abs(dev)
         hold = int(round(hold_s * fs_hz))
-        outside = np.flatnonzero(dev > band)
-        # the first sample followed by hold samples inside the band
-        gaps = np.diff(np.append(outside, len(dev)))
-        long_gap = np.flatnonzero(gaps > hold)
-        t_band = (i_low + (outside[long_gap[0]] + 1 if outside.size else 0)) / fs_hz if long_gap.size else -np.inf
+        outside = np.append(-1, np.flatnonzero(dev > band))
+        inside_run = np.diff(np.append(outside, len(dev))) - 1   # samples inside after each exit
+        held = np.flatnonzero(inside_run >= hold)
+        t_band = (i_low + outside[held[0]] + 1) / fs_hz if held.size else -np.inf
         t_start, method = max(t1 + n_tau * tau, t_band), "p_ru+angle_fit"
     else:
         t_start, method = t_lowered + fallback_settle_s, "p_ru+fallback_settle"
