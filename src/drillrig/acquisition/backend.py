@@ -1,0 +1,200 @@
+"""Hardware-timed acquisition through the ``nidaqmx`` package: the same code for the real cDAQ and the simulated one.
+
+With ``grpc_address=None`` nidaqmx talks to the local NI-DAQmx driver; with an address it
+talks to a DAQmx gRPC server (NI gRPC Device Server, or :mod:`drillrig.acquisition.simdaq`).
+The task: one channel per config channel, created by measurement type (voltage on the
+NI-9220, current with the internal shunt on the NI-9203, bridge in V/V with internal
+excitation on the NI-9237), continuous sampling on the shared sample clock, an input
+buffer of ``buffer_s`` seconds, read in fixed blocks of ``read_block_s``.
+
+DAQmx errors become :class:`DaqFailure` with the code, what it means for the run, and
+the sample index at which the data stop.
+"""
+from __future__ import annotations
+
+import logging
+import numpy as np
+
+from drillrig.acquisition.hardware import RATE_RTOL, HardwareConfig
+from drillrig.errors import DrillrigError
+
+log = logging.getLogger(__name__)
+
+# DAQmx codes the recorder tells apart (nidaqmx.error_codes.DAQmxErrors)
+BUFFER_OVERFLOW = (-200279, -200222, -200613, -200283)   # samples no longer available / overwritten
+DEVICE_GONE = (-201003, -200324, -50405, -88709, -88705)
+READ_TIMEOUT = (-200284,)
+
+
+class AcquisitionError(DrillrigError):
+    """The acquisition could not be set up (wrong hardware, refused settings)."""
+
+
+class DaqFailure(DrillrigError):
+    """A DAQmx error during a run; the data before ``sample_index`` are intact.
+
+    ``kind`` is overflow | device_removed | timeout | daq_error.
+    """
+
+    def __init__(self, code: int, kind: str, message: str, sample_index: int):
+        super().__init__(code, kind, message, sample_index)
+        self.code, self.kind, self.message, self.sample_index = code, kind, message, sample_index
+
+    def __str__(self):
+        advice = {"overflow": "the reader fell behind the hardware; increase acquisition.buffer_s or lower the rate",
+                  "device_removed": "the cDAQ is gone (cable, power); check the USB link and power",
+                  "timeout": "no samples arrived in time; check the chassis clock and power"}.get(self.kind, "")
+        return (f"DAQmx error {self.code} ({self.kind}) at sample {self.sample_index}: "
+                f"{self.message.splitlines()[0] if self.message else ''}" + (f" — {advice}" if advice else ""))
+
+
+def classify_daq_error(code: int) -> str:
+    if code in BUFFER_OVERFLOW:
+        return "overflow"
+    if code in DEVICE_GONE:
+        return "device_removed"
+    if code in READ_TIMEOUT:
+        return "timeout"
+    return "daq_error"
+
+
+def grpc_session_options(address: str):
+    import grpc
+    import nidaqmx
+
+    return nidaqmx.GrpcSessionOptions(grpc.insecure_channel(address), session_name=DaqmxBackend.task_name)
+
+
+class DaqmxBackend:
+    """Open, start, read and stop the acquisition task.  ``read_block()`` → (channels × samples) in raw units."""
+
+    task_name = "drillrig_acquire"
+
+    def __init__(self, hw: HardwareConfig, grpc_address: str | None = None, read_timeout_s: float = 2.0):
+        self.hw = hw
+        self.grpc_address = grpc_address
+        self.read_timeout_s = read_timeout_s
+        self.samples_read = 0
+        self._task = None
+        self._reader = None
+        self._buf = np.zeros((len(hw.channels), hw.samples_per_block))
+        self._grpc = grpc_session_options(grpc_address) if grpc_address else None
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return self.hw.sample_rate_hz
+
+    # -- setup --------------------------------------------------------------------------
+    def check_devices(self) -> list[str]:
+        """Compare the chassis that answers with the config's modules; returns the device names found."""
+        import nidaqmx.system
+        from nidaqmx.errors import DaqError
+
+        try:
+            system = nidaqmx.system.System(grpc_options=self._grpc) if self._grpc else nidaqmx.system.System.local()
+            names = system.devices.device_names
+            found = {n: nidaqmx.system.Device(n, grpc_options=self._grpc).product_type if self._grpc
+                     else nidaqmx.system.Device(n).product_type for n in names}
+        except DaqError as e:
+            raise AcquisitionError(f"cannot enumerate DAQ devices: DAQmx error {e.error_code}: {e}") from None
+        for m in self.hw.modules:
+            want = m.spec.product_type
+            if m.name not in found:
+                raise AcquisitionError(f"{self.hw.daq.source}: modules: {m.name} ({want}) not found; "
+                                       f"devices present: {found or 'none'}. Check the chassis and its slots.")
+            if found[m.name].replace("-", " ") != want:
+                raise AcquisitionError(f"{self.hw.daq.source}: modules: {m.name} is a {found[m.name]}, "
+                                       f"the config says {want}. Fix the config or the slot.")
+        return names
+
+    def open(self) -> None:
+        import nidaqmx
+        from nidaqmx.constants import (AcquisitionType, BridgeConfiguration, BridgeUnits, CurrentShuntResistorLocation,
+                                       CurrentUnits, ExcitationSource, TerminalConfiguration, VoltageUnits)
+        from nidaqmx.errors import DaqError
+        from nidaqmx.stream_readers import AnalogMultiChannelReader
+
+        hw = self.hw
+        try:
+            task = nidaqmx.Task(self.task_name, grpc_options=self._grpc) if self._grpc else nidaqmx.Task(self.task_name)
+        except DaqError as e:
+            raise AcquisitionError(f"cannot create the DAQmx task: DAQmx error {e.error_code}: {e}") from None
+        self._task = task
+        try:
+            for ch in hw.channels:
+                lo, hi = ch.range
+                o = ch.options
+                kw = dict(physical_channel=ch.physical_channel, name_to_assign_to_channel=ch.name,
+                          min_val=lo, max_val=hi)
+                if ch.measurement == "voltage":
+                    task.ai_channels.add_ai_voltage_chan(
+                        terminal_config=TerminalConfiguration[o.get("terminal_config", "DEFAULT")],
+                        units=VoltageUnits.VOLTS, **kw)
+                elif ch.measurement == "current":
+                    task.ai_channels.add_ai_current_chan(
+                        units=CurrentUnits.AMPS,
+                        shunt_resistor_loc=CurrentShuntResistorLocation.INTERNAL, **kw)
+                else:
+                    task.ai_channels.add_ai_bridge_chan(
+                        units=BridgeUnits.VOLTS_PER_VOLT,
+                        bridge_config=BridgeConfiguration[o["bridge_config"]],
+                        voltage_excit_source=ExcitationSource.INTERNAL,
+                        voltage_excit_val=float(o["excitation_v"]),
+                        nominal_bridge_resistance=float(o["nominal_bridge_resistance_ohm"]), **kw)
+            task.timing.cfg_samp_clk_timing(hw.sample_rate_hz, sample_mode=AcquisitionType.CONTINUOUS,
+                                            samps_per_chan=hw.buffer_samples)
+            task.in_stream.input_buf_size = hw.buffer_samples
+            actual = task.timing.samp_clk_rate
+        except DaqError as e:
+            self.close()
+            raise AcquisitionError(f"{hw.daq.source}: the DAQ refused the task: DAQmx error {e.error_code}: "
+                                   f"{str(e).splitlines()[0]}") from None
+        if abs(actual - hw.sample_rate_hz) > RATE_RTOL * hw.sample_rate_hz:
+            self.close()
+            raise AcquisitionError(f"{hw.daq.source}: sample_rate_hz: the DAQ would run at {actual:g} S/s, not "
+                                   f"{hw.sample_rate_hz:g} S/s; pick a rate every module runs exactly")
+        self._reader = AnalogMultiChannelReader(task.in_stream)
+        self._reader.verify_array_shape = False
+
+    def start(self) -> None:
+        from nidaqmx.errors import DaqError
+
+        try:
+            self._task.start()
+        except DaqError as e:
+            raise AcquisitionError(f"cannot start acquisition: DAQmx error {e.error_code}: "
+                                   f"{str(e).splitlines()[0]}") from None
+
+    # -- running ------------------------------------------------------------------------
+    def read_block(self, n_samples: int | None = None) -> tuple[int, np.ndarray]:
+        """The next block: (index of its first sample, a fresh array channels × samples).
+
+        ``n_samples`` defaults to one block of ``read_block_s``; it may be smaller (the last block of a run).
+        """
+        from nidaqmx.errors import DaqError
+
+        first = self.samples_read
+        want = self.hw.samples_per_block if n_samples is None else min(n_samples, self.hw.samples_per_block)
+        try:
+            buf = self._buf if want == self._buf.shape[1] else np.zeros((self._buf.shape[0], want))  # contiguous
+            n = self._reader.read_many_sample(buf, want, timeout=self.read_timeout_s)
+        except DaqError as e:
+            raise DaqFailure(e.error_code, classify_daq_error(e.error_code), str(e), first) from None
+        self.samples_read += n
+        return first, buf[:, :n].copy()
+
+    def stop(self) -> None:
+        """Stop and release the task; errors here (a vanished device) are logged, not raised."""
+        self.close()
+
+    def close(self) -> None:
+        if self._task is None:
+            return
+        from nidaqmx.errors import DaqError
+
+        task, self._task = self._task, None
+        for step in (task.stop, task.close):
+            try:
+                step()
+            except (DaqError, Exception) as e:   # noqa: BLE001 - shutting down: report, carry on
+                log.warning("closing the DAQmx task: %s", e)

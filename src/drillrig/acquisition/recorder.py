@@ -1,0 +1,311 @@
+"""Record an acquisition to a run file: reader thread → queue → writer.
+
+The reader thread does nothing but ``backend.read_block()`` and hands each block to a
+bounded queue; the writer (the calling thread) appends blocks to the run file
+(:class:`drillrig.runfile.RunWriter`, SWMR streaming), writes events, feeds the live
+monitor and flushes every ``flush_interval_s`` (≤ 1 s), so a ``kill -9`` at any moment
+leaves a file holding every sample up to the last flush.  HDF5 is never touched from the
+reader or a driver callback.  If the writer falls behind, the queue fills, the reader
+blocks, and the DAQ reports a buffer overflow: an event and a clear error, never a
+silent gap.
+
+Stops: the end of ``duration_s`` (exact sample count), :meth:`Recorder.request_stop`
+(Ctrl-C), a DAQmx error (recorded as a ``daq_error`` event with its code and sample
+index), or an I/O error (disk full: what was flushed stays intact).
+"""
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import shutil
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drillrig.acquisition.backend import DaqFailure
+from drillrig.acquisition.hardware import HardwareConfig
+from drillrig.acquisition.monitor import FLAG_LEVELS, FlagChange, LiveMonitor
+from drillrig.errors import DrillrigError
+from drillrig.runfile import RunWriter
+
+log = logging.getLogger(__name__)
+
+# Event kinds (≤ 32 bytes); the operator markers match drillrig.synthetic's.
+EVENT_LOWERED, EVENT_RAISED, EVENT_MARKER = "row_units_lowered", "row_units_raised", "marker"
+EVENT_START, EVENT_STOP, EVENT_DAQ_ERROR, EVENT_IO_ERROR = "daq_start", "daq_stop", "daq_error", "io_error"
+EVENT_SENSOR_OK = "sensor_ok"
+BYTES_PER_SAMPLE = 8          # raw samples are stored as float64
+FILE_OVERHEAD_FACTOR = 1.05   # chunk index, events, config and calibration texts
+MIN_FREE_S = 600.0            # without --duration: refuse to start with room for less than this
+
+
+class RecordingError(DrillrigError):
+    """The recording could not start or stopped on an error (the file holds what was flushed)."""
+
+
+@dataclass
+class RecordingResult:
+    path: Path
+    samples_per_channel: int
+    sample_rate_hz: float
+    stopped_by: str                       # duration | interrupt | daq_error | io_error
+    error: str | None = None
+    events: list[tuple[float, str, str]] = field(default_factory=list)
+    flushes: int = 0
+    max_flush_interval_s: float = 0.0
+    wall_s: float = 0.0
+    writer_cpu_s: float = 0.0
+    reader_cpu_s: float = 0.0
+    max_queue_blocks: int = 0
+
+    @property
+    def duration_s(self) -> float:
+        return self.samples_per_channel / self.sample_rate_hz
+
+
+def expected_bytes(hw: HardwareConfig, duration_s: float) -> int:
+    return int(len(hw.channels) * hw.sample_rate_hz * duration_s * BYTES_PER_SAMPLE * FILE_OVERHEAD_FACTOR)
+
+
+def check_free_space(path: Path, hw: HardwareConfig, duration_s: float | None) -> None:
+    """Refuse to start when the disk cannot hold the run (or, open-ended, ``MIN_FREE_S`` of it)."""
+    free = shutil.disk_usage(path.parent if str(path.parent) else ".").free
+    need_s = duration_s if duration_s is not None else MIN_FREE_S
+    need = expected_bytes(hw, need_s)
+    if free < need:
+        fits_s = free / max(expected_bytes(hw, 1.0), 1)
+        raise RecordingError(f"{path.parent}: {free / 1e6:.0f} MB free, a {need_s:g} s run needs about "
+                             f"{need / 1e6:.0f} MB ({len(hw.channels)} channels at {hw.sample_rate_hz:g} S/s); "
+                             f"room for {fits_s:.0f} s. Free space or record elsewhere.")
+
+
+def _chunk_samples(rate_hz: float) -> int:
+    """About one second per chunk, a power of two between 4 Ki and 256 Ki samples."""
+    return int(2 ** np.clip(np.ceil(np.log2(rate_hz)), 12, 18))
+
+
+class Recorder:
+    """Acquire with ``backend`` into a new run file at ``path``; :meth:`run` blocks until it stops."""
+
+    def __init__(self, hw: HardwareConfig, calibrations, backend, path, meta: dict, *,
+                 duration_s: float | None = None, flush_interval_s: float = 0.5, monitor: LiveMonitor | None = None,
+                 overwrite: bool = False, markers_help: str = ""):
+        if not 0 < flush_interval_s <= 1.0:
+            raise RecordingError(f"flush_interval_s must be in (0, 1] s, got {flush_interval_s}")
+        self.hw, self.backend, self.path, self.meta = hw, backend, Path(path), dict(meta)
+        self.calibrations = calibrations.subset(sorted({c.sensor for c in hw.channels}))
+        self.duration_s = duration_s
+        self.n_target = None if duration_s is None else int(round(duration_s * hw.sample_rate_hz))
+        self.flush_interval_s = flush_interval_s
+        self.overwrite = overwrite
+        self.markers_help = markers_help
+        self.monitor = monitor or default_monitor(hw, self.calibrations)
+        self._q: queue.Queue = queue.Queue(maxsize=max(10, int(hw.buffer_s / hw.read_block_s)))
+        self._stop = threading.Event()
+        self._markers: queue.SimpleQueue = queue.SimpleQueue()
+        self._reader_cpu_s = 0.0
+
+    # -- called from other threads --------------------------------------------------------
+    def request_stop(self) -> None:
+        self._stop.set()
+
+    def add_marker(self, kind: str, message: str = "") -> None:
+        """An operator marker (``row_units_lowered``, ``row_units_raised``, ``marker``) at the current sample."""
+        self._markers.put((kind, message))
+
+    # -- reader thread ---------------------------------------------------------------------
+    def _read_loop(self) -> None:
+        t_cpu = time.thread_time()
+        try:
+            while not self._stop.is_set():
+                n = None
+                if self.n_target is not None:
+                    n = self.n_target - self.backend.samples_read
+                    if n <= 0:
+                        break
+                self._put(("data", *self.backend.read_block(n)))
+        except DaqFailure as e:
+            self._put(("daq_error", e))
+        except Exception as e:   # noqa: BLE001 - hand any failure to the writer, which reports it
+            self._put(("reader_error", e))
+        finally:
+            self._reader_cpu_s = time.thread_time() - t_cpu
+            self._put(("end",))
+
+    def _put(self, item) -> None:
+        while True:
+            try:
+                self._q.put(item, timeout=0.2)
+                return
+            except queue.Full:
+                if self._stop.is_set() and item[0] == "data":
+                    return
+
+    # -- writer ------------------------------------------------------------------------------
+    def run(self) -> RecordingResult:
+        hw = self.hw
+        check_free_space(self.path, hw, self.duration_s)
+        self.backend.check_devices()
+        self.backend.open()
+        try:
+            w = self._create_file()
+        except BaseException:
+            self.backend.close()
+            raise
+        res = RecordingResult(self.path, 0, hw.sample_rate_hz, "duration")
+        t_cpu, t0 = time.thread_time(), time.monotonic()
+        reader = threading.Thread(target=self._read_loop, name="drillrig-daq-reader", daemon=True)
+        try:
+            self.backend.start()
+            self._event(w, res, 0, EVENT_START, f"{len(hw.channels)} channels at {hw.sample_rate_hz:g} S/s, "
+                                                f"blocks of {hw.samples_per_block}")
+            reader.start()
+            self._write_loop(w, res, t0)
+        except KeyboardInterrupt:
+            res.stopped_by = "interrupt"
+            self._stop.set()
+            self._drain(w, res, t0)
+        finally:
+            self._stop.set()
+            if reader.is_alive():
+                self._drain_quietly()
+                reader.join(timeout=5.0)
+            self.backend.stop()
+            res.wall_s = time.monotonic() - t0
+            res.writer_cpu_s = time.thread_time() - t_cpu
+            res.reader_cpu_s = self._reader_cpu_s
+            self._close(w, res)
+        return res
+
+    def _create_file(self) -> RunWriter:
+        hw = self.hw
+        w = RunWriter(self.path, source="acquired", meta=self.meta, daq_config_text=hw.daq.text,
+                      daq_config_name=Path(hw.daq.source).name, calibrations=self.calibrations.texts(),
+                      overwrite=self.overwrite, streaming=True)
+        chunk = _chunk_samples(hw.sample_rate_hz)
+        for ch in hw.channels:
+            spec = hw.module_of(ch).spec
+            w.add_raw_channel(ch.name, units=spec.raw_units, sample_rate_hz=hw.sample_rate_hz,
+                              physical_channel=ch.physical_channel, sensor=ch.sensor, chunk_samples=chunk,
+                              measurement=ch.measurement, module=spec.model, range=list(ch.range),
+                              adc_lsb=spec.lsb(*ch.range))
+        w.start_streaming()
+        return w
+
+    def _write_loop(self, w: RunWriter, res: RecordingResult, t0: float) -> None:
+        last_flush = time.monotonic()
+        while True:
+            try:
+                item = self._q.get(timeout=0.1)
+            except queue.Empty:
+                item = None
+            res.max_queue_blocks = max(res.max_queue_blocks, self._q.qsize() + (item is not None))
+            try:
+                if item is not None and not self._handle(item, w, res):
+                    break
+                self._take_markers(w, res)
+                stale = self.monitor.check_stale()
+                if stale:
+                    self._flag_event(w, res, stale)
+                now = time.monotonic()
+                if now - last_flush >= self.flush_interval_s:
+                    w.flush()
+                    res.flushes += 1
+                    res.max_flush_interval_s = max(res.max_flush_interval_s, now - last_flush)
+                    last_flush = now
+            except (OSError, RuntimeError) as e:   # h5py raises these for a full disk or a failed write
+                res.stopped_by, res.error = "io_error", f"{self.path}: writing failed: {e}"
+                self._stop.set()
+                return
+            self.monitor.maybe_render(elapsed_s=now - t0, file_bytes=_file_size(self.path),
+                                      markers_help=self.markers_help)
+
+    def _drain(self, w, res, t0) -> None:
+        """After Ctrl-C: write the blocks already read, then finish."""
+        try:
+            while True:
+                item = self._q.get(timeout=1.0)
+                if not self._handle(item, w, res):
+                    return
+        except (queue.Empty, OSError, RuntimeError):
+            return
+
+    def _drain_quietly(self) -> None:
+        try:
+            while True:
+                self._q.get_nowait()
+        except queue.Empty:
+            pass
+
+    def _handle(self, item, w: RunWriter, res: RecordingResult) -> bool:
+        """Write one queue item; False once the reader has finished."""
+        kind = item[0]
+        if kind == "data":
+            first, block = item[1], item[2]
+            w.append_raw_block({ch.name: block[i] for i, ch in enumerate(self.hw.channels)})
+            res.samples_per_channel = first + block.shape[1]
+            for change in self.monitor.update(first, block):
+                self._flag_event(w, res, change)
+        elif kind == "daq_error":
+            e: DaqFailure = item[1]
+            res.stopped_by, res.error = "daq_error", str(e)
+            self._event(w, res, e.sample_index, EVENT_DAQ_ERROR, f"{e.code} {e.kind}: {e.message.splitlines()[0]}")
+        elif kind == "reader_error":
+            res.stopped_by, res.error = "daq_error", f"reader failed: {item[1]!r}"
+            self._event(w, res, self.backend.samples_read, EVENT_DAQ_ERROR, res.error)
+        elif kind == "end":
+            if res.stopped_by == "duration" and (self.n_target is None or res.samples_per_channel < self.n_target):
+                res.stopped_by = "interrupt"
+            return False
+        return True
+
+    def _take_markers(self, w, res) -> None:
+        while True:
+            try:
+                kind, message = self._markers.get_nowait()
+            except queue.Empty:
+                return
+            self._event(w, res, res.samples_per_channel, kind, message)
+
+    def _flag_event(self, w, res, c: FlagChange) -> None:
+        if c.raised:
+            self._event(w, res, c.sample_index, c.flag,
+                        f"{c.channel}: {c.flag} ({FLAG_LEVELS[c.flag]}); {c.detail}")
+        else:
+            self._event(w, res, c.sample_index, EVENT_SENSOR_OK, f"{c.channel}: {c.flag} {c.detail}")
+
+    def _event(self, w, res, sample_index: int, kind: str, message: str) -> None:
+        t_s = sample_index / self.hw.sample_rate_hz
+        w.add_event(t_s, kind, message, sample_index=sample_index)
+        res.events.append((t_s, kind, message))
+        log.info("event %.3f s %s: %s", t_s, kind, message)
+
+    def _close(self, w: RunWriter, res: RecordingResult) -> None:
+        try:
+            if res.stopped_by != "io_error":
+                self._event(w, res, res.samples_per_channel, EVENT_STOP,
+                            f"{res.stopped_by}: {res.samples_per_channel} samples/channel")
+            w.close()
+        except (OSError, RuntimeError) as e:
+            res.stopped_by = "io_error"
+            res.error = res.error or f"{self.path}: closing failed: {e}"
+
+
+def _file_size(path: Path) -> int:
+    try:
+        return os.stat(path).st_size
+    except OSError:
+        return 0
+
+
+def default_monitor(hw: HardwareConfig, calibrations, **kw) -> LiveMonitor:
+    chans = []
+    for ch in hw.channels:
+        spec = hw.module_of(ch).spec
+        cal = calibrations[ch.sensor]
+        chans.append((ch.name, ch.measurement, cal.units, cal, spec.saturation(*ch.range), spec.lsb(*ch.range)))
+    return LiveMonitor(chans, hw.sample_rate_hz, hw.samples_per_block, **kw)

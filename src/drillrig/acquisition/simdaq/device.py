@@ -1,0 +1,57 @@
+"""The simulated chassis: a cDAQ-9174 with C Series modules in its slots, and the ADC model.
+
+Module limits come from :mod:`drillrig.acquisition.hardware` (the same table the config
+validation uses), so the simulator refuses what the hardware refuses.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drillrig.acquisition.hardware import CHASSIS_MODEL, MODULES, ModuleSpec
+
+
+def quantise(x: np.ndarray, lsb: float, lo: float, hi: float) -> np.ndarray:
+    """What an ADC returns for input ``x``: saturated to [lo, hi], rounded to whole codes of ``lsb``."""
+    return np.round(np.clip(x, lo, hi) / lsb) * lsb
+
+
+@dataclass(frozen=True)
+class SimModule:
+    name: str      # DAQmx device name, cDAQ1Mod1
+    slot: int
+    spec: ModuleSpec
+    serial: int
+
+    def physical_channels(self) -> list[str]:
+        return [f"{self.name}/{c}" for c in self.spec.channel_names]
+
+
+class SimChassis:
+    """A cDAQ-9174 named ``name`` holding ``{slot: model}``."""
+
+    model = CHASSIS_MODEL
+
+    def __init__(self, name: str = "cDAQ1", slots: dict[int, str] | None = None, serial: int = 0x1F2E3D00):
+        slots = slots if slots is not None else {1: "NI-9220", 2: "NI-9237", 3: "NI-9203"}
+        self.name = name
+        self.serial = serial
+        self.modules = {f"{name}Mod{s}": SimModule(f"{name}Mod{s}", s, MODULES[m], serial + s)
+                        for s, m in sorted(slots.items())}
+        self.present = True   # False once the "device removed" fault fires
+
+    @classmethod
+    def from_config(cls, hw) -> SimChassis:
+        """The chassis a :class:`~drillrig.acquisition.hardware.HardwareConfig` describes."""
+        return cls(hw.chassis_name, {m.slot: m.model for m in hw.modules})
+
+    def device_names(self) -> list[str]:
+        return [self.name, *self.modules] if self.present else []
+
+    def module_of(self, physical_channel: str) -> SimModule | None:
+        dev, _, ch = physical_channel.partition("/")
+        mod = self.modules.get(dev.strip())
+        if mod is None or ch.strip() not in mod.spec.channel_names:
+            return None
+        return mod

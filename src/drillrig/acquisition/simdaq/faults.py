@@ -1,0 +1,77 @@
+"""Faults the simulated cDAQ can inject, written ``KIND[:CHANNEL]@SECONDS`` on the command line.
+
+Sensor faults change what one channel sees from a given time on (the channel is named
+by its raw channel name or its physical channel):
+
+* ``loop_break`` — a 4–20 mA loop opened: the current falls to 0 mA;
+* ``flat`` — a voltage sensor disconnected or stuck: the input holds its last value;
+* ``over_range`` — the input is driven far past the module's range (the ADC saturates).
+
+Device faults end the acquisition the way the hardware does:
+
+* ``overflow`` — the reader fell behind: reads fail with DAQmx −200279;
+* ``device_removed`` — the chassis vanished (USB pulled): reads fail with −201003;
+* ``stall`` — samples stop arriving: reads time out with −200284.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from drillrig.errors import ConfigError
+
+SENSOR_FAULTS = ("loop_break", "flat", "over_range")
+DEVICE_FAULTS = ("overflow", "device_removed", "stall")
+FAULT_KINDS = SENSOR_FAULTS + DEVICE_FAULTS
+
+_SPEC = re.compile(r"^(?P<kind>[a-z_]+)(?::(?P<channel>[^@]+))?@(?P<at>[0-9.eE+-]+)$")
+
+
+@dataclass(frozen=True)
+class Fault:
+    kind: str
+    at_s: float                 # seconds after the task started
+    channel: str = ""           # sensor faults only: raw channel name or physical channel
+
+    def __post_init__(self):
+        if self.kind not in FAULT_KINDS:
+            raise ConfigError(f"fault {self.kind!r}: expected one of {list(FAULT_KINDS)}")
+        if (self.kind in SENSOR_FAULTS) != bool(self.channel):
+            need = "needs a channel (KIND:CHANNEL@SECONDS)" if self.kind in SENSOR_FAULTS else "takes no channel"
+            raise ConfigError(f"fault {self.kind!r}: {need}")
+        if not self.at_s >= 0:
+            raise ConfigError(f"fault {self.kind!r}: time must be >= 0 s, got {self.at_s}")
+
+    @classmethod
+    def parse(cls, spec: str) -> Fault:
+        m = _SPEC.match(spec.strip())
+        if not m:
+            raise ConfigError(f"fault {spec!r}: expected KIND[:CHANNEL]@SECONDS, e.g. loop_break:p_frame@3 "
+                              f"or device_removed@5; kinds: {list(FAULT_KINDS)}")
+        return cls(m["kind"], float(m["at"]), (m["channel"] or "").strip())
+
+    def start_sample(self, sample_rate_hz: float) -> int:
+        return int(round(self.at_s * sample_rate_hz))
+
+
+def apply_sensor_fault(kind: str, x: np.ndarray, first: int, held: float | None,
+                       saturation: tuple[float, float]) -> tuple[np.ndarray, float | None]:
+    """Apply a sensor fault to block ``x`` from its sample ``first`` on; returns (block, held value).
+
+    ``held`` carries a ``flat`` fault's stuck value from block to block.
+    """
+    if first >= x.size:
+        return x, held
+    first = max(first, 0)
+    x = x.copy()
+    if kind == "loop_break":
+        x[first:] = 0.0
+    elif kind == "flat":
+        if held is None:
+            held = float(x[first - 1] if first > 0 else x[first])
+        x[first:] = held
+    elif kind == "over_range":
+        x[first:] = 2.0 * saturation[1]
+    return x, held

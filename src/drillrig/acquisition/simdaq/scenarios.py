@@ -1,0 +1,148 @@
+"""What the simulated cDAQ's sensors see: scenarios that stream raw signals.
+
+A scenario is anything with ``read(n_samples) -> dict[channel, raw array]`` (raw channel
+names of the DAQ config, raw units V, A, V/V), streaming on from where the last call
+stopped.  The simulated cDAQ builds one per started task, at the task's sample rate,
+through a factory ``(sample_rate_hz) -> scenario``.
+
+* :class:`ToneScenario` — constant offsets, planted tones and white noise per channel;
+  the content is known exactly, so tests can check what comes out.
+* :class:`RunFileScenario` — a (simulated) run file played back as raw signals: its /raw
+  channels if it has them, else its /processed signals through the inverse calibrations.
+* :func:`default_scenario_factory` — ``drillrig.synthetic.SyntheticScenario`` (a machine-like
+  run: stationary period, lowering, steady operation with planted tones, raising).
+"""
+from __future__ import annotations
+
+import zlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from drillrig.errors import ConfigError
+
+
+class Scenario(Protocol):
+    def read(self, n_samples: int) -> dict[str, np.ndarray]: ...
+
+
+ScenarioFactory = Callable[[float], Scenario]
+
+
+@dataclass(frozen=True)
+class Tone:
+    frequency_hz: float
+    amplitude: float      # peak, raw units
+    phase_rad: float = 0.0
+
+
+@dataclass(frozen=True)
+class ChannelSignal:
+    offset: float = 0.0                     # raw units
+    tones: tuple[Tone, ...] = ()
+    noise_rms: float = 0.0                  # white noise, raw units
+
+
+@dataclass
+class ToneScenario:
+    """Offsets + sinusoids + white noise; consecutive reads equal one long read (one noise stream per channel)."""
+
+    sample_rate_hz: float
+    channels: Mapping[str, ChannelSignal]
+    seed: int = 0
+    _k: int = field(default=0, init=False)
+
+    def __post_init__(self):
+        self._rng = {name: np.random.default_rng([self.seed, zlib.crc32(name.encode())]) for name in self.channels}
+
+    def read(self, n_samples: int) -> dict[str, np.ndarray]:
+        t_s = (self._k + np.arange(n_samples)) / self.sample_rate_hz
+        self._k += n_samples
+        out = {}
+        for name, sig in self.channels.items():
+            x = np.full(n_samples, float(sig.offset))
+            for tone in sig.tones:
+                x += tone.amplitude * np.sin(2 * np.pi * tone.frequency_hz * t_s + tone.phase_rad)
+            if sig.noise_rms:
+                x += self._rng[name].normal(0.0, sig.noise_rms, n_samples)
+            out[name] = x
+        return out
+
+
+def tone_set_for_config(cfg, calibrations, *, base_frequency_hz: float = 1.5,
+                        relative_amplitude: float = 0.05) -> dict[str, ChannelSignal]:
+    """One tone per channel at a distinct frequency (1.5, 2.5, 3.5 … Hz), centred in the sensor's valid range.
+
+    Amplitude is ``relative_amplitude`` of the valid raw span; noise is 1 % of that amplitude.
+    """
+    out = {}
+    for i, ch in enumerate(cfg.channels):
+        lo, hi = calibrations[ch.sensor].valid_raw_range
+        a = relative_amplitude * (hi - lo)
+        out[ch.name] = ChannelSignal(offset=0.5 * (lo + hi), tones=(Tone(base_frequency_hz + i, a),),
+                                     noise_rms=0.01 * a)
+    return out
+
+
+class RunFileScenario:
+    """Play a run file back as raw signals at ``sample_rate_hz``, repeating it at its end.
+
+    Uses the run's ``/raw`` channels named as in ``cfg`` where present; otherwise the
+    ``/processed`` signal each channel gives (``channel.signal``), turned into raw units by
+    the inverse of the channel's calibration.  Resampling is linear interpolation: enough
+    to drive the acquisition chain, not a reconstruction of content above the file's Nyquist.
+    Processed accelerations are gravity-corrected, so played back they lack gravity.
+    """
+
+    def __init__(self, path, cfg, calibrations, sample_rate_hz: float):
+        from drillrig.runfile import open_run
+
+        run = open_run(path)
+        self.sample_rate_hz = float(sample_rate_hz)
+        self._signals: dict[str, tuple[np.ndarray, float]] = {}   # channel → (raw samples, their rate)
+        processed = run.processed
+        for ch in cfg.channels:
+            if ch.name in run.raw_channels:
+                rc = run.raw(ch.name)
+                self._signals[ch.name] = (np.asarray(rc.data, float), rc.stats.sample_rate_hz)
+            elif processed is not None and ch.signal in processed.signals:
+                raw = calibrations[ch.sensor].inverse(processed.signals[ch.signal])
+                self._signals[ch.name] = (raw, processed.sample_rate_hz)
+        if not self._signals:
+            raise ConfigError(f"{path}: holds neither /raw channels nor /processed signals for any channel of "
+                              f"{cfg.source}; nothing to play back")
+        self._k = 0
+
+    def read(self, n_samples: int) -> dict[str, np.ndarray]:
+        t_s = (self._k + np.arange(n_samples)) / self.sample_rate_hz
+        self._k += n_samples
+        out = {}
+        for name, (x, fs) in self._signals.items():
+            period_s = x.size / fs
+            out[name] = np.interp(np.mod(t_s, period_s), np.arange(x.size) / fs, x)
+        return out
+
+
+def default_scenario_factory(cfg, calibrations, *, seed: int = 0, duration_s: float = 3600.0,
+                             **conditions) -> ScenarioFactory:
+    """The machine-like :class:`drillrig.synthetic.SyntheticScenario` run of ``duration_s`` (conditions
+    ``speed_mps``, ``pressure_kpa``, ``depth_mm`` passed on), else :func:`tone_set_for_config` tones.
+
+    The simulated cDAQ holds each channel's last value once a finite scenario is exhausted.
+    """
+    try:
+        from drillrig.synthetic import SyntheticScenario
+    except ImportError:
+        tones = tone_set_for_config(cfg, calibrations)
+        return lambda fs: ToneScenario(fs, tones, seed=seed)
+    return lambda fs: SyntheticScenario(_with_rate(cfg, fs), calibrations, seed=seed,
+                                        duration_s=max(duration_s, 20.0), **conditions)
+
+
+def _with_rate(cfg, sample_rate_hz: float):
+    """``cfg`` with its sample rate replaced (a scenario follows the rate the task actually runs at)."""
+    import dataclasses
+
+    return cfg if cfg.sample_rate_hz == sample_rate_hz else dataclasses.replace(cfg, sample_rate_hz=sample_rate_hz)
