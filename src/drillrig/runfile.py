@@ -294,7 +294,7 @@ def _open_h5(path: Path, mode: str = "r", swmr: bool = False) -> h5py.File:
         raise RunFileError(f"{path}: no such file")
     try:
         return h5py.File(path, mode, swmr=swmr) if mode == "r" else h5py.File(path, mode)
-    except OSError as e:
+    except (OSError, RuntimeError) as e:  # h5py raises either for a damaged superblock
         raise RunFileError(f"{path}: cannot be read as HDF5 (truncated or corrupt?): {e}") from None
 
 

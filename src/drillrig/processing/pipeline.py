@@ -110,14 +110,17 @@ def _linkage(cfg: DaqConfig, chain: _Chain):
             chain.signals[c.signal] = linkage.true_angle_from_pot(chain.signals[c.signal], fourbar)
             chain.attrs[c.signal]["units"] = CANONICAL_SIGNALS[c.signal].units
             used[c.signal] = name
-    chain.record("linkage", linkages=used)
     s = chain.signals
+    if "ru_cyl_length" in s:  # the string pot reads extension from its zero; the signal is pin-to-pin
+        s["ru_cyl_length"] = linkage.cylinder_length_from_string_pot(s["ru_cyl_length"], geom.row_unit)
+    chain.record("linkage", linkages=used, stringpot_zero_length_m=geom.row_unit.stringpot_zero_length_m)
     if "ru_cyl_length" in s and "angle_ru_link" in s:
         trips = linkage.detect_opener_trips(s["ru_cyl_length"], s["angle_ru_link"], PROCESSED_RATE_HZ,
                                             geom.row_unit)
-        for t0, t1, excess in trips:
+        for t0, t1, departure in trips:
+            how = "shorter" if departure < 0 else "longer"
             chain.events.append((t0, "opener_trip",
-                                 f"cylinder {1000 * excess:.1f} mm longer than the link angle implies, "
+                                 f"cylinder {1000 * abs(departure):.1f} mm {how} than the link angle implies, "
                                  f"{t0:.2f}-{t1:.2f} s"))
         chain.record("opener_trip_detection", n_trips=len(trips))
 

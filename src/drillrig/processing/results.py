@@ -43,10 +43,11 @@ class Spectrum:
         """PSD in dB re 1 unit²/Hz."""
         return 10.0 * np.log10(np.maximum(_lookup(self.psd, signal, "PSD for signal"), 1e-300))
 
-    def peaks(self, signal: str, n: int = 3):
+    def peaks(self, signal: str, n: int = 3, **kw):
+        """The ``n`` highest PSD peaks (see :func:`drillrig.processing.spectra.psd_peaks` for ``kw``)."""
         from drillrig.processing.spectra import psd_peaks
 
-        return psd_peaks(self.frequency_hz, _lookup(self.psd, signal, "PSD for signal"), n=n)
+        return psd_peaks(self.frequency_hz, _lookup(self.psd, signal, "PSD for signal"), n=n, **kw)
 
     def band_power(self, signal: str, bands) -> np.ndarray:
         from drillrig.processing.spectra import band_power
@@ -126,11 +127,11 @@ class ProcessingResult:
     provenance: list[dict] = field(default_factory=list)
     rms: dict[str, float] = field(default_factory=dict)
 
-    def summary_table(self, n_peaks: int = 3) -> pd.DataFrame:
+    def summary_table(self, n_peaks: int = 3, fmax_hz: float = 25.0) -> pd.DataFrame:
         """Signal, units, RMS, variance ± CI, main PSD peaks: the table ``drillrig process`` prints."""
         rows = []
         for sig, r in self.variance.rows.iterrows():
-            peaks = self.spectrum.peaks(sig, n=n_peaks) if sig in self.spectrum.psd else []
+            peaks = self.spectrum.peaks(sig, n=n_peaks, fmax_hz=fmax_hz) if sig in self.spectrum.psd else []
             rows.append({"signal": sig, "units": self.spectrum.units.get(sig, ""), "rms": self.rms.get(sig, np.nan),
                          "variance": r["variance"], "ci_low": r["ci_low"], "ci_high": r["ci_high"],
                          "peaks_hz": ", ".join(f"{p.frequency_hz:.2f}" for p in peaks)})

@@ -1,0 +1,178 @@
+"""`drillrig process` end to end on the synthetic sample run, whose planted content is known
+(sample_data/*.truth.json, written by an independent signal model), and on bad input."""
+import hashlib
+import json
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+from scipy import signal as sps
+
+from drillrig.cli import main as cli_main
+from drillrig.errors import CalibrationError, RunFileError
+from drillrig.processing import ProcessingOptions, Spectrum, process_run
+from drillrig.runfile import open_run
+
+SAMPLE = "synthetic_2p2mps"
+
+
+@pytest.fixture(scope="module")
+def truth(repo):
+    return json.loads((repo / "sample_data" / f"{SAMPLE}.truth.json").read_text())
+
+
+@pytest.fixture
+def run_copy(repo, tmp_path):
+    dst = tmp_path / f"{SAMPLE}.h5"
+    shutil.copyfile(repo / "sample_data" / f"{SAMPLE}.h5", dst)
+    return dst
+
+
+@pytest.fixture(scope="module")
+def processed(repo, tmp_path_factory):
+    dst = tmp_path_factory.mktemp("proc") / f"{SAMPLE}.h5"
+    shutil.copyfile(repo / "sample_data" / f"{SAMPLE}.h5", dst)
+    return dst, process_run(dst)
+
+
+def _raw_digest(path):
+    h = hashlib.sha256()
+    with h5py.File(path, "r") as f:
+        for name in sorted(f["raw"]):
+            h.update(f["raw"][name][()].tobytes())
+    return h.hexdigest()
+
+
+def _tone(truth, quantity, origin_word):
+    return next(t for t in truth["tones"] if t["quantity"] == quantity and origin_word in t["origin"])
+
+
+def test_steady_window_within_half_a_second_of_the_truth(processed, truth):
+    _, result = processed
+    t0, t1 = result.window_s
+    assert abs(t0 - truth["timeline"]["steady_start_s"]) < 0.5
+    assert abs(t1 - truth["timeline"]["steady_end_s"]) < 0.5
+    p = open_run(processed[0]).processed
+    assert p.t_start == pytest.approx(t0, abs=0.011) and p.sample_rate_hz == 100.0
+
+
+def test_planted_row_unit_tones_appear_at_their_frequencies(processed, truth):
+    spec = Spectrum.from_run(open_run(processed[0]))
+    peaks = [p.frequency_hz for p in spec.peaks("ru_accel_z", n=2)]
+    for word in ("furrow", "opener-to-packer"):
+        f_true = _tone(truth, "ru_accel_z", word)["frequency_hz"]
+        assert min(abs(np.array(peaks) - f_true)) <= spec.resolution_hz
+
+
+def test_calibrated_tone_amplitude_is_kept(processed, truth):
+    """The 13.7 Hz boom tone: its band power from /analysis equals A^2/2 within 0.5 dB."""
+    tone = next(t for t in truth["tones"] if t["quantity"] == "boom_accel_z" and abs(t["frequency_hz"] - 13.7) < 0.01)
+    spec = Spectrum.from_run(open_run(processed[0]))
+    f = tone["frequency_hz"]
+    power = spec.band_power("boom_accel_z", [(f - 0.6, f + 0.6)])[0]
+    # subtract the broadband floor measured beside the tone
+    floor = np.mean(spec.band_power("boom_accel_z", [(f - 2.0, f - 0.8), (f + 0.8, f + 2.0)]))  # same width
+    assert 10 * np.log10((power - floor) / (tone["amplitude"] ** 2 / 2)) == pytest.approx(0.0, abs=0.5)
+
+
+def test_opener_trip_is_recorded_as_an_event(processed, truth):
+    ev = open_run(processed[0]).events
+    trips = ev[ev["kind"] == "opener_trip"]
+    assert len(trips) == 1
+    assert abs(trips["t_s"].iloc[0] - truth["trip"]["start_s"]) < 0.2
+
+
+def test_gravity_is_removed_from_every_acceleration(processed):
+    """Raw accelerometers read ~ +g on z at rest; processed accelerations are gravity-free
+    (the kernel's accuracy on known trajectories is tested in test_gravity.py)."""
+    run = open_run(processed[0])
+    p = run.processed
+    for name in ("boom_accel_z", "sf_accel_z", "ru_accel_z"):
+        assert abs(np.mean(p.signals[name])) < 0.05, name
+        assert "gravity" in p.signal_attrs[name]["frame"]
+    assert abs(np.mean(p.signals["boom_accel_x"])) < 0.05
+
+
+def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy):
+    before = _raw_digest(run_copy)
+    result = process_run(run_copy)
+    assert _raw_digest(run_copy) == before
+    run = open_run(run_copy)
+    assert [s["step"] for s in run.provenance] == ["calibrate", "decimate", "linkage", "opener_trip_detection",
+                                                   "steady_window", "gravity_correction", "analysis"]
+    assert set(run.analysis_kinds) >= {"psd", "variance", "coherence", "band_power"}
+    df = run.to_dataframe()
+    assert len(df) == pytest.approx((result.window_s[1] - result.window_s[0]) * 100, abs=1)
+    checker = repo.parent / "shared" / "tools" / "check_runfile.py"
+    if checker.exists():
+        r = subprocess.run([sys.executable, str(checker), str(run_copy)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stdout
+    # re-processing with a manual window replaces the results
+    process_run(run_copy, window_s=(10.0, 40.0), filter_design="thesis30")
+    run = open_run(run_copy)
+    assert run.processed.t_start == 10.0 and run.processed.t_end == 40.0
+    assert run.provenance[1]["params"]["design"] == "thesis30"
+    assert len(run.events[run.events["kind"] == "opener_trip"]) == 2  # one per processing pass, both recorded
+
+
+def test_cli_process_prints_summary_and_writes_figures(run_copy, tmp_path, capsys):
+    assert cli_main(["process", str(run_copy), "--plot", str(tmp_path / "figs")]) == 0
+    out = capsys.readouterr().out
+    assert "ru_accel_z" in out and "95% CI" in out and "steady window" in out
+    pngs = list((tmp_path / "figs").glob("*.png"))
+    assert len(pngs) >= 4 and all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def test_cli_window_option_is_validated(run_copy, capsys):
+    with pytest.raises(SystemExit):
+        cli_main(["process", str(run_copy), "--window", "40:10"])
+    assert "T0 < T1" in capsys.readouterr().err
+    assert cli_main(["process", str(run_copy), "--window", "10:500"]) == 2
+    assert "outside the record" in capsys.readouterr().err
+
+
+# --- bad input: a clear error naming the problem, and nothing on disk changed ---------------------
+def _unchanged_after(path, exc, match, **kw):
+    before = path.read_bytes()
+    with pytest.raises(exc, match=match):
+        process_run(path, **kw)
+    assert path.read_bytes() == before
+
+
+def test_corrupt_file(tmp_path):
+    bad = tmp_path / "corrupt.h5"
+    bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    _unchanged_after(bad, RunFileError, "corrupt.h5")
+
+
+def test_wrong_schema(run_copy):
+    with h5py.File(run_copy, "r+") as h:
+        h.attrs["schema"] = "other.tool"
+    _unchanged_after(run_copy, RunFileError, "not a drillrig run")
+
+
+def test_missing_channel(run_copy):
+    with h5py.File(run_copy, "r+") as h:
+        del h["raw/pot_ru_link"]
+    _unchanged_after(run_copy, RunFileError, "pot_ru_link")
+
+
+def test_calibration_out_of_range(run_copy):
+    with h5py.File(run_copy, "r+") as h:
+        d = h["raw/ru_accel_z"]
+        d[1000:1010] = 4.9  # beyond the CXL25GP1's 0.5-4.5 V output
+    _unchanged_after(run_copy, CalibrationError, r"channel ru_accel_z .*10 of .*outside the valid range")
+    # flagged instead of fatal when asked, and the run is then processed
+    with pytest.warns(UserWarning, match="ru_accel_z"):
+        process_run(run_copy, on_out_of_range="warn")
+
+
+def test_cli_reports_errors_without_traceback(tmp_path, capsys):
+    bad = tmp_path / "junk.h5"
+    bad.write_text("hello")
+    assert cli_main(["process", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "junk.h5" in err and "Traceback" not in err
