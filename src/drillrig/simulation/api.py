@@ -1,0 +1,295 @@
+"""Python API: ``simulate(...)`` one run, ``simulate_many(conditions, ...)`` a list in one call.
+
+    >>> from drillrig.simulation import simulate, Conditions
+    >>> res = simulate(Conditions(speed_mps=2.2, pressure_kpa=5500, depth_mm=25, duration_s=30, seed=1))
+    >>> res.processed()["ru_accel_z"]          # 100 Hz, steady window
+    >>> res.write("sim.h5")                      # run-file schema, source = simulated, /analysis included
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from drillrig.errors import ConfigError
+from drillrig.simulation import integrator as K
+from drillrig.simulation import sensors
+from drillrig.simulation.effects import SWITCHES, get_effect
+from drillrig.simulation.inputs import SimulationInputs
+from drillrig.simulation.model import (BODY_OF_COORDINATE, CONTACT_NAMES, COORDINATES, TRACKS, Conditions, Machine,
+                                       SimulationError, StaticState, build_machine, static_equilibrium)
+from drillrig.simulation.parameters import Parameters
+from drillrig.simulation.terrain import random_profiles
+from drillrig.signals import CANONICAL_SIGNALS
+
+log = logging.getLogger(__name__)
+
+Q_LIMITS = np.array([0.3, 0.5, 0.25, 0.8, 0.8, 0.8])   # beyond these the run is declared unstable
+TAPER_M = 2.0        # terrain fades in over this distance ahead of each wheel's start (static start on flat soil)
+EffectSpec = tuple[str, Mapping[str, float]] | str
+
+
+@dataclass
+class SimulationResult:
+    """One simulated run: the kernel's record at the simulation rate plus what made it."""
+
+    conditions: Conditions
+    params: Parameters
+    machine: Machine
+    static: StaticState
+    inputs: SimulationInputs
+    out: np.ndarray               # (n_steps, N_OUT), columns in integrator.O_*
+    surfaces: np.ndarray          # terrain per track as used (packer tracks as made online)
+    soil_memory: np.ndarray       # deepest sinkage per node, per tire track
+    effects: list[dict]
+    wall_time_s: float
+
+    # -- views ---------------------------------------------------------------------------
+    @property
+    def dt_s(self) -> float:
+        return self.inputs.dt_s
+
+    @property
+    def sample_rate_hz(self) -> float:
+        return 1.0 / self.dt_s
+
+    @property
+    def t_s(self) -> np.ndarray:
+        return self.out[:, K.O_T]
+
+    @property
+    def window_s(self) -> tuple[float, float]:
+        s = self.params["numerics.settle_s"]
+        return (s, s + self.conditions.duration_s)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.t_s.size * self.dt_s / self.wall_time_s
+
+    def sensor_signals(self) -> dict[str, tuple[np.ndarray, str]]:
+        """Sensor-level outputs at the simulation rate (see sensors.sensor_signals)."""
+        p = self.params
+        return sensors.sensor_signals(self.out, self.machine.link_angle0_rad, np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2,
+                                      np.pi / 4 * p["hydraulics.frame_bore_m"] ** 2,
+                                      p["hydraulics.return_pressure_kpa"] * 1e3)
+
+    def processed(self) -> dict[str, np.ndarray]:
+        """Canonical signals at 100 Hz over the steady window, with sensor noise (seeded)."""
+        p = self.params
+        noise = {"accel": p["sensors.accel_noise_mps2"], "imu_accel": p["sensors.imu_accel_noise_mps2"],
+                 "gyro": p["sensors.imu_gyro_noise_radps"], "angle": p["sensors.angle_noise_rad"],
+                 "length": p["sensors.length_noise_m"], "pressure": p["sensors.pressure_noise_pa"],
+                 "force": p["sensors.force_noise_n"]}
+        rng = np.random.default_rng([self.conditions.seed, 1])
+        return sensors.processed_signals(self.out, self.sensor_signals(), self.sample_rate_hz, self.window_s,
+                                         noise, rng)
+
+    def channel(self, column: int) -> np.ndarray:
+        return self.out[:, column]
+
+    def truth(self) -> tuple[dict[str, np.ndarray], dict[str, Any], dict[str, dict]]:
+        """(datasets, attrs, dataset attrs) for ``/truth``."""
+        o = self.out
+        ds = {"time_s": o[:, K.O_T], "coordinates": o[:, K.O_Q:K.O_Q + K.NQ].T,
+              "treadband_z_m": o[:, K.O_ZTB:K.O_ZTB + 6].T, "contact_force_n": o[:, K.O_FZ:K.O_FZ + 6].T,
+              "contact_drag_n": o[:, K.O_FX:K.O_FX + 6].T, "sinkage_m": o[:, K.O_SINK:K.O_SINK + 6].T,
+              "contact_state": (o[:, K.O_FZ:K.O_FZ + 6].T > 0.0).astype(np.int8),
+              "surface_under_wheel_m": o[:, K.O_SURF:K.O_SURF + 6].T,
+              "opener_depth_m": o[:, K.O_DEPTH:K.O_DEPTH + 3].T, "opener_draft_n": o[:, K.O_DRAFT:K.O_DRAFT + 3].T,
+              "opener_lift_n": o[:, K.O_LIFT:K.O_LIFT + 3].T, "terrain/x_m": self.inputs.x_m}
+        for i, t in enumerate(TRACKS):
+            ds[f"terrain/{t}"] = self.surfaces[i]
+        for i, t in enumerate(TRACKS[:5]):
+            ds[f"soil/{t}_deepest_sinkage"] = self.soil_memory[i]
+        attrs = {"parameter_set": self.params.to_yaml(), "effects": json.dumps(self.effects),
+                 "seed": int(self.conditions.seed), "dt": self.dt_s, "contacts": list(CONTACT_NAMES),
+                 "coordinates": list(COORDINATES), "tracks": list(TRACKS),
+                 "static_state": json.dumps({k: np.asarray(v).tolist() for k, v in asdict(self.static).items()})}
+        units = {"time_s": "s", "coordinates": "m, rad", "treadband_z_m": "m", "contact_force_n": "N",
+                 "contact_drag_n": "N", "sinkage_m": "m", "contact_state": "1", "surface_under_wheel_m": "m",
+                 "opener_depth_m": "m", "opener_draft_n": "N", "opener_lift_n": "N"}
+        return ds, attrs, {k: {"units": u} for k, u in units.items()}
+
+    def write(self, path: str | os.PathLike, *, overwrite: bool = False, analyse: bool = True) -> Path:
+        """Write the run file (schema v1, source = simulated), then /analysis by the processing code."""
+        from drillrig.runfile import RunWriter, write_results
+
+        path = Path(path)
+        c = self.conditions
+        meta = {"run_id": c.label(), "speed_mps": float(c.speed_mps), "hydraulic_pressure_kpa": float(c.pressure_kpa),
+                "depth_mm": float(c.depth_mm), "seed": int(c.seed), "duration_s": float(c.duration_s),
+                "parameter_set": str(self.params.tree.get("name", "")), "parameter_file": self.params.origin,
+                "notes": "drillrig 2-D plot-drill simulation (thesis ch. 3, app. A)"}
+        ds, attrs, ds_attrs = self.truth()
+        with RunWriter(path, source="simulated", meta=meta, overwrite=overwrite) as w:
+            w.add_event(0.0, "lowered", "row units in work from the start (static equilibrium)")
+            w.add_event(float(self.t_s[-1]), "raised", "end of simulation")
+            w.write_truth(ds, attrs, ds_attrs)
+        proc = self.processed()
+        frame = {n: "earth" for n in CANONICAL_SIGNALS if n.startswith(("ru_accel", "sf_accel", "boom_"))}
+        t0, t1 = self.window_s
+        write_results(path, processed={n: (v, {"units": CANONICAL_SIGNALS[n].units, "frame": frame.get(n, "")})
+                                       for n, v in proc.items()},
+                      processed_attrs={"t_start": t0, "t_end": t1, "t0_s": t0, "sample_rate_hz": 100.0,
+                                       "frame": "earth-fixed (x forward, z up), gravity removed"},
+                      provenance=[{"step": "simulate", "params": {
+                          "conditions": asdict(c), "parameter_set": self.params.origin, "effects": self.effects,
+                          "dt_s": self.dt_s, "sensor_noise": True, "decimation": "resample_poly kaiser(8) to 100 Hz"}}])
+        if analyse:
+            from drillrig.processing import analyse_run
+
+            analyse_run(path)
+        return path
+
+
+def _normalise_effects(effects: Iterable[EffectSpec] | Mapping[str, Mapping] | None):
+    if effects is None:
+        return []
+    if isinstance(effects, Mapping):
+        return [(k, dict(v or {})) for k, v in effects.items()]
+    return [(e, {}) if isinstance(e, str) else (e[0], dict(e[1] or {})) for e in effects]
+
+
+def _build_inputs(p: Parameters, m: Machine, st: StaticState, c: Conditions) -> SimulationInputs:
+    dt = p["numerics.dt_s"]
+    dx = p["numerics.grid_dx_m"]
+    total = p["numerics.settle_s"] + c.duration_s
+    n_steps = int(round(total / dt))
+    rear = float(min(m.design["tail_wheel_centre"][0], st.tip_x.min())) - 2.0
+    front = float(max(m.design["wheel_front"][0], st.tip_x.max())) + 2.0
+    length = front - rear + c.speed_mps * total
+    rng = np.random.default_rng(c.seed)
+    rough, furrow = {}, {}
+    for t in ("walking_axle", "tail_wheel", "opener_1", "opener_2", "opener_3"):
+        rough[t], furrow[t] = random_profiles(rng, length, dx, p)
+    n_nodes = rough["walking_axle"].size
+    x = rear + dx * np.arange(n_nodes)
+    start = {"walking_axle": m.design["wheel_front"][0] + 0.4, "tail_wheel": m.design["tail_wheel_centre"][0] + 0.4,
+             **{f"opener_{k + 1}": st.tip_x[k] + 0.05 for k in range(K.N_RU)}}
+    taper = {}
+    for t, x_s in start.items():
+        s = np.clip((x - x_s) / TAPER_M, 0.0, 1.0)
+        taper[t] = 0.5 - 0.5 * np.cos(np.pi * s)
+    zeros = {t: np.zeros(n_nodes) for t in TRACKS}
+    for t in ("packer_1", "packer_2", "packer_3"):
+        rough[t], furrow[t], taper[t] = np.zeros(n_nodes), np.zeros(n_nodes), np.zeros(n_nodes)
+    return SimulationInputs(x0_m=rear, dx_m=dx, dt_s=dt, n_steps=n_steps, speed_mps=c.speed_mps, roughness=rough,
+                            furrow=furrow, extra_height=zeros, soil_strength={t: np.ones(n_nodes) for t in TRACKS},
+                            external_force=np.zeros((n_steps, K.N_EXT)), coefficients={}, taper=taper,
+                            tail_smoothing_m=p["terrain.tail_smoothing_m"], packer_span_m=p["terrain.packer_span_m"])
+
+
+def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = None, pressure_kpa: float | None = None,
+             depth_mm: float | None = None, duration_s: float = 60.0, seed: int = 0,
+             params: Parameters | str | os.PathLike | None = None, overrides: Mapping[str, Any] | None = None,
+             switches: Mapping[str, bool] | None = None, effects=None, inputs_hook=None) -> SimulationResult:
+    """Simulate one run.
+
+    ``switches`` overrides the parameter set's ``switches.*`` (e.g. ``{"furrow_input": False}``);
+    ``effects`` is a list of effect names or ``(name, {param: value})`` (or a dict name -> params);
+    ``inputs_hook(inputs, machine, static)`` may edit the prepared inputs last (tests, studies)."""
+    if conditions is None:
+        if None in (speed_mps, pressure_kpa, depth_mm):
+            raise ConfigError("simulate: give Conditions or speed_mps, pressure_kpa and depth_mm")
+        conditions = Conditions(speed_mps, pressure_kpa, depth_mm, duration_s, seed)
+    c = conditions
+    for name, v, lo, hi in (("speed_mps", c.speed_mps, 0.05, 10.0), ("pressure_kpa", c.pressure_kpa, 0.0, 25000.0),
+                            ("depth_mm", c.depth_mm, 0.0, 120.0), ("duration_s", c.duration_s, 0.5, 3600.0)):
+        if not (lo <= v <= hi):
+            raise ConfigError(f"simulate: {name} = {v} outside [{lo}, {hi}]")
+    if not isinstance(params, Parameters):
+        params = Parameters.load(params)
+    over = dict(overrides or {})
+    for name, on in (switches or {}).items():
+        if name not in SWITCHES:
+            from drillrig.errors import LookupNameError
+            raise LookupNameError(f"unknown switch {name!r}; known switches: {list(SWITCHES)}")
+        over[f"switches.{name}"] = bool(on)
+    p = params.with_overrides(over) if over else params
+    t_wall = time.perf_counter()
+    m = build_machine(p, c.pressure_kpa, c.depth_mm)
+    st0 = static_equilibrium(m)
+    inputs = _build_inputs(p, m, st0, c)
+    rng = np.random.default_rng([c.seed, 2])
+    record = []
+    for name, on in p.switches().items():
+        if not on:
+            get_effect(name).apply(inputs, {}, c, rng)
+        record.append({"name": name, "kind": "switch", "on": bool(on)})
+    for name, eparams in _normalise_effects(effects):
+        eff = get_effect(name)
+        resolved = eff.resolve(eparams)
+        eff.apply(inputs, resolved, c, rng)
+        record.append({"name": eff.name or name, "kind": "effect", "params": resolved})
+    coef = inputs.coefficient_array(m.coef)
+    st = static_equilibrium(m, coef=coef) if inputs.coefficients else st0
+    if inputs_hook is not None:
+        inputs_hook(inputs, m, st)
+        coef = inputs.coefficient_array(m.coef)
+    surf, pw_base = inputs.surfaces()
+    mult = inputs.strength()
+    umax = np.zeros((K.N_TRACK, inputs.n_nodes))
+    from drillrig.simulation.soil import commit_memory
+    for ci in range(K.N_CONTACT):   # the static sinkage prints, on the start positions
+        x_w = inputs.x0_m * 0 + _contact_x(m, st, ci)
+        tr = int(m.crow[ci, 9])
+        commit_memory(st.z_tb[ci], x_w, m.crow[ci, 0], surf[tr], umax[tr], inputs.x0_m, inputs.dx_m)
+    out = np.zeros((inputs.n_steps, K.N_OUT))
+    tip_static = np.stack([st.tip_z, st.tip_x])
+    status, step, idx = K.run_kernel(st.q, np.zeros(K.NQ), st.z_tb.copy(), np.zeros(K.N_RU), inputs.n_steps,
+                                     inputs.dt_s, c.speed_mps, 0.0, m.geo_i, m.geo_f, m.lk, m.crow, m.c_pt, m.c_scale,
+                                     surf, umax, mult, inputs.x0_m, inputs.dx_m, m.tool_h, m.tool_v, coef,
+                                     inputs.external_force, pw_base, tip_static, Q_LIMITS, out)
+    wall = time.perf_counter() - t_wall
+    if status != K.OK:
+        t_fail = step * inputs.dt_s
+        what = {K.ERR_CONTACT: f"treadband solve of the {CONTACT_NAMES[idx].replace('_', ' ')} did not converge",
+                K.ERR_UNSTABLE: f"unstable: {COORDINATES[idx]} left its range (|q| > {Q_LIMITS[idx]})",
+                K.ERR_NONFINITE: "non-finite acceleration"}[status]
+        body = CONTACT_NAMES[idx] if status == K.ERR_CONTACT else BODY_OF_COORDINATE[idx]
+        raise SimulationError(f"{c.label()}: {what} at t = {t_fail:.4f} s (body: {body})")
+    return SimulationResult(conditions=c, params=p, machine=m, static=st, inputs=inputs, out=out, surfaces=surf,
+                            soil_memory=umax[:5], effects=record, wall_time_s=wall)
+
+
+def _contact_x(m: Machine, st: StaticState, ci: int) -> float:
+    from drillrig.simulation.model import generalized_forces
+
+    *_, R = generalized_forces(m, st.q, z_tb_guess=st.z_tb)
+    return float(R[m.c_pt[ci], 0])
+
+
+def _run_one(args):
+    cond, kwargs, out_dir = args
+    res = simulate(cond, **kwargs)
+    if out_dir is not None:
+        path = Path(out_dir) / f"{cond.label()}.h5"
+        res.write(path, overwrite=True)
+        return path
+    return res
+
+
+def simulate_many(conditions: Sequence[Conditions], *, n_jobs: int | None = None, out_dir=None,
+                  **kwargs) -> list:
+    """Simulate every condition (same parameters, switches and effects); in parallel over
+    ``n_jobs`` processes (default: all cores).  Returns results, or file paths with ``out_dir``."""
+    jobs = [(c, kwargs, out_dir) for c in conditions]
+    n_jobs = n_jobs or os.cpu_count() or 1
+    if n_jobs == 1 or len(jobs) == 1:
+        return [_run_one(j) for j in jobs]
+    import multiprocessing as mp
+
+    with mp.get_context("fork").Pool(min(n_jobs, len(jobs))) as pool:
+        return pool.map(_run_one, jobs, chunksize=1)
+
+
+def test_matrix(duration_s: float = 60.0, seed: int = 0) -> list[Conditions]:
+    """The thesis' 16-condition field matrix (4.2): 4 speeds x 2 pressures x 2 depths."""
+    return [Conditions(v, p_, d, duration_s, seed) for v in (1.1, 2.2, 3.3, 4.4) for p_ in (5500.0, 8270.0)
+            for d in (25.0, 50.0)]

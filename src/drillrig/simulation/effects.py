@@ -1,0 +1,144 @@
+"""Switchable physical effects: the plug-in interface of the simulator.
+
+An effect edits a run's :class:`~drillrig.simulation.inputs.SimulationInputs` before the
+kernel starts: input tracks (terrain heights per wheel track, soil-strength multipliers),
+external force series per body point, or the coefficients of the kernel's built-in force
+laws (all neutral by default: tanh-regularised Coulomb friction and viscous damping in the
+row-unit links and cylinders, hydraulic compliance in series with the cylinders, Grahn-type
+velocity-dependent sinkage, tool-force scale, opener-packer feedback).  So an effect needs no
+Python inside the time loop.  Examples of how the thesis' candidate effects fit:
+
+==============================  ===========================================================
+residue clumps under the packer ``inputs.add_height("packer_k", lumps)`` at random x
+Coulomb friction                ``set_coefficient("link_coulomb_nm", T)`` / cylinder friction
+velocity-dependent sinkage      ``set_coefficient("sinkage_rate_exponent", m)``
+furrow-varying soil strength    ``inputs.scale_soil(track, 1 + a * furrow / rms)``
+speed-dependent furrow smoothing filter ``inputs.furrow[track]`` or set ``inputs.furrow_gain``
+stone impacts                   ``inputs.add_external_force("opener_k_x", impulses)``
+hydraulic compliance            ``set_coefficient("hydraulic_stiffness_n_per_m", k)``
+==============================  ===========================================================
+
+A plug-in subclasses :class:`Effect` and registers under the entry-point group
+``drillrig.effects`` (or is named ``module:Class``).  The baseline switches of the parameter
+set (``switches.*``) are effects too: when a switch is off its effect's ``apply`` runs.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from drillrig.errors import ConfigError
+from drillrig.registry import Registry
+from drillrig.simulation.model import Conditions
+from drillrig.validate import check_number
+
+EFFECTS = Registry("drillrig.effects", "effect")
+
+
+class Effect:
+    """Base class.  ``parameters`` maps name -> (default, lo, hi, units)."""
+
+    name: str = ""
+    parameters: dict[str, tuple[float, float, float, str]] = {}
+    description: str = ""
+
+    def describe(self) -> str:
+        lines = [f"{self.name}: {self.description or (self.__doc__ or '').strip().splitlines()[0]}"]
+        for k, (d, lo, hi, u) in self.parameters.items():
+            lines.append(f"  {k} = {d} {u} (range {lo} .. {hi})")
+        return "\n".join(lines)
+
+    def resolve(self, params: dict[str, Any] | None) -> dict[str, float]:
+        """Defaults filled in, every value range-checked."""
+        params = dict(params or {})
+        unknown = sorted(set(params) - set(self.parameters))
+        if unknown:
+            raise ConfigError(f"effect {self.name!r}: unknown parameter(s) {unknown}; "
+                              f"known: {sorted(self.parameters)}")
+        out = {}
+        for k, (d, lo, hi, u) in self.parameters.items():
+            out[k] = check_number(params.get(k, d), f"effect {self.name!r}: {k}", lo=lo, hi=hi, units=u)
+        return out
+
+    def apply(self, inputs, params: dict[str, float], conditions: Conditions, rng: np.random.Generator) -> None:
+        raise NotImplementedError
+
+
+def get_effect(name: str) -> Effect:
+    """The effect registered as ``name`` (an instance); unknown names raise LookupNameError."""
+    obj = EFFECTS.get(name)
+    return obj() if isinstance(obj, type) else obj
+
+
+def register(cls):
+    EFFECTS.register(cls.name, cls)
+    return cls
+
+
+# -- the baseline switches ------------------------------------------------------------------
+@register
+class FurrowInput(Effect):
+    """Off: the residual furrows of last season are left out of every terrain profile (3.4.2)."""
+
+    name = "furrow_input"
+
+    def apply(self, inputs, params, conditions, rng):
+        inputs.furrow_gain = 0.0
+
+
+@register
+class OpenerPackerFeedback(Effect):
+    """Off: the packer terrain keeps Eq. 3.3's averaging but not the opener's displacement."""
+
+    name = "opener_packer_feedback"
+
+    def apply(self, inputs, params, conditions, rng):
+        inputs.set_coefficient("feedback_fraction", 0.0)
+
+
+@register
+class SoilToolForces(Effect):
+    """Off: no McKyes-Ali draft or lift and no side adhesion at the openers (4.3.1)."""
+
+    name = "soil_tool_forces"
+
+    def apply(self, inputs, params, conditions, rng):
+        inputs.set_coefficient("tool_force_scale", 0.0)
+
+
+class _TerrainInput(Effect):
+    tracks: tuple[str, ...] = ()
+
+    def apply(self, inputs, params, conditions, rng):
+        for t in self.tracks:
+            inputs.roughness[t] = np.zeros_like(inputs.roughness[t])
+            inputs.furrow[t] = np.zeros_like(inputs.furrow[t])
+
+
+@register
+class TerrainWalkingAxle(_TerrainInput):
+    """Off: flat terrain under the walking-axle wheels (single-input study, 4.3.2)."""
+
+    name = "terrain_walking_axle"
+    tracks = ("walking_axle",)
+
+
+@register
+class TerrainTailWheel(_TerrainInput):
+    """Off: flat terrain under the tail wheel."""
+
+    name = "terrain_tail_wheel"
+    tracks = ("tail_wheel",)
+
+
+@register
+class TerrainRowUnits(_TerrainInput):
+    """Off: flat terrain at the openers (and so, through Eq. 3.3, at the packers)."""
+
+    name = "terrain_row_units"
+    tracks = ("opener_1", "opener_2", "opener_3")
+
+
+SWITCHES = ("furrow_input", "opener_packer_feedback", "soil_tool_forces", "terrain_walking_axle",
+            "terrain_tail_wheel", "terrain_row_units")

@@ -1,0 +1,353 @@
+"""The machine model: geometry, bodies, contacts and force laws assembled from a parameter
+set and run conditions into the arrays the kernel uses; static equilibrium on deformable soil
+(thesis 3.5) and the small-motion linearisation.
+
+Equations of motion (Appendix A) in generalised coordinates, q = [boom z (m), walking-axle
+angle, subframe angle, row-unit link angles 1-3 (rad, relative to the subframe, positive
+= row unit down)]; see integrator.py for the formulation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from drillrig.errors import DrillrigError
+from drillrig.simulation import integrator as K
+from drillrig.simulation import tool as tool_model
+from drillrig.simulation.linkage import RearLinkage
+from drillrig.simulation.parameters import Parameters
+
+G_MPS2 = 9.81
+CONTACT_NAMES = ("walking_axle_front", "walking_axle_rear", "tail_wheel", "packer_1", "packer_2", "packer_3")
+TRACKS = ("walking_axle", "tail_wheel", "packer_1", "packer_2", "packer_3", "opener_1", "opener_2", "opener_3")
+COORDINATES = ("boom_z", "walking_axle_angle", "subframe_angle", "ru_link_1", "ru_link_2", "ru_link_3")
+BODY_OF_COORDINATE = ("boom", "walking axle", "subframe", "row unit 1", "row unit 2", "row unit 3")
+REFERENCE_CONDITIONS = (5500.0, 25.0)   # kPa, mm: the tire spring laws are set at these static loads
+
+
+class SimulationError(DrillrigError):
+    """The simulation failed (contact non-convergence, instability); the message names time and body."""
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """One run's operating conditions (the thesis' test matrix, section 4.2)."""
+
+    speed_mps: float
+    pressure_kpa: float
+    depth_mm: float
+    duration_s: float = 60.0
+    seed: int = 0
+    run_id: str | None = None
+
+    def label(self) -> str:
+        return self.run_id or (f"sim_v{self.speed_mps:g}_p{self.pressure_kpa:g}_d{self.depth_mm:g}_s{self.seed}")
+
+
+def _pt(p: Parameters, key: str) -> np.ndarray:
+    return np.asarray(p[f"geometry.{key}"], dtype=float)
+
+
+@dataclass
+class Machine:
+    """Everything the kernel needs that does not change during a run."""
+
+    params: Parameters
+    pressure_kpa: float
+    depth_m: float
+    design: dict[str, np.ndarray]
+    geo_i: np.ndarray
+    geo_f: np.ndarray
+    lk: np.ndarray
+    crow: np.ndarray
+    c_pt: np.ndarray
+    c_scale: np.ndarray
+    tool_h: np.ndarray
+    tool_v: np.ndarray
+    coef: np.ndarray
+    link_angle0_rad: float
+    n_bodies: int
+    body_names: list[str] = field(default_factory=list)
+
+    @property
+    def total_mass_kg(self) -> float:
+        return float(self.geo_f[K.N_POINTS + 2: K.N_POINTS + 2 + self.n_bodies, 0].sum())
+
+
+def _contact_rows(p: Parameters, spring_loads_n: np.ndarray | None) -> np.ndarray:
+    rows = np.zeros((K.N_CONTACT, 10))
+    spec = [("walking_axle", "field", K.TRACK_WA), ("walking_axle", "field", K.TRACK_WA),
+            ("tail_wheel", "field", K.TRACK_TW)] + [("packer", "tilled", K.TRACK_PW0 + k) for k in range(K.N_RU)]
+    for ci, (tire, soil, track) in enumerate(spec):
+        t, s = f"tires.{tire}.", f"soil.{soil}."
+        ks, pr = p[t + "stiffness_n_per_m"], p[t + "progressivity"]
+        b = p[t + "width_m"]
+        if spring_loads_n is None or pr == 0.0 or spring_loads_n[ci] <= 0.0:
+            ka, kb = ks, 0.0
+        else:   # F = a d + b d^2 with dF/dd = ks at the static load (Table 3.1 is quoted there)
+            d_s = spring_loads_n[ci] / (ks * (1.0 - pr / 2.0))
+            ka, kb = (1.0 - pr) * ks, pr * ks / (2.0 * d_s)
+        rows[ci] = (p[t + "radius_m"], b, ka, kb, p[t + "damping_ns_per_m"], p[s + "n"],
+                    p[s + "kc"] / b + p[s + "kphi"], p[s + "k0"], p[s + "au"], track)   # Eq. 2.9: k = kc/b + kphi
+    return rows
+
+
+def build_machine(p: Parameters, pressure_kpa: float, depth_mm: float, *, spring_loads_n=None) -> Machine:
+    """Assemble the kernel arrays.  ``spring_loads_n`` (per contact) sets the nonlinear sidewall
+    laws; by default they are the static loads at :data:`REFERENCE_CONDITIONS`."""
+    if spring_loads_n is None:
+        spring_loads_n = reference_spring_loads(p.to_yaml())
+    d = {}
+    for key in ("boom_cg", "walking_pivot", "subframe_pivot", "cart_hitch_pivot", "frame_cyl_boom",
+                "frame_cyl_subframe", "subframe_cg", "subframe_accel", "hitch_end", "support_lower", "support_mid",
+                "tail_link_pivot", "tail_link_mid", "tail_wheel_centre", "boom_imu"):
+        d[key] = _pt(p, key)
+    r_wa = p["tires.walking_axle.radius_m"]
+    a = p["geometry.walking_wheel_offset_m"]
+    W = d["walking_pivot"]
+    d["wheel_front"] = np.array([W[0] + a, r_wa])
+    d["wheel_rear"] = np.array([W[0] - a, r_wa])
+    d["walking_axle_cg"] = np.array([W[0], r_wa])
+    base = np.full(K.N_POINTS, -1, dtype=np.int64)
+    angi = np.full(K.N_POINTS, -1, dtype=np.int64)
+    absx = np.zeros((K.N_POINTS, 2))
+
+    def put(pid, b, ang, pos):
+        base[pid], angi[pid], absx[pid] = b, ang, pos
+
+    put(K.P_BOOM, -1, -1, d["boom_cg"])
+    put(K.P_W, K.P_BOOM, -1, W)
+    put(K.P_A, K.P_BOOM, -1, d["subframe_pivot"])
+    put(K.P_J, K.P_BOOM, -1, d["cart_hitch_pivot"])
+    put(K.P_M, K.P_BOOM, -1, d["frame_cyl_boom"])
+    put(K.P_IMU, K.P_BOOM, -1, d["boom_imu"])
+    put(K.P_WACG, K.P_W, K.A_WA, d["walking_axle_cg"])
+    put(K.P_WF, K.P_W, K.A_WA, d["wheel_front"])
+    put(K.P_WR, K.P_W, K.A_WA, d["wheel_rear"])
+    put(K.P_SFCG, K.P_A, K.A_SF, d["subframe_cg"])
+    put(K.P_K, K.P_A, K.A_SF, d["frame_cyl_subframe"])
+    put(K.P_C, K.P_A, K.A_SF, d["tail_link_pivot"])
+    put(K.P_D, K.P_A, K.A_SF, d["support_lower"])
+    put(K.P_SFACC, K.P_A, K.A_SF, d["subframe_accel"])
+    put(K.P_HCG, K.P_J, K.A_H, 0.5 * (d["cart_hitch_pivot"] + d["hitch_end"]))
+    put(K.P_SCG, K.P_D, K.A_S, 0.5 * (d["support_lower"] + d["hitch_end"]))
+    put(K.P_E, K.P_D, K.A_S, d["support_mid"])
+    put(K.P_TCG, K.P_C, K.A_T, 0.5 * (d["tail_link_pivot"] + d["tail_wheel_centre"]))
+    put(K.P_TW, K.P_C, K.A_T, d["tail_wheel_centre"])
+    put(K.P_TSCG, K.P_E, K.A_TS, 0.5 * (d["support_mid"] + d["tail_link_mid"]))
+    L, beta0 = p["geometry.ru_link_length_m"], p["geometry.ru_link_angle_rad"]
+    r_pw = p["tires.packer.radius_m"]
+    depth_m = depth_mm / 1000.0
+    ks_pw, pr_pw = p["tires.packer.stiffness_n_per_m"], p["tires.packer.progressivity"]
+    packer_deflection = spring_loads_n[3] / (ks_pw * (1.0 - pr_pw / 2.0))
+    for k, xk in enumerate(p["geometry.ru_link_pivot_x"]):
+        o = K.P_RU0 + 8 * k
+        B = np.array([xk, p["geometry.ru_link_pivot_z"]])
+        R1 = B + L * np.array([-np.cos(beta0), -np.sin(beta0)])
+        pc = np.array([R1[0] + p["geometry.ru_packer_offset_x_m"], r_pw])
+        # geometric depth setting: the tip sits depth_m below the bottom of the loaded packer tire
+        tip = np.array([pc[0] + p["geometry.opener_packer_separation_m"], -depth_m + packer_deflection])
+        put(o + K.RU_B, K.P_A, K.A_SF, B)
+        put(o + K.RU_B3, K.P_A, K.A_SF, B + _pt(p, "ru_cyl_subframe_offset"))
+        put(o + K.RU_R1, o + K.RU_B, K.A_L0 + k, R1)
+        put(o + K.RU_CG, o + K.RU_R1, K.A_SF, R1 + _pt(p, "ru_cg_offset"))
+        put(o + K.RU_Y, o + K.RU_R1, K.A_SF, R1 + _pt(p, "ru_cyl_unit_offset"))
+        put(o + K.RU_PC, o + K.RU_R1, K.A_SF, pc)
+        put(o + K.RU_T, o + K.RU_R1, K.A_SF, tip)
+        put(o + K.RU_ACC, o + K.RU_R1, K.A_SF, R1 + _pt(p, "ru_accel_offset"))
+        d[f"packer_{k + 1}"], d[f"tip_{k + 1}"] = pc, tip
+    off = absx.copy()
+    for pid in range(K.N_POINTS):
+        if base[pid] >= 0:
+            off[pid] = absx[pid] - absx[base[pid]]
+        else:
+            off[pid] = (absx[pid][0], 0.0)
+    m = "masses."
+    count = p[m + "walking_axle_count"]
+    bodies = [("boom", K.P_BOOM, -1, p[m + "boom_kg"], 0.0),
+              ("walking axle", K.P_WACG, K.A_WA, count * p[m + "walking_axle_kg"],
+               count * p[m + "walking_axle_inertia_kgm2"]),
+              ("subframe", K.P_SFCG, K.A_SF, p[m + "subframe_kg"], p[m + "subframe_inertia_kgm2"]),
+              ("cart hitch", K.P_HCG, K.A_H, p[m + "cart_hitch_kg"], p[m + "cart_hitch_inertia_kgm2"]),
+              ("hitch support link", K.P_SCG, K.A_S, p[m + "support_link_kg"], p[m + "support_link_inertia_kgm2"]),
+              ("tail-wheel link", K.P_TCG, K.A_T, p[m + "tail_link_kg"], p[m + "tail_link_inertia_kgm2"]),
+              ("tail wheel", K.P_TW, K.A_T, p[m + "tail_wheel_kg"], 0.0),
+              ("tail-wheel support link", K.P_TSCG, K.A_TS, p[m + "tail_support_kg"],
+               p[m + "tail_support_inertia_kgm2"])]
+    for k in range(K.N_RU):
+        bodies.append((f"row unit {k + 1}", K.P_RU0 + 8 * k + K.RU_CG, K.A_SF, p[m + "row_unit_kg"],
+                       p[m + "row_unit_inertia_kgm2"]))
+    nb = len(bodies)
+    geo_i = np.full((4, K.N_POINTS), -1, dtype=np.int64)
+    geo_i[0], geo_i[1] = base, angi
+    geo_f = np.zeros((K.N_POINTS + 2 + nb, 2))
+    geo_f[:K.N_POINTS] = off
+    lk_link = RearLinkage(A=d["subframe_pivot"], J=d["cart_hitch_pivot"], G=d["hitch_end"], D=d["support_lower"],
+                          E=d["support_mid"], C=d["tail_link_pivot"], F=d["tail_link_mid"])
+    theta, psi, dpsi, d2psi = _linkage_table(lk_link)
+    geo_f[K.N_POINTS] = (d["boom_cg"][1], theta[0])
+    geo_f[K.N_POINTS + 1] = (theta[1] - theta[0], 0.0)
+    for bi, (_, pid, ang, mass, inertia) in enumerate(bodies):
+        geo_i[2, bi], geo_i[3, bi] = pid, ang
+        geo_f[K.N_POINTS + 2 + bi] = (mass, inertia)
+    lk = np.stack([psi, dpsi, d2psi])
+    c_pt = np.array([K.P_WF, K.P_WR, K.P_TW] + [K.P_RU0 + 8 * k + K.RU_PC for k in range(K.N_RU)], dtype=np.int64)
+    c_scale = np.array([count, count, 1.0, 1.0, 1.0, 1.0])
+    ts = tool_model.ToolSoil.from_parameters(p)
+    depth_grid, th, tv = _tool_table(ts, p["tool.max_depth_m"])
+    coef = np.zeros(K.N_COEF)
+    hp = p["hydraulics.frame_pressure_kpa"]
+    frame_kpa = pressure_kpa if hp is None else hp
+    coef[K.K_FEEDBACK] = p["terrain.feedback_fraction"]
+    coef[K.K_LINK_COULOMB_VEL] = 0.01
+    coef[K.K_CYL_COULOMB_VEL] = 0.005
+    coef[K.K_HYD_RELAX] = 1.0
+    coef[K.K_SINK_RATE_REF] = 0.1
+    coef[K.K_TOOL_SCALE] = 1.0
+    coef[K.K_ADHESION] = p["tool.side_adhesion_pa"] * 2.0 * p["tool.side_length_m"]   # both sides, per m of depth
+    coef[K.K_ADH_VEL] = p["tool.adhesion_activation_mps"]
+    coef[K.K_FRAME_FORCE] = np.pi / 4 * p["hydraulics.frame_bore_m"] ** 2 * frame_kpa * 1e3     # 3.4.1
+    coef[K.K_RU_FORCE] = np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2 * pressure_kpa * 1e3
+    coef[K.K_GRAVITY] = G_MPS2
+    coef[K.K_TOL] = p["numerics.solver_tol_n"]
+    coef[K.K_MAXIT] = p["numerics.max_iterations"]
+    coef[K.K_TOOL_DEPTH_STEP] = depth_grid[1] - depth_grid[0]
+    return Machine(params=p, pressure_kpa=pressure_kpa, depth_m=depth_m, design=d, geo_i=geo_i, geo_f=geo_f, lk=lk,
+                   crow=_contact_rows(p, spring_loads_n), c_pt=c_pt, c_scale=c_scale, tool_h=th, tool_v=tv,
+                   coef=coef, link_angle0_rad=beta0, n_bodies=nb, body_names=[b[0] for b in bodies])
+
+
+_LINKAGE_CACHE: dict = {}
+
+
+def _linkage_table(lk: RearLinkage):
+    key = tuple(np.concatenate([lk.A, lk.J, lk.G, lk.D, lk.E, lk.C, lk.F]).round(12))
+    if key not in _LINKAGE_CACHE:
+        _LINKAGE_CACHE[key] = lk.table()
+    return _LINKAGE_CACHE[key]
+
+
+@lru_cache(maxsize=32)
+def _tool_table_cached(ts: tool_model.ToolSoil, max_depth: float):
+    return tool_model.force_table(ts, max_depth)
+
+
+def _tool_table(ts, max_depth):
+    return _tool_table_cached(ts, float(max_depth))
+
+
+@lru_cache(maxsize=16)
+def reference_spring_loads(params_yaml: str) -> np.ndarray:
+    """Static tire loads at the reference conditions, with linear sidewalls (sets the spring laws)."""
+    import yaml
+
+    p = Parameters(yaml.safe_load(params_yaml))
+    m = build_machine(p, *REFERENCE_CONDITIONS, spring_loads_n=np.zeros(K.N_CONTACT))
+    m.crow[:, 3] = 0.0
+    m.crow[:, 2] = [p[f"tires.{t}.stiffness_n_per_m"] for t in ("walking_axle",) * 2 + ("tail_wheel",) + ("packer",) * 3]
+    return static_equilibrium(m).loads_n
+
+
+# ---------------------------------------------------------------------------------------
+# Static equilibrium (thesis 3.5) and linearisation
+# ---------------------------------------------------------------------------------------
+@dataclass
+class StaticState:
+    q: np.ndarray
+    z_tb: np.ndarray          # treadband lowest points (m)
+    loads_n: np.ndarray       # vertical tire-soil force per physical tire
+    sinkage_m: np.ndarray     # static sinkage per tire
+    tip_z: np.ndarray         # opener tip heights
+    tip_x: np.ndarray         # opener tip x relative to the boom
+    depth_m: np.ndarray       # opener depths
+    lift_n: np.ndarray        # opener vertical forces (positive up)
+    draft_n: np.ndarray
+    residual: float
+
+
+def _flat_arrays(n_nodes: int = 4001, dx: float = 0.005):
+    x0 = -(n_nodes // 2) * dx - 2.0
+    surf = np.zeros((K.N_TRACK, n_nodes))
+    umax = np.zeros((K.N_TRACK, n_nodes))
+    mult = np.ones((K.N_TRACK, n_nodes))
+    return surf, umax, mult, x0, dx
+
+
+def generalized_forces(m: Machine, q: np.ndarray, *, qd=None, surfaces=None, z_tb_guess=None, damp_on=0,
+                       x_boom=0.0, v=0.0, coef=None):
+    """(M, C, Q, contact results (6 x 6), misc) at ``q`` on flat virgin soil unless ``surfaces`` given."""
+    surf, umax, mult, x0, dx = surfaces if surfaces is not None else _flat_arrays(
+        dx=m.params["numerics.grid_dx_m"])
+    qd = np.zeros(K.NQ) if qd is None else qd
+    ztb = np.zeros(K.N_CONTACT) if z_tb_guess is None else z_tb_guess
+    oc = np.zeros((K.N_CONTACT, 6))
+    om = np.zeros(32)
+    M, C, Q, R, JP, AC = K.evaluate(np.asarray(q, float), qd, x_boom, v, m.params["numerics.dt_s"], damp_on,
+                                    m.geo_i, m.geo_f, m.lk, m.crow, m.c_pt, m.c_scale, surf, umax, mult, x0, dx,
+                                    m.tool_h, m.tool_v, m.coef if coef is None else coef, np.zeros(K.N_EXT), ztb,
+                                    np.zeros(K.N_RU), oc, om)
+    return M, C, Q, oc, om, R
+
+
+def static_equilibrium(m: Machine, coef=None) -> StaticState:
+    """Rest position on flat deformable soil, tool forces at the set depth included."""
+    flat = _flat_arrays(dx=m.params["numerics.grid_dx_m"])
+    ztb = np.zeros(K.N_CONTACT)
+    scale = np.array([1e4, 1e4, 1e4, 1e3, 1e3, 1e3])
+
+    def fun(q):
+        _, _, Q, oc, _, _ = generalized_forces(m, q, surfaces=flat, z_tb_guess=ztb, coef=coef)
+        ztb[:] = oc[:, 0]
+        return Q / scale
+
+    # damped Newton from a pose with every tire pressed in (Bekker's u^n is infinitely stiff at
+    # first touch, so start inside contact); finite-difference Jacobian
+    q = np.array([-0.03, 0.0, 0.0, 0.06, 0.06, 0.06])
+    r = fun(q)
+    for _ in range(100):
+        if np.max(np.abs(r)) * 1e4 < 1e-6:
+            break
+        jac = np.empty((K.NQ, K.NQ))
+        for j in range(K.NQ):
+            dq = np.zeros(K.NQ)
+            dq[j] = 1e-7
+            jac[:, j] = (fun(q + dq) - r) / 1e-7
+        step = np.linalg.solve(jac, -r)
+        lam = 1.0
+        while lam > 1e-4:
+            r_new = fun(q + lam * step)
+            if np.linalg.norm(r_new) < np.linalg.norm(r):
+                break
+            lam *= 0.5
+        q, r = q + lam * step, r_new
+    res = float(np.max(np.abs(fun(q)) * scale))
+    if res > 1e-3:
+        raise SimulationError(f"static equilibrium not found (residual {res:.3g} N)")
+    sol = type("Sol", (), {"x": q})
+    _, _, Q, oc, om, R = generalized_forces(m, sol.x, surfaces=flat, z_tb_guess=ztb, coef=coef)
+    tips = [K.P_RU0 + 8 * k + K.RU_T for k in range(K.N_RU)]
+    return StaticState(q=sol.x, z_tb=oc[:, 0].copy(), loads_n=oc[:, 1].copy(), sinkage_m=oc[:, 4].copy(),
+                       tip_z=R[tips, 1].copy(), tip_x=R[tips, 0].copy(), depth_m=om[11:14].copy(),
+                       lift_n=om[17:20].copy(), draft_n=om[14:17].copy(), residual=res)
+
+
+def linearise(m: Machine, st: StaticState, coef=None, eps: float = 1e-6):
+    """Undamped small-motion modes about the static state: (frequencies_hz, mode shapes, M, K).
+
+    Contacts are quasi-static (massless treadband: tire and soil springs in series), the
+    soil on its loading curve."""
+    M, _, Q0, _, _, _ = generalized_forces(m, st.q, z_tb_guess=st.z_tb, coef=coef)
+    Kmat = np.zeros((K.NQ, K.NQ))
+    for j in range(K.NQ):
+        dq = np.zeros(K.NQ)
+        dq[j] = eps
+        _, _, Qp, _, _, _ = generalized_forces(m, st.q + dq, z_tb_guess=st.z_tb, coef=coef)
+        _, _, Qm, _, _, _ = generalized_forces(m, st.q - dq, z_tb_guess=st.z_tb, coef=coef)
+        Kmat[:, j] = -(Qp - Qm) / (2 * eps)
+    Ks = 0.5 * (Kmat + Kmat.T)
+    from scipy.linalg import eigh
+
+    w2, modes = eigh(Ks, M)
+    return np.sqrt(np.maximum(w2, 0.0)) / (2 * np.pi), modes, M, Kmat
