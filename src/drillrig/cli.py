@@ -14,6 +14,8 @@ from drillrig.errors import DrillrigError
 # sub-command → module that registers it
 COMMANDS = {
     "process": "drillrig.processing.cli",
+    "acquire": "drillrig.acquisition.cli",
+    "simdaq": "drillrig.acquisition.cli_simdaq",
     "demo": "drillrig.demo",
 }
 

@@ -146,3 +146,22 @@ def _with_rate(cfg, sample_rate_hz: float):
     import dataclasses
 
     return cfg if cfg.sample_rate_hz == sample_rate_hz else dataclasses.replace(cfg, sample_rate_hz=sample_rate_hz)
+
+
+SCENARIO_NAMES = ("synthetic", "tones")
+
+
+def scenario_factory_from_spec(spec: str, cfg, calibrations, *, seed: int = 0, duration_s: float = 3600.0,
+                               **conditions) -> ScenarioFactory:
+    """``synthetic`` (default), ``tones``, or the path of a run file to play back."""
+    if spec == "synthetic":
+        return default_scenario_factory(cfg, calibrations, seed=seed, duration_s=duration_s, **conditions)
+    if spec == "tones":
+        tones = tone_set_for_config(cfg, calibrations)
+        return lambda fs: ToneScenario(fs, tones, seed=seed)
+    from pathlib import Path
+
+    if not Path(spec).is_file():
+        raise ConfigError(f"scenario {spec!r}: expected one of {list(SCENARIO_NAMES)} or an existing run file")
+    RunFileScenario(spec, cfg, calibrations, cfg.sample_rate_hz)   # fail now, not when the task starts
+    return lambda fs: RunFileScenario(spec, cfg, calibrations, fs)

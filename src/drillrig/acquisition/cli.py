@@ -1,0 +1,171 @@
+"""``drillrig acquire``: record a run from the cDAQ-9174 (or the simulated one) to a run file.
+
+Metadata (--speed, --pressure, --depth) are required by the run-file contract.  Missing
+ones are asked for when standard input is a terminal; otherwise drillrig stops with an
+error naming the flags to pass (it never waits for a prompt and never invents values).
+On a terminal, keys mark events: ``l`` row units lowered, ``r`` raised, ``m`` a free-text
+marker (type it, Enter), ``q`` stop.
+"""
+from __future__ import annotations
+
+import logging
+import signal
+import sys
+import threading
+from contextlib import contextmanager
+from pathlib import Path
+
+from drillrig.errors import DrillrigError
+
+log = logging.getLogger(__name__)
+
+METADATA = (("speed", "speed_mps", "towing speed", "m/s"),
+            ("pressure", "hydraulic_pressure_kpa", "row-unit hydraulic pressure", "kPa"),
+            ("depth", "depth_mm", "row-unit depth setting", "mm"))
+MARKERS_HELP = "keys: l = row units lowered, r = raised, m = marker (type text, Enter), q = stop"
+
+
+def register(subparsers) -> None:
+    from drillrig.acquisition.cli_simdaq import add_simulation_arguments
+
+    p = subparsers.add_parser("acquire", help="record a run from the cDAQ (or a simulated one) to a run file",
+                              description=__doc__.split("\n")[0])
+    p.add_argument("--config", required=True, help="DAQ config, e.g. daq_configs/plotdrill.yaml")
+    p.add_argument("--calibrations", help="calibration directory (default: beside the config's directory)")
+    p.add_argument("--out", required=True, help="run file to create (.h5)")
+    p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C / q)")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--simulate", action="store_true", help="start a simulated cDAQ in-process and record from it")
+    src.add_argument("--simdaq", metavar="HOST:PORT", help="record from a DAQmx gRPC server (e.g. drillrig simdaq serve)")
+    for flag, _key, what, units in METADATA:
+        p.add_argument(f"--{flag}", type=float, metavar=units.upper().replace("/", "P"), help=f"{what} ({units})")
+    p.add_argument("--notes", default="", help="free-text notes stored in /meta")
+    p.add_argument("--run-id", help="run identifier (default: the --out file name without extension)")
+    p.add_argument("--operator", help="who ran the test")
+    p.add_argument("--field", help="where the test ran")
+    p.add_argument("--flush-interval", type=float, default=0.5, metavar="S",
+                   help="flush the file at least this often, <= 1 s (default 0.5)")
+    p.add_argument("--quiet", action="store_true", help="no live monitor or status lines")
+    add_simulation_arguments(p)
+    p.set_defaults(func=acquire)
+
+
+def collect_metadata(args, stdin=None) -> dict:
+    """Run metadata from the flags; missing values are asked for only when ``stdin`` is a terminal."""
+    stdin = stdin or sys.stdin
+    meta = {"run_id": args.run_id or Path(args.out).stem, "notes": args.notes}
+    for k in ("operator", "field"):
+        if getattr(args, k):
+            meta[k] = getattr(args, k)
+    missing = [m for m in METADATA if getattr(args, m[0]) is None]
+    if missing and not (stdin is not None and not stdin.closed and stdin.isatty()):
+        raise DrillrigError("run metadata missing: " + ", ".join(f"--{f} ({what}, {u})" for f, _, what, u in missing)
+                            + ". Standard input is not a terminal, so drillrig does not ask; pass the flags.")
+    for flag, key, what, units in METADATA:
+        value = getattr(args, flag)
+        while value is None:
+            text = input(f"{what} ({units}): ").strip()
+            try:
+                value = float(text)
+            except ValueError:
+                print(f"  a number in {units}, please", file=sys.stderr)
+        meta[key] = value
+    return meta
+
+
+@contextmanager
+def keyboard_markers(recorder, stdin=None):
+    """On a terminal: single keys become operator markers (see the module docstring); elsewhere nothing."""
+    stdin = stdin or sys.stdin
+    if stdin is None or stdin.closed or not stdin.isatty():
+        yield False
+        return
+    import termios
+    import tty
+
+    fd = stdin.fileno()
+    saved = termios.tcgetattr(fd)
+    stop = threading.Event()
+
+    def loop():
+        import select
+
+        from drillrig.acquisition.recorder import EVENT_LOWERED, EVENT_MARKER, EVENT_RAISED
+
+        text = None
+        while not stop.is_set():
+            if not select.select([fd], [], [], 0.2)[0]:
+                continue
+            ch = stdin.read(1)
+            if text is not None:               # typing a free-text marker
+                if ch in "\r\n":
+                    recorder.add_marker(EVENT_MARKER, f"operator: {text}")
+                    text = None
+                else:
+                    text += ch
+            elif ch == "l":
+                recorder.add_marker(EVENT_LOWERED, "operator: row units lowered")
+            elif ch == "r":
+                recorder.add_marker(EVENT_RAISED, "operator: row units raised")
+            elif ch == "m":
+                text = ""
+            elif ch == "q":
+                recorder.request_stop()
+
+    tty.setcbreak(fd)
+    t = threading.Thread(target=loop, name="drillrig-markers", daemon=True)
+    t.start()
+    try:
+        yield True
+    finally:
+        stop.set()
+        t.join(timeout=1.0)
+        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+
+
+def acquire(args) -> int:
+    from drillrig.acquisition.backend import DaqmxBackend
+    from drillrig.acquisition.cli_simdaq import build_simulator, default_calibrations_dir
+    from drillrig.acquisition.hardware import load_hardware_config
+    from drillrig.acquisition.recorder import Recorder, default_monitor
+    from drillrig.calibration import CalibrationSet
+
+    cals = CalibrationSet.from_directory(args.calibrations or default_calibrations_dir(args.config))
+    hw = load_hardware_config(args.config, cals)
+    meta = collect_metadata(args)
+    out = Path(args.out)
+    if out.exists() and not args.overwrite:
+        raise DrillrigError(f"{out}: exists already; choose another --out or pass --overwrite")
+    sim = None
+    address = args.simdaq
+    if args.simulate:
+        conditions = dict(speed_mps=meta["speed_mps"], pressure_kpa=meta["hydraulic_pressure_kpa"],
+                          depth_mm=meta["depth_mm"])
+        sim = build_simulator(args, hw, cals, duration_s=(args.duration or 3600.0) + 5.0, **conditions).start()
+        address = sim.address
+        meta["notes"] = (meta["notes"] + " " if meta["notes"] else "") + \
+            f"[simulated cDAQ, scenario {args.scenario}{', faults ' + ' '.join(args.fault) if args.fault else ''}]"
+    monitor = default_monitor(hw, cals.subset(sorted({c.sensor for c in hw.channels})),
+                              stream=open("/dev/null", "w") if args.quiet else sys.stderr)
+    rec = Recorder(hw, cals, DaqmxBackend(hw, address), out, meta, duration_s=args.duration,
+                   flush_interval_s=args.flush_interval, monitor=monitor, overwrite=args.overwrite)
+    previous = signal.signal(signal.SIGTERM, lambda *_: rec.request_stop())
+    try:
+        with keyboard_markers(rec) as on_tty:
+            rec.markers_help = MARKERS_HELP if on_tty else ""
+            print(f"acquire: recording {len(hw.channels)} channels at {hw.sample_rate_hz:g} S/s to {out}"
+                  + (f" for {args.duration:g} s" if args.duration else " until Ctrl-C")
+                  + (f" from the simulated cDAQ at {address}" if sim else f" via gRPC {address}" if address else ""),
+                  file=sys.stderr, flush=True)
+            res = rec.run()
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+        if sim is not None:
+            sim.stop()
+    print(f"acquire: {res.stopped_by}: {res.samples_per_channel} samples/channel ({res.duration_s:.2f} s) in {out}; "
+          f"{len(res.events)} events", file=sys.stderr)
+    if res.error:
+        print(f"acquire: error: {res.error}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,83 @@
+"""``drillrig simdaq serve``: a simulated cDAQ-9174 on a gRPC port, for trying drillrig without hardware.
+
+Any nidaqmx client can use it: ``drillrig acquire --simdaq HOST:PORT``, or in Python
+``nidaqmx.Task(grpc_options=nidaqmx.GrpcSessionOptions(grpc.insecure_channel("HOST:PORT"), ""))``.
+"""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from pathlib import Path
+
+DEFAULT_PORT = 31763   # the NI gRPC Device Server's default port
+
+
+def default_calibrations_dir(config_path) -> Path:
+    """``calibrations/`` beside the config's directory (daq_configs/../calibrations), else ./calibrations."""
+    beside = Path(config_path).resolve().parent.parent / "calibrations"
+    return beside if beside.is_dir() else Path("calibrations")
+
+
+def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
+    from drillrig.acquisition.simdaq.faults import FAULT_KINDS
+
+    p.add_argument("--scenario", default="synthetic",
+                   help="what the sensors see: 'synthetic' (a machine-like run, default), 'tones', "
+                        "or a simulated run file played back through the inverse calibrations")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND[:CHANNEL]@S",
+                   help=f"inject a fault (repeatable); kinds: {', '.join(FAULT_KINDS)}; e.g. loop_break:p_frame@5")
+    p.add_argument("--fast", action="store_true", help="deliver samples as fast as the reader asks (no real-time clock)")
+    p.add_argument("--seed", type=int, default=0, help="scenario random seed")
+
+
+def build_simulator(args, hw, cals, *, port: int = 0, host: str = "127.0.0.1", duration_s: float = 3600.0,
+                    **conditions):
+    from drillrig.acquisition.simdaq import Fault, SimChassis, SimulatedCDAQ
+    from drillrig.acquisition.simdaq.scenarios import scenario_factory_from_spec
+
+    factory = scenario_factory_from_spec(args.scenario, hw.daq, cals, seed=args.seed, duration_s=duration_s,
+                                         **conditions)
+    faults = tuple(Fault.parse(f) for f in args.fault)
+    return SimulatedCDAQ(factory, chassis=SimChassis.from_config(hw),
+                         channel_map={c.physical_channel: c.name for c in hw.channels},
+                         realtime=not args.fast, faults=faults, host=host, port=port)
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("simdaq", help="a simulated cDAQ-9174 that nidaqmx talks to over gRPC",
+                              description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="simdaq_command", metavar="ACTION")
+    sub.required = True
+    s = sub.add_parser("serve", help="serve the simulated cDAQ until interrupted")
+    s.add_argument("--config", default="daq_configs/plotdrill.yaml", help="DAQ config: chassis, modules, channels")
+    s.add_argument("--calibrations", help="calibration directory (default: beside the config's directory)")
+    s.add_argument("--host", default="127.0.0.1", help="address to listen on (default loopback only)")
+    s.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0 picks a free one)")
+    add_simulation_arguments(s)
+    s.set_defaults(func=serve)
+
+
+def serve(args) -> int:
+    from drillrig.acquisition.hardware import load_hardware_config
+    from drillrig.calibration import CalibrationSet
+
+    cals = CalibrationSet.from_directory(args.calibrations or default_calibrations_dir(args.config))
+    hw = load_hardware_config(args.config, cals)
+    sim = build_simulator(args, hw, cals, port=args.port, host=args.host).start()
+    done = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: done.set())
+    mods = ", ".join(f"{m.name}={m.model}" for m in hw.modules)
+    print(f"simulated cDAQ-9174 {hw.chassis_name} ({mods}) listening on {sim.address}; "
+          f"scenario {args.scenario}, {'as fast as the reader' if args.fast else 'real-time clock'}"
+          + (f", faults {args.fault}" if args.fault else ""), flush=True)
+    try:
+        while not done.wait(0.5):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        sim.stop()
+    print("simulated cDAQ stopped", file=sys.stderr)
+    return 0
