@@ -13,7 +13,6 @@ import resource
 import subprocess
 import sys
 import tempfile
-import textwrap
 import time
 from pathlib import Path
 
@@ -38,7 +37,7 @@ def make_run(path: Path, minutes: float) -> int:
     cal = CalibrationSet.from_directory(REPO / "calibrations")
     scenario = SyntheticScenario(cfg, cal, speed_mps=2.2, pressure_kpa=5500, depth_mm=25,
                                  duration_s=60 * minutes, seed=7)
-    write_raw_run(path, scenario)
+    write_raw_run(path, scenario, run_id="bench_10min", truth_json=False, compression=None)
     return len(cfg.channels) * int(cfg.sample_rate_hz * 60 * minutes)
 
 
@@ -48,36 +47,33 @@ def main() -> None:
     ap.add_argument("--keep", metavar="DIR")
     args = ap.parse_args()
     tmp = Path(args.keep or tempfile.mkdtemp())
+    tmp.mkdir(parents=True, exist_ok=True)
     run = tmp / "bench_run.h5"
     if not run.exists():
         t = time.perf_counter()
         n = make_run(run, args.minutes)
         print(f"made {run} ({n / 1e6:.1f} M samples) in {time.perf_counter() - t:.1f} s")
-    # A fresh process, so peak RSS belongs to processing alone.
-    code = textwrap.dedent(f"""
-        import resource, time, numpy as np
-        from drillrig.runfile import open_run
-        t0 = time.perf_counter()
-        import drillrig.processing as dp
-        t1 = time.perf_counter()
-        dp.process_run({str(run)!r})
-        t2 = time.perf_counter()
-        r = open_run({str(run)!r})
-        n = sum(r.raw_stats(c).n_samples for c in r.raw_channels)
-        print(n, t2 - t1, t1 - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
-    """)
-    base_rss = int(subprocess.run([sys.executable, "-c",
-                                   "import resource, numpy, scipy.signal, h5py, pandas, drillrig.processing;"
-                                   "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss*1024)"],
-                                  capture_output=True, text=True, check=True).stdout)
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    n, wall, imp, rss = int(out[0]), float(out[1]), float(out[2]), int(out[3])
-    raw_bytes_f64 = n * 8
-    print(f"samples: {n / 1e6:.1f} M ({n} raw samples, {raw_bytes_f64 / 2**20:.0f} MiB as float64, "
-          f"file {run.stat().st_size / 2**20:.0f} MiB)")
-    print(f"process_run wall time: {wall:.2f} s (imports {imp:.2f} s extra)")
-    print(f"peak RSS: {rss / 2**20:.0f} MiB; above the interpreter+libraries baseline ({base_rss / 2**20:.0f} MiB): "
-          f"{(rss - base_rss) / 2**20:.0f} MiB = {(rss - base_rss) / raw_bytes_f64:.2f} x raw (float64)")
+    from drillrig.runfile import open_run
+
+    r = open_run(run)
+    n = sum(r.raw_stats(c).n_samples for c in r.raw_channels)
+    raw_f32 = n * 4  # as stored: float32
+    # The real command in a fresh process; peak RSS of that child alone.
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "drillrig.cli", "process", str(run)], check=True,
+                   stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t
+    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+    base = subprocess.run([sys.executable, "-c", "import resource, drillrig.processing, drillrig.cli;"
+                           "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss*1024)"],
+                          capture_output=True, text=True, check=True)
+    base_rss = int(base.stdout)
+    print(f"raw data: {n / 1e6:.1f} M samples, {raw_f32 / 2**20:.0f} MiB as stored (float32), "
+          f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB")
+    print(f"`drillrig process` wall time (fresh process, imports included): {wall:.2f} s")
+    print(f"peak RSS: {rss / 2**20:.0f} MiB = {rss / raw_f32:.2f} x raw as stored; "
+          f"libraries alone {base_rss / 2**20:.0f} MiB, so processing's own memory is "
+          f"{(rss - base_rss) / 2**20:.0f} MiB = {(rss - base_rss) / raw_f32:.2f} x raw")
     if not args.keep:
         os.remove(run)
 

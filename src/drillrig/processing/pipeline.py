@@ -167,7 +167,9 @@ def _gravity(opts: ProcessingOptions, detected, chain: _Chain):
     roll0, pitch0 = gravity.stationary_attitude(accel[:, i0:i1])
     bias = gravity.gyro_bias(gyro[:, i0:i1])
     rot = gravity.propagate_orientation(gyro, PROCESSED_RATE_HZ, roll0, pitch0, bias)
-    lin = gravity.boom_linear_acceleration(accel, rot)
+    # local gravity as the IMU saw it at rest: removes the scale error a nominal g would leave
+    g_mps2 = float(np.linalg.norm(accel[:, i0:i1].mean(axis=1)))
+    lin = gravity.boom_linear_acceleration(accel, rot, g_mps2=g_mps2)
     for k, row in zip(BOOM_ACCEL, lin):
         s[k] = row
         chain.attrs[k]["frame"] = FRAME_ATTR["boom_accel"]
@@ -178,9 +180,10 @@ def _gravity(opts: ProcessingOptions, detected, chain: _Chain):
         sf_rot = gravity.subframe_rotation(rot, s["angle_boom_sf"])
         for k in ("sf_accel_z", "ru_accel_z"):  # the row unit rides on parallel links: subframe attitude
             if k in s:
-                s[k] = gravity.axis_linear_acceleration(s[k], sf_rot)
+                s[k] = gravity.axis_linear_acceleration(s[k], sf_rot, g_mps2=g_mps2)
                 chain.attrs[k]["frame"] = FRAME_ATTR["axis"]
     chain.record("gravity_correction", stationary_s=[st0, st1], roll0_rad=float(roll0), pitch0_rad=float(pitch0),
+                 g_mps2=g_mps2,
                  gyro_bias_rad_s=[float(b) for b in bias])
 
 
