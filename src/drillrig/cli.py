@@ -16,6 +16,7 @@ COMMANDS = {
     "process": "drillrig.processing.cli",
     "acquire": "drillrig.acquisition.cli",
     "simdaq": "drillrig.acquisition.cli_simdaq",
+    "compare": "drillrig.comparison.cli",
     "demo": "drillrig.demo",
 }
 

@@ -1,0 +1,144 @@
+"""``drillrig compare RUN.h5 SIM.h5 [SIM2.h5 …]`` or ``drillrig compare RUN.h5 --sim [--effect …]``.
+
+Prints the comparison table and writes, on request, ``--json FILE``, PNGs (``--plot DIR``)
+and an HTML report (``--report DIR``).  With ``--sim`` the simulator runs RUN's conditions
+over ``--seeds`` terrain seeds, with each ``--effect NAME[:param=value,…]`` switched on.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from drillrig.errors import ConfigError, DrillrigError
+from drillrig.runfile import Run, open_run
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class EffectSpec:
+    """An effect named on the command line: a registered name or ``module:Class``, and its parameters."""
+
+    name: str
+    params: dict = field(default_factory=dict)
+
+
+def _value(text: str):
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_effect_spec(spec: str) -> EffectSpec:
+    """``NAME[:param=value,…]`` → :class:`EffectSpec`.
+
+    ``NAME`` may itself be ``module:Class`` (a plug-in given by import path): the parameter
+    list is the part after the last ``:`` only if it contains ``=``.  Values become bool
+    (true/false), int, float or, failing those, str.
+    """
+    spec = spec.strip()
+    head, sep, tail = spec.rpartition(":")
+    name, plist = (head, tail) if sep and "=" in tail else (spec, "")
+    if not name or name.startswith(":") or name.endswith(":"):
+        raise ConfigError(f"--effect {spec!r}: no effect name; expected NAME[:param=value,…]")
+    params = {}
+    for item in filter(None, (p.strip() for p in plist.split(","))):
+        key, eq, val = item.partition("=")
+        if not eq or not key.strip() or not val.strip():
+            raise ConfigError(f"--effect {spec!r}: parameter {item!r} is not key=value; "
+                              f"expected NAME[:param=value,…], e.g. residue_clumps:rate_per_m=0.5")
+        if key.strip() in params:
+            raise ConfigError(f"--effect {spec!r}: parameter {key.strip()!r} given twice")
+        params[key.strip()] = _value(val.strip())
+    return EffectSpec(name, params)
+
+
+def conditions_from_run(run: Run) -> dict:
+    """The operating conditions a simulation of ``run`` must reproduce.
+
+    ``speed_mps``, ``hydraulic_pressure_kpa``, ``depth_mm`` from ``/meta``; the steady
+    window ``(t_start, t_end)`` (s) and its duration from ``/processed`` attrs.
+    """
+    missing = [k for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k not in run.meta]
+    if missing:
+        raise DrillrigError(f"{run.path}: /meta lacks {missing}, needed to simulate its conditions")
+    p = run.processed
+    if p is None:
+        raise DrillrigError(f"{run.path}: no /processed group, so no steady window to simulate; "
+                            f"run `drillrig process {run.path}` first")
+    return {"run_id": run.run_id, "speed_mps": float(run.meta["speed_mps"]),
+            "hydraulic_pressure_kpa": float(run.meta["hydraulic_pressure_kpa"]),
+            "depth_mm": float(run.meta["depth_mm"]), "steady_window_s": (p.t_start, p.t_end),
+            "duration_s": p.t_end - p.t_start}
+
+
+def _simulate(run: Run, effects: list[EffectSpec], seeds: int, out_dir: Path) -> list[Path]:
+    try:
+        from drillrig.simulation.api import simulate_many
+    except ImportError:
+        raise DrillrigError("the simulator is not available in this drillrig (no drillrig.simulation.api."
+                            "simulate_many); simulate the run first and give the files: "
+                            "drillrig compare RUN.h5 SIM.h5 [SIM2.h5 …]") from None
+    cond = conditions_from_run(run)
+    log.info("simulating %s over %d seeds with effects %s into %s", cond, seeds, effects, out_dir)
+    return [Path(p) for p in simulate_many(cond, seeds=seeds, effects=[(e.name, e.params) for e in effects],
+                                           out_dir=out_dir)]
+
+
+def run_compare(args) -> int:
+    from drillrig.comparison.compare import compare
+
+    if args.sim == bool(args.sims):
+        raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
+                            + ("both" if args.sim else "neither"))
+    if args.effect and not args.sim:
+        raise DrillrigError("--effect only applies with --sim")
+    run = open_run(args.run)
+    effects = [parse_effect_spec(e) for e in args.effect]
+    if args.sim:
+        out = Path(args.sim_dir) if args.sim_dir else Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{run.run_id}_"))
+        sims = _simulate(run, effects, args.seeds, out)
+    else:
+        sims = args.sims
+    signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
+    c = compare(run, sims, signals=signals, bands=args.band_width, band_of_interest=tuple(args.band),
+                threshold_db=args.threshold_db)
+    print(c.table())
+    if args.json:
+        print(f"\nJSON: {c.write_json(args.json)}")
+    if args.plot:
+        paths = c.write_figures(args.plot)
+        print(f"figures: {len(paths)} PNG in {args.plot}")
+    if args.report:
+        print(f"report: {c.write_report(args.report)}")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("compare", help="compare a measured run with simulations of it",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run", help="measured run file (processed)")
+    p.add_argument("sims", nargs="*", help="simulated run files (processed), the model ensemble")
+    p.add_argument("--sim", action="store_true", help="simulate RUN's conditions as the model ensemble")
+    p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
+                   help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
+    p.add_argument("--seeds", type=int, default=5, help="with --sim: terrain seeds in the ensemble (default 5)")
+    p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
+    p.add_argument("--signals", nargs="+", help="signals to compare (default: all in both)")
+    p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
+                   help="band of interest (default 0.5 15)")
+    p.add_argument("--band-width", type=float, default=1.0, help="width of the error bands, Hz (default 1)")
+    p.add_argument("--threshold-db", type=float, default=3.0, help="smallest band error reported in words (dB)")
+    p.add_argument("--json", metavar="FILE", help="write the metrics and findings as JSON")
+    p.add_argument("--plot", metavar="DIR", help="write PNG figures")
+    p.add_argument("--report", metavar="DIR", help="write an HTML report (index.html + PNGs)")
+    p.set_defaults(func=run_compare)

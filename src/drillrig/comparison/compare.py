@@ -1,0 +1,484 @@
+"""Compare a measured run's spectra with a model ensemble's: numbers, uncertainties, words.
+
+``compare(measured, model)`` takes one measured :class:`Spectrum` (or a run / run-file
+path whose ``/analysis/psd`` holds it) and a list of model spectra, typically the same
+conditions simulated over several terrain seeds, and returns a :class:`Comparison`.
+
+What is computed, per signal (all errors are model − measured, dB):
+
+- measured PSD with its 95 % χ² confidence band (ν from the Welch segment count);
+- model median PSD per bin (median of the members' dB levels) with the members'
+  10th–90th percentile band (with fewer than about five members that is close to min–max);
+- per-band signed error: median over members of the member's band power, against the
+  measured band power; its uncertainty combines the measured band's χ² dof (Satterthwaite
+  over correlated bins) and the standard error of the ensemble median, in quadrature;
+- log-spectral distance over the band of interest (:func:`metrics.log_spectral_distance`)
+  with its uncertainty and noise floor (:func:`metrics.lsd_uncertainty`); the per-bin dB
+  noise is ``σ_k² = σ_measured² + σ_model,k²`` where ``σ_measured = db_std(ν)`` and
+  ``σ_model,k`` is the ensemble median's standard error at bin ``k`` (with one member, that
+  member's own χ² value);
+- variance ratio: power over the whole frequency axis (Parseval: the variance of the
+  mean-removed processed signal), same uncertainty rule as a band;
+- peaks: prominent maxima (``find_peaks``) on each side inside the band of interest,
+  matched one-to-one within a frequency tolerance; a prominent peak left over is matched
+  with a weaker local maximum on the other side before it is declared unmatched, so a
+  detection threshold alone does not make a peak "missing".
+
+A band is a *finding* if its error exceeds both ``threshold_db`` and ``z`` times the
+combined uncertainty, where ``run_to_run_db`` (the ±0.58 dB the thesis measured between
+repeated baseline runs, §4.2.5) is added in quadrature: a model cannot be asked to be
+closer to one run than runs are to each other.  Adjacent flagged bands of the same sign
+merge into one clause whose error is recomputed over the merged span.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from drillrig.comparison import metrics, words
+from drillrig.errors import DrillrigError, RunFileError
+from drillrig.processing.results import Spectrum
+from drillrig.runfile import Run, open_run
+
+JSON_SCHEMA = "drillrig.comparison"
+JSON_VERSION = 1
+
+SpectrumSource = Spectrum | Run | str | os.PathLike
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The knobs of a comparison (all recorded in its JSON)."""
+
+    band_of_interest_hz: tuple[float, float] = (0.5, 15.0)
+    bands_hz: tuple[tuple[float, float], ...] = ()
+    threshold_db: float = 3.0
+    z: float = 2.0
+    run_to_run_db: float = 0.58
+    confidence: float = 0.95
+    ensemble_percentiles: tuple[float, float] = (10.0, 90.0)
+    prominence_db: float = 3.0
+    prominence_sigmas: float = 5.0
+    counterpart_prominence_db: float = 1.0
+    tolerance_hz: float = 0.5
+    tolerance_rel: float = 0.1
+
+
+@dataclass(frozen=True)
+class SignalCurves:
+    """What a PSD overlay draws for one signal (dB re 1 unit²/Hz)."""
+
+    units: str
+    measured_db: np.ndarray
+    measured_ci_low_db: np.ndarray
+    measured_ci_high_db: np.ndarray
+    model_median_db: np.ndarray
+    model_low_db: np.ndarray
+    model_high_db: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Source:
+    spectrum: Spectrum
+    path: str = ""
+    meta: dict = field(default_factory=dict)
+    processed_attrs: dict = field(default_factory=dict)
+
+
+def _load(x: SpectrumSource) -> _Source:
+    if isinstance(x, Spectrum):
+        return _Source(x)
+    run = x if isinstance(x, Run) else open_run(x)
+    if "psd" not in run.analysis_kinds:
+        raise RunFileError(f"{run.path}: no /analysis/psd to compare; run `drillrig process {run.path}` first")
+    processed = run.processed
+    return _Source(Spectrum.from_run(run), str(run.path), dict(run.meta), dict(processed.attrs) if processed else {})
+
+
+def _common_axis(sources: list[_Source]) -> np.ndarray:
+    """The shared frequency axis; spectra of different sample rates are cut to the common range."""
+    axes = [s.spectrum.frequency_hz for s in sources]
+    n = min(a.size for a in axes)
+    ref = axes[0][:n]
+    for s, a in zip(sources, axes):
+        if not np.allclose(a[:n], ref, rtol=1e-9, atol=1e-9):
+            raise DrillrigError(
+                f"spectrum {s.spectrum.run_id or s.path!r} is on another frequency axis "
+                f"(resolution {s.spectrum.resolution_hz} Hz, {a.size} bins) than {sources[0].spectrum.run_id!r} "
+                f"({sources[0].spectrum.resolution_hz} Hz, {axes[0].size} bins); "
+                f"process both with the same --resolution")
+    return ref
+
+
+def _pick_signals(sources: list[_Source], signals: Sequence[str] | None) -> list[str]:
+    common = [s for s in sources[0].spectrum.signals if all(s in o.spectrum.psd for o in sources[1:])]
+    if signals is None:
+        if not common:
+            raise DrillrigError(f"no signal is in both the measured and every model spectrum; measured has "
+                                f"{sources[0].spectrum.signals}, model {sources[1].spectrum.signals}")
+        return common
+    missing = [s for s in signals if s not in common]
+    if missing:
+        raise DrillrigError(f"signal(s) {missing} not in every spectrum compared; signals common to all: {common}")
+    return list(signals)
+
+
+def _check_units(sig: str, sources: list[_Source]) -> str:
+    units = {s.spectrum.units.get(sig, "") for s in sources} - {""}
+    if len(units) > 1:
+        raise DrillrigError(f"signal {sig!r} has different units in the spectra compared: {sorted(units)}")
+    return units.pop() if units else ""
+
+
+def _spectrum_dof(s: Spectrum, f: np.ndarray) -> float:
+    nperseg = max(16, int(round(2.0 * f[-1] / s.resolution_hz)))
+    return metrics.welch_dof(s.n_segments, s.overlap, s.window, nperseg)
+
+
+class _SignalData:
+    """One signal's measured PSD and model member PSDs on a common axis, with their statistics."""
+
+    def __init__(self, f, p_meas, p_members, dof_meas, dof_members, r, settings: Settings):
+        self.f, self.p_meas, self.p_members = f, p_meas, p_members
+        self.dof_meas, self.dof_members, self.r, self.settings = dof_meas, dof_members, r, settings
+        self.sigma_meas_db = float(metrics.db_std(dof_meas))
+        levels = metrics.to_db(p_members)
+        self.model_db, self.model_low_db, self.model_high_db, se = metrics.ensemble_stats_db(
+            levels, settings.ensemble_percentiles)
+        self.sigma_model_db = se if p_members.shape[0] > 1 else np.full(f.shape, metrics.db_std(dof_members[0]))
+
+    def band_errors(self, bands) -> tuple[np.ndarray, np.ndarray]:
+        """Signed error (dB) and its standard uncertainty per band."""
+        meas = metrics.to_db(metrics.band_power(self.f, self.p_meas, bands))
+        sigma_meas = metrics.db_std(metrics.band_dof(self.f, self.p_meas, bands, self.dof_meas, self.r))
+        member = metrics.to_db(metrics.band_power(self.f, self.p_members, bands))
+        med, _, _, se = metrics.ensemble_stats_db(member)
+        if self.p_members.shape[0] == 1:
+            se = metrics.db_std(metrics.band_dof(self.f, self.p_members[0], bands, self.dof_members[0], self.r))
+        return med - meas, np.sqrt(sigma_meas**2 + se**2)
+
+    def lsd(self, band) -> tuple[float, float, float]:
+        m = metrics.band_masks(self.f, [band])[0]
+        lsd = metrics.log_spectral_distance(self.f, metrics.from_db(self.model_db), self.p_meas, band)
+        diff = self.model_db[m] - metrics.to_db(self.p_meas[m])
+        sigma = np.sqrt(self.sigma_meas_db**2 + self.sigma_model_db[m] ** 2)
+        unc, floor = metrics.lsd_uncertainty(diff, sigma, self.r)
+        return lsd, unc, floor
+
+    def significant(self, err_db, unc_db, extra_var_db2=0.0) -> np.ndarray:
+        s = self.settings
+        tol = s.z * np.sqrt(np.nan_to_num(np.asarray(unc_db) ** 2) + extra_var_db2 + s.run_to_run_db**2)
+        err = np.asarray(err_db)
+        return (np.abs(err) > s.threshold_db) & (np.abs(err) > tol)
+
+    def peaks(self) -> tuple[list[dict], list[str], list[dict]]:
+        """Peak rows (for the peaks table), finding clauses and finding details."""
+        s, f, boi = self.settings, self.f, self.settings.band_of_interest_hz
+        meas_db = metrics.to_db(self.p_meas)
+        sig_model = float(np.nanmedian(self.sigma_model_db))
+        thr_meas = max(s.prominence_db, s.prominence_sigmas * self.sigma_meas_db) if np.isfinite(
+            self.sigma_meas_db) else s.prominence_db
+        thr_model = max(s.prominence_db, s.prominence_sigmas * sig_model) if np.isfinite(sig_model) else s.prominence_db
+        strong_m = metrics.find_psd_peaks(f, meas_db, thr_meas, boi)
+        strong_s = metrics.find_psd_peaks(f, self.model_db, thr_model, boi)
+        weak_m = metrics.find_psd_peaks(f, meas_db, s.counterpart_prominence_db, boi)
+        weak_s = metrics.find_psd_peaks(f, self.model_db, s.counterpart_prominence_db, boi)
+
+        def tol(fa):
+            return np.maximum(s.tolerance_hz, s.tolerance_rel * f[fa])
+
+        pairs = [(strong_m[i], strong_s[j]) for i, j in metrics.match_peaks(f[strong_m], f[strong_s],
+                                                                            tol(strong_m))[0]]
+        used_m, used_s = {a for a, _ in pairs}, {b for _, b in pairs}
+        left_m = np.array([k for k in strong_m if k not in used_m], dtype=int)
+        cand_s = np.array([k for k in weak_s if k not in used_s], dtype=int)
+        p2, un_m, _ = metrics.match_peaks(f[left_m], f[cand_s], tol(left_m))
+        pairs += [(left_m[i], cand_s[j]) for i, j in p2]
+        used_m, used_s = {a for a, _ in pairs}, {b for _, b in pairs}
+        left_s = np.array([k for k in strong_s if k not in used_s], dtype=int)
+        cand_m = np.array([k for k in weak_m if k not in used_m], dtype=int)
+        p3, un_s, _ = metrics.match_peaks(f[left_s], f[cand_m], tol(left_s))
+        pairs += [(cand_m[j], left_s[i]) for i, j in p3]
+        pairs.sort()
+        lonely_m = sorted(int(left_m[i]) for i in un_m)
+        lonely_s = sorted(int(left_s[i]) for i in un_s)
+
+        rows, clauses, details = [], [], []
+        df = float(f[1] - f[0])
+        amp_var = self.sigma_meas_db**2 + sig_model**2
+        for a, b in pairs:
+            amp = float(self.model_db[b] - meas_db[a])
+            rows.append({"kind": "matched", "f_measured_hz": float(f[a]), "f_model_hz": float(f[b]),
+                         "frequency_error_hz": float(f[b] - f[a]), "measured_db": float(meas_db[a]),
+                         "model_db": float(self.model_db[b]), "amplitude_error_db": amp})
+            moved = abs(f[b] - f[a]) >= 2 * df - 1e-9
+            off = bool(self.significant(amp, 0.0, np.nan_to_num(amp_var)))
+            if moved or off:
+                clauses.append(words.peak_mismatch_clause(float(f[a]), float(f[b]) if moved else float(f[a]),
+                                                          amp if off else None))
+                details.append({"kind": "peak_mismatch", "f_measured_hz": float(f[a]), "f_model_hz": float(f[b]),
+                                "amplitude_error_db": amp})
+        for a in lonely_m:
+            rows.append({"kind": "measured_only", "f_measured_hz": float(f[a]), "measured_db": float(meas_db[a])})
+            clauses.append(words.unmatched_measured_clause(float(f[a])))
+            details.append({"kind": "peak_unmatched_measured", "f_measured_hz": float(f[a])})
+        for b in lonely_s:
+            rows.append({"kind": "model_only", "f_model_hz": float(f[b]), "model_db": float(self.model_db[b])})
+            clauses.append(words.unmatched_model_clause(float(f[b])))
+            details.append({"kind": "peak_unmatched_model", "f_model_hz": float(f[b])})
+        return rows, clauses, details
+
+    def curves(self, units: str) -> SignalCurves:
+        lo, hi = metrics.chi2_interval(self.p_meas, self.dof_meas, self.settings.confidence) if np.isfinite(
+            self.dof_meas) else (self.p_meas, self.p_meas)
+        return SignalCurves(units, metrics.to_db(self.p_meas), metrics.to_db(lo), metrics.to_db(hi),
+                            self.model_db, self.model_low_db, self.model_high_db)
+
+
+def _band_label(b: tuple[float, float]) -> str:
+    return f"{words.hz(b[0])}–{words.hz(b[1])}"
+
+
+def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | SpectrumSource,
+            signals: Sequence[str] | None = None, bands: float | Sequence[tuple[float, float]] = 1.0,
+            band_of_interest: tuple[float, float] = (0.5, 15.0), **settings) -> Comparison:
+    """Compare ``measured`` with the ``model`` ensemble; see the module docstring for the statistics.
+
+    ``bands`` is a band width in Hz (contiguous bands over ``band_of_interest`` with
+    whole-multiple edges, :func:`metrics.band_edges`) or explicit ``(lo_hz, hi_hz)`` pairs.
+    Further keyword arguments set fields of :class:`Settings` (``threshold_db``, ``z``,
+    ``run_to_run_db``, ``tolerance_hz`` …).
+    """
+    models = [model] if isinstance(model, (Spectrum, Run, str, os.PathLike)) else list(model)
+    if not models:
+        raise DrillrigError("compare needs at least one model spectrum")
+    band_list = (metrics.band_edges(band_of_interest, float(bands)) if np.isscalar(bands)
+                 else [tuple(map(float, b)) for b in bands])
+    try:
+        opts = Settings(band_of_interest_hz=tuple(map(float, band_of_interest)), bands_hz=tuple(band_list), **settings)
+    except TypeError as e:
+        raise DrillrigError(f"compare: {e}; known settings: {list(Settings.__dataclass_fields__)}") from None
+
+    sources = [_load(measured)] + [_load(m) for m in models]
+    f = _common_axis(sources)
+    names = _pick_signals(sources, signals)
+    meas = sources[0].spectrum
+    r = metrics.bin_correlation(meas.resolution_hz, float(f[1] - f[0]), meas.window)
+    dof_meas = _spectrum_dof(meas, f)
+    dof_members = [_spectrum_dof(s.spectrum, f) for s in sources[1:]]
+    all_band = [(float(f[0]), float(f[-1] + (f[1] - f[0])))]
+
+    per_signal, band_err, band_unc, peak_rows, findings, details, curves = [], {}, {}, [], [], [], {}
+    for sig in names:
+        units = _check_units(sig, sources)
+        d = _SignalData(f, meas.psd[sig][: f.size], np.array([s.spectrum.psd[sig][: f.size] for s in sources[1:]]),
+                        dof_meas, dof_members, r, opts)
+        curves[sig] = d.curves(units)
+        err, unc = d.band_errors(band_list)
+        band_err[sig], band_unc[sig] = err, unc
+        (boi_err,), (boi_unc,) = d.band_errors([opts.band_of_interest_hz])
+        (var_err,), (var_unc,) = d.band_errors(all_band)
+        lsd, lsd_unc, floor = d.lsd(opts.band_of_interest_hz)
+
+        clauses = []
+        flags = np.where(d.significant(err, unc), np.sign(err), 0).astype(int)
+        for i, j, sign in metrics.merge_runs(flags):
+            span = (band_list[i][0], band_list[j - 1][1])
+            (e,), _ = d.band_errors([span])
+            clauses.append(words.band_clause(*span, e))
+            details.append({"signal": sig, "kind": "band", "lo_hz": span[0], "hi_hz": span[1], "error_db": float(e)})
+        if d.significant(var_err, var_unc):
+            clauses.append(words.variance_clause(var_err))
+            details.append({"signal": sig, "kind": "variance", "error_db": float(var_err)})
+        rows, pclauses, pdetails = d.peaks()
+        clauses += pclauses
+        details += [{"signal": sig, **x} for x in pdetails]
+        peak_rows += [{"signal": sig, **x} for x in rows]
+        if clauses:
+            findings.append(words.sentence(sig, clauses))
+        kinds = [x["kind"] for x in rows]
+        per_signal.append({"signal": sig, "units": units, "lsd_db": lsd, "lsd_uncertainty_db": lsd_unc,
+                           "lsd_noise_floor_db": floor, "band_error_db": float(boi_err),
+                           "band_error_uncertainty_db": float(boi_unc), "variance_ratio_db": float(var_err),
+                           "variance_ratio_uncertainty_db": float(var_unc), "measured_dof": dof_meas,
+                           "peaks_matched": kinds.count("matched"), "peaks_measured_only": kinds.count("measured_only"),
+                           "peaks_model_only": kinds.count("model_only")})
+
+    labels = [_band_label(b) for b in band_list]
+    return Comparison(
+        measured={"run_id": meas.run_id, "path": sources[0].path, "meta": _plain(sources[0].meta)},
+        model=[{"run_id": s.spectrum.run_id, "path": s.path} for s in sources[1:]],
+        settings=opts, frequency_hz=f,
+        per_signal=pd.DataFrame(per_signal).set_index("signal"),
+        per_band=pd.DataFrame(band_err, index=labels).T.rename_axis(index="signal", columns="band_hz"),
+        per_band_uncertainty=pd.DataFrame(band_unc, index=labels).T.rename_axis(index="signal", columns="band_hz"),
+        peaks=pd.DataFrame(peak_rows, columns=_PEAK_COLUMNS),
+        findings=findings, findings_detail=details, curves=curves)
+
+
+_PEAK_COLUMNS = ["signal", "kind", "f_measured_hz", "f_model_hz", "frequency_error_hz", "measured_db", "model_db",
+                 "amplitude_error_db"]
+
+
+def _plain(x):
+    """JSON-ready: numpy scalars/arrays to Python, NaN to None."""
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return None if not np.isfinite(x) else float(x)
+    if isinstance(x, (np.bool_,)):
+        return bool(x)
+    if isinstance(x, bytes):
+        return x.decode()
+    return x
+
+
+def _nan(x):
+    return np.nan if x is None else x
+
+
+@dataclass
+class Comparison:
+    """The result of :func:`compare`.
+
+    ``per_signal`` (DataFrame, index signal): LSD ± uncertainty and noise floor, error over
+    the band of interest ± uncertainty, variance ratio ± uncertainty, peak counts.
+    ``per_band`` / ``per_band_uncertainty`` (DataFrame signal × band, dB).
+    ``peaks`` (DataFrame: signal, kind ∈ matched/measured_only/model_only, frequencies,
+    levels, errors).  ``findings``: one sentence per signal where the model fails;
+    ``findings_detail``: the same as records.  ``curves[signal]``: what the overlays draw.
+    """
+
+    measured: dict
+    model: list[dict]
+    settings: Settings
+    frequency_hz: np.ndarray
+    per_signal: pd.DataFrame
+    per_band: pd.DataFrame
+    per_band_uncertainty: pd.DataFrame
+    peaks: pd.DataFrame
+    findings: list[str]
+    findings_detail: list[dict]
+    curves: dict[str, SignalCurves]
+
+    @property
+    def signals(self) -> list[str]:
+        return list(self.per_signal.index)
+
+    # ---------------------------------------------------------------- JSON
+    def to_json(self) -> dict:
+        """Everything as plain JSON types (NaN → null); :meth:`from_json` reads it back."""
+        peaks = {}
+        for sig in self.signals:
+            p = self.peaks[self.peaks["signal"] == sig]
+            peaks[sig] = {k: [{c: v for c, v in row.items() if c not in ("signal", "kind") and pd.notna(v)}
+                              for row in p[p["kind"] == k].to_dict("records")]
+                          for k in ("matched", "measured_only", "model_only")}
+        return _plain({
+            "schema": JSON_SCHEMA, "version": JSON_VERSION,
+            "measured": self.measured, "model": self.model,
+            "settings": self.settings.__dict__,
+            "bands_hz": self.settings.bands_hz,
+            "per_signal": self.per_signal.to_dict("index"),
+            "per_band": {sig: {"error_db": self.per_band.loc[sig].to_numpy(),
+                               "uncertainty_db": self.per_band_uncertainty.loc[sig].to_numpy()}
+                         for sig in self.signals},
+            "peaks": peaks,
+            "findings": self.findings,
+            "findings_detail": self.findings_detail,
+            "spectra": {"frequency_hz": self.frequency_hz,
+                        "signals": {sig: c.__dict__ for sig, c in self.curves.items()}},
+        })
+
+    @classmethod
+    def from_json(cls, d: dict) -> Comparison:
+        if d.get("schema") != JSON_SCHEMA:
+            raise DrillrigError(f"not a drillrig comparison (schema {d.get('schema')!r}, expected {JSON_SCHEMA!r})")
+        s = dict(d["settings"])
+        s["band_of_interest_hz"] = tuple(s["band_of_interest_hz"])
+        s["bands_hz"] = tuple(tuple(b) for b in s["bands_hz"])
+        s["ensemble_percentiles"] = tuple(s["ensemble_percentiles"])
+        opts = Settings(**s)
+        labels = [_band_label(b) for b in opts.bands_hz]
+        sigs = list(d["per_signal"])
+        arr = {k: pd.DataFrame({sig: np.array([_nan(v) for v in d["per_band"][sig][k]], dtype=float) for sig in sigs},
+                               index=labels).T.rename_axis(index="signal", columns="band_hz")
+               for k in ("error_db", "uncertainty_db")}
+        rows = [{"signal": sig, "kind": k, **r} for sig in sigs for k, lst in d["peaks"][sig].items() for r in lst]
+        per_signal = pd.DataFrame.from_dict(
+            {sig: {k: _nan(v) for k, v in row.items()} for sig, row in d["per_signal"].items()}, orient="index")
+        curves = {sig: SignalCurves(c["units"], *(np.array([_nan(v) for v in c[k]], dtype=float)
+                                                  for k in list(SignalCurves.__dataclass_fields__)[1:]))
+                  for sig, c in d["spectra"]["signals"].items()}
+        return cls(measured=d["measured"], model=d["model"], settings=opts,
+                   frequency_hz=np.asarray(d["spectra"]["frequency_hz"], dtype=float),
+                   per_signal=per_signal.rename_axis("signal"), per_band=arr["error_db"],
+                   per_band_uncertainty=arr["uncertainty_db"], peaks=pd.DataFrame(rows, columns=_PEAK_COLUMNS),
+                   findings=list(d["findings"]), findings_detail=list(d["findings_detail"]), curves=curves)
+
+    def write_json(self, path: str | os.PathLike) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
+        return path
+
+    @classmethod
+    def read_json(cls, path: str | os.PathLike) -> Comparison:
+        return cls.from_json(json.loads(Path(path).read_text()))
+
+    # ---------------------------------------------------------------- text
+    def summary_frame(self) -> pd.DataFrame:
+        """The per-signal table a person reads: values with their uncertainties as text."""
+        p = self.per_signal
+
+        def pm(v, u):
+            return [f"{a:+.1f} ± {b:.1f}" if np.isfinite(b) else f"{a:+.1f}" for a, b in zip(p[v], p[u])]
+
+        return pd.DataFrame({
+            "LSD dB": [f"{a:.1f} ± {b:.1f}" if np.isfinite(b) else f"{a:.1f}"
+                       for a, b in zip(p["lsd_db"], p["lsd_uncertainty_db"])],
+            "floor dB": [f"{a:.1f}" for a in p["lsd_noise_floor_db"]],
+            "band err dB": pm("band_error_db", "band_error_uncertainty_db"),
+            "var ratio dB": pm("variance_ratio_db", "variance_ratio_uncertainty_db"),
+            "peaks m/meas/model": [f"{a}/{b}/{c}" for a, b, c in
+                                   zip(p["peaks_matched"], p["peaks_measured_only"], p["peaks_model_only"])],
+        }, index=p.index)
+
+    def table(self) -> str:
+        """Terminal table: per-signal summary, per-band signed errors, peaks, findings."""
+        lo, hi = self.settings.band_of_interest_hz
+        ids = ", ".join(m["run_id"] or "?" for m in self.model)
+        out = [f"measured {self.measured['run_id']!r} vs model ensemble of {len(self.model)} ({ids}); "
+               f"errors are model − measured over {words.hz(lo)}–{words.hz(hi)} Hz",
+               "", self.summary_frame().to_string(), "",
+               "per-band error, dB (model − measured):",
+               self.per_band.to_string(float_format=lambda v: f"{v:+.1f}")]
+        if len(self.peaks):
+            out += ["", "peaks:", self.peaks.to_string(index=False, na_rep="", float_format=lambda v: f"{v:.2f}")]
+        out += ["", "where the model fails:"] + ([f"  {s}" for s in self.findings] or ["  nothing beyond the "
+                                                                                     "uncertainty and threshold"])
+        return "\n".join(out)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    # ---------------------------------------------------------------- output
+    def write_figures(self, directory: str | os.PathLike) -> list[Path]:
+        from drillrig.comparison.report import write_figures
+
+        return write_figures(self, directory)
+
+    def write_report(self, directory: str | os.PathLike) -> Path:
+        from drillrig.comparison.report import write_report
+
+        return write_report(self, directory)

@@ -1,0 +1,171 @@
+"""Figures (PNG, matplotlib Agg) and an HTML report of a :class:`~drillrig.comparison.compare.Comparison`.
+
+``write_figures(c, dir)`` draws, per signal, the PSD overlay (measured with its χ²
+confidence band, model median with its ensemble band, dB/Hz) above the per-band error
+bars, plus one heat map of the per-band error of every signal.  ``write_report(c, dir)``
+writes those PNGs, ``comparison.json`` and an ``index.html`` that links them.
+"""
+from __future__ import annotations
+
+import html
+import os
+import re
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from drillrig.comparison import words  # noqa: E402
+
+HEATMAP = "band_errors.png"
+
+
+def _figure_name(signal: str) -> str:
+    return f"psd_{re.sub(r'[^A-Za-z0-9_.-]', '_', signal)}.png"
+
+
+def _plot_signal(c, sig: str, path: Path) -> None:
+    cur, s, f = c.curves[sig], c.settings, c.frequency_hz
+    lo, hi = s.band_of_interest_hz
+    fmax = min(float(f[-1]), 1.33 * hi)
+    keep = f <= fmax
+    fig, (ax, axb) = plt.subplots(2, 1, figsize=(8, 6.5), height_ratios=[2.2, 1], constrained_layout=True)
+    ax.axvspan(lo, hi, color="0.95", zorder=0)
+    ax.fill_between(f[keep], cur.measured_ci_low_db[keep], cur.measured_ci_high_db[keep], color="C0", alpha=0.25,
+                    lw=0, label=f"measured {s.confidence:.0%} CI (χ²)")
+    ax.plot(f[keep], cur.measured_db[keep], color="C0", lw=1.2, label=f"measured {c.measured['run_id']}")
+    pl, ph = s.ensemble_percentiles
+    ax.fill_between(f[keep], cur.model_low_db[keep], cur.model_high_db[keep], color="C3", alpha=0.2, lw=0,
+                    label=f"model {pl:g}–{ph:g} % over {len(c.model)} member(s)")
+    ax.plot(f[keep], cur.model_median_db[keep], color="C3", lw=1.2, label="model median")
+    p = c.peaks[c.peaks["signal"] == sig]
+    for kind, col, fcol, dcol, mk in (("measured_only", "C0", "f_measured_hz", "measured_db", "v"),
+                                      ("model_only", "C3", "f_model_hz", "model_db", "v")):
+        q = p[p["kind"] == kind]
+        if len(q):
+            ax.plot(q[fcol], q[dcol] + 2.0, mk, color=col, ms=8, ls="none",
+                    label=f"{kind.replace('_', ' ')} peak")
+    q = p[p["kind"] == "matched"]
+    ax.plot(q["f_measured_hz"], q["measured_db"], "o", mfc="none", color="k", ms=6, ls="none",
+            label="matched peaks" if len(q) else None)
+    ax.plot(q["f_model_hz"], q["model_db"], "o", mfc="none", color="k", ms=6, ls="none")
+    ax.set_xlim(0, fmax)
+    ax.set_ylabel(f"PSD, dB re 1 ({cur.units or 'unit'})²/Hz")
+    row = c.per_signal.loc[sig]
+    ax.set_title(f"{sig}: LSD {row['lsd_db']:.1f} ± {row['lsd_uncertainty_db']:.1f} dB "
+                 f"(floor {row['lsd_noise_floor_db']:.1f}), variance ratio {row['variance_ratio_db']:+.1f} dB")
+    ax.legend(fontsize=7, loc="best")
+    ax.grid(alpha=0.3)
+
+    bands = np.asarray(s.bands_hz)
+    centres, widths = bands.mean(axis=1), np.diff(bands, axis=1)[:, 0]
+    err, unc = c.per_band.loc[sig].to_numpy(), c.per_band_uncertainty.loc[sig].to_numpy()
+    axb.bar(centres, err, widths * 0.9, yerr=s.z * unc, color=np.where(err > 0, "C3", "C0"), alpha=0.7,
+            error_kw={"lw": 0.8}, label=f"±{s.z:g}σ")
+    for t in (-s.threshold_db, s.threshold_db):
+        axb.axhline(t, color="0.4", ls="--", lw=0.8)
+    axb.axhline(0, color="k", lw=0.8)
+    axb.set_xlim(0, fmax)
+    axb.set_xlabel("frequency, Hz")
+    axb.set_ylabel("model − measured, dB")
+    axb.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_heatmap(c, path: Path) -> None:
+    E = c.per_band.to_numpy(dtype=float)
+    lim = max(c.settings.threshold_db * 2, float(np.nanmax(np.abs(E))) if E.size else 1.0)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * E.shape[1], 1.2 + 0.35 * E.shape[0]), constrained_layout=True)
+    im = ax.imshow(E, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+    for (i, j), v in np.ndenumerate(E):
+        if np.isfinite(v):
+            ax.text(j, i, f"{v:+.0f}", ha="center", va="center", fontsize=7,
+                    color="w" if abs(v) > 0.6 * lim else "k")
+    ax.set_xticks(range(E.shape[1]), c.per_band.columns, rotation=60, fontsize=7)
+    ax.set_yticks(range(E.shape[0]), c.per_band.index, fontsize=8)
+    ax.set_xlabel("band, Hz")
+    fig.colorbar(im, ax=ax, label="model − measured, dB")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_figures(c, directory: str | os.PathLike) -> list[Path]:
+    """One PSD overlay per signal and the per-band heat map; returns the PNG paths."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for sig in c.signals:
+        _plot_signal(c, sig, d / _figure_name(sig))
+        paths.append(d / _figure_name(sig))
+    _plot_heatmap(c, d / HEATMAP)
+    return paths + [d / HEATMAP]
+
+
+_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
+table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
+th{background:#f3f3f3}li{margin:0.3em 0}img{max-width:100%}.note{color:#555;font-size:0.9em}"""
+
+
+def _band_table_html(c) -> str:
+    s = c.settings
+    rows = ["<tr><th>signal</th>" + "".join(f"<th>{html.escape(b)}</th>" for b in c.per_band.columns) + "</tr>"]
+    for sig in c.signals:
+        cells = []
+        for e, u in zip(c.per_band.loc[sig], c.per_band_uncertainty.loc[sig]):
+            flagged = abs(e) > s.threshold_db and abs(e) > s.z * np.hypot(np.nan_to_num(u), s.run_to_run_db)
+            style = f' style="background:{"#f4b6b6" if e > 0 else "#b6cff4"}"' if flagged else ""
+            cells.append(f'<td{style} title="± {u:.1f} dB">{e:+.1f}</td>')
+        rows.append(f"<tr><th>{html.escape(sig)}</th>{''.join(cells)}</tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def write_report(c, directory: str | os.PathLike) -> Path:
+    """``index.html`` with the findings, tables and figures (PNGs beside it) and ``comparison.json``."""
+    d = Path(directory)
+    figures = write_figures(c, d)
+    c.write_json(d / "comparison.json")
+    s = c.settings
+    lo, hi = s.band_of_interest_hz
+    meta = c.measured.get("meta", {})
+    cond = ", ".join(f"{k} = {meta[k]}" for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k in meta)
+    findings = "".join(f"<li>{html.escape(f)}</li>" for f in c.findings) or \
+        "<li>No band, peak or variance differs by more than the threshold and the uncertainty.</li>"
+    models = ", ".join(html.escape(m["run_id"] or m["path"] or "?") for m in c.model)
+    peaks = (c.peaks.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.2f}") if len(c.peaks)
+             else "<p>No prominent peaks in the band of interest.</p>")
+    sections = "".join(
+        f'<h3 id="{html.escape(sig)}">{html.escape(sig)}</h3><img src="{p.name}" alt="PSD overlay of {html.escape(sig)}">'
+        for sig, p in zip(c.signals, figures))
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>drillrig compare: {html.escape(c.measured['run_id'])}</title>
+<style>{_CSS}</style></head><body>
+<h1>Model vs measurement: {html.escape(c.measured['run_id'])}</h1>
+<p>Measured run <b>{html.escape(c.measured['run_id'])}</b> {html.escape(cond)};
+model ensemble of {len(c.model)} ({models}). Errors are model − measured, in dB,
+over the band of interest {words.hz(lo)}–{words.hz(hi)} Hz.</p>
+<h2>Where the model fails</h2><ul>{findings}</ul>
+<p class="note">A band is reported when its error exceeds {s.threshold_db:g} dB and {s.z:g}× its uncertainty
+(χ² of the measured Welch estimate and standard error of the model median, with ±{s.run_to_run_db:g} dB
+run-to-run variability added in quadrature); adjacent bands of the same sign are merged.</p>
+<h2>Summary per signal</h2>{c.summary_frame().to_html()}
+<p class="note">LSD: RMS over the bins of the band of interest of the dB difference between the model median and
+the measured PSD, ± its standard uncertainty; floor: the LSD estimation noise alone would give. Band err: power
+ratio over the band of interest. Var ratio: ratio of variances (total PSD power). Peaks: matched / measured
+only / model only.</p>
+<h2>Per-band error (dB)</h2><img src="{HEATMAP}" alt="per-band error heat map">{_band_table_html(c)}
+<h2>Peaks</h2>{peaks}
+<h2>Spectra</h2>
+<p class="note">Measured PSD with its {s.confidence:.0%} χ² confidence band; model median with its
+{s.ensemble_percentiles[0]:g}–{s.ensemble_percentiles[1]:g} percentile band over the ensemble; shaded: band of
+interest. Lower panels: per-band error with ±{s.z:g}σ bars and the ±{s.threshold_db:g} dB threshold.</p>
+{sections}
+<p class="note">Numbers: <a href="comparison.json">comparison.json</a>.</p>
+</body></html>
+"""
+    out = d / "index.html"
+    out.write_text(page, encoding="utf-8")
+    return out
