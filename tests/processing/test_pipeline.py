@@ -103,7 +103,11 @@ def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy):
     run = open_run(run_copy)
     assert [s["step"] for s in run.provenance] == ["calibrate", "decimate", "linkage", "opener_trip_detection",
                                                    "steady_window", "gravity_correction", "analysis"]
-    assert set(run.analysis_kinds) >= {"psd", "variance", "coherence", "band_power"}
+    assert set(run.analysis_kinds) >= {"psd", "variance", "coherence", "band_power", "peak_contribution"}
+    shares, _, attrs = run.analysis("peak_contribution")
+    np.testing.assert_allclose(shares["centres_hz"], [2.2 / 0.36, 2.2 / 0.66])
+    # both planted row-unit tones hold a large share; the furrow tone (2.5 vs 1.5 m/s^2) the larger
+    assert shares["ru_accel_z"][0] > shares["ru_accel_z"][1] > 5.0
     df = run.to_dataframe()
     assert len(df) == pytest.approx((result.window_s[1] - result.window_s[0]) * 100, abs=1)
     checker = repo.parent / "shared" / "tools" / "check_runfile.py"

@@ -50,11 +50,16 @@ class ProcessingOptions:
     coherence_pairs: tuple[tuple[str, str], ...] = DEFAULT_COHERENCE_PAIRS
     bands_hz: tuple[tuple[float, float], ...] = DEFAULT_BANDS_HZ
     on_out_of_range: str = "error"            # calibration: "error" | "warn"
+    # spatial periods of the two row-unit inputs (thesis section 4.3.1): residual furrows 0.254 m
+    # apart crossed at about 45 deg, and the opener-to-packer-wheel distance
+    furrow_spacing_along_travel_m: float = 0.36
+    opener_packer_distance_m: float = 0.66
     stationary_margin_s: float = 1.0          # stationary period ends this long before the lowering
 
     def analysis_params(self) -> dict:
         return {k: v for k, v in asdict(self).items()
-                if k in ("resolution_hz", "overlap", "psd_window", "confidence", "coherence_pairs", "bands_hz")}
+                if k in ("resolution_hz", "overlap", "psd_window", "confidence", "coherence_pairs", "bands_hz",
+                         "furrow_spacing_along_travel_m", "opener_packer_distance_m")}
 
 
 @dataclass
@@ -207,7 +212,8 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     i0, i1 = int(round(t0 * PROCESSED_RATE_HZ)), int(round(t1 * PROCESSED_RATE_HZ))
     processed = {k: (v[i0:i1], chain.attrs[k]) for k, v in chain.signals.items()}
     analysis, result_parts = analyse_signals({k: v[0] for k, v in processed.items()},
-                                             {k: v[1]["units"] for k, v in processed.items()}, opts)
+                                             {k: v[1]["units"] for k, v in processed.items()}, opts,
+                                             speed_mps=float(run.meta["speed_mps"]))
     chain.record("analysis", **opts.analysis_params())
     write_results(run.path, processed=processed,
                   processed_attrs={"t_start": i0 / PROCESSED_RATE_HZ, "t_end": i1 / PROCESSED_RATE_HZ,
@@ -218,8 +224,11 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
                             provenance=chain.provenance, **result_parts)
 
 
-def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts: ProcessingOptions):
-    """Welch PSD, variance with CI, coherence and band power of 100 Hz signals.
+def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts: ProcessingOptions,
+                    speed_mps: float | None = None):
+    """Welch PSD, variance with CI, coherence, band power of 100 Hz signals, and (when the
+    towing speed is known) the Fig. 4.7 power contribution of the furrow and opener-to-packer
+    pass frequencies.
 
     Returns ``(analysis, parts)``: the ``/analysis`` groups for :func:`write_results`, and
     the result objects (``spectrum``, ``variance``, ``coherence``, ``rms``).
@@ -264,6 +273,14 @@ def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts:
     analysis["band_power"] = ({"bands_hz": (bands, {"units": "Hz"}),
                                **{k: (spectra.band_power(f, p, bands), {"units": f"({units[k]})^2"})
                                   for k, p in psd.items()}}, {})
+    if speed_mps:
+        centres = np.array([speed_mps / opts.furrow_spacing_along_travel_m, speed_mps / opts.opener_packer_distance_m])
+        analysis["peak_contribution"] = (
+            {"centres_hz": (centres, {"units": "Hz", "names": "furrow_pass, opener_packer_pass"}),
+             **{k: (spectra.peak_contribution(f, p, centres), {"units": "%"}) for k, p in psd.items()}},
+            {"bandwidth_hz": 0.5, "speed_mps": float(speed_mps),
+             "definition": "percent of total power in 0.5 Hz bands at v/furrow spacing and v/opener-packer "
+                           "distance (thesis Fig. 4.7); their difference is the figure's measure"})
     rms = {k: float(np.sqrt(np.mean(np.square(v)))) for k, v in signals.items()}
     return analysis, {"spectrum": spectrum, "variance": variance, "coherence": coherence, "rms": rms}
 
@@ -275,7 +292,8 @@ def analyse_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     p = run.processed
     if p is None:
         raise RunFileError(f"{run.path}: has no /processed group to analyse")
-    analysis, parts = analyse_signals(p.signals, {k: p.units(k) for k in p.signals}, opts)
+    analysis, parts = analyse_signals(p.signals, {k: p.units(k) for k in p.signals}, opts,
+                                      speed_mps=float(run.meta["speed_mps"]))
     prov = [{"step": "analysis", "params": opts.analysis_params()}]
     write_results(run.path, analysis=analysis, provenance=prov)
     parts["spectrum"] = replace(parts["spectrum"], run_id=run.run_id)
