@@ -213,19 +213,18 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     processed = {k: (v[i0:i1], chain.attrs[k]) for k, v in chain.signals.items()}
     analysis, result_parts = analyse_signals({k: v[0] for k, v in processed.items()},
                                              {k: v[1]["units"] for k, v in processed.items()}, opts,
-                                             speed_mps=float(run.meta["speed_mps"]))
+                                             speed_mps=float(run.meta["speed_mps"]), run_id=run.run_id)
     chain.record("analysis", **opts.analysis_params())
     write_results(run.path, processed=processed,
                   processed_attrs={"t_start": i0 / PROCESSED_RATE_HZ, "t_end": i1 / PROCESSED_RATE_HZ,
                                    "t0_s": i0 / PROCESSED_RATE_HZ, "sample_rate_hz": PROCESSED_RATE_HZ},
                   analysis=analysis, provenance=chain.provenance, events=chain.events)
-    result_parts["spectrum"] = replace(result_parts["spectrum"], run_id=run.run_id)
     return ProcessingResult(path=str(run.path), run_id=run.run_id, window_s=(t0, t1), events=chain.events,
                             provenance=chain.provenance, **result_parts)
 
 
 def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts: ProcessingOptions,
-                    speed_mps: float | None = None):
+                    speed_mps: float | None = None, run_id: str = ""):
     """Welch PSD, variance with CI, coherence, band power of 100 Hz signals, and (when the
     towing speed is known) the Fig. 4.7 power contribution of the furrow and opener-to-packer
     pass frequencies.
@@ -239,7 +238,7 @@ def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts:
     f, P = spectra.welch_psd(X, fs, resolution_hz=opts.resolution_hz, overlap=opts.overlap, window=opts.psd_window)
     n_seg = spectra.n_welch_segments(X.shape[1], fs, opts.resolution_hz, opts.overlap)
     psd = dict(zip(names, P))
-    spectrum = Spectrum(f, psd, dict(units), opts.resolution_hz, opts.overlap, opts.psd_window, n_seg)
+    spectrum = Spectrum(f, psd, dict(units), opts.resolution_hz, opts.overlap, opts.psd_window, n_seg, run_id)
     psd_group = ({"frequency_hz": (f, {"units": "Hz"}),
                   **{k: (p, {"units": f"({units[k]})^2/Hz", "signal_units": units[k]}) for k, p in psd.items()}},
                  {"resolution_hz": opts.resolution_hz, "overlap": opts.overlap, "window": opts.psd_window,
@@ -253,7 +252,7 @@ def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts:
                                               "ci_high": v.ci_high, "effective_dof": v.effective_dof})
     import pandas as pd
 
-    variance = VarianceTable(pd.DataFrame(rows).set_index("signal"), opts.confidence)
+    variance = VarianceTable(pd.DataFrame(rows).set_index("signal"), opts.confidence, run_id)
     analysis = {"psd": psd_group,
                 "variance": (var_ds, {"confidence": opts.confidence, "method": spectra.variance_ci.__doc__.split("\n")[0]})}
     pairs = [(a, b) for a, b in opts.coherence_pairs if a in signals and b in signals]
@@ -266,7 +265,7 @@ def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts:
             coh[(a, b)] = cxy
             coh_ds[Coherence.dataset_name(a, b)] = (cxy, {"signal_a": a, "signal_b": b})
         coh_ds["frequency_hz"] = (fc, {"units": "Hz"})
-        coherence = Coherence(fc, coh, float(thr))
+        coherence = Coherence(fc, coh, float(thr), run_id)
         analysis["coherence"] = (coh_ds, {"threshold_95": float(thr), "resolution_hz": opts.resolution_hz,
                                           "overlap": opts.overlap})
     bands = np.asarray(opts.bands_hz, dtype=float)
@@ -293,9 +292,8 @@ def analyse_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     if p is None:
         raise RunFileError(f"{run.path}: has no /processed group to analyse")
     analysis, parts = analyse_signals(p.signals, {k: p.units(k) for k in p.signals}, opts,
-                                      speed_mps=float(run.meta["speed_mps"]))
+                                      speed_mps=float(run.meta["speed_mps"]), run_id=run.run_id)
     prov = [{"step": "analysis", "params": opts.analysis_params()}]
     write_results(run.path, analysis=analysis, provenance=prov)
-    parts["spectrum"] = replace(parts["spectrum"], run_id=run.run_id)
     return ProcessingResult(path=str(run.path), run_id=run.run_id, window_s=(p.t_start, p.t_end),
                             provenance=run.provenance, **parts)
