@@ -128,19 +128,19 @@ tool:   # hoe opener, McKyes-Ali (1977) with Zhang-Kushwaha (1995) N-factors
 
 terrain:
   roughness_class: {value: "C", units: "", source: "lit: ISO 8608 class B-D suits a seeded field; C = G_d(n0) 256e-6 m^3"}
-  amplitude_scale: {value: 0.35, units: "", source: "est: the thesis lowered terrain amplitude for stability (3.6.1); 0.35 x class C"}
+  amplitude_scale: {value: 1.0, units: "", source: "est: class C as is (the thesis lowered its amplitude for stability, 3.6.1; not needed here)"}
   waviness: {value: 2.0, units: "", source: "lit: ISO 8608 exponent w = 2"}
   n_min_per_m: {value: 0.05, units: 1/m, source: "est: longest wavelength 20 m"}
   n_max_per_m: {value: 10.0, units: 1/m, source: "est: shortest wavelength 0.1 m (treadbands filter the rest)"}
   furrow_row_spacing_m: {value: 0.254, units: m, source: "thesis 2.1.2/3.6.1: previous seeding at 0.254 m (10 in)"}
   furrow_crossing_angle_deg: {value: 45.0, units: deg, source: "thesis 3.6.1: test direction crossed last year's rows at ~45 deg"}
-  furrow_rms_m: {value: 0.004, units: m, source: "est: residual furrow ridges, rms height 4 mm"}
+  furrow_rms_m: {value: 0.0015, units: m, source: "est: residual furrow ridges, rms height 1.5 mm (furrow peaks 5-10 dB over the no-furrow response, thesis 3.6.1)"}
   furrow_bandwidth: {value: 0.08, units: "", source: "est: relative half-width of the furrow spectral peak (heading and spacing scatter)"}
   fir_taps: {value: 2001, units: "", source: "est: FIR length on the 0.02 m generation grid (40 m, resolves 20 m wavelengths)"}
   generation_dx_m: {value: 0.02, units: m, source: "est: terrain generated at 0.02 m, interpolated to the soil grid"}
   tail_smoothing_m: {value: 0.3, units: m, source: "thesis 3.4.3: tail-wheel terrain pre-smoothed over 0.3 m"}
   packer_span_m: {value: 0.2, units: m, source: "thesis 3.4.3 Eq. 3.3: 0.2 m linearly weighted span"}
-  feedback_fraction: {value: 0.65, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); 0.65 reproduces the ~42 % variance drop of 4.3.1"}
+  feedback_fraction: {value: 0.55, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); as high as the row-unit loop stays stable at 3.3 m/s (0.65 gave the thesis 42 % variance drop at 2.2 m/s but a limit cycle at 3.3 m/s)"}
 
 hydraulics:
   frame_bore_m: {value: 0.0762, units: m, source: "est: 3 in frame cylinder; keeps the tail wheel loaded against the row units' lift (thesis 2.1.5)"}

@@ -14,6 +14,7 @@ from drillrig.errors import DrillrigError
 # sub-command → module that registers it
 COMMANDS = {
     "process": "drillrig.processing.cli",
+    "simulate": "drillrig.simulation.cli",
     "acquire": "drillrig.acquisition.cli",
     "simdaq": "drillrig.acquisition.cli_simdaq",
     "compare": "drillrig.comparison.cli",

@@ -236,8 +236,9 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
     mult = inputs.strength()
     umax = np.zeros((K.N_TRACK, inputs.n_nodes))
     from drillrig.simulation.soil import commit_memory
+    x_contact = _contact_x(m, st)
     for ci in range(K.N_CONTACT):   # the static sinkage prints, on the start positions
-        x_w = inputs.x0_m * 0 + _contact_x(m, st, ci)
+        x_w = x_contact[ci]
         tr = int(m.crow[ci, 9])
         commit_memory(st.z_tb[ci], x_w, m.crow[ci, 0], surf[tr], umax[tr], inputs.x0_m, inputs.dx_m)
     out = np.zeros((inputs.n_steps, K.N_OUT))
@@ -258,11 +259,11 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
                             soil_memory=umax[:5], effects=record, wall_time_s=wall)
 
 
-def _contact_x(m: Machine, st: StaticState, ci: int) -> float:
+def _contact_x(m: Machine, st: StaticState) -> np.ndarray:
     from drillrig.simulation.model import generalized_forces
 
     *_, R = generalized_forces(m, st.q, z_tb_guess=st.z_tb)
-    return float(R[m.c_pt[ci], 0])
+    return R[m.c_pt, 0].copy()
 
 
 def _run_one(args):

@@ -267,8 +267,10 @@ class StaticState:
     residual: float
 
 
-def _flat_arrays(n_nodes: int = 4001, dx: float = 0.005):
-    x0 = -(n_nodes // 2) * dx - 2.0
+@lru_cache(maxsize=4)
+def _flat_arrays(n_nodes: int = 2401, dx: float = 0.005):
+    """Flat virgin soil around the machine (read-only: the static solve never commits memory)."""
+    x0 = -(n_nodes // 2) * dx - 2.0   # covers the machine, from ahead of the openers to behind the tail wheel
     surf = np.zeros((K.N_TRACK, n_nodes))
     umax = np.zeros((K.N_TRACK, n_nodes))
     mult = np.ones((K.N_TRACK, n_nodes))

@@ -1,0 +1,83 @@
+"""``drillrig simulate``: simulate one run and write it in the run-file schema."""
+from __future__ import annotations
+
+import argparse
+import logging
+
+from drillrig.errors import ConfigError
+from drillrig.simulation.api import simulate
+from drillrig.simulation.effects import SWITCHES
+from drillrig.simulation.model import Conditions
+from drillrig.simulation.parameters import Parameters, parse_override
+
+log = logging.getLogger(__name__)
+
+
+def _switch(text: str) -> tuple[str, bool]:
+    name, sep, value = text.partition("=")
+    v = value.strip().lower()
+    if not sep or v not in ("on", "off", "true", "false", "1", "0"):
+        raise ConfigError(f"--switch: expected name=on|off, got {text!r} (switches: {list(SWITCHES)})")
+    return name.strip(), v in ("on", "true", "1")
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("simulate", help="simulate a run of the 2-D plot-drill model",
+                              description=__doc__.strip())
+    p.add_argument("--speed", type=float, help="towing speed (m/s)")
+    p.add_argument("--pressure", type=float, help="row-unit hydraulic pressure (kPa)")
+    p.add_argument("--depth", type=float, help="geometric depth setting (mm)")
+    p.add_argument("--duration", type=float, default=None, help="steady-window length (s); default 60")
+    p.add_argument("--seed", type=int, default=0, help="terrain and sensor-noise seed")
+    p.add_argument("--like", metavar="RUN.h5", help="take speed, pressure, depth and window length from a run")
+    p.add_argument("--params", metavar="YAML", help="parameter set (default sim/plotdrill.yaml)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a parameter, e.g. terrain.furrow_rms_m=0.002 (repeatable)")
+    p.add_argument("--switch", dest="switches", action="append", default=[], metavar="NAME=on|off",
+                   help=f"baseline switch, one of {', '.join(SWITCHES)} (repeatable)")
+    p.add_argument("--effect", dest="effects", action="append", default=[], metavar="NAME[:k=v,...]",
+                   help="add a registered effect with parameters (repeatable)")
+    p.add_argument("--run-id", help="run id (default from the conditions)")
+    p.add_argument("--out", required=True, metavar="RUN.h5", help="output run file")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    p.add_argument("--no-analysis", action="store_true", help="skip /analysis")
+    p.set_defaults(func=run)
+
+
+def _effect(text: str):
+    name, _, rest = text.partition(":")
+    params = {}
+    for item in filter(None, rest.split(",")):
+        k, v = parse_override(item, where=f"--effect {name}")
+        params[k] = v
+    return name, params
+
+
+def conditions_from_args(args) -> Conditions:
+    speed, pressure, depth, duration = args.speed, args.pressure, args.depth, args.duration
+    if args.like:
+        from drillrig.runfile import open_run
+
+        run = open_run(args.like)
+        speed = speed if speed is not None else float(run.meta["speed_mps"])
+        pressure = pressure if pressure is not None else float(run.meta["hydraulic_pressure_kpa"])
+        depth = depth if depth is not None else float(run.meta["depth_mm"])
+        if duration is None and run.processed is not None:
+            duration = run.processed.t_end - run.processed.t_start
+    missing = [n for n, v in (("--speed", speed), ("--pressure", pressure), ("--depth", depth)) if v is None]
+    if missing:
+        raise ConfigError(f"drillrig simulate: give {', '.join(missing)} (or --like RUN.h5)")
+    return Conditions(speed, pressure, depth, 60.0 if duration is None else duration, args.seed, args.run_id)
+
+
+def run(args) -> int:
+    cond = conditions_from_args(args)
+    params = Parameters.load(args.params)
+    overrides = dict(parse_override(s) for s in args.sets)
+    switches = dict(_switch(s) for s in args.switches)
+    res = simulate(cond, params=params, overrides=overrides, switches=switches,
+                   effects=[_effect(e) for e in args.effects])
+    path = res.write(args.out, overwrite=args.overwrite, analyse=not args.no_analysis)
+    print(f"{path}: {cond.label()} simulated {res.t_s.size * res.dt_s:.1f} s in {res.wall_time_s:.2f} s "
+          f"({res.realtime_factor:.0f}x real time), steady window {res.window_s[0]:g}-{res.window_s[1]:g} s")
+    return 0
