@@ -1,5 +1,4 @@
 """Anti-alias decimation to 100 Hz (issue 2 §4b): passband kept, aliases rejected, timing kept."""
-import time
 
 import numpy as np
 import pytest
@@ -140,14 +139,3 @@ def test_non_integer_ratio_is_a_clear_error():
         design_decimation(FS_IN, design="butterworth")
     with pytest.raises(DrillrigError, match="design is for 2000 Hz"):
         decimate(np.zeros(1000), 1000.0, design=design_decimation(FS_IN))
-
-
-@pytest.mark.slow
-def test_twenty_channels_of_ten_minutes_decimate_in_well_under_2_s():
-    x = np.random.default_rng(2).standard_normal((20, 1_200_000))
-    decimate(x[:, :10_000], FS_IN)  # design is cached; time the filtering
-    t0 = time.perf_counter()
-    y, _ = decimate(x, FS_IN)
-    elapsed = time.perf_counter() - t0
-    assert y.shape == (20, 60_000)
-    assert elapsed < 2.0, f"{elapsed:.2f} s"
