@@ -83,5 +83,6 @@ def expected_raw(hw, signals, n, seed=0) -> np.ndarray:
         spec = hw.module_of(ch).spec
         lo, hi = spec.saturation(*ch.range)
         lsb = spec.lsb(*ch.range)
-        out[i] = np.clip(np.round(x[ch.name] / lsb), np.ceil(lo / lsb), np.floor(hi / lsb)) * lsb
+        bottom = round(lo / lsb)                       # two's complement (bipolar) or straight binary (0-21.5 mA)
+        out[i] = np.clip(np.round(x[ch.name] / lsb), bottom, bottom + 2 ** spec.resolution_bits - 1) * lsb
     return out

@@ -232,16 +232,15 @@ def validate_hardware(cfg: DaqConfig, calibrations: Mapping | None = None) -> Ha
             check_choice(v, spec.excitation_v, f"{where}.excitation_v ({spec.model} internal excitation, V)")
             r = check_number(o["nominal_bridge_resistance_ohm"], f"{where}.nominal_bridge_resistance_ohm",
                              lo=1.0, units="ohm")
-            excitation_w[mod_name] = excitation_w.get(mod_name, 0.0) + v * v / r
+            excitation_w[mod_name] = p_w = excitation_w.get(mod_name, 0.0) + v * v / r
+            if p_w > NI9237_MAX_EXCITATION_POWER_W:
+                raise ConfigError(f"{where}.excitation_v: the bridges on {mod_name} would draw {p_w * 1e3:.0f} mW "
+                                  f"of internal excitation (V²/R summed); the {spec.model} supplies at most "
+                                  f"{NI9237_MAX_EXCITATION_POWER_W * 1e3:.0f} mW. Lower excitation_v.")
         if calibrations is not None:
             _check_calibration(ch, spec, calibrations, where)
         used[mod_name] = used.get(mod_name, 0) + 1
 
-    for mod_name, p in excitation_w.items():
-        if p > NI9237_MAX_EXCITATION_POWER_W:
-            raise ConfigError(f"{_where(cfg, 'channels')}: the bridges on {mod_name} draw {p * 1e3:.0f} mW of "
-                              f"internal excitation; the NI-9237 supplies at most "
-                              f"{NI9237_MAX_EXCITATION_POWER_W * 1e3:.0f} mW. Lower excitation_v.")
     for mod_name, n in used.items():
         why = by_name[mod_name].spec.rate_error(cfg.sample_rate_hz, n)
         if why:

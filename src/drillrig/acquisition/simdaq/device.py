@@ -13,8 +13,9 @@ from drillrig.acquisition.hardware import CHASSIS_MODEL, MODULES, ModuleSpec
 
 
 def quantise(x: np.ndarray, lsb: float, lo: float, hi: float) -> np.ndarray:
-    """What an ADC returns for input ``x``: saturated to [lo, hi], rounded to whole codes of ``lsb``."""
-    return np.round(np.clip(x, lo, hi) / lsb) * lsb
+    """What an ADC spanning [lo, hi) in codes of ``lsb`` returns for input ``x``: the nearest code, saturating
+    at the end codes (lo, and hi − lsb: a 16-bit ±10.4 V converter tops out at 32767 codes)."""
+    return np.clip(np.round(x / lsb), np.round(lo / lsb), np.round(hi / lsb) - 1) * lsb
 
 
 @dataclass(frozen=True)

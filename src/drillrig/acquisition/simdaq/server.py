@@ -73,7 +73,10 @@ A_DEV_AI_MAX_SINGLE, A_DEV_AI_MAX_MULTI, A_DEV_AI_MIN_RATE = 0x298C, 0x298D, 0x2
 A_DEV_AI_VOLTAGE_RNGS, A_DEV_AI_CURRENT_RNGS, A_DEV_AI_BRIDGE_RNGS = 0x2990, 0x2991, 0x2FD0
 A_TASK_NAME, A_TASK_CHANNELS, A_TASK_NUM_CHANS, A_TASK_DEVICES = 0x1276, 0x1273, 0x2181, 0x230E
 A_READ_NUM_CHANS, A_READ_AVAIL, A_READ_DEFAULT_N = 0x217B, 0x1223, 0x31E8
-A_READ_TOTAL_ACQ, A_READ_CURR_POS = 0x192A, 0x1221
+A_READ_TOTAL_ACQ, A_READ_CURR_POS, A_READ_CHANNELS_TO_READ = 0x192A, 0x1221, 0x1823
+A_CHAN_TYPE, A_CHAN_AI_MEAS_TYPE = 0x187F, 0x0695
+CHAN_TYPE_AI = 10100
+AI_MEAS_TYPES = {"voltage": 10322, "current": 10134, "bridge": 15908}
 A_TIMING_SAMP_CLK_RATE, A_BUF_INPUT_SIZE = 0x1344, 0x186C
 PRODUCT_CATEGORY_CDAQ_CHASSIS, PRODUCT_CATEGORY_C_SERIES = 14658, 14659
 CONTINUOUS, FINITE = 10123, 10178
@@ -546,6 +549,25 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         else:
             raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED, f"read attribute {a:#x} not simulated")
         return pb.GetReadAttributeUInt32Response(value=max(int(v), 0))
+
+    def GetReadAttributeString(self, request, context):
+        t = self._task(request.task)
+        if request.attribute_raw != A_READ_CHANNELS_TO_READ:
+            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED, f"read attribute {request.attribute_raw:#x} not simulated")
+        return pb.GetReadAttributeStringResponse(value=", ".join(c.name for c in t.channels))
+
+    def GetChanAttributeInt32(self, request, context):
+        t = self._task(request.task)
+        names = [n.strip() for n in request.channel.split(",") if n.strip()]
+        chans = [c for c in t.channels if c.name in names] or t.channels
+        a = request.attribute_raw
+        if a == A_CHAN_TYPE:
+            v = CHAN_TYPE_AI
+        elif a == A_CHAN_AI_MEAS_TYPE and len({c.module.spec.measurement for c in chans}) == 1:
+            v = AI_MEAS_TYPES[chans[0].module.spec.measurement]
+        else:
+            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED, f"channel attribute {a:#x} not simulated for {request.channel}")
+        return pb.GetChanAttributeInt32Response(value_raw=v)
 
     def GetReadAttributeUInt64(self, request, context):
         t = self._task(request.task)

@@ -1,0 +1,173 @@
+"""The simulated cDAQ-9174, driven by the real nidaqmx client over gRPC: it behaves like the hardware."""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import nidaqmx
+import nidaqmx.system
+import numpy as np
+import pytest
+from nidaqmx.constants import AcquisitionType, CurrentShuntResistorLocation, TerminalConfiguration
+from nidaqmx.errors import DaqError
+
+from conftest import hw_with, resting_signals
+from drillrig.acquisition.backend import AcquisitionError, DaqmxBackend, grpc_session_options
+from drillrig.acquisition.simdaq import ChannelSignal
+from drillrig.acquisition.simdaq.faults import Fault
+from drillrig.errors import ConfigError
+
+
+def _task(sim, name="t"):
+    return nidaqmx.Task(name, grpc_options=grpc_session_options(sim.address) if name == "drillrig_acquire" else
+                        nidaqmx.GrpcSessionOptions(__import__("grpc").insecure_channel(sim.address), name))
+
+
+def test_enumerates_a_cdaq_9174_with_its_three_modules_in_their_slots(hw, start_sim):
+    sim = start_sim(hw, {})
+    opts = grpc_session_options(sim.address)
+    system = nidaqmx.system.System(grpc_options=opts)
+    assert system.devices.device_names == ["cDAQ1", "cDAQ1Mod1", "cDAQ1Mod2", "cDAQ1Mod3"]
+    assert system.driver_version.major_version >= 20
+    chassis = nidaqmx.system.Device("cDAQ1", grpc_options=opts)
+    assert chassis.product_type == "cDAQ-9174"
+    for name, product, n_ai, slot in (("cDAQ1Mod1", "NI 9220", 16, 1), ("cDAQ1Mod2", "NI 9237", 4, 2),
+                                      ("cDAQ1Mod3", "NI 9203", 8, 3)):
+        d = nidaqmx.system.Device(name, grpc_options=opts)
+        assert d.product_type == product
+        assert d.compact_daq_slot_num == slot
+        assert len(d.ai_physical_chans) == n_ai
+
+
+def test_quantises_to_the_module_resolution_and_saturates_at_its_range(hw, start_sim):
+    lsb_9220 = 20.8 / 2 ** 16            # NI-9220: 16 bits over its ±10.4 V measurement range
+    signals = {"a": ChannelSignal(offset=1.234567), "b": ChannelSignal(offset=12.0), "c": ChannelSignal(offset=-11.0)}
+    sim = start_sim(hw, signals)
+    with _task(sim) as task:
+        for k, name in enumerate("abc"):
+            task.ai_channels.add_ai_voltage_chan(f"cDAQ1Mod1/ai{k}", name, TerminalConfiguration.DIFF, -10.0, 10.0)
+        task.timing.cfg_samp_clk_timing(2000.0, sample_mode=AcquisitionType.CONTINUOUS)
+        task.start()
+        a, b, c = np.asarray(task.read(number_of_samples_per_channel=50))
+    assert np.allclose(a / lsb_9220, np.round(a / lsb_9220), atol=1e-6)
+    assert np.all(np.abs(a - 1.234567) <= lsb_9220 / 2)
+    assert np.allclose(b, 32767 * lsb_9220) and np.allclose(c, -32768 * lsb_9220)   # the ADC's end codes
+
+
+def test_current_channels_read_amps_through_the_internal_shunt(hw, start_sim):
+    sim = start_sim(hw, {"i": ChannelSignal(offset=0.012)})
+    with _task(sim) as task:
+        task.ai_channels.add_ai_current_chan("cDAQ1Mod3/ai0", "i", min_val=0.0, max_val=0.02,
+                                             shunt_resistor_loc=CurrentShuntResistorLocation.INTERNAL)
+        task.timing.cfg_samp_clk_timing(2000.0, sample_mode=AcquisitionType.CONTINUOUS)
+        task.start()
+        x = np.asarray(task.read(number_of_samples_per_channel=20))
+    assert np.all(np.abs(x - 0.012) <= 0.0215 / 2 ** 16)     # unipolar 0-21.5 mA over 16 bits
+
+
+def _bridge_task(sim, rate_hz):
+    task = _task(sim)
+    task.ai_channels.add_ai_bridge_chan("cDAQ1Mod2/ai0", "lc", min_val=-0.005, max_val=0.005,
+                                        voltage_excit_val=5.0, nominal_bridge_resistance=350.0)
+    task.timing.cfg_samp_clk_timing(rate_hz, sample_mode=AcquisitionType.CONTINUOUS)
+    return task
+
+
+def test_ni9237_rate_outside_its_span_is_refused_with_the_daqmx_error(hw, start_sim):
+    sim = start_sim(hw, {})
+    with _bridge_task(sim, 60000.0) as task, pytest.raises(DaqError) as e:
+        task.start()
+    assert e.value.error_code == -200077            # DAQmxErrors.INVALID_ATTRIBUTE_VALUE
+    assert "SampClk_Rate" in str(e.value)
+
+
+def test_ni9237_coerces_a_rate_between_divisors_upward_and_drillrig_refuses_it(hw, cals, start_sim):
+    sim = start_sim(hw, {})
+    with _bridge_task(sim, 2100.0) as task:
+        assert task.timing.samp_clk_rate == pytest.approx(50000 / 23)    # as DAQmx does for delta-sigma modules
+    # the config check refuses 2100 S/s before any hardware is touched ...
+    with pytest.raises(ConfigError, match="sample_rate_hz"):
+        hw_with(cals, sample_rate_hz=2100)
+    # ... and should a config slip through, the backend refuses to record at a rate other than the config's
+    sneaky = dataclasses.replace(hw, daq=dataclasses.replace(hw.daq, sample_rate_hz=2100.0))
+    with pytest.raises(AcquisitionError, match=r"sample_rate_hz: the DAQ would run at 2173.91 S/s"):
+        DaqmxBackend(sneaky, sim.address).open()
+
+
+def test_a_module_serves_one_running_task(hw, start_sim):
+    sim = start_sim(hw, {})
+    opts = lambda name: nidaqmx.GrpcSessionOptions(__import__("grpc").insecure_channel(sim.address), name)  # noqa: E731
+    with nidaqmx.Task("one", grpc_options=opts("one")) as t1, nidaqmx.Task("two", grpc_options=opts("two")) as t2:
+        for t, ch in ((t1, "ai0"), (t2, "ai1")):
+            t.ai_channels.add_ai_current_chan(f"cDAQ1Mod3/{ch}", min_val=0.0, max_val=0.02)
+            t.timing.cfg_samp_clk_timing(1000.0, sample_mode=AcquisitionType.CONTINUOUS)
+        t1.start()
+        with pytest.raises(DaqError) as e:
+            t2.start()
+        assert e.value.error_code == -50103          # the specified resource is reserved
+
+
+@pytest.mark.parametrize("add, code", [
+    (lambda t: t.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai16"), -200170),       # no such channel
+    (lambda t: t.ai_channels.add_ai_voltage_chan("cDAQ1Mod3/ai0"), -200431),        # NI-9203 measures current
+    (lambda t: t.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai0", min_val=-20.0, max_val=20.0), -200077),
+    (lambda t: t.ai_channels.add_ai_current_chan("cDAQ1Mod3/ai0", min_val=0.02, max_val=0.0), -200082),
+    (lambda t: t.ai_channels.add_ai_bridge_chan("cDAQ1Mod2/ai0", voltage_excit_val=7.0), -200077),
+])
+def test_channel_settings_the_modules_refuse(hw, start_sim, add, code):
+    sim = start_sim(hw, {})
+    with _task(sim) as task, pytest.raises(DaqError) as e:
+        add(task)
+    assert e.value.error_code == code
+
+
+def _realtime_backend(hw, cals, start_sim, **kw):
+    sim = start_sim(hw, resting_signals(hw, cals), realtime=True, **kw)
+    b = DaqmxBackend(hw, sim.address)
+    b.open()
+    b.start()
+    return b
+
+
+def test_real_time_clock_paces_the_reads(hw, cals, start_sim):
+    b = _realtime_backend(hw, cals, start_sim)
+    t0 = time.monotonic()
+    for _ in range(5):
+        first, x = b.read_block()
+    elapsed = time.monotonic() - t0
+    b.close()
+    assert x.shape == (17, 200) and first == 800
+    assert 0.45 <= elapsed <= 0.8          # 5 blocks of 0.1 s at 2 kS/s, from start
+
+
+def test_buffer_overflows_with_200279_when_the_reader_falls_behind(hw, cals, start_sim):
+    small = dataclasses.replace(hw, buffer_s=0.25)
+    b = _realtime_backend(small, cals, start_sim)
+    b.read_block()
+    time.sleep(0.5)                         # the hardware writes 1000 samples into a 500-sample buffer
+    with pytest.raises(Exception) as e:
+        b.read_block()
+    b.close()
+    assert e.value.code == -200279 and e.value.kind == "overflow" and e.value.sample_index == 200
+
+
+def test_every_n_samples_event_stream_reaches_the_nidaqmx_callback(hw, start_sim):
+    sim = start_sim(hw, {}, realtime=True)
+    calls = []
+    with _task(sim) as task:
+        task.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai0")
+        task.timing.cfg_samp_clk_timing(2000.0, sample_mode=AcquisitionType.CONTINUOUS)
+        task.register_every_n_samples_acquired_into_buffer_event(
+            200, lambda handle, kind, n, data: calls.append(n) or 0)
+        task.start()
+        time.sleep(0.65)
+        task.stop()
+    assert 4 <= len(calls) <= 8 and set(calls) == {200}
+
+
+def test_fault_specs_parse_and_refuse_nonsense():
+    assert Fault.parse("loop_break:p_frame@3.5") == Fault("loop_break", 3.5, "p_frame")
+    assert Fault.parse("device_removed@5") == Fault("device_removed", 5.0)
+    for bad in ("loop_break@3", "overflow:p_ru@2", "melt@1", "flat:x"):
+        with pytest.raises(ConfigError):
+            Fault.parse(bad)
