@@ -27,10 +27,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from drillrig.errors import CalibrationError, CalibrationRangeWarning, LookupNameError
-from drillrig.validate import check_choice, check_number, check_units, require_keys
+from drillrig.validate import check_choice, check_number, check_units, parse_yaml, read_text, require_keys
 
 FORMS = ("linear", "polynomial", "table")
 STATUSES = ("nominal", "certified")
@@ -62,11 +61,8 @@ class Calibration:
     @classmethod
     def from_text(cls, text: str, name: str, where: str | None = None) -> Calibration:
         where = where or f"calibration {name!r}"
-        try:
-            d = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            raise CalibrationError(f"{where}: not valid YAML: {e}") from None
         exc = CalibrationError
+        d = parse_yaml(text, where, exc)
         require_keys(d, ("sensor", "raw_units", "units", "form", "valid_raw_range", "status"), where, exc)
         form = check_choice(d["form"], FORMS, f"{where}: form", exc)
         check_choice(d["status"], STATUSES, f"{where}: status", exc)
@@ -121,11 +117,7 @@ class Calibration:
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> Calibration:
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise CalibrationError(f"{path}: cannot read calibration table: {e}") from None
-        return cls.from_text(text, path.stem, where=str(path))
+        return cls.from_text(read_text(path, "calibration table", CalibrationError), path.stem, where=str(path))
 
     # -- use ----------------------------------------------------------------------------
     def out_of_range(self, raw: np.ndarray) -> np.ndarray:

@@ -8,14 +8,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
-
-import yaml
 
 from drillrig.errors import ConfigError, LookupNameError
 from drillrig.signals import CANONICAL_SIGNALS
-from drillrig.validate import check_choice, check_number, require_keys
+from drillrig.validate import check_choice, check_number, parse_yaml, read_text, require_keys
 
 MEASUREMENTS = ("voltage", "current", "bridge")
 
@@ -45,10 +42,7 @@ class DaqConfig:
 
     @classmethod
     def from_text(cls, text: str, source: str = "<daq config>") -> DaqConfig:
-        try:
-            d = yaml.safe_load(text)
-        except yaml.YAMLError as e:
-            raise ConfigError(f"{source}: not valid YAML: {e}") from None
+        d = parse_yaml(text, source)
         require_keys(d, ("chassis", "modules", "sample_rate_hz", "channels"), source)
         rate = check_number(d["sample_rate_hz"], f"{source}: sample_rate_hz", lo=1.0, units="S/s")
         if not isinstance(d["channels"], list) or not d["channels"]:
@@ -81,12 +75,7 @@ class DaqConfig:
 
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> DaqConfig:
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise ConfigError(f"{path}: cannot read DAQ config: {e}") from None
-        return cls.from_text(text, str(path))
+        return cls.from_text(read_text(path, "DAQ config"), str(path))
 
     @classmethod
     def from_run(cls, run) -> DaqConfig:

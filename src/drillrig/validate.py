@@ -67,3 +67,22 @@ _UNIT_ALIASES = {"m/s2": "m/s^2", "m/s**2": "m/s^2", "ms-2": "m/s^2", "m/s²": "
 def normalise_units(u: str) -> str:
     s = str(u).replace(" ", "")
     return _UNIT_ALIASES.get(s.lower(), _UNIT_ALIASES.get(s, s))
+
+
+def read_text(path, what: str, exc=ConfigError) -> str:
+    """The text of ``path``; an unreadable file raises ``exc`` naming it and what it was for."""
+    from pathlib import Path
+
+    try:
+        return Path(path).read_text()
+    except OSError as e:
+        raise exc(f"{path}: cannot read {what}: {e}") from None
+
+
+def parse_yaml(text: str, where: str, exc=ConfigError) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise exc(f"{where}: not valid YAML: {e}") from None
