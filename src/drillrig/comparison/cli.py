@@ -81,17 +81,23 @@ def conditions_from_run(run: Run) -> dict:
             "duration_s": p.t_end - p.t_start}
 
 
-def _simulate(run: Run, effects: list[EffectSpec], seeds: int, out_dir: Path) -> list[Path]:
-    try:
-        from drillrig.simulation.api import simulate_many
-    except ImportError:
-        raise DrillrigError("the simulator is not available in this drillrig (no drillrig.simulation.api."
-                            "simulate_many); simulate the run first and give the files: "
-                            "drillrig compare RUN.h5 SIM.h5 [SIM2.h5 …]") from None
-    cond = conditions_from_run(run)
-    log.info("simulating %s over %d seeds with effects %s into %s", cond, seeds, effects, out_dir)
-    return [Path(p) for p in simulate_many(cond, seeds=seeds, effects=[(e.name, e.params) for e in effects],
-                                           out_dir=out_dir)]
+def simulate_conditions(run: Run, effects: list[EffectSpec], seeds: list[int], out_dir: Path,
+                        n_jobs: int | None = None) -> list[Path]:
+    """Simulate ``run``'s conditions once per terrain seed with ``effects`` on; returns the run files.
+
+    Each simulation lasts as long as the measured steady window, so both sides have about
+    the same number of Welch segments; the files are processed by the same code as the
+    measurement (the simulator's ``write`` runs the analysis).
+    """
+    from drillrig.simulation import Conditions, simulate_many
+
+    c = conditions_from_run(run)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    conds = [Conditions(c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"], c["duration_s"], seed,
+                        run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
+    log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
+    return [Path(p) for p in simulate_many(conds, out_dir=out_dir, n_jobs=n_jobs,
+                                           effects=[(e.name, e.params) for e in effects])]
 
 
 def run_compare(args) -> int:
@@ -102,11 +108,15 @@ def run_compare(args) -> int:
                             + ("both" if args.sim else "neither"))
     if args.effect and not args.sim:
         raise DrillrigError("--effect only applies with --sim")
+    if args.sim and args.seeds < 1:
+        raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
     run = open_run(args.run)
     effects = [parse_effect_spec(e) for e in args.effect]
     if args.sim:
         out = Path(args.sim_dir) if args.sim_dir else Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{run.run_id}_"))
-        sims = _simulate(run, effects, args.seeds, out)
+        sims = simulate_conditions(run, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
+                                   args.jobs)
+        print(f"simulated {len(sims)} seed(s) into {out}")
     else:
         sims = args.sims
     signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
@@ -132,6 +142,8 @@ def register(subparsers) -> None:
     p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
     p.add_argument("--seeds", type=int, default=5, help="with --sim: terrain seeds in the ensemble (default 5)")
+    p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
+    p.add_argument("--jobs", type=int, help="with --sim: parallel simulations (default: all cores)")
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
     p.add_argument("--signals", nargs="+", help="signals to compare (default: all in both)")
     p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),

@@ -206,19 +206,24 @@ class _SignalData:
         p3, un_s, _ = metrics.match_peaks(f[left_s], f[cand_m], tol(left_s))
         pairs += [(cand_m[j], left_s[i]) for i, j in p3]
         pairs.sort()
-        lonely_m = sorted(int(left_m[i]) for i in un_m)
-        lonely_s = sorted(int(left_s[i]) for i in un_s)
+        amp_var = np.nan_to_num(self.sigma_meas_db**2 + sig_model**2)
+        # a leftover peak counts as missing on the other side only if that side is significantly lower there
+        lonely_m = sorted(int(k) for k in left_m[un_m] if self.significant(meas_db[k] - self.model_db[k], 0.0,
+                                                                           amp_var))
+        lonely_s = sorted(int(k) for k in left_s[un_s] if self.significant(self.model_db[k] - meas_db[k], 0.0,
+                                                                           amp_var))
 
         rows, clauses, details = [], [], []
         df = float(f[1] - f[0])
-        amp_var = self.sigma_meas_db**2 + sig_model**2
+        widths = dict(zip(strong_m, metrics.peak_widths_hz(f, meas_db, strong_m)))
         for a, b in pairs:
             amp = float(self.model_db[b] - meas_db[a])
             rows.append({"kind": "matched", "f_measured_hz": float(f[a]), "f_model_hz": float(f[b]),
                          "frequency_error_hz": float(f[b] - f[a]), "measured_db": float(meas_db[a]),
                          "model_db": float(self.model_db[b]), "amplitude_error_db": amp})
-            moved = abs(f[b] - f[a]) >= 2 * df - 1e-9
-            off = bool(self.significant(amp, 0.0, np.nan_to_num(amp_var)))
+            # a shift within the measured peak's upper half is not a different frequency
+            moved = abs(f[b] - f[a]) > max(2 * df, widths.get(a, 0.0) / 2) + 1e-9
+            off = bool(self.significant(amp, 0.0, amp_var))
             if moved or off:
                 clauses.append(words.peak_mismatch_clause(float(f[a]), float(f[b]) if moved else float(f[a]),
                                                           amp if off else None))

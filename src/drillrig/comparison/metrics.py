@@ -226,6 +226,15 @@ def find_psd_peaks(frequency_hz, level_db, prominence_db: float, band: tuple[flo
     return idx[(f[idx] >= band[0]) & (f[idx] < band[1])]
 
 
+def peak_widths_hz(frequency_hz, level_db, idx) -> np.ndarray:
+    """Full width (Hz) of each peak at half its prominence, in dB (``scipy.signal.peak_widths``)."""
+    idx = np.asarray(idx, dtype=int)
+    if idx.size == 0:
+        return np.zeros(0)
+    df = float(np.median(np.diff(frequency_hz)))
+    return signal.peak_widths(np.asarray(level_db, dtype=float), idx, rel_height=0.5)[0] * df
+
+
 def match_peaks(f_a_hz, f_b_hz, tolerance_hz) -> tuple[list[tuple[int, int]], list[int], list[int]]:
     """One-to-one matching of two peak lists minimising the total frequency distance.
 

@@ -52,6 +52,8 @@ def _plot_signal(c, sig: str, path: Path) -> None:
     ax.plot(q["f_measured_hz"], q["measured_db"], "o", mfc="none", color="k", ms=6, ls="none",
             label="matched peaks" if len(q) else None)
     ax.plot(q["f_model_hz"], q["model_db"], "o", mfc="none", color="k", ms=6, ls="none")
+    for _, m in q.iterrows():  # join each matched pair
+        ax.plot([m["f_measured_hz"], m["f_model_hz"]], [m["measured_db"], m["model_db"]], color="k", lw=0.6)
     ax.set_xlim(0, fmax)
     ax.set_ylabel(f"PSD, dB re 1 ({cur.units or 'unit'})²/Hz")
     row = c.per_signal.loc[sig]
@@ -83,7 +85,7 @@ def _plot_heatmap(c, path: Path) -> None:
     im = ax.imshow(E, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
     for (i, j), v in np.ndenumerate(E):
         if np.isfinite(v):
-            ax.text(j, i, f"{v:+.0f}", ha="center", va="center", fontsize=7,
+            ax.text(j, i, f"{v:+.0f}" if abs(v) >= 0.5 else "0", ha="center", va="center", fontsize=7,
                     color="w" if abs(v) > 0.6 * lim else "k")
     ax.set_xticks(range(E.shape[1]), c.per_band.columns, rotation=60, fontsize=7)
     ax.set_yticks(range(E.shape[0]), c.per_band.index, fontsize=8)

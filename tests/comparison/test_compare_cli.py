@@ -1,0 +1,108 @@
+"""``drillrig compare`` (issue 5 §1): run files in, table / JSON / report out; --effect specs."""
+import json
+
+import numpy as np
+import pytest
+
+from compare_synth import N_SEGMENTS, SIG, realisation, welch
+from drillrig.cli import main
+from drillrig.comparison.cli import EffectSpec, conditions_from_run, parse_effect_spec
+from drillrig.errors import ConfigError
+from drillrig.runfile import RunWriter, open_run, write_results
+
+
+def write_run(path, x, run_id, source="acquired"):
+    meta = {"run_id": run_id, "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 50.0}
+    with RunWriter(path, source=source, meta=meta):
+        pass
+    f, p = welch(x)
+    write_results(path, processed={SIG: (x, {"units": "m/s^2"})},
+                  processed_attrs={"t_start": 12.0, "t_end": 72.0},
+                  analysis={"psd": ({"frequency_hz": (f, {"units": "Hz"}),
+                                     SIG: (p, {"units": "(m/s^2)^2/Hz", "signal_units": "m/s^2"})},
+                                    {"resolution_hz": 0.25, "overlap": 0.5, "window": "hann",
+                                     "n_segments": N_SEGMENTS})})
+    return path
+
+
+@pytest.mark.parametrize("spec, expected", [
+    ("residue_clumps", EffectSpec("residue_clumps", {})),
+    ("residue_clumps:rate_per_m=0.5,height_m=3e-2", EffectSpec("residue_clumps", {"rate_per_m": 0.5,
+                                                                                 "height_m": 0.03})),
+    ("coulomb_friction: force_n = 120 , enabled=true", EffectSpec("coulomb_friction", {"force_n": 120,
+                                                                                       "enabled": True})),
+    ("mypkg.effects:Stones", EffectSpec("mypkg.effects:Stones", {})),
+    ("mypkg.effects:Stones:rate_per_m=2,kind=flint", EffectSpec("mypkg.effects:Stones", {"rate_per_m": 2,
+                                                                                        "kind": "flint"})),
+])
+def test_effect_specs_parse_to_name_and_typed_parameters(spec, expected):
+    got = parse_effect_spec(spec)
+    assert got == expected
+    assert [type(v) for v in got.params.values()] == [type(v) for v in expected.params.values()]
+
+
+@pytest.mark.parametrize("spec, what", [(":a=1", "no effect name"), ("x:a=1,b", "'b' is not key=value"),
+                                        ("x:a=", "not key=value"), ("x:a=1,a=2", "given twice")])
+def test_bad_effect_specs_say_what_is_wrong_and_the_form_expected(spec, what):
+    with pytest.raises(ConfigError, match=what):
+        parse_effect_spec(spec)
+
+
+def test_conditions_come_from_meta_and_the_steady_window(tmp_path, rng):
+    run = open_run(write_run(tmp_path / "m.h5", realisation(rng), "m1"))
+    c = conditions_from_run(run)
+    assert (c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"]) == (2.2, 5500.0, 50.0)
+    assert c["steady_window_s"] == (12.0, 72.0) and c["duration_s"] == 60.0
+
+
+def test_compare_run_files_prints_the_table_and_writes_json_report_and_plots(tmp_path, rng, capsys):
+    meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
+    sims = [str(write_run(tmp_path / f"sim{i}.h5", 2 * realisation(rng), f"sim{i}", "simulated")) for i in range(3)]
+    rc = main(["compare", str(meas), *sims, "--json", str(tmp_path / "c.json"), "--report", str(tmp_path / "rep"),
+               "--plot", str(tmp_path / "png")])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "where the model fails" in out and "dB high over 0.5–15 Hz" in out
+    d = json.loads((tmp_path / "c.json").read_text())
+    assert d["measured"]["run_id"] == "meas" and [m["run_id"] for m in d["model"]] == ["sim0", "sim1", "sim2"]
+    assert d["measured"]["meta"]["speed_mps"] == 2.2
+    assert np.mean(d["per_band"][SIG]["error_db"]) == pytest.approx(20 * np.log10(2), abs=1.0)
+    assert (tmp_path / "rep" / "index.html").exists() and (tmp_path / "png" / "band_errors.png").exists()
+
+
+def test_compare_needs_sims_or_sim_and_a_processed_run(tmp_path, rng, capsys):
+    meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
+    assert main(["compare", str(meas)]) == 2
+    assert "give either simulated run files" in capsys.readouterr().err
+    with RunWriter(tmp_path / "raw.h5", source="acquired",
+                   meta={"run_id": "raw", "speed_mps": 1.0, "hydraulic_pressure_kpa": 1.0, "depth_mm": 1.0}):
+        pass
+    assert main(["compare", str(meas), str(tmp_path / "raw.h5")]) == 2
+    assert "drillrig process" in capsys.readouterr().err
+
+
+def test_sim_simulates_the_runs_conditions_over_seeds_and_compares(tmp_path, capsys):
+    """A simulated run against simulations of its own conditions: same model, so only noise differs."""
+    from drillrig.simulation import Conditions, simulate
+
+    meas = simulate(Conditions(2.2, 5500.0, 50.0, 20.0, seed=99, run_id="field")).write(tmp_path / "field.h5")
+    rc = main(["compare", str(meas), "--sim", "--seeds", "2", "--first-seed", "3", "--jobs", "1",
+               "--sim-dir", str(tmp_path / "sims"), "--signals", "ru_accel_z,sf_accel_z",
+               "--json", str(tmp_path / "c.json")])
+    assert rc == 0, capsys.readouterr().err
+    d = json.loads((tmp_path / "c.json").read_text())
+    assert [m["run_id"] for m in d["model"]] == ["field_sim_s3", "field_sim_s4"]
+    sim = open_run(tmp_path / "sims" / "field_sim_s3.h5")
+    assert (sim.meta["speed_mps"], sim.meta["hydraulic_pressure_kpa"], sim.meta["depth_mm"]) == (2.2, 5500.0, 50.0)
+    assert sim.processed.t_end - sim.processed.t_start == pytest.approx(20.0)
+    for sig in ("ru_accel_z", "sf_accel_z"):
+        row = d["per_signal"][sig]
+        assert abs(row["band_error_db"]) < 3 * np.hypot(row["band_error_uncertainty_db"], 0.58)
+
+
+def test_sim_with_an_unknown_effect_names_the_known_ones(tmp_path, rng, capsys):
+    meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
+    assert main(["compare", str(meas), "--sim", "--seeds", "1", "--jobs", "1", "--sim-dir", str(tmp_path / "s"),
+                 "--effect", "no_such_effect:rate_per_m=0.5"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_effect" in err and "furrow_input" in err
