@@ -2,15 +2,20 @@
 # Each channel: raw name in /raw, physical channel, sensor calibration table (calibrations/<sensor>.yaml),
 # measurement type and range in the raw unit, and the canonical processed signal it becomes.
 # Processing reads this mapping from the copy stored in each run file.
+# `drillrig acquire` checks the hardware keys against the modules' limits
+# (drillrig.acquisition.hardware): channel counts, ranges, modes, excitation, rates.
 chassis:
-  model: cDAQ-9174
-  name: cDAQ1
+  model: cDAQ-9174        # 4 slots, USB
+  name: cDAQ1             # DAQmx device name; modules are <name>Mod<slot>
 modules:
-  - {slot: 1, model: NI-9220, name: cDAQ1Mod1}   # 16 ch, +/-10 V, 16-bit, simultaneous
-  - {slot: 2, model: NI-9237, name: cDAQ1Mod2}   # 4 ch bridge, 24-bit, 50 kS/s / n
-  - {slot: 3, model: NI-9203, name: cDAQ1Mod3}   # 8 ch, +/-20 mA, 16-bit
+  - {slot: 1, model: NI-9220, name: cDAQ1Mod1}   # 16 ch voltage, +/-10 V (+/-10.4 V measured), 16-bit, simultaneous, <= 100 kS/s/ch; differential
+  - {slot: 2, model: NI-9237, name: cDAQ1Mod2}   # 4 ch bridge, +/-25 mV/V, 24-bit, delta-sigma: 50 kS/s / n only; internal excitation <= 150 mW
+  - {slot: 3, model: NI-9203, name: cDAQ1Mod3}   # 8 ch current, +/-20 or 0-20 mA (21.5 mA measured), 16-bit, internal shunts, <= 200 kS/s aggregate
 # One sample clock for the task: the NI-9237 runs only at 50 kS/s / n (n = 1..31); n = 25.
 sample_rate_hz: 2000
+acquisition:
+  read_block_s: 0.1       # the reader thread takes fixed blocks of this length
+  buffer_s: 10.0          # DAQmx input buffer: the writer may stall this long before an overflow (-200279)
 channels:
   # --- NI-9220: IMU300CC on the boom ---
   - {name: boom_accel_x, signal: boom_accel_x, physical_channel: cDAQ1Mod1/ai0, sensor: imu300cc_accel_x,
@@ -43,9 +48,9 @@ channels:
      measurement: voltage, range: [-10.0, 10.0], terminal_config: DIFF}
   # --- NI-9237: SSM-1000 load cell, full bridge, internal excitation ---
   - {name: loadcell_pw, signal: pw_force, physical_channel: cDAQ1Mod2/ai0, sensor: ssm1000_pw,
-     measurement: bridge, range: [-0.005, 0.005], bridge_config: FULL_BRIDGE, excitation_v: 5.0,
-     nominal_bridge_resistance_ohm: 350.0}
-  # --- NI-9203: GPT101 pressure transducers, 4-20 mA, internal shunt ---
+     measurement: bridge, range: [-0.005, 0.005], bridge_config: FULL_BRIDGE, excitation_source: INTERNAL,
+     excitation_v: 5.0, nominal_bridge_resistance_ohm: 350.0}   # 5 V^2 / 350 ohm = 71 mW; 3 mV/V rated output
+  # --- NI-9203: GPT101 pressure transducers, 4-20 mA loops (0-20 mA range), internal shunt ---
   - {name: p_frame, signal: p_frame, physical_channel: cDAQ1Mod3/ai0, sensor: gpt101_frame,
      measurement: current, range: [0.0, 0.02], shunt: INTERNAL}
   - {name: p_ru, signal: p_ru, physical_channel: cDAQ1Mod3/ai1, sensor: gpt101_ru,

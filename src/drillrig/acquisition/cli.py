@@ -9,6 +9,7 @@ marker (type it, Enter), ``q`` stop.
 from __future__ import annotations
 
 import logging
+import os
 import signal
 import sys
 import threading
@@ -97,7 +98,9 @@ def keyboard_markers(recorder, stdin=None):
         while not stop.is_set():
             if not select.select([fd], [], [], 0.2)[0]:
                 continue
-            ch = stdin.read(1)
+            ch = os.read(fd, 1).decode(errors="replace")   # unbuffered: select() sees what is left
+            if not ch:
+                return
             if text is not None:               # typing a free-text marker
                 if ch in "\r\n":
                     recorder.add_marker(EVENT_MARKER, f"operator: {text}")

@@ -1,0 +1,107 @@
+"""``drillrig acquire`` and ``drillrig simdaq serve`` as a user runs them."""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import CONFIG
+from drillrig.acquisition.cli import collect_metadata, keyboard_markers
+from drillrig.cli import main
+from drillrig.errors import DrillrigError
+from drillrig.runfile import open_run
+
+META_FLAGS = ["--speed", "2.2", "--pressure", "5500", "--depth", "25"]
+
+
+def _drillrig(*args, timeout=60, **kw):
+    return subprocess.run([sys.executable, "-m", "drillrig.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, **kw)
+
+
+def test_with_stdin_closed_missing_metadata_is_an_error_not_a_prompt(tmp_path):
+    out = tmp_path / "r.h5"
+    t0 = time.monotonic()
+    p = _drillrig("acquire", "--config", str(CONFIG), "--simulate", "--fast", "--duration", "1", "--speed", "2",
+                  "--out", str(out), stdin=subprocess.DEVNULL, timeout=30)
+    assert p.returncode == 2 and time.monotonic() - t0 < 20
+    assert "--pressure" in p.stderr and "--depth" in p.stderr and "--speed" not in p.stderr.split("missing:")[1]
+    assert "not a terminal" in p.stderr
+    assert not out.exists()
+
+
+class _Tty:
+    closed = False
+
+    def isatty(self):
+        return True
+
+
+def test_missing_metadata_is_asked_for_on_a_terminal(monkeypatch):
+    answers = iter(["fast", "2.5", "6000"])            # a bad answer is asked again
+    monkeypatch.setattr("builtins.input", lambda prompt: next(answers))
+    args = argparse.Namespace(run_id=None, out="x/run7.h5", notes="", operator="ann", field=None,
+                              speed=None, pressure=None, depth=25.0)
+    meta = collect_metadata(args, stdin=_Tty())
+    assert meta == {"run_id": "run7", "notes": "", "operator": "ann", "speed_mps": 2.5,
+                    "hydraulic_pressure_kpa": 6000.0, "depth_mm": 25.0}
+    with open(os.devnull) as not_a_tty, pytest.raises(DrillrigError, match="--speed"):
+        collect_metadata(args, stdin=not_a_tty)
+
+
+def test_keyboard_markers_on_a_terminal_become_events():
+    master, slave = os.openpty()
+    marks, stops = [], []
+
+    class Rec:
+        def add_marker(self, kind, message=""):
+            marks.append((kind, message))
+
+        def request_stop(self):
+            stops.append(True)
+
+    with open(slave, "r", closefd=True) as tty_in, keyboard_markers(Rec(), stdin=tty_in) as active:
+        assert active
+        os.write(master, b"lrmrow 3 stone\nq")
+        deadline = time.monotonic() + 5
+        while (len(marks) < 3 or not stops) and time.monotonic() < deadline:
+            time.sleep(0.02)
+    os.close(master)
+    assert marks == [("row_units_lowered", "operator: row units lowered"),
+                     ("row_units_raised", "operator: row units raised"), ("marker", "operator: row 3 stone")]
+    assert stops == [True]
+
+
+def test_simdaq_serve_standalone_and_acquire_from_it(tmp_path):
+    server = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "simdaq", "serve", "--config", str(CONFIG),
+                               "--port", "0", "--fast", "--scenario", "tones"],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+    try:
+        line = server.stdout.readline()
+        assert "listening on 127.0.0.1:" in line
+        address = line.split("listening on ")[1].split(";")[0]
+        out = tmp_path / "r.h5"
+        rc = main(["acquire", "--config", str(CONFIG), "--simdaq", address, "--duration", "2", *META_FLAGS,
+                   "--notes", "cli test", "--quiet", "--out", str(out)])
+        assert rc == 0
+        run = open_run(out)
+        assert run.raw_stats("loadcell_pw").n_samples == 4000
+        assert run.meta["speed_mps"] == 2.2 and run.meta["notes"] == "cli test" and run.run_id == "r"
+    finally:
+        server.send_signal(signal.SIGTERM)
+        server.wait(timeout=10)
+    assert server.returncode == 0
+
+
+def test_acquire_reports_an_injected_device_removal_and_exits_nonzero(tmp_path):
+    out = tmp_path / "r.h5"
+    p = _drillrig("acquire", "--config", str(CONFIG), "--simulate", "--fast", "--fault", "device_removed@1",
+                  "--duration", "3", *META_FLAGS, "--out", str(out), stdin=subprocess.DEVNULL)
+    assert p.returncode == 1
+    assert "-201003" in p.stderr and "device_removed" in p.stderr
+    assert open_run(out).raw_stats("p_frame").n_samples == 2000
