@@ -35,7 +35,7 @@ def test_a_model_twice_the_amplitude_is_six_db_high_exactly_when_it_is_the_same_
     assert c.per_signal.loc[SIG, "variance_ratio_db"] == pytest.approx(SIX_DB, abs=1e-9)
     assert np.allclose(c.per_band.loc[SIG], SIX_DB, atol=1e-9)
     assert c.peaks["amplitude_error_db"].to_numpy() == pytest.approx(SIX_DB)
-    assert "model 6.0 dB high over 0.5–15 Hz" in c.findings[0]
+    assert re.match(r"ru_accel_z: model 6\.0 dB high over 0\.5–15 Hz \(6\.0 dB at [\d.]+–[\d.]+ Hz\)", c.findings[0])
 
 
 def test_a_model_ensemble_twice_the_amplitude_is_six_db_high_within_its_uncertainty(rng):
@@ -45,7 +45,8 @@ def test_a_model_ensemble_twice_the_amplitude_is_six_db_high_within_its_uncertai
     row = c.per_signal.loc[SIG]
     assert abs(row["band_error_db"] - SIX_DB) < 3 * row["band_error_uncertainty_db"]
     # the LSD also holds the estimation noise: sqrt(6.02² + floor²) on average
-    assert row["lsd_db"] == pytest.approx(np.hypot(SIX_DB, row["lsd_noise_floor_db"]), abs=3 * row["lsd_uncertainty_db"])
+    expected = np.hypot(SIX_DB, row["lsd_noise_floor_db"])
+    assert row["lsd_db"] == pytest.approx(expected, abs=3 * row["lsd_uncertainty_db"])
 
 
 def test_a_planted_measured_peak_is_reported_as_unmatched_with_its_frequency(rng):
@@ -66,7 +67,8 @@ def test_a_model_seven_db_low_over_6_to_11_hz_gets_a_sentence_naming_that_band(r
     models = [spectrum(welch(realisation(rng))[1] * np.where(low, 10 ** -0.7, 1.0), f"sim{i}", f=f) for i in range(5)]
     c = compare(spectrum(realisation(rng), "meas"), models)
     assert len(c.findings) == 1
-    m = re.fullmatch(rf"{SIG}: model (\d+\.\d) dB low over 6–11 Hz(; .*)?", c.findings[0])
+    m = re.fullmatch(rf"{SIG}: model (\d+\.\d) dB low over 6–11 Hz \(\d+\.\d dB at \d+–\d+ Hz\)(; .*)?",
+                     c.findings[0])
     assert m, c.findings
     assert float(m.group(1)) == pytest.approx(7.0, abs=0.8)
     bands = [d for d in c.findings_detail if d["kind"] == "band"]

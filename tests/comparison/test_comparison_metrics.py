@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from compare_synth import FS_HZ, N, N_SEGMENTS, NPERSEG, welch
+from compare_synth import FS_HZ, N, N_SEGMENTS, welch
 from drillrig.comparison import metrics
 
 
@@ -13,13 +13,14 @@ def white_welch(rng, n_real):
 
 def test_welch_dof_is_welch_1967_for_hann_at_half_overlap_and_2k_without_overlap():
     for k in (1, 5, 29, 200):
-        assert metrics.welch_dof(k, 0.5, "hann", 400) == pytest.approx(36 * k**2 / (19 * k - 1), rel=1e-9)
-        assert metrics.welch_dof(k, 0.0, "hann", 400) == pytest.approx(2 * k)
+        assert metrics.welch_dof(k, FS_HZ, 0.25, 0.5, "hann") == pytest.approx(36 * k**2 / (19 * k - 1), rel=1e-9)
+        assert metrics.welch_dof(k, FS_HZ, 0.25, 0.0, "hann") == pytest.approx(2 * k)
+    assert np.isnan(metrics.welch_dof(0, FS_HZ))
 
 
 def test_db_std_and_dof_match_the_scatter_of_welch_bins_of_white_noise(rng):
     P = white_welch(rng, 30)[:, 1:-1]  # DC and Nyquist have half the dof
-    nu = metrics.welch_dof(N_SEGMENTS, 0.5, "hann", NPERSEG)
+    nu = metrics.welch_dof(N_SEGMENTS, FS_HZ)
     level = 10 * np.log10(P)
     assert np.std(level) == pytest.approx(float(metrics.db_std(nu)), rel=0.05)
     assert float(metrics.db_std(nu)) == pytest.approx(4.34 * np.sqrt(2 / nu), rel=0.02)
@@ -29,7 +30,7 @@ def test_db_std_and_dof_match_the_scatter_of_welch_bins_of_white_noise(rng):
 
 def test_chi2_interval_covers_the_true_psd_95_percent_of_the_time(rng):
     P = white_welch(rng, 30)[:, 1:-1]
-    lo, hi = metrics.chi2_interval(P, metrics.welch_dof(N_SEGMENTS), 0.95)
+    lo, hi = metrics.chi2_interval(P, metrics.welch_dof(N_SEGMENTS, FS_HZ), 0.95)
     true = 2.0 / FS_HZ
     assert np.mean((lo <= true) & (true <= hi)) == pytest.approx(0.95, abs=0.02)
 
@@ -50,15 +51,16 @@ def test_band_edges_are_whole_numbers_inside_the_band_of_interest():
         metrics.band_edges((5.0, 5.0))
 
 
-def test_band_power_sums_bins_in_half_open_bands_and_over_everything_is_the_variance(rng):
+def test_band_weights_are_the_processing_rule_and_the_whole_axis_is_the_variance(rng):
     x = signal.lfilter(*signal.butter(2, 5.0, fs=FS_HZ), rng.standard_normal(N))
     f, p = welch(x)
-    bands = [(0.5, 1.0), (1.0, 2.0), (2.0, 7.5)]
-    expected = [sum(p[k] * 0.25 for k in range(f.size) if lo <= f[k] < hi) for lo, hi in bands]
-    assert metrics.band_power(f, p, bands) == pytest.approx(expected, rel=1e-12)
-    # two PSDs at once: the band axis is last
-    assert metrics.band_power(f, np.array([p, 2 * p]), bands).shape == (2, 3)
-    assert metrics.band_power(f, p, [(0.0, 50.25)])[0] == pytest.approx(np.var(x), rel=0.05)
+    W = metrics.band_weights(f, [(0.5, 1.0), (1.0, 2.0)])
+    # cells f_k ± 0.125 Hz: 0.5 and 1.0 are half in (0.5, 1.0); 1.0 and 2.0 half in (1.0, 2.0)
+    assert W[0][(f >= 0.5) & (f <= 1.0)] == pytest.approx([0.5, 1.0, 0.5])
+    assert W[1][(f >= 1.0) & (f <= 2.0)] == pytest.approx([0.5, 1, 1, 1, 0.5])
+    assert W.sum() == pytest.approx(1.5 / 0.25)
+    assert metrics.band_power(f, p, [(-np.inf, np.inf)])[0] == pytest.approx(np.var(x), rel=0.05)
+    assert metrics.band_power(f, np.array([p, 2 * p]), [(0.5, 1.0), (1.0, 2.0), (2.0, 7.5)]).shape == (2, 3)
 
 
 def test_band_dof_predicts_the_scatter_of_band_power(rng):
@@ -68,7 +70,8 @@ def test_band_dof_predicts_the_scatter_of_band_power(rng):
     bands = [(1.0, 2.0), (3.0, 4.0), (0.5, 15.0)]
     powers = metrics.band_power(f, P, bands)
     truth_like = P.mean(axis=0)  # the band dof depends on the PSD's shape, not its noise
-    nu_b = metrics.band_dof(f, truth_like, bands, metrics.welch_dof(N_SEGMENTS), metrics.bin_correlation(0.25, 0.25))
+    nu = metrics.welch_dof(N_SEGMENTS, FS_HZ)
+    nu_b = metrics.band_dof(f, truth_like, bands, nu, metrics.bin_correlation(0.25, 0.25))
     assert np.std(powers, axis=0) / np.mean(powers, axis=0) == pytest.approx(np.sqrt(2 / nu_b), rel=0.12)
 
 

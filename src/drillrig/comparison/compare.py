@@ -136,9 +136,9 @@ def _check_units(sig: str, sources: list[_Source]) -> str:
     return units.pop() if units else ""
 
 
-def _spectrum_dof(s: Spectrum, f: np.ndarray) -> float:
-    nperseg = max(16, int(round(2.0 * f[-1] / s.resolution_hz)))
-    return metrics.welch_dof(s.n_segments, s.overlap, s.window, nperseg)
+def _spectrum_dof(s: Spectrum) -> float:
+    fs_hz = 2.0 * float(s.frequency_hz[-1])  # one-sided axis up to Nyquist (even segment length)
+    return metrics.welch_dof(s.n_segments, fs_hz, s.resolution_hz, s.overlap, s.window)
 
 
 class _SignalData:
@@ -275,9 +275,9 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     names = _pick_signals(sources, signals)
     meas = sources[0].spectrum
     r = metrics.bin_correlation(meas.resolution_hz, float(f[1] - f[0]), meas.window)
-    dof_meas = _spectrum_dof(meas, f)
-    dof_members = [_spectrum_dof(s.spectrum, f) for s in sources[1:]]
-    all_band = [(float(f[0]), float(f[-1] + (f[1] - f[0])))]
+    dof_meas = _spectrum_dof(meas)
+    dof_members = [_spectrum_dof(s.spectrum) for s in sources[1:]]
+    all_band = [(-np.inf, np.inf)]  # Parseval: the variance of the mean-removed signal
 
     per_signal, band_err, band_unc, peak_rows, findings, details, curves = [], {}, {}, [], [], [], {}
     for sig in names:
@@ -296,8 +296,11 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
         for i, j, sign in metrics.merge_runs(flags):
             span = (band_list[i][0], band_list[j - 1][1])
             (e,), _ = d.band_errors([span])
-            clauses.append(words.band_clause(*span, e))
-            details.append({"signal": sig, "kind": "band", "lo_hz": span[0], "hi_hz": span[1], "error_db": float(e)})
+            k = i + int(np.argmax(np.abs(err[i:j])))
+            worst = (*band_list[k], float(err[k])) if j - i > 1 else None
+            clauses.append(words.band_clause(*span, e, worst))
+            details.append({"signal": sig, "kind": "band", "lo_hz": span[0], "hi_hz": span[1], "error_db": float(e),
+                            "worst_band_hz": list(band_list[k]), "worst_error_db": float(err[k])})
         if d.significant(var_err, var_unc):
             clauses.append(words.variance_clause(var_err))
             details.append({"signal": sig, "kind": "variance", "error_db": float(var_err)})

@@ -1,8 +1,9 @@
 """Pure kernels for comparing a model's spectra with a measurement's (arrays in, arrays out).
 
 Conventions: PSDs are one-sided densities (units²/Hz) on a common frequency axis
-``frequency_hz``; errors are signed *model − measured* in dB; a band ``(lo_hz, hi_hz)``
-holds the bins with ``lo_hz <= f < hi_hz``.
+``frequency_hz``; errors are signed *model − measured* in dB; band powers follow the
+processing code's cell rule (:func:`band_power`); per-bin quantities (LSD, peaks) over a
+band ``(lo_hz, hi_hz)`` use the bins with ``lo_hz <= f < hi_hz``.
 
 Statistics of a Welch estimate (Welch 1967; Percival & Walden 1993 §6.17): each bin of
 an averaged periodogram is distributed as ``P · χ²_ν / ν``.  ``ν`` is ``2·K`` for ``K``
@@ -15,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy import optimize, signal, special, stats
+
+from drillrig.processing import spectra
 
 DB_PER_NEPER_POWER = 10.0 / np.log(10.0)  # d(10 log10 P) = 4.343 dP/P
 _TINY = 1e-300
@@ -32,28 +35,22 @@ def from_db(level_db) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # Welch-estimate statistics
 # --------------------------------------------------------------------------------------
-def _window(window: str, n: int) -> np.ndarray:
-    return signal.get_window(window, n, fftbins=True)
+def welch_dof(n_segments: int, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
+              window: str = "hann") -> float:
+    """Equivalent χ² degrees of freedom ν of one bin of a Welch PSD averaged over ``n_segments``.
 
-
-def welch_dof(n_segments: int, overlap: float = 0.5, window: str = "hann", nperseg: int = 512) -> float:
-    """Equivalent χ² degrees of freedom ν of one bin of a Welch PSD.
-
-    ``ν = 2K / (1 + 2 Σ_{m=1}^{K-1} (1 − m/K) ρ²(m))`` with ``ρ(m)`` the window's
-    correlation at a shift of ``m`` segment steps, ``Σ w_t w_{t+m·step} / Σ w_t²``
-    (Percival & Walden 1993, eq. 292b).  For a Hann window at 50 % overlap ``ρ(1) = 1/6``
-    and ``ν → 1.89·K`` (Welch's ``36K²/(19K − 1)``).  The shape of ``ρ`` does not depend on
-    ``nperseg`` beyond a few dozen samples.
+    ``ν = 2·n_eff`` with the processing code's effective segment count
+    (:func:`drillrig.processing.spectra.equivalent_segments`, Percival & Walden 1993 eq. 292b):
+    ``n_eff = K / (1 + 2 Σ_m (1 − m/K) ρ²(m))``, ``ρ(m)`` the window's overlap correlation.
+    For Hann at 50 % overlap ``ρ(1) = 1/6`` and ``ν = 36K²/(19K − 1)`` (Welch 1967) → 1.89·K.
+    NaN if the segment count is unknown (0).
     """
     k = int(n_segments)
     if k < 1:
         return float("nan")
-    w = _window(window, nperseg)
-    step = max(1, int(round(nperseg * (1.0 - overlap))))
-    m = np.arange(1, k)
-    shifts = m * step
-    rho = np.array([np.dot(w[: nperseg - s], w[s:]) if s < nperseg else 0.0 for s in shifts]) / np.dot(w, w)
-    return float(2.0 * k / (1.0 + 2.0 * np.sum((1.0 - m / k) * rho**2)))
+    nperseg = int(round(fs_hz / resolution_hz))
+    step = nperseg - int(round(overlap * nperseg))
+    return 2.0 * spectra.equivalent_segments(nperseg + (k - 1) * step, fs_hz, resolution_hz, overlap, window)
 
 
 def db_std(dof) -> np.ndarray:
@@ -82,7 +79,7 @@ def bin_correlation(resolution_hz: float, df_hz: float, window: str = "hann", n_
     over a few bins; the correlation of the dB values is the same to first order.
     """
     n = 512
-    w2 = _window(window, n) ** 2
+    w2 = signal.get_window(window, n) ** 2
     t = np.arange(n)
     x = np.arange(n_lags + 1) * df_hz / resolution_hz  # separation in units of the natural bin 1/T
     w2_at = np.abs(np.exp(-2j * np.pi * np.outer(x, t) / n) @ w2)
@@ -119,28 +116,33 @@ def band_masks(frequency_hz, bands) -> np.ndarray:
 
 
 def band_power(frequency_hz, psd, bands) -> np.ndarray:
-    """Power (units²) in each band, ``Σ_k P_k·Δf`` over the band's bins; shape ``psd.shape[:-1] + (n_bands,)``."""
+    """Power (units²) per band, by the processing code's rule (:func:`drillrig.processing.spectra.band_power`:
+    each bin's cell ``f_k ± Δf/2`` counts with the part of it inside the band; ``±inf`` edges take the
+    whole axis).  Shape ``psd.shape[:-1] + (n_bands,)``."""
+    return spectra.band_power(frequency_hz, psd, np.asarray(bands, dtype=float).reshape(-1, 2))
+
+
+def band_weights(frequency_hz, bands) -> np.ndarray:
+    """``(n_bands, n_bins)``: the fraction of each bin's cell that :func:`band_power` counts in each band."""
     f = np.asarray(frequency_hz, dtype=float)
-    df = float(np.median(np.diff(f)))
-    return np.asarray(psd, dtype=float) @ band_masks(f, bands).T.astype(float) * df
+    return band_power(f, np.eye(f.size), bands).T / float(f[1] - f[0])
 
 
 def band_dof(frequency_hz, psd, bands, bin_dof: float, r: np.ndarray) -> np.ndarray:
     """Equivalent χ² dof of each band power (Satterthwaite): ``2 / relvar``.
 
-    ``relvar = (2/ν) · Σ_jk P_j P_k r_|j−k| / (Σ_k P_k)²`` over the band's bins, i.e. the
-    relative variance of a sum of correlated ``χ²_ν`` bins (``r`` from :func:`bin_correlation`).
+    With band weights ``w_k`` (:func:`band_weights`), ``relvar = (2/ν) · Σ_jk w_j P_j w_k P_k
+    r_|j−k| / (Σ_k w_k P_k)²``: the relative variance of a weighted sum of correlated
+    ``χ²_ν`` bins (``r`` from :func:`bin_correlation`).
     """
     p = np.asarray(psd, dtype=float)
-    masks = band_masks(frequency_hz, bands)
-    out = np.empty(masks.shape[0])
-    for i, m in enumerate(masks):
-        pb = p[m]
-        if pb.size == 0 or not np.isfinite(bin_dof):
-            out[i] = np.nan
-            continue
-        relvar = (2.0 / bin_dof) * pb @ _correlation_matrix(pb.size, r) @ pb / pb.sum() ** 2
-        out[i] = 2.0 / relvar
+    R = _correlation_matrix(p.size, r)
+    out = np.full(len(bands), np.nan)
+    if np.isfinite(bin_dof):
+        for i, w in enumerate(band_weights(frequency_hz, bands)):
+            wp = w * p
+            if wp.sum() > 0:
+                out[i] = 2.0 / ((2.0 / bin_dof) * (wp @ R @ wp) / wp.sum() ** 2)
     return out
 
 

@@ -140,7 +140,8 @@ def write_report(c, directory: str | os.PathLike) -> Path:
     peaks = (c.peaks.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.2f}") if len(c.peaks)
              else "<p>No prominent peaks in the band of interest.</p>")
     sections = "".join(
-        f'<h3 id="{html.escape(sig)}">{html.escape(sig)}</h3><img src="{p.name}" alt="PSD overlay of {html.escape(sig)}">'
+        f'<h3 id="{html.escape(sig)}">{html.escape(sig)}</h3>'
+        f'<img src="{p.name}" alt="PSD overlay of {html.escape(sig)}">'
         for sig, p in zip(c.signals, figures))
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>drillrig compare: {html.escape(c.measured['run_id'])}</title>

@@ -1,8 +1,8 @@
 """Where the model fails, in words: the clauses of a finding and how they join.
 
 A finding is one sentence per signal, "<signal>: <clause>; <clause>", e.g.
-"ru_accel_z: model 7.0 dB low over 6–11 Hz; the measured peak at 4.75 Hz has no model
-counterpart".  Every clause states the model relative to the measurement.
+"ru_accel_z: model 7.0 dB low over 6–11 Hz (8.1 dB at 7–8 Hz); the measured peak at 4.75 Hz
+has no model counterpart".  Every clause states the model relative to the measurement.
 """
 from __future__ import annotations
 
@@ -16,8 +16,13 @@ def _level(err_db: float) -> str:
     return f"{abs(err_db):.1f} dB {'high' if err_db > 0 else 'low'}"
 
 
-def band_clause(lo_hz: float, hi_hz: float, err_db: float) -> str:
-    return f"model {_level(err_db)} over {hz(lo_hz)}–{hz(hi_hz)} Hz"
+def band_clause(lo_hz: float, hi_hz: float, err_db: float,
+                worst: tuple[float, float, float] | None = None) -> str:
+    """``worst = (lo_hz, hi_hz, err_db)``: the band of the merged span that is furthest off."""
+    text = f"model {_level(err_db)} over {hz(lo_hz)}–{hz(hi_hz)} Hz"
+    if worst is not None:
+        text += f" ({abs(worst[2]):.1f} dB at {hz(worst[0])}–{hz(worst[1])} Hz)"
+    return text
 
 
 def variance_clause(ratio_db: float) -> str:
