@@ -1,0 +1,190 @@
+"""Run many independent tasks on Dask distributed (or serially) with a progress bar, per-task
+failure capture and a resumable journal.
+
+* ``scheduler=None``: an in-process :class:`dask.distributed.LocalCluster` of ``workers``
+  processes with one thread each (the simulator and the HDF5 writer are single-threaded; one
+  process per core avoids the GIL and h5py's global lock).
+* ``scheduler="tcp://host:8786"``: an existing cluster (its workers must have drillrig installed).
+* ``workers=0``: serial, in this process (no Dask) — the reference the distributed results must equal.
+
+A task function returns a row (a dict); a task that raises, or whose worker dies, becomes a
+row made by ``failure_row(task, error_text)``.  With a :class:`Journal`, each finished row is
+appended (and fsync'ed) as one JSON line the moment it arrives, and tasks whose key is already
+in the journal are not run again.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+log = logging.getLogger(__name__)
+
+
+class Journal:
+    """Append-only JSON-lines record of finished tasks, keyed by ``row[key_field]``.
+
+    A line cut short by a kill is ignored on reading (its task is simply run again)."""
+
+    def __init__(self, path: str | os.PathLike, key_field: str = "run_key"):
+        self.path = Path(path)
+        self.key_field = key_field
+
+    def rows(self) -> dict[str, dict]:
+        """Finished rows by key (the last line wins if a key was journaled twice)."""
+        out: dict[str, dict] = {}
+        if not self.path.exists():
+            return out
+        for line in self.path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            out[row[self.key_field]] = row
+        return out
+
+    def append(self, row: dict) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.path, "a+") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() > 0:       # after a kill the file may end mid-line: start a fresh one
+                f.seek(f.tell() - 1)
+                last = f.read(1)
+                f.seek(0, os.SEEK_END)
+                if last != "\n":
+                    f.write("\n")
+            f.write(json.dumps(row, default=_json_default) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    return str(o)
+
+
+class Progress:
+    """A plain-text progress bar with rate and ETA on stderr (one line, redrawn on a terminal;
+    a new line at most every ``interval_s`` otherwise, so logs stay readable)."""
+
+    def __init__(self, total: int, label: str = "runs", stream=None, width: int = 30, interval_s: float = 5.0,
+                 enabled: bool = True):
+        self.total, self.label, self.width, self.interval_s = total, label, width, interval_s
+        self.stream = stream or sys.stderr
+        self.enabled = enabled and total > 0
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.done = self.failed = 0
+        self.t0 = time.perf_counter()
+        self._last = -1e9
+
+    def line(self) -> str:
+        elapsed = time.perf_counter() - self.t0
+        frac = self.done / self.total if self.total else 1.0
+        bar = "#" * int(round(frac * self.width))
+        eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
+        rate = 60.0 * self.done / elapsed if elapsed > 0 else 0.0
+        fail = f", {self.failed} failed" if self.failed else ""
+        return (f"[{bar:<{self.width}}] {self.done}/{self.total} {self.label} {100 * frac:3.0f}% "
+                f"{_hms(elapsed)} elapsed, ETA {_hms(eta)}, {rate:.1f}/min{fail}")
+
+    def update(self, failed: bool = False) -> None:
+        self.done += 1
+        self.failed += bool(failed)
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if self.tty:
+            self.stream.write("\r" + self.line())
+            self.stream.flush()
+        elif now - self._last >= self.interval_s or self.done == self.total:
+            self.stream.write(self.line() + "\n")
+            self._last = now
+
+    def close(self) -> None:
+        if self.enabled and self.tty:
+            self.stream.write("\n")
+
+
+def _hms(s: float) -> str:
+    if s != s:
+        return "--:--"
+    s = int(round(s))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60:02d}:{s % 60:02d}"
+
+
+def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *,
+              failure_row: Callable[[Any, str], dict], journal: Journal | None = None, workers: int | None = None,
+              scheduler: str | None = None, progress: bool = True, label: str = "runs",
+              on_row: Callable[[dict], None] | None = None) -> tuple[list[dict], int]:
+    """Run ``fn(task)`` for every task not yet journaled; returns (rows in task order, number run now).
+
+    ``workers``: local worker processes (default: all cores; 0 = serial, no Dask).  ``on_row`` is
+    called with each finished row as it arrives (after it is journaled)."""
+    done = journal.rows() if journal is not None else {}
+    rows: list[dict | None] = [done.get(k) for k in keys]
+    todo = [i for i, r in enumerate(rows) if r is None]
+    if len(todo) < len(tasks):
+        log.info("resuming: %d of %d %s already in %s", len(tasks) - len(todo), len(tasks), label, journal.path)
+    bar = Progress(len(todo), label, enabled=progress)
+
+    def finish(i: int, row: dict) -> None:
+        if journal is not None:
+            journal.append(row)
+        rows[i] = row
+        bar.update(failed=row.get("status") != "ok")
+        if on_row is not None:
+            on_row(row)
+
+    try:
+        if not todo:
+            pass
+        elif scheduler is None and workers == 0:
+            for i in todo:
+                try:
+                    row = fn(tasks[i])
+                except Exception as e:  # noqa: BLE001 -- recorded in the row
+                    row = failure_row(tasks[i], f"{type(e).__name__}: {e}")
+                finish(i, row)
+        else:
+            _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler)
+    finally:
+        bar.close()
+    return rows, len(todo)
+
+
+def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=min(n, len(todo)), threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        client = Client(scheduler)
+    try:
+        futures = {client.submit(fn, tasks[i], pure=False): i for i in todo}
+        for fut in as_completed(futures):
+            i = futures.pop(fut)
+            if fut.status == "finished":
+                row = fut.result()
+            else:   # the task raised, or its worker died (KilledWorker)
+                row = failure_row(tasks[i], f"{type(fut.exception()).__name__}: {fut.exception()}")
+            fut.release()
+            finish(i, row)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,118 @@
+"""Per-run metrics a study records: one flat ``{column: float}`` dict per run.
+
+The inputs are a run's processed signals (100 Hz, steady window) and, for simulated runs,
+the opener depth from ``/truth``; :class:`RunData` gathers them from a
+:class:`~drillrig.simulation.SimulationResult` or a run file alike, so a sweep's metrics and
+a report's agree.  Each metric group is a pure function of a :class:`RunData`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from drillrig.errors import LookupNameError
+from drillrig.processing import spectra
+from drillrig.runfile import PROCESSED_RATE_HZ
+
+# spatial periods of the row-unit inputs (thesis §4.3.1): furrows 0.254 m apart crossed at 45 deg,
+# and the opener-to-packer distance
+FURROW_PERIOD_M = 0.36
+OPENER_PACKER_M = 0.66
+INSTRUMENTED_ROW_UNIT = 0   # the front-centre row unit carries ru_accel_z and the load cell
+
+
+@dataclass(frozen=True)
+class RunData:
+    """What the metrics need from one run."""
+
+    run_id: str
+    speed_mps: float
+    signals: dict[str, np.ndarray]          # canonical signals at 100 Hz over the steady window
+    opener_depth_m: np.ndarray | None       # (3, n) over the steady window, simulated runs only
+    resolution_hz: float = 0.25
+
+    @classmethod
+    def from_result(cls, res, resolution_hz: float = 0.25) -> "RunData":
+        """From a :class:`~drillrig.simulation.SimulationResult` (in memory, nothing written)."""
+        t0, t1 = res.window_s
+        t = res.t_s
+        keep = (t >= t0) & (t < t1)
+        ds, _, _ = res.truth()
+        return cls(res.conditions.label(), float(res.conditions.speed_mps), res.processed(),
+                   ds["opener_depth_m"][:, keep], resolution_hz)
+
+    @classmethod
+    def from_run(cls, run, resolution_hz: float = 0.25) -> "RunData":
+        """From a processed run file (:class:`drillrig.runfile.Run`); opener depth if it has ``/truth``."""
+        p = run.processed
+        depth = None
+        if run.source == "simulated":
+            ds, _ = run.truth()
+            t = ds["time_s"]
+            keep = (t >= p.t_start) & (t < p.t_end)
+            depth = ds["opener_depth_m"][:, keep]
+        return cls(run.run_id, float(run.meta["speed_mps"]), p.signals, depth, resolution_hz)
+
+
+def _variance(signal: str, prefix: str):
+    def metric(d: RunData) -> dict[str, float]:
+        v = spectra.variance_ci(d.signals[signal], PROCESSED_RATE_HZ)
+        return {f"{prefix}_var": v.variance, f"{prefix}_var_ci_low": v.ci_low, f"{prefix}_var_ci_high": v.ci_high}
+    metric.__doc__ = f"variance of {signal} ((m/s²)²) with its 95 % CI (Bartlett effective dof)"
+    return metric
+
+
+def opener_depth(d: RunData) -> dict[str, float]:
+    """Opener depth below the surface it meets (mm): mean and standard deviation over the steady
+    window, for the instrumented row unit and pooled over all three."""
+    if d.opener_depth_m is None:
+        return {k: np.nan for k in ("opener_depth_mean_mm", "opener_depth_sd_mm", "opener_depth_sd_all_mm")}
+    z = 1e3 * d.opener_depth_m
+    return {"opener_depth_mean_mm": float(z[INSTRUMENTED_ROW_UNIT].mean()),
+            "opener_depth_sd_mm": float(z[INSTRUMENTED_ROW_UNIT].std()),
+            "opener_depth_sd_all_mm": float(np.sqrt(np.mean(z.var(axis=1))))}
+
+
+def ru_peaks(d: RunData, n: int = 3) -> dict[str, float]:
+    """The ``n`` highest ru_accel_z PSD peaks in 0.5–20 Hz (Hz, highest first; NaN when fewer)."""
+    f, p = spectra.welch_psd(d.signals["ru_accel_z"], PROCESSED_RATE_HZ, resolution_hz=d.resolution_hz)
+    peaks = spectra.psd_peaks(f, p, n=n, fmin_hz=0.5, fmax_hz=20.0)
+    hz = [pk.frequency_hz for pk in peaks] + [np.nan] * (n - len(peaks))
+    return {f"ru_peak{i + 1}_hz": float(h) for i, h in enumerate(hz)}
+
+
+def peak_contribution(d: RunData) -> dict[str, float]:
+    """Fig. 4.7: percent of ru_accel_z power at the furrow (v/0.36 m) and opener-to-packer
+    (v/0.66 m) pass frequencies, and their difference (percentage points)."""
+    f, p = spectra.welch_psd(d.signals["ru_accel_z"], PROCESSED_RATE_HZ, resolution_hz=d.resolution_hz)
+    fur, op = spectra.peak_contribution(f, p, [d.speed_mps / FURROW_PERIOD_M, d.speed_mps / OPENER_PACKER_M])
+    return {"furrow_share_pct": float(fur), "opener_packer_share_pct": float(op),
+            "peak_contribution_difference_pct": float(fur - op)}
+
+
+def pw_force(d: RunData) -> dict[str, float]:
+    """Fig. 4.9: mean and standard deviation of the packer-wheel force (N)."""
+    x = d.signals["pw_force"]
+    return {"pw_force_mean_n": float(x.mean()), "pw_force_sd_n": float(x.std())}
+
+
+METRICS: dict[str, Callable[[RunData], dict[str, float]]] = {
+    "ru_accel_variance": _variance("ru_accel_z", "ru_accel"),
+    "sf_accel_variance": _variance("sf_accel_z", "sf_accel"),
+    "opener_depth": opener_depth,
+    "ru_peaks": ru_peaks,
+    "peak_contribution": peak_contribution,
+    "pw_force": pw_force,
+}
+
+
+def compute_metrics(data: RunData, names=None) -> dict[str, float]:
+    """The named metric groups (default: all) of one run, flattened into one dict."""
+    out: dict[str, float] = {}
+    for name in names or METRICS:
+        if name not in METRICS:
+            raise LookupNameError(f"unknown metric {name!r}; known: {list(METRICS)}")
+        out.update(METRICS[name](data))
+    return out
