@@ -19,6 +19,8 @@ COMMANDS = {
     "simdaq": "drillrig.acquisition.cli_simdaq",
     "compare": "drillrig.comparison.cli",
     "demo": "drillrig.demo",
+    "sweep": "drillrig.studies.cli",
+    "report": "drillrig.studies.cli",
 }
 
 

@@ -31,6 +31,9 @@ def register(sub) -> None:
     p.add_argument("--allow-out-of-range", action="store_true",
                    help="flag raw values outside a calibration's valid range instead of stopping")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures to DIR")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="process several files in parallel on N local Dask worker processes (0 = serially)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="process several files on an existing Dask cluster")
     p.set_defaults(func=run)
 
 
@@ -40,6 +43,10 @@ def run(args) -> int:
     opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
                              resolution_hz=args.resolution,
                              on_out_of_range="warn" if args.allow_out_of_range else "error")
+    if len(args.runs) > 1 and (args.workers is not None or args.scheduler):
+        from drillrig.studies.batch import run_cli
+
+        return run_cli(args, opts)
     failed = 0
     for path in args.runs:
         try:

@@ -1,0 +1,57 @@
+"""``drillrig process`` over many run files on the study executor: in parallel, with the same
+progress bar and per-file failure capture (one file's error does not stop the others)."""
+from __future__ import annotations
+
+import os
+from typing import Any
+
+
+def process_one(job: tuple[str, Any, str | None]) -> dict[str, Any]:
+    """Process one file in place; the row holds the result object (or the error)."""
+    from drillrig.errors import DrillrigError
+    from drillrig.processing import process_run
+
+    path, options, plot_dir = job
+    row: dict[str, Any] = {"path": path, "status": "ok", "error": "", "result": None, "figures": []}
+    try:
+        row["result"] = process_run(path, options)
+        if plot_dir:
+            from drillrig.processing.plots import write_run_figures
+
+            row["figures"] = [str(p) for p in write_run_figures(row["result"], plot_dir)]
+    except DrillrigError as e:
+        row.update(status="failed", error=str(e))
+    except Exception as e:  # noqa: BLE001 -- recorded, the batch goes on
+        row.update(status="failed", error=f"{type(e).__name__}: {e}")
+    return row
+
+
+def process_many(paths: list[str | os.PathLike], options=None, *, plot_dir: str | None = None,
+                 workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> list[dict]:
+    """Process every file (``workers=0``: serially here; else on Dask); one row per file, in order,
+    with ``status``, ``error`` and ``result`` (a :class:`~drillrig.processing.ProcessingResult`)."""
+    from drillrig.studies.executor import run_tasks
+
+    jobs = [(str(p), options, plot_dir) for p in paths]
+    rows, _ = run_tasks(process_one, jobs, [j[0] for j in jobs],
+                        failure_row=lambda job, err: {"path": job[0], "status": "failed", "error": err,
+                                                      "result": None, "figures": []},
+                        workers=workers, scheduler=scheduler, progress=progress, label="files")
+    return rows
+
+
+def run_cli(args, options) -> int:
+    """The batch face of ``drillrig process A.h5 B.h5 … --workers N`` (called by processing.cli)."""
+    from drillrig.processing.cli import print_summary
+
+    rows = process_many(args.runs, options, plot_dir=args.plot, workers=args.workers, scheduler=args.scheduler)
+    for row in rows:
+        if row["status"] == "ok":
+            print_summary(row["result"])
+            for p in row["figures"]:
+                print(f"  figure: {p}")
+        else:
+            print(f"{row['path']}: error: {row['error']}")
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"processed {len(rows) - failed} of {len(rows)} files" + (f", {failed} failed" if failed else ""))
+    return 1 if failed else 0

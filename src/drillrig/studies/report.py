@@ -1,0 +1,213 @@
+"""``drillrig report RUN.h5 …``: the thesis' figures for a set of processed runs, measured or
+simulated, as PNG files and one HTML page.
+
+* Figs. 4.5 / 4.10: variance of ru_accel_z / sf_accel_z with its 95 % CI, grouped by geometric
+  depth (left/right half), hydraulic pressure (column) and speed (colour, offset in the column);
+* Fig. 4.6: ru_accel_z PSD, one panel per speed, one curve per pressure–depth setting;
+* Fig. 4.7: furrow-peak minus opener-to-packer-peak power contribution, grouped as Fig. 4.5;
+* Fig. 4.9: mean packer-wheel force, grouped as Fig. 4.5;
+* Fig. 4.12: boom–row-unit coherence per speed with each run's 95 % spurious threshold.
+
+Runs repeated at one condition are drawn side by side.  The inputs are read from each run's
+``/processed`` and ``/analysis`` only (``drillrig process`` or ``simulate`` wrote them).
+"""
+from __future__ import annotations
+
+import html
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from drillrig.errors import RunFileError  # noqa: E402
+from drillrig.processing.plots import plot_psd  # noqa: E402
+from drillrig.processing.results import Coherence, Spectrum, VarianceTable  # noqa: E402
+from drillrig.runfile import open_run  # noqa: E402
+
+COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
+
+
+@dataclass
+class ReportRun:
+    """What the report needs from one processed run."""
+
+    path: str
+    run_id: str
+    source: str
+    speed_mps: float
+    pressure_kpa: float
+    depth_mm: float
+    spectrum: Spectrum
+    variance: VarianceTable
+    coherence: Coherence | None
+    peak_difference_pct: float
+    pw_force_mean_n: float
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "ReportRun":
+        run = open_run(path)
+        if run.processed is None or "psd" not in run.analysis_kinds:
+            raise RunFileError(f"{run.path}: not processed (no /processed or /analysis/psd); "
+                               f"run `drillrig process {run.path}` first")
+        m = run.meta
+        diff = np.nan
+        if "peak_contribution" in run.analysis_kinds:
+            data, _, _ = run.analysis("peak_contribution")
+            if "ru_accel_z" in data:
+                diff = float(data["ru_accel_z"][0] - data["ru_accel_z"][1])   # furrow − opener-to-packer
+        pw = run.processed.signals.get("pw_force")
+        coh = Coherence.from_run(run) if "coherence" in run.analysis_kinds else None
+        return cls(str(path), run.run_id, run.source, float(m["speed_mps"]), float(m["hydraulic_pressure_kpa"]),
+                   float(m["depth_mm"]), Spectrum.from_run(run), VarianceTable.from_run(run), coh, diff,
+                   float(np.mean(pw)) if pw is not None else np.nan)
+
+
+def runs_table(runs: list[ReportRun]) -> pd.DataFrame:
+    """One row per run: conditions, row-unit and subframe variance with CI, Fig. 4.7 and 4.9 values."""
+    rows = []
+    for r in runs:
+        row = {"run_id": r.run_id, "source": r.source, "speed_mps": r.speed_mps, "pressure_kpa": r.pressure_kpa,
+               "depth_mm": r.depth_mm, "peak_contribution_difference_pct": r.peak_difference_pct,
+               "pw_force_mean_n": r.pw_force_mean_n, "path": r.path}
+        for sig in ("ru_accel_z", "sf_accel_z"):
+            if sig in r.variance.rows.index:
+                v = r.variance[sig]
+                row.update({f"{sig}_var": v["variance"], f"{sig}_ci_low": v["ci_low"], f"{sig}_ci_high": v["ci_high"]})
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _speed_colours(speeds):
+    cmap = plt.get_cmap("viridis")
+    s = sorted(set(speeds))
+    return {v: cmap(i / max(len(s) - 1, 1) * 0.9) for i, v in enumerate(s)}
+
+
+def plot_grouped(table: pd.DataFrame, value: str, ax, *, low: str | None = None, high: str | None = None,
+                 ylabel: str = "", title: str = ""):
+    """Thesis Fig. 4.5 layout: one column per (depth, pressure), speeds side by side within it."""
+    groups = sorted({(d, p) for d, p in zip(table["depth_mm"], table["pressure_kpa"])})
+    colours = _speed_colours(table["speed_mps"])
+    speeds = sorted(colours)
+    width = 0.8
+    for gi, (d, p) in enumerate(groups):
+        sub = table[(table["depth_mm"] == d) & (table["pressure_kpa"] == p)]
+        for si, v in enumerate(speeds):
+            pts = sub[sub["speed_mps"] == v]
+            for ri, (_, r) in enumerate(pts.iterrows()):
+                slot = (si + (ri + 1) / (len(pts) + 1)) / len(speeds)
+                x = gi - width / 2 + width * slot
+                yerr = None
+                if low is not None and np.isfinite(r[low]):
+                    yerr = [[r[value] - r[low]], [r[high] - r[value]]]
+                ax.errorbar(x, r[value], yerr=yerr, fmt="o", color=colours[v], capsize=3, ms=5, label=f"{v:g} m/s")
+    ax.set_xticks(range(len(groups)), [f"{d:g} mm\n$P_{{hyd}}$ {p:g} kPa" for d, p in groups], fontsize=8)
+    for gi in range(1, len(groups)):
+        ax.axvline(gi - 0.5, color="0.8", lw=0.8)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, axis="y", alpha=0.3)
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))     # one entry per speed
+    ax.legend(unique.values(), unique.keys(), fontsize=8, title="speed")
+    return ax
+
+
+def plot_psd_grid(runs: list[ReportRun], signal: str = "ru_accel_z", fmax_hz: float = 15.0):
+    """Thesis Fig. 4.6: one panel per speed, a curve per pressure–depth setting (and repeat)."""
+    speeds = sorted({r.speed_mps for r in runs})
+    fig, axes = plt.subplots(len(speeds), 1, figsize=(8, 3.2 * len(speeds)), squeeze=False)
+    for ax, v in zip(axes[:, 0], speeds):
+        for r in sorted((r for r in runs if r.speed_mps == v), key=lambda r: (r.pressure_kpa, r.depth_mm)):
+            if signal in r.spectrum.psd:
+                plot_psd(r.spectrum, [signal], ax=ax, fmax_hz=fmax_hz,
+                         label_prefix=f"P {r.pressure_kpa:g} kPa, {r.depth_mm:g} mm ({r.run_id}): ")
+        ax.set_title(f"{signal} PSD, {v:g} m/s")
+    return fig
+
+
+def plot_coherence_by_speed(runs: list[ReportRun], pair=COHERENCE_PAIR, fmax_hz: float = 12.0):
+    """Thesis Fig. 4.12: coherence of the pair per run, each with its 95 % spurious threshold."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    colours = _speed_colours([r.speed_mps for r in runs])
+    for r in sorted(runs, key=lambda r: r.speed_mps):
+        if r.coherence is None or tuple(pair) not in r.coherence.pairs:
+            continue
+        f = r.coherence.frequency_hz
+        keep = f <= fmax_hz
+        c = colours[r.speed_mps]
+        ax.plot(f[keep], r.coherence[pair][keep], color=c, label=f"{r.speed_mps:g} m/s ({r.run_id})")
+        ax.axhline(r.coherence.threshold, color=c, ls="--", lw=1)
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel("Magnitude-squared coherence γ² (–)")
+    ax.set_title(f"{pair[0]} – {pair[1]} coherence; dashed: 95 % spurious threshold")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+FIGURES = {
+    "fig4_5_ru_accel_variance": "Fig. 4.5 — row-unit vertical acceleration variance with 95 % CI",
+    "fig4_6_ru_accel_psd": "Fig. 4.6 — row-unit vertical acceleration PSD by condition",
+    "fig4_7_peak_contribution": "Fig. 4.7 — furrow minus opener-to-packer peak power contribution",
+    "fig4_9_pw_force_mean": "Fig. 4.9 — mean packer-wheel force",
+    "fig4_10_sf_accel_variance": "Fig. 4.10 — subframe vertical acceleration variance with 95 % CI",
+    "fig4_12_coherence": "Fig. 4.12 — boom–row-unit coherence with the spurious threshold",
+}
+
+
+def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, title: str = "drillrig report") -> Path:
+    """Render every figure of :data:`FIGURES` for the runs to ``out_dir``; returns the HTML page."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [ReportRun.load(p) for p in paths]
+    if not runs:
+        raise RunFileError("report: no run files given")
+    table = runs_table(runs)
+    figs = {}
+
+    def grouped(value, low=None, high=None, ylabel="", title=""):
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        plot_grouped(table, value, ax, low=low, high=high, ylabel=ylabel, title=title)
+        return fig
+
+    for sig, name, label in (("ru_accel_z", "fig4_5_ru_accel_variance", "Row unit"),
+                             ("sf_accel_z", "fig4_10_sf_accel_variance", "Subframe")):
+        figs[name] = grouped(f"{sig}_var", f"{sig}_ci_low", f"{sig}_ci_high", "Acceleration variance ((m/s²)²)",
+                             f"{label} accel z variance (95 % CI)")
+    figs["fig4_6_ru_accel_psd"] = plot_psd_grid(runs)
+    fig = grouped("peak_contribution_difference_pct", ylabel="Difference in relative power contribution (%)",
+                  title="Peak contribution difference (+: larger furrow peak)")
+    fig.axes[0].axhline(0.0, color="k", lw=0.8)
+    figs["fig4_7_peak_contribution"] = fig
+    figs["fig4_9_pw_force_mean"] = grouped("pw_force_mean_n", ylabel="Force (N)",
+                                           title="Mean packer wheel resultant force")
+    figs["fig4_12_coherence"] = plot_coherence_by_speed(runs)
+    files = {}
+    for name, fig in figs.items():
+        fig.tight_layout()
+        files[name] = out / f"{name}.png"
+        fig.savefig(files[name], dpi=110)
+        plt.close(fig)
+    table.to_csv(out / "runs.csv", index=False)
+    page = out / "index.html"
+    page.write_text(_html(title, table, files))
+    return page
+
+
+def _html(title: str, table: pd.DataFrame, files: dict[str, Path]) -> str:
+    sections = "\n".join(f"<h2>{html.escape(FIGURES[n])}</h2>\n<img src=\"{p.name}\" alt=\"{n}\">"
+                         for n, p in files.items())
+    return (f"<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>\n"
+            "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}"
+            "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px}</style>"
+            f"</head><body>\n<h1>{html.escape(title)}</h1>\n<p>{len(table)} runs (thesis §4.3 figures).</p>\n"
+            f"{table.drop(columns=['path']).to_html(index=False, float_format=lambda x: f'{x:.4g}')}\n"
+            f"{sections}\n</body></html>\n")
