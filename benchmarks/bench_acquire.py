@@ -98,6 +98,7 @@ def run_case(name: str, cfg_path: Path, seconds: float, cals) -> dict:
             "error": res.error, "samples_written": n_total, "written_sps": n_total / wall,
             "cpu_pct": 100 * cpu / wall, "writer_cpu_pct": 100 * res.writer_cpu_s / wall,
             "reader_cpu_pct": 100 * res.reader_cpu_s / wall, "max_flush_interval_s": res.max_flush_interval_s,
+            "max_flush_s": res.max_flush_s,
             "max_queue_blocks": res.max_queue_blocks, "file_mb": size / 1e6, "wall_s": wall}
 
 

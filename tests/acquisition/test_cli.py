@@ -105,3 +105,23 @@ def test_acquire_reports_an_injected_device_removal_and_exits_nonzero(tmp_path):
     assert p.returncode == 1
     assert "-201003" in p.stderr and "device_removed" in p.stderr
     assert open_run(out).raw_stats("p_frame").n_samples == 2000
+
+
+def test_ctrl_c_finishes_the_file_cleanly(tmp_path):
+    out = tmp_path / "r.h5"
+    p = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "acquire", "--config", str(CONFIG), "--simulate",
+                          "--scenario", "tones", "--duration", "60", *META_FLAGS, "--out", str(out)],
+                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    for line in p.stderr:
+        if "samples/channel" in line:
+            break
+    time.sleep(1.5)
+    p.send_signal(signal.SIGINT)
+    rest = p.stderr.read()
+    assert p.wait(timeout=20) == 0, rest
+    assert "interrupt" in rest
+    run = open_run(out)
+    n = run.raw_stats("p_frame").n_samples
+    assert 1.0 * 2000 <= n <= 3.0 * 2000
+    stop = run.events[run.events["kind"] == "daq_stop"]
+    assert len(stop) == 1 and stop["message"].iloc[0] == f"interrupt: {n} samples/channel"

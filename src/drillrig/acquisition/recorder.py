@@ -56,7 +56,8 @@ class RecordingResult:
     error: str | None = None
     events: list[tuple[float, str, str]] = field(default_factory=list)
     flushes: int = 0
-    max_flush_interval_s: float = 0.0
+    max_flush_interval_s: float = 0.0     # longest time from one flush's start to the next's
+    max_flush_s: float = 0.0              # longest single flush
     wall_s: float = 0.0
     writer_cpu_s: float = 0.0
     reader_cpu_s: float = 0.0
@@ -214,6 +215,7 @@ class Recorder:
                 now = time.monotonic()
                 if now - last_flush >= self.flush_interval_s:
                     w.flush()
+                    res.max_flush_s = max(res.max_flush_s, time.monotonic() - now)
                     res.flushes += 1
                     res.max_flush_interval_s = max(res.max_flush_interval_s, now - last_flush)
                     last_flush = now

@@ -1,0 +1,50 @@
+"""Scenarios the simulated cDAQ plays: tones, and a simulated run file turned back into raw units."""
+from __future__ import annotations
+
+import numpy as np
+
+from conftest import META
+from drillrig.acquisition.simdaq import ChannelSignal, RunFileScenario, Tone, ToneScenario
+from drillrig.runfile import RunWriter, write_results
+
+
+def test_tone_scenario_reads_continue_seamlessly_and_hold_the_planted_content():
+    sig = {"a": ChannelSignal(offset=1.0, tones=(Tone(5.0, 0.5, 0.3),), noise_rms=0.01)}
+    one = ToneScenario(1000.0, sig, seed=3).read(1000)["a"]
+    s = ToneScenario(1000.0, sig, seed=3)
+    parts = np.concatenate([s.read(n)["a"] for n in (1, 99, 400, 500)])
+    np.testing.assert_array_equal(parts, one)
+    t = np.arange(1000) / 1000.0
+    resid = one - (1.0 + 0.5 * np.sin(2 * np.pi * 5.0 * t + 0.3))
+    assert abs(resid.std() - 0.01) < 0.002 and abs(resid.mean()) < 0.002
+
+
+def test_run_file_scenario_inverts_the_calibrations_of_processed_signals(hw, cals, tmp_path):
+    path = tmp_path / "sim.h5"
+    fs_p = 100.0
+    t = np.arange(int(4 * fs_p)) / fs_p
+    force_n = 400.0 + 50.0 * np.sin(2 * np.pi * 1.0 * t)
+    p_pa = np.full(t.size, 5.5e6)
+    with RunWriter(path, source="simulated", meta=META):
+        pass
+    write_results(path, processed={"pw_force": (force_n, {"units": "N"}), "p_ru": (p_pa, {"units": "Pa"})},
+                  processed_attrs={"t_start": 0.0, "t_end": 4.0})
+    sc = RunFileScenario(path, hw.daq, cals, 2000.0)
+    raw = sc.read(2000)
+    assert set(raw) == {"loadcell_pw", "p_ru"}           # channels the file has nothing for stay unwired
+    lc, pr = cals["ssm1000_pw"], cals["gpt101_ru"]
+    t2 = np.arange(2000) / 2000.0
+    want_lc = (np.interp(t2, t, force_n) - lc.offset) / lc.gain     # linear tables: raw = (eng - offset) / gain
+    np.testing.assert_allclose(raw["loadcell_pw"], want_lc, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(raw["p_ru"], (5.5e6 - pr.offset) / pr.gain, rtol=1e-12)
+    sc.read(6000)                                        # 4 s in: the file repeats from its start
+    np.testing.assert_allclose(sc.read(2000)["loadcell_pw"], want_lc, rtol=1e-9, atol=1e-15)
+
+
+def test_run_file_scenario_prefers_raw_channels(hw, cals, tmp_path):
+    path = tmp_path / "raw.h5"
+    x = np.linspace(0.0, 1.0, 1000)
+    with RunWriter(path, source="simulated", meta=META) as w:
+        w.write_raw("pot_wa_1", x, units="V", sample_rate_hz=1000.0)
+    raw = RunFileScenario(path, hw.daq, cals, 2000.0).read(1999)
+    np.testing.assert_allclose(raw["pot_wa_1"][::2], x[:1000], atol=1e-12)   # every other sample is an original
