@@ -285,9 +285,10 @@ def evaluate(q, qd, x_boom, v, dt, damp_on, geo_i, geo_f, lk, crow, c_pt, c_scal
         row = crow[ci].copy()
         if damp_on == 0:
             row[4] = 0.0
+        # quasi-static calls (damp_on = 0) have no loading rate: z_tb_prev is then only a guess
         z, fz, fx, dfz, sink, it, conv = solve_treadband(
             x_w, R[p, 1], vz, z_tb_prev[ci], dt, row, surf[tr], umax[tr], mult[tr], x0, dx, v,
-            coef[K_SINK_RATE_EXP], coef[K_SINK_RATE_REF], tol, maxit)
+            coef[K_SINK_RATE_EXP] if damp_on != 0 else 0.0, coef[K_SINK_RATE_REF], tol, maxit)
         iters += it
         sc = c_scale[ci]
         _add_force(Q, JP, p, sc * fx, sc * fz)

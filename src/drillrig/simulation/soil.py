@@ -134,7 +134,9 @@ def solve_treadband(x_w, z_wc, zdot_wc, z_prev, dt, row, surf, umax, mult, x0, d
             lo = z
         slope = ks + c / dt - dfz
         z_new = z - g / slope
-        if not (lo < z_new < hi):
+        # plain bisection after a few Newton steps: the slope leaves out the loading-rate term,
+        # so with velocity-dependent sinkage Newton can crawl inside the bracket
+        if not (lo < z_new < hi) or it >= 8:
             z_new = 0.5 * (lo + hi)
         if hi - lo < 1e-12:
             return z, fz, fx, dfz, umx, it + 1, True
