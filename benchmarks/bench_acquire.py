@@ -125,7 +125,8 @@ def main(argv=None) -> int:
         print(f"{r['case']:>14}: {r['channels']} ch x {r['rate_hz']:g} S/s = {r['aggregate_sps'] / 1e3:.0f} kS/s; "
               f"{r['wall_s']:.1f} s: written {r['written_sps'] / 1e3:.1f} kS/s ({r['file_mb']:.0f} MB), "
               f"recorder CPU {r['cpu_pct']:.0f} % of a core (reader thread {r['reader_cpu_pct']:.0f} %, "
-              f"writer {r['writer_cpu_pct']:.0f} %), max {r['max_flush_interval_s']:.2f} s between flushes, "
+              f"writer {r['writer_cpu_pct']:.0f} %), max {r['max_flush_interval_s']:.2f} s between flushes "
+              f"(longest flush {r['max_flush_s'] * 1e3:.0f} ms), "
               f"queue <= {r['max_queue_blocks']} blocks, "
               + ("no overflow" if not overflow else f"STOPPED: {r['stopped_by']} {r['error']}"), flush=True)
     return 0 if ok else 1

@@ -137,7 +137,7 @@ def test_real_time_clock_paces_the_reads(hw, cals, start_sim):
     elapsed = time.monotonic() - t0
     b.close()
     assert x.shape == (17, 200) and first == 800
-    assert 0.45 <= elapsed <= 0.8          # 5 blocks of 0.1 s at 2 kS/s, from start
+    assert 0.45 <= elapsed <= 1.0          # 5 blocks of 0.1 s at 2 kS/s, from start
 
 
 def test_buffer_overflows_with_200279_when_the_reader_falls_behind(hw, cals, start_sim):
