@@ -7,8 +7,10 @@ seeds (so the data are the same for the same seed, byte for byte):
   25 mm), 60 s at the DAQ config's rate;
 * ``synthetic_1p1mps.h5``: 1.1 m/s, 5500 kPa, 25 mm, 30 s;
 
-each with its planted content beside it as ``<stem>.truth.json``.  ``--if-missing``
-writes only the runs whose file or truth JSON is missing.
+each with its planted content beside it as ``<stem>.truth.json``; and the field-like datasets
+with a hidden effect, ``hidden_*/`` (:mod:`drillrig.hidden_data`; generated, not committed;
+``--no-hidden`` skips them).  ``--if-missing`` writes only the runs whose file or truth JSON
+is missing.
 """
 from __future__ import annotations
 
@@ -64,9 +66,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m drillrig.sample_data", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="sample_data", help="directory for the run files (default: sample_data)")
     ap.add_argument("--if-missing", action="store_true", help="write only the runs that are missing")
+    ap.add_argument("--no-hidden", action="store_true", help="skip the hidden-effect datasets (hidden_*/)")
     args = ap.parse_args(argv)
     for p in write_sample_runs(args.out, if_missing=args.if_missing):
         print(f"wrote {p} and {truth_path(p).name} ({p.stat().st_size / 1e6:.1f} MB)")
+    if not args.no_hidden:
+        from drillrig.hidden_data import write_hidden_datasets
+
+        for d in write_hidden_datasets(args.out, if_missing=args.if_missing):
+            print(f"wrote {d}/ (hidden-effect dataset, truth in {d.name}/truth.json)")
     return 0
 
 
