@@ -17,7 +17,10 @@ def poisson_positions(rng: np.random.Generator, rate_per_m: float, x_lo: float, 
     return np.sort(rng.uniform(x_lo, x_hi, n))
 
 
-def hann_bump(x: np.ndarray, centre: float, length: float) -> np.ndarray:
-    """Raised-cosine bump of unit height and base ``length`` centred at ``centre`` (0 outside)."""
-    s = (x - centre) / length
-    return np.where(np.abs(s) < 0.5, 0.5 * (1.0 + np.cos(2.0 * np.pi * s)), 0.0)
+def add_hann_bumps(x: np.ndarray, centres, heights, lengths) -> np.ndarray:
+    """Sum of raised-cosine bumps (height h, base length L, centred at c) on the sorted grid ``x``."""
+    dz = np.zeros_like(x)
+    for c, h, ln in zip(centres, heights, lengths):
+        i0, i1 = np.searchsorted(x, (c - ln / 2, c + ln / 2))
+        dz[i0:i1] += h * 0.5 * (1.0 + np.cos(2.0 * np.pi * (x[i0:i1] - c) / ln))
+    return dz

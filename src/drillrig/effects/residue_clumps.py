@@ -27,7 +27,7 @@ References: thesis §4.3.3 and §5.2; Figs. 4.14-4.18.
 """
 from __future__ import annotations
 
-from drillrig.effects._events import hann_bump, poisson_positions, ramped_in_from_m
+from drillrig.effects._events import add_hann_bumps, poisson_positions, ramped_in_from_m
 from drillrig.simulation.effects import Effect
 
 GAMMA_SHAPE = 2.0          # clump heights: many small, some large (E[h^2] = (1 + 1/shape) mean^2)
@@ -40,8 +40,8 @@ class ResidueClumps(Effect):
     name = "residue_clumps"
     description = "plant residue clumps passing under the packer wheels (thesis 4.3.3)"
     parameters = {
-        "clumps_per_m": (0.3, 0.0, 5.0, "1/m"),            # Poisson rate in distance, per row unit
-        "mean_height_m": (0.015, 0.0, 0.08, "m"),          # mean clump height above the packer track
+        "clumps_per_m": (0.2, 0.0, 5.0, "1/m"),            # Poisson rate in distance, per row unit
+        "mean_height_m": (0.008, 0.0, 0.08, "m"),          # mean clump height above the packer track
         "mean_length_m": (0.3, 0.05, 1.5, "m"),            # mean base length along travel
     }
 
@@ -54,5 +54,4 @@ class ResidueClumps(Effect):
             centres = poisson_positions(rng, params["clumps_per_m"], x_lo, float(x[-1]))
             heights = rng.gamma(GAMMA_SHAPE, mean_h / GAMMA_SHAPE, centres.size)
             lengths = mean_l * rng.uniform(1.0 - LENGTH_SPREAD, 1.0 + LENGTH_SPREAD, centres.size)
-            dz = sum((h * hann_bump(x, c, ln) for c, h, ln in zip(centres, heights, lengths)), 0.0 * x)
-            inputs.add_height(f"packer_{k}", dz)
+            inputs.add_height(f"packer_{k}", add_hann_bumps(x, centres, heights, lengths))
