@@ -22,8 +22,8 @@ impulse.  By Campbell's theorem the added mean draft is rate v E[J_x] (rate v: i
 second).
 
 References: the thesis lists stone impacts among the candidate missing effects (DESIGN.md §7);
-impact mechanics: Goldsmith (1960), Impact; McKyes (1985), Soil cutting and tillage, on
-tool-stone encounters.
+impact mechanics: Goldsmith (1960), Impact: the theory and physical behaviour of colliding
+solids (half-sine contact pulses, restitution).
 """
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ class StoneImpacts(Effect):
             track = f"opener_{k}"
             start_m = ramped_in_from_m(inputs, track) - float(inputs.x_m[np.flatnonzero(inputs.taper[track] > 0)[0]])
             s_m = poisson_positions(rng, params["stones_per_m"], start_m, v * n_steps * dt)
-            mass = rng.exponential(params["mean_stone_mass_kg"], s_m.size) if s_m.size else np.zeros(0)
+            mass = rng.exponential(params["mean_stone_mass_kg"], s_m.size)
             fx = np.zeros(n_steps + n_pulse)
             for i0, m_s in zip(np.round(s_m / (v * dt)).astype(int), mass):
                 fx[i0:i0 + n_pulse] += half_sine_pulse(n_pulse, dt, (1.0 + RESTITUTION) * m_s * v)
