@@ -18,6 +18,7 @@ COMMANDS = {
     "acquire": "drillrig.acquisition.cli",
     "simdaq": "drillrig.acquisition.cli_simdaq",
     "compare": "drillrig.comparison.cli",
+    "diagnose": "drillrig.comparison.cli_diagnose",
     "demo": "drillrig.demo",
     "sweep": "drillrig.studies.cli",
     "report": "drillrig.studies.cli",

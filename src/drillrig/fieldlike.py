@@ -30,7 +30,9 @@ Sensor model on top of the simulator's (:func:`drillrig.simulation.sensors.senso
 * white sensor noise with the same noise density as the simulator's own sensor model
   (``sensors.*`` of the parameter set, defined at the simulation rate), so the processed
   spectra of the field-like run and of ``SimulationResult.processed()`` agree;
-* the simulation rate is resampled to the DAQ rate (``scipy.signal.resample_poly``).
+* the simulation rate is resampled to the DAQ rate (``scipy.signal.resample_poly``);
+* a sensor saturates at the ends of its calibrated raw range (e.g. the string pot at its zero
+  length when the row unit bounces high).
 
 The 2-D simulation has one walking-axle angle; both pots read it with independent noise
 and errors.  The front-centre row unit (row unit 1) carries the row-unit sensors.
@@ -199,7 +201,8 @@ def fieldlike_raw(result, cfg: DaqConfig, calibrations: CalibrationSet, rng: np.
         e = (errors or {}).get(c.name, ChannelError())
         sd = result.params[NOISE_PARAMETER_OF[c.signal]] * density
         value = (1.0 + e.gain_error) * value + e.offset + sd * rng.standard_normal(value.size)
-        raw[c.name] = calibrations[c.sensor].inverse(value)
+        table = calibrations[c.sensor]
+        raw[c.name] = np.clip(table.inverse(value), *table.valid_raw_range)   # a sensor saturates at its range ends
     return raw
 
 
