@@ -1,0 +1,39 @@
+"""drillrig process over many files on the executor: parallel, one bad file recorded, the rest done."""
+import shutil
+
+import h5py
+import numpy as np
+
+from drillrig.studies.batch import process_many
+from tests.studies.conftest import REPO
+
+
+def test_process_many_on_the_cluster_matches_serial_and_records_a_bad_file(tmp_path, cluster_address):
+    files = []
+    for name in ("synthetic_1p1mps.h5", "synthetic_2p2mps.h5"):
+        files.append(tmp_path / name)
+        shutil.copy(REPO / "sample_data" / name, files[-1])
+    broken = tmp_path / "broken.h5"
+    broken.write_bytes(b"not an HDF5 file")
+    rows = process_many([files[0], broken, files[1]], scheduler=cluster_address, progress=False)
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok"]
+    assert str(broken) in rows[1]["error"]
+    assert rows[2]["result"].run_id == "synthetic_2p2mps"
+    with h5py.File(files[0]) as h:
+        parallel = h["processed/ru_accel_z"][()]
+    serial = process_many([files[0]], workers=0, progress=False)[0]
+    assert serial["status"] == "ok"
+    with h5py.File(files[0]) as h:
+        assert np.array_equal(h["processed/ru_accel_z"][()], parallel)
+
+
+def test_process_cli_uses_the_batch_executor_with_workers(tmp_path, capsys):
+    from drillrig.cli import main
+
+    a = tmp_path / "a.h5"
+    shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", a)
+    missing = tmp_path / "missing.h5"
+    assert main(["process", str(a), str(missing), "--workers", "0"]) == 1
+    out = capsys.readouterr().out
+    assert "processed 1 of 2 files, 1 failed" in out
+    assert f"{missing}: error:" in out and "run synthetic_1p1mps: steady window" in out
