@@ -76,8 +76,8 @@ masses:
   tail_support_kg: {value: 15.0, units: kg, source: "est"}
   tail_support_inertia_kgm2: {value: 0.5, units: kg m^2, source: "est"}
   tail_wheel_kg: {value: 80.0, units: kg, source: "est: 31x13.5-15 wheel and tire"}
-  row_unit_kg: {value: 90.0, units: kg, source: "est: hoe-drill row unit with packer, opener and cylinder"}
-  row_unit_inertia_kgm2: {value: 5.0, units: kg m^2, source: "est"}
+  row_unit_kg: {value: 45.0, units: kg, source: "est: mass moving on the parallel links of a plot-drill row unit (body, hoe shank and opener, packer wheel, cylinder rod end). 45 kg puts the row-unit bounce on its packer at ~5.7 Hz (5.3 Hz without tool forces), above the 5.0 Hz opener-packer pass at 3.3 m/s: the measured row-unit spectra show only speed-related peaks (thesis 3.6.1, measured feedback peak 4.75 Hz at 3.3 m/s), whereas 90 kg gave a 3.9 Hz bounce that pulled the simulated pass peak down to 4.0 Hz, as in the thesis' own simulation"}
+  row_unit_inertia_kgm2: {value: 2.5, units: kg m^2, source: "est: scaled with the mass from 5 kg m^2 at 90 kg"}
 
 tires:
   walking_axle:
@@ -107,11 +107,11 @@ soil:
     k0: {value: 0.0, units: N/m^3, source: "lit: Wong (1989) unloading k_u = k0 + Au u_max, k0 ~ 0 for sandy soils"}
     au: {value: 1.8e+10, units: N/m^4, source: "est: Au chosen for ~10 % elastic rebound at the walking-axle static sinkage (realistic 5-20 %)"}
   tilled:  # the opener's furrow under the packer wheels
-    n: {value: 0.8, units: "", source: "est: loosened sandy loam (Wong's tables: n 0.7-1.1 for loose soils)"}
-    kc: {value: 0.0, units: N/m^(n+1), source: "est: cohesion term dropped for loosened soil"}
-    kphi: {value: 3.0e+6, units: N/m^(n+2), source: "est: ~25-30 mm packer static sinkage at ~3 kN (contact pressure ~125 kPa, thesis 4.3.1) and a row-unit bounce near 4 Hz (thesis 3.6.1)"}
+    n: {value: 0.65, units: "", source: "thesis 4.3 Fig. 4.8: pressure-sinkage law P2 of the 'less firm soil' under the packer, n = 0.65"}
+    kc: {value: 0.0, units: N/m^(n+1), source: "thesis 4.3 Fig. 4.8: Eq. 2.8 in plate form p = k u^n, so the whole modulus is kphi"}
+    kphi: {value: 2.6e+6, units: N/m^(n+2), source: "thesis 4.3 Fig. 4.8: P2 k = 2600 kPa/m^n (about 19 mm packer static sinkage at 2.7 kN; with the packer tire in series a row-unit bounce near 5.7 Hz, see masses.row_unit_kg). Was est 3.0e6 with n = 0.8 (30 mm sinkage), too soft to keep the bounce above the pass frequencies"}
     k0: {value: 0.0, units: N/m^3, source: "lit: Wong (1989), k0 ~ 0"}
-    au: {value: 2.2e+9, units: N/m^4, source: "est: ~10 % rebound at the packer static sinkage"}
+    au: {value: 5.4e+9, units: N/m^4, source: "est: ~10 % rebound at the packer static sinkage (rebound/u = k u^(n-2) / Au at u = 19 mm)"}
 
 tool:   # hoe opener, McKyes-Ali (1977) with Zhang-Kushwaha (1995) N-factors
   width_m: {value: 0.025, units: m, source: "est: 1 in hoe opener point"}
@@ -121,7 +121,7 @@ tool:   # hoe opener, McKyes-Ali (1977) with Zhang-Kushwaha (1995) N-factors
   cohesion_pa: {value: 12000.0, units: Pa, source: "est: firm no-till loam (Kushwaha & Linke 1996 report 10-40 kPa); ~0.6-1.4 kN draft per opener over the 25-50 mm settings"}
   unit_weight_n_per_m3: {value: 15700.0, units: N/m^3, source: "lit: bulk density 1600 kg/m^3"}
   surcharge_pa: {value: 0.0, units: Pa, source: "est: no loose soil over the failure wedge"}
-  side_adhesion_pa: {value: 4000.0, units: Pa, source: "est: soil-metal adhesion ca on both opener sides (thesis 3.4.4); ~1/3 of cohesion"}
+  side_adhesion_pa: {value: 1500.0, units: Pa, source: "est: soil-metal adhesion ca on both opener sides (thesis 3.4.4), ~1/8 of cohesion. Its exponential activation makes it a Coulomb-like friction (ca 2 L_side depth, ~11 N per opener at 25 mm). 4000 Pa (1/3 of cohesion) made it the row unit's main damper, so switching soil-tool forces off raised row-unit variance ~2.3x and let the row unit bounce without limit with feedback on; the thesis (4.3.1) found soil-tool forces change that variance by ~2 %. At 1500 Pa its damping and the tool's lift stiffness roughly cancel in that comparison (+5 %), with row_unit.link_viscous_nms_per_rad as the baseline damping"}
   side_length_m: {value: 0.15, units: m, source: "est: opener side length in the soil along travel"}
   adhesion_activation_mps: {value: 0.005, units: m/s, source: "thesis 3.4.4: adhesion reduced below 0.005 m/s (exponential activation)"}
   max_depth_m: {value: 0.15, units: m, source: "est: force table range"}
@@ -140,7 +140,10 @@ terrain:
   generation_dx_m: {value: 0.02, units: m, source: "est: terrain generated at 0.02 m, interpolated to the soil grid"}
   tail_smoothing_m: {value: 0.3, units: m, source: "thesis 3.4.3: tail-wheel terrain pre-smoothed over 0.3 m"}
   packer_span_m: {value: 0.2, units: m, source: "thesis 3.4.3 Eq. 3.3: 0.2 m linearly weighted span"}
-  feedback_fraction: {value: 0.55, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); as high as the row-unit loop stays stable at 3.3 m/s (0.65 gave the thesis 42 % variance drop at 2.2 m/s but a limit cycle at 3.3 m/s)"}
+  feedback_fraction: {value: 0.55, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); with the row-unit parameters of this set, switching the feedback off lowers row-unit variance ~40 % at 2.2 m/s (thesis 4.3.1: ~42 %) and the loop stays stable over the field matrix"}
+
+row_unit:
+  link_viscous_nms_per_rad: {value: 100.0, units: N m s/rad, source: "est: baseline viscous damping of each row unit against the subframe, lumped on the parallel-link angle: link bushings, cylinder seals and the oil flow through the row-unit hose and manifold (thesis 5.3: 'some of the unaccounted damping can be attributed to joint friction, hydraulic components'). 100 N m s/rad is ~670 N s/m at the packer, ~20 % of critical for the row-unit bounce; chosen in a scan (0, 50, 100, 150): below 100 the row unit bounces hard at 2.2-4.4 m/s with feedback on (variance no longer rising with speed), above it more subframe motion reaches the row unit and the feedback peaks are damped (150: feedback-off drop 34 %, 2.2 m/s pass peak 0.33 Hz low). Kernel coefficient link_viscous_nms_per_rad (an effect that sets it replaces this value)"}
 
 hydraulics:
   frame_bore_m: {value: 0.0762, units: m, source: "est: 3 in frame cylinder; keeps the tail wheel loaded against the row units' lift (thesis 2.1.5)"}

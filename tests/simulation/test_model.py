@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
+from scipy.signal import butter, sosfiltfilt
 
 from drillrig.simulation import Conditions, simulate
 from drillrig.simulation import integrator as K
@@ -55,7 +56,11 @@ def test_zero_terrain_settles_and_stays_still():
     res = simulate(Conditions(2.2, 5500, 25, 8, 1), switches=off)
     late = res.t_s > res.t_s[-1] - 4.0
     acc = res.out[late][:, [K.O_A_RU + 1, K.O_A_SF + 1, K.O_A_IMU + 1]]
-    assert np.all(np.std(acc, axis=0) < 0.01)
+    # what is left is the soil grid's node-pass ripple (v / dx = 440 Hz, aliased by the 400 Hz
+    # step to 40 Hz, < 1 N at a packer): still in the band of the thesis' spectra, below 20 Hz
+    slow = sosfiltfilt(butter(4, 20.0, fs=res.sample_rate_hz, output="sos"), acc, axis=0)
+    assert np.all(np.std(slow, axis=0) < 0.005)
+    assert np.all(np.std(acc, axis=0) < 0.03)
     assert np.all(np.abs(res.out[late][:, K.O_QD:K.O_QD + K.NQ]) < 2e-3)
 
 
@@ -74,7 +79,8 @@ def test_single_bump_reaches_packer_after_separation_over_speed():
     t, o = res.t_s[late], res.out[late]
     t_open = t[np.argmax(o[:, K.O_OPSURF])]                            # opener tip over the bump
     t_pack = t[np.argmax(o[:, K.O_SURF + 3])]                          # packer centre over the bump it left
-    assert o[:, K.O_OPSURF].max() > 0.019 and o[:, K.O_SURF + 3].max() > 0.002
+    # 5 mm steps over a 5 mm grid sample the 20 mm crest at no less than 18.5 mm
+    assert o[:, K.O_OPSURF].max() > 0.018 and o[:, K.O_SURF + 3].max() > 0.002
     assert t_pack - t_open == pytest.approx(0.66 / v, abs=0.03 / v)
     dfz = np.abs(o[:, K.O_FZ + 3] - np.median(o[:, K.O_FZ + 3]))
     assert dfz.max() > 20.0                                            # and the packer feels it then, not before

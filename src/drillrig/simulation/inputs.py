@@ -19,7 +19,13 @@ from drillrig.simulation import integrator as K
 from drillrig.simulation.model import TRACKS
 from drillrig.simulation.terrain import weighted_span
 
-# user-facing names of the built-in force-law coefficients (all neutral by default)
+# user-facing names of the built-in force-law coefficients.  Their baseline values come from
+# the parameter set (model.build_machine): feedback_fraction (terrain.feedback_fraction),
+# tool_force_scale (1), side_adhesion_n_per_m (tool.*), link_viscous_nms_per_rad
+# (row_unit.link_viscous_nms_per_rad); all others are neutral (0).  set_coefficient REPLACES
+# the baseline value, so an effect on a neutral coefficient adds its law, and one that sets
+# link_viscous_nms_per_rad gives the total joint damping (read the baseline from the
+# parameter set to add to it).
 COEFFICIENTS = {
     "feedback_fraction": K.K_FEEDBACK,                         # Eq. 3.3 C_feedback
     "link_coulomb_nm": K.K_LINK_COULOMB,                       # row-unit link joint friction torque
@@ -82,6 +88,7 @@ class SimulationInputs:
         return np.arange(self.n_steps) * self.dt_s
 
     def set_coefficient(self, name: str, value: float) -> None:
+        """Set a kernel coefficient, replacing its baseline value (see :data:`COEFFICIENTS`)."""
         _check(name, COEFFICIENTS)
         self.coefficients[name] = float(value)
 

@@ -201,6 +201,7 @@ def build_machine(p: Parameters, pressure_kpa: float, depth_mm: float, *, spring
     hp = p["hydraulics.frame_pressure_kpa"]
     frame_kpa = pressure_kpa if hp is None else hp
     coef[K.K_FEEDBACK] = p["terrain.feedback_fraction"]
+    coef[K.K_LINK_VISCOUS] = p["row_unit.link_viscous_nms_per_rad"]   # baseline joint damping (effects may replace it)
     coef[K.K_LINK_COULOMB_VEL] = 0.01
     coef[K.K_CYL_COULOMB_VEL] = 0.005
     coef[K.K_HYD_RELAX] = 1.0

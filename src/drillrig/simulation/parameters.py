@@ -56,6 +56,7 @@ SCHEMA: dict[str, Any] = {
     "terrain.furrow_rms_m": (0.0, 0.1), "terrain.furrow_bandwidth": (0.005, 1.0), "terrain.fir_taps": (11, 100001),
     "terrain.generation_dx_m": (1e-3, 0.1), "terrain.tail_smoothing_m": (0.0, 2.0),
     "terrain.packer_span_m": (0.0, 2.0), "terrain.feedback_fraction": (0.0, 0.99),
+    "row_unit.link_viscous_nms_per_rad": (0.0, 1e5),
     "hydraulics.frame_bore_m": (0.0, 0.5), "hydraulics.frame_pressure_kpa": "optional_kpa",
     "hydraulics.ru_bore_m": (0.0, 0.3), "hydraulics.return_pressure_kpa": (0.0, 5e4),
     **{f"sensors.{k}": (0.0, 1e6) for k in ("accel_noise_mps2", "imu_accel_noise_mps2", "imu_gyro_noise_radps",
@@ -135,7 +136,7 @@ class Parameters:
     def validate(self) -> None:
         where0 = self.origin
         require_keys(self.tree, ["switches", "numerics", "geometry", "masses", "tires", "soil", "tool",
-                                 "terrain", "hydraulics", "sensors"], where0)
+                                 "terrain", "row_unit", "hydraulics", "sensors"], where0)
         for key, rule in SCHEMA.items():
             where = f"{where0}: {key}"
             node = self.tree
