@@ -1,16 +1,15 @@
 # Design variant (thesis §5.4, first recommendation): "including spring/damper elements in the
 # design to improve attenuation of inputs from the terrain and absorb the kinetic energy of the
-# row unit to reduce vibration amplitude".  A hydraulic damper parallel to each row-unit cylinder.
+# row unit to reduce vibration amplitude".  A damper between the subframe and each row unit.
 name: row_unit_damper
-description: viscous damper across each row-unit cylinder
+description: added viscous damping between subframe and row unit (3x the base set's)
 base: ../plotdrill.yaml
-effects:
-  - name: "drillrig.studies.designs:RowUnitDamper"
-    params:
-      damping_ns_per_m: 4000.0
+parameters:
+  row_unit.link_viscous_nms_per_rad:
+    value: 300.0
+    source: "est: a hydraulic damper added beside the row-unit cylinder, lumped on the parallel-link angle like the base set's 100 N m s/rad (~20 % of critical for the row-unit bounce, ~670 N s/m at the packer); 300 is ~60 % of critical, ~2 kN s/m at the packer"
 approximation: |
-  The kernel has a viscous term on the row-unit cylinder's rate of extension (coefficient
-  cylinder_viscous_ns_per_m, neutral in the base set) but no parameter-set key for it, so the
-  design sets it with the RowUnitDamper effect (plug-in interface, module:Class name).  The
-  value is an estimate: see the design study's notes for its effect on the 4 Hz bounce.
-  Neglected: damper compliance and its force-velocity non-linearity (blow-off valves).
+  The damper is lumped on the parallel-link angle (the kernel's link_viscous_nms_per_rad, as
+  the base set's own row-unit damping); a damper across the cylinder acts on the same
+  coordinate through the cylinder's lever arm.  Neglected: damper compliance and its
+  force-velocity non-linearity (blow-off valves).

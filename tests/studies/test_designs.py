@@ -49,7 +49,8 @@ def test_design_files_load_with_their_provenance():
     assert gauge.params["terrain.feedback_fraction"] == 0.0
     assert gauge.params["soil.tilled.kphi"] == gauge.params["soil.field.kphi"]
     damper = Design.load(REPO / "sim" / "designs" / "row_unit_damper.yaml")
-    assert damper.effects == [("drillrig.studies.designs:RowUnitDamper", {"damping_ns_per_m": 4000.0})]
+    assert damper.params["row_unit.link_viscous_nms_per_rad"] == 3 * Design.baseline().params[
+        "row_unit.link_viscous_nms_per_rad"]
     assert damper.approximation
 
 
@@ -62,10 +63,10 @@ def test_a_design_key_that_is_not_a_parameter_names_file_and_key(tmp_path):
 
 
 def test_the_row_unit_damper_damps_the_row_unit():
-    """The damper effect reaches the kernel: row-unit acceleration variance falls (same terrain)."""
+    """The design reaches the kernel: row-unit acceleration variance falls on the same terrain."""
     from drillrig.simulation import Conditions, simulate
 
     c = Conditions(2.2, 5500, 25, 5.0, 3)
+    damper = Design.load(REPO / "sim" / "designs" / "row_unit_damper.yaml")
     base = simulate(c).processed()["ru_accel_z"].var()
-    damped = simulate(c, effects=[("drillrig.studies.designs:RowUnitDamper", {"damping_ns_per_m": 4000.0})])
-    assert damped.processed()["ru_accel_z"].var() < 0.7 * base
+    assert simulate(c, params=damper.params).processed()["ru_accel_z"].var() < 0.8 * base

@@ -38,7 +38,8 @@ def test_designs_are_an_axis(tmp_path):
         REPO / "sim" / "designs" / "row_unit_damper.yaml")}))
     runs = s.runs()
     assert [r.design for r in runs] == ["baseline"] * 2 + ["damper"] * 2
-    assert s.task(runs[2]).effects == [("drillrig.studies.designs:RowUnitDamper", {"damping_ns_per_m": 4000.0})]
+    assert s.task(runs[2]).params["row_unit.link_viscous_nms_per_rad"] == 300.0
+    assert s.task(runs[0]).params["row_unit.link_viscous_nms_per_rad"] == 100.0
 
 
 @pytest.mark.parametrize("tree,match", [

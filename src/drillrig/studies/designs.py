@@ -12,14 +12,12 @@ A design file names a base parameter set and changes to it, each with its proven
       damping_ns_per_m: {value: 1500.0, source: "..."}
       match_frequency_hz: {value: 4.0, source: "..."}
     effects:                             # optional: simulator effects (name, params)
-      - {name: "drillrig.studies.designs:RowUnitDamper", params: {damping_ns_per_m: 2500}}
+      - {name: coulomb_friction, params: {link_coulomb_nm: 20.0}}
     approximation: |                     # what the simulator cannot represent, and how it is stood in for
       ...
 
 The simulator carries the packer wheel rigidly on the row unit, so a packer suspension is
-folded into the packer tire's spring and damper (:func:`series_spring_damper`).  A damper
-across the row-unit cylinder exists in the kernel only as a coefficient, which
-:class:`RowUnitDamper` sets through the effect plug-in interface.
+folded into the packer tire's spring and damper (:func:`series_spring_damper`).
 """
 from __future__ import annotations
 
@@ -30,7 +28,6 @@ from pathlib import Path
 import numpy as np
 
 from drillrig.errors import ConfigError
-from drillrig.simulation.effects import Effect
 from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, Parameters
 from drillrig.validate import check_number, reject_unknown_keys, require_keys
 
@@ -49,17 +46,6 @@ def series_spring_damper(k1_n_per_m: float, c1_ns_per_m: float, k2_n_per_m: floa
     K1, K2 = complex(k1_n_per_m, w * c1_ns_per_m), complex(k2_n_per_m, w * c2_ns_per_m)
     K = K1 * K2 / (K1 + K2)
     return K.real, K.imag / w
-
-
-class RowUnitDamper(Effect):
-    """A viscous damper across each row-unit cylinder (thesis §5.4: add a damper to absorb the
-    row unit's kinetic energy).  Sets the kernel's ``cylinder_viscous_ns_per_m`` coefficient."""
-
-    name = "row_unit_damper"
-    parameters = {"damping_ns_per_m": (2000.0, 0.0, 1e6, "N s/m")}
-
-    def apply(self, inputs, params, conditions, rng):
-        inputs.set_coefficient("cylinder_viscous_ns_per_m", params["damping_ns_per_m"])
 
 
 @dataclass
