@@ -34,3 +34,19 @@ def test_sensor_level_outputs_include_gravity():
     s = res.sensor_signals()
     assert abs(np.mean(s["ru1_accel_fz"][0]) - 9.81) < 0.05 and s["pw_force"][0].mean() < 0
     assert s["boom_imu_fz"][0].size == res.t_s.size
+
+
+def test_cli_effect_given_by_import_path_with_parameters(tmp_path):
+    """`--effect module:Class:k=v` reaches the simulation with its parameters (recorded in /truth)."""
+    import json
+
+    from drillrig.cli import main
+    from drillrig.runfile import open_run
+
+    out = tmp_path / "fx.h5"
+    assert main(["simulate", "--speed", "2.2", "--pressure", "5500", "--depth", "25", "--duration", "3",
+                 "--no-analysis", "--effect", "drillrig.effects.residue_clumps:ResidueClumps:clumps_per_m=0.7",
+                 "--out", str(out)]) == 0
+    _, attrs = open_run(out).truth()
+    applied = [e for e in json.loads(attrs["effects"]) if e["kind"] == "effect"]
+    assert applied[0]["params"]["clumps_per_m"] == 0.7

@@ -9,57 +9,13 @@ from __future__ import annotations
 import argparse
 import logging
 import tempfile
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from drillrig.errors import ConfigError, DrillrigError
+from drillrig.errors import DrillrigError
 from drillrig.runfile import Run, open_run
+from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
 
 log = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True)
-class EffectSpec:
-    """An effect named on the command line: a registered name or ``module:Class``, and its parameters."""
-
-    name: str
-    params: dict = field(default_factory=dict)
-
-
-def _value(text: str):
-    low = text.lower()
-    if low in ("true", "false"):
-        return low == "true"
-    for conv in (int, float):
-        try:
-            return conv(text)
-        except ValueError:
-            pass
-    return text
-
-
-def parse_effect_spec(spec: str) -> EffectSpec:
-    """``NAME[:param=value,…]`` → :class:`EffectSpec`.
-
-    ``NAME`` may itself be ``module:Class`` (a plug-in given by import path): the parameter
-    list is the part after the last ``:`` only if it contains ``=``.  Values become bool
-    (true/false), int, float or, failing those, str.
-    """
-    spec = spec.strip()
-    head, sep, tail = spec.rpartition(":")
-    name, plist = (head, tail) if sep and "=" in tail else (spec, "")
-    if not name or name.startswith(":") or name.endswith(":"):
-        raise ConfigError(f"--effect {spec!r}: no effect name; expected NAME[:param=value,…]")
-    params = {}
-    for item in filter(None, (p.strip() for p in plist.split(","))):
-        key, eq, val = item.partition("=")
-        if not eq or not key.strip() or not val.strip():
-            raise ConfigError(f"--effect {spec!r}: parameter {item!r} is not key=value; "
-                              f"expected NAME[:param=value,…], e.g. residue_clumps:rate_per_m=0.5")
-        if key.strip() in params:
-            raise ConfigError(f"--effect {spec!r}: parameter {key.strip()!r} given twice")
-        params[key.strip()] = _value(val.strip())
-    return EffectSpec(name, params)
 
 
 def conditions_from_run(run: Run) -> dict:

@@ -6,7 +6,7 @@ import logging
 
 from drillrig.errors import ConfigError
 from drillrig.simulation.api import simulate
-from drillrig.simulation.effects import SWITCHES
+from drillrig.simulation.effects import SWITCHES, parse_effect_spec
 from drillrig.simulation.model import Conditions
 from drillrig.simulation.parameters import Parameters, parse_override
 
@@ -44,15 +44,6 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _effect(text: str):
-    name, _, rest = text.partition(":")
-    params = {}
-    for item in filter(None, rest.split(",")):
-        k, v = parse_override(item, where=f"--effect {name}")
-        params[k] = v
-    return name, params
-
-
 def conditions_from_args(args) -> Conditions:
     speed, pressure, depth, duration = args.speed, args.pressure, args.depth, args.duration
     if args.like:
@@ -76,7 +67,7 @@ def run(args) -> int:
     overrides = dict(parse_override(s) for s in args.sets)
     switches = dict(_switch(s) for s in args.switches)
     res = simulate(cond, params=params, overrides=overrides, switches=switches,
-                   effects=[_effect(e) for e in args.effects])
+                   effects=[(spec.name, spec.params) for spec in map(parse_effect_spec, args.effects)])
     path = res.write(args.out, overwrite=args.overwrite, analyse=not args.no_analysis)
     print(f"{path}: {cond.label()} simulated {res.t_s.size * res.dt_s:.1f} s in {res.wall_time_s:.2f} s "
           f"({res.realtime_factor:.0f}x real time), steady window {res.window_s[0]:g}-{res.window_s[1]:g} s")
