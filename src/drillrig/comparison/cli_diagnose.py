@@ -45,8 +45,8 @@ def register(subparsers) -> None:
                    help="an effect already in the model (kept on, not a candidate); repeatable")
     p.add_argument("--seeds", type=int, default=2, help="terrain seeds per run in each ensemble (default 2)")
     p.add_argument("--first-seed", type=int, default=0, help="first terrain seed (default 0)")
-    p.add_argument("--max-duration", type=float, default=30.0,
-                   help="cap on each simulation's steady duration, s (default 30)")
+    p.add_argument("--max-duration", type=float, default=20.0,
+                   help="cap on each simulation's steady duration, s (default 20)")
     p.add_argument("--grid", type=int, default=5, help="grid points per candidate parameter (default 5)")
     p.add_argument("--jobs", type=int, default=2, help="parallel simulations (default 2)")
     p.add_argument("--json", metavar="FILE", help="write the ranking, peaks and diagnosis as JSON")

@@ -66,9 +66,9 @@ class Settings:
     signals: tuple[str, ...] = SUMMARY_SIGNALS
     band_hz: tuple[float, float] = (0.5, 15.0)
     seeds: tuple[int, ...] = (0, 1)
-    max_duration_s: float = 30.0
+    max_duration_s: float = 20.0
     grid_points: int = 5
-    refine_evaluations: int = 3
+    refine_evaluations: int = 2
     alpha: float = 0.05
     run_to_run_db: float = 0.58
     n_jobs: int = 2
@@ -292,7 +292,8 @@ def fit_candidate(evaluate: Evaluator, name: str, baseline: Evaluation, sigma_rr
     significant = bool(finite and p < s.alpha and diff.mean() > sigma_rr_db)
     reason = ""
     if main and np.isfinite(v_best) and (np.isclose(v_best, bounds[0]) or np.isclose(v_best, bounds[1])):
-        reason = f"{main} fitted at the bound of its range ({v_best:g} {units}; range {bounds[0]:g} .. {bounds[1]:g})"
+        u = f" {units}" if units else ""
+        reason = f"{main} fitted at the bound of its range ({v_best:g}{u}; range {bounds[0]:g} .. {bounds[1]:g}{u})"
     failed = "; ".join(sorted({e.failed for e in evaluate.cache.values()
                                if e.failed and e.effects and e.effects[0][0] == name}))
     return CandidateResult(
@@ -545,11 +546,13 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     seed_sd = (float(np.sqrt(np.mean(np.var(base.member_error_db, axis=1, ddof=1))))
                if len(s.seeds) > 1 else 0.0)
     sigma_rr = max(s.run_to_run_db, seed_sd)
-    results = []
+    results, per_candidate = [], {}
     for name in cands:
-        t0 = time.perf_counter()
+        t0, n0 = time.perf_counter(), ev.n_simulations
         r = fit_candidate(ev, name, base, sigma_rr)
-        log.info("%s: %.2f -> %.2f dB (%.1f s)", name, r.error_before_db, r.error_after_db, time.perf_counter() - t0)
+        per_candidate[name] = {"wall_s": time.perf_counter() - t0, "n_simulations": ev.n_simulations - n0,
+                               "n_evaluations": len(r.evaluations)}
+        log.info("%s: %.2f -> %.2f dB (%.1f s)", name, r.error_before_db, r.error_after_db, per_candidate[name]["wall_s"])
         results.append(r)
     results.sort(key=lambda c: (not np.isfinite(c.error_after_db), c.error_after_db))
     f = ev.f
@@ -572,5 +575,5 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     total = time.perf_counter() - t_start
     diag.timing = {"total_s": total, "processing_s": t_loaded - t_start, "n_simulations": ev.n_simulations,
                    "n_evaluations": len(ev.cache), "simulation_s": ev.simulation_wall_s, "spectra_s": ev.spectra_wall_s,
-                   "n_jobs": s.n_jobs}
+                   "n_jobs": s.n_jobs, "per_candidate": per_candidate}
     return diag

@@ -14,6 +14,7 @@ half-power estimate beside it as a cross-check.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,7 +56,9 @@ def half_power_damping(frequency_hz, psd, index: int) -> float:
     """``ζ ≈ Δf / (2 f_peak)`` with ``Δf`` the full width at half the peak's power (linear PSD)."""
     p = np.asarray(psd, dtype=float)
     df = float(frequency_hz[1] - frequency_hz[0])
-    width = signal.peak_widths(p, [index], rel_height=0.5)[0][0] * df
+    with warnings.catch_warnings():   # an index at a band edge has no prominence: width 0, no warning needed
+        warnings.simplefilter("ignore", RuntimeWarning)   # scipy PeakPropertyWarning
+        width = signal.peak_widths(p, [index], rel_height=0.5)[0][0] * df
     return float(width / (2 * frequency_hz[index]))
 
 
@@ -158,6 +161,7 @@ def track_peaks(speeds_mps, peaks_hz, wavelength_tolerance: float = 0.1, frequen
         for a in members:
             if run[a] not in best or abs(key[a] - centre) < abs(key[best[run[a]]] - centre):
                 best[run[a]] = a
+        k = k if len(best) >= 2 else "single"   # linked only through peaks that joined another kind
         tracks.append(Track(str(k), tuple(sorted((int(run[a]), float(freq[a])) for a in best.values()))))
     return sorted(tracks, key=lambda t: (t.kind != "speed_proportional", t.kind == "single", t.members[0][1]))
 
