@@ -1,6 +1,8 @@
-"""The ``drillrig`` command.  Each stage's CLI module exposes ``register(subparsers)``,
-which adds its sub-command and sets ``func(args) -> int``; the same work is available
-from the Python API of that stage."""
+"""drillrig: record, process, simulate and compare towed hoe-drill test runs.
+
+Each stage's CLI module exposes ``register(subparsers)``, which adds its sub-command and
+sets ``func(args) -> int``; the same work is available from that stage's Python API.
+"""
 from __future__ import annotations
 
 import argparse
@@ -26,7 +28,8 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="drillrig", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="drillrig", description=__doc__.split("\n")[0],
+                                     epilog="`drillrig COMMAND --help` describes each command.")
     parser.add_argument("--version", action="version", version=f"drillrig {__version__}")
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
