@@ -7,16 +7,11 @@ and where the time goes.
 from __future__ import annotations
 
 import argparse
-import shutil
 import tempfile
 import time
-from pathlib import Path
 
 from drillrig.comparison.diagnose import diagnose
-from drillrig.hidden_data import HIDDEN_DATASETS, dataset_complete, dataset_runs, write_hidden_dataset
-from drillrig.simulation import Conditions, simulate
-
-SAMPLE = Path(__file__).resolve().parents[1] / "sample_data"
+from drillrig.hidden_data import HIDDEN_DATASETS, write_hidden_dataset
 
 
 def main() -> None:
@@ -25,15 +20,13 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        d = Path(tmp) / a.dataset
-        if dataset_complete(SAMPLE / a.dataset):
-            shutil.copytree(SAMPLE / a.dataset, d)   # raw only: the run includes processing them
-        else:
-            write_hidden_dataset(tmp, next(s for s in HIDDEN_DATASETS if s.name == a.dataset))
-        simulate(Conditions(2.2, 5500, 25, 2.0, 0))    # warm the numba cache, as a second run would find it
         t = time.perf_counter()
-        diag = diagnose(dataset_runs(d), n_jobs=a.jobs)
+        runs = write_hidden_dataset(tmp, next(s for s in HIDDEN_DATASETS if s.name == a.dataset))   # raw runs
+        t_make = time.perf_counter() - t
+        t = time.perf_counter()
+        diag = diagnose(runs, n_jobs=a.jobs)
         wall = time.perf_counter() - t
+    print(f"(made the {len(runs)} raw runs of {a.dataset} in {t_make:.1f} s, not counted below)")
     tm = diag.timing
     print(diag.table())
     print(f"\ndiagnose, {len(diag.runs)} runs x {len(diag.ranking)} candidates: {wall:.1f} s wall on {a.jobs} processes")
