@@ -12,13 +12,13 @@ Timeline (s from the first sample)::
       steady window (its start transient is left out) ─► raising ramp ─► at rest
 
 Over the lowering ramp every quantity is blended (cosine ramp) from its rest value into the
-simulation's last ``lowering_s`` before the steady window.  Rest values: ``angle_ru_link``
-raised by ``raised_link_rise_rad``, ``p_ru`` at its rest pressure, ``pw_force`` 0, the rest
-at the simulation's static equilibrium (its t = 0: accelerometers read gravity only); on raising every quantity
-returns to its rest value.  The string-pot length follows the link
-angle through the DAQ config's row-unit geometry during the ramps, so no opener trip is
-seen there.  Every other quantity sits at the simulation's static value while at rest and
-returns to it over the raising ramp.
+simulation's last ``lowering_s`` before the steady window, and back to it over the raising
+ramp.  Rest values: ``angle_ru_link`` raised by ``raised_link_rise_rad``, ``p_ru`` at its rest
+pressure, ``pw_force`` 0, everything else at the simulation's static equilibrium (its t = 0:
+the accelerometers read gravity only).  The string-pot length follows the link angle through
+the DAQ config's row-unit geometry during the ramps, so no opener trip is seen there.  The
+simulator counts link angles positive with the row unit down, the DAQ config's geometry
+positive with the link up; the pot reads the latter.
 
 Sensor model on top of the simulator's (:func:`drillrig.simulation.sensors.sensor_signals`):
 
