@@ -10,10 +10,13 @@ diagnosis never uses (its ensembles start at seed 0).  What is hidden lives only
 the directory and run names do not say it.
 
 The files are generated, not committed (about 4 MB a run): ``python -m drillrig.sample_data``
-(``make sample-data``) writes them when missing, from fixed seeds.
+(``make sample-data``) writes them when missing, from fixed seeds, and rewrites a dataset made
+with another version of the model (``truth.json`` keeps a fingerprint of the parameter set and
+of the hidden effect's resolved parameters).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from dataclasses import dataclass, field
@@ -48,6 +51,15 @@ HIDDEN_DATASETS = (
 )
 
 
+def model_fingerprint(spec: HiddenDataset) -> str:
+    """Hash of what made a dataset: the default parameter set and the effect's resolved parameters."""
+    from drillrig.simulation import Parameters, get_effect
+
+    params = get_effect(spec.effect).resolve(spec.params) if spec.effect else {}
+    text = Parameters.load(None).to_yaml() + json.dumps([spec.effect, params], sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def _stem(speed_mps: float) -> str:
     return f"run_{speed_mps:.1f}mps".replace(".", "p")
 
@@ -73,14 +85,18 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
                                          field="test area (field-like)", operator="drillrig"))
     truth = {"effect": spec.effect,
              "params": get_effect(spec.effect).resolve(spec.params) if spec.effect else {},
-             "terrain_seeds": seeds, "speeds_mps": list(speeds_mps), "steady_s": steady_s}
+             "terrain_seeds": seeds, "speeds_mps": list(speeds_mps), "steady_s": steady_s,
+             "model_fingerprint": model_fingerprint(spec)}
     (d / TRUTH_FILE).write_text(json.dumps(truth, indent=2) + "\n")
     return paths
 
 
-def dataset_complete(directory: str | os.PathLike, speeds_mps=SPEEDS_MPS) -> bool:
+def dataset_complete(directory: str | os.PathLike, spec: HiddenDataset | None = None, speeds_mps=SPEEDS_MPS) -> bool:
+    """All runs and truth.json present (and, given ``spec``, made by the current model)."""
     d = Path(directory)
-    return (d / TRUTH_FILE).exists() and all((d / f"{_stem(v)}.h5").exists() for v in speeds_mps)
+    if not ((d / TRUTH_FILE).exists() and all((d / f"{_stem(v)}.h5").exists() for v in speeds_mps)):
+        return False
+    return spec is None or read_truth(d).get("model_fingerprint") == model_fingerprint(spec)
 
 
 def write_hidden_datasets(out_dir: str | os.PathLike, *, if_missing: bool = False,
@@ -88,7 +104,7 @@ def write_hidden_datasets(out_dir: str | os.PathLike, *, if_missing: bool = Fals
     """Write every hidden dataset (only the incomplete ones with ``if_missing``); returns the directories."""
     written = []
     for spec in datasets:
-        if if_missing and dataset_complete(Path(out_dir) / spec.name):
+        if if_missing and dataset_complete(Path(out_dir) / spec.name, spec):
             continue
         write_hidden_dataset(out_dir, spec)
         written.append(Path(out_dir) / spec.name)

@@ -39,7 +39,7 @@ def datasets(tmp_path_factory):
     def get(name):
         if name not in made:
             spec = next(s for s in HIDDEN_DATASETS if s.name == name)
-            if dataset_complete(SAMPLE / name):
+            if dataset_complete(SAMPLE / name, spec):
                 shutil.copytree(SAMPLE / name, root / name)
             else:
                 write_hidden_dataset(root, spec)
