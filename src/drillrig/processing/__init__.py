@@ -1,8 +1,12 @@
 """Processing: pure kernels (``filters``, ``gravity``, ``linkage``, ``steady``, ``spectra``)
 chained by :func:`process_run`; :func:`analyse_run` recomputes ``/analysis`` of a run
 that already has ``/processed`` (simulated runs)."""
-from drillrig.processing.pipeline import ProcessingOptions, analyse_run, analyse_signals, process_run
-from drillrig.processing.results import Coherence, ProcessingResult, Spectrum, VarianceTable
+from drillrig._lazy import lazy_exports
 
-__all__ = ["ProcessingOptions", "process_run", "analyse_run", "analyse_signals", "ProcessingResult",
-           "Spectrum", "VarianceTable", "Coherence"]
+_EXPORTS = {
+    "ProcessingOptions": "pipeline", "process_run": "pipeline", "analyse_run": "pipeline",
+    "analyse_signals": "pipeline",
+    "ProcessingResult": "results", "Spectrum": "results", "VarianceTable": "results", "Coherence": "results",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

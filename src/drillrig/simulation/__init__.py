@@ -1,9 +1,12 @@
 """The 2-D plot-drill simulator (thesis Chapter 3, Appendix A): ``simulate``, ``simulate_many``."""
-from drillrig.simulation.api import SimulationResult, simulate, simulate_many, test_matrix
-from drillrig.simulation.effects import EFFECTS, Effect, get_effect
-from drillrig.simulation.inputs import SimulationInputs
-from drillrig.simulation.model import Conditions, SimulationError
-from drillrig.simulation.parameters import Parameters
+from drillrig._lazy import lazy_exports
 
-__all__ = ["simulate", "simulate_many", "test_matrix", "SimulationResult", "Conditions", "SimulationError",
-           "Parameters", "Effect", "EFFECTS", "get_effect", "SimulationInputs"]
+_EXPORTS = {
+    "simulate": "api", "simulate_many": "api", "test_matrix": "api", "SimulationResult": "api",
+    "EFFECTS": "effects", "Effect": "effects", "get_effect": "effects",
+    "SimulationInputs": "inputs",
+    "Conditions": "model", "SimulationError": "model",
+    "Parameters": "parameters",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -5,10 +5,7 @@ import argparse
 import logging
 
 from drillrig.errors import ConfigError
-from drillrig.simulation.api import simulate
 from drillrig.simulation.effects import SWITCHES, parse_effect_spec
-from drillrig.simulation.model import Conditions
-from drillrig.simulation.parameters import Parameters, parse_override
 
 log = logging.getLogger(__name__)
 
@@ -44,7 +41,10 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def conditions_from_args(args) -> Conditions:
+def conditions_from_args(args):
+    """The run's Conditions from --speed/--pressure/--depth/--duration, or from --like RUN.h5."""
+    from drillrig.simulation.model import Conditions
+
     speed, pressure, depth, duration = args.speed, args.pressure, args.depth, args.duration
     if args.like:
         from drillrig.runfile import open_run
@@ -62,6 +62,9 @@ def conditions_from_args(args) -> Conditions:
 
 
 def run(args) -> int:
+    from drillrig.simulation.api import simulate
+    from drillrig.simulation.parameters import Parameters, parse_override
+
     cond = conditions_from_args(args)
     params = Parameters.load(args.params)
     overrides = dict(parse_override(s) for s in args.sets)

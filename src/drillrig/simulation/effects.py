@@ -25,14 +25,16 @@ set (``switches.*``) are effects too: when a switch is off its effect's ``apply`
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from drillrig.errors import ConfigError
 from drillrig.registry import Registry
-from drillrig.simulation.model import Conditions
 from drillrig.validate import check_number
+
+if TYPE_CHECKING:  # the model (numba, scipy) loads only when a simulation runs
+    from drillrig.simulation.model import Conditions
 
 EFFECTS = Registry("drillrig.effects", "effect")
 
