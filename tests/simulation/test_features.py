@@ -84,10 +84,7 @@ def test_soil_tool_forces_off_with_feedback_stays_bounded():
 
 def test_variance_rises_with_speed():
     var = [np.mean([np.var(ru_accel(cached_run(v, seed=s))) for s in SEEDS]) for v in (1.1, 2.2, 3.3, 4.4)]
-    assert var[0] < var[1] and var[3] > max(var[1], var[2])
-    # known gap: at 2.2 m/s the furrow pass (6.1 Hz) sits on the row-unit bounce (5.7 Hz), so
-    # 2.2 and 3.3 m/s come out level (2 seeds: 4.12 vs 4.09 m^2/s^4) instead of rising
-    assert var[2] > 0.9 * var[1]
+    assert all(a < b for a, b in zip(var, var[1:])), var   # issue 4: rises from 1.1 to 4.4 m/s
 
 
 def test_whole_field_matrix_runs_without_instability():
