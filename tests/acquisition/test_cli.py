@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from conftest import CONFIG
+from acqhelpers import CONFIG
 from drillrig.acquisition.cli import collect_metadata, keyboard_markers
 from drillrig.cli import main
 from drillrig.errors import DrillrigError

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from conftest import META, TEST_TONE, expected_raw, resting_signals
+from acqhelpers import META, TEST_TONE, expected_raw, resting_signals
 from drillrig.acquisition.backend import DaqmxBackend
 from drillrig.acquisition.recorder import Recorder
 from drillrig.runfile import open_run

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import META, expected_raw, resting_signals
+from acqhelpers import META, expected_raw, resting_signals
 from drillrig.acquisition.backend import DaqmxBackend
 from drillrig.acquisition.recorder import Recorder, RecordingError
 from drillrig.acquisition.simdaq import Fault

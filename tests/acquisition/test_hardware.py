@@ -6,7 +6,7 @@ import copy
 import pytest
 import yaml
 
-from conftest import CONFIG
+from acqhelpers import CONFIG
 from drillrig.acquisition.hardware import MODULES, validate_hardware
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import ConfigError

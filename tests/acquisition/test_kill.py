@@ -7,7 +7,7 @@ import subprocess
 import sys
 import time
 
-from conftest import CONFIG
+from acqhelpers import CONFIG
 from drillrig.runfile import open_run
 
 FS = 2000.0

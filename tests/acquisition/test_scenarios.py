@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from conftest import META
+from acqhelpers import META
 from drillrig.acquisition.simdaq import ChannelSignal, RunFileScenario, Tone, ToneScenario
 from drillrig.runfile import RunWriter, write_results
 

@@ -11,7 +11,7 @@ import pytest
 from nidaqmx.constants import AcquisitionType, CurrentShuntResistorLocation, TerminalConfiguration
 from nidaqmx.errors import DaqError
 
-from conftest import hw_with, resting_signals
+from acqhelpers import hw_with, resting_signals
 from drillrig.acquisition.backend import AcquisitionError, DaqmxBackend, grpc_session_options
 from drillrig.acquisition.simdaq import ChannelSignal
 from drillrig.acquisition.simdaq.faults import Fault

@@ -5,7 +5,7 @@ import pytest
 from drillrig.simulation import simulate_many
 from drillrig.simulation import test_matrix as field_matrix
 
-from conftest import cached_run, psd, ru_accel
+from simhelpers import cached_run, psd, ru_accel
 
 FURROW_M = 0.254 / np.sin(np.radians(45.0))
 L_SEP = 0.66

@@ -9,7 +9,7 @@ from drillrig.simulation import Conditions, simulate
 from drillrig.simulation import integrator as K
 from drillrig.simulation.model import build_machine, linearise, static_equilibrium
 
-from conftest import psd, ru_accel
+from simhelpers import psd, ru_accel
 
 G = 9.81
 TIRES = ("walking_axle", "walking_axle", "tail_wheel", "packer", "packer", "packer")
