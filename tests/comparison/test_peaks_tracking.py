@@ -70,3 +70,30 @@ def test_parameter_grids_are_logarithmic_for_wide_one_sided_ranges():
     assert not log and np.allclose(g, [-0.9, -0.45, 0.0, 0.45, 0.9])
     g, log = parameter_grid(0.2, 0.8, 3)
     assert not log and np.allclose(g, [0.2, 0.5, 0.8])
+
+
+def test_a_fundamental_match_wins_over_a_closer_harmonic():
+    """0.34 m: the 0.36 m furrow spacing as its fundamental (5.6 % off) rather than the
+    0.66 m opener-packer distance's 2nd harmonic (3 % off)."""
+    from drillrig.comparison.peaks_tracking import match_length
+
+    lengths = {"furrow spacing along travel": 0.36, "opener-to-packer distance": 0.66}
+    assert match_length(0.34, lengths)[:2] == ("furrow spacing along travel", 1)
+    assert match_length(0.33, {"opener-to-packer distance": 0.66})[:2] == ("opener-to-packer distance", 2)
+    assert match_length(0.50, lengths) is None
+
+
+def test_peak_frequencies_are_refined_below_the_bin_width():
+    """A tone between bins: the refined Welch peak lands within 0.03 Hz of the true frequency."""
+    from scipy.signal import welch
+
+    from drillrig.comparison.peaks_tracking import refine_peak_frequencies
+
+    fs, f0 = 100.0, 3.06
+    t = np.arange(0, 120, 1 / fs)
+    x = np.sin(2 * np.pi * f0 * t) + 0.01 * np.random.default_rng(0).standard_normal(t.size)
+    f, p = welch(x, fs=fs, nperseg=400)
+    db = 10 * np.log10(p)
+    k = int(np.argmax(db))
+    assert abs(f[k] - f0) > 0.05                       # the bin alone is off by ~0.06 Hz
+    assert abs(refine_peak_frequencies(f, db, [k])[0] - f0) < 0.03

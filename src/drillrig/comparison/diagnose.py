@@ -330,8 +330,11 @@ def _peaks(runs, baseline: Evaluation, s: Settings) -> list[dict]:
     for sig in PEAK_SIGNALS:
         if not all(sig in r.spectrum.psd for r in runs):
             continue
-        per_run = [f[metrics.find_psd_peaks(f, metrics.to_db(r.spectrum.psd[sig][: f.size]), s.peak_prominence_db,
-                                            s.band_hz)] for r in runs]
+        per_run = []
+        for r in runs:
+            db = metrics.to_db(r.spectrum.psd[sig][: f.size])
+            per_run.append(peaks_tracking.refine_peak_frequencies(
+                f, db, metrics.find_psd_peaks(f, db, s.peak_prominence_db, s.band_hz)))
         for tr in peaks_tracking.track_peaks(speeds, per_run, s.wavelength_tolerance):
             row = {"signal": sig, "kind": tr.kind,
                    "runs": [{"run_id": runs[i].run_id, "speed_mps": speeds[i], "f_hz": fr} for i, fr in tr.members]}

@@ -166,14 +166,38 @@ def track_peaks(speeds_mps, peaks_hz, wavelength_tolerance: float = 0.1, frequen
     return sorted(tracks, key=lambda t: (t.kind != "speed_proportional", t.kind == "single", t.members[0][1]))
 
 
+def refine_peak_frequencies(f_hz: np.ndarray, psd_db: np.ndarray, idx) -> np.ndarray:
+    """Sub-bin peak frequencies by fitting a parabola through each peak bin and its neighbours (dB).
+
+    Welch bins are 0.25 Hz wide: at 1.1 m/s that is 8 % of the furrow pass frequency, too
+    coarse to tell 0.36 m from 0.33 m. The parabola's vertex (the standard quadratic
+    interpolation of a windowed spectrum's log magnitude) is accurate to a small fraction of a bin.
+    """
+    idx = np.asarray(idx, dtype=int)
+    out = f_hz[idx].astype(float)
+    df = f_hz[1] - f_hz[0]
+    for n, i in enumerate(idx):
+        if 0 < i < len(psd_db) - 1:
+            a, b, c = psd_db[i - 1], psd_db[i], psd_db[i + 1]
+            curvature = a - 2 * b + c
+            if curvature < 0:
+                out[n] += df * 0.5 * (a - c) / curvature
+    return out
+
+
 def match_length(wavelength_m: float, known_lengths_m: dict[str, float], tolerance: float = 0.12,
                  harmonics=(1, 2, 3)) -> tuple[str, int, float] | None:
-    """The known length whose ``L / k`` (k a harmonic) is closest to ``wavelength_m`` within
-    ``tolerance`` (relative): ``(name, k, L)``, or None."""
+    """The known length that best explains ``wavelength_m`` as ``L / k`` (k a harmonic) within
+    ``tolerance`` (relative): ``(name, k, L)``, or None.
+
+    Matches are ranked by relative error times the harmonic order: a harmonic is a weaker
+    input and a less specific explanation (the candidates ``L / k`` crowd together as k grows),
+    so with 0.25 Hz bins the 0.36 m furrow spacing as a fundamental beats the opener-packer
+    distance's second harmonic (0.33 m) for a 0.34 m peak, while an exact harmonic still wins."""
     best = None
     for name, length in known_lengths_m.items():
         for k in harmonics:
             err = abs(wavelength_m / (length / k) - 1)
-            if err <= tolerance and (best is None or err < best[0]):
-                best = (err, name, k, length)
+            if err <= tolerance and (best is None or err * k < best[0]):
+                best = (err * k, name, k, length)
     return None if best is None else best[1:]
