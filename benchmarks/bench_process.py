@@ -64,7 +64,7 @@ def main() -> None:
                    stdout=subprocess.DEVNULL)
     wall = time.perf_counter() - t
     rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    base = subprocess.run([sys.executable, "-c", "import resource, drillrig.processing, drillrig.cli;"
+    base = subprocess.run([sys.executable, "-c", "import resource, drillrig.cli, drillrig.processing.pipeline;"
                            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss*1024)"],
                           capture_output=True, text=True, check=True)
     base_rss = int(base.stdout)
