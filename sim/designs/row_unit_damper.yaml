@@ -6,8 +6,8 @@ description: added viscous damping between subframe and row unit (3x the base se
 base: ../plotdrill.yaml
 parameters:
   row_unit.link_viscous_nms_per_rad:
-    value: 300.0
-    source: "est: a hydraulic damper added beside the row-unit cylinder, lumped on the parallel-link angle like the base set's 100 N m s/rad (~20 % of critical for the row-unit bounce, ~670 N s/m at the packer); 300 is ~60 % of critical, ~2 kN s/m at the packer"
+    value: 210.0
+    source: "est: a hydraulic damper added beside the row-unit cylinder, lumped on the parallel-link angle like the base set's 70 N m s/rad; 3x the base value (210 N m s/rad, ~1.4 kN s/m at the packer)"
 approximation: |
   The damper is lumped on the parallel-link angle (the kernel's link_viscous_nms_per_rad, as
   the base set's own row-unit damping); a damper across the cylinder acts on the same

@@ -41,7 +41,11 @@ def test_series_springs_without_damping_add_compliances():
 
 def test_design_files_load_with_their_provenance():
     sus = Design.load(REPO / "sim" / "designs" / "packer_suspension.yaml")
-    k, c = series_spring_damper(84800.0, 400.0, 40000.0, 1500.0, 4.0)
+    from drillrig.simulation import Parameters
+
+    base = Parameters.load()
+    k, c = series_spring_damper(base["tires.packer.stiffness_n_per_m"], base["tires.packer.damping_ns_per_m"],
+                                40000.0, 1500.0, 4.0)
     assert sus.params["tires.packer.stiffness_n_per_m"] == pytest.approx(k)
     assert sus.params["tires.packer.damping_ns_per_m"] == pytest.approx(c)
     assert "design packer_suspension" in sus.params.leaf("tires.packer.stiffness_n_per_m")["source"]

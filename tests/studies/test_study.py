@@ -2,6 +2,7 @@
 import pytest
 
 from drillrig.errors import ConfigError
+from drillrig.simulation import Parameters
 from drillrig.studies.study import Study
 from tests.studies.conftest import REPO, write_study
 
@@ -38,8 +39,9 @@ def test_designs_are_an_axis(tmp_path):
         REPO / "sim" / "designs" / "row_unit_damper.yaml")}))
     runs = s.runs()
     assert [r.design for r in runs] == ["baseline"] * 2 + ["damper"] * 2
-    assert s.task(runs[2]).params["row_unit.link_viscous_nms_per_rad"] == 300.0
-    assert s.task(runs[0]).params["row_unit.link_viscous_nms_per_rad"] == 100.0
+    base = s.task(runs[0]).params["row_unit.link_viscous_nms_per_rad"]
+    assert base == Parameters.load()["row_unit.link_viscous_nms_per_rad"]
+    assert s.task(runs[2]).params["row_unit.link_viscous_nms_per_rad"] == pytest.approx(3 * base)
 
 
 @pytest.mark.parametrize("tree,match", [

@@ -153,7 +153,9 @@ def acquire(args) -> int:
                               stream=open("/dev/null", "w") if args.quiet else sys.stderr)
     rec = Recorder(hw, cals, DaqmxBackend(hw, address), out, meta, duration_s=args.duration,
                    flush_interval_s=args.flush_interval, monitor=monitor, overwrite=args.overwrite)
-    previous = signal.signal(signal.SIGTERM, lambda *_: rec.request_stop())
+    # Ctrl-C and SIGTERM ask the recorder to stop: a KeyboardInterrupt raised in the middle of
+    # appending a block would leave the channels with different lengths.
+    previous = {sig: signal.signal(sig, lambda *_: rec.request_stop()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         with keyboard_markers(rec) as on_tty:
             rec.markers_help = MARKERS_HELP if on_tty else ""
@@ -163,7 +165,8 @@ def acquire(args) -> int:
                   file=sys.stderr, flush=True)
             res = rec.run()
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if sim is not None:
             sim.stop()
     print(f"acquire: {res.stopped_by}: {res.samples_per_channel} samples/channel ({res.duration_s:.2f} s) in {out}; "
