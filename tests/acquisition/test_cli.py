@@ -123,5 +123,6 @@ def test_ctrl_c_finishes_the_file_cleanly(tmp_path):
     run = open_run(out)
     n = run.raw_stats("p_frame").n_samples
     assert 1.0 * 2000 <= n <= 3.0 * 2000
+    assert {run.raw_stats(c).n_samples for c in run.raw_channels} == {n}  # no channel a block short
     stop = run.events[run.events["kind"] == "daq_stop"]
     assert len(stop) == 1 and stop["message"].iloc[0] == f"interrupt: {n} samples/channel"
