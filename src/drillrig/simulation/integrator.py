@@ -69,7 +69,8 @@ OK, ERR_CONTACT, ERR_UNSTABLE, ERR_NONFINITE = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _interp_table(x, x0, step, ys):
+def _interp_uniform(x, x0, step, ys):
+    """Linear interpolation in ``ys`` sampled at ``x0 + i step``, held at the ends (tables and tracks)."""
     s = (x - x0) / step
     i = int(math.floor(s))
     if i < 0:
@@ -78,18 +79,6 @@ def _interp_table(x, x0, step, ys):
         return ys[ys.size - 1]
     f = s - i
     return ys[i] * (1.0 - f) + ys[i + 1] * f
-
-
-@njit(cache=True)
-def _interp_track(x, x0, dx, arr):
-    s = (x - x0) / dx
-    i = int(math.floor(s))
-    if i < 0:
-        return arr[0]
-    if i >= arr.size - 1:
-        return arr[arr.size - 1]
-    f = s - i
-    return arr[i] * (1.0 - f) + arr[i + 1] * f
 
 
 @njit(cache=True)
@@ -106,9 +95,9 @@ def kinematics(q, qd, pt_base, pt_ang, pt_off, boom_z0, lk, lk_t0, lk_step, R, J
     alc = np.zeros(N_ANG)
     th, thd = q[2], qd[2]
     for i in range(4):
-        psi = _interp_table(th, lk_t0, lk_step, lk[0, i])
-        dpsi = _interp_table(th, lk_t0, lk_step, lk[1, i])
-        d2psi = _interp_table(th, lk_t0, lk_step, lk[2, i])
+        psi = _interp_uniform(th, lk_t0, lk_step, lk[0, i])
+        dpsi = _interp_uniform(th, lk_t0, lk_step, lk[1, i])
+        d2psi = _interp_uniform(th, lk_t0, lk_step, lk[2, i])
         ang[A_H + i] = psi
         JA[A_H + i, 2] = dpsi
         alc[A_H + i] = d2psi * thd * thd
@@ -346,14 +335,14 @@ def evaluate(q, qd, x_boom, v, dt, damp_on, geo_i, geo_f, lk, crow, c_pt, c_scal
         # opener (3.4.4): McKyes-Ali draft/lift by depth, side adhesion against the vertical motion
         pt = base + RU_T
         xt = x_boom + R[pt, 0]
-        surf_op = _interp_track(xt, x0, dx, surf[TRACK_OP0 + k])
+        surf_op = _interp_uniform(xt, x0, dx, surf[TRACK_OP0 + k])
         depth = surf_op - R[pt, 1]
         draft = 0.0
         lift = 0.0
         if depth > 0.0 and coef[K_TOOL_SCALE] > 0.0:
-            sm = coef[K_TOOL_SCALE] * _interp_track(xt, x0, dx, mult[TRACK_OP0 + k])
-            draft = sm * _interp_table(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_h)
-            lift = sm * _interp_table(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_v)
+            sm = coef[K_TOOL_SCALE] * _interp_uniform(xt, x0, dx, mult[TRACK_OP0 + k])
+            draft = sm * _interp_uniform(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_h)
+            lift = sm * _interp_uniform(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_v)
             vzt = 0.0
             for i in range(NQ):
                 vzt += JP[pt, 1, i] * qd[i]
@@ -431,7 +420,7 @@ def run_kernel(q0, qd0, ztb0, hyd0, n_steps, dt, v, x_boom0, geo_i, geo_f, lk, c
             o[O_FZ + ci] = oc[ci, 1]
             o[O_FX + ci] = oc[ci, 2]
             o[O_SINK + ci] = oc[ci, 4]
-            o[O_SURF + ci] = _interp_track(xb + R[p, 0], x0, dx, surf[int(crow[ci, C_TRACK])])
+            o[O_SURF + ci] = _interp_uniform(xb + R[p, 0], x0, dx, surf[int(crow[ci, C_TRACK])])
         for k in range(N_RU):
             o[O_DEPTH + k] = om[11 + k]
             o[O_DRAFT + k] = om[14 + k]
