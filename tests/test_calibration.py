@@ -87,3 +87,15 @@ def test_unknown_table_lists_known_names(repo):
     cal = CalibrationSet.from_directory(repo / "calibrations")
     with pytest.raises(LookupNameError, match="known: .*cxl25gp1_ru"):
         cal["nope"]
+
+
+@pytest.mark.parametrize("extra, match", [
+    ("form: linear\ngain: 2.0\nofset: 0.0\n", r"t\.yaml: unknown key\(s\) \['ofset'\] \(did you mean 'offset'\?\)"),
+    ("form: linear\ngain: 2.0\noffset: 0.0\nvalid_raw_rnage: [0, 1]\n",
+     r"unknown key\(s\) \['valid_raw_rnage'\] \(did you mean 'valid_raw_range'\?\)"),
+    ("form: linear\ngain: 2.0\noffset: 0.0\ncoefficients: [0, 1]\n",
+     r"\['coefficients'\] belong to form 'polynomial', but the table is form 'linear'"),
+])
+def test_unknown_or_misplaced_table_keys_are_errors_with_the_closest_spelling(extra, match):
+    with pytest.raises(CalibrationError, match=match):
+        Calibration.from_text(BASE + extra, "t", where="t.yaml")

@@ -38,3 +38,36 @@ def test_channel_lookup_lists_known_names(repo):
     cfg = DaqConfig.from_file(repo / "daq_configs" / "plotdrill.yaml")
     with pytest.raises(LookupNameError, match="known: .*pot_boom_sf"):
         cfg.channel("nope")
+
+
+@pytest.mark.parametrize("mutate, match", [
+    (lambda d: d.update(sampel_rate=4000), r"p\.yaml: unknown key\(s\) \['sampel_rate'\] \(did you mean 'sample_rate_hz'\?\)"),
+    (lambda d: d["channels"][3].update(rnage=[0, 1]),
+     r"p\.yaml: channels\[3\] \(boom_gyro_x\): unknown key\(s\) \['rnage'\] \(did you mean 'range'\?\)"),
+    (lambda d: d["modules"][0].update(slto=1), r"modules\[0\]: unknown key\(s\) \['slto'\] \(did you mean 'slot'\?\)"),
+    (lambda d: d["chassis"].update(nmae="x"), r"chassis: unknown key\(s\) \['nmae'\] \(did you mean 'name'\?\)"),
+    (lambda d: d["acquisition"].update(bufer_s=5), r"acquisition: unknown key\(s\) \['bufer_s'\] \(did you mean 'buffer_s'\?\)"),
+    (lambda d: d.update(zzz=1), r"unknown key\(s\) \['zzz'\]; allowed: \["),    # nothing close: no guess
+])
+def test_an_unknown_key_anywhere_is_an_error_naming_it_with_the_closest_spelling(repo, mutate, match):
+    import yaml
+
+    d = yaml.safe_load((repo / "daq_configs" / "plotdrill.yaml").read_text())
+    mutate(d)
+    with pytest.raises(ConfigError, match=match):
+        DaqConfig.from_text(yaml.safe_dump(d, sort_keys=False), "p.yaml")
+
+
+def test_a_config_stored_in_a_run_is_read_with_unknown_keys_warned_not_refused(repo, caplog):
+    import yaml
+
+    d = yaml.safe_load((repo / "daq_configs" / "plotdrill.yaml").read_text())
+    d["sampel_rate"] = 4000
+    text = yaml.safe_dump(d, sort_keys=False)
+
+    class Run:
+        path, daq_config_text = "r.h5", text
+
+    cfg = DaqConfig.from_run(Run())
+    assert cfg.sample_rate_hz == 2000
+    assert "sampel_rate" in caplog.text and "did you mean 'sample_rate_hz'" in caplog.text

@@ -29,9 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from drillrig.errors import CalibrationError, CalibrationRangeWarning, LookupNameError
-from drillrig.validate import check_choice, check_number, check_units, parse_yaml, read_text, require_keys
+from drillrig.validate import (check_choice, check_number, check_units, parse_yaml, read_text,
+                              reject_unknown_keys, require_keys)
 
 FORMS = ("linear", "polynomial", "table")
+COMMON_KEYS = ("sensor", "serial", "calibration_date", "status", "source", "raw_units", "units", "form",
+               "valid_raw_range")
+FORM_KEYS = {"linear": ("gain", "offset"), "polynomial": ("coefficients",), "table": ("raw", "eng")}
 STATUSES = ("nominal", "certified")
 OUT_OF_RANGE_POLICIES = ("error", "warn", "ignore")
 
@@ -63,8 +67,15 @@ class Calibration:
         where = where or f"calibration {name!r}"
         exc = CalibrationError
         d = parse_yaml(text, where, exc)
+        require_keys(d, (), where, exc)
+        reject_unknown_keys(d, COMMON_KEYS + tuple(k for ks in FORM_KEYS.values() for k in ks), where, exc)
         require_keys(d, ("sensor", "raw_units", "units", "form", "valid_raw_range", "status"), where, exc)
         form = check_choice(d["form"], FORMS, f"{where}: form", exc)
+        for other, keys in FORM_KEYS.items():
+            stray = [k for k in keys if k in d and other != form]
+            if stray:
+                raise CalibrationError(f"{where}: {stray} belong to form {other!r}, but the table is form {form!r} "
+                                       f"(which takes {list(FORM_KEYS[form])}). Remove them or change the form.")
         check_choice(d["status"], STATUSES, f"{where}: status", exc)
         vr = d["valid_raw_range"]
         if not (isinstance(vr, (list, tuple)) and len(vr) == 2):

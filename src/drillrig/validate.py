@@ -24,11 +24,32 @@ def require_keys(mapping: Any, keys: Iterable[str], where: str, exc=ConfigError)
         raise exc(f"{where}: missing required key(s) {missing}; present: {sorted(mapping)}. Add them.")
 
 
+def closest(name: Any, known: Iterable[Any]) -> str | None:
+    """The spelling in ``known`` closest to ``name`` (difflib), or None when none is close."""
+    import difflib
+
+    close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
+    return close[0] if close else None
+
+
+def did_you_mean(names: Iterable[Any], known: Iterable[Any]) -> str:
+    """`` (did you mean 'x'?)`` for one name, `` (did you mean 'x' for 'y', ...?)`` for several; ``""`` if none is close."""
+    names, known = list(names), list(known)
+    hits = [(n, c) for n in names if (c := closest(n, known)) is not None]
+    if not hits:
+        return ""
+    if len(names) == 1:
+        return f" (did you mean {hits[0][1]!r}?)"
+    return " (did you mean " + ", ".join(f"{c!r} for {n!r}" for n, c in hits) + "?)"
+
+
 def reject_unknown_keys(mapping: Mapping, allowed: Iterable[str], where: str, exc=ConfigError) -> None:
+    """Raise naming each key of ``mapping`` not in ``allowed``, with the closest allowed spelling."""
     allowed = set(allowed)
-    unknown = sorted(set(mapping) - allowed)
+    unknown = sorted(set(mapping) - allowed, key=str)
     if unknown:
-        raise exc(f"{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}. Check the spelling.")
+        raise exc(f"{where}: unknown key(s) {unknown}{did_you_mean(unknown, allowed)}; "
+                  f"allowed: {sorted(allowed)}. Check the spelling.")
 
 
 def check_choice(value: Any, allowed: Iterable[Any], where: str, exc=ConfigError) -> Any:

@@ -82,3 +82,8 @@ def test_ni9203_aggregate_rate_is_shared_by_its_channels(cals):
 def test_config_errors_name_the_offending_key(cals, mutate, key):
     with pytest.raises(ConfigError, match=key):
         validate_hardware(_cfg(mutate), cals)
+
+
+def test_an_option_of_another_measurement_type_is_refused_naming_the_channel(cals):
+    with pytest.raises(ConfigError, match=r"\(p_ru\): key\(s\) \['terminal_config'\] do not apply to a current channel"):
+        validate_hardware(_cfg(lambda d: _channel(d, "p_ru").update(terminal_config="DIFF")), cals)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drillrig.daqconfig import ChannelConfig, DaqConfig
+from drillrig.daqconfig import CHANNEL_OPTIONS, ChannelConfig, DaqConfig
 from drillrig.errors import ConfigError
 from drillrig.validate import check_choice, check_number, require_keys
 
@@ -220,6 +220,10 @@ def validate_hardware(cfg: DaqConfig, calibrations: Mapping | None = None) -> Ha
             raise ConfigError(f"{where}.range: expected within [{n_lo}, {n_hi}] {spec.raw_units} for the "
                               f"{spec.model}, got {list(ch.range)}. Narrow the range.")
         o = ch.options
+        misplaced = sorted(set(o) - set(CHANNEL_OPTIONS[spec.measurement]))
+        if misplaced:
+            raise ConfigError(f"{where}: key(s) {misplaced} do not apply to a {spec.measurement} channel "
+                              f"({spec.model}); its options are {list(CHANNEL_OPTIONS[spec.measurement])}. Remove them.")
         if spec.terminal_configs != ("DEFAULT",) or "terminal_config" in o:
             check_choice(o.get("terminal_config", "DEFAULT"), spec.terminal_configs, f"{where}.terminal_config")
         if spec.measurement == "current":

@@ -15,7 +15,7 @@ from typing import Any
 import yaml
 
 from drillrig.errors import ConfigError
-from drillrig.validate import check_choice, check_number, require_keys
+from drillrig.validate import check_choice, check_number, did_you_mean, reject_unknown_keys, require_keys
 
 DEFAULT_PARAMETER_FILE = Path(__file__).resolve().parents[3] / "sim" / "plotdrill.yaml"
 
@@ -63,6 +63,13 @@ SCHEMA: dict[str, Any] = {
                                             "angle_noise_rad", "length_noise_m", "pressure_noise_pa", "force_noise_n")},
 }
 ROUGHNESS_CLASSES = ("A", "B", "C", "D", "E")
+SECTIONS = ("switches", "numerics", "geometry", "masses", "tires", "soil", "tool", "terrain", "row_unit",
+            "hydraulics", "sensors")
+TOP_LEVEL_TEXT = ("name", "description")        # free text beside the sections
+# A leaf: {value, units, source} and an optional prior {lo, hi, scale, reason}, whose content
+# drillrig.simulation.priors checks.  Nothing else: a misspelt key would be silently ignored.
+LEAF_KEYS = ("value", "units", "source", "prior")
+_SECTION_PATHS = {k.rsplit(".", i)[0] for k in SCHEMA for i in range(1, k.count(".") + 1)}
 
 
 def _is_leaf(node: Any) -> bool:
@@ -100,8 +107,8 @@ class Parameters:
         parts = key.split(".")
         for i, part in enumerate(parts):
             if not isinstance(node, dict) or part not in node:
-                raise ConfigError(f"{self.origin}: no parameter {key!r} (failed at {'.'.join(parts[:i + 1])!r}); "
-                                  f"known keys: {sorted(SCHEMA)}")
+                raise ConfigError(f"{self.origin}: no parameter {key!r} (failed at {'.'.join(parts[:i + 1])!r})"
+                                  f"{did_you_mean([key], SCHEMA)}; known keys: {sorted(SCHEMA)}")
             node = node[part]
         return node
 
@@ -133,10 +140,28 @@ class Parameters:
         return yaml.safe_dump(self.tree, sort_keys=False, default_flow_style=None, width=120)
 
     # -- validation ------------------------------------------------------------------------
+    def _reject_unknown_keys(self) -> None:
+        """Every key is a section on the way to a :data:`SCHEMA` parameter, or a leaf key."""
+        def walk(node, path):
+            if path in SCHEMA:
+                if isinstance(node, dict):
+                    reject_unknown_keys(node, LEAF_KEYS, f"{self.origin}: {path}")
+                return
+            children = sorted(k.split(".")[path.count(".") + 1] for k in set(SCHEMA) | _SECTION_PATHS
+                              if k.startswith(path + "."))
+            require_keys(node, (), f"{self.origin}: {path}")
+            reject_unknown_keys(node, children, f"{self.origin}: {path}")
+            for k, v in node.items():
+                walk(v, f"{path}.{k}")
+
+        require_keys(self.tree, SECTIONS, self.origin)
+        reject_unknown_keys(self.tree, SECTIONS + TOP_LEVEL_TEXT, self.origin)
+        for section in SECTIONS:
+            walk(self.tree[section], section)
+
     def validate(self) -> None:
         where0 = self.origin
-        require_keys(self.tree, ["switches", "numerics", "geometry", "masses", "tires", "soil", "tool",
-                                 "terrain", "row_unit", "hydraulics", "sensors"], where0)
+        self._reject_unknown_keys()
         for key, rule in SCHEMA.items():
             where = f"{where0}: {key}"
             node = self.tree

@@ -99,6 +99,7 @@ def _apply(p: Parameters, changes: dict, where: str, design: str) -> Parameters:
     for key, leaf in changes.items():
         w = f"{where}: parameters.{key}"
         require_keys(leaf, ["value", "source"], w)
+        reject_unknown_keys(leaf, ["value", "source", "units"], w)
         try:
             target = new.leaf(key)
         except ConfigError as e:

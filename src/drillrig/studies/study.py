@@ -48,7 +48,7 @@ from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, SCHEMA, Parameters
 from drillrig.studies.designs import Design
 from drillrig.studies.metrics import METRICS
-from drillrig.validate import check_number, reject_unknown_keys, require_keys
+from drillrig.validate import check_number, did_you_mean, reject_unknown_keys, require_keys
 
 STUDY_KEYS = ("name", "description", "parameter_set", "designs", "conditions", "parameters", "overrides",
               "switches", "effects", "duration_s", "seeds", "metrics", "resolution_hz")
@@ -155,7 +155,8 @@ class Study:
         for section, keys in (("parameters", parameters), ("overrides", overrides)):
             for k in keys:
                 if k not in SCHEMA:
-                    raise ConfigError(f"{w}: {section}.{k}: not a parameter-set key; known keys: {sorted(SCHEMA)}. "
+                    raise ConfigError(f"{w}: {section}.{k}: not a parameter-set key{did_you_mean([k], SCHEMA)}; "
+                                      f"known keys: {sorted(SCHEMA)}. "
                                       f"Use a dotted key as in sim/plotdrill.yaml.")
         switches = dict(tree.get("switches") or {})
         reject_unknown_keys(switches, SWITCHES, f"{w}: switches")

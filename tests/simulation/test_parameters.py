@@ -1,0 +1,46 @@
+"""Parameter sets are strict: every key is a known section, parameter or leaf field (priors included)."""
+from __future__ import annotations
+
+import copy
+
+import pytest
+
+from drillrig.errors import ConfigError
+from drillrig.simulation.parameters import Parameters
+
+
+@pytest.fixture(scope="module")
+def tree():
+    return Parameters.load(None).tree
+
+
+def _with(tree, change):
+    t = copy.deepcopy(tree)
+    change(t)
+    return t
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda t: t["tires"]["packer"].update(stifness_n_per_m=t["tires"]["packer"].pop("stiffness_n_per_m")),
+     r"x\.yaml: tires\.packer: unknown key\(s\) \['stifness_n_per_m'\] \(did you mean 'stiffness_n_per_m'\?\)"),
+    (lambda t: t["tires"]["packer"]["radius_m"].update(unit="m"),
+     r"tires\.packer\.radius_m: unknown key\(s\) \['unit'\] \(did you mean 'units'\?\)"),
+    (lambda t: t.update(tyres={}), r"x\.yaml: unknown key\(s\) \['tyres'\] \(did you mean 'tires'\?\)"),
+    (lambda t: t["soil"].update(tiled=t["soil"]["tilled"]), r"soil: unknown key\(s\) \['tiled'\] \(did you mean 'tilled'\?\)"),
+])
+def test_an_unknown_key_is_an_error_naming_its_path_and_the_closest_spelling(tree, change, match):
+    with pytest.raises(ConfigError, match=match):
+        Parameters(_with(tree, change), "x.yaml")
+
+
+def test_a_leaf_may_carry_a_prior_and_nothing_else_new(tree):
+    prior = {"lo": 0.2, "hi": 0.3, "scale": "linear", "reason": "packer tire radius under load not measured"}
+    p = Parameters(_with(tree, lambda t: t["tires"]["packer"]["radius_m"].update(prior=prior)), "x.yaml")
+    assert p.leaf("tires.packer.radius_m")["prior"] == prior
+    with pytest.raises(ConfigError, match=r"radius_m: unknown key\(s\) \['prio'\] \(did you mean 'prior'\?\)"):
+        Parameters(_with(tree, lambda t: t["tires"]["packer"]["radius_m"].update(prio=prior)), "x.yaml")
+
+
+def test_an_override_of_a_misspelt_parameter_suggests_the_known_one():
+    with pytest.raises(ConfigError, match=r"no parameter 'tires\.packer\.raduis_m'.*did you mean 'tires\.packer\.radius_m'"):
+        Parameters.load(None).with_overrides({"tires.packer.raduis_m": 0.25})
