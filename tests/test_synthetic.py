@@ -19,6 +19,7 @@ from drillrig.calibration import CalibrationSet
 from drillrig.daqconfig import DaqConfig
 from drillrig.processing import linkage
 from drillrig.runfile import open_run
+from drillrig.simulation.parameters import machine_lengths_m
 from drillrig.synthetic import (EVENT_LOWERED, EVENT_RAISED, G_MPS2, SyntheticScenario, noise_psd,
                                 truth_path, write_raw_run)
 
@@ -137,7 +138,13 @@ def test_calibrated_tone_has_its_planted_frequency_and_amplitude(run60, channel,
     f_peak = _periodogram_peak(x, sc.fs_hz, (tone.frequency_hz - 1, tone.frequency_hz + 1))
     f, amp = _fit_sine(x, sc.fs_hz, f_peak)
     assert f == pytest.approx(tone.frequency_hz, abs=0.005)
-    assert amp == pytest.approx(tone.amplitude, rel=rel_tol)
+    # the planted noise under the tone sets the fit's standard error, sqrt(S(f) / T) (least squares in
+    # noise of one-sided PSD S); across seeds the error is that size, so allow 4 of them
+    psd = sum(noise_psd(s, quantity, np.array([tone.frequency_hz]), sc.fs_hz)[0]
+              for s in sc.truth.noise_sources if quantity in s.rms)
+    psd += 2 * sc.truth.sensor_noise_rms[quantity] ** 2 / sc.fs_hz
+    standard_error = np.sqrt(psd / (x.size / sc.fs_hz))
+    assert amp == pytest.approx(tone.amplitude, abs=max(rel_tol * tone.amplitude, 4 * standard_error))
 
 
 def test_row_unit_peaks_are_the_furrow_and_opener_packer_passes_and_move_with_speed(cfg, cal, run60):
@@ -148,9 +155,10 @@ def test_row_unit_peaks_are_the_furrow_and_opener_packer_passes_and_move_with_sp
         f, p = sps.welch(x[_steady(sc)], fs=sc.fs_hz, nperseg=8000)    # 0.25 Hz resolution
         peaks, _ = sps.find_peaks(np.where(f < 0.5, 0.0, p))
         top2 = np.sort(f[peaks[np.argsort(p[peaks])[-2:]]])
-        np.testing.assert_allclose(top2, [v / 0.66, v / 0.36], atol=0.25)
+        np.testing.assert_allclose(top2, [v / 0.66, v / 0.36], atol=0.25)    # thesis 4.3.1: v/0.66 m, v/0.36 m
+        lengths = machine_lengths_m()
         np.testing.assert_allclose(sorted(t.frequency_hz for t in sc.truth.tones_for("ru_accel_z")),
-                                   [v / 0.66, v / 0.36])
+                                   [v / lengths["opener_packer_distance"], v / lengths["furrow_spacing_along_travel"]])
 
 
 def test_coloured_noise_has_its_stated_spectrum(run60):

@@ -32,13 +32,13 @@ from typing import Any
 import h5py
 import numpy as np
 
+from drillrig.constants import PROCESSED_RATE_HZ  # noqa: F401  (re-exported: drillrig.runfile.PROCESSED_RATE_HZ)
 from drillrig.errors import RunFileError
 
 SCHEMA = "drillrig.run"
 SCHEMA_VERSION = 1
 SOURCES = ("acquired", "simulated", "imported")
 REQUIRED_META = ("run_id", "speed_mps", "hydraulic_pressure_kpa", "depth_mm")
-PROCESSED_RATE_HZ = 100.0
 
 _META, _RAW, _EVENTS, _PROCESSED, _ANALYSIS, _TRUTH = "meta", "raw", "events", "processed", "analysis", "truth"
 _DAQ_CONFIG, _CALIBRATIONS = "daq_config", "calibrations"

@@ -47,14 +47,13 @@ from scipy import signal as sps
 from scipy.spatial.transform import Rotation
 
 from drillrig.calibration import CalibrationSet
+from drillrig.constants import G_MPS2
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import ConfigError
 from drillrig.processing import linkage as linkage_mod
 from drillrig.runfile import RunWriter
+from drillrig.simulation.parameters import machine_lengths_m
 
-G_MPS2 = 9.80665
-FURROW_PASS_M = 0.36       # residual furrows crossed at ~45° (thesis §4.3: peak at v / 0.36 m)
-OPENER_PACKER_M = 0.66     # opener tip to packer wheel centre (peak at v / 0.66 m)
 TEST_TONE_HZ = 13.7        # non-harmonic of anything else planted, for end-to-end tests
 EVENT_LOWERED = "row_units_lowered"
 EVENT_RAISED = "row_units_raised"
@@ -225,13 +224,18 @@ class SyntheticScenario:
     # -- planting ------------------------------------------------------------------------
     def _plant(self, v, p_kpa, depth_mm, duration_s, seed, stationary_s) -> ScenarioTruth:
         phases = np.random.default_rng(_stream_seed(seed, "phases")).uniform(0, 2 * np.pi, 16)
-        f_furrow, f_op = v / FURROW_PASS_M, v / OPENER_PACKER_M
+        # the row unit's two spatial inputs (thesis 4.3.1): residual furrows crossed at an angle, and
+        # the opener-to-packer distance, as the machine's parameter set gives them
+        lengths = machine_lengths_m()
+        furrow_m, op_m = lengths["furrow_spacing_along_travel"], lengths["opener_packer_distance"]
+        f_furrow, f_op = v / furrow_m, v / op_m
+        furrow, op = f"furrow pass v/{furrow_m:.2f} m", f"opener-to-packer pass v/{op_m:.2f} m"
         link_length_m = 0.45
         tones = [
-            Tone("ru_accel_z", f_furrow, 2.5, "m/s^2", phases[0], "ground", "furrow pass v/0.36 m"),
-            Tone("ru_accel_z", f_op, 1.5, "m/s^2", phases[1], "ground", "opener-to-packer pass v/0.66 m"),
-            Tone("pw_force", f_op, 120.0, "N", phases[2], "ground", "opener-to-packer pass v/0.66 m"),
-            Tone("pw_force", f_furrow, 60.0, "N", phases[3], "ground", "furrow pass v/0.36 m"),
+            Tone("ru_accel_z", f_furrow, 2.5, "m/s^2", phases[0], "ground", furrow),
+            Tone("ru_accel_z", f_op, 1.5, "m/s^2", phases[1], "ground", op),
+            Tone("pw_force", f_op, 120.0, "N", phases[2], "ground", op),
+            Tone("pw_force", f_furrow, 60.0, "N", phases[3], "ground", furrow),
             Tone("boom_accel_z", TEST_TONE_HZ, 0.8, "m/s^2", phases[4], "motion", "non-harmonic test tone"),
             Tone("boom_pitch", 1.3, 0.007, "rad", phases[5], "motion", "boom pitching"),
             Tone("boom_roll", 0.9, 0.005, "rad", phases[6], "motion", "boom rolling"),

@@ -96,7 +96,7 @@ def test_gravity_is_removed_from_every_acceleration(processed):
     assert abs(np.mean(p.signals["boom_accel_x"])) < 0.05
 
 
-def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy):
+def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy, truth):
     before = _raw_digest(run_copy)
     result = process_run(run_copy)
     assert _raw_digest(run_copy) == before
@@ -105,7 +105,9 @@ def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy):
                                                    "steady_window", "gravity_correction", "analysis"]
     assert set(run.analysis_kinds) >= {"psd", "variance", "coherence", "band_power", "peak_contribution"}
     shares, _, attrs = run.analysis("peak_contribution")
-    np.testing.assert_allclose(shares["centres_hz"], [2.2 / 0.36, 2.2 / 0.66])
+    # centred on the planted furrow and opener-to-packer tones (the same machine lengths)
+    np.testing.assert_allclose(shares["centres_hz"], [_tone(truth, "ru_accel_z", "furrow")["frequency_hz"],
+                                                      _tone(truth, "ru_accel_z", "opener")["frequency_hz"]])
     # both planted row-unit tones hold a large share; the furrow tone (2.5 vs 1.5 m/s^2) the larger
     assert shares["ru_accel_z"][0] > shares["ru_accel_z"][1] > 5.0
     df = run.to_dataframe()

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from drillrig.studies.metrics import FURROW_PERIOD_M, OPENER_PACKER_M, RunData, compute_metrics
+from drillrig.simulation.parameters import machine_lengths_m
+from drillrig.studies.metrics import RunData, compute_metrics
 
 FS = 100.0
 T = np.arange(0, 60, 1 / FS)
@@ -44,13 +45,24 @@ def test_peaks_are_found_at_the_sine_frequencies_highest_first():
 
 def test_peak_contribution_of_a_pure_furrow_tone():
     v = 2.2
-    f_furrow = v / FURROW_PERIOD_M
+    lengths = machine_lengths_m()
+    f_furrow = v / lengths["furrow_spacing_along_travel"]
     x = np.sin(2 * np.pi * f_furrow * T)
     m = compute_metrics(_data(x, speed=v), ["peak_contribution"])
     assert m["furrow_share_pct"] > 75.0
     assert m["opener_packer_share_pct"] < 1.0
     assert m["peak_contribution_difference_pct"] == pytest.approx(m["furrow_share_pct"] - m["opener_packer_share_pct"])
-    assert v / OPENER_PACKER_M < f_furrow - 1.0
+    assert v / lengths["opener_packer_distance"] < f_furrow - 1.0
+
+
+def test_peak_contribution_uses_the_run_s_own_machine_lengths():
+    v, spacing_m = 2.2, 0.5          # a field whose furrows lie 0.5 m apart along travel
+    x = np.sin(2 * np.pi * (v / spacing_m) * T)
+    lengths = {**machine_lengths_m(), "furrow_spacing_along_travel": spacing_m}
+    d = _data(x, speed=v)
+    own = compute_metrics(RunData(d.run_id, v, d.signals, None, lengths_m=lengths), ["peak_contribution"])
+    default = compute_metrics(d, ["peak_contribution"])
+    assert own["furrow_share_pct"] > 75.0 > default["furrow_share_pct"]
 
 
 def test_packer_force_mean():

@@ -310,16 +310,9 @@ def fit_candidate(evaluate: Evaluator, name: str, baseline: Evaluation, sigma_rr
 # ------------------------------------------------------------------------------------------
 def known_lengths_m(params=None) -> dict[str, float]:
     """Machine and field lengths a spatial input could have (m), from the simulator's parameter set."""
-    from drillrig.processing.pipeline import ProcessingOptions
-    from drillrig.simulation import Parameters
+    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS, machine_lengths_m
 
-    p = params or Parameters.load(None)
-    spacing = p["terrain.furrow_row_spacing_m"] / np.sin(np.deg2rad(p["terrain.furrow_crossing_angle_deg"]))
-    return {"furrow spacing along travel": float(spacing),
-            "opener-to-packer distance": ProcessingOptions().opener_packer_distance_m,
-            "packer-wheel circumference": float(2 * np.pi * p["tires.packer.radius_m"]),
-            "walking-axle wheel circumference": float(2 * np.pi * p["tires.walking_axle.radius_m"]),
-            "tail-wheel circumference": float(2 * np.pi * p["tires.tail_wheel.radius_m"])}
+    return {MACHINE_LENGTH_LABELS[k]: v for k, v in machine_lengths_m(params).items()}
 
 
 def _peaks(runs, baseline: Evaluation, s: Settings) -> list[dict]:

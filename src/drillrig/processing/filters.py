@@ -55,6 +55,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
+from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import DrillrigError
 from drillrig.validate import check_choice, check_number
 
@@ -229,7 +230,7 @@ def _design(fs_in_hz: float, fs_out_hz: float, design: str) -> DecimationDesign:
     return DecimationDesign(float(fs_in_hz), float(fs_out_hz), design, stages)
 
 
-def design_decimation(fs_in_hz: float, fs_out_hz: float = 100.0, design: str = "default") -> DecimationDesign:
+def design_decimation(fs_in_hz: float, fs_out_hz: float = PROCESSED_RATE_HZ, design: str = "default") -> DecimationDesign:
     """Design the anti-alias FIR cascade for decimating ``fs_in_hz`` to ``fs_out_hz``.
 
     ``design`` is ``"default"`` (≤ 0.01 dB per stage in 0 – 0.4·fs_out, ≥ 90 dB against
@@ -251,7 +252,7 @@ def _apply_stage(x: np.ndarray, stage: DecimationStage) -> np.ndarray:
     return y[..., 2 * q: 2 * q + n_out]
 
 
-def decimate(x, fs_in_hz: float, fs_out_hz: float = 100.0,
+def decimate(x, fs_in_hz: float, fs_out_hz: float = PROCESSED_RATE_HZ,
              design: str | DecimationDesign = "default") -> tuple[np.ndarray, float]:
     """Low-pass and decimate ``x`` (1-D, or 2-D channels × samples) to ``fs_out_hz``.
 

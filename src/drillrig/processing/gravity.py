@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-G_MPS2 = 9.81  # thesis Appendix C
+from drillrig.constants import G_MPS2
 
 
 def _xyz(a, name: str) -> np.ndarray:

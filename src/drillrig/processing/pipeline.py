@@ -15,12 +15,14 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from drillrig.calibration import CalibrationSet
+from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing import filters, gravity, linkage, spectra, steady
 from drillrig.processing.results import Coherence, ProcessingResult, Spectrum, VarianceTable
-from drillrig.runfile import PROCESSED_RATE_HZ, open_run, write_results
+from drillrig.runfile import open_run, write_results
 from drillrig.signals import CANONICAL_SIGNALS
+from drillrig.simulation.parameters import machine_lengths_m
 
 log = logging.getLogger(__name__)
 
@@ -50,10 +52,11 @@ class ProcessingOptions:
     coherence_pairs: tuple[tuple[str, str], ...] = DEFAULT_COHERENCE_PAIRS
     bands_hz: tuple[tuple[float, float], ...] = DEFAULT_BANDS_HZ
     on_out_of_range: str = "error"            # calibration: "error" | "warn"
-    # spatial periods of the two row-unit inputs (thesis section 4.3.1): residual furrows 0.254 m
-    # apart crossed at about 45 deg, and the opener-to-packer-wheel distance
-    furrow_spacing_along_travel_m: float = 0.36
-    opener_packer_distance_m: float = 0.66
+    # spatial periods of the two row-unit inputs (thesis section 4.3.1), from the parameter set
+    # (residual furrows crossed at an angle; opener to packer wheel); a measured run may override them
+    furrow_spacing_along_travel_m: float = field(
+        default_factory=lambda: machine_lengths_m()["furrow_spacing_along_travel"])
+    opener_packer_distance_m: float = field(default_factory=lambda: machine_lengths_m()["opener_packer_distance"])
     stationary_margin_s: float = 1.0          # stationary period ends this long before the lowering
 
     def analysis_params(self) -> dict:

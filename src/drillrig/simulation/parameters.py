@@ -8,7 +8,9 @@ and ``--set key=value`` style overrides; the YAML text actually used is stored i
 from __future__ import annotations
 
 import copy
+import math
 import os
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -196,6 +198,53 @@ class Parameters:
 
     def __repr__(self):
         return f"<Parameters {self.tree.get('name', '?')} from {self.origin}>"
+
+
+#: The names :func:`machine_lengths_m` returns, with the words a report uses for each.
+MACHINE_LENGTH_LABELS = {
+    "furrow_spacing_along_travel": "furrow spacing along travel",
+    "opener_packer_distance": "opener-to-packer distance",
+    "packer_wheel_circumference": "packer-wheel circumference",
+    "walking_axle_wheel_circumference": "walking-axle wheel circumference",
+    "tail_wheel_circumference": "tail-wheel circumference",
+}
+
+
+def machine_lengths_m(params: Parameters | None = None) -> dict[str, float]:
+    """The machine's and the field's lengths (m) that make speed-proportional inputs (f = v / L).
+
+    Read from a parameter set (``None``: the default one), so each length has one owner:
+
+    * ``furrow_spacing_along_travel``: last season's rows crossed at an angle,
+      ``terrain.furrow_row_spacing_m / sin(terrain.furrow_crossing_angle_deg)`` (thesis 3.6.1, 4.3.1);
+    * ``opener_packer_distance``: ``geometry.opener_packer_separation_m`` (thesis 3.4.3);
+    * ``packer_wheel_circumference``, ``walking_axle_wheel_circumference``,
+      ``tail_wheel_circumference``: ``2 pi tires.<tire>.radius_m``.
+
+    Keys are those of :data:`MACHINE_LENGTH_LABELS`.  Light: yaml only, no numba.
+    """
+    if params is None:
+        path = Path(DEFAULT_PARAMETER_FILE)
+        try:
+            stamp = path.stat().st_mtime_ns
+        except OSError:
+            stamp = None   # Parameters.load names the file in its error
+        return dict(_default_machine_lengths(str(path), stamp))
+    return _machine_lengths(params)
+
+
+@lru_cache(maxsize=4)
+def _default_machine_lengths(path: str, stamp) -> tuple[tuple[str, float], ...]:
+    return tuple(_machine_lengths(Parameters.load(path)).items())
+
+
+def _machine_lengths(p: Parameters) -> dict[str, float]:
+    crossing_rad = math.radians(p["terrain.furrow_crossing_angle_deg"])
+    return {"furrow_spacing_along_travel": float(p["terrain.furrow_row_spacing_m"] / math.sin(crossing_rad)),
+            "opener_packer_distance": float(p["geometry.opener_packer_separation_m"]),
+            "packer_wheel_circumference": float(2 * math.pi * p["tires.packer.radius_m"]),
+            "walking_axle_wheel_circumference": float(2 * math.pi * p["tires.walking_axle.radius_m"]),
+            "tail_wheel_circumference": float(2 * math.pi * p["tires.tail_wheel.radius_m"])}
 
 
 def parse_override(text: str, where: str = "--set") -> tuple[str, Any]:

@@ -21,10 +21,9 @@ from fractions import Fraction
 import numpy as np
 from scipy.signal import resample_poly
 
+from drillrig.constants import G_MPS2, PROCESSED_RATE_HZ
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation import integrator as K
-
-G_MPS2 = 9.81
 
 
 def _body(fx, fz, angle):
@@ -61,7 +60,7 @@ def sensor_signals(out: np.ndarray, link_angle0_rad: float, ru_area_m2: float, f
 
 
 def _to_100hz(x: np.ndarray, fs: float) -> np.ndarray:
-    fr = Fraction(100.0 / fs).limit_denominator(1000)
+    fr = Fraction(PROCESSED_RATE_HZ / fs).limit_denominator(1000)
     return resample_poly(x, fr.numerator, fr.denominator, window=("kaiser", 8.0), padtype="line")
 
 

@@ -7,19 +7,16 @@ a report's agree.  Each metric group is a pure function of a :class:`RunData`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
+from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import LookupNameError
 from drillrig.processing import spectra
-from drillrig.runfile import PROCESSED_RATE_HZ
+from drillrig.simulation.parameters import machine_lengths_m
 
-# spatial periods of the row-unit inputs (thesis §4.3.1): furrows 0.254 m apart crossed at 45 deg,
-# and the opener-to-packer distance
-FURROW_PERIOD_M = 0.36
-OPENER_PACKER_M = 0.66
 INSTRUMENTED_ROW_UNIT = 0   # the front-centre row unit carries ru_accel_z and the load cell
 
 
@@ -32,6 +29,8 @@ class RunData:
     signals: dict[str, np.ndarray]          # canonical signals at 100 Hz over the steady window
     opener_depth_m: np.ndarray | None       # (3, n) over the steady window, simulated runs only
     resolution_hz: float = 0.25
+    # the run's machine lengths (m), :func:`~drillrig.simulation.parameters.machine_lengths_m`
+    lengths_m: dict[str, float] = field(default_factory=machine_lengths_m)
 
     @classmethod
     def from_result(cls, res, resolution_hz: float = 0.25) -> "RunData":
@@ -41,19 +40,25 @@ class RunData:
         keep = (t >= t0) & (t < t1)
         ds, _, _ = res.truth()
         return cls(res.conditions.label(), float(res.conditions.speed_mps), res.processed(),
-                   ds["opener_depth_m"][:, keep], resolution_hz)
+                   ds["opener_depth_m"][:, keep], resolution_hz, machine_lengths_m(res.params))
 
     @classmethod
     def from_run(cls, run, resolution_hz: float = 0.25) -> "RunData":
-        """From a processed run file (:class:`drillrig.runfile.Run`); opener depth if it has ``/truth``."""
+        """From a processed run file (:class:`drillrig.runfile.Run`); opener depth and the machine
+        lengths of the run's own parameter set if it has ``/truth``."""
         p = run.processed
-        depth = None
+        depth, lengths = None, machine_lengths_m()
         if run.source == "simulated":
-            ds, _ = run.truth()
+            import yaml
+
+            from drillrig.simulation.parameters import Parameters
+
+            ds, attrs = run.truth()
             t = ds["time_s"]
             keep = (t >= p.t_start) & (t < p.t_end)
             depth = ds["opener_depth_m"][:, keep]
-        return cls(run.run_id, float(run.meta["speed_mps"]), p.signals, depth, resolution_hz)
+            lengths = machine_lengths_m(Parameters(yaml.safe_load(attrs["parameter_set"]), f"{run.path}: /truth"))
+        return cls(run.run_id, float(run.meta["speed_mps"]), p.signals, depth, resolution_hz, lengths)
 
 
 def _variance(signal: str, prefix: str):
@@ -84,10 +89,12 @@ def ru_peaks(d: RunData, n: int = 3) -> dict[str, float]:
 
 
 def peak_contribution(d: RunData) -> dict[str, float]:
-    """Fig. 4.7: percent of ru_accel_z power at the furrow (v/0.36 m) and opener-to-packer
-    (v/0.66 m) pass frequencies, and their difference (percentage points)."""
+    """Fig. 4.7: percent of ru_accel_z power at the furrow (v / furrow spacing along travel) and
+    opener-to-packer (v / opener-packer distance) pass frequencies, and their difference (percentage points)."""
     f, p = spectra.welch_psd(d.signals["ru_accel_z"], PROCESSED_RATE_HZ, resolution_hz=d.resolution_hz)
-    fur, op = spectra.peak_contribution(f, p, [d.speed_mps / FURROW_PERIOD_M, d.speed_mps / OPENER_PACKER_M])
+    centres_hz = [d.speed_mps / d.lengths_m["furrow_spacing_along_travel"],
+                  d.speed_mps / d.lengths_m["opener_packer_distance"]]
+    fur, op = spectra.peak_contribution(f, p, centres_hz)
     return {"furrow_share_pct": float(fur), "opener_packer_share_pct": float(op),
             "peak_contribution_difference_pct": float(fur - op)}
 
