@@ -53,7 +53,8 @@ def max_speed_meeting(speeds, values, target: float) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--study", default=str(ROOT / "sim" / "studies" / "design_speed.yaml"))
+    ap.add_argument("--study", default="sim/studies/design_speed.yaml",
+                    help="a study file or a packaged name (default sim/studies/design_speed.yaml)")
     ap.add_argument("--out", default=str(ROOT / "sweeps" / "design_speed"))
     ap.add_argument("--workers", type=int, default=None, help="local Dask workers (0 = serial)")
     ap.add_argument("--scheduler", default=None)

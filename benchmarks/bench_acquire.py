@@ -36,8 +36,9 @@ from drillrig.acquisition.hardware import MODULES, NI9237_BASE_RATE_HZ, validate
 from drillrig.acquisition.recorder import Recorder, default_monitor  # noqa: E402
 from drillrig.calibration import CalibrationSet  # noqa: E402
 from drillrig.daqconfig import DaqConfig  # noqa: E402
+from drillrig.resources import packaged  # noqa: E402
 
-CONFIG = ROOT / "daq_configs" / "plotdrill.yaml"
+CONFIG = packaged("daq_configs/plotdrill.yaml")
 META = {"run_id": "bench", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0,
         "notes": "benchmarks/bench_acquire.py"}
 
@@ -73,7 +74,7 @@ def max_aggregate_config() -> tuple[str, float, int]:
 def run_case(name: str, cfg_path: Path, seconds: float, cals) -> dict:
     hw = validate_hardware(DaqConfig.from_file(cfg_path), cals)
     server = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "simdaq", "serve", "--config", str(cfg_path),
-                               "--calibrations", str(ROOT / "calibrations"), "--port", "0", "--scenario", "tones"],
+                               "--calibrations", str(packaged("calibrations")), "--port", "0", "--scenario", "tones"],
                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         address = server.stdout.readline().split("listening on ")[1].split(";")[0]
@@ -107,7 +108,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--case", choices=("plotdrill", "max-aggregate", "all"), default="all")
     args = ap.parse_args(argv)
-    cals = CalibrationSet.from_directory(ROOT / "calibrations")
+    cals = CalibrationSet.from_directory(packaged("calibrations"))
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         if args.case in ("plotdrill", "all"):

@@ -16,8 +16,6 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-
 
 def make_run(path: Path, minutes: float) -> int:
     """The plot-drill config plus three spare NI-9220 channels (20 in all), synthetic scenario."""
@@ -25,16 +23,17 @@ def make_run(path: Path, minutes: float) -> int:
 
     from drillrig.calibration import CalibrationSet
     from drillrig.daqconfig import DaqConfig
+    from drillrig.resources import packaged
     from drillrig.synthetic import SyntheticScenario, write_raw_run
 
-    data = yaml.safe_load((REPO / "daq_configs" / "plotdrill.yaml").read_text())
+    data = yaml.safe_load(packaged("daq_configs/plotdrill.yaml").read_text())
     base = next(c for c in data["channels"] if c["name"] == "ru_accel_z")
     for i in range(3):  # spare accelerometers so the run has 20 channels, as in the issue's figure
         data["channels"].append({**base, "name": f"spare_accel_{i}", "signal": "ru_accel_z",
                                  "physical_channel": f"cDAQ1Mod1/ai{13 + i}"})
     cfg_text = yaml.safe_dump(data, sort_keys=False)
     cfg = DaqConfig.from_text(cfg_text, "bench config")
-    cal = CalibrationSet.from_directory(REPO / "calibrations")
+    cal = CalibrationSet.from_directory(packaged("calibrations"))
     scenario = SyntheticScenario(cfg, cal, speed_mps=2.2, pressure_kpa=5500, depth_mm=25,
                                  duration_s=60 * minutes, seed=7)
     write_raw_run(path, scenario, run_id="bench_10min", truth_json=False, compression=None)

@@ -1,15 +1,24 @@
-"""Shared fixtures: repository paths and small run files built through the schema module."""
+"""Shared fixtures: repository and packaged-data paths, and small run files built through the schema module."""
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from drillrig.resources import data_dir
+
 REPO = Path(__file__).resolve().parents[1]
+DATA = data_dir()   # the packaged sim/, calibrations/, daq_configs/
 
 
 @pytest.fixture(scope="session")
 def repo() -> Path:
     return REPO
+
+
+@pytest.fixture(scope="session")
+def data() -> Path:
+    """The packaged data directory (``drillrig/data``)."""
+    return DATA
 
 
 @pytest.fixture

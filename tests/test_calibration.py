@@ -16,9 +16,9 @@ valid_raw_range: [0.0, 4.0]
 """
 
 
-def test_every_configured_channel_has_a_matching_table(repo):
-    cal = CalibrationSet.from_directory(repo / "calibrations")
-    cfg = DaqConfig.from_file(repo / "daq_configs" / "plotdrill.yaml")
+def test_every_configured_channel_has_a_matching_table(data):
+    cal = CalibrationSet.from_directory(data / "calibrations")
+    cfg = DaqConfig.from_file(data / "daq_configs" / "plotdrill.yaml")
     from drillrig.signals import CANONICAL_SIGNALS
 
     units_by_measurement = {"voltage": "V", "current": "A", "bridge": "V/V"}
@@ -30,8 +30,8 @@ def test_every_configured_channel_has_a_matching_table(repo):
             table.check_units(CANONICAL_SIGNALS[ch.signal].units, ch.name)
 
 
-def test_datasheet_values(repo):
-    cal = CalibrationSet.from_directory(repo / "calibrations")
+def test_datasheet_values(data):
+    cal = CalibrationSet.from_directory(data / "calibrations")
     g = 9.80665
     # CXL25GP1: 2.5 V at 0 g, 80 mV/g
     np.testing.assert_allclose(cal["cxl25gp1_ru"].apply(np.array([2.5, 2.58])), [0.0, g], atol=1e-9)
@@ -65,8 +65,8 @@ def test_non_monotonic_table_is_refused():
         Calibration.from_text(BASE + "form: polynomial\ncoefficients: [0.0, -1.0, 1.0]\n", "x")
 
 
-def test_unit_mismatch_is_refused(repo):
-    cal = CalibrationSet.from_directory(repo / "calibrations")
+def test_unit_mismatch_is_refused(data):
+    cal = CalibrationSet.from_directory(data / "calibrations")
     with pytest.raises(CalibrationError, match="units 'Pa'"):
         cal["cxl25gp1_ru"].check_units("Pa", "ru_accel_z")
 
@@ -83,8 +83,8 @@ def test_out_of_range_raw_is_flagged_never_extrapolated():
     assert out[0] == 2.0 and np.isnan(out[1])
 
 
-def test_unknown_table_lists_known_names(repo):
-    cal = CalibrationSet.from_directory(repo / "calibrations")
+def test_unknown_table_lists_known_names(data):
+    cal = CalibrationSet.from_directory(data / "calibrations")
     with pytest.raises(LookupNameError, match="known: .*cxl25gp1_ru"):
         cal["nope"]
 

@@ -6,8 +6,8 @@ from drillrig.errors import ConfigError, LookupNameError
 from drillrig.signals import CANONICAL_SIGNALS
 
 
-def test_plotdrill_maps_every_canonical_signal_once(repo):
-    cfg = DaqConfig.from_file(repo / "daq_configs" / "plotdrill.yaml")
+def test_plotdrill_maps_every_canonical_signal_once(data):
+    cfg = DaqConfig.from_file(data / "daq_configs" / "plotdrill.yaml")
     signals = [c.signal for c in cfg.channels]
     assert sorted(signals) == sorted(CANONICAL_SIGNALS)
     assert cfg.channel_for_signal("angle_boom_sf").options["linkage"] == "boom_sf"
@@ -34,8 +34,8 @@ def test_missing_key_and_duplicate_are_named():
         DaqConfig.from_text(_cfg(dup + dup), "my.yaml")
 
 
-def test_channel_lookup_lists_known_names(repo):
-    cfg = DaqConfig.from_file(repo / "daq_configs" / "plotdrill.yaml")
+def test_channel_lookup_lists_known_names(data):
+    cfg = DaqConfig.from_file(data / "daq_configs" / "plotdrill.yaml")
     with pytest.raises(LookupNameError, match="known: .*pot_boom_sf"):
         cfg.channel("nope")
 

@@ -18,22 +18,23 @@ from scipy.spatial.transform import Rotation
 from drillrig.calibration import CalibrationSet
 from drillrig.daqconfig import DaqConfig
 from drillrig.processing import linkage
+from drillrig.resources import data_dir
 from drillrig.runfile import open_run
 from drillrig.simulation.parameters import machine_lengths_m
 from drillrig.synthetic import (EVENT_LOWERED, EVENT_RAISED, G_MPS2, SyntheticScenario, noise_psd,
                                 truth_path, write_raw_run)
 
-REPO = Path(__file__).resolve().parents[1]
+DATA = data_dir()
 
 
 @pytest.fixture(scope="module")
 def cfg():
-    return DaqConfig.from_file(REPO / "daq_configs" / "plotdrill.yaml")
+    return DaqConfig.from_file(DATA / "daq_configs" / "plotdrill.yaml")
 
 
 @pytest.fixture(scope="module")
 def cal():
-    return CalibrationSet.from_directory(REPO / "calibrations")
+    return CalibrationSet.from_directory(DATA / "calibrations")
 
 
 def _read_all(scenario, block=25_000):

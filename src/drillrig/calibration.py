@@ -191,7 +191,10 @@ class CalibrationSet(Mapping):
 
     @classmethod
     def from_directory(cls, directory: str | os.PathLike) -> CalibrationSet:
-        d = Path(directory)
+        """Every ``*.yaml`` table in a directory: a path, or the packaged ``calibrations``."""
+        from drillrig.resources import resolve
+
+        d = resolve(directory, what="calibration directory", error=CalibrationError)
         if not d.is_dir():
             raise CalibrationError(f"{d}: calibration directory not found")
         return cls({p.stem: Calibration.from_file(p) for p in sorted(d.glob("*.yaml"))}, origin=str(d))

@@ -24,6 +24,7 @@ COMMANDS = {
     "demo": "drillrig.demo",
     "sweep": "drillrig.studies.cli",
     "report": "drillrig.studies.cli",
+    "init": "drillrig.resources",
 }
 
 

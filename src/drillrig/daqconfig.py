@@ -107,6 +107,10 @@ class DaqConfig:
 
     @classmethod
     def from_file(cls, path: str | os.PathLike) -> DaqConfig:
+        """Read a DAQ config: a path, or a packaged name such as ``daq_configs/plotdrill.yaml``."""
+        from drillrig.resources import resolve
+
+        path = resolve(path, what="DAQ config")
         return cls.from_text(read_text(path, "DAQ config"), str(path))
 
     @classmethod

@@ -8,6 +8,11 @@ The story a test engineer follows, each step the same command a user would type:
 4. diagnose the bundled hidden-effect runs: which missing effect explains the misfit;
 5. compare again with the winning effect switched on, and watch the error fall;
 6. the thesis-style report over those runs.
+
+It runs from an installed package in any directory: the DAQ config and calibrations are the
+packaged ones, and the hidden-effect dataset is ``sample_data/hidden_a`` of the working
+directory or of the source checkout when ``make sample-data`` made it (and the current model
+did), else it is simulated into ``OUT/sample_data/`` once (about a minute on two cores).
 """
 from __future__ import annotations
 
@@ -21,13 +26,18 @@ HIDDEN_DATASET = "hidden_a"  # neutral name: which effect is hidden lives only i
 KEY_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
 
 
-def repo_dir() -> Path:
-    """The source checkout the demo runs from (it needs ``daq_configs/``, ``calibrations/``, ``sample_data/``)."""
-    for parent in Path(__file__).resolve().parents:
-        if (parent / "sample_data").is_dir() and (parent / "daq_configs").is_dir():
-            return parent
-    raise DrillrigError("sample_data/ and daq_configs/ not found: run the demo from a drillrig source "
-                        "checkout (make demo)")
+def hidden_dataset(out: Path) -> Path:
+    """The directory of the hidden-effect dataset, simulated into ``out/sample_data`` if none is at hand."""
+    from drillrig.hidden_data import HIDDEN_DATASETS, dataset_complete, write_hidden_dataset
+
+    spec = next(s for s in HIDDEN_DATASETS if s.name == HIDDEN_DATASET)
+    places = [Path.cwd(), Path(__file__).resolve().parents[2], out]   # cwd, a source checkout, an earlier demo
+    for place in places:
+        if dataset_complete(place / "sample_data" / HIDDEN_DATASET, spec):
+            return place / "sample_data" / HIDDEN_DATASET
+    print(f"  simulating the {HIDDEN_DATASET} dataset into {out / 'sample_data'} (once)", flush=True)
+    write_hidden_dataset(out / "sample_data", spec)
+    return out / "sample_data" / HIDDEN_DATASET
 
 
 def register(sub) -> None:
@@ -74,13 +84,12 @@ def error_falls(runs: list[str], winner: dict, n_seeds: int, sim_dir: Path) -> N
 
 
 def run(args) -> int:
-    repo = repo_dir()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     acquired = out / "acquired_2p2mps.h5"
     total = 6
     _step(1, total, "acquire from the simulated cDAQ-9174 (nidaqmx over gRPC)")
-    _cli(["acquire", "--config", str(repo / "daq_configs" / "plotdrill.yaml"), "--simulate", "--fast",
+    _cli(["acquire", "--config", "daq_configs/plotdrill.yaml", "--simulate", "--fast",
           "--duration", str(args.duration), "--speed", "2.2", "--pressure", "5500", "--depth", "25",
           "--notes", "drillrig demo", "--quiet", "--overwrite", "--out", str(acquired)])
     _step(2, total, f"process {acquired.name}")
@@ -89,10 +98,8 @@ def run(args) -> int:
     _cli(["compare", str(acquired), "--sim", "--seeds", str(args.seeds), "--signals", *KEY_SIGNALS,
           "--json", str(out / "compare_acquired.json"),
           "--report", str(out / "compare_acquired")])
-    hidden = repo / "sample_data" / HIDDEN_DATASET
+    hidden = hidden_dataset(out)
     runs = sorted(str(p) for p in hidden.glob("*.h5"))
-    if not runs:
-        raise DrillrigError(f"{hidden}: no runs; run `make sample-data` first")
     work = out / HIDDEN_DATASET
     work.mkdir(exist_ok=True)
     copies = []

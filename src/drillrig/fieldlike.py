@@ -49,15 +49,15 @@ import numpy as np
 from scipy.signal import resample_poly
 from scipy.spatial.transform import Rotation
 
+from drillrig import resources
 from drillrig.calibration import CalibrationSet
 from drillrig.daqconfig import DaqConfig
 from drillrig.processing import linkage as linkage_mod
 from drillrig.runfile import RunWriter
 from drillrig.synthetic import EVENT_LOWERED, EVENT_RAISED
 
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_DAQ_CONFIG = REPO / "daq_configs" / "plotdrill.yaml"
-DEFAULT_CALIBRATIONS = REPO / "calibrations"
+DEFAULT_DAQ_CONFIG = resources.packaged(resources.DAQ_CONFIG)
+DEFAULT_CALIBRATIONS = resources.packaged(resources.CALIBRATIONS)
 
 # canonical signal -> the simulator's sensor-level signal it is read from
 SIM_SENSOR_OF = {"boom_accel_x": "boom_imu_fx", "boom_accel_y": "boom_imu_fy", "boom_accel_z": "boom_imu_fz",

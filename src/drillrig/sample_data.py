@@ -19,11 +19,11 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from drillrig import resources
 from drillrig.calibration import CalibrationSet
 from drillrig.daqconfig import DaqConfig
 from drillrig.synthetic import SyntheticScenario, truth_path, write_raw_run
 
-REPO = Path(__file__).resolve().parents[2]
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,8 @@ SAMPLE_RUNS = (
 
 
 def write_sample_runs(out_dir: str | Path, *, if_missing: bool = False,
-                      daq_config: str | Path = REPO / "daq_configs" / "plotdrill.yaml",
-                      calibrations: str | Path = REPO / "calibrations") -> list[Path]:
+                      daq_config: str | Path = resources.packaged(resources.DAQ_CONFIG),
+                      calibrations: str | Path = resources.packaged(resources.CALIBRATIONS)) -> list[Path]:
     """Write the sample runs into ``out_dir``; returns the run files written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

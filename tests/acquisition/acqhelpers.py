@@ -4,16 +4,15 @@
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from drillrig.acquisition.hardware import validate_hardware
 from drillrig.acquisition.simdaq import ChannelSignal, Tone, ToneScenario
 from drillrig.daqconfig import DaqConfig
+from drillrig.resources import packaged
 
-ROOT = Path(__file__).resolve().parents[2]
-CONFIG = ROOT / "daq_configs" / "plotdrill.yaml"
+CONFIG = packaged("daq_configs/plotdrill.yaml")
+CALIBRATIONS = packaged("calibrations")
 G = 9.80665
 TEST_TONE = ("ru_accel_z", 13.7, 2.0)     # channel, Hz, amplitude in m/s^2
 META = {"run_id": "test", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}

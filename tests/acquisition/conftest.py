@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import pytest
-from acqhelpers import CONFIG, ROOT
+from acqhelpers import CALIBRATIONS, CONFIG
 
 from drillrig.acquisition.hardware import load_hardware_config
 from drillrig.acquisition.simdaq import SimChassis, SimulatedCDAQ, ToneScenario
@@ -11,7 +11,7 @@ from drillrig.calibration import CalibrationSet
 
 @pytest.fixture(scope="session")
 def cals():
-    return CalibrationSet.from_directory(ROOT / "calibrations")
+    return CalibrationSet.from_directory(CALIBRATIONS)
 
 
 @pytest.fixture(scope="session")

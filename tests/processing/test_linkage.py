@@ -1,6 +1,4 @@
 """Linkage geometry: pot mounting 4-bars (Fig. 4.1), row-unit cylinder length and opener trips."""
-from pathlib import Path
-
 import numpy as np
 import pytest
 import yaml
@@ -8,8 +6,9 @@ from scipy import optimize, signal
 
 from drillrig.errors import ConfigError, LookupNameError
 from drillrig.processing import linkage
+from drillrig.resources import packaged
 
-CONFIG = Path(__file__).parents[2] / "daq_configs" / "plotdrill.yaml"
+CONFIG = packaged("daq_configs/plotdrill.yaml")
 POT = np.linspace(-np.pi / 3, np.pi / 3, 481)   # the pot's +/-60 deg travel
 FS = 100.0
 

@@ -5,7 +5,10 @@ from pathlib import Path
 import pytest
 import yaml
 
+from drillrig.resources import data_dir
+
 REPO = Path(__file__).resolve().parents[2]
+DATA = data_dir()
 
 
 @pytest.fixture(scope="session")
@@ -23,7 +26,7 @@ def cluster_address():
 def write_study(tmp_path: Path, name: str = "small", **tree) -> Path:
     """A study file in tmp_path: short runs at two speeds unless told otherwise."""
     body = {"name": name, "conditions": {"speed_mps": [2.2, 3.3], "pressure_kpa": 5500, "depth_mm": 25},
-            "parameter_set": str(REPO / "sim" / "plotdrill.yaml"), "duration_s": 5.0, **tree}
+            "parameter_set": str(DATA / "sim" / "plotdrill.yaml"), "duration_s": 5.0, **tree}
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(body))
     return path

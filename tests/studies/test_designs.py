@@ -5,7 +5,7 @@ from scipy.integrate import solve_ivp
 
 from drillrig.errors import ConfigError
 from drillrig.studies.designs import Design, series_spring_damper
-from tests.studies.conftest import REPO
+from tests.studies.conftest import DATA
 
 
 def _simulated_series_pair(k1, c1, k2, c2, f_hz):
@@ -40,7 +40,7 @@ def test_series_springs_without_damping_add_compliances():
 
 
 def test_design_files_load_with_their_provenance():
-    sus = Design.load(REPO / "sim" / "designs" / "packer_suspension.yaml")
+    sus = Design.load(DATA / "sim" / "designs" / "packer_suspension.yaml")
     from drillrig.simulation import Parameters
 
     base = Parameters.load()
@@ -49,10 +49,10 @@ def test_design_files_load_with_their_provenance():
     assert sus.params["tires.packer.stiffness_n_per_m"] == pytest.approx(k)
     assert sus.params["tires.packer.damping_ns_per_m"] == pytest.approx(c)
     assert "design packer_suspension" in sus.params.leaf("tires.packer.stiffness_n_per_m")["source"]
-    gauge = Design.load(REPO / "sim" / "designs" / "depth_gauge_wheel.yaml")
+    gauge = Design.load(DATA / "sim" / "designs" / "depth_gauge_wheel.yaml")
     assert gauge.params["terrain.feedback_fraction"] == 0.0
     assert gauge.params["soil.tilled.kphi"] == gauge.params["soil.field.kphi"]
-    damper = Design.load(REPO / "sim" / "designs" / "row_unit_damper.yaml")
+    damper = Design.load(DATA / "sim" / "designs" / "row_unit_damper.yaml")
     assert damper.params["row_unit.link_viscous_nms_per_rad"] == 3 * Design.baseline().params[
         "row_unit.link_viscous_nms_per_rad"]
     assert damper.approximation
@@ -60,7 +60,7 @@ def test_design_files_load_with_their_provenance():
 
 def test_a_design_key_that_is_not_a_parameter_names_file_and_key(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(f"name: bad\ndescription: x\nbase: {REPO / 'sim' / 'plotdrill.yaml'}\n"
+    bad.write_text(f"name: bad\ndescription: x\nbase: {DATA / 'sim' / 'plotdrill.yaml'}\n"
                    "parameters:\n  tires.packer.stifness_n_per_m: {value: 1.0, source: typo}\n")
     with pytest.raises(ConfigError, match=r"bad\.yaml: parameters\.tires\.packer\.stifness_n_per_m"):
         Design.load(bad)
@@ -71,6 +71,6 @@ def test_the_row_unit_damper_damps_the_row_unit():
     from drillrig.simulation import Conditions, simulate
 
     c = Conditions(2.2, 5500, 25, 5.0, 3)
-    damper = Design.load(REPO / "sim" / "designs" / "row_unit_damper.yaml")
+    damper = Design.load(DATA / "sim" / "designs" / "row_unit_damper.yaml")
     base = simulate(c).processed()["ru_accel_z"].var()
     assert simulate(c, params=damper.params).processed()["ru_accel_z"].var() < 0.8 * base

@@ -1,7 +1,12 @@
-"""Executor pieces that need no cluster: the journal, the progress line, serial failure capture."""
+"""Executor pieces that need no cluster: the journal, the progress bar, serial failure capture."""
 import io
 
-from drillrig.studies.executor import Journal, Progress, run_tasks
+from drillrig.studies.executor import Journal, run_tasks
+
+
+class FakeTerminal(io.StringIO):
+    def isatty(self):
+        return True
 
 
 def test_journal_ignores_a_line_cut_short_and_appends_on_a_fresh_line(tmp_path):
@@ -14,16 +19,6 @@ def test_journal_ignores_a_line_cut_short_and_appends_on_a_fresh_line(tmp_path):
     rows = j.rows()
     assert list(rows) == ["a", "c"]
     assert rows["c"]["x"] != rows["c"]["x"]       # NaN survives the round trip
-
-
-def test_progress_line_has_count_rate_and_eta():
-    p = Progress(4, stream=io.StringIO(), interval_s=0.0)
-    assert "ETA --:--" in p.line()
-    p.update()
-    p.update(failed=True)
-    line = p.line()
-    assert "2/4 runs" in line and " 50%" in line and "1 failed" in line and "/min" in line
-    assert "#" * 15 in line and "#" * 16 not in line
 
 
 def _square_or_fail(x):
@@ -43,3 +38,20 @@ def test_serial_run_records_a_failure_and_finishes_the_rest(tmp_path):
     again, n = run_tasks(_square_or_fail, [1, 2, 3, 4], ["1", "2", "3", "4"], workers=0, journal=j, progress=False,
                          failure_row=lambda t, err: {})
     assert n == 0 and again == rows
+
+
+def test_progress_bar_counts_runs_and_failures_on_a_terminal(monkeypatch):
+    term = FakeTerminal()
+    monkeypatch.setattr("sys.stderr", term)
+    run_tasks(_square_or_fail, [1, 2, 3, 4], ["1", "2", "3", "4"], workers=0, progress=True,
+              failure_row=lambda t, err: {"key": str(t), "status": "failed", "error": err})
+    last = term.getvalue().split("\r")[-1]
+    assert "4/4" in last and "100%" in last and "1 failed" in last and "runs" in last
+
+
+def test_no_progress_output_when_asked_or_off_a_terminal(monkeypatch):
+    for stream, progress in ((FakeTerminal(), False), (io.StringIO(), True)):
+        monkeypatch.setattr("sys.stderr", stream)
+        run_tasks(_square_or_fail, [1, 2], ["1", "2"], workers=0, progress=progress,
+                  failure_row=lambda t, err: {})
+        assert stream.getvalue() == ""

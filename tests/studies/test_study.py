@@ -4,7 +4,7 @@ import pytest
 from drillrig.errors import ConfigError
 from drillrig.simulation import Parameters
 from drillrig.studies.study import Study
-from tests.studies.conftest import REPO, write_study
+from tests.studies.conftest import DATA, write_study
 
 
 def test_expansion_is_the_full_product_in_a_stable_order(tmp_path):
@@ -36,7 +36,7 @@ def test_independent_seeds_do_not_move_when_an_axis_value_is_added(tmp_path):
 
 def test_designs_are_an_axis(tmp_path):
     s = Study.load(write_study(tmp_path, designs={"baseline": "baseline", "damper": str(
-        REPO / "sim" / "designs" / "row_unit_damper.yaml")}))
+        DATA / "sim" / "designs" / "row_unit_damper.yaml")}))
     runs = s.runs()
     assert [r.design for r in runs] == ["baseline"] * 2 + ["damper"] * 2
     base = s.task(runs[0]).params["row_unit.link_viscous_nms_per_rad"]
@@ -63,5 +63,5 @@ def test_invalid_studies_name_file_and_key(tmp_path, tree, match):
 
 
 def test_the_shipped_studies_load():
-    sizes = {p.stem: len(Study.load(p).runs()) for p in (REPO / "sim" / "studies").glob("*.yaml")}
+    sizes = {p.stem: len(Study.load(p).runs()) for p in (DATA / "sim" / "studies").glob("*.yaml")}
     assert sizes == {"thesis_test_matrix": 16, "packer_tire": 4 * 3 * 3 * 2, "design_speed": 4 * 7 * 4}

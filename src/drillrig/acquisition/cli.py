@@ -31,8 +31,9 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("acquire", help="record a run from the cDAQ (or a simulated one) to a run file",
                               description=__doc__.split("\n")[0])
-    p.add_argument("--config", required=True, help="DAQ config, e.g. daq_configs/plotdrill.yaml")
-    p.add_argument("--calibrations", help="calibration directory (default: beside the config's directory)")
+    p.add_argument("--config", required=True, help="DAQ config: a path or a packaged name, e.g. daq_configs/plotdrill.yaml")
+    p.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's directory, "
+                   "else ./calibrations, else the packaged tables)")
     p.add_argument("--out", required=True, help="run file to create (.h5)")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C / q)")

@@ -15,9 +15,12 @@ DEFAULT_PORT = 31763   # the NI gRPC Device Server's default port
 
 
 def default_calibrations_dir(config_path) -> Path:
-    """``calibrations/`` beside the config's directory (daq_configs/../calibrations), else ./calibrations."""
-    beside = Path(config_path).resolve().parent.parent / "calibrations"
-    return beside if beside.is_dir() else Path("calibrations")
+    """``calibrations/`` beside the config's directory (daq_configs/../calibrations), else ./calibrations,
+    else the packaged tables (a packaged config finds the packaged tables beside it)."""
+    from drillrig.resources import resolve
+
+    beside = resolve(config_path, what="DAQ config").resolve().parent.parent / "calibrations"
+    return beside if beside.is_dir() else resolve("calibrations", what="calibration directory")
 
 
 def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
@@ -51,8 +54,10 @@ def register(subparsers) -> None:
     sub = p.add_subparsers(dest="simdaq_command", metavar="ACTION")
     sub.required = True
     s = sub.add_parser("serve", help="serve the simulated cDAQ until interrupted")
-    s.add_argument("--config", default="daq_configs/plotdrill.yaml", help="DAQ config: chassis, modules, channels")
-    s.add_argument("--calibrations", help="calibration directory (default: beside the config's directory)")
+    s.add_argument("--config", default="daq_configs/plotdrill.yaml", help="DAQ config: chassis, modules, channels (a path or a packaged name; "
+                   "default daq_configs/plotdrill.yaml)")
+    s.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's directory, "
+                   "else ./calibrations, else the packaged tables)")
     s.add_argument("--host", default="127.0.0.1", help="address to listen on (default loopback only)")
     s.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0 picks a free one)")
     add_simulation_arguments(s)

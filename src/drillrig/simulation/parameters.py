@@ -1,4 +1,4 @@
-"""Simulator parameter sets (``sim/*.yaml``): load, validate, override, serialise.
+"""Simulator parameter sets (packaged ``sim/*.yaml``): load, validate, override, serialise.
 
 A parameter set is a tree of sections whose leaves are ``{value, units, source}`` so that
 every number carries its provenance (thesis table, literature reference, or an estimate
@@ -16,10 +16,11 @@ from typing import Any
 
 import yaml
 
+from drillrig import resources
 from drillrig.errors import ConfigError
 from drillrig.validate import check_choice, check_number, did_you_mean, reject_unknown_keys, require_keys
 
-DEFAULT_PARAMETER_FILE = Path(__file__).resolve().parents[3] / "sim" / "plotdrill.yaml"
+DEFAULT_PARAMETER_FILE = resources.packaged(resources.PARAMETER_SET)
 
 # dotted key -> (lo, hi) for numbers; "bool", "point", "points3", "class" for others.
 _P, _B = "point", "bool"
@@ -88,8 +89,13 @@ class Parameters:
 
     # -- construction ---------------------------------------------------------------------
     @classmethod
-    def load(cls, path: str | os.PathLike | None = None) -> "Parameters":
-        path = Path(path) if path is not None else DEFAULT_PARAMETER_FILE
+    def load(cls, path: str | os.PathLike | None = None, *, base_dir: str | os.PathLike | None = None) -> "Parameters":
+        """Read a parameter set: a path or a packaged name (``sim/plotdrill.yaml``, the default).
+
+        ``base_dir``: the directory of the file that names this set (a design or a study).
+        """
+        path = (resources.resolve(path, base_dir=base_dir, what="parameter set") if path is not None
+                else DEFAULT_PARAMETER_FILE)
         try:
             text = path.read_text()
         except OSError as e:

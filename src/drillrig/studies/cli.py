@@ -20,7 +20,8 @@ def register(sub) -> None:
                            description="Expand STUDY.yaml into runs, simulate them on a local Dask cluster (or "
                                        "--scheduler), and write results.parquet / results.csv, one row per run. "
                                        "Finished runs are journaled: rerun the same command to resume.")
-        p.add_argument("study", metavar="STUDY.yaml")
+        p.add_argument("study", metavar="STUDY.yaml",
+                       help="a study file, or a packaged one (e.g. sim/studies/packer_tire.yaml)")
         p.add_argument("--out", metavar="DIR", help="output directory (default: sweeps/<study name>)")
         p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
         p.add_argument("--workers", type=_workers, metavar="N",

@@ -4,7 +4,7 @@ A design file names a base parameter set and changes to it, each with its proven
 
     name: packer_suspension
     description: packer wheel on its own spring and damper
-    base: ../plotdrill.yaml              # relative to the design file
+    base: ../plotdrill.yaml              # relative to the design file, else a packaged name
     parameters:                          # dotted key -> {value, source}
       terrain.feedback_fraction: {value: 0.0, source: "..."}
     packer_suspension:                   # optional: a series spring-damper, see below
@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from drillrig.errors import ConfigError
-from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, Parameters
+from drillrig.resources import resolve
+from drillrig.simulation.parameters import Parameters
 from drillrig.validate import check_number, reject_unknown_keys, require_keys
 
 DESIGN_KEYS = ("name", "description", "base", "parameters", "packer_suspension", "effects", "approximation")
@@ -68,7 +68,7 @@ class Design:
     def load(cls, path: str | os.PathLike) -> "Design":
         import yaml
 
-        path = Path(path)
+        path = resolve(path, what="design file")
         try:
             tree = yaml.safe_load(path.read_text())
         except (OSError, yaml.YAMLError) as e:
@@ -76,8 +76,7 @@ class Design:
         where = str(path)
         require_keys(tree, ["name", "description"], where)
         reject_unknown_keys(tree, DESIGN_KEYS, where)
-        base = path.parent / tree["base"] if "base" in tree else DEFAULT_PARAMETER_FILE
-        p = Parameters.load(base)
+        p = Parameters.load(tree["base"], base_dir=path.parent) if "base" in tree else Parameters.load(None)
         tree_p = dict(tree.get("parameters") or {})
         if "packer_suspension" in tree:
             tree_p.update(_suspension_overrides(p, tree["packer_suspension"], f"{where}: packer_suspension"))

@@ -1,4 +1,4 @@
-"""Run many independent tasks on Dask distributed (or serially) with a progress bar, per-task
+"""Run many independent tasks on Dask distributed (or serially) with a progress bar (tqdm), per-task
 failure capture and a resumable journal.
 
 * ``scheduler=None``: an in-process :class:`dask.distributed.LocalCluster` of ``workers``
@@ -17,10 +17,10 @@ from __future__ import annotations
 import json
 import logging
 import os
-import sys
-import time
 from pathlib import Path
 from typing import Any, Callable, Sequence
+
+from drillrig.progress import progress as progress_bar
 
 log = logging.getLogger(__name__)
 
@@ -70,55 +70,6 @@ def _json_default(o):
     return str(o)
 
 
-class Progress:
-    """A plain-text progress bar with rate and ETA on stderr (one line, redrawn on a terminal;
-    a new line at most every ``interval_s`` otherwise, so logs stay readable)."""
-
-    def __init__(self, total: int, label: str = "runs", stream=None, width: int = 30, interval_s: float = 5.0,
-                 enabled: bool = True):
-        self.total, self.label, self.width, self.interval_s = total, label, width, interval_s
-        self.stream = stream or sys.stderr
-        self.enabled = enabled and total > 0
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.done = self.failed = 0
-        self.t0 = time.perf_counter()
-        self._last = -1e9
-
-    def line(self) -> str:
-        elapsed = time.perf_counter() - self.t0
-        frac = self.done / self.total if self.total else 1.0
-        bar = "#" * int(round(frac * self.width))
-        eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-        rate = 60.0 * self.done / elapsed if elapsed > 0 else 0.0
-        fail = f", {self.failed} failed" if self.failed else ""
-        return (f"[{bar:<{self.width}}] {self.done}/{self.total} {self.label} {100 * frac:3.0f}% "
-                f"{_hms(elapsed)} elapsed, ETA {_hms(eta)}, {rate:.1f}/min{fail}")
-
-    def update(self, failed: bool = False) -> None:
-        self.done += 1
-        self.failed += bool(failed)
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if self.tty:
-            self.stream.write("\r" + self.line())
-            self.stream.flush()
-        elif now - self._last >= self.interval_s or self.done == self.total:
-            self.stream.write(self.line() + "\n")
-            self._last = now
-
-    def close(self) -> None:
-        if self.enabled and self.tty:
-            self.stream.write("\n")
-
-
-def _hms(s: float) -> str:
-    if s != s:
-        return "--:--"
-    s = int(round(s))
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60:02d}:{s % 60:02d}"
-
-
 def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *,
               failure_row: Callable[[Any, str], dict], journal: Journal | None = None, workers: int | None = None,
               scheduler: str | None = None, progress: bool = True, label: str = "runs",
@@ -132,13 +83,18 @@ def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *
     todo = [i for i, r in enumerate(rows) if r is None]
     if len(todo) < len(tasks):
         log.info("resuming: %d of %d %s already in %s", len(tasks) - len(todo), len(tasks), label, journal.path)
-    bar = Progress(len(todo), label, enabled=progress)
+    bar = progress_bar(total=len(todo), desc=label, unit=label.rstrip("s") or "task", quiet=not progress or not todo)
+    failed = 0
 
     def finish(i: int, row: dict) -> None:
+        nonlocal failed
         if journal is not None:
             journal.append(row)
         rows[i] = row
-        bar.update(failed=row.get("status") != "ok")
+        if row.get("status") != "ok":
+            failed += 1
+            bar.set_postfix_str(f"{failed} failed", refresh=False)
+        bar.update()
         if on_row is not None:
             on_row(row)
 

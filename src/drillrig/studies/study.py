@@ -1,6 +1,6 @@
 """A study: ``STUDY.yaml`` → a validated list of runs → one tidy row per run.
 
-Schema (paths are relative to the study file; every key but ``name`` and ``conditions`` is optional)::
+Schema (paths are relative to the study file, else packaged names such as ``sim/plotdrill.yaml``; every key but ``name`` and ``conditions`` is optional)::
 
     name: packer_tire                     # names the output directory and the table
     description: packer tire stiffness x damping x speed
@@ -44,6 +44,7 @@ from typing import Any
 import yaml
 
 from drillrig.errors import ConfigError
+from drillrig.resources import resolve
 from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, SCHEMA, Parameters
 from drillrig.studies.designs import Design
@@ -119,7 +120,7 @@ class Study:
     # -- loading ------------------------------------------------------------------------------
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Study":
-        path = Path(path)
+        path = resolve(path, what="study")
         try:
             tree = yaml.safe_load(path.read_text())
         except OSError as e:
@@ -137,13 +138,14 @@ class Study:
         if not isinstance(tree["name"], str) or not tree["name"].strip() or "/" in tree["name"]:
             raise ConfigError(f"{w}: name: expected a non-empty name without '/', got {tree['name']!r}. "
                               f"It names the output directory.")
-        pfile = base_dir / tree["parameter_set"] if "parameter_set" in tree else DEFAULT_PARAMETER_FILE
+        pfile = (resolve(tree["parameter_set"], base_dir=base_dir, what=f"{w}: parameter_set")
+                 if "parameter_set" in tree else DEFAULT_PARAMETER_FILE)
         designs: dict[str, Design] = {}
         for dname, dpath in (tree.get("designs") or {BASELINE: BASELINE}).items():
             if dpath == BASELINE:
                 designs[str(dname)] = Design.baseline(pfile)
             else:
-                designs[str(dname)] = Design.load(base_dir / str(dpath))
+                designs[str(dname)] = Design.load(resolve(str(dpath), base_dir=base_dir, what=f"{w}: designs.{dname}"))
         conds = tree["conditions"]
         require_keys(conds, list(CONDITION_RANGES), f"{w}: conditions")
         reject_unknown_keys(conds, CONDITION_RANGES, f"{w}: conditions")
