@@ -49,19 +49,19 @@ def test_channel_lookup_lists_known_names(data):
     (lambda d: d["acquisition"].update(bufer_s=5), r"acquisition: unknown key\(s\) \['bufer_s'\] \(did you mean 'buffer_s'\?\)"),
     (lambda d: d.update(zzz=1), r"unknown key\(s\) \['zzz'\]; allowed: \["),    # nothing close: no guess
 ])
-def test_an_unknown_key_anywhere_is_an_error_naming_it_with_the_closest_spelling(repo, mutate, match):
+def test_an_unknown_key_anywhere_is_an_error_naming_it_with_the_closest_spelling(data, mutate, match):
     import yaml
 
-    d = yaml.safe_load((repo / "daq_configs" / "plotdrill.yaml").read_text())
+    d = yaml.safe_load((data / "daq_configs" / "plotdrill.yaml").read_text())
     mutate(d)
     with pytest.raises(ConfigError, match=match):
         DaqConfig.from_text(yaml.safe_dump(d, sort_keys=False), "p.yaml")
 
 
-def test_a_config_stored_in_a_run_is_read_with_unknown_keys_warned_not_refused(repo, caplog):
+def test_a_config_stored_in_a_run_is_read_with_unknown_keys_warned_not_refused(data, caplog):
     import yaml
 
-    d = yaml.safe_load((repo / "daq_configs" / "plotdrill.yaml").read_text())
+    d = yaml.safe_load((data / "daq_configs" / "plotdrill.yaml").read_text())
     d["sampel_rate"] = 4000
     text = yaml.safe_dump(d, sort_keys=False)
 
