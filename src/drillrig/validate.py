@@ -55,7 +55,8 @@ def reject_unknown_keys(mapping: Mapping, allowed: Iterable[str], where: str, ex
 def check_choice(value: Any, allowed: Iterable[Any], where: str, exc=ConfigError) -> Any:
     allowed = list(allowed)
     if value not in allowed:
-        _fail(where, f"one of {allowed}", value, "Pick one of the allowed values.", exc)
+        _fail(where, f"one of {allowed}", value, f"Pick one of the allowed values{did_you_mean([value], allowed)}.",
+              exc)
     return value
 
 
@@ -82,7 +83,9 @@ def check_units(got: str, want: str, where: str, exc=ConfigError) -> None:
 
 
 _UNIT_ALIASES = {"m/s2": "m/s^2", "m/s**2": "m/s^2", "ms-2": "m/s^2", "m/s²": "m/s^2",
-                 "deg/s": "deg/s", "°/s": "deg/s", "°": "deg", "v/v": "V/V", "mv/v": "mV/V"}
+                 "deg/s": "deg/s", "°/s": "deg/s", "°": "deg", "v/v": "V/V", "mv/v": "mV/V",
+                 "(m/s^2)^2": "m^2/s^4", "(m/s²)²": "m^2/s^4", "(m/s2)2": "m^2/s^4", "m²/s⁴": "m^2/s^4",
+                 "m2/s4": "m^2/s^4", "m**2/s**4": "m^2/s^4", "percent": "%", "-": "1", "": "1"}
 
 
 def normalise_units(u: str) -> str:

@@ -1,4 +1,6 @@
-"""``drillrig compare RUN.h5 SIM.h5 [SIM2.h5 …]`` or ``drillrig compare RUN.h5 --sim [--effect …]``.
+"""``drillrig compare RUN.h5 SIM.h5 [SIM2.h5 …]``, ``drillrig compare RUN.h5 --sim [--effect …]`` or
+``drillrig compare --reference thesis`` (the model against the thesis' field results, see
+:mod:`drillrig.reference.cli`).
 
 Prints the comparison table and writes, on request, ``--json FILE``, PNGs (``--plot DIR``)
 and an HTML report (``--report DIR``).  With ``--sim`` the simulator runs RUN's conditions
@@ -59,6 +61,14 @@ def simulate_conditions(run: Run, effects: list[EffectSpec], seeds: list[int], o
 def run_compare(args) -> int:
     from drillrig.comparison.compare import compare
 
+    if args.reference:
+        from drillrig.reference.cli import run as run_reference
+
+        return run_reference(args)
+    if not args.run:
+        raise DrillrigError("give a measured run file (drillrig compare RUN.h5 …) or --reference NAME|FILE")
+    if args.seeds is None:
+        args.seeds = 5
     if args.sim == bool(args.sims):
         raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
                             + ("both" if args.sim else "neither"))
@@ -92,12 +102,13 @@ def run_compare(args) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser("compare", help="compare a measured run with simulations of it",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("run", help="measured run file (processed)")
+    p.add_argument("run", nargs="?", help="measured run file (processed)")
     p.add_argument("sims", nargs="*", help="simulated run files (processed), the model ensemble")
     p.add_argument("--sim", action="store_true", help="simulate RUN's conditions as the model ensemble")
     p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
-    p.add_argument("--seeds", type=int, default=5, help="with --sim: terrain seeds in the ensemble (default 5)")
+    p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
+                                              "with --reference 4)")
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
     p.add_argument("--jobs", type=int, help="with --sim: parallel simulations (default: all cores)")
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
@@ -109,4 +120,7 @@ def register(subparsers) -> None:
     p.add_argument("--json", metavar="FILE", help="write the metrics and findings as JSON")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures")
     p.add_argument("--report", metavar="DIR", help="write an HTML report (index.html + PNGs)")
+    from drillrig.reference.cli import add_arguments
+
+    add_arguments(p)
     p.set_defaults(func=run_compare)

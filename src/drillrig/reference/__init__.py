@@ -1,0 +1,17 @@
+"""Measured references: summary statements of field measurements that a model is judged by.
+
+``load_reference("thesis")`` loads the thesis' field results (or a user's reference file);
+``compare_reference(reference, …) -> ReferenceComparison`` runs the model at every condition
+the reference needs and judges each statement (``drillrig compare --reference``).
+"""
+from drillrig._lazy import lazy_exports
+
+_EXPORTS = {
+    "Condition": "schema", "Quantity": "schema", "Reference": "schema", "Statement": "schema",
+    "load_reference": "schema", "packaged_references": "schema",
+    "ReferenceComparison": "compare", "compare_reference": "compare",
+    "Ensemble": "evaluate", "StatementResult": "evaluate",
+    "RunSummary": "measures",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__ = lazy_exports(__name__, _EXPORTS)

@@ -1,0 +1,217 @@
+"""``compare_reference(reference, …) -> ReferenceComparison``: the model against a measured reference.
+
+    >>> from drillrig.reference import compare_reference
+    >>> cmp = compare_reference("thesis", seeds=4)            # the 16-condition matrix, 4 seeds
+    >>> print(cmp.table())                                     # statement by statement
+    >>> cmp.summary()["validation"]                            # {"agree": …, "total": …}
+    >>> cmp.write_json("thesis.json"); cmp.write_report("thesis_report/")
+
+The same as ``drillrig compare --reference thesis``.  See :mod:`drillrig.reference.evaluate`
+for the agreement rule.
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from drillrig.reference.evaluate import K_COVERAGE, MC_DRAWS, Ensemble, StatementResult, evaluate_all
+from drillrig.reference.runs import ModelSpec, run_durations, simulate_reference
+from drillrig.reference.schema import Reference, load_reference
+
+JSON_SCHEMA = "drillrig.reference_comparison"
+JSON_VERSION = 1
+
+
+@dataclass
+class ReferenceComparison:
+    """Statement-by-statement judgement of one model against a reference."""
+
+    reference: Reference
+    results: list[StatementResult]
+    model: dict                                   # label, parameter set, effects
+    settings: dict                                # seeds, durations, k, draws
+    conditions: list[dict] = field(default_factory=list)   # per condition: the model's diagnostics
+    wall_time_s: float = float("nan")
+
+    # ------------------------------------------------------------------ numbers
+    def summary(self) -> dict:
+        """Agreeing statements per set (calibration, validation, all) and per group."""
+        out: dict = {}
+        for name, pick in (("calibration", lambda r: r.statement.set == "calibration"),
+                           ("validation", lambda r: r.statement.set == "validation"), ("all", lambda r: True)):
+            rs = [r for r in self.results if pick(r)]
+            out[name] = {"agree": sum(r.agree for r in rs), "total": len(rs)}
+        out["groups"] = {}
+        for r in self.results:
+            g = out["groups"].setdefault(r.statement.group, {"agree": 0, "total": 0})
+            g["agree"] += r.agree
+            g["total"] += 1
+        out["by_basis"] = {}
+        for r in self.results:
+            g = out["by_basis"].setdefault(r.statement.basis, {"agree": 0, "total": 0})
+            g["agree"] += r.agree
+            g["total"] += 1
+        return out
+
+    def result(self, statement_id: str) -> StatementResult:
+        for r in self.results:
+            if r.statement.id == statement_id:
+                return r
+        self.reference[statement_id]        # raises with the known ids
+        raise KeyError(statement_id)
+
+    def frame(self) -> pd.DataFrame:
+        """One row per statement: id, group, set, measured, model ± sigma, z, agree."""
+        rows = []
+        for r in self.results:
+            s = r.statement
+            rows.append({"id": s.id, "group": s.group, "set": s.set, "basis": s.basis, "kind": s.kind,
+                         "measured": s.measured_text(), "model": format_model(r), "sigma": r.sigma, "z": r.z,
+                         "agree": r.agree, "verdict": r.verdict, "reason": r.reason})
+        return pd.DataFrame(rows).set_index("id")
+
+    def table(self, *, width: int = 100) -> str:
+        """Terminal text: a summary line, then per group the statements with measured, model, verdict."""
+        s = self.summary()
+        eff = ", ".join(self.model.get("effects_text", [])) or "no effects"
+        lines = [f"reference {self.reference.name!r} ({len(self.results)} statements) vs model "
+                 f"{self.model.get('label', '')!r}: {self.model.get('parameter_set', '')} with {eff}; "
+                 f"{len(self.settings.get('seeds', []))} seeds, k = {self.settings.get('k', K_COVERAGE):g}",
+                 f"agree: calibration {s['calibration']['agree']}/{s['calibration']['total']}, "
+                 f"validation {s['validation']['agree']}/{s['validation']['total']}, "
+                 f"all {s['all']['agree']}/{s['all']['total']}",
+                 "(agree: the model's value is inside what the statement allows; agree~: outside it by at most "
+                 f"k = {self.settings.get('k', K_COVERAGE):g} combined standard uncertainties; [cal]: calibration set)"]
+        for group in self.reference.groups:
+            rs = [r for r in self.results if r.statement.group == group]
+            g = s["groups"][group]
+            lines += ["", f"{group} ({g['agree']}/{g['total']} agree)"]
+            for r in rs:
+                st = r.statement
+                mark = {"agree": "agree   ", "agree within uncertainty": "agree~  ", "disagree": "DISAGREE"}[r.verdict]
+                tag = {"calibration": "[cal]", "validation": "     "}[st.set]
+                basis = {"text": "", "axis": " (axis)", "axis_inferred": " (axis, inferred)"}[st.basis]
+                line = (f"  {mark} {tag} {st.id:<44} measured {st.measured_text():<24} model {format_model(r)}"
+                        f"{basis}")
+                if r.reason:
+                    line += f"  — {r.reason}"
+                lines.append(line)
+        if self.conditions:
+            lines += ["", "the model at each condition (means over seeds):",
+                      pd.DataFrame(self.conditions).to_string(index=False, float_format=lambda v: f"{v:.4g}")]
+        if np.isfinite(self.wall_time_s):
+            lines += ["", f"wall time {self.wall_time_s:.1f} s"]
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    # ------------------------------------------------------------------ JSON
+    def to_json(self) -> dict:
+        return {"schema": JSON_SCHEMA, "version": JSON_VERSION,
+                "reference": {"name": self.reference.name, "title": self.reference.title,
+                              "path": self.reference.path, "source": self.reference.source},
+                "model": self.model, "settings": _plain(self.settings), "summary": self.summary(),
+                "statements": [r.to_json() for r in self.results], "conditions": _plain(self.conditions),
+                "wall_time_s": _plain(self.wall_time_s)}
+
+    def write_json(self, path: str | os.PathLike) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
+        return path
+
+    def write_report(self, directory: str | os.PathLike, **others: ReferenceComparison) -> Path:
+        """HTML report with figures; ``others`` (label -> comparison) appear beside this one,
+        e.g. ``baseline.write_report(d, calibrated=cal, effect=best)``."""
+        from drillrig.reference.report import write_report
+
+        return write_report(directory, {self.model.get("label", "model"): self, **others})
+
+
+def format_model(r: StatementResult) -> str:
+    """The model's side as a reader compares it: value ± uncertainty (a pattern's margin)."""
+    if not np.isfinite(r.shown):
+        return "—"
+    st = r.statement
+    u = "" if st.units in ("1", "") else f" {st.units}"
+    sig = f" ± {r.sigma:.3g}" if np.isfinite(r.sigma) and r.sigma > 0 else ""
+    if st.kind == "pattern":
+        return f"margin {r.shown:+.3g}{sig}{u}"
+    return f"{r.shown:.4g}{sig}{u}"
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def judge(reference: Reference, ensemble: Ensemble, model: ModelSpec, *, seeds: Sequence[int],
+          durations: Mapping, k: float = K_COVERAGE, draws: int = MC_DRAWS, wall_time_s: float = float("nan")
+          ) -> ReferenceComparison:
+    """A :class:`ReferenceComparison` of ``model``'s runs (``ensemble``) against ``reference``."""
+    results = evaluate_all(reference.statements, ensemble, k=k, draws=draws)
+    conds = []
+    for c in reference.conditions:
+        ok = ensemble.ok(c)
+        row = {"speed_mps": c.speed_mps, "pressure_kpa": c.pressure_kpa, "depth_mm": c.depth_mm,
+               "runs": len(ok), "duration_s": durations.get(c, float("nan"))}
+        if ok:
+            row["ru_var_m2s4"] = float(np.mean([r.variance["ru_accel_z"] for r in ok]))
+            row["pw_force_n"] = float(np.mean([r.mean["pw_force"] for r in ok]))
+            for key in ("opener_depth_mm", "packer_sinkage_mm"):
+                if key in ok[0].diagnostics:
+                    row[key] = float(np.mean([r.diagnostics[key] for r in ok]))
+        conds.append(row)
+    effects_text = [n + (":" + ",".join(f"{a}={b:g}" for a, b in p) if p else "") for n, p in model.effects]
+    return ReferenceComparison(
+        reference, results,
+        model={"label": model.label, "parameter_set": model.params_origin,
+               "parameter_set_name": str(model.params_tree.get("name", "")), "effects": model.effect_list,
+               "effects_text": effects_text, "fingerprint": model.key()},
+        settings={"seeds": [int(s) for s in seeds], "k": k, "draws": draws,
+                  "durations_s": {c.label(): d for c, d in durations.items()}},
+        conditions=conds, wall_time_s=wall_time_s)
+
+
+def compare_reference(reference: str | os.PathLike | Reference = "thesis", *, parameter_set=None, effects=(),
+                      overrides: Mapping | None = None, seeds: int | Sequence[int] = 4, first_seed: int = 0,
+                      max_duration_s: float | None = None, workers: int | None = None, scheduler=None,
+                      progress: bool = True, cache_dir: str | os.PathLike | None = None, k: float = K_COVERAGE,
+                      draws: int = MC_DRAWS, label: str = "model") -> ReferenceComparison:
+    """Run the model at every condition ``reference`` needs and judge each statement.
+
+    ``reference``: a packaged name (``"thesis"``), a path or a loaded :class:`Reference`;
+    ``parameter_set``: a path, a :class:`~drillrig.simulation.parameters.Parameters` or None
+    (the packaged plot drill); ``effects``: names or ``(name, {param: value})``; ``overrides``:
+    ``{dotted key: value}``.  ``seeds``: how many (from ``first_seed``) or which terrain seeds.
+    Runs last as long as the measured ones (the reference's ``runs``), at most
+    ``max_duration_s``; ``workers``/``scheduler``: local processes (0 = serial) or a Dask
+    cluster address; ``cache_dir`` keeps finished runs for the next comparison of the same model.
+    """
+    ref = reference if isinstance(reference, Reference) else load_reference(reference)
+    seed_list = list(range(first_seed, first_seed + int(seeds))) if np.isscalar(seeds) else [int(s) for s in seeds]
+    if not seed_list:
+        from drillrig.errors import ConfigError
+
+        raise ConfigError("compare_reference: seeds: expected at least one seed, got none")
+    model = ModelSpec.make(parameter_set, effects, overrides, label)
+    t0 = time.perf_counter()
+    ens = simulate_reference(ref, model, seeds=seed_list, max_duration_s=max_duration_s, workers=workers,
+                             scheduler=scheduler, progress=progress, cache_dir=cache_dir)
+    return judge(ref, ens, model, seeds=seed_list, durations=run_durations(ref, max_duration_s), k=k, draws=draws,
+                 wall_time_s=time.perf_counter() - t0)

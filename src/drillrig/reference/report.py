@@ -1,0 +1,277 @@
+"""The page a researcher reads: one or more models against a measured reference.
+
+``write_report(dir, {"baseline": cmp0, "calibrated": cmp1, "calibrated + effect": cmp2})``
+writes ``index.html`` with, per statement group, the measured value and each model's value
+± its uncertainty and verdict side by side, so the gain from each step is visible, and the
+figures it shows (matplotlib, PNG):
+
+* ``summary.png`` — statements that agree, per model, for the calibration and validation sets;
+* ``group_<name>.png`` — per statement, how far each model lies outside what the
+  measurement allows, in combined standard uncertainties (0: inside; the band: agreement);
+* ``calibration_set.png`` — the calibration statements' numbers: measured ± tolerance and
+  each model ± k sigma;
+* ``levels.png`` — the model's row-unit variance and mean packer force at every condition
+  beside the thesis' axis ranges (Figs. 4.5 and 4.9), when the reference has them;
+
+plus ``comparison_<model>.json`` per model.
+"""
+from __future__ import annotations
+
+import html
+import math
+import os
+import re
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from drillrig.errors import DrillrigError
+
+CLIP_SIGMAS = 8.0
+_COLOURS = ("C3", "C0", "C2", "C1", "C4", "C5")
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "model"
+
+
+def signed_deviation(r) -> float:
+    """(x − nearest edge of the region) / sigma; 0 inside; ±inf for a zero sigma outside; NaN without a value."""
+    if not math.isfinite(r.model):
+        return math.nan
+    lo, hi = r.region
+    if lo <= r.model <= hi:
+        return 0.0
+    edge = hi if r.model > hi else lo
+    return (r.model - edge) / r.sigma if r.sigma > 0 else math.copysign(math.inf, r.model - edge)
+
+
+def _check_same_reference(comparisons: Mapping) -> list[str]:
+    ids = None
+    for label, c in comparisons.items():
+        these = [r.statement.id for r in c.results]
+        if ids is None:
+            ids = these
+        elif these != ids:
+            raise DrillrigError(f"report: model {label!r} was judged on other statements than the first; "
+                                f"compare every model against the same reference")
+    return ids or []
+
+
+def _summary_figure(comparisons, path: Path) -> None:
+    labels = list(comparisons)
+    sets = ("calibration", "validation")
+    fig = Figure(figsize=(7.5, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    width = 0.8 / len(labels)
+    for i, label in enumerate(labels):
+        s = comparisons[label].summary()
+        frac = [s[k]["agree"] / s[k]["total"] if s[k]["total"] else 0.0 for k in sets]
+        xs = np.arange(len(sets)) + (i - (len(labels) - 1) / 2) * width
+        bars = ax.bar(xs, frac, width * 0.95, color=_COLOURS[i % len(_COLOURS)], label=label)
+        for b, k in zip(bars, sets):
+            ax.annotate(f"{s[k]['agree']}/{s[k]['total']}", (b.get_x() + b.get_width() / 2, b.get_height()),
+                        ha="center", va="bottom", fontsize=8)
+    ax.set_xticks(range(len(sets)), [f"{k} set" for k in sets])
+    ax.set_ylim(0, 1.12)
+    ax.set_ylabel("statements that agree (fraction)")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title("Agreement with the measured reference")
+    fig.savefig(path, dpi=110)
+
+
+def _group_figure(comparisons, group: str, k: float, path: Path) -> None:
+    first = next(iter(comparisons.values()))
+    rows = [r for r in first.results if r.statement.group == group]
+    ids = [r.statement.id for r in rows]
+    n = len(ids)
+    fig = Figure(figsize=(8.5, 1.2 + 0.24 * n), layout="constrained")
+    ax = fig.add_subplot()
+    ax.axvspan(-k, k, color="0.9", zorder=0, label=f"agrees (within k = {k:g} σ)")
+    ax.axvline(0, color="0.5", lw=0.8)
+    for i, (label, c) in enumerate(comparisons.items()):
+        res = {r.statement.id: r for r in c.results}
+        d = np.array([signed_deviation(res[s]) for s in ids])
+        y = np.arange(n) + (i - (len(comparisons) - 1) / 2) * 0.18
+        shown = np.clip(d, -CLIP_SIGMAS, CLIP_SIGMAS)
+        col = _COLOURS[i % len(_COLOURS)]
+        ax.plot(shown, y, "o", color=col, ms=4, label=label, ls="none")
+        missing = ~np.isfinite(d)
+        if missing.any():
+            ax.plot(np.full(missing.sum(), CLIP_SIGMAS), y[missing], "x", color=col, ms=6, ls="none")
+    ax.set_yticks(range(n), [f"{s}{' [cal]' if r.statement.set == 'calibration' else ''}" for s, r in zip(ids, rows)],
+                  fontsize=7)
+    ax.invert_yaxis()
+    ax.set_xlim(-CLIP_SIGMAS - 0.5, CLIP_SIGMAS + 0.5)
+    ax.set_xlabel(f"model outside the measured range, in combined standard uncertainties (clipped at ±{CLIP_SIGMAS:g}; "
+                  f"x: no model value)", fontsize=8)
+    ax.set_title(f"{group}", fontsize=10)
+    ax.legend(fontsize=7, loc="lower right")
+    fig.savefig(path, dpi=110)
+
+
+def _calibration_figure(comparisons, k: float, path: Path) -> bool:
+    first = next(iter(comparisons.values()))
+    rows = [r for r in first.results if r.statement.set == "calibration" and r.statement.value is not None]
+    if not rows:
+        return False
+    ncol = min(4, len(rows))
+    nrow = -(-len(rows) // ncol)
+    fig = Figure(figsize=(3.0 * ncol, 2.6 * nrow), layout="constrained")
+    for j, r0 in enumerate(rows):
+        ax = fig.add_subplot(nrow, ncol, j + 1)
+        st = r0.statement
+        ax.axhspan(st.value - st.tolerance, st.value + st.tolerance, color="0.8")
+        ax.axhline(st.value, color="k", lw=1.5, label="measured")
+        for i, (label, c) in enumerate(comparisons.items()):
+            r = c.result(st.id)
+            if math.isfinite(r.shown):
+                err = k * r.sigma if math.isfinite(r.sigma) else 0.0
+                ax.errorbar([i], [r.shown], yerr=[err], fmt="o", color=_COLOURS[i % len(_COLOURS)], capsize=3,
+                            label=label)
+        ax.set_xticks(range(len(comparisons)), [])
+        ax.set_xlim(-0.7, len(comparisons) - 0.3)
+        ax.set_title(st.id, fontsize=7)
+        ax.set_ylabel(st.units, fontsize=8)
+        ax.tick_params(labelsize=7)
+        if j == 0:
+            ax.legend(fontsize=6)
+    fig.suptitle(f"Calibration set: measured ± tolerance (grey), models ± {k:g} σ", fontsize=9)
+    fig.savefig(path, dpi=110)
+    return True
+
+
+def _levels_figure(comparisons, path: Path) -> bool:
+    """Model row-unit variance and mean packer force per condition, beside the figures' axis ranges."""
+    first = next(iter(comparisons.values()))
+    have = {r.statement.id: r.statement for r in first.results}
+    ru = [s for s in have.values() if s.quantity.measure == "variance" and s.quantity.signal == "ru_accel_z"
+          and s.basis in ("axis", "axis_inferred")]
+    pw = [s for s in have.values() if s.quantity.measure == "mean" and s.quantity.signal == "pw_force"
+          and s.basis in ("axis", "axis_inferred")]
+    if not ru and not pw:
+        return False
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    for j, (key, bounds, ylabel, title) in enumerate((
+            ("ru_var_m2s4", ru, "row-unit acceleration variance, (m/s²)²", "Fig. 4.5 (measured axis range)"),
+            ("pw_force_n", pw, "mean packer-wheel force, N", "Fig. 4.9 (measured axis range)"))):
+        ax = fig.add_subplot(1, 2, j + 1)
+        for s in bounds:
+            for edge, ls in ((s.lower, "--"), (s.upper, "-")):
+                if edge is not None:
+                    ax.axhline(edge, color="k", ls=ls if s.basis == "axis" else ":", lw=1)
+        for i, (label, c) in enumerate(comparisons.items()):
+            rows = [r for r in c.conditions if key in r]
+            col = _COLOURS[i % len(_COLOURS)]
+            for (p, d), mk in zip(((5500, 25), (8275, 25), (5500, 50), (8275, 50)), "osD^"):
+                pts = sorted((r["speed_mps"], r[key]) for r in rows
+                             if abs(r["pressure_kpa"] - p) < 10 and r["depth_mm"] == d)
+                if pts:
+                    v, y = zip(*pts)
+                    ax.plot(v, y, marker=mk, color=col, lw=0.8, ms=4,
+                            label=f"{label}" if (p, d) == (5500, 25) else None)
+        ax.set_xlabel("speed, m/s")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title + "; markers: o 5500/25, s 8275/25, D 5500/50, ^ 8275/50", fontsize=8)
+        if key == "ru_var_m2s4":
+            ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    return True
+
+
+def _cell(r, k) -> str:
+    from drillrig.reference.compare import format_model
+
+    cls = {"agree": "ok", "agree within uncertainty": "near", "disagree": "bad"}[r.verdict]
+    reason = f"<br><small>{html.escape(r.reason)}</small>" if r.reason else ""
+    return f'<td class="{cls}">{html.escape(format_model(r))}<br><small>{r.verdict}</small>{reason}</td>'
+
+
+def write_report(directory: str | os.PathLike, comparisons: Mapping) -> Path:
+    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison)."""
+    if not comparisons:
+        raise DrillrigError("report: no comparison to report")
+    _check_same_reference(comparisons)
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    first = next(iter(comparisons.values()))
+    k = float(first.settings.get("k", 2.0))
+    labels = list(comparisons)
+    _summary_figure(comparisons, out / "summary.png")
+    figures = {g: f"group_{_slug(g)}.png" for g in first.reference.groups}
+    for g, name in figures.items():
+        _group_figure(comparisons, g, k, out / name)
+    has_cal = _calibration_figure(comparisons, k, out / "calibration_set.png")
+    has_levels = _levels_figure(comparisons, out / "levels.png")
+    for label, c in comparisons.items():
+        c.write_json(out / f"comparison_{_slug(label)}.json")
+
+    ref = first.reference
+    h = ["<!doctype html><html><head><meta charset='utf-8'>",
+         f"<title>{html.escape(ref.name)}: model vs measured reference</title><style>",
+         "body{font-family:sans-serif;max-width:1300px;margin:1em auto;line-height:1.35}",
+         "table{border-collapse:collapse;font-size:0.82em;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 5px;"
+         "vertical-align:top}th{background:#f0f0f0}td.ok{background:#e3f4e3}td.near{background:#f6f3d8}"
+         "td.bad{background:#f8dede}td.q{max-width:420px;color:#333}img{max-width:100%}small{color:#555}",
+         "</style></head><body>",
+         f"<h1>{html.escape(ref.title or ref.name)}</h1>",
+         f"<p>Reference <code>{html.escape(ref.path)}</code>: {len(ref)} statements; "
+         f"source: {html.escape(ref.source)}.</p>",
+         "<h2>Summary</h2><table><tr><th>model</th><th>parameter set</th><th>effects</th><th>calibration set</th>"
+         "<th>validation set</th><th>all</th><th>wall time</th></tr>"]
+    for label, c in comparisons.items():
+        s = c.summary()
+        h.append(f"<tr><td>{html.escape(label)}</td><td><code>{html.escape(str(c.model.get('parameter_set')))}</code>"
+                 f"</td><td>{html.escape(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
+                 + "".join(f"<td>{s[x]['agree']}/{s[x]['total']}</td>" for x in ("calibration", "validation", "all"))
+                 + f"<td>{c.wall_time_s:.0f} s</td></tr>")
+    h.append("</table>")
+    h.append(f"<p>A statement <b>agrees</b> when the model's value lies in the range the measurement allows "
+             f"(its value ± the tolerance its precision implies, its bounds, or — for a pattern — a margin ≥ 0), or "
+             f"outside it by at most k = {k:g} combined standard uncertainties: the model ensemble's own (jackknife "
+             f"over seeds) and the spread of one measured run (the larger of the thesis' quantified run-to-run "
+             f"variability and the model's seed-to-seed spread for a run of the measured length). "
+             f"<i>agree within uncertainty</i> marks the second case.  [cal]: calibration set.</p>")
+    h.append("<img src='summary.png'>")
+    if has_cal:
+        h.append("<h2>Calibration set</h2><img src='calibration_set.png'>")
+    if has_levels:
+        h.append("<h2>Levels against the figures' axis ranges</h2><img src='levels.png'>")
+    for g in ref.groups:
+        rows = [r for r in first.results if r.statement.group == g]
+        counts = ", ".join(f"{html.escape(lab)} {comparisons[lab].summary()['groups'][g]['agree']}/{len(rows)}"
+                           for lab in labels)
+        h.append(f"<h2>{html.escape(g)}</h2><p>agree: {counts}</p><img src='{figures[g]}'>")
+        h.append("<table><tr><th>statement</th><th>words</th><th>measured</th>"
+                 + "".join(f"<th>{html.escape(lab)}</th>" for lab in labels) + "</tr>")
+        for r0 in rows:
+            st = r0.statement
+            where = f"§{st.section}" + (f", Fig. {st.figure}" if st.figure else "")
+            tag = " <b>[cal]</b>" if st.set == "calibration" else ""
+            basis = {"text": "", "axis": " (axis range)", "axis_inferred": " (axis range, inferred)"}[st.basis]
+            note = f"<br><small>{html.escape(st.note)}</small>" if st.note else ""
+            h.append(f"<tr><td><code>{html.escape(st.id)}</code>{tag}<br><small>{where}{basis}</small></td>"
+                     f"<td class='q'>“{html.escape(st.quote)}”{note}</td>"
+                     f"<td>{html.escape(st.measured_text())}<br><small>{html.escape(st.quantity.describe())}</small></td>"
+                     + "".join(_cell(comparisons[lab].result(st.id), k) for lab in labels) + "</tr>")
+        h.append("</table>")
+    h.append("<h2>The models at each condition</h2>")
+    for label, c in comparisons.items():
+        if c.conditions:
+            cols = list(c.conditions[0])
+            h.append(f"<h3>{html.escape(label)}</h3><table><tr>" + "".join(f"<th>{html.escape(x)}</th>" for x in cols)
+                     + "</tr>" + "".join("<tr>" + "".join(f"<td>{_fmt(row.get(x))}</td>" for x in cols) + "</tr>"
+                                         for row in c.conditions) + "</table>")
+    h.append("</body></html>")
+    index = out / "index.html"
+    index.write_text("\n".join(h), encoding="utf-8")
+    return index
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}" if math.isfinite(v) else "—"
+    return html.escape(str(v))

@@ -1,0 +1,156 @@
+"""Simulate what a reference needs: every condition over several seeds, each run reduced in
+its worker to a :class:`~drillrig.reference.measures.RunSummary` (a few kB instead of the
+run's full record), on Dask through :func:`drillrig.studies.executor.run_tasks` (local
+processes by default, a cluster with ``scheduler``, serial with ``workers=0``), with a
+progress bar and, with ``cache_dir``, a journal so a repeated comparison reuses the runs.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from drillrig.reference.measures import RunSummary, feature_lengths_m
+from drillrig.reference.schema import Condition, Reference
+
+log = logging.getLogger(__name__)
+
+DEFAULT_DURATION_S = 60.0       # when a reference does not say how long its runs were
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The model a reference is compared with: a parameter set (tree + where it came from) and effects."""
+
+    params_tree: dict
+    params_origin: str
+    effects: tuple[tuple[str, tuple[tuple[str, float], ...]], ...] = ()
+    label: str = "model"
+
+    @classmethod
+    def make(cls, parameter_set=None, effects=(), overrides=None, label: str = "model") -> ModelSpec:
+        """From a parameter set (path, :class:`Parameters` or None for the packaged one), effects as
+        names or (name, params) pairs, and ``{dotted key: value}`` overrides."""
+        from drillrig.simulation.api import _normalise_effects
+        from drillrig.simulation.parameters import Parameters
+
+        p = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
+        if overrides:
+            p = p.with_overrides(dict(overrides))
+        eff = tuple((n, tuple(sorted(dict(v).items()))) for n, v in _normalise_effects(effects))
+        return cls(p.tree, p.origin, eff, label)
+
+    def parameters(self):
+        from drillrig.simulation.parameters import Parameters
+
+        return Parameters(self.params_tree, self.params_origin)
+
+    @property
+    def effect_list(self) -> list[tuple[str, dict]]:
+        return [(n, dict(v)) for n, v in self.effects]
+
+    def key(self) -> str:
+        """A fingerprint of the parameter values and effects (what a cached run depends on)."""
+        text = json.dumps([self.params_tree, self.effects], sort_keys=True, default=str)
+        return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
+def needed_signals(reference: Reference) -> tuple[list[str], list[tuple[str, str]]]:
+    """The signals and signal pairs (coherence) the reference's statements measure."""
+    names, pairs = {"ru_accel_z", "pw_force"}, set()
+    for st in reference:
+        q = st.quantity
+        names.add(q.signal)
+        if q.other:
+            names.add(q.other)
+            if q.measure.startswith("coherence"):
+                pairs.add((q.signal, q.other))
+    return sorted(names), sorted(pairs)
+
+
+def run_durations(reference: Reference, max_duration_s: float | None = None) -> dict[Condition, float]:
+    """Simulated duration per condition: as long as the measured run (``runs`` of the reference,
+    else :data:`DEFAULT_DURATION_S`), at most ``max_duration_s``."""
+    out = {}
+    for c in reference.conditions:
+        d = reference.measured_duration_s(c) or DEFAULT_DURATION_S
+        out[c] = float(min(d, max_duration_s) if max_duration_s else d)
+    return out
+
+
+def _task_key(model_key: str, c: Condition, seed: int, duration_s: float, names, pairs) -> str:
+    return (f"{model_key}|v{c.speed_mps:g}|p{c.pressure_kpa:g}|d{c.depth_mm:g}|s{seed}|t{duration_s:.3f}|"
+            f"{','.join(names)}|{','.join(a + '~' + b for a, b in pairs)}")
+
+
+def simulate_task(task: dict) -> dict:
+    """Worker: simulate one condition and seed, return its summary as a row (spawn-safe, top level)."""
+    from drillrig.simulation import Conditions, simulate
+    from drillrig.simulation import integrator as K
+    from drillrig.simulation.parameters import Parameters
+
+    c = task["condition"]
+    params = Parameters(task["params_tree"], task["params_origin"])
+    res = simulate(Conditions(c["speed_mps"], c["pressure_kpa"], c["depth_mm"], task["duration_s"], task["seed"]),
+                   params=params, effects=task["effects"])
+    proc = res.processed()
+    t0, t1 = res.window_s
+    steady = (res.t_s >= t0) & (res.t_s < t1)
+    diag = {"opener_depth_mm": 1e3 * float(np.mean(res.out[steady, K.O_DEPTH])),
+            "packer_sinkage_mm": 1e3 * float(np.mean(res.out[steady, K.O_SINK + 3])),
+            "packer_force_n": float(np.mean(res.out[steady, K.O_FZ + 3])),
+            "opener_lift_n": float(np.mean(res.out[steady, K.O_LIFT])),
+            "opener_draft_n": float(np.mean(res.out[steady, K.O_DRAFT])),
+            "wall_time_s": float(res.wall_time_s)}
+    summary = RunSummary.from_signals(proc, 100.0, task["names"], [tuple(p) for p in task["pairs"]], diag)
+    return {"run_key": task["run_key"], "status": "ok", "summary": summary.to_dict()}
+
+
+def _failure_row(task: dict, error: str) -> dict:
+    return {"run_key": task["run_key"], "status": "failed", "error": error}
+
+
+def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequence[int] = (0, 1, 2, 3),
+                       max_duration_s: float | None = None, workers: int | None = None, scheduler=None,
+                       progress: bool = True, cache_dir: str | os.PathLike | None = None):
+    """Simulate every condition of ``reference`` over ``seeds``; returns an
+    :class:`~drillrig.reference.evaluate.Ensemble` ready for judging."""
+    from drillrig.reference.evaluate import Ensemble
+    from drillrig.studies.executor import Journal, run_tasks
+
+    names, pairs = needed_signals(reference)
+    durations = run_durations(reference, max_duration_s)
+    mkey = model.key()
+    tasks, keys = [], []
+    for c in reference.conditions:
+        for s in seeds:
+            key = _task_key(mkey, c, int(s), durations[c], names, pairs)
+            tasks.append({"run_key": key, "condition": c.as_dict(), "seed": int(s), "duration_s": durations[c],
+                          "params_tree": model.params_tree, "params_origin": model.params_origin,
+                          "effects": model.effect_list, "names": names, "pairs": [list(p) for p in pairs]})
+            keys.append(key)
+    journal = Journal(Path(cache_dir) / "reference_runs.jsonl") if cache_dir is not None else None
+    log.info("simulating %d conditions x %d seeds for %s", len(reference.conditions), len(seeds), model.label)
+    rows, _ = run_tasks(simulate_task, tasks, keys, failure_row=_failure_row, journal=journal, workers=workers,
+                            scheduler=scheduler, progress=progress, label=f"runs ({model.label})")
+    runs: dict[Condition, list] = {c: [] for c in reference.conditions}
+    failures: dict[Condition, list[str]] = {}
+    for task, row in zip(tasks, rows):
+        c = Condition(**task["condition"])
+        if row.get("status") == "ok":
+            runs[c].append(RunSummary.from_dict(row["summary"]))
+        else:
+            runs[c].append(None)
+            failures.setdefault(c, []).append(f"seed {task['seed']}: {row.get('error', 'failed')}")
+    groups = {c: (c.speed_mps, durations[c]) for c in reference.conditions}   # same seed -> same terrain
+    measured = {c: reference.measured_duration_s(c) for c in reference.conditions}
+    ens = Ensemble(runs, feature_lengths_m(model.parameters()), failures=failures, durations_s=durations,
+                   measured_s=measured, terrain_groups=groups)
+    return ens
+
