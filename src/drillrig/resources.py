@@ -1,7 +1,8 @@
 """The data files that ship inside the package, and "a path or a packaged name" lookup.
 
 ``drillrig/data/`` holds the simulator parameter set, design variants and studies (``sim/``),
-the calibration tables (``calibrations/``) and the DAQ configs (``daq_configs/``).  Every
+the calibration tables (``calibrations/``), the DAQ configs (``daq_configs/``) and the measured
+references models are judged by (``references/``, :mod:`drillrig.reference`).  Every
 option that takes one of these files accepts either a path or a packaged name:
 
 * a path that exists (relative to the working directory, or to ``base_dir`` when a file
@@ -23,7 +24,7 @@ from pathlib import Path, PurePosixPath
 
 from drillrig.errors import ConfigError
 
-KINDS = ("sim", "calibrations", "daq_configs")
+KINDS = ("sim", "calibrations", "daq_configs", "references")
 DAQ_CONFIG = "daq_configs/plotdrill.yaml"
 CALIBRATIONS = "calibrations"
 PARAMETER_SET = "sim/plotdrill.yaml"

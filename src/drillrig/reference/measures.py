@@ -96,10 +96,11 @@ def mean_summary(runs: Sequence[RunSummary]) -> RunSummary:
 
 def feature_lengths_m(params) -> dict[str, float]:
     """Wavelengths (m) of the speed-proportional features in a parameter set: ``furrow`` (old rows
-    crossed at an angle: spacing / sin(angle), thesis §3.6.1) and ``opener_packer`` (§3.4.3)."""
-    spacing = params["terrain.furrow_row_spacing_m"]
-    angle = math.radians(params["terrain.furrow_crossing_angle_deg"])
-    return {"furrow": spacing / math.sin(angle), "opener_packer": params["geometry.opener_packer_separation_m"]}
+    crossed at an angle, thesis §3.6.1) and ``opener_packer`` (§3.4.3)."""
+    from drillrig.simulation.parameters import machine_lengths_m
+
+    lengths = machine_lengths_m(params)
+    return {"furrow": lengths["furrow_spacing_along_travel"], "opener_packer": lengths["opener_packer_distance"]}
 
 
 def to_db(x):

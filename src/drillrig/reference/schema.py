@@ -318,24 +318,27 @@ class Reference:
 # ------------------------------------------------------------------------------------------
 def packaged_references() -> dict[str, Path]:
     """Name -> path of the references shipped with drillrig (``thesis``: the thesis' field results)."""
-    from importlib.resources import files
+    from drillrig.resources import packaged
 
-    folder = files("drillrig") / "data" / "references"
-    return {e.name[: -len("_measured.yaml")]: Path(str(e)) for e in folder.iterdir()
-            if e.name.endswith("_measured.yaml")}
+    return {p.name[: -len("_measured.yaml")]: p for p in sorted(packaged("references").iterdir())
+            if p.name.endswith("_measured.yaml")}
 
 
 def resolve_reference(name_or_path: str | os.PathLike) -> Path:
-    """A packaged reference by name (``thesis``) or the path of a reference file."""
+    """A packaged reference by name (``thesis``), or a reference file: a path that exists, or a
+    packaged name such as ``references/thesis_measured.yaml``."""
+    from drillrig.resources import resolve
+
     text = str(name_or_path)
     packaged = packaged_references()
     if text in packaged:
         return packaged[text]
-    path = Path(text)
-    if path.exists():
-        return path
-    raise ConfigError(f"reference {text!r}: no such file, and not a packaged reference{did_you_mean([text], packaged)}; "
-                      f"packaged: {sorted(packaged)}. Give the path of a reference YAML or one of those names.")
+    try:
+        return resolve(text, what="reference")
+    except ConfigError:
+        raise ConfigError(f"reference {text!r}: no such file, and not a packaged reference"
+                          f"{did_you_mean([text], packaged)}; packaged: {sorted(packaged)}. Give the path of a "
+                          f"reference YAML or one of those names.") from None
 
 
 def load_reference(name_or_path: str | os.PathLike | Mapping) -> Reference:
