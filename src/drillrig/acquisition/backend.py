@@ -17,6 +17,7 @@ import numpy as np
 
 from drillrig.acquisition.hardware import RATE_RTOL, HardwareConfig
 from drillrig.errors import DrillrigError
+from drillrig.optional import require
 
 log = logging.getLogger(__name__)
 
@@ -59,6 +60,7 @@ def classify_daq_error(code: int) -> str:
 
 
 def grpc_session_options(address: str):
+    require("daq", "acquisition over gRPC")
     import grpc
     import nidaqmx
 
@@ -71,6 +73,7 @@ class DaqmxBackend:
     task_name = "drillrig_acquire"
 
     def __init__(self, hw: HardwareConfig, grpc_address: str | None = None, read_timeout_s: float = 2.0):
+        require("daq", "acquisition through nidaqmx")
         self.hw = hw
         self.grpc_address = grpc_address
         self.read_timeout_s = read_timeout_s

@@ -77,58 +77,99 @@ def collect_metadata(args, stdin=None) -> dict:
 
 
 @contextmanager
+def single_keys(stdin):
+    """Read single key presses from a terminal without waiting for Enter: yields ``poll(timeout_s)``,
+    which returns one key (``""`` at end of input) or None after ``timeout_s`` without a key.
+
+    Windows: ``msvcrt`` (the console, not the stream); elsewhere: cbreak mode via ``termios``,
+    restored on exit.  Both are imported here, never at module import, so the module loads on both.
+    """
+    if sys.platform == "win32":
+        import msvcrt
+        import time
+
+        def poll(timeout_s: float):
+            end = time.monotonic() + timeout_s
+            while time.monotonic() < end:
+                if msvcrt.kbhit():
+                    return msvcrt.getwch()
+                time.sleep(0.02)
+            return None
+
+        yield poll
+        return
+    import select
+    import termios
+    import tty
+
+    fd = stdin.fileno()
+    saved = termios.tcgetattr(fd)
+
+    def poll(timeout_s: float):
+        if not select.select([fd], [], [], timeout_s)[0]:
+            return None
+        return os.read(fd, 1).decode(errors="replace")   # unbuffered: select() sees what is left
+
+    tty.setcbreak(fd)
+    try:
+        yield poll
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+
+
+def handle_key(recorder, ch: str, text: str | None) -> str | None:
+    """Act on one operator key; returns the free-text marker being typed (None when not typing)."""
+    from drillrig.acquisition.recorder import EVENT_LOWERED, EVENT_MARKER, EVENT_RAISED
+
+    if text is not None:               # typing a free-text marker
+        if ch in "\r\n":
+            recorder.add_marker(EVENT_MARKER, f"operator: {text}")
+            return None
+        return text + ch
+    if ch == "l":
+        recorder.add_marker(EVENT_LOWERED, "operator: row units lowered")
+    elif ch == "r":
+        recorder.add_marker(EVENT_RAISED, "operator: row units raised")
+    elif ch == "m":
+        return ""
+    elif ch == "q":
+        recorder.request_stop()
+    return None
+
+
+@contextmanager
 def keyboard_markers(recorder, stdin=None):
     """On a terminal: single keys become operator markers (see the module docstring); elsewhere nothing."""
     stdin = stdin or sys.stdin
     if stdin is None or stdin.closed or not stdin.isatty():
         yield False
         return
-    import termios
-    import tty
+    with single_keys(stdin) as poll:
+        stop = threading.Event()
 
-    fd = stdin.fileno()
-    saved = termios.tcgetattr(fd)
-    stop = threading.Event()
+        def loop():
+            text = None
+            while not stop.is_set():
+                ch = poll(0.2)
+                if ch is None:
+                    continue
+                if not ch:
+                    return
+                text = handle_key(recorder, ch, text)
 
-    def loop():
-        import select
-
-        from drillrig.acquisition.recorder import EVENT_LOWERED, EVENT_MARKER, EVENT_RAISED
-
-        text = None
-        while not stop.is_set():
-            if not select.select([fd], [], [], 0.2)[0]:
-                continue
-            ch = os.read(fd, 1).decode(errors="replace")   # unbuffered: select() sees what is left
-            if not ch:
-                return
-            if text is not None:               # typing a free-text marker
-                if ch in "\r\n":
-                    recorder.add_marker(EVENT_MARKER, f"operator: {text}")
-                    text = None
-                else:
-                    text += ch
-            elif ch == "l":
-                recorder.add_marker(EVENT_LOWERED, "operator: row units lowered")
-            elif ch == "r":
-                recorder.add_marker(EVENT_RAISED, "operator: row units raised")
-            elif ch == "m":
-                text = ""
-            elif ch == "q":
-                recorder.request_stop()
-
-    tty.setcbreak(fd)
-    t = threading.Thread(target=loop, name="drillrig-markers", daemon=True)
-    t.start()
-    try:
-        yield True
-    finally:
-        stop.set()
-        t.join(timeout=1.0)
-        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+        t = threading.Thread(target=loop, name="drillrig-markers", daemon=True)
+        t.start()
+        try:
+            yield True
+        finally:
+            stop.set()
+            t.join(timeout=1.0)
 
 
 def acquire(args) -> int:
+    from drillrig.optional import require
+
+    require("daq", "drillrig acquire")
     from drillrig.acquisition.backend import DaqmxBackend
     from drillrig.acquisition.cli_simdaq import build_simulator, default_calibrations_dir
     from drillrig.acquisition.hardware import load_hardware_config
@@ -151,7 +192,7 @@ def acquire(args) -> int:
         meta["notes"] = (meta["notes"] + " " if meta["notes"] else "") + \
             f"[simulated cDAQ, scenario {args.scenario}{', faults ' + ' '.join(args.fault) if args.fault else ''}]"
     monitor = default_monitor(hw, cals.subset(sorted({c.sensor for c in hw.channels})),
-                              stream=open("/dev/null", "w") if args.quiet else sys.stderr)
+                              stream=open(os.devnull, "w") if args.quiet else sys.stderr)
     rec = Recorder(hw, cals, DaqmxBackend(hw, address), out, meta, duration_s=args.duration,
                    flush_interval_s=args.flush_interval, monitor=monitor, overwrite=args.overwrite)
     # Ctrl-C and SIGTERM ask the recorder to stop: a KeyboardInterrupt raised in the middle of

@@ -65,6 +65,9 @@ def register(subparsers) -> None:
 
 
 def serve(args) -> int:
+    from drillrig.optional import require
+
+    require("daq", "drillrig simdaq serve")
     from drillrig.acquisition.hardware import load_hardware_config
     from drillrig.calibration import CalibrationSet
 

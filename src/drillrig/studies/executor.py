@@ -116,8 +116,10 @@ def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *
 
 
 def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
-    from dask.distributed import Client, LocalCluster, as_completed
+    from drillrig.optional import optional_import
 
+    distributed = optional_import("dask.distributed", "studies", "running tasks on Dask (workers=0 runs them here)")
+    Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
     cluster = None
     if scheduler is None:
         n = workers or os.cpu_count() or 1

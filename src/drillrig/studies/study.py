@@ -306,8 +306,10 @@ def run_study(study: Study, out_dir: str | os.PathLike, *, workers: int | None =
     ``workers=0`` runs serially in this process; otherwise on Dask (see :mod:`.executor`)."""
     import pandas as pd
 
+    from drillrig.optional import optional_import
     from drillrig.studies.executor import Journal, run_tasks
 
+    optional_import("pyarrow", "studies", "a sweep (it writes results.parquet)")   # fail before the runs, not after
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs_dir = out / "runs" if write_runs else None

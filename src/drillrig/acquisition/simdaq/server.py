@@ -22,11 +22,17 @@ import time
 from concurrent import futures
 from dataclasses import dataclass, field
 
-import grpc
 import numpy as np
-from nidaqmx._stubs import nidaqmx_pb2 as pb
-from nidaqmx._stubs import nidaqmx_pb2_grpc as pb_grpc
-from session_pb2 import Session
+
+from drillrig.optional import missing_extra
+
+try:
+    import grpc
+    from nidaqmx._stubs import nidaqmx_pb2 as pb
+    from nidaqmx._stubs import nidaqmx_pb2_grpc as pb_grpc
+    from session_pb2 import Session
+except ImportError as e:
+    raise missing_extra("daq", "the simulated cDAQ (drillrig.acquisition.simdaq)", e) from None
 
 from drillrig.acquisition.hardware import NI9237_BASE_RATE_HZ, RATE_RTOL
 from drillrig.acquisition.simdaq.device import SimChassis, SimModule, quantise
