@@ -20,6 +20,7 @@ COMMANDS = {
     "acquire": "drillrig.acquisition.cli",
     "simdaq": "drillrig.acquisition.cli_simdaq",
     "compare": "drillrig.comparison.cli",
+    "calibrate": "drillrig.comparison.cli_calibrate",
     "diagnose": "drillrig.comparison.cli_diagnose",
     "demo": "drillrig.demo",
     "sweep": "drillrig.studies.cli",

@@ -46,15 +46,14 @@ import numpy as np
 from scipy import optimize, stats
 
 from drillrig.comparison import metrics, peaks_tracking
+from drillrig.comparison.settings import SUMMARY_SIGNALS
+from drillrig.comparison.targets import MeasuredRun, load_run  # noqa: F401 (load_run is part of the API)
 from drillrig.errors import DrillrigError
-from drillrig.processing.results import Spectrum
-from drillrig.runfile import open_run
 
 log = logging.getLogger(__name__)
 
 JSON_SCHEMA = "drillrig.diagnosis"
 JSON_VERSION = 1
-SUMMARY_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
 PEAK_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
 BROADBAND_SIGNALS = ("ru_accel_z", "pw_force")
 
@@ -76,40 +75,6 @@ class Settings:
     wavelength_tolerance: float = 0.1
     length_tolerance: float = 0.12
     broadband_min_db: float = 3.0
-
-
-# ------------------------------------------------------------------------------------------
-# Measured runs
-# ------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class MeasuredRun:
-    path: str
-    run_id: str
-    speed_mps: float
-    pressure_kpa: float
-    depth_mm: float
-    window_s: tuple[float, float]
-    spectrum: Spectrum
-
-    @property
-    def duration_s(self) -> float:
-        return self.window_s[1] - self.window_s[0]
-
-
-def load_run(path: str | os.PathLike) -> MeasuredRun:
-    """A run with its spectrum; a raw run without ``/processed`` is processed first (the
-    processing writes ``/processed`` and ``/analysis`` beside ``/raw``, which stays untouched)."""
-    from drillrig.comparison.cli import conditions_from_run
-    from drillrig.processing import process_run
-
-    run = open_run(path)
-    if run.processed is None or "psd" not in run.analysis_kinds:
-        log.info("processing %s", path)
-        process_run(path)
-        run = open_run(path)
-    c = conditions_from_run(run)
-    return MeasuredRun(str(path), run.run_id, c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"],
-                       tuple(c["steady_window_s"]), Spectrum.from_run(run))
 
 
 # ------------------------------------------------------------------------------------------

@@ -141,6 +141,13 @@ class Parameters:
         new.validate()
         return new
 
+    def priors(self) -> dict:
+        """``{dotted key: Prior}`` of the leaves marked ``prior: {lo, hi, scale, reason}``
+        (:mod:`drillrig.simulation.priors`)."""
+        from drillrig.simulation.priors import parameter_priors
+
+        return parameter_priors(self)
+
     def switches(self) -> dict[str, bool]:
         return {k: bool(v["value"]) for k, v in self.tree["switches"].items()}
 
@@ -201,6 +208,7 @@ class Parameters:
             else:
                 lo, hi = rule
                 check_number(v, where, lo=lo, hi=hi, units=node.get("units", ""))
+        self.priors()   # a prior is checked with its leaf: range, scale, reason, value inside
 
     def __repr__(self):
         return f"<Parameters {self.tree.get('name', '?')} from {self.origin}>"

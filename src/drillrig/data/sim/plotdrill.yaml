@@ -61,11 +61,11 @@ geometry:
   boom_imu: {value: [0.10, 0.90], units: m, source: "est: IMU on the boom between the walking axles (thesis 3.6.1)"}
 
 masses:
-  boom_kg: {value: 2450.0, units: kg, source: "est: lumped boom, front hitch, tank and fan (thesis A.1); chosen for 6.65 kN per walking-axle wheel at 5500 kPa"}
+  boom_kg: {value: 2450.0, units: kg, source: "est: lumped boom, front hitch, tank and fan (thesis A.1); chosen for 6.65 kN per walking-axle wheel at 5500 kPa", prior: {lo: 1750, hi: 3430, scale: log, reason: "estimated lump of boom, front hitch, tank and fan (not weighed); the tank's fill changes it during a season"}}
   walking_axle_kg: {value: 140.0, units: kg, source: "est: beam 50 kg + two 12.5L-15 wheels 45 kg each"}
   walking_axle_inertia_kgm2: {value: 21.6, units: kg m^2, source: "est: wheels as point masses at 0.45 m + beam as a 0.9 m rod"}
   walking_axle_count: {value: 2, units: "", source: "thesis A.1.1: one walking axle modelled, its forces scaled by two"}
-  subframe_kg: {value: 450.0, units: kg, source: "est: production P2070 centre-section subframe, 3.6 m"}
+  subframe_kg: {value: 450.0, units: kg, source: "est: production P2070 centre-section subframe, 3.6 m", prior: {lo: 321.4, hi: 630, scale: log, reason: "estimated from a production subframe of the same length, not weighed"}}
   subframe_inertia_kgm2: {value: 490.0, units: kg m^2, source: "est: uniform 3.6 m beam, m L^2/12"}
   cart_hitch_kg: {value: 200.0, units: kg, source: "est: 'significant mass' (thesis A.1.3)"}
   cart_hitch_inertia_kgm2: {value: 180.0, units: kg m^2, source: "est: 3.3 m rod"}
@@ -76,40 +76,40 @@ masses:
   tail_support_kg: {value: 15.0, units: kg, source: "est"}
   tail_support_inertia_kgm2: {value: 0.5, units: kg m^2, source: "est"}
   tail_wheel_kg: {value: 80.0, units: kg, source: "est: 31x13.5-15 wheel and tire"}
-  row_unit_kg: {value: 45.0, units: kg, source: "est: mass moving on the parallel links of a plot-drill row unit (body, hoe shank and opener, packer wheel, cylinder rod end). 45 kg puts the row-unit bounce on its packer at ~5.7 Hz (5.3 Hz without tool forces), above the 5.0 Hz opener-packer pass at 3.3 m/s: the measured row-unit spectra show only speed-related peaks (thesis 3.6.1, measured feedback peak 4.75 Hz at 3.3 m/s), whereas 90 kg gave a 3.9 Hz bounce that pulled the simulated pass peak down to 4.0 Hz, as in the thesis' own simulation"}
+  row_unit_kg: {value: 45.0, units: kg, source: "est: mass moving on the parallel links of a plot-drill row unit (body, hoe shank and opener, packer wheel, cylinder rod end). 45 kg puts the row-unit bounce on its packer at ~5.7 Hz (5.3 Hz without tool forces), above the 5.0 Hz opener-packer pass at 3.3 m/s: the measured row-unit spectra show only speed-related peaks (thesis 3.6.1, measured feedback peak 4.75 Hz at 3.3 m/s), whereas 90 kg gave a 3.9 Hz bounce that pulled the simulated pass peak down to 4.0 Hz, as in the thesis' own simulation", prior: {lo: 32.14, hi: 63, scale: log, reason: "mass moving on the parallel links estimated from its parts, not weighed"}}
   row_unit_inertia_kgm2: {value: 2.5, units: kg m^2, source: "est: scaled with the mass from 5 kg m^2 at 90 kg"}
 
 tires:
   walking_axle:
     radius_m: {value: 0.40, units: m, source: "lit: Goodyear 12.5L-15 FI, ~0.80 m diameter"}
     width_m: {value: 0.318, units: m, source: "lit: 12.5 in section width"}
-    stiffness_n_per_m: {value: 407300.0, units: N/m, source: "thesis Table 3.1 (at the static deflection)"}
-    damping_ns_per_m: {value: 3250.0, units: N s/m, source: "thesis Table 3.1"}
+    stiffness_n_per_m: {value: 407300.0, units: N/m, source: "thesis Table 3.1 (at the static deflection)", prior: {lo: 290900, hi: 570200, scale: log, reason: "Table 3.1 gives one value at the static deflection; a tire's stiffness changes with inflation pressure, load and temperature"}}
+    damping_ns_per_m: {value: 3250.0, units: N s/m, source: "thesis Table 3.1", prior: {lo: 2031, hi: 5200, scale: log, reason: "Table 3.1; tire damping depends on frequency and amplitude and is hard to measure"}}
     progressivity: {value: 0.4, units: "", source: "est: F = a d + b d^2 with 2 b d_static = 0.4 k_static (stiffening sidewall)"}
   tail_wheel:
     radius_m: {value: 0.395, units: m, source: "lit: 31x13.5-15 (31 in diameter)"}
     width_m: {value: 0.343, units: m, source: "lit: 13.5 in section width"}
-    stiffness_n_per_m: {value: 394700.0, units: N/m, source: "thesis Table 3.1"}
-    damping_ns_per_m: {value: 4250.0, units: N s/m, source: "thesis Table 3.1"}
+    stiffness_n_per_m: {value: 394700.0, units: N/m, source: "thesis Table 3.1", prior: {lo: 281900, hi: 552600, scale: log, reason: "Table 3.1 gives one value at the static deflection; a tire's stiffness changes with inflation pressure, load and temperature"}}
+    damping_ns_per_m: {value: 4250.0, units: N s/m, source: "thesis Table 3.1", prior: {lo: 2656, hi: 6800, scale: log, reason: "Table 3.1; tire damping depends on frequency and amplitude and is hard to measure"}}
     progressivity: {value: 0.4, units: "", source: "est: as walking axle"}
   packer:
     radius_m: {value: 0.23, units: m, source: "est: ~18 in packer wheel"}
     width_m: {value: 0.10, units: m, source: "est: ~4 in semi-pneumatic packer"}
-    stiffness_n_per_m: {value: 84800.0, units: N/m, source: "thesis Table 3.1"}
-    damping_ns_per_m: {value: 1600.0, units: N s/m, source: "est: semi-pneumatic packer sidewall damping. Thesis Table 3.1 gives 400 N s/m but lists quantifying the packer tires' damping as future work (thesis 5.3), so it was not measured; the rubber of a semi-pneumatic packer is lossy, and 1600 N s/m (~0.4 of critical for the row unit on its tire alone) is what flattens the row-unit bounce (~5.7 Hz) where the 2.2 m/s furrow pass (6.1 Hz) lands on it. Chosen in a scan (400-2000, with row_unit.link_viscous_nms_per_rad 50-100; 30 s runs, seeds 7 and 8): at 400 row-unit variance was 0.19, 4.12, 4.09, 5.12 m^2/s^4 at 1.1-4.4 m/s (not rising 2.2 -> 3.3); 1600 with 70 N m s/rad link damping gives 0.17, 3.40, 4.51, 6.07 (rising on each of seeds 1-6 too) with feedback-off drop 43 %, soil-tool-off +5 % and the 3.3 m/s opener-packer peak 0.25 Hz low (0.5 Hz at 400)"}
+    stiffness_n_per_m: {value: 84800.0, units: N/m, source: "thesis Table 3.1", prior: {lo: 60570, hi: 118700, scale: log, reason: "Table 3.1; a semi-pneumatic packer's stiffness depends on its deflection and wear"}}
+    damping_ns_per_m: {value: 1600.0, units: N s/m, source: "est: semi-pneumatic packer sidewall damping. Thesis Table 3.1 gives 400 N s/m but lists quantifying the packer tires' damping as future work (thesis 5.3), so it was not measured; the rubber of a semi-pneumatic packer is lossy, and 1600 N s/m (~0.4 of critical for the row unit on its tire alone) is what flattens the row-unit bounce (~5.7 Hz) where the 2.2 m/s furrow pass (6.1 Hz) lands on it. Chosen in a scan (400-2000, with row_unit.link_viscous_nms_per_rad 50-100; 30 s runs, seeds 7 and 8): at 400 row-unit variance was 0.19, 4.12, 4.09, 5.12 m^2/s^4 at 1.1-4.4 m/s (not rising 2.2 -> 3.3); 1600 with 70 N m s/rad link damping gives 0.17, 3.40, 4.51, 6.07 (rising on each of seeds 1-6 too) with feedback-off drop 43 %, soil-tool-off +5 % and the 3.3 m/s opener-packer peak 0.25 Hz low (0.5 Hz at 400)", prior: {lo: 800, hi: 3200, scale: log, reason: "not measured (thesis 5.3): chosen in a scan of the model"}}
     progressivity: {value: 0.4, units: "", source: "est: as walking axle"}
 
 soil:
   field:   # untilled seeded field under the walking-axle and tail wheels
-    n: {value: 0.7, units: "", source: "lit: Wong (2008) Table 2.3 sandy loam, n = 0.7"}
+    n: {value: 0.7, units: "", source: "lit: Wong (2008) Table 2.3 sandy loam, n = 0.7", prior: {lo: 0.5, hi: 0.9, scale: linear, reason: "Wong's sandy-loam exponent; field soils lie between about 0.5 and 1"}}
     kc: {value: 5270.0, units: N/m^(n+1), source: "lit: Wong sandy loam kc = 5.27 kN/m^(n+1)"}
-    kphi: {value: 4270000.0, units: N/m^(n+2), source: "est: Wong sandy loam kphi = 1515 kN/m^(n+2) raised x2.8 so the walking-axle static soil stiffness is 0.84 MN/m at 6.65 kN (thesis 3.6: 3.2 Hz with soil, 3.9 Hz tire only)"}
+    kphi: {value: 4270000.0, units: N/m^(n+2), source: "est: Wong sandy loam kphi = 1515 kN/m^(n+2) raised x2.8 so the walking-axle static soil stiffness is 0.84 MN/m at 6.65 kN (thesis 3.6: 3.2 Hz with soil, 3.9 Hz tire only)", prior: {lo: 2.135e+06, hi: 8.54e+06, scale: log, reason: "Wong's sandy loam value raised x2.8 to meet the 3.2 Hz boom bounce; a field's soil modulus varies with moisture and compaction"}}
     k0: {value: 0.0, units: N/m^3, source: "lit: Wong (1989) unloading k_u = k0 + Au u_max, k0 ~ 0 for sandy soils"}
     au: {value: 1.8e+10, units: N/m^4, source: "est: Au chosen for ~10 % elastic rebound at the walking-axle static sinkage (realistic 5-20 %)"}
   tilled:  # the opener's furrow under the packer wheels
-    n: {value: 0.65, units: "", source: "thesis 4.3 Fig. 4.8: pressure-sinkage law P2 of the 'less firm soil' under the packer, n = 0.65"}
+    n: {value: 0.65, units: "", source: "thesis 4.3 Fig. 4.8: pressure-sinkage law P2 of the 'less firm soil' under the packer, n = 0.65", prior: {lo: 0.45, hi: 0.85, scale: linear, reason: "Fig. 4.8 illustration, not a plate test of this field's tilled soil"}}
     kc: {value: 0.0, units: N/m^(n+1), source: "thesis 4.3 Fig. 4.8: Eq. 2.8 in plate form p = k u^n, so the whole modulus is kphi"}
-    kphi: {value: 2.6e+6, units: N/m^(n+2), source: "thesis 4.3 Fig. 4.8: P2 k = 2600 kPa/m^n (about 19 mm packer static sinkage at 2.7 kN; with the packer tire in series a row-unit bounce near 5.7 Hz, see masses.row_unit_kg). Was est 3.0e6 with n = 0.8 (30 mm sinkage), too soft to keep the bounce above the pass frequencies"}
+    kphi: {value: 2.6e+6, units: N/m^(n+2), source: "thesis 4.3 Fig. 4.8: P2 k = 2600 kPa/m^n (about 19 mm packer static sinkage at 2.7 kN; with the packer tire in series a row-unit bounce near 5.7 Hz, see masses.row_unit_kg). Was est 3.0e6 with n = 0.8 (30 mm sinkage), too soft to keep the bounce above the pass frequencies", prior: {lo: 1.625e+06, hi: 4.16e+06, scale: log, reason: "Fig. 4.8 illustrates the furrow soil with it; no plate test of this field's tilled soil"}}
     k0: {value: 0.0, units: N/m^3, source: "lit: Wong (1989), k0 ~ 0"}
     au: {value: 5.4e+9, units: N/m^4, source: "est: ~10 % rebound at the packer static sinkage (rebound/u = k u^(n-2) / Au at u = 19 mm)"}
 
@@ -140,10 +140,10 @@ terrain:
   generation_dx_m: {value: 0.02, units: m, source: "est: terrain generated at 0.02 m, interpolated to the soil grid"}
   tail_smoothing_m: {value: 0.3, units: m, source: "thesis 3.4.3: tail-wheel terrain pre-smoothed over 0.3 m"}
   packer_span_m: {value: 0.2, units: m, source: "thesis 3.4.3 Eq. 3.3: 0.2 m linearly weighted span"}
-  feedback_fraction: {value: 0.55, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); with the row-unit parameters of this set, switching the feedback off lowers row-unit variance ~40 % at 2.2 m/s (thesis 4.3.1: ~42 %) and the loop stays stable over the field matrix"}
+  feedback_fraction: {value: 0.55, units: "", source: "est: C_feedback of Eq. 3.3 (thesis gives no number); with the row-unit parameters of this set, switching the feedback off lowers row-unit variance ~40 % at 2.2 m/s (thesis 4.3.1: ~42 %) and the loop stays stable over the field matrix", prior: {lo: 0.35, hi: 0.75, scale: linear, reason: "C_feedback of Eq. 3.3: the thesis gives no number; set so switching the feedback off lowers the row-unit variance as measured"}}
 
 row_unit:
-  link_viscous_nms_per_rad: {value: 70.0, units: N m s/rad, source: "est: baseline viscous damping of each row unit against the subframe, lumped on the parallel-link angle: link bushings, cylinder seals and the oil flow through the row-unit hose and manifold (thesis 5.3: 'some of the unaccounted damping can be attributed to joint friction, hydraulic components'). 70 N m s/rad is ~470 N s/m at the packer; the rest of the row unit's damping is the packer tire's (tires.packer.damping_ns_per_m). First chosen as 100 in a scan (0, 50, 100, 150) with the thesis' 400 N s/m packer damping: below 100 the row unit bounced hard at 2.2-4.4 m/s with feedback on, above it more subframe motion reaches the row unit and the feedback peaks are damped (150: feedback-off drop 34 %, 2.2 m/s pass peak 0.33 Hz low). With the packer tire damping the bounce instead, 70 keeps the feedback-off drop near the thesis' 42 % (43 %; 100 gave 38 %) and the variance rising with speed. Kernel coefficient link_viscous_nms_per_rad (an effect that sets it replaces this value)"}
+  link_viscous_nms_per_rad: {value: 70.0, units: N m s/rad, source: "est: baseline viscous damping of each row unit against the subframe, lumped on the parallel-link angle: link bushings, cylinder seals and the oil flow through the row-unit hose and manifold (thesis 5.3: 'some of the unaccounted damping can be attributed to joint friction, hydraulic components'). 70 N m s/rad is ~470 N s/m at the packer; the rest of the row unit's damping is the packer tire's (tires.packer.damping_ns_per_m). First chosen as 100 in a scan (0, 50, 100, 150) with the thesis' 400 N s/m packer damping: below 100 the row unit bounced hard at 2.2-4.4 m/s with feedback on, above it more subframe motion reaches the row unit and the feedback peaks are damped (150: feedback-off drop 34 %, 2.2 m/s pass peak 0.33 Hz low). With the packer tire damping the bounce instead, 70 keeps the feedback-off drop near the thesis' 42 % (43 %; 100 gave 38 %) and the variance rising with speed. Kernel coefficient link_viscous_nms_per_rad (an effect that sets it replaces this value)", prior: {lo: 35, hi: 140, scale: log, reason: "lumped bushing, seal and hose damping, chosen in a scan of the model (no measurement)"}}
 
 hydraulics:
   frame_bore_m: {value: 0.0762, units: m, source: "est: 3 in frame cylinder; keeps the tail wheel loaded against the row units' lift (thesis 2.1.5)"}

@@ -1,0 +1,513 @@
+"""Calibrate the baseline model: fit its uncertain parameters to a target, with their uncertainty.
+
+``calibrate(target, params=None, *, parameter_set=None, seeds=(0, 1), …) -> Calibration``.
+
+**Target.** Measured runs (paths or :class:`~.targets.MeasuredRun`, made a
+:class:`~.targets.SpectralTarget`: their Welch PSDs in the band of interest), or any object with
+the small :class:`CalibrationTarget` protocol — the conditions it needs simulated, a summary of
+one simulation (computed where the simulation ran), and normalised residuals from the summaries
+(e.g. a reference of summary measurements: variance changes in %, mean-force changes in N).
+
+**Parameters and priors.** The parameters fitted are those marked ``prior: {lo, hi, scale,
+reason}`` in the parameter set (:mod:`drillrig.simulation.priors`; ``params`` picks some by
+name or pattern).  Each is fitted in its standardised coordinate ``z`` (prior mean 0, sd 1, on its
+log or linear scale), bounded to the prior range ``[lo, hi]`` (``z ∈ [−2, 2]``), and the prior adds
+``z`` to the residuals: a Gaussian penalty that keeps a parameter the data cannot see at its
+prior instead of letting it wander.
+
+**Objective.** ``Σ r_k² + Σ z_j²`` with ``r`` the target's normalised residuals (for spectra, the
+deviance residuals of :mod:`.likelihood`: ``Σ r² = −2 ln L``).  Every evaluation simulates every
+condition over the *same* terrain seeds (common random numbers), so the objective is a smooth
+function of the parameters and finite differences measure the parameters, not the terrain.
+
+**Optimiser.** ``scipy.optimize.least_squares`` (trust-region reflective, bounds = the prior
+range), with a Jacobian supplied by this module: forward differences of step ``step`` (in z)
+for all parameters at once, simulated in parallel (where the cores go), then rank-one Broyden
+updates between accepted steps; when the optimiser stops, the Jacobian is recomputed by
+differences at the optimum and, if its Gauss–Newton step still promises a gain, the fit goes
+on from there.  A Bayesian sampler (emcee, dynesty, PyMC) would need 10⁴–10⁶ model evaluations
+of ~8 simulations each; one least-squares fit needs a few dozen, which fits a 2-core machine.
+
+**Uncertainty.** From the Jacobian ``J`` at the optimum: ``A = JᵀJ + I`` (data + prior), covariance
+``A⁻¹ (JᵀCJ + I) A⁻¹`` (a sandwich: ``C`` the residuals' correlation, e.g. neighbouring Welch bins),
+scaled by the reduced χ² when it exceeds 1 (a misfit the model cannot remove widens the
+uncertainty instead of hiding).  Warnings: a posterior sd above ``unidentified_ratio`` of the
+prior's ("the data cannot pin down X"), ``|correlation| > trade_off_correlation`` ("X and Y trade
+off"), a fit at a bound of the prior range, failed simulations.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import logging
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol, Sequence, runtime_checkable
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+
+from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
+from drillrig.errors import DrillrigError
+
+log = logging.getLogger(__name__)
+
+JSON_SCHEMA = "drillrig.calibration"
+JSON_VERSION = 1
+Z_BOUND = 2.0            # the prior range [lo, hi] is ±2 prior sd
+AT_BOUND_Z = 1.98
+
+
+# ------------------------------------------------------------------------------------------
+# The target protocol
+# ------------------------------------------------------------------------------------------
+@dataclass
+class Residuals:
+    """What a target returns for one model: ``values`` (model − target, in the target's units),
+    their standard uncertainties ``sigma`` (measurement and the model ensemble's spread combined),
+    optional ``labels`` (one per entry, for reports) and ``correlation`` (``None`` for independent
+    entries, or a dense/sparse matrix: the correlation of ``values / sigma``)."""
+
+    values: np.ndarray
+    sigma: np.ndarray
+    labels: Sequence[str] | None = None
+    correlation: Any = None
+
+    def __post_init__(self):
+        self.values = np.asarray(self.values, dtype=float).ravel()
+        self.sigma = np.asarray(self.sigma, dtype=float).ravel()
+        if self.values.shape != self.sigma.shape:
+            raise DrillrigError(f"residuals: {self.values.size} values but {self.sigma.size} uncertainties")
+        if not np.all(self.sigma > 0):
+            raise DrillrigError("residuals: every standard uncertainty must be > 0")
+
+    @property
+    def normalised(self) -> np.ndarray:
+        """``values / sigma``: about N(0, 1) each when the model is right."""
+        return self.values / self.sigma
+
+    @property
+    def chi2(self) -> float:
+        return float(np.sum(self.normalised**2))
+
+
+@runtime_checkable
+class CalibrationTarget(Protocol):
+    """What :func:`calibrate` fits the model to.
+
+    * ``conditions()`` — the :class:`~drillrig.simulation.Conditions` to simulate (their ``seed`` is
+      replaced by each of the calibration's terrain seeds);
+    * ``summarise(result)`` — a small, picklable summary of one
+      :class:`~drillrig.simulation.SimulationResult` (it runs in the worker that simulated it; must
+      be a picklable callable, e.g. a module-level function or a small dataclass);
+    * ``residuals(summaries)`` — :class:`Residuals` from ``summaries[i][j]``, the summary of
+      condition ``i`` at seed ``j`` (model − target with standard uncertainties that include the
+      seed-to-seed spread);
+    * ``describe()`` — one line saying what the target is (recorded in the calibrated set).
+    """
+
+    def describe(self) -> str: ...
+
+    def conditions(self) -> Sequence[Any]: ...
+
+    def summarise(self, result: Any) -> Any: ...
+
+    def residuals(self, summaries: Sequence[Sequence[Any]]) -> Residuals: ...
+
+
+def as_target(target, **options) -> CalibrationTarget:
+    """``target`` itself if it is a :class:`CalibrationTarget`, else runs made a :class:`~.targets.SpectralTarget`."""
+    if isinstance(target, CalibrationTarget):
+        if options:
+            raise DrillrigError(f"options {sorted(options)} apply to measured runs, not to a {type(target).__name__}")
+        return target
+    from drillrig.comparison.targets import SpectralTarget
+
+    runs = [target] if isinstance(target, (str, os.PathLike)) else list(target)
+    return SpectralTarget(runs, **options)
+
+
+# ------------------------------------------------------------------------------------------
+# The fitting problem: model points, cached evaluations, Jacobians
+# ------------------------------------------------------------------------------------------
+class FitProblem:
+    """The model at standardised baseline coordinates ``z`` (plus effects) against one target."""
+
+    def __init__(self, target: CalibrationTarget, base, priors: dict, seeds: Sequence[int], pool: ModelPool,
+                 effects: Sequence[tuple[str, dict]] = ()):
+        self.target, self.base, self.priors = target, base, dict(priors)
+        self.keys = list(self.priors)
+        self.seeds = tuple(int(s) for s in seeds)
+        if not self.seeds:
+            raise DrillrigError("calibrate needs at least one terrain seed")
+        self.pool = pool
+        self.effects = [(n, dict(p)) for n, p in effects]
+        self.conditions = list(target.conditions())
+        self._summaries: dict[ModelPoint, list] = {}
+
+    def point(self, z, effects: Sequence[tuple[str, dict]] = ()) -> ModelPoint:
+        z = np.asarray(z, dtype=float)
+        overrides = {k: self.priors[k].from_z(float(zk)) for k, zk in zip(self.keys, z)}
+        return ModelPoint.make(overrides, self.effects + [(n, dict(p)) for n, p in effects])
+
+    def summaries(self, points: Sequence[ModelPoint], desc: str = "simulations") -> list:
+        """``summaries[point][condition][seed]`` (cached); a point with a failed simulation gets its :class:`Failure`."""
+        from drillrig.comparison.targets import with_seed
+
+        todo = list(dict.fromkeys(p for p in points if p not in self._summaries))
+        tasks = [Task(with_seed(c, s), p, self.target.summarise, self.base)
+                 for p in todo for c in self.conditions for s in self.seeds]
+        flat = self.pool.map(tasks, desc=desc) if tasks else []
+        n_c, n_s = len(self.conditions), len(self.seeds)
+        for i, p in enumerate(todo):
+            block = flat[i * n_c * n_s:(i + 1) * n_c * n_s]
+            fail = next((b for b in block if isinstance(b, Failure)), None)
+            self._summaries[p] = fail if fail is not None else [block[j * n_s:(j + 1) * n_s] for j in range(n_c)]
+        return [self._summaries[p] for p in points]
+
+    def residuals(self, points: Sequence[ModelPoint], desc: str = "simulations") -> list:
+        """:class:`Residuals` (or :class:`Failure`) per point."""
+        return [s if isinstance(s, Failure) else self.target.residuals(s) for s in self.summaries(points, desc)]
+
+    def jacobian(self, z, r0: np.ndarray, step: float, effects=(), desc: str = "Jacobian"):
+        """Forward differences ``∂r/∂z`` (``n_residuals × n_keys``) at ``z`` (residuals ``r0``), one
+        batch; a step that would leave the prior range, or whose simulation fails, goes the other way.
+        Returns ``(J, failures)``."""
+        z = np.asarray(z, dtype=float)
+        J = np.zeros((r0.size, len(self.keys)))
+        failures: list[str] = []
+        signs = np.where(z + step > Z_BOUND, -1.0, 1.0)
+        todo = list(range(len(self.keys)))
+        for _ in range(2):
+            pts = []
+            for j in todo:
+                zj = z.copy()
+                zj[j] += signs[j] * step
+                pts.append(self.point(zj, effects))
+            retry = []
+            for j, r in zip(todo, self.residuals(pts, desc=desc)):
+                if isinstance(r, Failure):
+                    failures.append(f"{self.keys[j]} {signs[j] * step:+g} sd: {r}")
+                    signs[j] = -signs[j]
+                    retry.append(j)
+                else:
+                    J[:, j] = (r.normalised - r0) / (signs[j] * step)
+            todo = retry
+            if not todo:
+                break
+        return J, failures
+
+
+# ------------------------------------------------------------------------------------------
+# The result
+# ------------------------------------------------------------------------------------------
+@dataclass
+class Calibration:
+    """A fitted baseline: values, uncertainty, correlation and warnings (see the module docstring)."""
+
+    keys: list[str]
+    priors: dict
+    z: np.ndarray
+    z_covariance: np.ndarray
+    start_z: np.ndarray
+    base: Any                        # the Parameters it started from
+    target_description: str
+    seeds: tuple[int, ...]
+    effects: list
+    chi2: float                      # Σ r² at the optimum (data only)
+    chi2_start: float
+    n_residuals: int
+    warnings: list[str]
+    jacobian: np.ndarray = field(repr=False)     # ∂r/∂z at the optimum (data rows)
+    residuals: Residuals = field(repr=False)
+    n_simulations: int = 0
+    n_iterations: int = 0
+    wall_s: float = 0.0
+    failures: list[str] = field(default_factory=list)
+    created: str = field(default_factory=lambda: _dt.datetime.now().isoformat(timespec="seconds"))
+
+    # -- numbers ---------------------------------------------------------------------------
+    @property
+    def reduced_chi2(self) -> float:
+        return self.chi2 / max(self.n_residuals - len(self.keys), 1)
+
+    @property
+    def params(self) -> dict[str, float]:
+        """Fitted values in the parameters' units."""
+        return {k: self.priors[k].from_z(float(z)) for k, z in zip(self.keys, self.z)}
+
+    @property
+    def sd_z(self) -> np.ndarray:
+        return np.sqrt(np.clip(np.diag(self.z_covariance), 0.0, None))
+
+    @property
+    def uncertainty(self) -> dict[str, float]:
+        """Standard uncertainty of each fitted value, in its units (first order on a log scale)."""
+        return {k: self.priors[k].sd_in_units(v, s) for (k, v), s in zip(self.params.items(), self.sd_z)}
+
+    @property
+    def correlation(self) -> pd.DataFrame:
+        sd = self.sd_z
+        with np.errstate(invalid="ignore", divide="ignore"):
+            c = self.z_covariance / np.outer(sd, sd)
+        return pd.DataFrame(np.nan_to_num(c), index=self.keys, columns=self.keys)
+
+    # -- outputs ---------------------------------------------------------------------------
+    def parameter_set(self):
+        """The base parameter set with the fitted values (each leaf's ``source`` says so)."""
+        from drillrig.simulation.parameters import Parameters
+
+        new = Parameters(self.base.tree, self.base.origin)
+        unc = self.uncertainty
+        for k, v in self.params.items():
+            leaf = new.leaf(k)
+            u = f" {leaf.get('units')}" if leaf.get("units") else ""
+            leaf["source"] = (f"calibrated {self.created}: {_num(v)} ± {_num(unc[k])}{u} (prior "
+                              f"{_num(self.priors[k].lo)} .. {_num(self.priors[k].hi)}{u}) fitted to "
+                              f"{self.target_description}. Was {_num(leaf['value'])}: {leaf.get('source', '')}")
+            leaf["value"] = float(f"{v:.6g}")
+        new.tree["description"] = f"{self.base.tree.get('description', '')} — calibrated {self.created}".strip(" —")
+        new.validate()
+        return new
+
+    def write(self, path: str | os.PathLike) -> Path:
+        """A parameter-set YAML with the fitted values and, as a comment header, the whole record."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        header = ["drillrig calibrated parameter set (drillrig calibrate)", ""] + self.table().splitlines()
+        text = "".join(f"# {line}".rstrip() + "\n" for line in header) + "\n" + self.parameter_set().to_yaml()
+        path.write_text(text)
+        return path
+
+    def table(self) -> str:
+        unc = self.uncertainty
+        lines = [f"calibrated {self.created} from {self.base.origin}",
+                 f"fitted to {self.target_description}",
+                 f"terrain seeds {list(self.seeds)}" + (f"; effects on: {self.effects}" if self.effects else ""),
+                 f"χ² {self.chi2_start:.1f} → {self.chi2:.1f} over {self.n_residuals} residuals "
+                 f"(reduced χ² {self.reduced_chi2:.2f}); {self.n_iterations} evaluations, "
+                 f"{self.n_simulations} simulations, {self.wall_s:.0f} s", "",
+                 f"{'parameter':<38} {'prior range':>24} {'start':>11} {'fitted':>11} {'± sd':>10} {'sd/prior':>8}"]
+        for (k, v), zs, z0, s in zip(self.params.items(), self.z, self.start_z, self.sd_z):
+            pr = self.priors[k]
+            rng = f"{_num(pr.lo)} .. {_num(pr.hi)}"
+            lines.append(f"{k:<38} {rng:>24} {_num(pr.from_z(z0)):>11} {_num(v):>11} {_num(unc[k]):>10} "
+                         f"{s:8.2f}")
+        lines += ["", "warnings:"] + ([f"  - {w}" for w in self.warnings] or ["  none"])
+        return "\n".join(lines)
+
+    def __str__(self) -> str:
+        return self.table()
+
+    def to_json(self) -> dict:
+        from drillrig.comparison.compare import _plain
+
+        return _plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "created": self.created,
+                       "parameter_set": self.base.origin, "target": self.target_description,
+                       "seeds": list(self.seeds), "effects": [list(e) for e in self.effects],
+                       "params": self.params, "uncertainty": self.uncertainty,
+                       "start": {k: self.priors[k].from_z(z) for k, z in zip(self.keys, self.start_z)},
+                       "prior": {k: {"lo": p.lo, "hi": p.hi, "scale": p.scale, "reason": p.reason}
+                                 for k, p in self.priors.items()},
+                       "correlation": self.correlation.to_numpy(), "warnings": self.warnings,
+                       "chi2": self.chi2, "chi2_start": self.chi2_start, "n_residuals": self.n_residuals,
+                       "reduced_chi2": self.reduced_chi2, "n_simulations": self.n_simulations,
+                       "n_iterations": self.n_iterations, "wall_s": self.wall_s, "failures": self.failures})
+
+    def write_json(self, path: str | os.PathLike) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
+        return path
+
+
+def _num(v: float) -> str:
+    return f"{v:.4g}"
+
+
+# ------------------------------------------------------------------------------------------
+# The fit
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class FitOptions:
+    """Knobs of the least-squares fit (in standardised units ``z``)."""
+
+    step: float = 0.2                  # finite-difference step, prior sd
+    max_evaluations: int = 25          # model evaluations per least-squares round
+    max_rounds: int = 3                # restarts from a fresh Jacobian
+    ftol: float = 1e-3
+    xtol: float = 1e-2
+    unidentified_ratio: float = 0.7    # posterior sd / prior sd above which "cannot pin down"
+    trade_off_correlation: float = 0.9
+
+
+def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(), bar=None):
+    """Least squares of ``[r(z), z]`` from ``z0``; returns ``(z, r, J, n_evaluations, failures)``."""
+    p = len(problem.keys)
+    z0 = np.clip(np.asarray(z0, dtype=float), -Z_BOUND, Z_BOUND)
+    cache: dict[tuple, np.ndarray | Failure] = {}
+    failures: list[str] = []
+    state = {"J": None, "zJ": None, "fJ": None, "fresh": False, "best": None, "n": 0}
+
+    def data(z) -> np.ndarray | Failure:
+        key = tuple(np.round(z, 10))
+        if key not in cache:
+            (r,) = problem.residuals([problem.point(z, effects)], desc="model")
+            state["n"] += 1
+            if bar is not None:
+                bar.update(1)
+            if isinstance(r, Failure):
+                failures.append(f"at {dict(zip(problem.keys, np.round(z, 2)))} sd: {r}")
+                cache[key] = r
+            else:
+                cache[key] = r.normalised
+                if state["best"] is None or r.chi2 < np.sum(state["best"] ** 2):
+                    state["best"] = r.normalised
+        return cache[key]
+
+    def fun(z):
+        r = data(z)
+        if isinstance(r, Failure):
+            if state["best"] is None:
+                raise DrillrigError(f"the model fails at the start of the calibration: {r}")
+            r = 3.0 * state["best"]      # a failed point costs 9x the best: the trust region shrinks
+        return np.concatenate([r, z])
+
+    def full_jacobian(z, r):
+        J, fl = problem.jacobian(z, r, options.step, effects)
+        failures.extend(fl)
+        if bar is not None:
+            bar.update(p)
+        state.update(J=J, zJ=np.array(z), fJ=r, fresh=True)
+        return J
+
+    def jac(z):
+        r = data(z)
+        if isinstance(r, Failure):
+            r = 3.0 * state["best"]
+        if state["J"] is None:
+            full_jacobian(z, r)
+        elif not np.array_equal(z, state["zJ"]):
+            dz, df = z - state["zJ"], r - state["fJ"]
+            J = state["J"]
+            state["J"] = J + np.outer(df - J @ dz, dz) / float(dz @ dz)   # Broyden's rank-one update
+            state.update(zJ=np.array(z), fJ=r, fresh=False)
+        return np.vstack([state["J"], np.eye(p)])
+
+    z = z0
+    r = fun(z)[:-p] if p else fun(z)
+    if p == 0:
+        return z, r, np.zeros((r.size, 0)), state["n"], failures
+    for _ in range(options.max_rounds):
+        # least_squares starts with a trust radius of |x0|: shift the variables so that it is one prior sd
+        shift = z - np.ones(p) / np.sqrt(p)
+        res = optimize.least_squares(lambda u: fun(u + shift), z - shift, jac=lambda u: jac(u + shift),
+                                     bounds=(-Z_BOUND - shift, Z_BOUND - shift), method="trf", x_scale=1.0,
+                                     ftol=options.ftol, xtol=options.xtol, gtol=1e-8,
+                                     max_nfev=options.max_evaluations)
+        z = np.clip(res.x + shift, -Z_BOUND, Z_BOUND)
+        r = data(z)
+        if isinstance(r, Failure):   # cannot happen for an accepted step, but be safe
+            raise DrillrigError(f"the model fails at the fitted point: {r}")
+        if state["fresh"] and np.array_equal(z, state["zJ"]):
+            break
+        J = full_jacobian(z, r)
+        # what would a Gauss-Newton step from here, with the fresh Jacobian, still gain?
+        lin = optimize.lsq_linear(np.vstack([J, np.eye(p)]), -np.concatenate([r, z]),
+                                  bounds=(-Z_BOUND - z, Z_BOUND - z))
+        now = float(r @ r + z @ z)
+        if now - 2.0 * lin.cost < max(1.0, options.ftol * now):
+            break
+    return z, r, state["J"], state["n"], failures
+
+
+def posterior_covariance(J: np.ndarray, correlation=None, chi2: float | None = None, n_residuals: int = 0):
+    """``A⁻¹ (JᵀCJ + I) A⁻¹`` with ``A = JᵀJ + I``, scaled by the reduced χ² when it exceeds 1."""
+    p = J.shape[1]
+    A = J.T @ J + np.eye(p)
+    CJ = J if correlation is None else correlation @ J
+    B = J.T @ np.asarray(CJ) + np.eye(p)
+    Ainv = np.linalg.inv(A)
+    cov = Ainv @ B @ Ainv
+    if chi2 is not None and n_residuals > p:
+        cov *= max(1.0, chi2 / (n_residuals - p))
+    return 0.5 * (cov + cov.T)
+
+
+def identifiability_warnings(keys, z, cov, options: FitOptions = FitOptions()) -> list[str]:
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    out = []
+    for k, zk, s in zip(keys, z, sd):
+        if abs(zk) >= AT_BOUND_Z:
+            out.append(f"{k} is at the {'upper' if zk > 0 else 'lower'} bound of its prior range: the data want "
+                       f"it beyond the range, or the model misses something it stands in for")
+        if s > options.unidentified_ratio:
+            out.append(f"the data cannot pin down {k}: its posterior sd is {100 * s:.0f} % of the prior's "
+                       f"(it stays near its prior)")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    for i in range(len(keys)):
+        for j in range(i + 1, len(keys)):
+            if abs(corr[i, j]) > options.trade_off_correlation:
+                out.append(f"{keys[i]} and {keys[j]} trade off (correlation {corr[i, j]:+.2f}): the data fix a "
+                           f"combination of them, not each")
+    return out
+
+
+def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None, seeds: Sequence[int] = (0, 1),
+              workers: int | None = None, scheduler=None, progress: bool | None = None,
+              effects: Sequence[tuple[str, dict]] = (), options: FitOptions | None = None,
+              pool: ModelPool | None = None, **target_options) -> Calibration:
+    """Fit the baseline's uncertain parameters to ``target`` (see the module docstring).
+
+    ``target``: run files / :class:`~.targets.MeasuredRun` (``target_options`` go to
+    :class:`~.targets.SpectralTarget`: ``signals``, ``band_of_interest_hz``, ``max_duration_s``,
+    ``speed_factor``), or a :class:`CalibrationTarget`.  ``params``: names or patterns of the
+    parameters to fit (default: every parameter with a prior).  ``parameter_set``: a path or
+    :class:`~drillrig.simulation.Parameters` (default: the packaged set).  ``effects``: effects kept on
+    in every simulation.  ``workers``/``scheduler``/``progress``: as :class:`~.engine.ModelPool`
+    (or pass a ``pool`` to share its workers)."""
+    from drillrig.progress import progress as progress_bar
+    from drillrig.simulation.parameters import Parameters
+    from drillrig.simulation.priors import select_priors
+
+    t0 = time.perf_counter()
+    opts = options or FitOptions()
+    base = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
+    priors = select_priors(base.priors(), params)
+    tgt = as_target(target, **target_options)
+    own = pool is None
+    pool = pool or ModelPool(workers=workers, scheduler=scheduler, progress=progress)
+    n0 = pool.n_simulations
+    try:
+        problem = FitProblem(tgt, base, priors, seeds, pool, effects)
+        z0 = np.array([priors[k].to_z(base[k]) for k in problem.keys])
+        p = len(problem.keys)
+        budget = opts.max_rounds * (opts.max_evaluations + p) + 1
+        with progress_bar(total=budget, desc="calibrate", unit="model", quiet=progress is False) as bar:
+            (r_start,) = problem.residuals([problem.point(z0)], desc="model")
+            if isinstance(r_start, Failure):
+                raise DrillrigError(f"the model fails at the parameter set's values: {r_start}")
+            z, r, J, n_eval, failures = solve(problem, z0, opts, bar=bar)
+            bar.total = bar.n
+            bar.refresh()
+        (res,) = problem.residuals([problem.point(z)])
+    finally:
+        if own:
+            pool.close()
+    cov = posterior_covariance(J, res.correlation, res.chi2, res.values.size) if p else np.zeros((0, 0))
+    warnings = identifiability_warnings(problem.keys, z, cov, opts)
+    red = res.chi2 / max(res.values.size - p, 1)
+    if red > 1.5:
+        warnings.append(f"the calibrated model still misfits the target (reduced χ² {red:.2f}): uncertainties are "
+                        f"scaled by √{red:.2f}; something the model lacks may be standing in for a parameter")
+    if failures:
+        warnings.append(f"{len(failures)} simulation(s) failed during the fit, e.g. {failures[0]}")
+    return Calibration(keys=problem.keys, priors=priors, z=z, z_covariance=cov, start_z=z0, base=base,
+                       target_description=tgt.describe(), seeds=problem.seeds, effects=problem.effects,
+                       chi2=res.chi2, chi2_start=r_start.chi2, n_residuals=res.values.size, warnings=warnings,
+                       jacobian=J, residuals=res, n_simulations=pool.n_simulations - n0, n_iterations=n_eval,
+                       wall_s=time.perf_counter() - t0, failures=failures)

@@ -1,0 +1,85 @@
+"""``drillrig calibrate RUN.h5 … [--params NAMES] [--out calibrated.yaml]``.
+
+Fits the uncertain baseline parameters of the simulator (those marked with a prior in the
+parameter set; ``--list-priors`` shows them) jointly to all the runs given — any mix of speeds,
+pressures and depths — by least squares on the deviance of their Welch PSDs, simulating every
+run's conditions over common terrain seeds.  Prints the fitted values with their uncertainty and
+the identifiability warnings, and writes a parameter set with the fitted values (``--out``),
+usable as ``--parameter-set``/``--calibration`` elsewhere.  Raw runs are processed first.
+"""
+from __future__ import annotations
+
+import argparse
+
+
+def add_model_options(p: argparse.ArgumentParser, seeds: int) -> None:
+    """Options calibrate and diagnose share: the model, its ensemble and where it runs."""
+    p.add_argument("--parameter-set", metavar="YAML", help="simulator parameter set (default: the packaged one)")
+    p.add_argument("--signals", nargs="+", metavar="SIGNAL", help="signals whose spectra are fitted "
+                   "(default: ru_accel_z sf_accel_z boom_accel_z pw_force)")
+    p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
+                   help="band of interest (default 0.5 15)")
+    p.add_argument("--seeds", type=int, default=seeds, help=f"terrain seeds per run in each ensemble (default {seeds})")
+    p.add_argument("--first-seed", type=int, default=0, help="first terrain seed (default 0)")
+    p.add_argument("--max-duration", type=float, default=20.0,
+                   help="cap on each simulation's steady duration, s (default 20)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: all cores; 1 = in this process)")
+    p.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler (tcp://host:8786) to run the simulations on")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def model_kwargs(args) -> dict:
+    from drillrig.errors import DrillrigError
+
+    if args.seeds < 1:
+        raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
+    if args.workers is not None and args.workers < 0:
+        raise DrillrigError(f"--workers must be 0 or more (got {args.workers})")
+    kw = {"seeds": tuple(range(args.first_seed, args.first_seed + args.seeds)), "workers": args.workers,
+          "scheduler": args.scheduler, "progress": False if args.no_progress else None,
+          "band_of_interest_hz": tuple(args.band), "max_duration_s": args.max_duration}
+    if args.signals:
+        kw["signals"] = tuple(s for item in args.signals for s in item.split(",") if s)
+    return kw
+
+
+def run_calibrate(args) -> int:
+    from drillrig.comparison.calibrate import calibrate
+    from drillrig.errors import DrillrigError
+    from drillrig.simulation.parameters import Parameters
+    from drillrig.simulation.priors import select_priors
+
+    base = Parameters.load(args.parameter_set)
+    names = [n for item in args.params for n in item.split(",") if n] if args.params else None
+    if args.list_priors:
+        for p in select_priors(base.priors(), names).values():
+            print(p.describe())
+        return 0
+    if not args.runs:
+        raise DrillrigError("give the run files to calibrate on (or --list-priors)")
+    kw = model_kwargs(args)
+    from drillrig.comparison.cli import parse_effect_spec
+
+    effects = [(s.name, s.params) for s in map(parse_effect_spec, args.with_effect)]
+    c = calibrate(args.runs, names, parameter_set=base, effects=effects, **kw)
+    print(c.table())
+    if args.out:
+        print(f"\ncalibrated parameter set: {c.write(args.out)}")
+    if args.json:
+        print(f"JSON: {c.write_json(args.json)}")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("calibrate", help="fit the baseline's uncertain parameters to measured runs",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("runs", nargs="*", help="measured run files (processed or raw)")
+    p.add_argument("--params", action="append", default=[], metavar="A,B,…",
+                   help="parameters to fit: dotted keys or patterns such as 'masses.*' (default: all with a prior)")
+    p.add_argument("--list-priors", action="store_true", help="list the parameters with a prior and exit")
+    p.add_argument("--with", dest="with_effect", action="append", default=[], metavar="NAME[:param=value,…]",
+                   help="an effect kept on in every simulation; repeatable")
+    add_model_options(p, seeds=2)
+    p.add_argument("--out", metavar="YAML", help="write the calibrated parameter set")
+    p.add_argument("--json", metavar="FILE", help="write the calibration record as JSON")
+    p.set_defaults(func=run_calibrate)

@@ -1,0 +1,22 @@
+"""What compare, calibrate and diagnose share: the band of interest and the run-to-run variability.
+
+:class:`AnalysisSettings` is the one settings type of those knobs; :class:`compare.Settings` and
+:class:`diagnose.Settings` extend it, so ``band_of_interest_hz`` means the same in all of them.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# signals the model produces and whose spectra are fitted by default (the 2-D model has no boom
+# pitch, roll or yaw: boom_accel_x/y and the gyros are sensor noise only)
+SUMMARY_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """``band_of_interest_hz``: the frequency band compared and fitted (Hz);
+    ``run_to_run_db``: the variability between repeated runs of the same condition (dB; the
+    thesis measured ±0.58 dB between repeated baseline runs, §4.2.5)."""
+
+    band_of_interest_hz: tuple[float, float] = (0.5, 15.0)
+    run_to_run_db: float = 0.58

@@ -1,0 +1,217 @@
+"""Measured runs as what the model is fitted to: :class:`SpectralTarget` (a :class:`CalibrationTarget`).
+
+Each run's Welch PSDs of the summary signals in the band of interest are the data; the model is
+simulated at each run's conditions (speed × the ground-speed factor, pressure, depth; as long as
+the steady window, capped) over common terrain seeds, and each simulation is reduced, where it
+ran, to the same Welch PSDs (the measured run's resolution, overlap and window).  The residuals
+are the deviance residuals of :mod:`.likelihood`: measured bin against the ensemble-mean bin,
+with the measured χ²_ν spread and the ensemble's own (``μ = M·ν_m``) folded in.
+"""
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass, replace
+from typing import Sequence
+
+import numpy as np
+
+from drillrig.comparison import likelihood, metrics
+from drillrig.comparison.calibrate import Residuals
+from drillrig.comparison.engine import Failure
+from drillrig.comparison.settings import SUMMARY_SIGNALS
+from drillrig.errors import DrillrigError
+from drillrig.processing.results import Spectrum
+from drillrig.runfile import open_run
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class MeasuredRun:
+    """A measured run's conditions, steady window and spectrum."""
+
+    path: str
+    run_id: str
+    speed_mps: float
+    pressure_kpa: float
+    depth_mm: float
+    window_s: tuple[float, float]
+    spectrum: Spectrum
+
+    @property
+    def duration_s(self) -> float:
+        return self.window_s[1] - self.window_s[0]
+
+    def describe(self) -> str:
+        return f"{self.run_id} ({self.speed_mps:g} m/s, {self.pressure_kpa:g} kPa, {self.depth_mm:g} mm)"
+
+
+def load_run(path: str | os.PathLike) -> MeasuredRun:
+    """A run with its spectrum; a raw run without ``/processed`` is processed first (the
+    processing writes ``/processed`` and ``/analysis`` beside ``/raw``, which stays untouched)."""
+    from drillrig.comparison.cli import conditions_from_run
+    from drillrig.processing import process_run
+
+    run = open_run(path)
+    if run.processed is None or "psd" not in run.analysis_kinds:
+        log.info("processing %s", path)
+        process_run(path)
+        run = open_run(path)
+    c = conditions_from_run(run)
+    return MeasuredRun(str(path), run.run_id, c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"],
+                       tuple(c["steady_window_s"]), Spectrum.from_run(run))
+
+
+@dataclass(frozen=True)
+class WelchSummary:
+    """Reduces a simulation to the Welch PSDs (``n_signals × n_bins``) of the target's band (picklable)."""
+
+    signals: tuple[str, ...]
+    resolution_hz: float
+    overlap: float
+    window: str
+    bins: slice
+
+    def __call__(self, result) -> np.ndarray:
+        from drillrig.processing import spectra
+
+        proc = result.processed()
+        x = np.array([proc[s] for s in self.signals])
+        _, p = spectra.welch_psd(x, 100.0, resolution_hz=self.resolution_hz, overlap=self.overlap, window=self.window)
+        return p[:, self.bins]
+
+
+class SpectralTarget:
+    """Measured runs (paths or :class:`MeasuredRun`) as a calibration target.
+
+    ``signals``: the summary signals; ``band_of_interest_hz``: the bins fitted;
+    ``max_duration_s``: cap on each simulation's steady duration; ``speed_factor``: the ground-speed
+    factor the model runs use (true ground speed / set speed)."""
+
+    def __init__(self, runs: Sequence[str | os.PathLike | MeasuredRun], *, signals: Sequence[str] = SUMMARY_SIGNALS,
+                 band_of_interest_hz: tuple[float, float] = (0.5, 15.0), max_duration_s: float = 20.0,
+                 speed_factor: float = 1.0):
+        loaded = [r if isinstance(r, MeasuredRun) else load_run(r) for r in runs]
+        if not loaded:
+            raise DrillrigError("a spectral target needs at least one run")
+        self.runs = sorted(loaded, key=lambda r: (r.speed_mps, r.pressure_kpa, r.depth_mm))
+        self.signals = tuple(signals)
+        self.band_of_interest_hz = tuple(map(float, band_of_interest_hz))
+        self.max_duration_s = float(max_duration_s)
+        self.speed_factor = float(speed_factor)
+        missing = [(r.run_id, s) for r in self.runs for s in self.signals if s not in r.spectrum.psd]
+        if missing:
+            raise DrillrigError(f"signals missing from the measured spectra (run, signal): {missing}; "
+                                f"the runs have {self.runs[0].spectrum.signals}")
+        s0 = self.runs[0].spectrum
+        for r in self.runs[1:]:
+            s = r.spectrum
+            if (s.resolution_hz, s.overlap, s.window) != (s0.resolution_hz, s0.overlap, s0.window) or \
+                    s.frequency_hz.size != s0.frequency_hz.size:
+                raise DrillrigError(f"{r.path}: its PSD uses resolution {s.resolution_hz} Hz, overlap {s.overlap}, "
+                                    f"window {s.window!r}; {self.runs[0].path} uses {s0.resolution_hz} Hz, "
+                                    f"{s0.overlap}, {s0.window!r}. Process all runs with the same settings.")
+        f = s0.frequency_hz
+        idx = np.flatnonzero(metrics.band_masks(f, [self.band_of_interest_hz])[0])
+        if idx.size < 2:
+            raise DrillrigError(f"the band of interest {self.band_of_interest_hz} Hz holds {idx.size} PSD bins of "
+                                f"{s0.resolution_hz} Hz; widen it")
+        self.frequency_hz = f[idx]
+        self.summarise = WelchSummary(self.signals, s0.resolution_hz, s0.overlap, s0.window,
+                                      slice(int(idx[0]), int(idx[-1]) + 1))
+        # measured PSD (n_runs, n_signals, n_bins) and dof per run
+        self.measured_psd = np.array([[r.spectrum.psd[s][idx] for s in self.signals] for r in self.runs])
+        self.dof_measured = np.array([_dof(r.spectrum) for r in self.runs])
+        if not np.all(np.isfinite(self.dof_measured)):
+            bad = [r.path for r, d in zip(self.runs, self.dof_measured) if not np.isfinite(d)]
+            raise DrillrigError(f"{bad}: the PSD records no Welch segment count (n_segments), so its "
+                                f"statistics are unknown; process the run again")
+        self.bin_correlation = metrics.bin_correlation(s0.resolution_hz, float(f[1] - f[0]), s0.window)
+        self._labels = [f"{r.run_id} {s}" for r in self.runs for s in self.signals for _ in self.frequency_hz]
+        self._bin_block = likelihood.bin_correlation_matrix(idx.size, self.bin_correlation)
+
+    # -- CalibrationTarget ------------------------------------------------------------------
+    def describe(self) -> str:
+        lo, hi = self.band_of_interest_hz
+        sf = f", ground-speed factor {self.speed_factor:.3f}" if self.speed_factor != 1.0 else ""
+        return (f"{len(self.runs)} runs ({', '.join(r.describe() for r in self.runs)}): Welch PSDs of "
+                f"{', '.join(self.signals)} over {lo:g}–{hi:g} Hz{sf}")
+
+    def conditions(self) -> list:
+        from drillrig.simulation import Conditions
+
+        return [Conditions(r.speed_mps * self.speed_factor, r.pressure_kpa, r.depth_mm,
+                           min(r.duration_s, self.max_duration_s), 0, run_id=f"{r.run_id}_model")
+                for r in self.runs]
+
+    def model_dof(self, n_seeds: int) -> np.ndarray:
+        """The dof ``μ = M·ν_m`` of each run's ensemble-mean PSD over ``n_seeds`` members."""
+        s0 = self.runs[0].spectrum
+        out = []
+        for c in self.conditions():
+            n_samples = int(round(c.duration_s * 100.0))
+            k = _n_segments(n_samples, s0.resolution_hz, s0.overlap)
+            out.append(n_seeds * metrics.welch_dof(k, 100.0, s0.resolution_hz, s0.overlap, s0.window))
+        return np.array(out)
+
+    def ensemble_mean(self, summaries: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
+        """``(n_runs, n_signals, n_bins)`` ensemble-mean model PSD from ``summaries[run][seed]``."""
+        failed = [s for per in summaries for s in per if isinstance(s, Failure)]
+        if failed:
+            raise DrillrigError(f"model run failed: {failed[0]}")
+        return np.array([np.mean(np.array(per), axis=0) for per in summaries])
+
+    def residuals(self, summaries: Sequence[Sequence[np.ndarray]]) -> Residuals:
+        model = self.ensemble_mean(summaries)
+        return self.residuals_of(model, len(summaries[0]), signal_correlation(summaries))
+
+    def residuals_of(self, model_psd: np.ndarray, n_seeds: int, signal_corr: np.ndarray | None = None,
+                     measured_psd: np.ndarray | None = None) -> Residuals:
+        """Deviance residuals of ``measured_psd`` (default: the target's) against the ensemble mean
+        ``model_psd``; ``signal_corr`` is the correlation of the signals' PSD estimation errors at one bin
+        (:func:`signal_correlation`; ``None``: independent)."""
+        y = self.measured_psd if measured_psd is None else measured_psd
+        t = likelihood.log_ratio(y, model_psd)
+        d = likelihood.deviance_residuals(t, self.dof_measured[:, None, None], self.model_dof(n_seeds)[:, None, None])
+        return Residuals(d.ravel(), np.ones(d.size), self._labels, self.correlation(signal_corr))
+
+    def correlation(self, signal_corr: np.ndarray | None):
+        """Correlation of the residuals (sparse): per run, signal correlation ⊗ neighbouring-bin correlation."""
+        from scipy import sparse
+
+        c = np.eye(len(self.signals)) if signal_corr is None else signal_corr
+        return sparse.block_diag([sparse.kron(c, self._bin_block)] * len(self.runs), format="csr")
+
+
+def signal_correlation(summaries) -> np.ndarray | None:
+    """Correlation between signals of the log-PSD estimation errors at one bin, from the ensemble's
+    seed-to-seed deviations pooled over runs and bins (``None`` with a single seed).
+
+    The signals of one run share its terrain, so their PSD errors are correlated (the row-unit
+    acceleration and the packer force by about 0.8): counted as independent they would overstate
+    what the data know."""
+    if len(summaries[0]) < 2:
+        return None
+    logs = np.log(np.maximum(np.array(summaries, dtype=float), 1e-300))       # (runs, seeds, signals, bins)
+    dev = logs - logs.mean(axis=1, keepdims=True)
+    x = dev.transpose(2, 0, 1, 3).reshape(logs.shape[2], -1)
+    c = np.corrcoef(x)
+    return np.nan_to_num(c) if np.all(np.isfinite(np.diag(c))) else None
+
+
+def _dof(s: Spectrum) -> float:
+    fs_hz = 2.0 * float(s.frequency_hz[-1])
+    return metrics.welch_dof(s.n_segments, fs_hz, s.resolution_hz, s.overlap, s.window)
+
+
+def _n_segments(n_samples: int, resolution_hz: float, overlap: float) -> int:
+    from drillrig.processing import spectra
+
+    return spectra.n_welch_segments(n_samples, 100.0, resolution_hz, overlap)
+
+
+def with_seed(conditions, seed: int, suffix: str = ""):
+    """``conditions`` with terrain seed ``seed`` (and ``_s<seed>`` on its run id)."""
+    rid = conditions.run_id
+    return replace(conditions, seed=int(seed), run_id=f"{rid}_s{seed}{suffix}" if rid else None)
