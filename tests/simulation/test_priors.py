@@ -56,7 +56,6 @@ def _with_prior(params, key, prior):
 @pytest.mark.parametrize("prior,words", [
     ({"lo": 3000.0, "hi": 2000.0, "scale": "log", "reason": "r"}, "lo < hi"),
     ({"lo": 0.0, "hi": 3000.0, "scale": "log", "reason": "r"}, "lo > 0"),
-    ({"lo": 2500.0, "hi": 3000.0, "scale": "log", "reason": "r"}, "outside its prior range"),
     ({"lo": 2000.0, "hi": 3000.0, "scale": "cubic", "reason": "r"}, "linear"),
     ({"lo": 2000.0, "hi": 3000.0, "scale": "log", "reason": ""}, "why the value is uncertain"),
     ({"lo": 2000.0, "hi": 3000.0, "scale": "log"}, "reason"),
@@ -69,6 +68,13 @@ def test_a_bad_prior_is_rejected_naming_the_file_and_key(params, prior, words):
         Parameters(tree, origin="mine.yaml")
     msg = str(e.value)
     assert "mine.yaml" in msg and "masses.subframe_kg" in msg and words in msg
+
+
+def test_a_variant_may_set_a_value_outside_the_prior_range(params):
+    """A design or a sweep changes the machine beyond the baseline's uncertainty; that is not an error."""
+    k = "row_unit.link_viscous_nms_per_rad"
+    variant = params.with_overrides({k: 3.0 * params.priors()[k].hi})
+    assert variant.priors()[k] == params.priors()[k]
 
 
 def test_priors_are_selected_by_name_or_pattern_and_a_miss_lists_what_exists(params):

@@ -485,6 +485,8 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     try:
         problem = FitProblem(tgt, base, priors, seeds, pool, effects)
         z0 = np.array([priors[k].to_z(base[k]) for k in problem.keys])
+        outside = [k for k, z in zip(problem.keys, z0) if abs(z) > Z_BOUND]
+        z0 = np.clip(z0, -Z_BOUND, Z_BOUND)
         p = len(problem.keys)
         budget = opts.max_rounds * (opts.max_evaluations + p) + 1
         with progress_bar(total=budget, desc="calibrate", unit="model", quiet=progress is False) as bar:
@@ -499,7 +501,9 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
         if own:
             pool.close()
     cov = posterior_covariance(J, res.correlation, res.chi2, res.values.size) if p else np.zeros((0, 0))
-    warnings = identifiability_warnings(problem.keys, z, cov, opts)
+    warnings = [f"{k} = {base[k]:g} lies outside its prior range [{priors[k].lo:g}, {priors[k].hi:g}]: the fit "
+                f"started at the nearest bound" for k in outside]
+    warnings += identifiability_warnings(problem.keys, z, cov, opts)
     red = res.chi2 / max(res.values.size - p, 1)
     if red > 1.5:
         warnings.append(f"the calibrated model still misfits the target (reduced χ² {red:.2f}): uncertainties are "

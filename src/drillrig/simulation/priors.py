@@ -79,9 +79,11 @@ class Prior:
         return f"{self.key}: {self.lo:g} .. {self.hi:g}{u} ({self.scale}; {self.reason})"
 
 
-def check_prior(node, key: str, value, units: str = "", origin: str = "") -> Prior:
-    """Validate the ``prior`` mapping of leaf ``key`` (whose value is ``value``) of the parameter set
-    ``origin``; returns the :class:`Prior`."""
+def check_prior(node, key: str, units: str = "", origin: str = "") -> Prior:
+    """Validate the ``prior`` mapping of leaf ``key`` of the parameter set ``origin``; returns the :class:`Prior`.
+
+    The value itself may lie outside the range: a design variant or a sweep sets values the
+    baseline's uncertainty does not cover (the calibration then starts at the nearest bound)."""
     where = f"{origin}: {key}" if origin else key
     w = f"{where}.prior"
     require_keys(node, PRIOR_KEYS, w)
@@ -96,9 +98,6 @@ def check_prior(node, key: str, value, units: str = "", origin: str = "") -> Pri
     if not isinstance(node["reason"], str) or not node["reason"].strip():
         raise ConfigError(f"{w}.reason: expected a sentence saying why the value is uncertain, got "
                           f"{node['reason']!r}. Write the reason.")
-    if isinstance(value, (int, float)) and not isinstance(value, bool) and not lo <= value <= hi:
-        raise ConfigError(f"{where}: value {value!r} lies outside its prior range [{lo:g}, {hi:g}]"
-                          f"{' ' + units if units else ''}. Move the value or widen the prior.")
     return Prior(key, lo, hi, scale, node["reason"].strip(), units)
 
 
@@ -109,7 +108,7 @@ def parameter_priors(params: Parameters) -> dict[str, Prior]:
     def walk(node, prefix):
         if isinstance(node, dict) and "value" in node:
             if "prior" in node:
-                out[prefix] = check_prior(node["prior"], prefix, node["value"], node.get("units", ""), params.origin)
+                out[prefix] = check_prior(node["prior"], prefix, node.get("units", ""), params.origin)
             return
         if isinstance(node, dict):
             for k, v in node.items():
