@@ -26,6 +26,8 @@ COMMANDS = {
     "sweep": "drillrig.studies.cli",
     "report": "drillrig.studies.cli",
     "init": "drillrig.resources",
+    "export": "drillrig.interop.cli",
+    "import": "drillrig.interop.cli",
 }
 
 

@@ -1,0 +1,70 @@
+"""``drillrig export RUN.h5 --to csv|netcdf|mat|tdms`` and ``drillrig import RECORDING.tdms --config … --out RUN.h5``:
+the CLI faces of :func:`drillrig.interop.export_run` and :func:`drillrig.interop.import_recording`."""
+from __future__ import annotations
+
+import sys
+
+from drillrig.errors import DrillrigError
+
+FORMATS = ("csv", "netcdf", "mat", "tdms")   # drillrig.interop.export.EXPORT_FORMATS, without importing it
+
+
+def register(sub) -> None:
+    # COMMANDS lists this module for both sub-commands, so it is called twice: add each once
+    if "export" not in sub.choices:
+        p = sub.add_parser("export", help="write a run as CSV, netCDF, MATLAB or TDMS for other tools",
+                           description="Export a run's processed signals (time_s axis), PSD (frequency_hz axis), "
+                                       "metadata and, with --raw, its raw channels, with their units.")
+        p.add_argument("run", metavar="RUN.h5")
+        p.add_argument("--to", required=True, choices=FORMATS, help="output format")
+        p.add_argument("--out", metavar="FILE", help="output file (default: RUN with the format's suffix)")
+        p.add_argument("--raw", action="store_true", help="include the raw channels as recorded")
+        p.add_argument("--overwrite", action="store_true", help="replace files that exist")
+        p.set_defaults(func=export)
+    if "import" not in sub.choices:
+        p = sub.add_parser("import", help="turn a TDMS recording (LabVIEW, FlexLogger, …) into a raw run file",
+                           description="Write a recording made by other software as a raw run (source imported) "
+                                       "that `drillrig process` treats exactly like an acquired one.  Channels are "
+                                       "matched to the DAQ config by name (or --map); their units must be raw "
+                                       "(V, A, V/V, with prefixes), as drillrig calibrates in processing.")
+        p.add_argument("recording", metavar="RECORDING.tdms")
+        p.add_argument("--config", required=True,
+                       help="DAQ config: a path or a packaged name, e.g. daq_configs/plotdrill.yaml")
+        p.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's "
+                                              "directory, else ./calibrations, else the packaged tables)")
+        p.add_argument("--speed", type=float, required=True, help="towing speed (m/s)")
+        p.add_argument("--pressure", type=float, required=True, help="row-unit hydraulic pressure (kPa)")
+        p.add_argument("--depth", type=float, required=True, help="geometric depth setting (mm)")
+        p.add_argument("--run-id", help="run id (default: the output file's name)")
+        p.add_argument("--notes", default="", help="free-form notes")
+        p.add_argument("--map", action="append", default=[], metavar="RECORDED=CHANNEL",
+                       help="recorded channel (name or group/name) -> DAQ config channel (repeatable)")
+        p.add_argument("--reader", help="reader name from the drillrig.readers group (default: by extension)")
+        p.add_argument("--out", required=True, metavar="RUN.h5", help="run file to write")
+        p.add_argument("--overwrite", action="store_true", help="replace the run file if it exists")
+        p.set_defaults(func=import_)
+
+
+def export(args) -> int:
+    from drillrig.interop.export import export_run
+
+    for path in export_run(args.run, args.to, args.out, raw=args.raw, overwrite=args.overwrite):
+        print(f"wrote {path}")
+    return 0
+
+
+def import_(args) -> int:
+    from drillrig.interop.recording import import_recording
+
+    mapping = {}
+    for item in args.map:
+        recorded, sep, channel = item.rpartition("=")
+        if not sep or not recorded or not channel:
+            raise DrillrigError(f"--map: expected RECORDED=CHANNEL, got {item!r}")
+        mapping[recorded] = channel
+    meta = {"speed_mps": args.speed, "hydraulic_pressure_kpa": args.pressure, "depth_mm": args.depth,
+            "notes": args.notes, **({"run_id": args.run_id} if args.run_id else {})}
+    out = import_recording(args.recording, args.out, config=args.config, meta=meta, calibrations=args.calibrations,
+                           reader=args.reader, channel_map=mapping, overwrite=args.overwrite)
+    print(f"import: wrote {out} (source imported); next: drillrig process {out}", file=sys.stderr)
+    return 0

@@ -1,0 +1,196 @@
+"""Export a run to the formats other tools read: CSV (pandas), netCDF, MATLAB, TDMS.
+
+What is exported: the run's metadata; ``/processed`` (100 Hz signals in SI units on their time
+axis ``time_s``); the PSD of ``/analysis/psd`` on its ``frequency_hz`` axis; and, with
+``raw=True``, the raw channels as recorded.  Units travel with every signal.
+
+============  =============================================================================
+format        layout
+============  =============================================================================
+``csv``       ``STEM.csv``: ``time_s`` and one column per signal, headed ``name [units]``;
+              ``STEM_psd.csv`` likewise on ``frequency_hz``; ``STEM_raw.csv`` with ``raw``
+``netcdf``    ``STEM.nc`` (netCDF-3, 64-bit offset; ``scipy.io.netcdf_file``): dimensions
+              ``time_s``, ``frequency_hz`` (and ``raw_time_s``), each a coordinate variable;
+              signals ``<name>``, spectra ``psd_<name>``, raw channels ``raw_<name>``, each
+              with a ``units`` attribute; the metadata as global attributes
+``mat``       ``STEM.mat`` (``scipy.io.savemat``): structs ``meta``, ``processed``, ``psd``
+              (``raw``), ``units`` (per struct, per field)
+``tdms``      ``STEM.tdms`` (npTDMS): groups ``processed`` and ``raw`` of waveform channels
+              (``wf_increment``, ``wf_start_offset``, ``unit_string``), group ``psd`` with
+              the ``frequency_hz`` channel; the metadata as file properties
+============  =============================================================================
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from drillrig.errors import DrillrigError
+
+EXPORT_FORMATS = ("csv", "netcdf", "mat", "tdms")
+_SUFFIX = {"csv": ".csv", "netcdf": ".nc", "mat": ".mat", "tdms": ".tdms"}
+
+
+@dataclass
+class Table:
+    """Columns on one axis: ``axis`` name and values, then ``columns`` with their ``units``."""
+
+    axis: str
+    axis_values: np.ndarray
+    axis_units: str
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    units: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
+class Exported:
+    """What an export holds, read once from the run."""
+
+    meta: dict
+    processed: Table | None
+    psd: Table | None
+    raw: Table | None
+
+
+def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
+    """Read what an export holds from a run file."""
+    from drillrig.runfile import open_run
+
+    run = open_run(run_path)
+    meta = {"run_id": run.run_id, "source": run.source,
+            **{k: v for k, v in run.meta.items() if isinstance(v, (str, int, float, np.integer, np.floating))}}
+    processed = psd = raw_table = None
+    p = run.processed
+    if p is not None:
+        processed = Table("time_s", p.times(), "s", dict(p.signals), {n: p.units(n) for n in p.signals})
+    if "psd" in run.analysis_kinds:
+        data, attrs, _ = run.analysis("psd")
+        f = data.pop("frequency_hz")
+        psd = Table("frequency_hz", f, "Hz", data, {n: str(attrs[n].get("units", "")) for n in data})
+    if raw:
+        stats = [run.raw_stats(n) for n in run.raw_channels]
+        if len({(s.sample_rate_hz, s.n_samples, s.t0_s) for s in stats}) > 1:
+            raise DrillrigError(f"{run.path}: the raw channels differ in rate, length or start; export them "
+                                f"without --raw, or one by one from Python (drillrig.runfile.open_run)")
+        first = run.raw(stats[0].channel)
+        raw_table = Table("time_s", first.times(), "s", {s.channel: run.raw(s.channel).data for s in stats},
+                          {s.channel: s.units for s in stats})
+    if processed is None and raw_table is None:
+        raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run `drillrig process {run.path}` "
+                            f"first, or export the raw channels with --raw")
+    return Exported(meta, processed, psd, raw_table)
+
+
+def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | None = None, *,
+               raw: bool = False, overwrite: bool = False) -> list[Path]:
+    """Export a run file to ``to`` (one of :data:`EXPORT_FORMATS`); returns the files written.
+
+    Parameters
+    ----------
+    run_path : path-like
+        A processed run file (or any run, with ``raw=True``).
+    to : {"csv", "netcdf", "mat", "tdms"}
+        The format.
+    out : path-like, optional
+        The output file (default: the run's name with the format's suffix, beside it).  CSV
+        writes the spectra and raw channels beside it, as ``STEM_psd.csv`` and ``STEM_raw.csv``.
+    raw : bool
+        Include the raw channels as recorded.
+    overwrite : bool
+        Replace files that exist.
+    """
+    if to not in EXPORT_FORMATS:
+        raise DrillrigError(f"--to: {to!r} is not an export format; formats: {list(EXPORT_FORMATS)}")
+    out = Path(out) if out is not None else Path(run_path).with_suffix(_SUFFIX[to])
+    ex = collect(run_path, raw=raw)
+    targets = _csv_targets(out, ex) if to == "csv" else {"all": out}
+    for t in targets.values():
+        if t.exists() and not overwrite:
+            raise DrillrigError(f"{t}: exists already; choose another --out or pass --overwrite")
+        if t.resolve() == Path(run_path).resolve():
+            raise DrillrigError(f"{t}: is the run file itself; choose another --out")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, targets)
+    return list(targets.values())
+
+
+def _csv_targets(out: Path, ex: Exported) -> dict[str, Path]:
+    stem = out.with_suffix("")
+    t = {}
+    if ex.processed is not None:
+        t["processed"] = out
+    if ex.psd is not None:
+        t["psd"] = stem.with_name(stem.name + "_psd.csv")
+    if ex.raw is not None:
+        t["raw"] = stem.with_name(stem.name + "_raw.csv") if ex.processed is not None else out
+    return t
+
+
+def _write_csv(ex: Exported, targets: dict[str, Path]) -> None:
+    import pandas as pd
+
+    for kind, path in targets.items():
+        table: Table = getattr(ex, kind)
+        cols = {f"{table.axis} [{table.axis_units}]": table.axis_values}
+        cols.update({f"{n} [{table.units[n]}]": v for n, v in table.columns.items()})
+        pd.DataFrame(cols).to_csv(path, index=False, float_format="%.9g")
+
+
+def _write_netcdf(ex: Exported, targets: dict[str, Path]) -> None:
+    from scipy.io import netcdf_file
+
+    with netcdf_file(targets["all"], "w", version=2) as nc:
+        for k, v in ex.meta.items():
+            setattr(nc, k, v if isinstance(v, str) else float(v))
+        for table, dim, prefix in ((ex.processed, "time_s", ""), (ex.psd, "frequency_hz", "psd_"),
+                                   (ex.raw, "raw_time_s", "raw_")):
+            if table is None:
+                continue
+            nc.createDimension(dim, len(table.axis_values))
+            axis = nc.createVariable(dim, "d", (dim,))
+            axis[:] = table.axis_values
+            axis.units = table.axis_units
+            for name, values in table.columns.items():
+                var = nc.createVariable(prefix + name, "d", (dim,))
+                var[:] = values
+                var.units = table.units[name]
+
+
+def _write_mat(ex: Exported, targets: dict[str, Path]) -> None:
+    from scipy.io import savemat
+
+    content: dict = {"meta": ex.meta, "units": {}}
+    for kind in ("processed", "psd", "raw"):
+        table: Table | None = getattr(ex, kind)
+        if table is None:
+            continue
+        content[kind] = {table.axis: table.axis_values, **table.columns}
+        content["units"][kind] = {table.axis: table.axis_units, **table.units}
+    savemat(targets["all"], content, do_compression=True, oned_as="column")
+
+
+def _write_tdms(ex: Exported, targets: dict[str, Path]) -> None:
+    from drillrig.interop.tdms import nptdms
+
+    lib = nptdms()
+    objects = [lib.RootObject({k: (v if isinstance(v, str) else float(v)) for k, v in ex.meta.items()})]
+    for kind, table in (("processed", ex.processed), ("raw", ex.raw)):
+        if table is None:
+            continue
+        dt = float(table.axis_values[1] - table.axis_values[0]) if len(table.axis_values) > 1 else 0.0
+        objects.append(lib.GroupObject(kind))
+        for name, values in table.columns.items():
+            objects.append(lib.ChannelObject(kind, name, np.asarray(values), properties={
+                "wf_increment": dt, "wf_start_offset": float(table.axis_values[0]), "wf_samples": len(values),
+                "wf_xname": "Time", "wf_xunit_string": "s", "unit_string": table.units[name],
+                "NI_ChannelName": name}))
+    if ex.psd is not None:
+        objects.append(lib.GroupObject("psd", {"xchannel": "frequency_hz"}))
+        objects.append(lib.ChannelObject("psd", "frequency_hz", ex.psd.axis_values, {"unit_string": "Hz"}))
+        for name, values in ex.psd.columns.items():
+            objects.append(lib.ChannelObject("psd", name, np.asarray(values), {"unit_string": ex.psd.units[name]}))
+    with lib.TdmsWriter(str(targets["all"])) as w:
+        w.write_segment(objects)

@@ -1,0 +1,58 @@
+"""TDMS recordings (LabVIEW, FlexLogger, SignalExpress, DAQmx logging) through npTDMS (``drillrig[tdms]``).
+
+A TDMS file holds groups of channels; a waveform channel carries its clock in the standard
+properties ``wf_increment`` (s per sample), ``wf_start_offset`` and ``wf_start_time``, and its
+units in ``unit_string``.  :class:`TdmsReader` is registered as the ``tdms`` reader; the channels
+are read one at a time (``TdmsFile.open`` streams), so a long recording never sits in memory
+whole.  DAQmx raw data carrying a scaling are read scaled, as npTDMS does by default.
+"""
+from __future__ import annotations
+
+import os
+from contextlib import contextmanager
+
+from drillrig.errors import DrillrigError
+from drillrig.interop.recording import RecordedChannel
+from drillrig.optional import optional_import
+
+
+def nptdms():
+    return optional_import("nptdms", "tdms", "reading and writing TDMS files")
+
+
+class TdmsReader:
+    """The ``tdms`` reader of the ``drillrig.readers`` group."""
+
+    extensions = (".tdms",)
+
+    def __init__(self, tdms_file, path: str):
+        self._file = tdms_file
+        self.path = path
+        self.channels = [self._describe(g.name, ch) for g in tdms_file.groups() for ch in g.channels()
+                         if len(ch) > 0]
+
+    @classmethod
+    @contextmanager
+    def open(cls, path: str | os.PathLike):
+        lib = nptdms()
+        try:
+            f = lib.TdmsFile.open(str(path))
+        except (OSError, ValueError, KeyError) as e:
+            raise DrillrigError(f"{path}: not a readable TDMS file ({type(e).__name__}: {e})") from None
+        try:
+            yield cls(f, str(path))
+        finally:
+            f.close()
+
+    def _describe(self, group: str, ch) -> RecordedChannel:
+        p = dict(ch.properties)
+        inc = p.get("wf_increment")
+        if not inc or float(inc) <= 0:
+            raise DrillrigError(f"{self.path}: {group}/{ch.name} has no positive wf_increment property, so its "
+                                f"sample rate is unknown (drillrig imports waveform channels)")
+        return RecordedChannel(group=group, name=ch.name, sample_rate_hz=1.0 / float(inc), n_samples=len(ch),
+                               units=str(p.get("unit_string", "")), start_offset_s=float(p.get("wf_start_offset", 0.0)),
+                               properties=p)
+
+    def read(self, channel: RecordedChannel):
+        return self._file[channel.group][channel.name][:]

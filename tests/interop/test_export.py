@@ -1,0 +1,103 @@
+"""`drillrig export`: every format read back with a reader that is not drillrig's (pandas, xarray's netCDF
+backend, scipy.io.loadmat, npTDMS) equals the run's processed signals, spectra, raw channels and units."""
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+from nptdms import TdmsFile
+from scipy.io import loadmat
+
+from drillrig.cli import main
+from drillrig.errors import DrillrigError
+from drillrig.interop.export import export_run
+from drillrig.processing import process_run
+from drillrig.runfile import open_run
+
+
+@pytest.fixture(scope="module")
+def run_path(repo, tmp_path_factory):
+    path = tmp_path_factory.mktemp("export run") / "run 1.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", path)
+    process_run(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def expected(run_path):
+    run = open_run(run_path)
+    p = run.processed
+    psd, attrs, _ = run.analysis("psd")
+    f = psd.pop("frequency_hz")
+    return {"t": p.times(), "signals": p.signals, "units": {n: p.units(n) for n in p.signals}, "f": f, "psd": psd,
+            "psd_units": {n: attrs[n]["units"] for n in psd}, "run": run}
+
+
+def test_csv_has_named_columns_with_units_on_the_time_and_frequency_axes(run_path, expected, tmp_path):
+    out = tmp_path / "out.csv"
+    assert main(["export", str(run_path), "--to", "csv", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert list(df.columns) == ["time_s [s]"] + [f"{n} [{u}]" for n, u in expected["units"].items()]
+    np.testing.assert_allclose(df["time_s [s]"], expected["t"], rtol=1e-9)
+    for n, u in expected["units"].items():
+        np.testing.assert_allclose(df[f"{n} [{u}]"], expected["signals"][n], rtol=1e-8, atol=1e-300)
+    psd = pd.read_csv(tmp_path / "out_psd.csv")
+    np.testing.assert_allclose(psd["frequency_hz [Hz]"], expected["f"], rtol=1e-9)
+    n = "ru_accel_z"
+    np.testing.assert_allclose(psd[f"{n} [{expected['psd_units'][n]}]"], expected["psd"][n], rtol=1e-8)
+
+
+def test_netcdf_opens_in_xarray_with_labelled_axes_and_units(run_path, expected, tmp_path):
+    out = export_run(run_path, "netcdf", tmp_path / "out.nc")[0]
+    ds = xr.open_dataset(out, engine="scipy")
+    assert ds["ru_accel_z"].dims == ("time_s",) and ds["psd_ru_accel_z"].dims == ("frequency_hz",)
+    assert ds["time_s"].attrs["units"] == "s" and ds["frequency_hz"].attrs["units"] == "Hz"
+    np.testing.assert_allclose(ds["time_s"].values, expected["t"])
+    for n, u in expected["units"].items():
+        assert ds[n].attrs["units"] == u
+        np.testing.assert_array_equal(ds[n].values, expected["signals"][n])
+    np.testing.assert_array_equal(ds["psd_sf_accel_z"].values, expected["psd"]["sf_accel_z"])
+    assert ds.attrs["run_id"] == "synthetic_1p1mps" and ds.attrs["speed_mps"] == 1.1
+    ds.close()
+
+
+def test_mat_file_loads_in_scipy_as_structs_with_units(run_path, expected, tmp_path):
+    out = export_run(run_path, "mat", tmp_path / "out.mat")[0]
+    m = loadmat(out, squeeze_me=True, struct_as_record=False)
+    np.testing.assert_array_equal(m["processed"].time_s, expected["t"])
+    for n in expected["signals"]:
+        np.testing.assert_array_equal(getattr(m["processed"], n), expected["signals"][n])
+        assert getattr(m["units"].processed, n) == expected["units"][n]
+    np.testing.assert_array_equal(m["psd"].frequency_hz, expected["f"])
+    np.testing.assert_array_equal(m["psd"].p_ru, expected["psd"]["p_ru"])
+    assert m["meta"].run_id == "synthetic_1p1mps" and m["meta"].depth_mm == 25.0
+
+
+def test_tdms_holds_waveform_channels_that_npTDMS_reads_back_with_their_clock(run_path, expected, tmp_path):
+    out = tmp_path / "out.tdms"
+    assert main(["export", str(run_path), "--to", "tdms", "--out", str(out), "--raw"]) == 0
+    f = TdmsFile.read(out)
+    assert [g.name for g in f.groups()] == ["processed", "raw", "psd"]
+    ru = f["processed"]["ru_accel_z"]
+    np.testing.assert_array_equal(ru[:], expected["signals"]["ru_accel_z"])
+    assert ru.properties["unit_string"] == "m/s^2"
+    np.testing.assert_allclose(ru.time_track(), expected["t"], rtol=1e-9)
+    raw = expected["run"].raw("loadcell_pw")
+    np.testing.assert_array_equal(f["raw"]["loadcell_pw"][:], raw.data)
+    assert f["raw"]["loadcell_pw"].properties["wf_increment"] == pytest.approx(1 / raw.stats.sample_rate_hz)
+    np.testing.assert_array_equal(f["psd"]["frequency_hz"][:], expected["f"])
+    assert f.properties["run_id"] == "synthetic_1p1mps"
+
+
+def test_export_refuses_to_overwrite_and_a_raw_run_needs_processing_or_raw(repo, run_path, tmp_path):
+    export_run(run_path, "mat", tmp_path / "x.mat")
+    with pytest.raises(DrillrigError, match="exists already"):
+        export_run(run_path, "mat", tmp_path / "x.mat")
+    raw_only = tmp_path / "raw.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", raw_only)
+    with pytest.raises(DrillrigError, match="no /processed yet.*drillrig process"):
+        export_run(raw_only, "csv")
+    (path,) = export_run(raw_only, "csv", raw=True)
+    assert path == tmp_path / "raw.csv"
+    assert pd.read_csv(path).shape == (60000, 18)

@@ -1,0 +1,128 @@
+"""`drillrig import`: a TDMS recording in the layout FlexLogger writes (a group per module, waveform channels with
+wf_increment, wf_start_time, unit_string, NI_ChannelName) becomes a raw run, sample for sample, that processes
+exactly like the acquired run it was made from."""
+import shutil
+
+import numpy as np
+import pytest
+from nptdms import ChannelObject, GroupObject, RootObject, TdmsFile, TdmsWriter
+
+from drillrig.cli import main
+from drillrig.errors import ConfigError, DrillrigError
+from drillrig.interop.recording import READERS, import_recording, unit_factor
+from drillrig.interop.tdms import TdmsReader
+from drillrig.processing import process_run
+from drillrig.runfile import open_run
+
+META = {"speed_mps": 1.1, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}
+# FlexLogger shows bridge channels in mV/V and 4-20 mA channels in mA
+DISPLAY_UNITS = {"V": ("V", 1.0), "V/V": ("mV/V", 1e3), "A": ("mA", 1e3)}
+
+
+@pytest.fixture(scope="module")
+def acquired(repo, tmp_path_factory):
+    path = tmp_path_factory.mktemp("acquired") / "run.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", path)
+    return path
+
+
+def write_flexlogger_tdms(path, run, *, rename=None, ni_names=None, units=None, drop=(), rate_of=None):
+    """The acquired run's raw channels as FlexLogger logs them: one group per C Series module, channels named
+    by the module-relative physical channel ("Mod1/ai0") with the engineer's name in NI_ChannelName."""
+    rename, ni_names, units, rate_of = rename or {}, ni_names or {}, units or {}, rate_of or {}
+    objects = [RootObject({"name": "plot drill run", "author": "test engineer", "Project": "drillrig.flxproj"})]
+    groups = {}
+    for name in run.raw_channels:
+        if name in drop:
+            continue
+        ch = run.raw(name)
+        module, local = ch.stats.physical_channel.split("/")              # cDAQ1Mod2, ai0
+        group = module.replace("cDAQ1", "")
+        if group not in groups:
+            groups[group] = GroupObject(group, {"NI_DeviceName": module})
+            objects.append(groups[group])
+        shown, factor = units.get(name, DISPLAY_UNITS[ch.stats.units])
+        rate = rate_of.get(name, ch.stats.sample_rate_hz)
+        objects.append(ChannelObject(group, rename.get(name, f"{group}/{local}"), ch.data * factor, properties={
+            "wf_increment": 1.0 / rate, "wf_start_offset": 0.0, "wf_samples": ch.data.size,
+            "wf_start_time": np.datetime64("2015-08-24T10:31:07.250"), "unit_string": shown,
+            "NI_ChannelName": ni_names.get(name, name), "NI_UnitDescription": shown}))
+    with TdmsWriter(str(path)) as w:
+        w.write_segment(objects)
+    return path
+
+
+def test_a_flexlogger_recording_round_trips_sample_for_sample_and_processes_like_the_acquired_run(
+        acquired, tmp_path):
+    run = open_run(acquired)
+    tdms = write_flexlogger_tdms(tmp_path / "FlexLogger log 2015-08-24.tdms", run)
+    assert len(TdmsFile.read(tdms).groups()) == 3
+    out = tmp_path / "imported.h5"
+    assert main(["import", str(tdms), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
+                 "5500", "--depth", "25", "--out", str(out)]) == 0
+    imp = open_run(out)
+    assert imp.source == "imported" and imp.run_id == "imported" and imp.meta["speed_mps"] == 1.1
+    assert sorted(imp.raw_channels) == sorted(run.raw_channels)
+    for name in run.raw_channels:
+        a, b = run.raw(name), imp.raw(name)
+        assert (a.stats.units, a.stats.sample_rate_hz, a.stats.sensor, a.stats.physical_channel) == (
+            b.stats.units, b.stats.sample_rate_hz, b.stats.sensor, b.stats.physical_channel)
+        if a.stats.units == "V":
+            np.testing.assert_array_equal(b.data, a.data)                  # sample for sample
+        else:                                                              # through mV/V or mA and back
+            np.testing.assert_allclose(b.data, a.data, rtol=1e-12, atol=0)
+    got, want = process_run(out), process_run(acquired)
+    assert got.window_s == pytest.approx(want.window_s, abs=1e-9)
+    p_got, p_want = open_run(out).processed, open_run(acquired).processed
+    assert sorted(p_got.signals) == sorted(p_want.signals)
+    for sig in p_want.signals:
+        np.testing.assert_allclose(p_got.signals[sig], p_want.signals[sig], rtol=1e-9, atol=1e-12)
+
+
+def test_channels_are_found_by_name_or_map_and_mistakes_name_the_channel(acquired, tmp_path):
+    run = open_run(acquired)
+    cfg = "daq_configs/plotdrill.yaml"
+    renamed = write_flexlogger_tdms(tmp_path / "renamed.tdms", run, rename={"loadcell_pw": "Packer load"})
+    import_recording(renamed, tmp_path / "a.h5", config=cfg, meta=META)      # found by its NI_ChannelName
+    assert open_run(tmp_path / "a.h5").raw_stats("loadcell_pw").extra["recorded_channel"] == "Mod2/Packer load"
+    foreign = write_flexlogger_tdms(tmp_path / "foreign.tdms", run, rename={"loadcell_pw": "Packer load"},
+                                    ni_names={"loadcell_pw": "Packer load"})
+    with pytest.raises(ConfigError, match=r"\['loadcell_pw'\] not found"):
+        import_recording(foreign, tmp_path / "a.h5", config=cfg, meta=META, overwrite=True)
+    import_recording(foreign, tmp_path / "a.h5", config=cfg, meta=META, overwrite=True,
+                     channel_map={"Mod2/Packer load": "loadcell_pw"})
+    np.testing.assert_allclose(open_run(tmp_path / "a.h5").raw("loadcell_pw").data, run.raw("loadcell_pw").data,
+                               rtol=1e-12)
+
+    missing = write_flexlogger_tdms(tmp_path / "missing.tdms", run, drop=("p_ru",))
+    with pytest.raises(ConfigError, match=r"channel\(s\) \['p_ru'\] not found in the recording.*Mod3/ai0.*--map"):
+        import_recording(missing, tmp_path / "b.h5", config=cfg, meta=META)
+    with pytest.raises(ConfigError, match=r"--map: 'p_rx' is not a channel"):
+        import_recording(missing, tmp_path / "b.h5", config=cfg, meta=META, channel_map={"Mod3/ai2": "p_rx"})
+
+    calibrated = write_flexlogger_tdms(tmp_path / "scaled.tdms", run, units={"p_frame": ("psi", 1.0)})
+    with pytest.raises(DrillrigError, match=r"Mod3/ai0 is in 'psi', but p_frame \(sensor gpt101_frame\) needs raw "
+                                            r"'A'.*unscaled"):
+        import_recording(calibrated, tmp_path / "c.h5", config=cfg, meta=META)
+
+    two_clocks = write_flexlogger_tdms(tmp_path / "clocks.tdms", run, rate_of={"p_ru": 1000.0})
+    with pytest.raises(DrillrigError, match="different rates"):
+        import_recording(two_clocks, tmp_path / "d.h5", config=cfg, meta=META)
+    assert not any((tmp_path / f"{x}.h5").exists() for x in "bcd")           # refused before writing
+
+    (tmp_path / "junk.tdms").write_bytes(b"not a tdms file at all")
+    assert main(["import", str(tmp_path / "junk.tdms"), "--config", cfg, "--speed", "1", "--pressure", "1",
+                 "--depth", "1", "--out", str(tmp_path / "e.h5")]) == 2
+
+
+def test_the_tdms_reader_is_registered_as_a_plugin():
+    assert "tdms" in READERS.names() and READERS.get("tdms") is TdmsReader
+    with pytest.raises(DrillrigError, match=r"unknown reader 'csvx'; known readers: \[.*'tdms'"):
+        READERS.get("csvx")
+
+
+def test_unit_factors_cover_the_prefixes_a_recorder_uses():
+    assert unit_factor("V", "V") == 1.0 and unit_factor("mV", "V") == 1e-3 and unit_factor("uV", "V") == 1e-6
+    assert unit_factor("mV/V", "V/V") == 1e-3 and unit_factor("V/V", "V/V") == 1.0
+    assert unit_factor("mA", "A") == 1e-3 and unit_factor("A", "V") is None and unit_factor("g", "V") is None
+    assert unit_factor("mV", "V/V") is None and unit_factor("V", "V/V") is None
