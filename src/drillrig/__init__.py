@@ -5,13 +5,18 @@ functions take arrays and a sample rate) and thin objects that carry metadata wi
 data (:class:`drillrig.runfile.Run`).  The run-file schema is owned by
 :mod:`drillrig.runfile`; nothing else writes HDF5 paths.
 """
-from importlib.metadata import PackageNotFoundError, version as _version
-
-try:
-    __version__ = _version("drillrig")
-except PackageNotFoundError:  # running from a source tree without installing
-    __version__ = "0.0.0+unknown"
-
-from drillrig.errors import DrillrigError  # noqa: E402
+from drillrig.errors import DrillrigError
 
 __all__ = ["__version__", "DrillrigError"]
+
+
+def __getattr__(name):
+    # the version is looked up on first use: importlib.metadata costs start-up time of every command
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("drillrig")
+        except PackageNotFoundError:  # running from a source tree without installing
+            return "0.0.0+unknown"
+    raise AttributeError(f"module 'drillrig' has no attribute {name!r}")

@@ -10,41 +10,69 @@ import importlib
 import logging
 import sys
 
-from drillrig import __version__
 from drillrig.errors import DrillrigError
 
-# sub-command → module that registers it
+# sub-command → (module that registers it, its one-line help).  ``drillrig --help`` lists the
+# commands from here without importing any of them; ``drillrig CMD …`` imports only CMD's module
+# (tests/test_cli.py checks that each module registers the help given here).
 COMMANDS = {
-    "process": "drillrig.processing.cli",
-    "simulate": "drillrig.simulation.cli",
-    "acquire": "drillrig.acquisition.cli",
-    "simdaq": "drillrig.acquisition.cli_simdaq",
-    "compare": "drillrig.comparison.cli",
-    "calibrate": "drillrig.comparison.cli_calibrate",
-    "diagnose": "drillrig.comparison.cli_diagnose",
-    "demo": "drillrig.demo",
-    "sweep": "drillrig.studies.cli",
-    "report": "drillrig.studies.cli",
-    "init": "drillrig.resources",
-    "export": "drillrig.interop.cli",
-    "import": "drillrig.interop.cli",
+    "process": ("drillrig.processing.cli", "calibrate, decimate, correct, trim and analyse run files"),
+    "simulate": ("drillrig.simulation.cli", "simulate a run of the 2-D plot-drill model"),
+    "acquire": ("drillrig.acquisition.cli", "record a run from the cDAQ (or a simulated one) to a run file"),
+    "simdaq": ("drillrig.acquisition.cli_simdaq", "a simulated cDAQ-9174 that nidaqmx talks to over gRPC"),
+    "compare": ("drillrig.comparison.cli", "compare a measured run with simulations of it"),
+    "calibrate": ("drillrig.comparison.cli_calibrate", "fit the baseline's uncertain parameters to measured runs"),
+    "diagnose": ("drillrig.comparison.cli_diagnose", "rank the effects the model lacks, from runs at several speeds"),
+    "demo": ("drillrig.demo", "run the whole story on the embedded default"),
+    "sweep": ("drillrig.studies.cli", "run a study of simulations on Dask (resumable)"),
+    "report": ("drillrig.studies.cli", "thesis-style figures (Figs. 4.5-4.12) for a set of processed runs"),
+    "init": ("drillrig.resources", "copy the packaged configs, calibrations and parameter sets into DIR for editing"),
+    "export": ("drillrig.interop.cli", "write a run as CSV, netCDF, MATLAB or TDMS for other tools"),
+    "import": ("drillrig.interop.cli", "turn a TDMS recording (LabVIEW, FlexLogger, …) into a raw run file"),
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+class _Version(argparse.Action):
+    """``--version``, reading the installed version only when asked (importlib.metadata is slow to load)."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, help="show the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from drillrig import __version__
+
+        print(f"drillrig {__version__}")
+        parser.exit()
+
+
+def _command_in(argv: list[str]) -> str | None:
+    """The sub-command named in ``argv`` (the first word that is not an option), if any."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``argv`` naming a command, only that command's module is imported and registered."""
     parser = argparse.ArgumentParser(prog="drillrig", description=__doc__.split("\n")[0],
                                      epilog="`drillrig COMMAND --help` describes each command.")
-    parser.add_argument("--version", action="version", version=f"drillrig {__version__}")
+    parser.add_argument("--version", action=_Version)
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for module in COMMANDS.values():
-        importlib.import_module(module).register(sub)
+    command = _command_in(argv) if argv is not None else None
+    if command in COMMANDS:
+        importlib.import_module(COMMANDS[command][0]).register(sub)
+    elif argv is not None:       # help, a typo or nothing: list the commands without importing them
+        for name, (_, text) in COMMANDS.items():
+            sub.add_parser(name, help=text, add_help=False)
+    else:
+        for module in dict.fromkeys(m for m, _ in COMMANDS.values()):
+            importlib.import_module(module).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")

@@ -1,0 +1,56 @@
+"""Start-up time of the `drillrig` command: `drillrig --help` and `drillrig CMD --help`, median of 5 runs each,
+and what `python -X importtime` says is left in `drillrig --help` (goal, issue 11: under 0.5 s).
+
+    .venv/bin/python benchmarks/bench_startup.py [--repeat 5]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+EXE = Path(sys.executable).with_name("drillrig.exe" if os.name == "nt" else "drillrig")
+COMMANDS = (["--help"], ["process", "--help"], ["simulate", "--help"], ["compare", "--help"],
+            ["diagnose", "--help"], ["export", "--help"])
+
+
+def wall_s(argv: list[str], repeat: int) -> list[float]:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run([str(EXE), *argv], check=True, stdout=subprocess.DEVNULL)
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def importtime_top(n: int = 8) -> list[tuple[int, str]]:
+    """The modules with the largest cumulative import time (us) in `drillrig --help`."""
+    code = "import sys\nfrom drillrig.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass"
+    err = subprocess.run([sys.executable, "-X", "importtime", "-c", code], capture_output=True, text=True).stderr
+    rows = []
+    for line in err.splitlines():
+        if line.startswith("import time:") and "|" in line and "cumulative" not in line:
+            _, cum, name = line.split("|")
+            rows.append((int(cum), name.rstrip()))
+    return sorted(rows, reverse=True)[:n]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    print(f"load average {os.getloadavg()[0]:.2f}; {EXE}")
+    for argv in COMMANDS:
+        t = wall_s(argv, args.repeat)
+        print(f"  drillrig {' '.join(argv):<18} median {statistics.median(t):.3f} s  (min {min(t):.3f}, n={len(t)})")
+    print("  drillrig --help, largest cumulative imports (python -X importtime):")
+    for cum_us, name in importtime_top():
+        print(f"    {cum_us / 1000:7.1f} ms  {name}")
+
+
+if __name__ == "__main__":
+    main()
