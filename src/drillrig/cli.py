@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 
 from drillrig.errors import DrillrigError
@@ -71,6 +72,9 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # the command line writes figures to files: a headless backend unless the user chose one (the library
+    # modules never choose: they draw on matplotlib.figure.Figure, so notebooks keep their own backend)
+    os.environ.setdefault("MPLBACKEND", "Agg")
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)

@@ -12,13 +12,10 @@ import os
 import re
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from drillrig.comparison import words  # noqa: E402
+from drillrig.comparison import words
 
 HEATMAP = "band_errors.png"
 
@@ -32,7 +29,8 @@ def _plot_signal(c, sig: str, path: Path) -> None:
     lo, hi = s.band_of_interest_hz
     fmax = min(float(f[-1]), 1.33 * hi)
     keep = f <= fmax
-    fig, (ax, axb) = plt.subplots(2, 1, figsize=(8, 6.5), height_ratios=[2.2, 1], constrained_layout=True)
+    fig = Figure(figsize=(8, 6.5), layout="constrained")
+    ax, axb = fig.subplots(2, 1, height_ratios=[2.2, 1])
     ax.axvspan(lo, hi, color="0.95", zorder=0)
     ax.fill_between(f[keep], cur.measured_ci_low_db[keep], cur.measured_ci_high_db[keep], color="C0", alpha=0.25,
                     lw=0, label=f"measured {s.confidence:.0%} CI (χ²)")
@@ -75,13 +73,13 @@ def _plot_signal(c, sig: str, path: Path) -> None:
     axb.set_ylabel("model − measured, dB")
     axb.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def _plot_heatmap(c, path: Path) -> None:
     E = c.per_band.to_numpy(dtype=float)
     lim = max(c.settings.threshold_db * 2, float(np.nanmax(np.abs(E))) if E.size else 1.0)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * E.shape[1], 1.2 + 0.35 * E.shape[0]), constrained_layout=True)
+    fig = Figure(figsize=(1.0 + 0.55 * E.shape[1], 1.2 + 0.35 * E.shape[0]), layout="constrained")
+    ax = fig.subplots()
     im = ax.imshow(E, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
     for (i, j), v in np.ndenumerate(E):
         if np.isfinite(v):
@@ -92,7 +90,6 @@ def _plot_heatmap(c, path: Path) -> None:
     ax.set_xlabel("band, Hz")
     fig.colorbar(im, ax=ax, label="model − measured, dB")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def write_figures(c, directory: str | os.PathLike) -> list[Path]:

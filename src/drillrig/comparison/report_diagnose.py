@@ -12,17 +12,9 @@ from pathlib import Path
 import numpy as np
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def write_figures(d, directory: str | os.PathLike) -> list[Path]:
-    plt = _plt()
+    from matplotlib.figure import Figure   # not pyplot: no backend chosen here
+
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     f = d.frequency_hz
@@ -31,7 +23,8 @@ def write_figures(d, directory: str | os.PathLike) -> list[Path]:
     winner = d.winner_db.get("effect")
     paths = []
     for sig in d.settings.signals:
-        fig, axes = plt.subplots(1, len(d.runs), figsize=(3.6 * len(d.runs), 3.4), sharey=True, squeeze=False)
+        fig = Figure(figsize=(3.6 * len(d.runs), 3.4))
+        axes = fig.subplots(1, len(d.runs), sharey=True, squeeze=False)
         for i, (ax, run) in enumerate(zip(axes[0], d.runs)):
             ax.plot(f[m], d.measured_db[sig][i][m], "k", lw=1.2, label="measured")
             ax.plot(f[m], d.baseline_db[sig][i][m], "C0", lw=1, label="model before")
@@ -45,9 +38,9 @@ def write_figures(d, directory: str | os.PathLike) -> list[Path]:
         fig.tight_layout()
         p = out / f"diagnose_{sig}.png"
         fig.savefig(p, dpi=90)
-        plt.close(fig)
         paths.append(p)
-    fig, ax = plt.subplots(figsize=(7, 0.45 * max(len(d.ranking), 2) + 1.2))
+    fig = Figure(figsize=(7, 0.45 * max(len(d.ranking), 2) + 1.2))
+    ax = fig.subplots()
     names = [c.effect for c in d.ranking][::-1]
     ax.barh(names, [c.error_before_db for c in d.ranking][::-1], color="0.8", label="before")
     ax.barh(names, [c.error_after_db if np.isfinite(c.error_after_db) else 0 for c in d.ranking][::-1],
@@ -57,7 +50,6 @@ def write_figures(d, directory: str | os.PathLike) -> list[Path]:
     fig.tight_layout()
     p = out / "diagnose_ranking.png"
     fig.savefig(p, dpi=90)
-    plt.close(fig)
     return [p] + paths
 
 

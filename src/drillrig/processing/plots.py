@@ -5,13 +5,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
-matplotlib.use("Agg")  # files, not windows: runs headless in CI and on the test laptop
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from drillrig.processing.results import Coherence, Spectrum, VarianceTable  # noqa: E402
+from drillrig.processing.results import Coherence, Spectrum, VarianceTable
 
 PSD_GROUPS = {
     "accelerations": ("ru_accel_z", "sf_accel_z", "boom_accel_z", "boom_accel_x"),
@@ -21,7 +18,7 @@ PSD_GROUPS = {
 
 
 def plot_psd(spectrum: Spectrum, signals, ax=None, fmax_hz: float = 20.0, label_prefix: str = ""):
-    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    ax = ax or Figure(figsize=(8, 4.5)).gca()
     keep = spectrum.frequency_hz <= fmax_hz
     for s in signals:
         if s in spectrum.psd:
@@ -37,7 +34,7 @@ def plot_psd(spectrum: Spectrum, signals, ax=None, fmax_hz: float = 20.0, label_
 
 
 def plot_coherence(coherence: Coherence, ax=None, fmax_hz: float = 20.0):
-    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    ax = ax or Figure(figsize=(8, 4.5)).gca()
     keep = coherence.frequency_hz <= fmax_hz
     for (a, b), c in coherence.pairs.items():
         ax.plot(coherence.frequency_hz[keep], c[keep], label=f"{a} – {b}")
@@ -53,7 +50,7 @@ def plot_coherence(coherence: Coherence, ax=None, fmax_hz: float = 20.0):
 
 
 def plot_variance(variance: VarianceTable, signals, ax=None):
-    ax = ax or plt.figure(figsize=(8, 4.5)).gca()
+    ax = ax or Figure(figsize=(8, 4.5)).gca()
     rows = variance.rows.loc[[s for s in signals if s in variance.rows.index]]
     x = np.arange(len(rows))
     err = np.vstack([rows["variance"] - rows["ci_low"], rows["ci_high"] - rows["variance"]])
@@ -75,19 +72,19 @@ def write_run_figures(result, out_dir: str | os.PathLike) -> list[Path]:
         p = out / f"{result.run_id}_{name}.png"
         fig.tight_layout()
         fig.savefig(p, dpi=110)
-        plt.close(fig)
         paths.append(p)
 
     for group, signals in PSD_GROUPS.items():
-        fig = plt.figure(figsize=(8, 4.5))
+        fig = Figure(figsize=(8, 4.5))
         plot_psd(result.spectrum, signals, ax=fig.gca())
         save(fig, f"psd_{group}")
     if result.coherence is not None:
-        fig = plt.figure(figsize=(8, 4.5))
+        fig = Figure(figsize=(8, 4.5))
         plot_coherence(result.coherence, ax=fig.gca())
         save(fig, "coherence")
     variance = result.variance
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    fig = Figure(figsize=(11, 4.5))
+    axes = fig.subplots(1, 2)
     plot_variance(variance, ("ru_accel_z", "sf_accel_z", "boom_accel_z"), ax=axes[0])
     plot_variance(variance, ("angle_boom_sf", "angle_ru_link", "angle_wa_1", "angle_wa_2"), ax=axes[1])
     save(fig, "variance")

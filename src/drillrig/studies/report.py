@@ -19,16 +19,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from drillrig.errors import RunFileError  # noqa: E402
-from drillrig.processing.plots import plot_psd  # noqa: E402
-from drillrig.processing.results import Coherence, Spectrum, VarianceTable  # noqa: E402
-from drillrig.runfile import open_run  # noqa: E402
+from drillrig.errors import RunFileError
+from drillrig.processing.plots import plot_psd
+from drillrig.processing.results import Coherence, Spectrum, VarianceTable
+from drillrig.runfile import open_run
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
 
@@ -84,7 +82,7 @@ def runs_table(runs: list[ReportRun]) -> pd.DataFrame:
 
 
 def _speed_colours(speeds):
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     s = sorted(set(speeds))
     return {v: cmap(i / max(len(s) - 1, 1) * 0.9) for i, v in enumerate(s)}
 
@@ -122,7 +120,8 @@ def plot_grouped(table: pd.DataFrame, value: str, ax, *, low: str | None = None,
 def plot_psd_grid(runs: list[ReportRun], signal: str = "ru_accel_z", fmax_hz: float = 15.0):
     """Thesis Fig. 4.6: one panel per speed, a curve per pressure–depth setting (and repeat)."""
     speeds = sorted({r.speed_mps for r in runs})
-    fig, axes = plt.subplots(len(speeds), 1, figsize=(8, 3.2 * len(speeds)), squeeze=False)
+    fig = Figure(figsize=(8, 3.2 * len(speeds)))
+    axes = fig.subplots(len(speeds), 1, squeeze=False)
     for ax, v in zip(axes[:, 0], speeds):
         for r in sorted((r for r in runs if r.speed_mps == v), key=lambda r: (r.pressure_kpa, r.depth_mm)):
             if signal in r.spectrum.psd:
@@ -134,7 +133,8 @@ def plot_psd_grid(runs: list[ReportRun], signal: str = "ru_accel_z", fmax_hz: fl
 
 def plot_coherence_by_speed(runs: list[ReportRun], pair=COHERENCE_PAIR, fmax_hz: float = 12.0):
     """Thesis Fig. 4.12: coherence of the pair per run, each with its 95 % spurious threshold."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     colours = _speed_colours([r.speed_mps for r in runs])
     for r in sorted(runs, key=lambda r: r.speed_mps):
         if r.coherence is None or tuple(pair) not in r.coherence.pairs:
@@ -174,7 +174,8 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
     figs = {}
 
     def grouped(value, low=None, high=None, ylabel="", title=""):
-        fig, ax = plt.subplots(figsize=(8, 4.5))
+        fig = Figure(figsize=(8, 4.5))
+        ax = fig.subplots()
         plot_grouped(table, value, ax, low=low, high=high, ylabel=ylabel, title=title)
         return fig
 
@@ -195,7 +196,6 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
         fig.tight_layout()
         files[name] = out / f"{name}.png"
         fig.savefig(files[name], dpi=110)
-        plt.close(fig)
     table.to_csv(out / "runs.csv", index=False)
     page = out / "index.html"
     page.write_text(_html(title, table, files))
