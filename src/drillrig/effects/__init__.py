@@ -12,6 +12,9 @@ group in drillrig's own ``pyproject.toml``, exactly as a plug-in registers):
 ``furrow_smoothing``           old furrows filled by soil thrown from the openers, more at speed (§5.2)
 ``stone_impacts``              impulsive draft and lift at the openers from buried stones
 ``hydraulic_compliance``       oil/hose compliance and line restriction at the row-unit cylinders
+``tillage_smoothing``          the opener tills its packer's path: old furrows smoothed with depth and speed (§4.3.1)
+``loose_soil_depth``           softer soil under the packer the deeper the opener works (§4.3.1, Fig. 4.9)
+``opener_soil_damping``        velocity-related soil resistance on the buried opener, more at depth (§4.3.1, §5.2)
 =============================  ==================================================================
 
 Writing an effect (a plug-in)
@@ -39,7 +42,8 @@ from __future__ import annotations
 from drillrig.simulation.effects import EFFECTS, Effect, get_effect
 
 CANDIDATES = ("residue_clumps", "coulomb_friction", "velocity_dependent_sinkage", "furrow_soil_strength",
-              "furrow_smoothing", "stone_impacts", "hydraulic_compliance")
+              "furrow_smoothing", "stone_impacts", "hydraulic_compliance", "tillage_smoothing", "loose_soil_depth",
+              "opener_soil_damping")
 
 __all__ = ["CANDIDATES", "Effect", "get_effect", "list_effects"]
 

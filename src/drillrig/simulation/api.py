@@ -182,7 +182,8 @@ def _build_inputs(p: Parameters, m: Machine, st: StaticState, c: Conditions) -> 
     return SimulationInputs(x0_m=rear, dx_m=dx, dt_s=dt, n_steps=n_steps, speed_mps=c.speed_mps, roughness=rough,
                             furrow=furrow, extra_height=zeros, soil_strength={t: np.ones(n_nodes) for t in TRACKS},
                             external_force=np.zeros((n_steps, K.N_EXT)), coefficients={}, taper=taper,
-                            tail_smoothing_m=p["terrain.tail_smoothing_m"], packer_span_m=p["terrain.packer_span_m"])
+                            tail_smoothing_m=p["terrain.tail_smoothing_m"], packer_span_m=p["terrain.packer_span_m"],
+                            params=p)
 
 
 def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = None, pressure_kpa: float | None = None,

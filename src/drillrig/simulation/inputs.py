@@ -11,6 +11,7 @@ rear walking-axle wheels, the rear one meeting the front one's terrain and rut l
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -74,6 +75,11 @@ class SimulationInputs:
     taper: dict[str, np.ndarray] = field(default_factory=dict)
     tail_smoothing_m: float = 0.3
     packer_span_m: float = 0.2
+    params: Any = None            # the run's Parameters, read-only: effects may read geometry and baseline values
+    # what the packers see of the old furrows after their opener's tillage: the fraction of the
+    # furrow relief (in Eq. 3.3's packer base) and of the spatial variation of the packer tracks'
+    # soil strength that is left (1: all; effects multiply it, so it does not depend on their order)
+    packer_furrow_gain: float = 1.0
 
     @property
     def x_m(self) -> np.ndarray:
@@ -118,15 +124,22 @@ class SimulationInputs:
                             + self.extra_height["tail_wheel"])
         pw_base = np.zeros((K.N_RU, self.n_nodes))
         for k in range(K.N_RU):
-            op = ground(f"opener_{k + 1}") + self.extra_height[f"opener_{k + 1}"]
+            o = f"opener_{k + 1}"
+            op = ground(o) + self.extra_height[o]
             surf[K.TRACK_OP0 + k] = op
-            pw_base[k] = (weighted_span(op, round(self.packer_span_m / self.dx_m))   # Eq. 3.3, averaging part
+            tilled = op - (1.0 - self.packer_furrow_gain) * self.taper[o] * self.furrow_gain * self.furrow[o]
+            pw_base[k] = (weighted_span(tilled, round(self.packer_span_m / self.dx_m))   # Eq. 3.3, averaging part
                           + self.extra_height[f"packer_{k + 1}"])
             surf[K.TRACK_PW0 + k] = pw_base[k]
         return surf, pw_base
 
     def strength(self) -> np.ndarray:
-        return np.stack([self.soil_strength[t] for t in TRACKS])
+        out = np.stack([self.soil_strength[t] for t in TRACKS])
+        if self.packer_furrow_gain != 1.0:   # tilled soil: its spatial variation mixed about its mean
+            for k in range(K.N_RU):
+                s = out[K.TRACK_PW0 + k]
+                out[K.TRACK_PW0 + k] = s.mean() + self.packer_furrow_gain * (s - s.mean())
+        return out
 
     def coefficient_array(self, base: np.ndarray) -> np.ndarray:
         coef = base.copy()
