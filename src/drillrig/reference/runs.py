@@ -89,26 +89,39 @@ def _task_key(model_key: str, c: Condition, seed: int, duration_s: float, names,
             f"{','.join(names)}|{','.join(a + '~' + b for a, b in pairs)}")
 
 
+@dataclass(frozen=True)
+class Summariser:
+    """Reduce a :class:`~drillrig.simulation.SimulationResult` to the :class:`RunSummary` a
+    reference needs (picklable: it runs in the worker that simulated the run)."""
+
+    names: tuple[str, ...]
+    pairs: tuple[tuple[str, str], ...] = ()
+
+    def __call__(self, res) -> RunSummary:
+        from drillrig.simulation import integrator as K
+
+        t0, t1 = res.window_s
+        steady = (res.t_s >= t0) & (res.t_s < t1)
+        o = res.out[steady]
+        diag = {"opener_depth_mm": 1e3 * float(np.mean(o[:, K.O_DEPTH])),
+                "packer_sinkage_mm": 1e3 * float(np.mean(o[:, K.O_SINK + 3])),
+                "packer_force_n": float(np.mean(o[:, K.O_FZ + 3])),
+                "opener_lift_n": float(np.mean(o[:, K.O_LIFT])),
+                "opener_draft_n": float(np.mean(o[:, K.O_DRAFT])),
+                "wall_time_s": float(res.wall_time_s)}
+        return RunSummary.from_signals(res.processed(), 100.0, self.names, self.pairs, diag)
+
+
 def simulate_task(task: dict) -> dict:
     """Worker: simulate one condition and seed, return its summary as a row (spawn-safe, top level)."""
     from drillrig.simulation import Conditions, simulate
-    from drillrig.simulation import integrator as K
     from drillrig.simulation.parameters import Parameters
 
     c = task["condition"]
     params = Parameters(task["params_tree"], task["params_origin"])
     res = simulate(Conditions(c["speed_mps"], c["pressure_kpa"], c["depth_mm"], task["duration_s"], task["seed"]),
                    params=params, effects=task["effects"])
-    proc = res.processed()
-    t0, t1 = res.window_s
-    steady = (res.t_s >= t0) & (res.t_s < t1)
-    diag = {"opener_depth_mm": 1e3 * float(np.mean(res.out[steady, K.O_DEPTH])),
-            "packer_sinkage_mm": 1e3 * float(np.mean(res.out[steady, K.O_SINK + 3])),
-            "packer_force_n": float(np.mean(res.out[steady, K.O_FZ + 3])),
-            "opener_lift_n": float(np.mean(res.out[steady, K.O_LIFT])),
-            "opener_draft_n": float(np.mean(res.out[steady, K.O_DRAFT])),
-            "wall_time_s": float(res.wall_time_s)}
-    summary = RunSummary.from_signals(proc, 100.0, task["names"], [tuple(p) for p in task["pairs"]], diag)
+    summary = Summariser(tuple(task["names"]), tuple(tuple(p) for p in task["pairs"]))(res)
     return {"run_key": task["run_key"], "status": "ok", "summary": summary.to_dict()}
 
 
