@@ -1,0 +1,149 @@
+"""The ground-speed factor (true / set speed) from the lines of known length (issue 9 §5).
+
+The runs that must give the factor are made by moving the simulated machine at 0.92 × the speed
+written in their /meta (a tractor whose display reads 8 % high), and played back as field-like
+raw runs through the unmodified processing pipeline; the model they are compared with runs at
+the set speeds on other terrain seeds.
+"""
+import numpy as np
+import pytest
+from scipy import signal
+
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
+from drillrig.comparison import metrics
+from drillrig.comparison.diagnose import known_lengths_m
+from drillrig.comparison.ground_speed import estimate_ground_speed_factor, peak_frequency
+from drillrig.fieldlike import FieldTimeline, write_fieldlike_run
+from drillrig.processing import process_run
+from drillrig.processing.results import Spectrum
+from drillrig.runfile import open_run
+from drillrig.simulation import Conditions, simulate_many
+
+LENGTHS = known_lengths_m()
+SLOW = 0.92
+
+
+# ------------------------------------------------------------------------------------------
+# the peak-frequency kernel, against analytic and Monte-Carlo truths
+# ------------------------------------------------------------------------------------------
+def test_the_quadratic_fit_finds_the_vertex_of_a_gaussian_line_between_bins():
+    f = np.arange(0, 50, 0.25)
+    for centre in (7.03, 7.125, 7.2):
+        db = 10 * np.log10(1e-3 + np.exp(-0.5 * ((f - centre) / 0.4) ** 2))   # Gaussian line on a floor
+        pk = peak_frequency(f, db, int(np.argmax(db)), sigma_db=0.5)
+        assert pk.frequency_hz == pytest.approx(centre, abs=0.01)
+        assert 0 < pk.uncertainty_hz < 0.25
+
+
+def test_the_stated_peak_frequency_uncertainty_covers_welch_estimates_of_a_resonant_process(rng):
+    """An AR(2) process has a known spectral peak; over many Welch estimates (24 s, 0.25 Hz, Hann,
+    50 %: the processing code's settings) the fitted peak falls within ±1 stated σ about 68 % of
+    the time and its scatter matches the stated σ."""
+    fs, fn, zeta = 100.0, 6.1, 0.04
+    w0 = 2 * np.pi * fn / fs
+    a = [1, -2 * np.exp(-zeta * w0) * np.cos(w0 * np.sqrt(1 - zeta**2)), np.exp(-2 * zeta * w0)]
+    w, h = signal.freqz([1], a, worN=200000, fs=fs)
+    true_peak = w[np.argmax(np.abs(h))]
+    z, sd = [], []
+    for _ in range(300):
+        x = signal.lfilter([1], a, rng.standard_normal(2400 + 500))[500:]
+        f, p = signal.welch(x, fs=fs, nperseg=400, noverlap=200)
+        db = metrics.to_db(p)
+        k = int(np.argmax(np.where((f > 4) & (f < 8), db, -np.inf)))
+        dof = metrics.welch_dof(11, fs)
+        pk = peak_frequency(f, db, k, float(metrics.db_std(dof)), metrics.bin_correlation(0.25, 0.25))
+        z.append((pk.frequency_hz - true_peak) / pk.uncertainty_hz)
+        sd.append(pk.uncertainty_hz)
+    z = np.array(z)
+    assert abs(np.mean(z)) < 0.2                              # unbiased
+    assert 0.6 <= np.mean(np.abs(z) < 1) <= 0.8               # ±1σ holds ~68 %
+    assert 0.8 < np.std(z) < 1.25                             # the stated σ is the scatter
+    assert np.median(sd) < 0.1                                # well below the 0.25 Hz bin
+
+
+def test_without_model_spectra_lines_at_h_v_over_l_give_their_factor():
+    """Analytic spectra: Gaussian lines at k v / L on a smooth background; the reference is h v / L."""
+    f = np.arange(0, 50.25, 0.25)
+    k_true = 1.05
+    specs = []
+    for v in SPEEDS_MPS:
+        centres = [k_true * v / LENGTHS["furrow spacing along travel"],
+                   k_true * v / LENGTHS["opener-to-packer distance"]]
+        p = 1e-2 / (1 + f**2) + sum(np.exp(-0.5 * ((f - c) / (0.06 * c)) ** 2) for c in centres)
+        specs.append(Spectrum(f, {s: p for s in SIGNALS}, {}, 0.25, 0.5, "hann", 11))
+    g = estimate_ground_speed_factor(SPEEDS_MPS, specs, LENGTHS)
+    assert g.value == pytest.approx(k_true, abs=0.004)
+    assert g.n_used >= 6
+
+
+# ------------------------------------------------------------------------------------------
+# simulated runs through the acquisition file format and the processing pipeline
+# ------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def slow_raw_runs(tmp_path_factory):
+    """Field-like raw runs whose machine moved at 0.92 × the speed in their /meta, processed by the pipeline."""
+    d = tmp_path_factory.mktemp("slow")
+    conds = [Conditions(SLOW * v, 5500.0, 25.0, 24.0, 7100 + i) for i, v in enumerate(SPEEDS_MPS)]
+    paths = []
+    for res, v in zip(simulate_many(conds, n_jobs=2), SPEEDS_MPS):
+        path = write_fieldlike_run(d / f"run_{v:g}.h5", res, run_id=f"slow_{v:g}", seed=res.conditions.seed,
+                                   speed_mps=v)
+        t0 = FieldTimeline().steady_start_s
+        process_run(path, window_s=(t0, t0 + res.conditions.duration_s))
+        paths.append(path)
+    return paths
+
+
+def test_a_run_made_8_percent_slower_than_its_metadata_gives_its_factor(slow_raw_runs):
+    runs = [open_run(p) for p in slow_raw_runs]
+    assert [r.meta["speed_mps"] for r in runs] == list(SPEEDS_MPS)     # the files say the set speed
+    levels, model_sigma, _ = model_levels()
+    g = estimate_ground_speed_factor([r.meta["speed_mps"] for r in runs], [Spectrum.from_run(r) for r in runs],
+                                     LENGTHS, model_spectra=levels, model_sigma_db=model_sigma)
+    assert abs(g.value - SLOW) <= 2 * g.uncertainty, g
+    assert g.uncertainty < 0.02, g                    # precise enough to act on
+    assert g.differs(), g                             # and 1 is excluded
+    used = [li for li in g.lines if li.used]
+    assert {li.run_index for li in used} == {0, 1, 2, 3}   # every speed contributes
+    assert {li.line for li in used} >= {"furrow spacing along travel"}
+
+
+def test_a_run_at_its_set_speed_gives_a_factor_consistent_with_one():
+    levels, model_sigma, _ = model_levels()
+    meas = simulate_spectra(SPEEDS_MPS, (7200,))
+    g = estimate_ground_speed_factor(SPEEDS_MPS, meas, LENGTHS, model_spectra=levels, model_sigma_db=model_sigma)
+    assert abs(g.value - 1.0) <= 2 * g.uncertainty, g
+    assert not g.differs(), g
+    assert g.uncertainty < 0.02
+
+
+def test_a_spurious_peak_and_a_missing_line_do_not_move_the_factor():
+    """In one run a strong tone sits 8 % above the furrow line's reference in every signal (the
+    estimator's first look takes the most prominent peak there); in another run the furrows are
+    off, so the furrow line is missing.  The factor stays within its uncertainty of the truth and
+    the tone's line is not used."""
+    levels, model_sigma, f = model_levels()
+    conds = [Conditions(SLOW * v, 5500.0, 25.0, 24.0, 7300 + i) for i, v in enumerate(SPEEDS_MPS)]
+    results = simulate_many(conds, n_jobs=2)
+    no_furrow = simulate_many([conds[2]], n_jobs=1, switches={"furrow_input": False})[0]
+    specs = []
+    tone_hz = 1.08 * SPEEDS_MPS[1] / LENGTHS["furrow spacing along travel"]
+    for i, res in enumerate(results):
+        proc = (no_furrow if i == 2 else res).processed()
+        if i == 1:
+            t = np.arange(proc["ru_accel_z"].size) / 100.0
+            for sig in SIGNALS:
+                proc[sig] = proc[sig] + 3 * np.std(proc[sig]) * np.sin(2 * np.pi * tone_hz * t)
+        specs.append(spectrum_of(proc))
+    g = estimate_ground_speed_factor(SPEEDS_MPS, specs, LENGTHS, model_spectra=levels, model_sigma_db=model_sigma)
+    assert abs(g.value - SLOW) <= 2 * g.uncertainty, g
+    assert g.differs()
+    at_tone = [li for li in g.lines if li.used and abs(li.frequency_hz - tone_hz) < 0.15]
+    assert not at_tone, [li for li in g.lines if li.run_index == 1]
+
+
+def test_a_spectrum_without_the_signals_asked_for_is_named_in_the_error():
+    f = np.arange(0, 50.25, 0.25)
+    spec = Spectrum(f, {"ru_accel_z": np.ones_like(f)}, {}, 0.25, 0.5, "hann", 11, "run42")
+    with pytest.raises(Exception, match="pw_force.*run42"):
+        estimate_ground_speed_factor([2.2], [spec], LENGTHS)
