@@ -11,15 +11,15 @@ from scipy import signal
 
 from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
 from drillrig.comparison import metrics
-from drillrig.comparison.diagnose import known_lengths_m
 from drillrig.comparison.ground_speed import estimate_ground_speed_factor, peak_frequency
 from drillrig.fieldlike import FieldTimeline, write_fieldlike_run
 from drillrig.processing import process_run
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import open_run
 from drillrig.simulation import Conditions, simulate_many
+from drillrig.simulation.parameters import machine_lengths_m
 
-LENGTHS = known_lengths_m()
+LENGTHS = machine_lengths_m()
 SLOW = 0.92
 
 
@@ -67,8 +67,8 @@ def test_without_model_spectra_lines_at_h_v_over_l_give_their_factor():
     k_true = 1.05
     specs = []
     for v in SPEEDS_MPS:
-        centres = [k_true * v / LENGTHS["furrow spacing along travel"],
-                   k_true * v / LENGTHS["opener-to-packer distance"]]
+        centres = [k_true * v / LENGTHS["furrow_spacing_along_travel"],
+                   k_true * v / LENGTHS["opener_packer_distance"]]
         p = 1e-2 / (1 + f**2) + sum(np.exp(-0.5 * ((f - c) / (0.06 * c)) ** 2) for c in centres)
         specs.append(Spectrum(f, {s: p for s in SIGNALS}, {}, 0.25, 0.5, "hann", 11))
     g = estimate_ground_speed_factor(SPEEDS_MPS, specs, LENGTHS)
@@ -105,7 +105,7 @@ def test_a_run_made_8_percent_slower_than_its_metadata_gives_its_factor(slow_raw
     assert g.differs(), g                             # and 1 is excluded
     used = [li for li in g.lines if li.used]
     assert {li.run_index for li in used} == {0, 1, 2, 3}   # every speed contributes
-    assert {li.line for li in used} >= {"furrow spacing along travel"}
+    assert {li.line for li in used} >= {"furrow_spacing_along_travel"}
 
 
 def test_a_run_at_its_set_speed_gives_a_factor_consistent_with_one():
@@ -127,7 +127,7 @@ def test_a_spurious_peak_and_a_missing_line_do_not_move_the_factor():
     results = simulate_many(conds, n_jobs=2)
     no_furrow = simulate_many([conds[2]], n_jobs=1, switches={"furrow_input": False})[0]
     specs = []
-    tone_hz = 1.08 * SPEEDS_MPS[1] / LENGTHS["furrow spacing along travel"]
+    tone_hz = 1.08 * SPEEDS_MPS[1] / LENGTHS["furrow_spacing_along_travel"]
     for i, res in enumerate(results):
         proc = (no_furrow if i == 2 else res).processed()
         if i == 1:

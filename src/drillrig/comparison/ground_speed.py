@@ -42,8 +42,8 @@ from drillrig.errors import DrillrigError
 from drillrig.processing.results import Spectrum
 
 DEFAULT_SIGNALS = ("ru_accel_z", "pw_force", "sf_accel_z", "boom_accel_z")
-# the lengths that carry the ground speed by default (names of machine_lengths_m / known_lengths_m)
-DEFAULT_LINES = ("furrow spacing along travel", "opener-to-packer distance")
+# the lengths that carry the ground speed by default (keys of drillrig.simulation.parameters.machine_lengths_m)
+DEFAULT_LINES = ("furrow_spacing_along_travel", "opener_packer_distance")
 
 
 @dataclass(frozen=True)
@@ -147,7 +147,9 @@ class GroundSpeedFactor:
     def __str__(self) -> str:
         if not np.isfinite(self.value):
             return "ground-speed factor: no known-length line found"
-        lines = sorted({li.line for li in self.lines if li.used})
+        from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS
+
+        lines = sorted({MACHINE_LENGTH_LABELS.get(li.line, li.line) for li in self.lines if li.used})
         return (f"ground-speed factor {self.value:.3f} ± {self.uncertainty:.3f} (true / set speed) from "
                 f"{self.n_used} line(s) over {len({li.run_index for li in self.lines if li.used})} run(s): "
                 f"{', '.join(lines)}")

@@ -1,0 +1,584 @@
+"""What the model does not explain: the residual between measured and model spectra (issue 9 §4).
+
+:func:`describe_residual` reads the residual ``d = measured − model`` (dB) of several signals
+over runs at several speeds and describes what is left:
+
+* **lines** — local maxima of ``d`` that stand out of their surroundings by at least
+  ``min_line_db`` and ``z_line`` standard uncertainties, and lie that far above the model too.
+  Each is located to a fraction of a bin (:func:`drillrig.comparison.ground_speed.peak_frequency`
+  on ``d``, with its uncertainty) and followed across runs
+  (:func:`drillrig.comparison.peaks_tracking.track_peaks`): a line whose wavelength ``λ = k v / f``
+  stays put is ``speed_proportional`` (``k`` the ground-speed factor, 1 unless given), one whose
+  frequency stays put is ``fixed_frequency``.  A line must be seen in ``min_runs`` runs.  The
+  signals of one run see the same input, so their estimates are averaged per run without a
+  √n gain; the runs are combined by inverse variance, the uncertainty scaled up by the Birge
+  ratio when the runs scatter more than their precision (and by the ground-speed factor's own
+  uncertainty).
+* **broadband excess** — 1 Hz bands (line bins left out) whose mean residual exceeds
+  ``min_broadband_db`` and ``z_broadband`` times its standard error (bin correlation included)
+  in at least ``min_runs`` runs, merged into frequency ranges; with three or more speeds the
+  trend with speed is reported (growing: impulsive inputs).
+
+``sigma_db`` is the per-bin standard uncertainty of ``d``: the measured Welch estimate's χ²
+scatter and the model ensemble's spread in quadrature; ``extra_sigma_db`` adds a systematic
+part (e.g. the ±0.58 dB run-to-run variability of thesis §4.2.5, or a calibration's residual
+misfit).
+
+A known machine length that matches a line's wavelength (within its uncertainty) is a
+**hint** — "matches the packer-wheel circumference: run-out?" — never an explanation: whether
+an effect of the library produces the line is for a fit to decide (``drillrig.comparison.diagnose``).
+
+:func:`estimate_input_size` says how large the missing input would be, through the model's own
+response: it simulates the runs' conditions with and without a probe of known size — a
+sinusoidal terrain profile of the line's wavelength on the terrain tracks
+(:class:`TerrainProbe`), or a sinusoidal force at the line's frequency (:class:`ForceProbe`) —
+over common terrain seeds, and scales the probe by ``sqrt(excess line power / probe line
+power)`` per run and signal.  The probes are effects given by import path; they are not
+registered, so diagnose never takes one for a candidate.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy import stats
+from scipy.signal import find_peaks
+
+from drillrig.comparison import metrics, peaks_tracking
+from drillrig.comparison.ground_speed import peak_frequency
+from drillrig.errors import DrillrigError
+from drillrig.simulation.effects import Effect
+
+KINDS = ("speed_proportional", "fixed_frequency", "broadband")
+TERRAIN_TRACKS = ("walking_axle", "tail_wheel", "opener_1", "opener_2", "opener_3")
+# what a matching machine length suggests (keys of drillrig.simulation.parameters.machine_lengths_m)
+LENGTH_HINTS = {
+    "furrow_spacing_along_travel": "a furrow input stronger than modelled, or soil strength tied to the furrows",
+    "opener_packer_distance": "an opener-packer feedback stronger than modelled",
+    "packer_wheel_circumference": "packer-wheel run-out or an out-of-round packer",
+    "walking_axle_wheel_circumference": "walking-axle wheel run-out or an out-of-round tire",
+    "tail_wheel_circumference": "tail-wheel run-out or an out-of-round tire",
+}
+
+
+@dataclass
+class Unexplained:
+    """One feature of the residual that the model does not reproduce.
+
+    ``frequency_hz``: a fixed line's frequency; a speed-proportional line's median frequency over
+    its runs (``run_frequencies_hz`` per run, NaN where unseen); a broadband range's centre
+    (``band_hz`` its edges).  ``excess_db``: the largest over ``signals`` of the median excess over
+    runs; ``per_signal[signal]``: ``excess_db``, ``z`` and ``frequency_hz`` per run (NaN where not
+    seen).  ``input_estimate``: filled by :func:`estimate_input_size`.
+    """
+
+    kind: str
+    signals: tuple[str, ...]
+    excess_db: float
+    frequency_hz: float
+    frequency_uncertainty_hz: float = float("nan")
+    wavelength_m: float = float("nan")
+    wavelength_uncertainty_m: float = float("nan")
+    band_hz: tuple[float, float] | None = None
+    runs: tuple[int, ...] = ()
+    run_frequencies_hz: tuple[float, ...] = ()
+    per_signal: dict = field(default_factory=dict)
+    slope_db_per_mps: float = float("nan")
+    hint: str = ""
+    input_estimate: dict | None = None
+
+    def sentence(self) -> str:
+        sig = ", ".join(self.signals)
+        if self.kind == "speed_proportional":
+            what = (f"a line moving with speed, wavelength {self.wavelength_m:.3f} ± {self.wavelength_uncertainty_m:.3f} m "
+                    f"({', '.join(f'{f:.2f}' for f in self.run_frequencies_hz if np.isfinite(f))} Hz)")
+        elif self.kind == "fixed_frequency":
+            what = f"a line at a fixed {self.frequency_hz:.2f} ± {self.frequency_uncertainty_hz:.2f} Hz"
+        else:
+            what = f"broadband excess over {self.band_hz[0]:g}–{self.band_hz[1]:g} Hz"
+            if np.isfinite(self.slope_db_per_mps):
+                what += f" ({self.slope_db_per_mps:+.1f} dB per m/s)"
+        out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above the model in {sig}"
+        if self.input_estimate:
+            e = self.input_estimate
+            out += (f"; as {e['quantity']} about {e['value']:.3g} {e['units']} (within a factor "
+                    f"{e['uncertainty_factor']:.2g}, {e['where']})")
+        return out + (f" — hint: {self.hint}" if self.hint else "")
+
+    def to_json(self) -> dict:
+        from drillrig.comparison.compare import _plain
+
+        d = asdict(self)
+        d["signals"] = list(self.signals)
+        return _plain(d)
+
+
+# ------------------------------------------------------------------------------------------
+# describing the residual
+# ------------------------------------------------------------------------------------------
+def _per_signal(x, signals, shape, what):
+    """``x`` (scalar, array broadcastable to ``shape``, or {signal: that}) → {signal: array of ``shape``}."""
+    out = {}
+    for sig in signals:
+        v = x[sig] if isinstance(x, Mapping) else x
+        try:
+            out[sig] = np.broadcast_to(np.asarray(v, dtype=float), shape)
+        except ValueError:
+            raise DrillrigError(f"describe_residual: {what} of {sig!r} has shape {np.shape(v)}, expected "
+                                f"something broadcastable to (runs, bins) = {shape}") from None
+    return out
+
+
+@dataclass(frozen=True)
+class _Peak:
+    signal: str
+    run: int
+    frequency_hz: float
+    uncertainty_hz: float
+    excess_db: float
+    z: float
+    index: int
+
+
+def _combine(values, sigmas, groups):
+    """Inverse-variance mean over groups (averaged within a group without a √n gain) with the Birge ratio."""
+    per_v, per_s = [], []
+    for g in sorted(set(groups)):
+        m = np.array([x == g for x in groups])
+        v, s = np.asarray(values)[m], np.asarray(sigmas)[m]
+        w = 1 / s**2
+        mean = float(np.sum(w * v) / w.sum())
+        per_v.append(mean)
+        per_s.append(float(max(s.min(), np.sqrt(np.sum(w * (v - mean) ** 2) / w.sum()))))
+    v, s = np.array(per_v), np.array(per_s)
+    w = 1 / s**2
+    mean = float(np.sum(w * v) / w.sum())
+    birge = float(np.sqrt(np.sum(w * (v - mean) ** 2) / (v.size - 1))) if v.size > 1 else 1.0
+    return mean, float(max(1.0, birge) / np.sqrt(w.sum()))
+
+
+def _model_resonances(f, model_db, speeds, signals, band_hz, prominence_db=3.0):
+    """Frequencies of model peaks that stay put across the runs (the model's resonances)."""
+    out = []
+    for sig in signals:
+        per_run = [f[metrics.find_psd_peaks(f, model_db[sig][i], prominence_db, band_hz)] for i in range(len(speeds))]
+        for tr in peaks_tracking.track_peaks(speeds, per_run):
+            if tr.kind == "fixed":
+                out.append(float(np.median([fr for _, fr in tr.members])))
+    return sorted(out)
+
+
+def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model_db: Mapping[str, np.ndarray],
+                      sigma_db, speeds_mps: Sequence[float], known_lengths_m: Mapping[str, float], *,
+                      signals: Sequence[str] | None = None, band_hz: tuple[float, float] = (0.5, 15.0),
+                      resolution_hz: float | None = None, window: str = "hann", extra_sigma_db: float = 0.0,
+                      z_line: float = 3.0, min_line_db: float = 3.0, z_broadband: float = 3.0,
+                      min_broadband_db: float = 2.0, min_runs: int = 2, wavelength_tolerance: float = 0.08,
+                      frequency_tolerance_hz: float = 0.3, line_half_width_hz: float = 1.0,
+                      ground_speed_factor=None, hint_tolerance: float = 0.02) -> list[Unexplained]:
+    """Describe the residual ``measured_db − model_db`` over runs at several speeds (module docstring).
+
+    ``measured_db``, ``model_db``: ``{signal: (n_runs, n_bins)}`` levels (dB) on ``frequency_hz``;
+    ``sigma_db``: per-bin standard uncertainty of their difference (scalar, per run, per bin, or
+    ``{signal: …}``); ``speeds_mps``: each run's set speed; ``known_lengths_m``: name → length for
+    the hints (:func:`drillrig.simulation.parameters.machine_lengths_m`);
+    ``ground_speed_factor``: a :class:`~drillrig.comparison.ground_speed.GroundSpeedFactor` or a
+    number (true / set speed) for the wavelengths.  A length within ``max(hint_tolerance, 2 σ)``
+    (relative) of a line's wavelength, or of one of its first three subharmonics, makes its hint.
+    A line stands ``min_line_db`` out of the residual within ``± line_half_width_hz`` (so the top of
+    a broad excess is not a line).  Returns lines (speed-proportional first) then broadband ranges,
+    each largest excess first.
+    """
+    f = np.asarray(frequency_hz, dtype=float)
+    speeds = np.asarray(speeds_mps, dtype=float)
+    sigs = list(signals or measured_db)
+    missing = [s for s in sigs if s not in measured_db or s not in model_db]
+    if missing:
+        raise DrillrigError(f"describe_residual: signal(s) {missing} missing from the measured or the model levels; "
+                            f"measured has {sorted(measured_db)}, model {sorted(model_db)}")
+    shape = (speeds.size, f.size)
+    meas = _per_signal({s: np.asarray(measured_db[s], float)[:, : f.size] for s in sigs}, sigs, shape, "measured_db")
+    model = _per_signal({s: np.asarray(model_db[s], float)[:, : f.size] for s in sigs}, sigs, shape, "model_db")
+    sig_bin = _per_signal(sigma_db, sigs, shape, "sigma_db")
+    df = float(f[1] - f[0])
+    r = metrics.bin_correlation(resolution_hz or df, df, window)
+    if ground_speed_factor is None:
+        k, k_unc = 1.0, 0.0
+    elif hasattr(ground_speed_factor, "value"):
+        k, k_unc = float(ground_speed_factor.value), float(ground_speed_factor.uncertainty)
+    else:
+        k, k_unc = float(ground_speed_factor), 0.0
+    in_band = (f >= band_hz[0]) & (f < band_hz[1])
+
+    # -- lines ------------------------------------------------------------------------------
+    peaks: dict[str, list[list[_Peak]]] = {s: [[] for _ in speeds] for s in sigs}
+    for s in sigs:
+        for i in range(speeds.size):
+            d = meas[s][i] - model[s][i]
+            sd = np.sqrt(sig_bin[s][i] ** 2 + extra_sigma_db**2)
+            # prominence within ±line_half_width_hz: a line stands out of its neighbourhood (not a plateau's top)
+            idx, props = find_peaks(d, prominence=min_line_db, wlen=2 * int(round(line_half_width_hz / df)) + 1)
+            meas_max = set(find_peaks(meas[s][i])[0].tolist())
+            p_meas, p_model = metrics.from_db(meas[s][i]), metrics.from_db(model[s][i])
+            for j, prom in zip(idx, props["prominences"]):
+                if not in_band[j] or prom < z_line * sd[j] or d[j] < max(min_line_db, z_line * sd[j]):
+                    continue
+                if not meas_max & {j - 1, j, j + 1}:
+                    continue    # no line in the measurement: the model has a notch there
+                # locate the line on the excess power, so the model's slope does not pull it
+                excess = p_meas - p_model
+                pk = peak_frequency(f, metrics.to_db(np.maximum(excess, p_meas * 1e-3)), j,
+                                    float(sd[j] * p_meas[j] / excess[j]), r)
+                peaks[s][i].append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, float(d[j]), float(d[j] / sd[j]), j))
+    groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
+                          frequency_tolerance_hz, min_runs)
+    resonances = None
+    out = []
+    for kind, members in groups:
+        runs = sorted({p.run for p in members})
+        run_f = []
+        for i in range(speeds.size):
+            fi = [p.frequency_hz for p in members if p.run == i]
+            run_f.append(float(np.mean(fi)) if fi else float("nan"))
+        per_signal = {}
+        for s in sorted({p.signal for p in members}, key=sigs.index):
+            row = {"excess_db": [float("nan")] * speeds.size, "z": [float("nan")] * speeds.size,
+                   "frequency_hz": [float("nan")] * speeds.size}
+            for p in members:
+                if p.signal == s:
+                    row["excess_db"][p.run], row["z"][p.run], row["frequency_hz"][p.run] = p.excess_db, p.z, p.frequency_hz
+            per_signal[s] = row
+        excess = max(float(np.nanmedian(v["excess_db"])) for v in per_signal.values())
+        item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
+                           frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
+                           per_signal=per_signal)
+        if kind == "speed_proportional":
+            lam = [k * speeds[p.run] / p.frequency_hz for p in members]
+            lam_u = [lv * p.uncertainty_hz / p.frequency_hz for lv, p in zip(lam, members)]
+            value, unc = _combine(lam, lam_u, [p.run for p in members])
+            item.wavelength_m = value
+            item.wavelength_uncertainty_m = float(np.hypot(unc, value * k_unc / k))
+            item.hint = _length_hint(value, item.wavelength_uncertainty_m, known_lengths_m, hint_tolerance)
+        else:
+            value, unc = _combine([p.frequency_hz for p in members], [p.uncertainty_hz for p in members],
+                                  [p.run for p in members])
+            item.frequency_hz, item.frequency_uncertainty_hz = value, unc
+            if resonances is None:
+                resonances = _model_resonances(f, model, speeds, sigs, band_hz)
+            item.hint = _fixed_hint(value, resonances, meas, model, f, members, min_line_db)
+        out.append(item)
+
+    # -- broadband --------------------------------------------------------------------------
+    line_bins = {s: [set() for _ in speeds] for s in sigs}
+    for item in out:
+        for s, row in item.per_signal.items():
+            for i, fr in enumerate(row["frequency_hz"]):
+                if np.isfinite(fr):
+                    line_bins[s][i].update(np.flatnonzero(np.abs(f - fr) <= 3 * df).tolist())
+    bands = metrics.band_edges(band_hz, 1.0)
+    masks = metrics.band_masks(f, bands)
+    ranges = []   # (signal, lo, hi, per-run mean excess, per-run z)
+    for s in sigs:
+        mean = np.full((speeds.size, len(bands)), np.nan)
+        zval = np.full_like(mean, np.nan)
+        for i in range(speeds.size):
+            d = meas[s][i] - model[s][i]
+            for b, m in enumerate(masks):
+                sel = np.flatnonzero(m)
+                sel = np.array([j for j in sel if j not in line_bins[s][i]], dtype=int)
+                if sel.size == 0:
+                    continue
+                C = metrics._correlation_matrix(sel.size, r) if np.all(np.diff(sel) == 1) else np.eye(sel.size)
+                sd = sig_bin[s][i][sel]
+                se = float(np.sqrt(sd @ C @ sd)) / sel.size
+                mean[i, b] = float(np.mean(d[sel]))
+                zval[i, b] = mean[i, b] / np.hypot(se, extra_sigma_db)
+        flagged = (mean > min_broadband_db) & (zval > z_broadband)
+        count = flagged.sum(axis=0)
+        for start, stop, _ in metrics.merge_runs((count >= min_runs).astype(int)):
+            lo, hi = bands[start][0], bands[stop - 1][1]
+            sel = np.flatnonzero(np.any(masks[start:stop], axis=0))
+            per_run = [float(np.mean([meas[s][i][j] - model[s][i][j] for j in sel if j not in line_bins[s][i]] or
+                                     [np.nan])) for i in range(speeds.size)]
+            zs = [float(max(row[np.isfinite(row)], default=np.nan)) for row in zval[:, start:stop]]
+            ranges.append((s, lo, hi, per_run, zs))
+    merged: list[list] = []
+    for s, lo, hi, per_run, zs in sorted(ranges, key=lambda t: t[1]):
+        for g in merged:
+            if lo < g[1] and hi > g[0]:
+                g[0], g[1] = min(g[0], lo), max(g[1], hi)
+                g[2].append((s, lo, hi, per_run, zs))
+                break
+        else:
+            merged.append([lo, hi, [(s, lo, hi, per_run, zs)]])
+    broadband = []
+    for lo, hi, members in merged:
+        per_signal = {s: {"band_hz": [a, b], "excess_db": pr, "z": zs} for s, a, b, pr, zs in members}
+        excess = max(float(np.nanmedian(v["excess_db"])) for v in per_signal.values())
+        runs = tuple(sorted({i for v in per_signal.values() for i, e in enumerate(v["excess_db"])
+                             if np.isfinite(e) and e > min_broadband_db}))
+        item = Unexplained(kind="broadband", signals=tuple(sorted(per_signal, key=sigs.index)), excess_db=excess,
+                           frequency_hz=0.5 * (lo + hi), band_hz=(lo, hi), runs=runs, per_signal=per_signal)
+        if len(set(speeds)) >= 3:
+            ex = np.array([v["excess_db"] for v in per_signal.values()], dtype=float)
+            ok = np.isfinite(ex).any(axis=0)
+            e = np.array([np.mean(col[np.isfinite(col)]) if o else np.nan for col, o in zip(ex.T, ok)])
+            if ok.sum() >= 3:
+                lr = stats.linregress(speeds[ok], e[ok])
+                item.slope_db_per_mps = float(lr.slope)
+                p_one = lr.pvalue / 2 if lr.slope > 0 else 1 - lr.pvalue / 2
+                if p_one < 0.1:
+                    item.hint = "grows with speed: impulsive inputs (stones, residue clumps)?"
+        broadband.append(item)
+
+    lines = sorted(out, key=lambda u: (u.kind != "speed_proportional", -u.excess_db))
+    return lines + sorted(broadband, key=lambda u: -u.excess_db)
+
+
+def _group_lines(peaks: list[_Peak], speeds, k: float, wavelength_tolerance: float, frequency_tolerance_hz: float,
+                 min_runs: int) -> list[tuple[str, list[_Peak]]]:
+    """Residual peaks of every signal and run grouped into lines, greedily by the evidence for each.
+
+    Every peak proposes two hypotheses: a fixed frequency (its own) and a wavelength (``k v / f``).
+    A hypothesis is supported by the peaks of any signal that match it (a wavelength within
+    ``wavelength_tolerance`` relative; a frequency within ``max(frequency_tolerance_hz, 6 %)``).
+    The hypothesis seen in the most runs (then in the most signal-runs, then with the largest
+    summed z) is taken, re-centred on its members, its peaks removed, and so on while one is seen
+    in ``min_runs`` runs.  Runs at one speed cannot tell the kinds apart; with runs at two or more
+    speeds a chance coincidence of the other kind is seen in fewer runs than the line itself.
+    """
+    free = list(peaks)
+    groups = []
+
+    def support(kind, key, pool):
+        if kind == "speed_proportional":
+            ok = [p for p in pool if abs(k * speeds[p.run] / p.frequency_hz / key - 1) <= wavelength_tolerance]
+            dist = {id(p): abs(k * speeds[p.run] / p.frequency_hz / key - 1) for p in ok}
+        else:
+            tol = max(frequency_tolerance_hz, 0.06 * key)
+            ok = [p for p in pool if abs(p.frequency_hz - key) <= tol]
+            dist = {id(p): abs(p.frequency_hz - key) for p in ok}
+        best: dict[tuple[str, int], _Peak] = {}   # one peak per signal and run: the closest
+        for p in ok:
+            q = best.get((p.signal, p.run))
+            if q is None or dist[id(p)] < dist[id(q)]:
+                best[p.signal, p.run] = p
+        members = list(best.values())
+        return (len({p.run for p in members}), len(members), sum(p.z for p in members)), members
+
+    while free:
+        options = []
+        for p in free:
+            for kind, key in (("speed_proportional", k * speeds[p.run] / p.frequency_hz), ("fixed_frequency", p.frequency_hz)):
+                score, members = support(kind, key, free)
+                options.append((score, kind, members))
+        score, kind, members = max(options, key=lambda o: (o[0], o[1] == "fixed_frequency"))
+        if score[0] < min_runs:
+            break
+        centre = float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional" else p.frequency_hz
+                                  for p in members]))
+        _, members = support(kind, centre, free)
+        groups.append((kind, members))
+        taken = {id(p) for p in members}
+        free = [p for p in free if id(p) not in taken]
+    return groups
+
+
+def _length_hint(wavelength_m: float, uncertainty_m: float, lengths: Mapping[str, float], tolerance: float) -> str:
+    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS
+
+    tol = max(tolerance, 2 * uncertainty_m / wavelength_m)
+    hit = peaks_tracking.match_length(wavelength_m, dict(lengths), tol)
+    if hit is None:
+        return "no machine length matches: a field feature (undulation, old wheel tracks, a soil pattern)?"
+    name, h, length = hit
+    label = MACHINE_LENGTH_LABELS.get(name, name)
+    what = f"the {label} ({length:.3f} m)" if h == 1 else f"harmonic {h} of the {label} ({length:.3f} m / {h})"
+    off = abs(wavelength_m / (length / h) - 1)
+    suggestion = LENGTH_HINTS.get(name, "an input tied to that length")
+    return f"matches {what}, {off:.1%} off: {suggestion}?  A hint, not an explanation"
+
+
+def _fixed_hint(f0, resonances, meas, model, f, members, min_db) -> str:
+    near = [fr for fr in resonances if abs(fr - f0) <= max(0.5, 0.1 * f0)]
+    if near:
+        # a mistuned resonance leaves an excess on one side and a deficit on the other
+        dips = []
+        for p in members:
+            d = meas[p.signal][p.run] - model[p.signal][p.run]
+            around = np.abs(f - f0) <= max(1.0, 0.15 * f0)
+            dips.append(float(np.min(d[around])))
+        shifted = np.median(dips) < -min_db
+        return (f"beside the model's {near[0]:.2f} Hz resonance"
+                + (", with the model above the measurement next to it" if shifted else "")
+                + ": a mistuned baseline (a mass or a stiffness) rather than a missing input?")
+    return "a vibration at a fixed frequency (engine, fan, hydraulic pump, PTO)?"
+
+
+# ------------------------------------------------------------------------------------------
+# the size of the missing input, through the model's response to a probe
+# ------------------------------------------------------------------------------------------
+class TerrainProbe(Effect):
+    """Probe (not registered): ``amplitude_m · sin(2π x / wavelength_m + φ)`` added to terrain tracks,
+    the same phase on every track (a field undulation across the machine), faded in with the terrain."""
+
+    name = "terrain_probe"
+    parameters = {"wavelength_m": (1.0, 0.05, 50.0, "m"), "amplitude_m": (0.002, 0.0, 0.05, "m"),
+                  "tracks": (0.0, 0.0, 31.0, "")}   # bit mask over TERRAIN_TRACKS; 0: all of them
+
+    def apply(self, inputs, params, conditions, rng):
+        mask = int(params["tracks"]) or (1 << len(TERRAIN_TRACKS)) - 1
+        phase = rng.uniform(0.0, 2 * np.pi)
+        z = params["amplitude_m"] * np.sin(2 * np.pi * inputs.x_m / params["wavelength_m"] + phase)
+        for b, t in enumerate(TERRAIN_TRACKS):
+            if mask >> b & 1:
+                inputs.add_height(t, z * inputs.taper[t])
+
+
+FORCE_POINTS = ("boom_z", "subframe_z")
+
+
+class ForceProbe(Effect):
+    """Probe (not registered): ``force_n · sin(2π f t)`` at a body point, faded in over the settling time."""
+
+    name = "force_probe"
+    parameters = {"frequency_hz": (5.0, 0.05, 50.0, "Hz"), "force_n": (100.0, 0.0, 1e5, "N"),
+                  "point": (0.0, 0.0, len(FORCE_POINTS) - 1, "")}   # index into FORCE_POINTS
+
+    def apply(self, inputs, params, conditions, rng):
+        t = inputs.t_s
+        fade = np.clip(t / 2.0, 0.0, 1.0)
+        inputs.add_external_force(FORCE_POINTS[int(params["point"])],
+                                  params["force_n"] * fade * np.sin(2 * np.pi * params["frequency_hz"] * t))
+
+
+def track_mask(tracks: Sequence[str]) -> int:
+    """The :class:`TerrainProbe` bit mask of ``tracks`` (names of :data:`TERRAIN_TRACKS`)."""
+    unknown = [t for t in tracks if t not in TERRAIN_TRACKS]
+    if unknown:
+        raise DrillrigError(f"terrain probe: unknown track(s) {unknown}; known: {list(TERRAIN_TRACKS)}")
+    return sum(1 << TERRAIN_TRACKS.index(t) for t in tracks)
+
+
+def line_power(frequency_hz, psd, centre_hz: float, half_width_hz: float) -> float:
+    """Power (units²) of a spectral line: the PSD summed over the bins within ``half_width_hz`` of ``centre_hz``."""
+    f = np.asarray(frequency_hz, dtype=float)
+    m = np.abs(f - centre_hz) <= half_width_hz
+    return float(np.sum(np.asarray(psd, dtype=float)[m]) * (f[1] - f[0]))
+
+
+def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, measured_db: Mapping[str, np.ndarray],
+                        *, params=None, effects: Sequence = (), seeds: Sequence[int] = (0,),
+                        probe_amplitude_m: float = 0.002, probe_force_n: float = 200.0,
+                        tracks: Sequence[str] = TERRAIN_TRACKS, force_point: str = "boom_z",
+                        resolution_hz: float = 0.25, overlap: float = 0.5, window: str = "hann",
+                        half_width_bins: float = 2.5, workers: int | None = None, refine: bool = True) -> dict:
+    """The size of the input that would make ``item``'s excess, through the model's response to a probe.
+
+    ``conditions``: one :class:`~drillrig.simulation.Conditions` per run, as the model simulates it
+    (its seed is replaced by each of ``seeds``); ``measured_db``: ``{signal: (n_runs, n_bins)}`` on
+    ``frequency_hz``; ``params``/``effects``: the model (baseline parameter set, effects on).  A
+    speed-proportional line gets a :class:`TerrainProbe` of ``probe_amplitude_m`` on ``tracks`` at the
+    wavelength that puts it at the measured frequency in each simulated run; a fixed line a
+    :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per run and signal where the line
+    was seen: ``size = probe · sqrt((P_measured − P_model) / (P_probe − P_model))``, line powers over
+    ``± half_width_bins`` bins, model powers the mean over ``seeds`` (common seeds with and without
+    the probe).  With ``refine`` a second probe at the first estimate's size is run when the two
+    differ by more than a factor 2 (the response need not be linear).
+
+    Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
+    where, per_signal, probe, plugin}``: ``value`` the geometric mean over run and signal,
+    ``uncertainty_factor`` ``exp`` of the log-spread (at least 1.1)."""
+    from drillrig.processing import spectra
+    from drillrig.simulation import simulate_many
+
+    if item.kind not in ("speed_proportional", "fixed_frequency"):
+        raise DrillrigError(f"estimate_input_size: a {item.kind} excess has no single frequency or wavelength to probe")
+    f = np.asarray(frequency_hz, dtype=float)
+    conditions = list(conditions)
+    pairs = [(i, s) for s, row in item.per_signal.items() for i, e in enumerate(row["excess_db"]) if np.isfinite(e)]
+    runs = sorted({i for i, _ in pairs})
+    if not runs:
+        raise DrillrigError("estimate_input_size: the line is seen in no run")
+    if max(runs) >= len(conditions):
+        raise DrillrigError(f"estimate_input_size: the line is seen in run {max(runs)}, but only {len(conditions)} "
+                            f"conditions were given")
+    half = half_width_bins * resolution_hz
+    line_f = {i: float(np.nanmean([item.per_signal[s]["frequency_hz"][i] for s in item.per_signal])) for i in runs}
+    spatial = item.kind == "speed_proportional"
+    if spatial:
+        mask = track_mask(tracks)
+        # the wavelength that puts the probe's line where the measured one is, at the simulated speeds
+        lam = float(np.median([conditions[i].speed_mps / line_f[i] for i in runs]))
+        where = "in phase on " + ("every terrain track" if set(tracks) == set(TERRAIN_TRACKS) else ", ".join(tracks))
+    else:
+        if force_point not in FORCE_POINTS:
+            raise DrillrigError(f"estimate_input_size: unknown force point {force_point!r}; known: {list(FORCE_POINTS)}")
+        where = f"at {force_point.replace('_', ' ')}"
+    sigs = sorted({s for _, s in pairs})
+
+    def line_powers(results, probe_f=None):
+        """{(run, signal): mean over seeds of the line power} from results ordered run-major, seed-minor."""
+        out = {}
+        for n, i in enumerate(runs):
+            for s in sigs:
+                ps = []
+                for res in results[n * len(seeds):(n + 1) * len(seeds)]:
+                    _, p = spectra.welch_psd(res.processed()[s], 100.0, resolution_hz=resolution_hz, overlap=overlap,
+                                             window=window)
+                    ps.append(line_power(f, p[: f.size], line_f[i] if probe_f is None else probe_f(i), half))
+                out[i, s] = float(np.mean(ps))
+        return out
+
+    conds = [replace(conditions[i], seed=int(sd), run_id=f"probe_r{i}_s{sd}") for i in runs for sd in seeds]
+    base = line_powers(simulate_many(conds, n_jobs=workers, params=params, effects=list(effects)))
+    measured = {(i, s): line_power(f, metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size]), line_f[i], half)
+                for i, s in pairs}
+
+    def probe(size):
+        if spatial:
+            spec = (f"{__name__}:TerrainProbe", {"wavelength_m": lam, "amplitude_m": size, "tracks": mask})
+            probe_f = lambda i: conditions[i].speed_mps / lam   # noqa: E731
+        else:
+            spec = (f"{__name__}:ForceProbe", {"frequency_hz": item.frequency_hz, "force_n": size,
+                                               "point": FORCE_POINTS.index(force_point)})
+            probe_f = lambda i: item.frequency_hz   # noqa: E731
+        with_probe = line_powers(simulate_many(conds, n_jobs=workers, params=params, effects=[*effects, spec]),
+                                 probe_f)
+        est = {}
+        for i, s in pairs:
+            excess, response = measured[i, s] - base[i, s], with_probe[i, s] - base[i, s]
+            if excess > 0 and response > 0:
+                est[i, s] = size * math.sqrt(excess / response)
+        return est
+
+    size = probe_amplitude_m if spatial else probe_force_n
+    est = probe(size)
+    if refine and est:
+        first = float(np.exp(np.mean(np.log(list(est.values())))))
+        if not 0.5 <= first / size <= 2.0:
+            size = first
+            est = probe(size) or est
+    if not est:
+        raise DrillrigError("estimate_input_size: the probe produced no line where the excess is, or there is no "
+                            "excess over the model's own line power")
+    logs = np.log(list(est.values()))
+    value = float(np.exp(np.mean(logs)))
+    factor = float(max(1.1, np.exp(np.std(logs, ddof=1)) if logs.size > 1 else 2.0))
+    scale, units = (1e3, "mm") if spatial else (1.0, "N")
+    per_signal = {s: [est.get((i, s), float("nan")) * scale for i in range(len(conditions))] for s in sigs}
+    if spatial:
+        plugin = (f"an effect adding {value * scale:.2g} mm · sin(2π x / {item.wavelength_m:.3g} m + φ) to the "
+                  f"terrain tracks ({', '.join(tracks)}) with inputs.add_height")
+        probe_desc = {"kind": "terrain", "wavelength_m": lam, "amplitude_m": size, "tracks": list(tracks)}
+    else:
+        plugin = (f"an effect adding {value:.3g} N · sin(2π · {item.frequency_hz:.3g} Hz · t) at {force_point} "
+                  f"with inputs.add_external_force")
+        probe_desc = {"kind": "force", "frequency_hz": item.frequency_hz, "force_n": size, "point": force_point}
+    result = {"quantity": "terrain amplitude" if spatial else "force amplitude", "value": value * scale,
+              "units": units, "uncertainty_factor": factor, "where": where, "per_signal": per_signal,
+              "probe": probe_desc, "seeds": list(seeds), "plugin": plugin}
+    item.input_estimate = result
+    return result

@@ -1,0 +1,174 @@
+"""What the model leaves unexplained, and how large the missing input is (issue 9 §4).
+
+First on spectra whose truth is known exactly (Welch estimates of a process with an analytic
+PSD plus planted lines: Monte-Carlo checks of detection, false alarms and the stated wavelength
+uncertainty), then on the simulator with inputs outside the effect library (tests/comparison/
+outside_library.py, registered nowhere): a 1.5 m field undulation and an engine shaking the boom.
+"""
+import numpy as np
+import pytest
+from scipy import signal
+
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra
+from drillrig.comparison import metrics
+from drillrig.comparison.residual import Unexplained, describe_residual, estimate_input_size
+from drillrig.simulation import Conditions
+from drillrig.simulation.parameters import machine_lengths_m
+
+LENGTHS = machine_lengths_m()
+FS = 100.0
+N = 2400                      # 24 s at 100 Hz: 11 Welch segments of 4 s at 50 % overlap
+DOF = metrics.welch_dof(11, FS)
+SIGMA_DB = float(metrics.db_std(DOF))
+
+
+# ------------------------------------------------------------------------------------------
+# exact spectra: a known PSD, Welch-estimated, plus planted lines
+# ------------------------------------------------------------------------------------------
+B, A = signal.butter(2, [2.0, 9.0], btype="band", fs=FS)
+
+
+def _true_psd(f):
+    _, h = signal.freqz(B, A, worN=f, fs=FS)
+    return 2 * np.abs(h) ** 2 / FS          # one-sided PSD of the filtered unit white noise
+
+
+def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None):
+    """Welch PSD (dB) of filtered noise plus sinusoids at ``lines_hz`` (one per run); the model is the exact PSD."""
+    t = np.arange(N) / FS
+    x = signal.lfilter(B, A, rng.standard_normal(N + 1000))[1000:]
+    for fr in lines_hz:
+        x = x + amplitude * np.sin(2 * np.pi * fr * t + rng.uniform(0, 2 * np.pi))
+    f, p = signal.welch(x, fs=FS, nperseg=400, noverlap=200)
+    if band_gain is not None:
+        p = p * np.where((f >= band_gain[0]) & (f < band_gain[1]), band_gain[2], 1.0)
+    return f, metrics.to_db(p)
+
+
+def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, **kw):
+    meas, model = [], []
+    for lines in per_run_lines:
+        f, db = _measured(rng, lines, amplitude, band_gain)
+        meas.append(db)
+        model.append(metrics.to_db(_true_psd(f)))
+    m = {"a": np.array(meas)}
+    return describe_residual(f, m, {"a": np.array(model)}, SIGMA_DB, SPEEDS_MPS, LENGTHS, **kw)
+
+
+def test_a_line_moving_with_speed_is_found_and_its_stated_wavelength_uncertainty_covers_the_truth(rng):
+    """A sinusoid of wavelength 1.5 m (frequency v / 1.5 in each run), ~8 dB over the continuum."""
+    wavelength = 1.5
+    hits, z = 0, []
+    trials = 60
+    for _ in range(trials):
+        items = _describe(rng, [[v / wavelength] for v in SPEEDS_MPS], amplitude=0.25)
+        lines = [u for u in items if u.kind == "speed_proportional"]
+        if lines and abs(lines[0].wavelength_m / wavelength - 1) < 0.05:
+            hits += 1
+            z.append((lines[0].wavelength_m - wavelength) / lines[0].wavelength_uncertainty_m)
+    assert hits >= 0.95 * trials
+    z = np.array(z)
+    assert np.mean(np.abs(z) < 2) >= 0.88          # ±2σ covers ~95 %
+    assert abs(np.mean(z)) < 0.35                   # unbiased
+
+
+def test_pure_noise_leaves_nothing_unexplained_in_at_least_95_percent_of_datasets(rng):
+    trials = 60
+    false = sum(bool(_describe(rng, [[] for _ in SPEEDS_MPS])) for _ in range(trials))
+    assert false <= 0.05 * trials
+
+
+def test_a_line_at_a_fixed_frequency_is_fixed_frequency_with_its_frequency():
+    rng = np.random.default_rng(5)
+    items = _describe(rng, [[7.3] for _ in SPEEDS_MPS], amplitude=0.25)
+    assert [u.kind for u in items] == ["fixed_frequency"]
+    assert items[0].frequency_hz == pytest.approx(7.3, abs=max(0.03, 3 * items[0].frequency_uncertainty_hz))
+    assert items[0].runs == (0, 1, 2, 3)
+    assert "fixed frequency" in items[0].hint
+
+
+def test_a_broadband_excess_is_a_range_with_its_size_in_db():
+    rng = np.random.default_rng(6)
+    items = _describe(rng, [[] for _ in SPEEDS_MPS], band_gain=(6.0, 10.0, 10 ** 0.4))   # +4 dB over 6-10 Hz
+    assert [u.kind for u in items] == ["broadband"]
+    lo, hi = items[0].band_hz
+    assert 5.0 <= lo <= 7.0 and 9.0 <= hi <= 11.0
+    assert items[0].excess_db == pytest.approx(4.0, abs=1.0)
+
+
+def test_a_known_length_that_matches_is_a_hint_and_a_near_miss_is_none():
+    rng = np.random.default_rng(7)
+    circ = LENGTHS["packer_wheel_circumference"]
+    on = _describe(rng, [[v / circ] for v in SPEEDS_MPS], amplitude=0.25)[0]
+    assert "packer-wheel circumference" in on.hint and "run-out" in on.hint and "not an explanation" in on.hint
+    # 1.5 m is 3.8 % from the 1.445 m circumference: many standard uncertainties away
+    off = _describe(rng, [[v / 1.5] for v in SPEEDS_MPS], amplitude=0.25)[0]
+    assert off.wavelength_uncertainty_m < 0.01
+    assert "circumference" not in off.hint and "no machine length" in off.hint
+
+
+def test_levels_of_the_wrong_shape_are_named():
+    f = np.arange(0, 50.25, 0.25)
+    with pytest.raises(Exception, match="sigma_db.*'a'"):
+        describe_residual(f, {"a": np.zeros((4, f.size))}, {"a": np.zeros((4, f.size))}, np.ones(3), SPEEDS_MPS,
+                          LENGTHS)
+
+
+# ------------------------------------------------------------------------------------------
+# the simulator with inputs outside the library
+# ------------------------------------------------------------------------------------------
+UNDULATION = ("outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.003})
+BOOM = ("outside_library:BoomVibration", {"frequency_hz": 7.3, "force_n": 800.0})
+AMPLITUDE_FACTOR = 1.5        # the input estimate is within this factor of the truth
+
+
+def _residual_of(effect, seed):
+    levels, model_sigma, f = model_levels()
+    spec = simulate_spectra(SPEEDS_MPS, (seed,), effects=[effect] if effect else [])
+    meas = {s: np.array([metrics.to_db(x.psd[s]) for x in spec]) for s in SIGNALS}
+    sigma = np.hypot(model_sigma * np.sqrt(2), model_sigma)   # one measured run; a 2-seed model median
+    return f, meas, describe_residual(f, meas, levels, sigma, SPEEDS_MPS, LENGTHS)
+
+
+def _conditions():
+    return [Conditions(v, 5500.0, 25.0, 24.0) for v in SPEEDS_MPS]
+
+
+def test_a_field_undulation_outside_the_library_is_unexplained_with_its_wavelength_and_amplitude():
+    f, meas, items = _residual_of(UNDULATION, 7500)
+    lines = [u for u in items if u.kind != "broadband"]
+    assert len(lines) == 1, [u.sentence() for u in items]
+    u = lines[0]
+    assert u.kind == "speed_proportional"
+    assert abs(u.wavelength_m / 1.5 - 1) < 0.05
+    assert abs(u.wavelength_m - 1.5) < 3 * u.wavelength_uncertainty_m
+    assert len(u.signals) >= 2 and len(u.runs) >= 3
+    assert "circumference" not in u.hint              # 1.5 m is no machine length
+    est = estimate_input_size(u, _conditions(), f, meas, seeds=(0,))
+    assert est["units"] == "mm" and est["quantity"] == "terrain amplitude"
+    assert 3.0 / AMPLITUDE_FACTOR < est["value"] < 3.0 * AMPLITUDE_FACTOR, est
+    assert u.input_estimate is est and "mm" in u.sentence()
+    assert "add_height" in est["plugin"]
+
+
+def test_an_engine_shaking_the_boom_is_a_fixed_frequency_force_of_its_size():
+    f, meas, items = _residual_of(BOOM, 7600)
+    lines = [u for u in items if u.kind != "broadband"]
+    assert [u.kind for u in lines] == ["fixed_frequency"], [u.sentence() for u in items]
+    u = lines[0]
+    assert u.frequency_hz == pytest.approx(7.3, rel=0.02)
+    assert "boom_accel_z" in u.signals
+    est = estimate_input_size(u, _conditions(), f, meas, seeds=(0,), force_point="boom_z")
+    assert est["units"] == "N"
+    assert 800.0 / AMPLITUDE_FACTOR < est["value"] < 800.0 * AMPLITUDE_FACTOR, est
+
+
+def test_the_baseline_model_against_itself_leaves_no_line_unexplained():
+    _, _, items = _residual_of(None, 7700)
+    assert not [u for u in items if u.kind != "broadband"], [u.sentence() for u in items]
+
+
+def test_a_broadband_item_has_no_size_to_probe():
+    u = Unexplained("broadband", ("ru_accel_z",), 4.0, 8.0, band_hz=(6.0, 10.0))
+    with pytest.raises(Exception, match="broadband"):
+        estimate_input_size(u, _conditions(), np.arange(0, 50.25, 0.25), {})
