@@ -126,3 +126,19 @@ def test_unit_factors_cover_the_prefixes_a_recorder_uses():
     assert unit_factor("mV/V", "V/V") == 1e-3 and unit_factor("V/V", "V/V") == 1.0
     assert unit_factor("mA", "A") == 1e-3 and unit_factor("A", "V") is None and unit_factor("g", "V") is None
     assert unit_factor("mV", "V/V") is None and unit_factor("V", "V/V") is None
+
+
+def test_an_exported_tdms_file_imports_back_from_its_raw_group(acquired, tmp_path):
+    from drillrig.interop.export import export_run
+
+    processed = tmp_path / "p.h5"
+    shutil.copy(acquired, processed)
+    process_run(processed)
+    (tdms,) = export_run(processed, "tdms", raw=True)
+    with pytest.raises(ConfigError, match=r"--group 'rw' not in the recording; groups: \['processed', 'raw', 'psd'\]"):
+        import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="rw")
+    back = open_run(import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META,
+                                     group="raw"))
+    run = open_run(acquired)
+    for name in run.raw_channels:
+        np.testing.assert_array_equal(back.raw(name).data, run.raw(name).data)

@@ -64,4 +64,4 @@ def test_invalid_studies_name_file_and_key(tmp_path, tree, match):
 
 def test_the_shipped_studies_load():
     sizes = {p.stem: len(Study.load(p).runs()) for p in (DATA / "sim" / "studies").glob("*.yaml")}
-    assert sizes == {"thesis_test_matrix": 16, "packer_tire": 4 * 3 * 3 * 2, "design_speed": 4 * 7 * 4}
+    assert sizes == {"thesis_test_matrix": 16, "packer_tire": 4 * 3 * 3 * 2, "design_speed": 4 * 7 * 4, "quick_look": 4}

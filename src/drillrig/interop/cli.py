@@ -39,6 +39,7 @@ def register(sub) -> None:
         p.add_argument("--notes", default="", help="free-form notes")
         p.add_argument("--map", action="append", default=[], metavar="RECORDED=CHANNEL",
                        help="recorded channel (name or group/name) -> DAQ config channel (repeatable)")
+        p.add_argument("--group", help="read only this group of the recording (default: all groups)")
         p.add_argument("--reader", help="reader name from the drillrig.readers group (default: by extension)")
         p.add_argument("--out", required=True, metavar="RUN.h5", help="run file to write")
         p.add_argument("--overwrite", action="store_true", help="replace the run file if it exists")
@@ -65,6 +66,6 @@ def import_(args) -> int:
     meta = {"speed_mps": args.speed, "hydraulic_pressure_kpa": args.pressure, "depth_mm": args.depth,
             "notes": args.notes, **({"run_id": args.run_id} if args.run_id else {})}
     out = import_recording(args.recording, args.out, config=args.config, meta=meta, calibrations=args.calibrations,
-                           reader=args.reader, channel_map=mapping, overwrite=args.overwrite)
+                           reader=args.reader, channel_map=mapping, group=args.group, overwrite=args.overwrite)
     print(f"import: wrote {out} (source imported); next: drillrig process {out}", file=sys.stderr)
     return 0

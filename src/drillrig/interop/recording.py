@@ -37,7 +37,7 @@ class RecordedChannel:
 
     group: str
     name: str
-    sample_rate_hz: float
+    sample_rate_hz: float          # NaN for a channel without a clock (not a waveform)
     n_samples: int
     units: str = ""
     start_offset_s: float = 0.0
@@ -117,7 +117,7 @@ def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[st
 
 def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config, meta: Mapping, calibrations=None,
                      reader: str | None = None, channel_map: Mapping[str, str] | None = None,
-                     overwrite: bool = False) -> Path:
+                     group: str | None = None, overwrite: bool = False) -> Path:
     """Write the recording at ``path`` as a raw run file ``out`` (``source = "imported"``).
 
     Parameters
@@ -137,6 +137,8 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
         A reader name (default: by file extension).
     channel_map : mapping, optional
         Recorded channel name -> config channel name, where the names differ.
+    group : str, optional
+        Read only this group of the recording (e.g. ``"raw"`` of a file ``drillrig export`` wrote).
     overwrite : bool
         Replace ``out`` if it exists.
 
@@ -162,7 +164,17 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
     if out.exists() and not overwrite:
         raise DrillrigError(f"{out}: exists already; choose another --out or pass --overwrite")
     with reader_for(src, reader).open(src) as rec:
-        found = match_channels(rec.channels, cfg, channel_map)
+        recorded = rec.channels
+        if group is not None:
+            groups = list(dict.fromkeys(rc.group for rc in recorded))
+            if group not in groups:
+                raise ConfigError(f"{src}: --group {group!r} not in the recording; groups: {groups}")
+            recorded = [rc for rc in recorded if rc.group == group]
+        found = match_channels(recorded, cfg, channel_map)
+        no_clock = [rc.label for rc in found.values() if not rc.sample_rate_hz > 0]
+        if no_clock:
+            raise DrillrigError(f"{src}: {no_clock} carry no sample clock (wf_increment); drillrig imports "
+                                f"waveform channels")
         rates = {rc.sample_rate_hz for rc in found.values()}
         if len(rates) != 1:
             raise DrillrigError(f"{src}: the channels are sampled at different rates "

@@ -46,11 +46,9 @@ class TdmsReader:
 
     def _describe(self, group: str, ch) -> RecordedChannel:
         p = dict(ch.properties)
-        inc = p.get("wf_increment")
-        if not inc or float(inc) <= 0:
-            raise DrillrigError(f"{self.path}: {group}/{ch.name} has no positive wf_increment property, so its "
-                                f"sample rate is unknown (drillrig imports waveform channels)")
-        return RecordedChannel(group=group, name=ch.name, sample_rate_hz=1.0 / float(inc), n_samples=len(ch),
+        inc = float(p.get("wf_increment") or 0.0)
+        rate = 1.0 / inc if inc > 0 else float("nan")    # not a waveform (e.g. an x axis): no clock
+        return RecordedChannel(group=group, name=ch.name, sample_rate_hz=rate, n_samples=len(ch),
                                units=str(p.get("unit_string", "")), start_offset_s=float(p.get("wf_start_offset", 0.0)),
                                properties=p)
 
