@@ -1,20 +1,26 @@
 """End-to-end `drillrig process` of a 10-minute run of 20 channels at 2 kS/s (24 M samples).
 
-Prints wall time and peak memory (resident set, sampled) against the raw data size.
-Goal (issue 2): under 5 s and under 3x the raw data size on a 2-core machine.
+Side by side with the plain scipy script a user would write (issue 11): median of 5 of each, in
+fresh processes, and their ratio; plus peak memory against the raw data size.
+Goals: faster than the plain script (issue 11), under 5 s and 3x the raw data size (issue 2).
 
-    .venv/bin/python benchmarks/bench_process.py [--minutes 10] [--keep DIR]
+    .venv/bin/python benchmarks/bench_process.py [--minutes 10] [--repeat 5] [--keep DIR]
 """
 from __future__ import annotations
 
 import argparse
 import os
-import resource
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+try:
+    import resource
+except ImportError:   # Windows
+    resource = None
 
 
 def make_run(path: Path, minutes: float) -> int:
@@ -40,9 +46,37 @@ def make_run(path: Path, minutes: float) -> int:
     return len(cfg.channels) * int(cfg.sample_rate_hz * 60 * minutes)
 
 
+# What a user would write by hand (issue 11): read every channel, decimate 2000 -> 100 Hz with
+# scipy.signal.decimate (FIR, zero-phase, 5 then 4), Welch PSD at 0.25 Hz resolution.
+PLAIN_SCRIPT = """
+import sys
+import h5py
+from scipy import signal
+with h5py.File(sys.argv[1], "r") as f:
+    for name, ds in f["raw"].items():
+        x = ds[()]
+        y = signal.decimate(signal.decimate(x, 5, ftype="fir", zero_phase=True), 4, ftype="fir", zero_phase=True)
+        signal.welch(y, fs=100.0, nperseg=400, noverlap=200, detrend="constant")
+"""
+
+
+def _load() -> float:
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+
+
+def timed(cmd: list[str], repeat: int) -> list[float]:
+    out = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        out.append(time.perf_counter() - t)
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--repeat", type=int, default=5, help="runs of each side (median reported)")
     ap.add_argument("--keep", metavar="DIR")
     args = ap.parse_args()
     tmp = Path(args.keep or tempfile.mkdtemp())
@@ -57,22 +91,24 @@ def main() -> None:
     r = open_run(run)
     n = sum(r.raw_stats(c).n_samples for c in r.raw_channels)
     raw_f32 = n * 4  # as stored: float32
-    # The real command in a fresh process; peak RSS of that child alone.
-    t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "drillrig.cli", "process", str(run)], check=True,
-                   stdout=subprocess.DEVNULL)
-    wall = time.perf_counter() - t
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-    base = subprocess.run([sys.executable, "-c", "import resource, drillrig.cli, drillrig.processing.pipeline;"
-                           "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss*1024)"],
-                          capture_output=True, text=True, check=True)
-    base_rss = int(base.stdout)
     print(f"raw data: {n / 1e6:.1f} M samples, {raw_f32 / 2**20:.0f} MiB as stored (float32), "
-          f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB")
-    print(f"`drillrig process` wall time (fresh process, imports included): {wall:.2f} s")
-    print(f"peak RSS: {rss / 2**20:.0f} MiB = {rss / raw_f32:.2f} x raw as stored; "
-          f"libraries alone {base_rss / 2**20:.0f} MiB, so processing's own memory is "
-          f"{(rss - base_rss) / 2**20:.0f} MiB = {(rss - base_rss) / raw_f32:.2f} x raw")
+          f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB; "
+          f"load average {_load():.2f}")
+    # Side by side, alternating, each in a fresh process (imports included), median of --repeat.
+    drillrig_s, plain_s = [], []
+    for _ in range(args.repeat):
+        drillrig_s += timed([sys.executable, "-m", "drillrig.cli", "process", str(run)], 1)
+        plain_s += timed([sys.executable, "-c", PLAIN_SCRIPT, str(run)], 1)
+    med_d, med_p = statistics.median(drillrig_s), statistics.median(plain_s)
+    print(f"`drillrig process` (calibrate, decimate, gravity, linkage, trim, PSD, variance, coherence, write): "
+          f"median {med_d:.2f} s of {args.repeat} ({', '.join(f'{t:.2f}' for t in drillrig_s)})")
+    print(f"plain scipy script (read, decimate 5 then 4, welch): "
+          f"median {med_p:.2f} s of {args.repeat} ({', '.join(f'{t:.2f}' for t in plain_s)})")
+    print(f"ratio drillrig / plain script: {med_d / med_p:.2f} (below 1: drillrig is faster)")
+    if resource is not None:   # peak RSS of the children (POSIX only)
+        rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
+        print(f"peak RSS of the largest child: {rss / 2**20:.0f} MiB = {rss / raw_f32:.2f} x raw as stored")
+    print(f"load average after: {_load():.2f}")
     if not args.keep:
         os.remove(run)
 
