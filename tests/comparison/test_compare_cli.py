@@ -70,7 +70,7 @@ def test_compare_run_files_prints_the_table_and_writes_json_report_and_plots(tmp
     assert (tmp_path / "rep" / "index.html").exists() and (tmp_path / "png" / "band_errors.png").exists()
 
 
-def test_compare_needs_sims_or_sim_and_a_processed_run(tmp_path, rng, capsys):
+def test_compare_needs_sims_or_sim_and_a_run_with_a_spectrum_or_raw_data(tmp_path, rng, capsys):
     meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
     assert main(["compare", str(meas)]) == 2
     assert "give either simulated run files" in capsys.readouterr().err
@@ -78,7 +78,7 @@ def test_compare_needs_sims_or_sim_and_a_processed_run(tmp_path, rng, capsys):
                    meta={"run_id": "raw", "speed_mps": 1.0, "hydraulic_pressure_kpa": 1.0, "depth_mm": 1.0}):
         pass
     assert main(["compare", str(meas), str(tmp_path / "raw.h5")]) == 2
-    assert "drillrig process" in capsys.readouterr().err
+    assert "raw.h5: neither /analysis/psd nor /raw channels" in capsys.readouterr().err
 
 
 def test_sim_simulates_the_runs_conditions_over_seeds_and_compares(tmp_path, capsys):

@@ -14,52 +14,64 @@ import tempfile
 from pathlib import Path
 
 from drillrig.errors import DrillrigError
-from drillrig.runfile import Run, open_run
+from drillrig.runfile import Run
 from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
 
 log = logging.getLogger(__name__)
 
 
-def conditions_from_run(run: Run) -> dict:
+def conditions_from_run(run) -> dict:
     """The operating conditions a simulation of ``run`` must reproduce.
 
-    ``speed_mps``, ``hydraulic_pressure_kpa``, ``depth_mm`` from ``/meta``; the steady
-    window ``(t_start, t_end)`` (s) and its duration from ``/processed`` attrs.
+    ``run``: a :class:`Run` with ``/processed``, or a :class:`~drillrig.comparison.compare.LoadedSpectrum`
+    (a raw run processed in memory).  ``speed_mps``, ``hydraulic_pressure_kpa``, ``depth_mm`` from
+    ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
     """
-    missing = [k for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k not in run.meta]
+    if isinstance(run, Run):
+        path, run_id, meta = run.path, run.run_id, run.meta
+        p = run.processed
+        if p is None:
+            raise DrillrigError(f"{run.path}: no /processed group, so no steady window to simulate; "
+                                f"run `drillrig process {run.path}` first")
+        window = (p.t_start, p.t_end)
+    else:
+        path, run_id, meta, window = run.path, run.spectrum.run_id, run.meta, run.window_s
+        if window is None:
+            raise DrillrigError(f"{path or run_id}: no steady window known, so no duration to simulate")
+    missing = [k for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k not in meta]
     if missing:
-        raise DrillrigError(f"{run.path}: /meta lacks {missing}, needed to simulate its conditions")
-    p = run.processed
-    if p is None:
-        raise DrillrigError(f"{run.path}: no /processed group, so no steady window to simulate; "
-                            f"run `drillrig process {run.path}` first")
-    return {"run_id": run.run_id, "speed_mps": float(run.meta["speed_mps"]),
-            "hydraulic_pressure_kpa": float(run.meta["hydraulic_pressure_kpa"]),
-            "depth_mm": float(run.meta["depth_mm"]), "steady_window_s": (p.t_start, p.t_end),
-            "duration_s": p.t_end - p.t_start}
+        raise DrillrigError(f"{path}: /meta lacks {missing}, needed to simulate its conditions")
+    return {"run_id": run_id, "speed_mps": float(meta["speed_mps"]),
+            "hydraulic_pressure_kpa": float(meta["hydraulic_pressure_kpa"]),
+            "depth_mm": float(meta["depth_mm"]), "steady_window_s": tuple(window),
+            "duration_s": window[1] - window[0]}
 
 
-def simulate_conditions(run: Run, effects: list[EffectSpec], seeds: list[int], out_dir: Path,
-                        n_jobs: int | None = None) -> list[Path]:
+def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_dir: Path,
+                        n_jobs: int | None = None, *, params=None, speed_factor: float = 1.0) -> list[Path]:
     """Simulate ``run``'s conditions once per terrain seed with ``effects`` on; returns the run files.
 
-    Each simulation lasts as long as the measured steady window, so both sides have about
-    the same number of Welch segments; the files are processed by the same code as the
-    measurement (the simulator's ``write`` runs the analysis).
+    ``run``: as :func:`conditions_from_run`.  Each simulation lasts as long as the measured
+    steady window, so both sides have about the same number of Welch segments; the files are
+    processed by the same code as the measurement (the simulator's ``write`` runs the analysis).
+    ``params``: a parameter set (path, packaged name or :class:`Parameters`; default the
+    packaged one); ``speed_factor``: the ground-speed factor (true / set speed) the model runs at.
     """
     from drillrig.simulation import Conditions, simulate_many
 
     c = conditions_from_run(run)
     out_dir.mkdir(parents=True, exist_ok=True)
-    conds = [Conditions(c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"], c["duration_s"], seed,
-                        run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
+    conds = [Conditions(c["speed_mps"] * speed_factor, c["hydraulic_pressure_kpa"], c["depth_mm"], c["duration_s"],
+                        seed, run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
     log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
-    return [Path(p) for p in simulate_many(conds, out_dir=out_dir, n_jobs=n_jobs,
+    return [Path(p) for p in simulate_many(conds, out_dir=out_dir, n_jobs=n_jobs, params=params,
                                            effects=[(e.name, e.params) for e in effects])]
 
 
 def run_compare(args) -> int:
-    from drillrig.comparison.compare import compare
+    import warnings
+
+    from drillrig.comparison.compare import ConditionsWarning, compare, load_spectrum
 
     if args.reference:
         from drillrig.reference.cli import run as run_reference
@@ -72,22 +84,30 @@ def run_compare(args) -> int:
     if args.sim == bool(args.sims):
         raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
                             + ("both" if args.sim else "neither"))
-    if args.effect and not args.sim:
-        raise DrillrigError("--effect only applies with --sim")
+    for flag, given in (("--effect", args.effect), ("--params", args.params),
+                        ("--speed-factor", args.speed_factor != 1.0)):
+        if given and not args.sim:
+            raise DrillrigError(f"{flag} only applies with --sim")
     if args.sim and args.seeds < 1:
         raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
-    run = open_run(args.run)
+    measured = load_spectrum(args.run, write_processed=args.write_processed)
+    if measured.processed_in_memory:
+        print(f"{args.run}: raw run, processed in memory (--write-processed writes /processed and /analysis into it)")
     effects = [parse_effect_spec(e) for e in args.effect]
     if args.sim:
-        out = Path(args.sim_dir) if args.sim_dir else Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{run.run_id}_"))
-        sims = simulate_conditions(run, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
-                                   args.jobs)
+        out = (Path(args.sim_dir) if args.sim_dir else
+               Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
+        sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
+                                   args.jobs, params=args.params, speed_factor=args.speed_factor)
         print(f"simulated {len(sims)} seed(s) into {out}")
     else:
         sims = args.sims
     signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
-    c = compare(run, sims, signals=signals, bands=args.band_width, band_of_interest=tuple(args.band),
-                threshold_db=args.threshold_db)
+    with warnings.catch_warnings():   # the table prints them
+        warnings.simplefilter("ignore", ConditionsWarning)
+        c = compare(measured, sims, signals="all" if signals == ["all"] else signals, bands=args.band_width,
+                    band_of_interest=tuple(args.band), threshold_db=args.threshold_db,
+                    speed_factor=args.speed_factor)
     print(c.table())
     if args.json:
         print(f"\nJSON: {c.write_json(args.json)}")
@@ -102,7 +122,7 @@ def run_compare(args) -> int:
 def register(subparsers) -> None:
     p = subparsers.add_parser("compare", help="compare a measured run with simulations of it",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("run", nargs="?", help="measured run file (processed)")
+    p.add_argument("run", nargs="?", help="measured run file (processed, or raw: processed in memory)")
     p.add_argument("sims", nargs="*", help="simulated run files (processed), the model ensemble")
     p.add_argument("--sim", action="store_true", help="simulate RUN's conditions as the model ensemble")
     p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
@@ -112,7 +132,15 @@ def register(subparsers) -> None:
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
     p.add_argument("--jobs", type=int, help="with --sim: parallel simulations (default: all cores)")
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
-    p.add_argument("--signals", nargs="+", help="signals to compare (default: all in both)")
+    p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
+                                                "produces when a side is simulated)")
+    p.add_argument("--write-processed", action="store_true",
+                   help="process a raw RUN in place (/processed and /analysis beside /raw) instead of in memory")
+    p.add_argument("--params", metavar="YAML", help="with --sim: parameter set (a path or a packaged name; e.g. the "
+                                                    "output of drillrig calibrate)")
+    p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
+                   help="with --sim: the model runs at K x RUN's speed (the ground-speed factor, true / set speed); "
+                        "the conditions check expects that speed")
     p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
                    help="band of interest (default 0.5 15)")
     p.add_argument("--band-width", type=float, default=1.0, help="width of the error bands, Hz (default 1)")

@@ -1,7 +1,7 @@
 """Compare a measured run's spectra with a model ensemble's: numbers, uncertainties, words.
 
 ``compare(measured, model)`` takes one measured :class:`Spectrum` (or a run / run-file
-path whose ``/analysis/psd`` holds it) and a list of model spectra, typically the same
+path, processed or raw, see below) and a list of model spectra, typically the same
 conditions simulated over several terrain seeds, and returns a :class:`Comparison`.
 
 What is computed, per signal (all errors are model − measured, dB):
@@ -24,6 +24,20 @@ What is computed, per signal (all errors are model − measured, dB):
   with a weaker local maximum on the other side before it is declared unmatched, so a
   detection threshold alone does not make a peak "missing".
 
+Inputs: a processed run (its ``/analysis/psd``), a raw run (processed in memory by the same
+pipeline as ``drillrig process``; the file is not written unless ``write_processed``), a
+:class:`Spectrum`, or a :class:`LoadedSpectrum`.  Signals: by default those both sides have and,
+when a side is simulated, only those the model produces: a simulated signal whose spectrum is
+white over the band of interest (spectral flatness, :func:`metrics.spectral_flatness`, of at
+least ``white_flatness`` in every simulated member) is the simulator's sensor noise and nothing
+else — the 2-D model has no boom pitch, roll or yaw (``boom_accel_x/y``, the gyros) and holds the
+frame and return pressures constant, and the row-unit pressure too unless an effect makes it
+move; ``signals="all"`` compares every common signal.  Conditions: when the
+speed, pressure or depth of a model run differs from the measured run's (beyond
+``speed_tolerance``, ``pressure_tolerance`` relative, ``depth_tolerance_mm``; the model's speed
+is expected at ``speed_factor`` × the measured one, the ground-speed factor) the comparison says
+so in :attr:`Comparison.warnings` and warns (:class:`ConditionsWarning`).
+
 A band is a *finding* if its error exceeds both ``threshold_db`` and ``z`` times the
 combined uncertainty, where ``run_to_run_db`` (the ±0.58 dB the thesis measured between
 repeated baseline runs, §4.2.5) is added in quadrature: a model cannot be asked to be
@@ -34,6 +48,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
@@ -49,7 +64,12 @@ from drillrig.runfile import Run, open_run
 JSON_SCHEMA = "drillrig.comparison"
 JSON_VERSION = 1
 
-SpectrumSource = Spectrum | Run | str | os.PathLike
+# /meta key, word, units of the conditions both sides must share
+CONDITIONS = (("speed_mps", "speed", "m/s"), ("hydraulic_pressure_kpa", "pressure", "kPa"), ("depth_mm", "depth", "mm"))
+
+
+class ConditionsWarning(UserWarning):
+    """The model runs were made at other conditions (speed, pressure, depth) than the measured run."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +88,11 @@ class Settings:
     counterpart_prominence_db: float = 1.0
     tolerance_hz: float = 0.5
     tolerance_rel: float = 0.1
+    speed_tolerance: float = 0.03
+    pressure_tolerance: float = 0.05
+    depth_tolerance_mm: float = 2.0
+    speed_factor: float = 1.0
+    white_flatness: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -84,24 +109,53 @@ class SignalCurves:
 
 
 @dataclass(frozen=True)
-class _Source:
+class LoadedSpectrum:
+    """A spectrum with what a comparison needs to know of its run.
+
+    ``source``: the run file's source (``acquired``, ``simulated``, ``imported``; "" for a bare
+    spectrum); ``window_s``: the steady window the spectrum covers (s); ``processed_in_memory``:
+    the run was raw and was processed for this comparison without writing into it."""
+
     spectrum: Spectrum
     path: str = ""
     meta: dict = field(default_factory=dict)
-    processed_attrs: dict = field(default_factory=dict)
+    source: str = ""
+    window_s: tuple[float, float] | None = None
+    processed_in_memory: bool = False
+
+    @property
+    def duration_s(self) -> float | None:
+        return None if self.window_s is None else self.window_s[1] - self.window_s[0]
 
 
-def _load(x: SpectrumSource) -> _Source:
+SpectrumSource = Spectrum | LoadedSpectrum | Run | str | os.PathLike
+
+
+def load_spectrum(x: SpectrumSource, *, write_processed: bool = False) -> LoadedSpectrum:
+    """The spectrum of a run file, a :class:`Run` or a :class:`Spectrum`, with its run's metadata.
+
+    A processed run gives its ``/analysis/psd``; a raw run is processed by the pipeline of
+    ``drillrig process`` — in memory, leaving the file as it was, unless ``write_processed``
+    (then ``/processed`` and ``/analysis`` are written beside ``/raw``, which is never modified)."""
+    if isinstance(x, LoadedSpectrum):
+        return x
     if isinstance(x, Spectrum):
-        return _Source(x)
+        return LoadedSpectrum(x)
     run = x if isinstance(x, Run) else open_run(x)
-    if "psd" not in run.analysis_kinds:
-        raise RunFileError(f"{run.path}: no /analysis/psd to compare; run `drillrig process {run.path}` first")
-    processed = run.processed
-    return _Source(Spectrum.from_run(run), str(run.path), dict(run.meta), dict(processed.attrs) if processed else {})
+    if "psd" in run.analysis_kinds:
+        processed = run.processed
+        window = (processed.t_start, processed.t_end) if processed is not None else None
+        return LoadedSpectrum(Spectrum.from_run(run), str(run.path), dict(run.meta), run.source, window)
+    if not run.raw_channels:
+        raise RunFileError(f"{run.path}: neither /analysis/psd nor /raw channels: nothing to compare")
+    from drillrig.processing import process_run
+
+    res = process_run(run.path, write=write_processed)
+    return LoadedSpectrum(res.spectrum, str(run.path), dict(run.meta), run.source, tuple(res.window_s),
+                          processed_in_memory=not write_processed)
 
 
-def _common_axis(sources: list[_Source]) -> np.ndarray:
+def _common_axis(sources: list[LoadedSpectrum]) -> np.ndarray:
     """The shared frequency axis; spectra of different sample rates are cut to the common range."""
     axes = [s.spectrum.frequency_hz for s in sources]
     n = min(a.size for a in axes)
@@ -116,20 +170,55 @@ def _common_axis(sources: list[_Source]) -> np.ndarray:
     return ref
 
 
-def _pick_signals(sources: list[_Source], signals: Sequence[str] | None) -> list[str]:
+def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | None,
+                  settings: Settings) -> tuple[list[str], list[str]]:
+    """(signals compared, signals both sides have but left out because the model does not produce them)."""
     common = [s for s in sources[0].spectrum.signals if all(s in o.spectrum.psd for o in sources[1:])]
-    if signals is None:
+    if signals is None or signals == "all" or list(signals) == ["all"]:
         if not common:
             raise DrillrigError(f"no signal is in both the measured and every model spectrum; measured has "
                                 f"{sources[0].spectrum.signals}, model {sources[1].spectrum.signals}")
-        return common
+        simulated = [s.spectrum for s in sources if s.source == "simulated"]
+        if signals is not None or not simulated:
+            return common, []
+        band = settings.band_of_interest_hz
+        noise_only = [sig for sig in common if all(
+            metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band) >= settings.white_flatness for sp in simulated)]
+        chosen = [sig for sig in common if sig not in noise_only]
+        if not chosen:
+            raise DrillrigError(f"every signal in both spectra ({common}) is white sensor noise in the model; pass "
+                                f"signals='all' (--signals all) to compare them anyway")
+        return chosen, noise_only
     missing = [s for s in signals if s not in common]
     if missing:
         raise DrillrigError(f"signal(s) {missing} not in every spectrum compared; signals common to all: {common}")
-    return list(signals)
+    return list(signals), []
 
 
-def _check_units(sig: str, sources: list[_Source]) -> str:
+def condition_warnings(measured: LoadedSpectrum, models: Sequence[LoadedSpectrum], settings: Settings) -> list[str]:
+    """One sentence per condition (speed, pressure, depth) on which model runs differ from the measured run."""
+    out = []
+    tolerance = {"speed_mps": lambda ref: settings.speed_tolerance * abs(ref),
+                 "hydraulic_pressure_kpa": lambda ref: settings.pressure_tolerance * abs(ref),
+                 "depth_mm": lambda ref: settings.depth_tolerance_mm}
+    for key, word, units in CONDITIONS:
+        if key not in measured.meta:
+            continue
+        ref = float(measured.meta[key]) * (settings.speed_factor if key == "speed_mps" else 1.0)
+        off = [(m.spectrum.run_id or m.path, float(m.meta[key])) for m in models
+               if key in m.meta and abs(float(m.meta[key]) - ref) > tolerance[key](ref)]
+        if off:
+            values = sorted({v for _, v in off})
+            expected = f"{ref:g} {units}" + (f" ({settings.speed_factor:g} × the measured {float(measured.meta[key]):g})"
+                                               if key == "speed_mps" and settings.speed_factor != 1.0 else "")
+            out.append(f"{word} differs: {len(off)} of {len(models)} model run(s) at "
+                       f"{', '.join(f'{v:g}' for v in values)} {units}, the measured run "
+                       f"{measured.spectrum.run_id or measured.path!r} at {expected}; the comparison mixes conditions "
+                       f"(`drillrig compare RUN --sim` simulates the run's own)")
+    return out
+
+
+def _check_units(sig: str, sources: list[LoadedSpectrum]) -> str:
     units = {s.spectrum.units.get(sig, "") for s in sources} - {""}
     if len(units) > 1:
         raise DrillrigError(f"signal {sig!r} has different units in the spectra compared: {sorted(units)}")
@@ -251,16 +340,20 @@ def _band_label(b: tuple[float, float]) -> str:
 
 
 def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | SpectrumSource,
-            signals: Sequence[str] | None = None, bands: float | Sequence[tuple[float, float]] = 1.0,
-            band_of_interest: tuple[float, float] = (0.5, 15.0), **settings) -> Comparison:
+            signals: Sequence[str] | str | None = None, bands: float | Sequence[tuple[float, float]] = 1.0,
+            band_of_interest: tuple[float, float] = (0.5, 15.0), *, write_processed: bool = False,
+            **settings) -> Comparison:
     """Compare ``measured`` with the ``model`` ensemble; see the module docstring for the statistics.
 
+    ``measured`` and ``model`` items: run files (processed, or raw: processed in memory unless
+    ``write_processed``), :class:`Run`, :class:`Spectrum` or :class:`LoadedSpectrum`.
+    ``signals``: names, ``"all"``, or None (the signals the model produces when a side is simulated).
     ``bands`` is a band width in Hz (contiguous bands over ``band_of_interest`` with
     whole-multiple edges, :func:`metrics.band_edges`) or explicit ``(lo_hz, hi_hz)`` pairs.
     Further keyword arguments set fields of :class:`Settings` (``threshold_db``, ``z``,
-    ``run_to_run_db``, ``tolerance_hz`` …).
+    ``run_to_run_db``, ``tolerance_hz``, ``speed_factor`` …).
     """
-    models = [model] if isinstance(model, (Spectrum, Run, str, os.PathLike)) else list(model)
+    models = [model] if isinstance(model, (Spectrum, LoadedSpectrum, Run, str, os.PathLike)) else list(model)
     if not models:
         raise DrillrigError("compare needs at least one model spectrum")
     band_list = (metrics.band_edges(band_of_interest, float(bands)) if np.isscalar(bands)
@@ -270,9 +363,12 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     except TypeError as e:
         raise DrillrigError(f"compare: {e}; known settings: {list(Settings.__dataclass_fields__)}") from None
 
-    sources = [_load(measured)] + [_load(m) for m in models]
+    sources = [load_spectrum(x, write_processed=write_processed) for x in [measured, *models]]
     f = _common_axis(sources)
-    names = _pick_signals(sources, signals)
+    names, left_out = _pick_signals(sources, signals, opts)
+    notes = condition_warnings(sources[0], sources[1:], opts)
+    for text in notes:
+        warnings.warn(text, ConditionsWarning, stacklevel=2)
     meas = sources[0].spectrum
     r = metrics.bin_correlation(meas.resolution_hz, float(f[1] - f[0]), meas.window)
     dof_meas = _spectrum_dof(meas)
@@ -320,14 +416,16 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
 
     labels = [_band_label(b) for b in band_list]
     return Comparison(
-        measured={"run_id": meas.run_id, "path": sources[0].path, "meta": _plain(sources[0].meta)},
-        model=[{"run_id": s.spectrum.run_id, "path": s.path} for s in sources[1:]],
+        measured={"run_id": meas.run_id, "path": sources[0].path, "meta": _plain(sources[0].meta),
+                  "source": sources[0].source, "processed_in_memory": sources[0].processed_in_memory},
+        model=[{"run_id": s.spectrum.run_id, "path": s.path, "source": s.source,
+                "conditions": {k: s.meta[k] for k, _, _ in CONDITIONS if k in s.meta}} for s in sources[1:]],
         settings=opts, frequency_hz=f,
         per_signal=pd.DataFrame(per_signal).set_index("signal"),
         per_band=pd.DataFrame(band_err, index=labels).T.rename_axis(index="signal", columns="band_hz"),
         per_band_uncertainty=pd.DataFrame(band_unc, index=labels).T.rename_axis(index="signal", columns="band_hz"),
         peaks=pd.DataFrame(peak_rows, columns=_PEAK_COLUMNS),
-        findings=findings, findings_detail=details, curves=curves)
+        findings=findings, findings_detail=details, curves=curves, warnings=notes, signals_left_out=left_out)
 
 
 _PEAK_COLUMNS = ["signal", "kind", "f_measured_hz", "f_model_hz", "frequency_error_hz", "measured_db", "model_db",
@@ -365,6 +463,8 @@ class Comparison:
     ``peaks`` (DataFrame: signal, kind ∈ matched/measured_only/model_only, frequencies,
     levels, errors).  ``findings``: one sentence per signal where the model fails;
     ``findings_detail``: the same as records.  ``curves[signal]``: what the overlays draw.
+    ``warnings``: conditions on which the two sides differ; ``signals_left_out``: signals both
+    sides have that were not compared because the model does not produce them.
     """
 
     measured: dict
@@ -378,6 +478,8 @@ class Comparison:
     findings: list[str]
     findings_detail: list[dict]
     curves: dict[str, SignalCurves]
+    warnings: list[str] = field(default_factory=list)
+    signals_left_out: list[str] = field(default_factory=list)
 
     @property
     def signals(self) -> list[str]:
@@ -404,6 +506,8 @@ class Comparison:
             "peaks": peaks,
             "findings": self.findings,
             "findings_detail": self.findings_detail,
+            "warnings": self.warnings,
+            "signals_left_out": self.signals_left_out,
             "spectra": {"frequency_hz": self.frequency_hz,
                         "signals": {sig: c.__dict__ for sig, c in self.curves.items()}},
         })
@@ -432,7 +536,8 @@ class Comparison:
                    frequency_hz=np.asarray(d["spectra"]["frequency_hz"], dtype=float),
                    per_signal=per_signal.rename_axis("signal"), per_band=arr["error_db"],
                    per_band_uncertainty=arr["uncertainty_db"], peaks=pd.DataFrame(rows, columns=_PEAK_COLUMNS),
-                   findings=list(d["findings"]), findings_detail=list(d["findings_detail"]), curves=curves)
+                   findings=list(d["findings"]), findings_detail=list(d["findings_detail"]), curves=curves,
+                   warnings=list(d.get("warnings", [])), signals_left_out=list(d.get("signals_left_out", [])))
 
     def write_json(self, path: str | os.PathLike) -> Path:
         path = Path(path)
@@ -467,8 +572,14 @@ class Comparison:
         lo, hi = self.settings.band_of_interest_hz
         ids = ", ".join(m["run_id"] or "?" for m in self.model)
         out = [f"measured {self.measured['run_id']!r} vs model ensemble of {len(self.model)} ({ids}); "
-               f"errors are model − measured over {words.hz(lo)}–{words.hz(hi)} Hz",
-               "", self.summary_frame().to_string(), "",
+               f"errors are model − measured over {words.hz(lo)}–{words.hz(hi)} Hz"]
+        if self.measured.get("processed_in_memory"):
+            out.append("(the measured run is raw: processed in memory, the file left as it was)")
+        out += [f"WARNING: {w}" for w in self.warnings]
+        if self.signals_left_out:
+            out.append(f"not compared (the model does not produce them; --signals all compares them): "
+                       f"{', '.join(self.signals_left_out)}")
+        out += ["", self.summary_frame().to_string(), "",
                "per-band error, dB (model − measured):",
                self.per_band.to_string(float_format=lambda v: f"{v:+.1f}")]
         if len(self.peaks):

@@ -191,6 +191,16 @@ def lsd_uncertainty(diff_db, sigma_db, r: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(var_s) / (2.0 * lsd)), floor
 
 
+def spectral_flatness(frequency_hz, psd, band: tuple[float, float]) -> float:
+    """Geometric over arithmetic mean of the PSD over ``band`` (Wiener entropy): 1 for a flat (white)
+    spectrum, near 0 for one with lines or a steep roll-off.  A Welch estimate of white noise with
+    ν degrees of freedom gives about ``exp(ψ(ν/2)) / (ν/2)`` (≈ 1 − 1/ν), e.g. 0.96 for ν = 22."""
+    p = np.asarray(psd, dtype=float)
+    m = band_masks(np.asarray(frequency_hz, dtype=float)[: p.size], [band])[0]
+    p = np.maximum(p[: m.size][m], _TINY)
+    return float(np.exp(np.mean(np.log(p))) / np.mean(p)) if p.size else float("nan")
+
+
 # --------------------------------------------------------------------------------------
 # Ensembles
 # --------------------------------------------------------------------------------------

@@ -106,7 +106,8 @@ def write_figures(c, directory: str | os.PathLike) -> list[Path]:
 
 _CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
 table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
-th{background:#f3f3f3}li{margin:0.3em 0}img{max-width:100%}.note{color:#555;font-size:0.9em}"""
+th{background:#f3f3f3}li{margin:0.3em 0}img{max-width:100%}.note{color:#555;font-size:0.9em}
+.warning{color:#a00;font-weight:bold}"""
 
 
 def _band_table_html(c) -> str:
@@ -134,6 +135,10 @@ def write_report(c, directory: str | os.PathLike) -> Path:
     findings = "".join(f"<li>{html.escape(f)}</li>" for f in c.findings) or \
         "<li>No band, peak or variance differs by more than the threshold and the uncertainty.</li>"
     models = ", ".join(html.escape(m["run_id"] or m["path"] or "?") for m in c.model)
+    notes = "".join(f'<p class="warning">Warning: {html.escape(w)}</p>' for w in c.warnings)
+    if c.signals_left_out:
+        notes += (f'<p class="note">Not compared, the model does not produce them (<code>--signals all</code> '
+                  f'compares them): {html.escape(", ".join(c.signals_left_out))}.</p>')
     peaks = (c.peaks.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.2f}") if len(c.peaks)
              else "<p>No prominent peaks in the band of interest.</p>")
     sections = "".join(
@@ -147,6 +152,7 @@ def write_report(c, directory: str | os.PathLike) -> Path:
 <p>Measured run <b>{html.escape(c.measured['run_id'])}</b> {html.escape(cond)};
 model ensemble of {len(c.model)} ({models}). Errors are model − measured, in dB,
 over the band of interest {words.hz(lo)}–{words.hz(hi)} Hz.</p>
+{notes}
 <h2>Where the model fails</h2><ul>{findings}</ul>
 <p class="note">A band is reported when its error exceeds {s.threshold_db:g} dB and {s.z:g}× its uncertainty
 (χ² of the measured Welch estimate and standard error of the model median, with ±{s.run_to_run_db:g} dB

@@ -195,10 +195,12 @@ def _gravity(opts: ProcessingOptions, detected, chain: _Chain):
                  gyro_bias_rad_s=[float(b) for b in bias])
 
 
-def process_run(path: str | os.PathLike, options: ProcessingOptions | None = None, **overrides) -> ProcessingResult:
+def process_run(path: str | os.PathLike, options: ProcessingOptions | None = None, *, write: bool = True,
+                **overrides) -> ProcessingResult:
     """Process a raw run in place: write ``/processed`` and ``/analysis`` beside ``/raw``.
 
-    ``overrides`` replace fields of ``options`` (e.g. ``window_s=(10, 50)``).
+    ``write=False`` processes in memory only and leaves the file as it was (the result carries the
+    spectrum and the steady window).  ``overrides`` replace fields of ``options`` (e.g. ``window_s=(10, 50)``).
     """
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
@@ -218,10 +220,11 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
                                              {k: v[1]["units"] for k, v in processed.items()}, opts,
                                              speed_mps=float(run.meta["speed_mps"]), run_id=run.run_id)
     chain.record("analysis", **opts.analysis_params())
-    write_results(run.path, processed=processed,
-                  processed_attrs={"t_start": i0 / PROCESSED_RATE_HZ, "t_end": i1 / PROCESSED_RATE_HZ,
-                                   "t0_s": i0 / PROCESSED_RATE_HZ, "sample_rate_hz": PROCESSED_RATE_HZ},
-                  analysis=analysis, provenance=chain.provenance, events=chain.events)
+    if write:
+        write_results(run.path, processed=processed,
+                      processed_attrs={"t_start": i0 / PROCESSED_RATE_HZ, "t_end": i1 / PROCESSED_RATE_HZ,
+                                       "t0_s": i0 / PROCESSED_RATE_HZ, "sample_rate_hz": PROCESSED_RATE_HZ},
+                      analysis=analysis, provenance=chain.provenance, events=chain.events)
     return ProcessingResult(path=str(run.path), run_id=run.run_id, window_s=(t0, t1), events=chain.events,
                             provenance=chain.provenance, **result_parts)
 
