@@ -54,3 +54,45 @@ def test_report_refuses_an_unprocessed_run(tmp_path):
     shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", raw)
     with pytest.raises(RunFileError, match="not processed.*drillrig process"):
         write_report([raw], tmp_path / "r")
+
+
+def test_the_sinkage_illustration_reproduces_the_thesis_numbers():
+    """Thesis §4.3.1: Δu = 0.0026 m at 125 kPa and 0.00325 m at 150 kPa between the two soils (Eq. 2.8)."""
+    from drillrig.studies.report import SINKAGE_SOILS_KPA_M, sinkage_m
+
+    (k1, n1), (k2, n2) = SINKAGE_SOILS_KPA_M.values()
+    for p, du in ((125.0, 0.0026), (150.0, 0.00325)):
+        assert sinkage_m(p, k2, n2) - sinkage_m(p, k1, n1) == pytest.approx(du, abs=5e-5)
+        assert k1 * sinkage_m(p, k1, n1) ** n1 == pytest.approx(p)        # the inverse of p = k u^n
+
+
+def test_measured_and_simulated_are_drawn_apart_and_the_force_sign_is_stated(simulated_runs, processed_samples):
+    from drillrig.studies.report import STYLE, kind_of, plot_coherence_by_speed, plot_grouped, plot_psd_grid
+    from matplotlib.figure import Figure
+
+    runs = [ReportRun.load(p) for p in simulated_runs + [str(p) for p in processed_samples]]
+    table = runs_table(runs)
+    ax = Figure().subplots()
+    plot_grouped(table, "ru_accel_z_var", ax)
+    kinds = {kind_of(s) for s in table["source"]}
+    assert kinds == {"measured", "simulated"}
+    filled = {line.get_marker(): line.get_markerfacecolor() != "none" for line in ax.lines
+              if line.get_marker() not in ("None", "", None)}
+    assert filled == {"o": True, "s": False}                  # measured filled circles, simulated open squares
+    assert {"measured", "simulated"} <= set(ax.get_legend_handles_labels()[1]) | {
+        t.get_text() for t in ax.get_legend().get_texts()}
+    for fig in (plot_psd_grid(runs), plot_coherence_by_speed(runs)):
+        styles = {(line.get_label().split()[0], line.get_linestyle()) for a in fig.axes for line in a.lines
+                  if line.get_label().split()[0] in ("measured", "simulated")}
+        assert styles == {("measured", "-"), ("simulated", "--")}
+    assert STYLE["measured"]["ls"] != STYLE["simulated"]["ls"]
+
+
+def test_the_single_input_simulations_follow_the_thesis(tmp_path):
+    """Fig. 4.11 (§4.3.2): the row unit responds to its own terrain most; tail-wheel input barely reaches it."""
+    from drillrig.studies.report import single_input_spectra
+
+    s = single_input_spectra(2.2, 5500, 25, duration_s=8.0, resolution_hz=0.5, progress=False)
+    power = {k: float(np.sum(p)) for k, (f, p) in s.items()}
+    assert power["row unit only"] > 0.5 * power["all wheels"]
+    assert power["tail wheel only"] < 0.05 * power["all wheels"]

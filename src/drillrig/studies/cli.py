@@ -37,6 +37,9 @@ def register(sub) -> None:
         p.add_argument("runs", nargs="+", metavar="RUN.h5")
         p.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
         p.add_argument("--title", default="drillrig report")
+        p.add_argument("--no-single-inputs", action="store_true",
+                       help="leave out Fig. 4.11 (it simulates four single-input runs, ~20 s each)")
+        p.add_argument("--no-progress", action="store_true", help="no progress bar")
         p.set_defaults(func=report)
 
 
@@ -59,6 +62,7 @@ def sweep(args) -> int:
 def report(args) -> int:
     from drillrig.studies.report import write_report
 
-    page = write_report(args.runs, args.out, title=args.title)
+    page = write_report(args.runs, args.out, title=args.title, single_inputs=not args.no_single_inputs,
+                        progress=not args.no_progress)
     print(f"report: {page}")
     return 0

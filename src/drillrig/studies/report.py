@@ -5,11 +5,19 @@ simulated, as PNG files and one HTML page.
   depth (left/right half), hydraulic pressure (column) and speed (colour, offset in the column);
 * Fig. 4.6: ru_accel_z PSD, one panel per speed, one curve per pressure–depth setting;
 * Fig. 4.7: furrow-peak minus opener-to-packer-peak power contribution, grouped as Fig. 4.5;
-* Fig. 4.9: mean packer-wheel force, grouped as Fig. 4.5;
+* Fig. 4.8: sinkage of two pressure–sinkage relations (Eq. 2.8) at the static contact pressures of
+  the two hydraulic pressures — the thesis' illustration of how more load amplifies soil variation;
+* Fig. 4.9: mean packer-wheel force, grouped as Fig. 4.5, in the load cell's sign convention
+  (compression negative, :data:`FORCE_SIGNS`);
+* Fig. 4.11: simulated row-unit PSD with terrain input at one place at a time (walking axle, tail
+  wheel, row unit) and everywhere, at the lowest speed of the runs, beside the measured runs there;
 * Fig. 4.12: boom–row-unit coherence per speed with each run's 95 % spurious threshold.
 
-Runs repeated at one condition are drawn side by side.  The inputs are read from each run's
-``/processed`` and ``/analysis`` only (``drillrig process`` or ``simulate`` wrote them).
+In every figure measured runs (acquired or imported) and simulated runs are drawn apart:
+filled circles and solid lines are measured, open squares and dashed lines simulated.  Runs
+repeated at one condition are drawn side by side.  The inputs are read from each run's
+``/processed`` and ``/analysis`` only (``drillrig process`` or ``simulate`` wrote them); Fig. 4.11
+simulates its four single-input runs (``single_inputs=False`` leaves it out).
 """
 from __future__ import annotations
 
@@ -23,12 +31,32 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
+from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import RunFileError
 from drillrig.processing.plots import plot_psd
 from drillrig.processing.results import Coherence, Spectrum, VarianceTable
 from drillrig.runfile import open_run
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
+# sign of each force the report shows, as the sensor measures it
+FORCE_SIGNS = {"pw_force": "negative = the load cell in compression: the cylinder presses the packer wheel "
+                           "into the soil (thesis Fig. 4.9)"}
+# how a run is drawn, by its source: measured filled circles / solid lines, simulated open squares / dashed
+MEASURED, SIMULATED = "measured", "simulated"
+STYLE = {MEASURED: {"marker": "o", "filled": True, "ls": "-"}, SIMULATED: {"marker": "s", "filled": False, "ls": "--"}}
+# Fig. 4.8 (§4.3.1): two hypothetical Bekker soils p = k u^n (Eq. 2.8), firmer near an old furrow (P1),
+# and the static packer contact pressures the thesis associates with P_hyd = 5500 and 8275 kPa
+SINKAGE_SOILS_KPA_M = {"P1 (firm, near a furrow)": (2500.0, 0.6), "P2 (less firm)": (2600.0, 0.65)}
+SINKAGE_STATIC_PRESSURES_KPA = {5500.0: 125.0, 8275.0: 150.0}
+# Fig. 4.11: which terrain inputs each single-input simulation keeps (the others flat)
+SINGLE_INPUTS = {"all wheels": {}, "walking axle only": {"terrain_tail_wheel": False, "terrain_row_units": False},
+                 "tail wheel only": {"terrain_walking_axle": False, "terrain_row_units": False},
+                 "row unit only": {"terrain_walking_axle": False, "terrain_tail_wheel": False}}
+
+
+def kind_of(source: str) -> str:
+    """``"measured"`` for acquired and imported runs, ``"simulated"`` for simulated ones."""
+    return SIMULATED if source == "simulated" else MEASURED
 
 
 @dataclass
@@ -104,16 +132,20 @@ def plot_grouped(table: pd.DataFrame, value: str, ax, *, low: str | None = None,
                 yerr = None
                 if low is not None and np.isfinite(r[low]):
                     yerr = [[r[value] - r[low]], [r[high] - r[value]]]
-                ax.errorbar(x, r[value], yerr=yerr, fmt="o", color=colours[v], capsize=3, ms=5, label=f"{v:g} m/s")
+                st = STYLE[kind_of(r["source"])]
+                ax.errorbar(x, r[value], yerr=yerr, fmt=st["marker"], color=colours[v], capsize=3, ms=5,
+                            mfc=colours[v] if st["filled"] else "none", label=f"{v:g} m/s")
     ax.set_xticks(range(len(groups)), [f"{d:g} mm\n$P_{{hyd}}$ {p:g} kPa" for d, p in groups], fontsize=8)
     for gi in range(1, len(groups)):
         ax.axvline(gi - 0.5, color="0.8", lw=0.8)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, axis="y", alpha=0.3)
-    handles, labels = ax.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))     # one entry per speed
-    ax.legend(unique.values(), unique.keys(), fontsize=8, title="speed")
+    unique = {f"{v:g} m/s": ax.plot([], [], color=colours[v], lw=6)[0] for v in speeds}   # colour: speed
+    for kind in sorted({kind_of(s) for s in table["source"]}):                              # marker: source
+        st = STYLE[kind]
+        unique[kind] = ax.plot([], [], st["marker"], color="k", mfc="k" if st["filled"] else "none", ls="")[0]
+    ax.legend(unique.values(), unique.keys(), fontsize=8, title="speed; source")
     return ax
 
 
@@ -125,8 +157,10 @@ def plot_psd_grid(runs: list[ReportRun], signal: str = "ru_accel_z", fmax_hz: fl
     for ax, v in zip(axes[:, 0], speeds):
         for r in sorted((r for r in runs if r.speed_mps == v), key=lambda r: (r.pressure_kpa, r.depth_mm)):
             if signal in r.spectrum.psd:
+                kind = kind_of(r.source)
                 plot_psd(r.spectrum, [signal], ax=ax, fmax_hz=fmax_hz,
-                         label_prefix=f"P {r.pressure_kpa:g} kPa, {r.depth_mm:g} mm ({r.run_id}): ")
+                         label_prefix=f"{kind} P {r.pressure_kpa:g} kPa, {r.depth_mm:g} mm ({r.run_id}): ")
+                ax.lines[-1].set_linestyle(STYLE[kind]["ls"])
         ax.set_title(f"{signal} PSD, {v:g} m/s")
     return fig
 
@@ -141,14 +175,82 @@ def plot_coherence_by_speed(runs: list[ReportRun], pair=COHERENCE_PAIR, fmax_hz:
             continue
         f = r.coherence.frequency_hz
         keep = f <= fmax_hz
-        c = colours[r.speed_mps]
-        ax.plot(f[keep], r.coherence[pair][keep], color=c, label=f"{r.speed_mps:g} m/s ({r.run_id})")
-        ax.axhline(r.coherence.threshold, color=c, ls="--", lw=1)
+        c, kind = colours[r.speed_mps], kind_of(r.source)
+        ax.plot(f[keep], r.coherence[pair][keep], color=c, ls=STYLE[kind]["ls"],
+                label=f"{kind} {r.speed_mps:g} m/s ({r.run_id})")
+        ax.axhline(r.coherence.threshold, color=c, ls=":", lw=1)
     ax.set_ylim(0, 1)
     ax.set_xlabel("Frequency (Hz)")
     ax.set_ylabel("Magnitude-squared coherence γ² (–)")
-    ax.set_title(f"{pair[0]} – {pair[1]} coherence; dashed: 95 % spurious threshold")
+    ax.set_title(f"{pair[0]} – {pair[1]} coherence (solid measured, dashed simulated); "
+                 f"dotted: 95 % spurious threshold", fontsize=9)
     ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def sinkage_m(pressure_kpa, k_kpa_per_mn: float, n: float):
+    """Static sinkage (m) under ``pressure_kpa`` of a soil ``p = k u^n`` (thesis Eq. 2.8, inverted)."""
+    return (np.asarray(pressure_kpa, dtype=float) / k_kpa_per_mn) ** (1.0 / n)
+
+
+def plot_sinkage_illustration(hydraulic_kpa=tuple(SINKAGE_STATIC_PRESSURES_KPA)):
+    """Thesis Fig. 4.8: the two soils' pressure–sinkage curves and the sinkage difference Δu at the static
+    contact pressure of each hydraulic pressure (a model illustration: no run's data in it)."""
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
+    u = np.linspace(0.0, 0.02, 400)
+    for (label, (k, n)), colour in zip(SINKAGE_SOILS_KPA_M.items(), ("C0", "C1")):
+        ax.plot(1000 * u, k * u ** n, color=colour, label=f"{label}: k = {k:g} kPa/mⁿ, n = {n:g}")
+    for p_hyd in hydraulic_kpa:
+        p = SINKAGE_STATIC_PRESSURES_KPA[p_hyd]
+        u1, u2 = (float(sinkage_m(p, k, n)) for k, n in SINKAGE_SOILS_KPA_M.values())
+        ax.hlines(p, 1000 * u1, 1000 * u2, color="k", lw=1.5)
+        ax.annotate(f"$P_{{hyd}}$ {p_hyd:g} kPa: p = {p:g} kPa, Δu = {1000 * (u2 - u1):.2f} mm",
+                    (1000 * u2, p), xytext=(6, -4), textcoords="offset points", fontsize=8)
+    ax.set_xlabel("Sinkage u (mm)")
+    ax.set_ylabel("Contact pressure p (kPa)")
+    ax.set_title("Pressure–sinkage (Eq. 2.8): more static load, more sinkage difference\n"
+                 "(an illustration of the soil model: no measured or simulated points)", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def single_input_spectra(speed_mps: float, pressure_kpa: float, depth_mm: float, *, duration_s: float = 20.0,
+                         seed: int = 0, resolution_hz: float = 0.25, signal: str = "ru_accel_z",
+                         progress: bool = True) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Thesis Fig. 4.11's simulations: ``{label: (frequency_hz, psd)}`` of ``signal`` with terrain input at
+    one place at a time (:data:`SINGLE_INPUTS`), the same terrain seed for all."""
+    from drillrig.processing.spectra import welch_psd
+    from drillrig.progress import progress as progress_bar
+    from drillrig.simulation import Conditions, simulate
+
+    out = {}
+    for label, switches in progress_bar(SINGLE_INPUTS.items(), desc="Fig. 4.11 simulations", unit="run",
+                                        quiet=not progress):
+        res = simulate(Conditions(speed_mps, pressure_kpa, depth_mm, duration_s, seed), switches=switches)
+        out[label] = welch_psd(res.processed()[signal], PROCESSED_RATE_HZ, resolution_hz)
+    return out
+
+
+def plot_single_inputs(spectra: dict, measured: list[ReportRun], speed_mps: float, signal: str = "ru_accel_z",
+                       fmax_hz: float = 15.0):
+    """Thesis Fig. 4.11: the single-input simulations (dashed) and the measured runs at that speed (solid)."""
+    fig = Figure(figsize=(8, 4.5))
+    ax = fig.subplots()
+    for (label, (f, p)), colour in zip(spectra.items(), ("k", "C0", "C1", "C3")):
+        keep = (f > 0) & (f <= fmax_hz)
+        ax.semilogy(f[keep], p[keep], color=colour, ls=STYLE[SIMULATED]["ls"], label=f"{SIMULATED}: {label}")
+    for r in measured:
+        f = r.spectrum.frequency_hz
+        keep = (f > 0) & (f <= fmax_hz)
+        ax.semilogy(f[keep], r.spectrum.psd[signal][keep], color="0.4", ls=STYLE[MEASURED]["ls"], lw=1.5,
+                    label=f"{MEASURED}: {r.run_id}")
+    ax.set_xlabel("Frequency (Hz)")
+    ax.set_ylabel(f"{signal} PSD ((m/s²)²/Hz)")
+    ax.set_title(f"Row-unit response to terrain at one place at a time, {speed_mps:g} m/s", fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
     return fig
 
@@ -157,14 +259,28 @@ FIGURES = {
     "fig4_5_ru_accel_variance": "Fig. 4.5 — row-unit vertical acceleration variance with 95 % CI",
     "fig4_6_ru_accel_psd": "Fig. 4.6 — row-unit vertical acceleration PSD by condition",
     "fig4_7_peak_contribution": "Fig. 4.7 — furrow minus opener-to-packer peak power contribution",
-    "fig4_9_pw_force_mean": "Fig. 4.9 — mean packer-wheel force",
+    "fig4_8_sinkage": "Fig. 4.8 — sinkage difference of two soils at the two static loads (Eq. 2.8)",
+    "fig4_9_pw_force_mean": "Fig. 4.9 — mean packer-wheel force (load cell compression negative)",
     "fig4_10_sf_accel_variance": "Fig. 4.10 — subframe vertical acceleration variance with 95 % CI",
+    "fig4_11_single_inputs": "Fig. 4.11 — simulated row-unit PSD with single terrain inputs",
     "fig4_12_coherence": "Fig. 4.12 — boom–row-unit coherence with the spurious threshold",
 }
+NOTES = {
+    "fig4_8_sinkage": "An illustration of the soil model (thesis §4.3.1): it holds no run's data.",
+    "fig4_9_pw_force_mean": "Sign convention: " + FORCE_SIGNS["pw_force"] + ".",
+    "fig4_11_single_inputs": "Simulated here (dashed), at the lowest speed of the runs and the first run's "
+                             "pressure and depth; the measured runs at that speed are solid.",
+}
+LEGEND = ("Measured runs (acquired or imported): filled circles, solid lines. "
+          "Simulated runs: open squares, dashed lines.")
 
 
-def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, title: str = "drillrig report") -> Path:
-    """Render every figure of :data:`FIGURES` for the runs to ``out_dir``; returns the HTML page."""
+def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, title: str = "drillrig report", *,
+                 single_inputs: bool = True, single_input_duration_s: float = 20.0, progress: bool = True) -> Path:
+    """Render every figure of :data:`FIGURES` for the runs to ``out_dir``; returns the HTML page.
+
+    ``single_inputs=False`` leaves out Fig. 4.11 (it simulates four runs of ``single_input_duration_s``).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     runs = [ReportRun.load(p) for p in paths]
@@ -188,10 +304,21 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
                   title="Peak contribution difference (+: larger furrow peak)")
     fig.axes[0].axhline(0.0, color="k", lw=0.8)
     figs["fig4_7_peak_contribution"] = fig
-    figs["fig4_9_pw_force_mean"] = grouped("pw_force_mean_n", ylabel="Force (N)",
-                                           title="Mean packer wheel resultant force")
+    figs["fig4_8_sinkage"] = plot_sinkage_illustration()
+    figs["fig4_9_pw_force_mean"] = grouped("pw_force_mean_n", ylabel="Force (N); load cell compression < 0",
+                                           title="Mean packer wheel resultant force (negative: the load cell "
+                                                 "in compression)")
+    if single_inputs:
+        v = min(r.speed_mps for r in runs)
+        first = min(runs, key=lambda r: r.speed_mps)
+        spectra = single_input_spectra(v, first.pressure_kpa, first.depth_mm, duration_s=single_input_duration_s,
+                                       resolution_hz=first.spectrum.resolution_hz, progress=progress)
+        figs["fig4_11_single_inputs"] = plot_single_inputs(
+            spectra, [r for r in runs if r.speed_mps == v and kind_of(r.source) == MEASURED
+                      and "ru_accel_z" in r.spectrum.psd], v)
     figs["fig4_12_coherence"] = plot_coherence_by_speed(runs)
     files = {}
+    figs = {n: figs[n] for n in FIGURES if n in figs}    # in the thesis' order
     for name, fig in figs.items():
         fig.tight_layout()
         files[name] = out / f"{name}.png"
@@ -203,11 +330,13 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
 
 
 def _html(title: str, table: pd.DataFrame, files: dict[str, Path]) -> str:
-    sections = "\n".join(f"<h2>{html.escape(FIGURES[n])}</h2>\n<img src=\"{p.name}\" alt=\"{n}\">"
-                         for n, p in files.items())
+    sections = "\n".join(f"<h2>{html.escape(FIGURES[n])}</h2>\n"
+                         + (f"<p>{html.escape(NOTES[n])}</p>\n" if n in NOTES else "")
+                         + f"<img src=\"{p.name}\" alt=\"{n}\">" for n, p in files.items())
     return (f"<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>\n"
             "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}"
             "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px}</style>"
-            f"</head><body>\n<h1>{html.escape(title)}</h1>\n<p>{len(table)} runs (thesis §4.3 figures).</p>\n"
+            f"</head><body>\n<h1>{html.escape(title)}</h1>\n<p>{len(table)} runs (thesis §4.3 figures). "
+            f"{html.escape(LEGEND)}</p>\n"
             f"{table.drop(columns=['path']).to_html(index=False, float_format=lambda x: f'{x:.4g}')}\n"
             f"{sections}\n</body></html>\n")
