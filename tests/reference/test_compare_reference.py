@@ -98,3 +98,16 @@ def test_cli_mistakes_are_one_line_errors(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+def test_a_cache_directory_keeps_the_runs_for_the_next_comparison(tmp_path):
+    one = load_reference({**SMALL, "statements": SMALL["statements"][1:2]})        # one condition
+    first = compare_reference(one, seeds=2, max_duration_s=6, workers=0, progress=False, cache_dir=tmp_path)
+    lines = (tmp_path / "reference_runs.jsonl").read_text().splitlines()
+    assert len(lines) == 2
+    again = compare_reference(one, seeds=2, max_duration_s=6, workers=0, progress=False, cache_dir=tmp_path)
+    assert again.results[0].model == first.results[0].model
+    assert (tmp_path / "reference_runs.jsonl").read_text().splitlines() == lines      # nothing simulated again
+    other = compare_reference(one, seeds=2, max_duration_s=6, workers=0, progress=False, cache_dir=tmp_path,
+                              effects=[("opener_soil_damping", {})])
+    assert other.results[0].model != first.results[0].model                           # another model: new runs

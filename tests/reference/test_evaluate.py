@@ -178,3 +178,25 @@ def test_the_run_to_run_range_of_three_runs_offset_by_one_db_is_two_db():
     assert value == pytest.approx(2.0) and n == 1
     value, spread, n = spread_over_runs(q, runs + [summary(psd=base)])
     assert n == 4 and value == pytest.approx(np.mean([2.0, 2.0, 1.0, 2.0]))
+
+
+def test_a_fixed_run_spread_replaces_the_per_evaluation_estimates():
+    from drillrig.reference.evaluate import RunSpread
+
+    a = [9.0, 11.0, 10.0, 12.0, 8.0, 10.0]
+    at = {"speed_mps": 2.2, "pressure_kpa": 5500, "depth_mm": 25}
+    level = load_reference(reference_tree(
+        statement(id="lvl", kind="value", value=10, units="m^2/s^4", at=at, **{"from": None, "to": None}),
+        statement(id="twin", kind="value", value=10, units="m^2/s^4", at=at, **{"from": None, "to": None}),
+        statement())).statements
+    ens = ensemble({A: [summary(x) for x in a], B: [summary(8.0)] * 6})
+    spread = RunSpread.estimate(ens, level, draws=600)
+    assert spread.sigma_single("lvl") == pytest.approx(np.std(a), rel=0.1)
+    assert spread.correlation[0, 1] == pytest.approx(1.0)        # the same run in every draw
+    assert spread.correlation[0, 2] < -0.9                        # the ratio falls as the 5500 kPa variance rises
+    r = ensemble({A: [summary(x) for x in a[:2]]}, durations_s={A: 10.0}, measured_s={A: 40.0}).evaluate(
+        level[0], spread=spread)
+    assert r.sigma_run == pytest.approx(spread.sigma_single("lvl") / 2)          # scaled to the measured length
+    assert r.sigma_mean == pytest.approx(spread.sigma_single("lvl") / np.sqrt(2))  # two runs in this ensemble
+    again = RunSpread.from_json(spread.to_json())
+    assert again.ids == spread.ids and np.allclose(again.sigma_one_run, spread.sigma_one_run)

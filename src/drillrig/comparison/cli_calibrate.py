@@ -1,7 +1,8 @@
 """``drillrig calibrate RUN.h5 … [--params NAMES] [--out calibrated.yaml]``.
 
 Fits the uncertain baseline parameters of the simulator (those marked with a prior in the
-parameter set; ``--list-priors`` shows them) jointly to all the runs given — any mix of speeds,
+parameter set; ``--list-priors`` shows them) jointly to all the runs given (or, with
+``--reference thesis|FILE``, to a measured reference's calibration statements) — any mix of speeds,
 pressures and depths — by least squares on the deviance of their Welch PSDs, simulating every
 run's conditions over common terrain seeds.  Prints the fitted values with their uncertainty and
 the identifiability warnings, and writes a parameter set with the fitted values (``--out``),
@@ -55,13 +56,23 @@ def run_calibrate(args) -> int:
         for p in select_priors(base.priors(), names).values():
             print(p.describe())
         return 0
-    if not args.runs:
-        raise DrillrigError("give the run files to calibrate on (or --list-priors)")
+    if args.reference and args.runs:
+        raise DrillrigError("give run files or --reference, not both")
+    if not args.runs and not args.reference:
+        raise DrillrigError("give the run files to calibrate on, or --reference NAME|FILE (or --list-priors)")
     kw = model_kwargs(args)
     from drillrig.comparison.cli import parse_effect_spec
 
     effects = [(s.name, s.params) for s in map(parse_effect_spec, args.with_effect)]
-    c = calibrate(args.runs, names, parameter_set=base, effects=effects, **kw)
+    if args.reference:   # a measured reference's calibration statements (drillrig.reference)
+        from drillrig.reference.target import ReferenceTarget
+
+        target = ReferenceTarget(args.reference, set="calibration", max_duration_s=args.max_duration,
+                                 parameter_set=base)
+        kw = {k: kw[k] for k in ("seeds", "workers", "scheduler", "progress")}
+    else:
+        target = args.runs
+    c = calibrate(target, names, parameter_set=base, effects=effects, **kw)
     print(c.table())
     if args.out:
         print(f"\ncalibrated parameter set: {c.write(args.out)}")
@@ -79,6 +90,9 @@ def register(subparsers) -> None:
     p.add_argument("--list-priors", action="store_true", help="list the parameters with a prior and exit")
     p.add_argument("--with", dest="with_effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="an effect kept on in every simulation; repeatable")
+    p.add_argument("--reference", metavar="NAME|FILE",
+                   help="fit to the calibration statements of a measured reference instead of runs: 'thesis' (the "
+                        "thesis' field results) or a reference YAML (see drillrig compare --reference)")
     add_model_options(p, seeds=2)
     p.add_argument("--out", metavar="YAML", help="write the calibrated parameter set")
     p.add_argument("--json", metavar="FILE", help="write the calibration record as JSON")

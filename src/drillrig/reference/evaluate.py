@@ -262,8 +262,8 @@ class Ensemble:
             self._cache[key] = mean_summary(runs)
         return self._cache[key]
 
-    def evaluate(self, st: Statement, *, k: float = K_COVERAGE, draws: int = MC_DRAWS, seed: int = 0
-                 ) -> StatementResult:
+    def evaluate(self, st: Statement, *, k: float = K_COVERAGE, draws: int = MC_DRAWS, seed: int = 0,
+                 spread: RunSpread | None = None) -> StatementResult:
         lo, hi = region(st)
         missing = [c for c in st.conditions if not self.ok(c)]
         if missing:
@@ -274,12 +274,38 @@ class Ensemble:
         if st.quantity.across_seeds:
             return self._evaluate_spread(st, k, lo, hi)
         x, shown, detail = statement_x(st, self.mean, self.lengths)
+        if spread is not None and st.id in spread:
+            n_runs = min(len(self.ok(c)) for c in st.conditions)
+            one_run = spread.sigma_single(st.id)
+            return self._verdict(st, x, shown, one_run / math.sqrt(n_runs), one_run * self._scale(st), detail, k,
+                                 lo, hi)
         n = self.n_seeds
         jack = [statement_x(st, lambda c, i=i: self.mean(c, leave_out=i), self.lengths)[0] for i in range(n)
                 if all(len(self.ok(c)) > 1 for c in st.conditions)]
         sigma_mean = _jackknife(jack)
         sigma_run = self._run_spread(st, draws, seed)
         return self._verdict(st, x, shown, sigma_mean, sigma_run, detail, k, lo, hi)
+
+    def joint_draws(self, statements: Sequence[Statement], draws: int = 400, seed: int = 0) -> np.ndarray:
+        """``(draws, statements)``: each statement's x with one run per condition, the same runs for
+        every statement of a draw (so statements that share a condition are correlated as measured
+        ones would be), distinct seeds for runs that share their terrain."""
+        conds = sorted({c for st in statements for c in st.conditions})
+        if any(len(self.ok(c)) < 2 for c in conds):
+            return np.full((draws, len(statements)), math.nan)
+        rng = np.random.default_rng(seed)
+        groups: dict = {}
+        for c in conds:
+            groups.setdefault(self.terrain_groups.get(c, c), []).append(c)
+        out = np.empty((draws, len(statements)))
+        for d in range(draws):
+            pick = {}
+            for members in groups.values():
+                for c, i in zip(members, _distinct(rng, [len(self.ok(m)) for m in members])):
+                    pick[c] = self.ok(c)[i]
+            out[d] = [statement_x(st, pick.__getitem__, self.lengths)[0] if not st.quantity.across_seeds
+                      else math.nan for st in statements]
+        return out
 
     def _evaluate_spread(self, st: Statement, k, lo, hi) -> StatementResult:
         c = st.terms[0][0].at
@@ -308,10 +334,7 @@ class Ensemble:
                                bool(distance <= k * sigma + 1e-12), detail)
 
     def _scale(self, st: Statement) -> float:
-        """sqrt(T_model / T_measured) where the model's runs are shorter than the measured ones."""
-        ratios = [min(self.durations_s[c] / self.measured_s[c], 1.0) for c in st.conditions
-                  if self.durations_s.get(c) and self.measured_s.get(c)]
-        return math.sqrt(float(np.mean(ratios))) if ratios else 1.0
+        return duration_scale(st, self.durations_s, self.measured_s)
 
     def _run_spread(self, st: Statement, draws: int, seed: int) -> float:
         conds = st.conditions
@@ -331,6 +354,60 @@ class Ensemble:
         xs = np.asarray(xs, dtype=float)
         xs = xs[np.isfinite(xs)]
         return float(np.std(xs, ddof=1)) * self._scale(st) if xs.size > 2 else math.nan
+
+
+@dataclass(frozen=True)
+class RunSpread:
+    """The spread of one model run, per statement, estimated once from a larger ensemble.
+
+    ``sigma_one_run[i]`` is the standard deviation of statement ``ids[i]``'s x over single runs of
+    the simulated length (not yet scaled to the measured length), ``correlation`` between the
+    statements (joint draws), from ``n_seeds`` seeds.  Given to :meth:`Ensemble.evaluate` (or a
+    :class:`~drillrig.reference.target.ReferenceTarget`) it replaces the per-evaluation estimates:
+    the spread of one measured run is ``sigma_one_run`` scaled to the measured length, the model
+    ensemble's is ``sigma_one_run / sqrt(n)`` for n runs per condition.  Fixed weights make a
+    calibration's objective smooth and do not let two seeds that happen to agree weigh a statement up."""
+
+    ids: tuple[str, ...]
+    sigma_one_run: np.ndarray
+    correlation: np.ndarray
+    n_seeds: int
+
+    def __contains__(self, sid: str) -> bool:
+        return sid in self.ids and math.isfinite(self.sigma_single(sid))
+
+    def sigma_single(self, sid: str) -> float:
+        return float(self.sigma_one_run[self.ids.index(sid)])
+
+    @classmethod
+    def estimate(cls, ensemble: Ensemble, statements: Sequence[Statement], draws: int = 400,
+                 seed: int = 0) -> RunSpread:
+        x = ensemble.joint_draws(statements, draws, seed)
+        ok = np.isfinite(x)
+        sd = np.array([np.std(x[ok[:, j], j], ddof=1) if ok[:, j].sum() > 2 else math.nan
+                       for j in range(x.shape[1])])
+        z = np.where(ok, (x - np.nanmean(x, axis=0)) / np.where(sd > 0, sd, 1.0), 0.0)
+        corr = (z.T @ z) / max(x.shape[0] - 1, 1)
+        np.fill_diagonal(corr, 1.0)
+        return cls(tuple(st.id for st in statements), sd, np.clip(corr, -1.0, 1.0), ensemble.n_seeds)
+
+    def to_json(self) -> dict:
+        return {"ids": list(self.ids), "sigma_one_run": [_num(v) for v in self.sigma_one_run],
+                "correlation": [[_num(v) for v in row] for row in self.correlation], "n_seeds": self.n_seeds}
+
+    @classmethod
+    def from_json(cls, d: Mapping) -> RunSpread:
+        return cls(tuple(d["ids"]), np.array([math.nan if v is None else v for v in d["sigma_one_run"]], float),
+                   np.array([[math.nan if v is None else v for v in row] for row in d["correlation"]], float),
+                   int(d["n_seeds"]))
+
+
+def duration_scale(st: Statement, durations_s: Mapping, measured_s: Mapping) -> float:
+    """sqrt(T_model / T_measured) over the statement's conditions where the model's runs are
+    shorter than the measured ones: the spread of one measured run from that of one model run."""
+    ratios = [min(durations_s[c] / measured_s[c], 1.0) for c in st.conditions
+              if durations_s.get(c) and measured_s.get(c)]
+    return math.sqrt(float(np.mean(ratios))) if ratios else 1.0
 
 
 def _distinct(rng: np.random.Generator, sizes: Sequence[int]) -> list[int]:
@@ -354,6 +431,6 @@ class _NoRun(LookupError):
 
 
 def evaluate_all(statements: Sequence[Statement], ensemble: Ensemble, *, k: float = K_COVERAGE,
-                 draws: int = MC_DRAWS) -> list[StatementResult]:
+                 draws: int = MC_DRAWS, spread: RunSpread | None = None) -> list[StatementResult]:
     """Every statement judged on ``ensemble`` (statement i's draws are seeded by i, so reruns match)."""
-    return [ensemble.evaluate(st, k=k, draws=draws, seed=i) for i, st in enumerate(statements)]
+    return [ensemble.evaluate(st, k=k, draws=draws, seed=i, spread=spread) for i, st in enumerate(statements)]

@@ -1,8 +1,9 @@
 """Simulate what a reference needs: every condition over several seeds, each run reduced in
 its worker to a :class:`~drillrig.reference.measures.RunSummary` (a few kB instead of the
-run's full record), on Dask through :func:`drillrig.studies.executor.run_tasks` (local
-processes by default, a cluster with ``scheduler``, serial with ``workers=0``), with a
-progress bar and, with ``cache_dir``, a journal so a repeated comparison reuses the runs.
+run's full record), through the model pool calibrate and diagnose use
+(:class:`drillrig.comparison.engine.ModelPool`: spawn-started local processes, a Dask cluster
+with ``scheduler``, in this process with ``workers=0``), with a progress bar and, with
+``cache_dir``, a journal so a repeated comparison reuses the runs.
 """
 from __future__ import annotations
 
@@ -112,58 +113,62 @@ class Summariser:
         return RunSummary.from_signals(res.processed(), 100.0, self.names, self.pairs, diag)
 
 
-def simulate_task(task: dict) -> dict:
-    """Worker: simulate one condition and seed, return its summary as a row (spawn-safe, top level)."""
-    from drillrig.simulation import Conditions, simulate
-    from drillrig.simulation.parameters import Parameters
-
-    c = task["condition"]
-    params = Parameters(task["params_tree"], task["params_origin"])
-    res = simulate(Conditions(c["speed_mps"], c["pressure_kpa"], c["depth_mm"], task["duration_s"], task["seed"]),
-                   params=params, effects=task["effects"])
-    summary = Summariser(tuple(task["names"]), tuple(tuple(p) for p in task["pairs"]))(res)
-    return {"run_key": task["run_key"], "status": "ok", "summary": summary.to_dict()}
-
-
-def _failure_row(task: dict, error: str) -> dict:
-    return {"run_key": task["run_key"], "status": "failed", "error": error}
-
-
 def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequence[int] = (0, 1, 2, 3),
                        max_duration_s: float | None = None, workers: int | None = None, scheduler=None,
-                       progress: bool = True, cache_dir: str | os.PathLike | None = None):
+                       progress: bool = True, cache_dir: str | os.PathLike | None = None, pool=None):
     """Simulate every condition of ``reference`` over ``seeds``; returns an
-    :class:`~drillrig.reference.evaluate.Ensemble` ready for judging."""
+    :class:`~drillrig.reference.evaluate.Ensemble` ready for judging.
+
+    The runs go through :class:`drillrig.comparison.engine.ModelPool` (spawn-started local
+    processes, or the Dask cluster at ``scheduler``; pass ``pool`` to share one), each summarised
+    in its worker.  With ``cache_dir`` every finished run is appended to
+    ``cache_dir/reference_runs.jsonl`` (keyed by the model's fingerprint, condition, seed and
+    length) and not simulated again."""
+    from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
     from drillrig.reference.evaluate import Ensemble
-    from drillrig.studies.executor import Journal, run_tasks
+    from drillrig.simulation import Conditions
+    from drillrig.studies.executor import Journal
 
     names, pairs = needed_signals(reference)
+    summarise = Summariser(tuple(names), tuple(pairs))
     durations = run_durations(reference, max_duration_s)
     mkey = model.key()
-    tasks, keys = [], []
-    for c in reference.conditions:
-        for s in seeds:
-            key = _task_key(mkey, c, int(s), durations[c], names, pairs)
-            tasks.append({"run_key": key, "condition": c.as_dict(), "seed": int(s), "duration_s": durations[c],
-                          "params_tree": model.params_tree, "params_origin": model.params_origin,
-                          "effects": model.effect_list, "names": names, "pairs": [list(p) for p in pairs]})
-            keys.append(key)
+    params = model.parameters()
+    point = ModelPoint.make(None, model.effect_list)
+    jobs = [(c, int(s), _task_key(mkey, c, int(s), durations[c], names, pairs))
+            for c in reference.conditions for s in seeds]
     journal = Journal(Path(cache_dir) / "reference_runs.jsonl") if cache_dir is not None else None
-    log.info("simulating %d conditions x %d seeds for %s", len(reference.conditions), len(seeds), model.label)
-    rows, _ = run_tasks(simulate_task, tasks, keys, failure_row=_failure_row, journal=journal, workers=workers,
-                            scheduler=scheduler, progress=progress, label=f"runs ({model.label})")
+    done = journal.rows() if journal is not None else {}
+    todo = [j for j in jobs if j[2] not in done]
+    log.info("simulating %d runs (%d cached) for %s", len(todo), len(jobs) - len(todo), model.label)
+    own = pool is None
+    pool = pool or ModelPool(workers=workers, scheduler=scheduler, progress=None if progress else False)
+    found: dict[str, object] = {}
+    try:
+        step = max(8, 2 * pool.n_workers) if journal is not None else max(len(todo), 1)
+        for i in range(0, len(todo), step):
+            chunk = todo[i:i + step]
+            tasks = [Task(Conditions(c.speed_mps, c.pressure_kpa, c.depth_mm, durations[c], s), point, summarise,
+                          params) for c, s, _ in chunk]
+            for (c, s, key), out in zip(chunk, pool.map(tasks, desc=f"runs ({model.label})")):
+                found[key] = out
+                if journal is not None and not isinstance(out, Failure):
+                    journal.append({"run_key": key, "status": "ok", "summary": out.to_dict()})
+    finally:
+        if own:
+            pool.close()
     runs: dict[Condition, list] = {c: [] for c in reference.conditions}
     failures: dict[Condition, list[str]] = {}
-    for task, row in zip(tasks, rows):
-        c = Condition(**task["condition"])
-        if row.get("status") == "ok":
-            runs[c].append(RunSummary.from_dict(row["summary"]))
-        else:
+    for c, s, key in jobs:
+        out = found.get(key)
+        if out is None:
+            out = RunSummary.from_dict(done[key]["summary"])
+        if isinstance(out, Failure):
             runs[c].append(None)
-            failures.setdefault(c, []).append(f"seed {task['seed']}: {row.get('error', 'failed')}")
+            failures.setdefault(c, []).append(f"seed {s}: {out.message}")
+        else:
+            runs[c].append(out)
     groups = {c: (c.speed_mps, durations[c]) for c in reference.conditions}   # same seed -> same terrain
     measured = {c: reference.measured_duration_s(c) for c in reference.conditions}
-    ens = Ensemble(runs, feature_lengths_m(model.parameters()), failures=failures, durations_s=durations,
-                   measured_s=measured, terrain_groups=groups)
-    return ens
-
+    return Ensemble(runs, feature_lengths_m(params), failures=failures, durations_s=durations,
+                    measured_s=measured, terrain_groups=groups)
