@@ -69,3 +69,40 @@ def test_candidate_grids_start_after_off_and_span_the_range():
     assert main == "side_viscosity_ns_per_m3" and values[-1] == pytest.approx(3.0e5) and all(v > 0 for v in values)
     main, _, values = candidate_grid("furrow_soil_strength")
     assert min(values) < 0 < max(values) and 0.0 not in values                    # both sides of "off"
+
+
+def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
+    """'Measured': the model with strong opener_soil_damping (three 8 s runs per condition on seeds
+    the diagnosis never uses); the calibration statements are the row-unit variance's depth change
+    and level at 3.3 m/s.  The planted effect beats residue clumps, with a baseline refit of the
+    link damping, and its fitted model is judged on a held-out statement."""
+    from drillrig.reference.diagnose import diagnose_reference
+    from drillrig.reference.schema import load_reference
+    from drillrig.simulation import Conditions, simulate
+
+    truth = [("opener_soil_damping", {"side_viscosity_ns_per_m3": 2.0e5})]
+    var = {d: np.mean([simulate(Conditions(3.3, 5500, d, 8.0, s), effects=truth).processed()["ru_accel_z"].var()
+                       for s in (11, 12, 13)]) for d in (25, 50)}
+    at = {"speed_mps": 3.3, "pressure_kpa": 5500, "depth_mm": 25}
+    q = {"measure": "variance", "signal": "ru_accel_z"}
+    ref = load_reference({
+        "schema": "drillrig.reference", "version": 1, "name": "planted",
+        "runs": [{"match": {"speed_mps": 3.3}, "duration_s": 24}],
+        "statements": [
+            {"id": "depth", "group": "g", "section": "t", "quote": "q", "set": "calibration", "kind": "ratio",
+             "quantity": q, "from": at, "to": {"depth_mm": 50}, "value": float(100 * (var[50] / var[25] - 1)),
+             "tolerance": 0.5, "units": "%"},
+            {"id": "level", "group": "g", "section": "t", "quote": "q", "set": "calibration", "kind": "value",
+             "quantity": q, "at": at, "value": float(var[25]), "tolerance": 0.01, "units": "m^2/s^4"},
+            {"id": "deep", "group": "g", "section": "t", "quote": "q", "kind": "value", "quantity": q,
+             "at": {**at, "depth_mm": 50}, "value": float(var[50]), "tolerance": 0.01, "units": "m^2/s^4"}]})
+    d = diagnose_reference(ref, params=["row_unit.link_viscous_nms_per_rad"],
+                           candidates=["opener_soil_damping", "residue_clumps"], seeds=(0, 1), max_duration_s=8.0,
+                           spread_seeds=4, n_replicates=500, max_effects=1, workers=0, progress=False)
+    best = d.ranking[0]
+    assert best.effect == "opener_soil_damping" and best.gain > d.ranking[1].gain
+    assert best.value > 0 and "row_unit.link_viscous_nms_per_rad" in best.baseline_values
+    assert best.validation_total == 1 and np.isfinite(best.validation_chi2_after)
+    assert best.validation_chi2_after < best.validation_chi2_before
+    assert 0.0 <= best.p_value <= 1.0 and d.thresholds[0] > 0
+    assert "opener_soil_damping" in d.table()

@@ -4,7 +4,10 @@ Runs the model at every condition the reference needs (the thesis: the 16-condit
 matrix) over ``--seeds`` terrain seeds, as long as the measured runs (``--max-duration``
 caps it), on local worker processes or a Dask cluster (``--scheduler``), and prints the
 statement-by-statement table; ``--json FILE`` and ``--report DIR`` (HTML with figures) write it.
-``--params FILE`` and ``--effect`` choose the model (default: the packaged parameter set).
+By default the models of the reference's packaged models file are judged side by side (the
+thesis: the baseline, the set calibrated to its calibration statements and the best effect the
+diagnosis found on top, so the gain from each step is visible); ``--model LABEL`` picks some,
+``--models FILE`` gives another file, ``--params FILE`` and ``--effect`` judge one model.
 """
 from __future__ import annotations
 
@@ -40,10 +43,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --reference: judge only the calibration or the validation statements")
     _add(g, "--k", type=float, default=2.0,
                    help="with --reference: coverage factor of the agreement rule (default 2)")
+    _add(g, "--models", metavar="FILE",
+         help="with --reference: a models file (baseline, calibrated, …) to judge side by side (default: the "
+              "reference's packaged one, unless --params or --effect choose one model)")
+    _add(g, "--model", action="append", default=[], metavar="LABEL", dest="model_labels",
+         help="with --reference: judge only this model of the models file (repeatable)")
 
 
 def run(args) -> int:
-    from drillrig.reference.compare import compare_reference
+    from drillrig.reference.compare import compare_reference, side_by_side
+    from drillrig.reference.models import compare_models, load_models, packaged_models
     from drillrig.reference.schema import load_reference
     from drillrig.simulation.effects import parse_effect_spec
 
@@ -59,14 +68,45 @@ def run(args) -> int:
         ref = ref.subset(set=args.statement_set)
     effects = [parse_effect_spec(e) for e in args.effect]
     workers = args.workers if getattr(args, "workers", None) is not None else getattr(args, "jobs", None)
-    print(f"reference {ref.name!r}: {len(ref)} statements at {len(ref.conditions)} conditions, {seeds} seeds")
-    cmp = compare_reference(ref, parameter_set=args.params, effects=[(e.name, e.params) for e in effects],
-                            seeds=seeds, first_seed=args.first_seed, max_duration_s=args.max_duration,
-                            workers=workers, scheduler=args.scheduler, progress=True, cache_dir=args.cache,
-                            k=args.k, label="baseline" if not (args.params or effects) else "model")
-    print(cmp.table())
+    kw = dict(seeds=seeds, first_seed=args.first_seed, max_duration_s=args.max_duration, workers=workers,
+              scheduler=args.scheduler, progress=True, cache_dir=args.cache, k=args.k)
+    single = bool(args.params or effects)
+    models_file = args.models or (None if single else packaged_models(ref.name))
+    if single and (args.models or args.model_labels):
+        raise DrillrigError("--params/--effect choose one model; --models/--model choose from a models file, "
+                            "not both")
+    if models_file is None:
+        if args.model_labels:
+            raise DrillrigError(f"--model needs a models file; reference {ref.name!r} has none packaged "
+                                f"(give --models FILE)")
+        comparisons = {("model" if single else "baseline"): None}
+    else:
+        entries = load_models(models_file)
+        comparisons = {m.label: None for m in entries if not args.model_labels or m.label in args.model_labels}
+    print(f"reference {ref.name!r}: {len(ref)} statements at {len(ref.conditions)} conditions, {seeds} seeds, "
+          f"{len(comparisons)} model(s): {', '.join(comparisons)}")
+    if models_file is None:
+        label = next(iter(comparisons))
+        comparisons[label] = compare_reference(ref, parameter_set=args.params,
+                                               effects=[(e.name, e.params) for e in effects], label=label, **kw)
+    else:
+        comparisons = compare_models(ref, models_file, labels=args.model_labels or None, **kw)
+    first = next(iter(comparisons.values()))
+    print(first.table() if len(comparisons) == 1 else side_by_side(comparisons))
     if args.json:
-        print(f"\nJSON: {cmp.write_json(args.json)}")
+        from pathlib import Path
+        import json
+
+        data = first.to_json() if len(comparisons) == 1 else \
+            {"schema": "drillrig.reference_comparisons", "version": 1,
+             "models": {lab: c.to_json() for lab, c in comparisons.items()}}
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False))
+        print(f"\nJSON: {args.json}")
     if args.report:
-        print(f"report: {cmp.write_report(args.report)}")
+        from drillrig.reference.report import write_report
+
+        print(f"report: {write_report(args.report, comparisons)}")
+    wall = sum(c.wall_time_s for c in comparisons.values())
+    print(f"wall time {wall:.0f} s")
     return 0

@@ -215,3 +215,37 @@ def compare_reference(reference: str | os.PathLike | Reference = "thesis", *, pa
                              scheduler=scheduler, progress=progress, cache_dir=cache_dir)
     return judge(ref, ens, model, seeds=seed_list, durations=run_durations(ref, max_duration_s), k=k, draws=draws,
                  wall_time_s=time.perf_counter() - t0)
+
+
+def side_by_side(comparisons: Mapping[str, ReferenceComparison]) -> str:
+    """Terminal text for several models judged on one reference: per group, every statement's
+    measured value and each model's value ± uncertainty with its verdict (``~``: within its
+    uncertainty, ``✗``: disagrees)."""
+    labels = list(comparisons)
+    first = comparisons[labels[0]]
+    mark = {"agree": " ", "agree within uncertainty": "~", "disagree": "✗"}
+    lines = [f"reference {first.reference.name!r} ({len(first.results)} statements), "
+             f"{len(first.settings.get('seeds', []))} seeds, k = {first.settings.get('k', K_COVERAGE):g}"]
+    for label, c in comparisons.items():
+        s = c.summary()
+        lines.append(f"  {label:<40} agree: calibration {s['calibration']['agree']}/{s['calibration']['total']}, "
+                     f"validation {s['validation']['agree']}/{s['validation']['total']} "
+                     f"({c.model.get('parameter_set_name') or c.model.get('parameter_set')}"
+                     + (f"; {', '.join(c.model['effects_text'])}" if c.model.get("effects_text") else "") + ")")
+    width = 30
+    head = f"  {'statement':<46} {'measured':<24}" + "".join(f" {lab[:width]:<{width}}" for lab in labels)
+    res = {lab: {r.statement.id: r for r in c.results} for lab, c in comparisons.items()}
+    for group in first.reference.groups:
+        lines += ["", group, head]
+        for r0 in first.results:
+            st = r0.statement
+            if st.group != group:
+                continue
+            tag = "[cal] " if st.set == "calibration" else ""
+            row = f"  {tag + st.id:<46} {st.measured_text():<24}"
+            for lab in labels:
+                r = res[lab][st.id]
+                row += f" {(mark[r.verdict] + ' ' + format_model(r))[:width]:<{width}}"
+            lines.append(row.rstrip())
+    lines += ["", "(~: agrees within its uncertainty, ✗: disagrees; [cal]: calibration set)"]
+    return "\n".join(lines)
