@@ -9,6 +9,14 @@ diagnosis never uses (its ensembles start at seed 0).  What is hidden lives only
 ``truth.json`` beside the runs (``{"effect": name, "params": {...}}``, or ``{"effect": null}``);
 the directory and run names do not say it.
 
+A dataset may also carry a **nuisance baseline** (``nuisance``: relative changes of baseline
+parameters, e.g. ``{"masses.boom_kg": 0.08}`` for 8 % heavier; :func:`draw_nuisance` draws them
+uniformly within ±a level on :data:`NUISANCE_PARAMETERS`), a **ground-speed factor** (the machine
+moves at ``speed_factor`` × the speed written in ``/meta``), and any effect given by import path
+(``module:Class``, an input outside the library).  :func:`play_back` records a field-like run
+through the simulated cDAQ-9174 (``drillrig acquire --simulate --scenario RUN``: the real nidaqmx
+client over gRPC), the route the demo and the power benchmark take.
+
 The files are generated, not committed (about 4 MB a run): ``python -m drillrig.sample_data``
 (``make sample-data``) writes them when missing, from fixed seeds, and rewrites a dataset made
 with another version of the model (``truth.json`` keeps a fingerprint of the parameter set and
@@ -34,12 +42,42 @@ STEADY_S = 32.0
 TRUTH_FILE = "truth.json"
 
 
+# baseline parameters a field machine does not match to 10 %: masses, tires, soil, link damping
+NUISANCE_PARAMETERS = ("masses.boom_kg", "masses.subframe_kg", "masses.row_unit_kg",
+                       "tires.walking_axle.stiffness_n_per_m", "tires.walking_axle.damping_ns_per_m",
+                       "tires.packer.stiffness_n_per_m", "tires.packer.damping_ns_per_m", "soil.field.kphi",
+                       "soil.tilled.kphi", "soil.tilled.n", "row_unit.link_viscous_nms_per_rad")
+
+
 @dataclass(frozen=True)
 class HiddenDataset:
+    """What a dataset hides: an effect (registered name or ``module:Class``; None for a control)
+    with its parameters, ``more_effects`` beside it, a ``nuisance`` baseline ({dotted key: relative
+    change}) and a ground-speed ``speed_factor`` (true / written speed)."""
+
     name: str
     effect: str | None
     params: dict = field(default_factory=dict)
     first_seed: int = 9000
+    nuisance: dict = field(default_factory=dict)
+    more_effects: tuple = ()
+    speed_factor: float = 1.0
+
+    @property
+    def effects(self) -> list[tuple[str, dict]]:
+        return ([(self.effect, dict(self.params))] if self.effect else []) + [(n, dict(p)) for n, p in self.more_effects]
+
+    def overrides(self, params=None) -> dict:
+        """The nuisance as parameter-set overrides ({dotted key: value})."""
+        from drillrig.simulation import Parameters
+
+        p = params or Parameters.load(None)
+        return {k: p[k] * (1.0 + d) for k, d in self.nuisance.items()}
+
+
+def draw_nuisance(rng: np.random.Generator, level: float, keys=NUISANCE_PARAMETERS) -> dict[str, float]:
+    """Relative changes uniform in ``±level`` for each of ``keys`` (e.g. ``level=0.1``: masses, tires, soil ±10 %)."""
+    return {k: float(rng.uniform(-level, level)) for k in keys}
 
 
 HIDDEN_DATASETS = (
@@ -51,12 +89,20 @@ HIDDEN_DATASETS = (
 )
 
 
-def model_fingerprint(spec: HiddenDataset) -> str:
-    """Hash of what made a dataset: the default parameter set and the effect's resolved parameters."""
-    from drillrig.simulation import Parameters, get_effect
+def _resolved(spec: HiddenDataset) -> list[list]:
+    from drillrig.simulation import get_effect
 
-    params = get_effect(spec.effect).resolve(spec.params) if spec.effect else {}
-    text = Parameters.load(None).to_yaml() + json.dumps([spec.effect, params], sort_keys=True)
+    return [[n, get_effect(n).resolve(p)] for n, p in spec.effects]
+
+
+def model_fingerprint(spec: HiddenDataset) -> str:
+    """Hash of what made a dataset: the default parameter set, the effects' resolved parameters,
+    the nuisance and the speed factor."""
+    from drillrig.simulation import Parameters
+
+    extra = [spec.nuisance, spec.speed_factor] if spec.nuisance or spec.speed_factor != 1.0 else []
+    what = [spec.effect, _resolved(spec)[0][1] if spec.effect else {}, *_resolved(spec)[1:], *extra]
+    text = Parameters.load(None).to_yaml() + json.dumps(what, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -68,25 +114,31 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
                          steady_s: float = STEADY_S, n_jobs: int | None = 2,
                          daq_config: str | os.PathLike = DEFAULT_DAQ_CONFIG) -> list[Path]:
     """Simulate and write one dataset into ``out_dir/spec.name``; returns the run files."""
-    from drillrig.simulation import Conditions, get_effect, simulate_many
+    from drillrig.simulation import Conditions, simulate_many
 
     d = Path(out_dir) / spec.name
     d.mkdir(parents=True, exist_ok=True)
-    effects = [(spec.effect, spec.params)] if spec.effect else []
     seeds = [spec.first_seed + i for i in range(len(speeds_mps))]
-    conds = [Conditions(v, PRESSURE_KPA, DEPTH_MM, steady_s, s) for v, s in zip(speeds_mps, seeds)]
-    results = simulate_many(conds, n_jobs=n_jobs, effects=effects)
+    conds = [Conditions(v * spec.speed_factor, PRESSURE_KPA, DEPTH_MM, steady_s, s) for v, s in zip(speeds_mps, seeds)]
+    overrides = spec.overrides()
+    results = simulate_many(conds, n_jobs=n_jobs, effects=spec.effects, overrides=overrides)
     errors = draw_channel_errors(DaqConfig.from_file(daq_config), np.random.default_rng(spec.first_seed))
     paths = []
-    for res, seed in zip(results, seeds):
-        run_id = f"{spec.name}_{_stem(res.conditions.speed_mps)[4:]}"
-        paths.append(write_fieldlike_run(d / f"{_stem(res.conditions.speed_mps)}.h5", res, run_id=run_id,
-                                         seed=seed, errors=errors, daq_config=daq_config, overwrite=True,
-                                         field="test area (field-like)", operator="drillrig"))
-    truth = {"effect": spec.effect,
-             "params": get_effect(spec.effect).resolve(spec.params) if spec.effect else {},
+    for res, seed, v in zip(results, seeds, speeds_mps):
+        run_id = f"{spec.name}_{_stem(v)[4:]}"
+        paths.append(write_fieldlike_run(d / f"{_stem(v)}.h5", res, run_id=run_id, seed=seed, errors=errors,
+                                         daq_config=daq_config, overwrite=True, field="test area (field-like)",
+                                         operator="drillrig", speed_mps=float(v)))
+    resolved = _resolved(spec)
+    truth = {"effect": spec.effect, "params": resolved[0][1] if spec.effect else {},
              "terrain_seeds": seeds, "speeds_mps": list(speeds_mps), "steady_s": steady_s,
              "model_fingerprint": model_fingerprint(spec)}
+    if spec.more_effects:
+        truth["more_effects"] = resolved[1:] if spec.effect else resolved
+    if spec.nuisance:
+        truth["nuisance"] = {k: {"relative": d, "value": overrides[k]} for k, d in spec.nuisance.items()}
+    if spec.speed_factor != 1.0:
+        truth["speed_factor"] = spec.speed_factor
     (d / TRUTH_FILE).write_text(json.dumps(truth, indent=2) + "\n")
     return paths
 
@@ -118,3 +170,29 @@ def read_truth(directory: str | os.PathLike) -> dict:
 def dataset_runs(directory: str | os.PathLike) -> list[Path]:
     """The run files of a dataset, slowest first."""
     return sorted(Path(directory).glob("run_*mps.h5"))
+
+
+def play_back(run_file: str | os.PathLike, out: str | os.PathLike, *, daq_config: str | os.PathLike = "daq_configs/plotdrill.yaml",
+              overwrite: bool = True) -> Path:
+    """Record the field-like raw ``run_file`` through the simulated cDAQ into ``out``.
+
+    ``drillrig acquire --simulate --fast --scenario run_file`` for the run's length, with the
+    conditions of its ``/meta``: the simulated cDAQ-9174 streams the run's raw channels and the
+    real nidaqmx client records them over gRPC, as from the drill.  The operator's markers are
+    not in the signals, so the acquired run's steady window is found by the processing."""
+    from drillrig.cli import main
+    from drillrig.errors import DrillrigError
+    from drillrig.runfile import open_run
+
+    run = open_run(run_file)
+    first = run.raw(run.raw_channels[0])
+    duration_s = first.data.shape[0] / first.stats.sample_rate_hz
+    m = run.meta
+    argv = ["acquire", "--config", str(daq_config), "--simulate", "--fast", "--scenario", str(run_file),
+            "--duration", f"{duration_s:.6f}", "--speed", f"{m['speed_mps']:g}",
+            "--pressure", f"{m['hydraulic_pressure_kpa']:g}", "--depth", f"{m['depth_mm']:g}",
+            "--run-id", str(m.get("run_id", Path(out).stem)), "--notes", "played back from a field-like run",
+            "--quiet", "--out", str(out)] + (["--overwrite"] if overwrite else [])
+    if main(argv) != 0:
+        raise DrillrigError(f"play_back: `drillrig {' '.join(argv)}` failed")
+    return Path(out)

@@ -84,7 +84,7 @@ def run_compare(args) -> int:
     if args.sim == bool(args.sims):
         raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
                             + ("both" if args.sim else "neither"))
-    for flag, given in (("--effect", args.effect), ("--params", args.params),
+    for flag, given in (("--effect", args.effect), ("--parameter-set", args.parameter_set),
                         ("--speed-factor", args.speed_factor != 1.0)):
         if given and not args.sim:
             raise DrillrigError(f"{flag} only applies with --sim")
@@ -98,7 +98,7 @@ def run_compare(args) -> int:
         out = (Path(args.sim_dir) if args.sim_dir else
                Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
         sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
-                                   args.jobs, params=args.params, speed_factor=args.speed_factor)
+                                   args.jobs, params=args.parameter_set, speed_factor=args.speed_factor)
         print(f"simulated {len(sims)} seed(s) into {out}")
     else:
         sims = args.sims
@@ -136,8 +136,8 @@ def register(subparsers) -> None:
                                                 "produces when a side is simulated)")
     p.add_argument("--write-processed", action="store_true",
                    help="process a raw RUN in place (/processed and /analysis beside /raw) instead of in memory")
-    p.add_argument("--params", metavar="YAML", help="with --sim: parameter set (a path or a packaged name; e.g. the "
-                                                    "output of drillrig calibrate)")
+    p.add_argument("--parameter-set", metavar="YAML", help="with --sim: simulator parameter set (a path or a packaged "
+                                                           "name; e.g. the output of drillrig calibrate)")
     p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
                    help="with --sim: the model runs at K x RUN's speed (the ground-speed factor, true / set speed); "
                         "the conditions check expects that speed")
