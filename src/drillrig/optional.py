@@ -11,6 +11,13 @@ extra        packages                                    for
 ``tdms``     npTDMS                                      ``drillrig import``, ``export --to tdms``
 ``all``      all of the above
 ===========  ==========================================  =====================================
+
+>>> from drillrig.optional import MissingDependencyError, optional_import
+>>> try:
+...     optional_import("not_a_module_here", "tdms", "my command")
+... except MissingDependencyError as e:
+...     print(str(e).split(";")[0])
+my command needs the optional dependencies of drillrig[tdms] (nptdms)
 """
 from __future__ import annotations
 
@@ -57,7 +64,22 @@ def optional_import(module: str, extra: str, purpose: str) -> ModuleType:
 
 
 def missing_extra(extra: str, purpose: str, error: ImportError) -> MissingDependencyError:
-    """The error to raise when an import of the optional ``extra`` failed with ``error``."""
+    """The error to raise when an import of the optional ``extra`` failed with ``error``.
+
+    Parameters
+    ----------
+    extra : str
+        A key of :data:`EXTRAS`.
+    purpose : str
+        What needed it.
+    error : ImportError
+        The failed import.
+
+    Returns
+    -------
+    MissingDependencyError
+        Its message names the extra and the ``pip install`` command.
+    """
     if extra not in EXTRAS:
         raise ValueError(f"unknown extra {extra!r}; known: {sorted(EXTRAS)}")
     return MissingDependencyError(f"{purpose} needs the optional dependencies of drillrig[{extra}] "
@@ -66,6 +88,19 @@ def missing_extra(extra: str, purpose: str, error: ImportError) -> MissingDepend
 
 
 def require(extra: str, purpose: str) -> None:
-    """Import every module of ``extra`` now, so a command fails before it starts work, not halfway."""
+    """Import every module of ``extra`` now, so a command fails before it starts work, not halfway.
+
+    Parameters
+    ----------
+    extra : str
+        A key of :data:`EXTRAS`.
+    purpose : str
+        What needs it, for the message (``"drillrig acquire"``).
+
+    Raises
+    ------
+    MissingDependencyError
+        When a module of the extra cannot be imported; the message says how to install it.
+    """
     for module in EXTRAS[extra]:
         optional_import(module, extra, purpose)

@@ -14,6 +14,12 @@ option that takes one of these files accepts either a path or a packaged name:
 * otherwise :class:`~drillrig.errors.ConfigError` lists the packaged names.
 
 ``drillrig init DIR`` copies the packaged files into ``DIR`` for editing.
+
+>>> from drillrig.resources import packaged_names, resolve
+>>> resolve("sim/plotdrill.yaml").relative_to(data_dir()).as_posix()     # nothing of that name here
+'sim/plotdrill.yaml'
+>>> "daq_configs/plotdrill.yaml" in packaged_names("daq_configs")
+True
 """
 from __future__ import annotations
 
@@ -59,8 +65,23 @@ def resolve(path_or_name: str | os.PathLike, *, base_dir: str | os.PathLike | No
             what: str = "file", error: type[Exception] = ConfigError) -> Path:
     """A path that exists, else the packaged file of that name.
 
-    ``base_dir``: the directory of the file that names this one (tried before the working
-    directory); ``what`` words the error, ``error`` is its type.
+    Parameters
+    ----------
+    path_or_name : str or path-like
+        A path (absolute, or relative to ``base_dir`` or the working directory), or a packaged
+        name such as ``"daq_configs/plotdrill.yaml"``.
+    base_dir : path-like, optional
+        The directory of the file that names this one (a study naming its parameter set);
+        tried before the working directory.
+    what : str
+        What the file is, for the error message (``"parameter set"``).
+    error : type
+        The exception raised when nothing is found (default :class:`~drillrig.errors.ConfigError`).
+
+    Returns
+    -------
+    pathlib.Path
+        The file or directory found.
     """
     given = Path(path_or_name)
     candidates = [Path(base_dir) / given] if base_dir is not None and not given.is_absolute() else []

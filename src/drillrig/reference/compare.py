@@ -1,10 +1,13 @@
 """``compare_reference(reference, …) -> ReferenceComparison``: the model against a measured reference.
 
     >>> from drillrig.reference import compare_reference
-    >>> cmp = compare_reference("thesis", seeds=4)            # the 16-condition matrix, 4 seeds
-    >>> print(cmp.table())                                     # statement by statement
-    >>> cmp.summary()["validation"]                            # {"agree": …, "total": …}
-    >>> cmp.write_json("thesis.json"); cmp.write_report("thesis_report/")
+    >>> cmp = compare_reference("thesis", seeds=4)   # doctest: +SKIP
+    >>> print(cmp.table())                            # doctest: +SKIP
+    >>> cmp.summary()["validation"]                   # doctest: +SKIP
+    >>> cmp.write_json("thesis.json"); cmp.write_report("thesis_report/")   # doctest: +SKIP
+
+(the 16-condition matrix over 4 seeds takes minutes, so the test suite does not run it; ``table()``
+is statement by statement, ``summary()["validation"]`` is ``{"agree": …, "total": …}``)
 
 The same as ``drillrig compare --reference thesis``.  See :mod:`drillrig.reference.evaluate`
 for the agreement rule.

@@ -1,9 +1,12 @@
 """Python API: ``simulate(...)`` one run, ``simulate_many(conditions, ...)`` a list in one call.
 
+    >>> import tempfile, pathlib
     >>> from drillrig.simulation import simulate, Conditions
-    >>> res = simulate(Conditions(speed_mps=2.2, pressure_kpa=5500, depth_mm=25, duration_s=30, seed=1))
-    >>> res.processed()["ru_accel_z"]          # 100 Hz, steady window
-    >>> res.write("sim.h5")                      # run-file schema, source = simulated, /analysis included
+    >>> res = simulate(Conditions(speed_mps=2.2, pressure_kpa=5500, depth_mm=25, duration_s=5, seed=1))
+    >>> res.processed()["ru_accel_z"].shape      # 100 Hz over the 5 s steady window
+    (500,)
+    >>> res.write(pathlib.Path(tempfile.mkdtemp()) / "sim.h5").name   # run-file schema, source = simulated
+    'sim.h5'
 """
 from __future__ import annotations
 
