@@ -103,10 +103,17 @@ def read_text(path, what: str, exc=ConfigError) -> str:
         raise exc(f"{path}: cannot read {what}: {e}") from None
 
 
+def safe_load_yaml(text: str) -> Any:
+    """``yaml.safe_load`` through libyaml's C parser when PyYAML has it (10x faster on a parameter set)."""
+    import yaml
+
+    return yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+
+
 def parse_yaml(text: str, where: str, exc=ConfigError) -> Any:
     import yaml
 
     try:
-        return yaml.safe_load(text)
+        return safe_load_yaml(text)
     except yaml.YAMLError as e:
         raise exc(f"{where}: not valid YAML: {e}") from None

@@ -18,7 +18,8 @@ import yaml
 
 from drillrig import resources
 from drillrig.errors import ConfigError
-from drillrig.validate import check_choice, check_number, did_you_mean, reject_unknown_keys, require_keys
+from drillrig.validate import (check_choice, check_number, did_you_mean, reject_unknown_keys, require_keys,
+                               safe_load_yaml)
 
 DEFAULT_PARAMETER_FILE = resources.packaged(resources.PARAMETER_SET)
 
@@ -101,7 +102,7 @@ class Parameters:
         except OSError as e:
             raise ConfigError(f"{path}: cannot read parameter set ({e})") from None
         try:
-            tree = yaml.safe_load(text)
+            tree = safe_load_yaml(text)
         except yaml.YAMLError as e:
             raise ConfigError(f"{path}: not valid YAML ({e})") from None
         return cls(tree, origin=str(path))
