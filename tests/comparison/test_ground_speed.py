@@ -147,3 +147,18 @@ def test_a_spectrum_without_the_signals_asked_for_is_named_in_the_error():
     spec = Spectrum(f, {"ru_accel_z": np.ones_like(f)}, {}, 0.25, 0.5, "hann", 11, "run42")
     with pytest.raises(Exception, match="pw_force.*run42"):
         estimate_ground_speed_factor([2.2], [spec], LENGTHS)
+
+
+def test_the_known_lengths_may_be_named_by_their_report_labels():
+    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS
+
+    f = np.arange(0, 50.25, 0.25)
+    specs = []
+    for v in SPEEDS_MPS:
+        c = v / LENGTHS["furrow_spacing_along_travel"]
+        specs.append(Spectrum(f, {s: 1e-2 / (1 + f**2) + np.exp(-0.5 * ((f - c) / (0.06 * c)) ** 2) for s in SIGNALS},
+                              {}, 0.25, 0.5, "hann", 11))
+    labelled = {MACHINE_LENGTH_LABELS[k]: v for k, v in LENGTHS.items()}
+    g = estimate_ground_speed_factor(SPEEDS_MPS, specs, labelled)
+    assert g.value == pytest.approx(1.0, abs=0.004)
+    assert {li.line for li in g.lines if li.used} == {"furrow_spacing_along_travel"}

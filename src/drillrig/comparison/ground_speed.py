@@ -155,6 +155,15 @@ class GroundSpeedFactor:
                 f"{', '.join(lines)}")
 
 
+def machine_length_keys(lengths: Mapping[str, float]) -> dict[str, float]:
+    """``lengths`` keyed as :func:`~drillrig.simulation.parameters.machine_lengths_m` keys them
+    (a report's labels, "furrow spacing along travel", are mapped back to ``furrow_spacing_along_travel``)."""
+    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS
+
+    key_of = {label: key for key, label in MACHINE_LENGTH_LABELS.items()}
+    return {key_of.get(name, name): float(v) for name, v in lengths.items()}
+
+
 def _as_db(spectra, signals, n_bins):
     """Measured spectra → (frequency axis, {signal: (n_runs, n_bins) dB}, per-run σ_dB, resolution, window)."""
     if not spectra:
@@ -221,7 +230,8 @@ def estimate_ground_speed_factor(speeds_mps: Sequence[float], spectra: Sequence[
 
     ``speeds_mps``: the set speed of each run (its ``/meta``); ``spectra``: the measured
     :class:`~drillrig.processing.results.Spectrum` of each run; ``known_lengths_m``: name → length
-    (m), e.g. ``machine_lengths_m(params)``; ``lines``: which of them to use (None: all).
+    (m), e.g. ``machine_lengths_m(params)`` (labels as in ``MACHINE_LENGTH_LABELS`` work too);
+    ``lines``: which of them to use (None: all).
     ``model_spectra``: the model at the set speeds, one Spectrum per run or ``{signal: (n_runs,
     n_bins) dB}`` on the measured axis (the references then include the machine's pulling, see
     the module docstring); ``model_sigma_db``: the per-bin dB scatter of the model levels (default:
@@ -239,6 +249,7 @@ def estimate_ground_speed_factor(speeds_mps: Sequence[float], spectra: Sequence[
     model = _model_levels(model_spectra, signals, v.size, n_bins)
     r = metrics.bin_correlation(resolution, float(f[1] - f[0]), window)
     sigma_model = (sigma if model_sigma_db is None else np.broadcast_to(np.asarray(model_sigma_db, float), v.shape))
+    known_lengths_m = machine_length_keys(known_lengths_m)
     names = list(known_lengths_m) if lines is None else [n for n in lines if n in known_lengths_m]
     if not names:
         raise DrillrigError(f"estimate_ground_speed_factor: none of the lines {list(lines or [])} is among the "

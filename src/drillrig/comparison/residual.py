@@ -47,7 +47,7 @@ from scipy import stats
 from scipy.signal import find_peaks
 
 from drillrig.comparison import metrics, peaks_tracking
-from drillrig.comparison.ground_speed import peak_frequency
+from drillrig.comparison.ground_speed import machine_length_keys, peak_frequency
 from drillrig.errors import DrillrigError
 from drillrig.simulation.effects import Effect
 
@@ -390,7 +390,7 @@ def _length_hint(wavelength_m: float, uncertainty_m: float, lengths: Mapping[str
     from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS
 
     tol = max(tolerance, 2 * uncertainty_m / wavelength_m)
-    hit = peaks_tracking.match_length(wavelength_m, dict(lengths), tol)
+    hit = peaks_tracking.match_length(wavelength_m, machine_length_keys(lengths), tol)
     if hit is None:
         return "no machine length matches: a field feature (undulation, old wheel tracks, a soil pattern)?"
     name, h, length = hit
