@@ -8,8 +8,17 @@ import pytest
 from drillrig import resources
 from drillrig.acquisition.hardware import load_hardware_config
 from drillrig.calibration import CalibrationSet
-from drillrig.hidden_data import (HIDDEN_DATASETS, NUISANCE_PARAMETERS, HiddenDataset, dataset_runs, draw_nuisance,
-                                  model_fingerprint, play_back, read_truth, write_hidden_dataset)
+from drillrig.hidden_data import (
+    HIDDEN_DATASETS,
+    NUISANCE_PARAMETERS,
+    HiddenDataset,
+    dataset_runs,
+    draw_nuisance,
+    model_fingerprint,
+    play_back,
+    read_truth,
+    write_hidden_dataset,
+)
 from drillrig.runfile import open_run
 from drillrig.simulation import Parameters
 

@@ -65,7 +65,8 @@ class HiddenDataset:
 
     @property
     def effects(self) -> list[tuple[str, dict]]:
-        return ([(self.effect, dict(self.params))] if self.effect else []) + [(n, dict(p)) for n, p in self.more_effects]
+        first = [(self.effect, dict(self.params))] if self.effect else []
+        return first + [(n, dict(p)) for n, p in self.more_effects]
 
     def overrides(self, params=None) -> dict:
         """The nuisance as parameter-set overrides ({dotted key: value})."""
@@ -172,8 +173,8 @@ def dataset_runs(directory: str | os.PathLike) -> list[Path]:
     return sorted(Path(directory).glob("run_*mps.h5"))
 
 
-def play_back(run_file: str | os.PathLike, out: str | os.PathLike, *, daq_config: str | os.PathLike = "daq_configs/plotdrill.yaml",
-              overwrite: bool = True) -> Path:
+def play_back(run_file: str | os.PathLike, out: str | os.PathLike, *,
+              daq_config: str | os.PathLike = "daq_configs/plotdrill.yaml", overwrite: bool = True) -> Path:
     """Record the field-like raw ``run_file`` through the simulated cDAQ into ``out``.
 
     ``drillrig acquire --simulate --fast --scenario run_file`` for the run's length, with the

@@ -12,8 +12,8 @@ import shutil
 
 import numpy as np
 import pytest
-
 from compare_synth import N_SEGMENTS, realisation, welch
+
 from drillrig.cli import main
 from drillrig.comparison import compare, metrics
 from drillrig.comparison.compare import ConditionsWarning, load_spectrum

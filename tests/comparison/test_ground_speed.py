@@ -7,9 +7,9 @@ the set speeds on other terrain seeds.
 """
 import numpy as np
 import pytest
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
 from scipy import signal
 
-from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
 from drillrig.comparison import metrics
 from drillrig.comparison.ground_speed import estimate_ground_speed_factor, peak_frequency
 from drillrig.fieldlike import FieldTimeline, write_fieldlike_run

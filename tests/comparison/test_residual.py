@@ -7,9 +7,9 @@ outside_library.py, registered nowhere): a 1.5 m field undulation and an engine 
 """
 import numpy as np
 import pytest
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra
 from scipy import signal
 
-from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra
 from drillrig.comparison import metrics
 from drillrig.comparison.residual import Unexplained, describe_residual, estimate_input_size
 from drillrig.simulation import Conditions

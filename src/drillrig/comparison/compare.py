@@ -49,9 +49,9 @@ from __future__ import annotations
 import json
 import os
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -182,8 +182,8 @@ def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | 
         if signals is not None or not simulated:
             return common, []
         band = settings.band_of_interest_hz
-        noise_only = [sig for sig in common if all(
-            metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band) >= settings.white_flatness for sp in simulated)]
+        noise_only = [sig for sig in common if all(metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band)
+                                                   >= settings.white_flatness for sp in simulated)]
         chosen = [sig for sig in common if sig not in noise_only]
         if not chosen:
             raise DrillrigError(f"every signal in both spectra ({common}) is white sensor noise in the model; pass "
@@ -209,8 +209,9 @@ def condition_warnings(measured: LoadedSpectrum, models: Sequence[LoadedSpectrum
                if key in m.meta and abs(float(m.meta[key]) - ref) > tolerance[key](ref)]
         if off:
             values = sorted({v for _, v in off})
-            expected = f"{ref:g} {units}" + (f" ({settings.speed_factor:g} × the measured {float(measured.meta[key]):g})"
-                                               if key == "speed_mps" and settings.speed_factor != 1.0 else "")
+            expected = f"{ref:g} {units}"
+            if key == "speed_mps" and settings.speed_factor != 1.0:
+                expected += f" ({settings.speed_factor:g} × the measured {float(measured.meta[key]):g})"
             out.append(f"{word} differs: {len(off)} of {len(models)} model run(s) at "
                        f"{', '.join(f'{v:g}' for v in values)} {units}, the measured run "
                        f"{measured.spectrum.run_id or measured.path!r} at {expected}; the comparison mixes conditions "
@@ -389,7 +390,7 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
 
         clauses = []
         flags = np.where(d.significant(err, unc), np.sign(err), 0).astype(int)
-        for i, j, sign in metrics.merge_runs(flags):
+        for i, j, _sign in metrics.merge_runs(flags):
             span = (band_list[i][0], band_list[j - 1][1])
             (e,), _ = d.band_errors([span])
             k = i + int(np.argmax(np.abs(err[i:j])))

@@ -31,8 +31,8 @@ scatter more than their precision says (line-to-line scatter).
 """
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 from scipy import signal as sps
@@ -308,7 +308,8 @@ def estimate_ground_speed_factor(speeds_mps: Sequence[float], spectra: Sequence[
             # one terrain drives every signal of a run: average, but claim no more than the best signal's precision
             k = float(np.sum(w * ks) / w.sum())
             u = float(max(us.min(), np.sqrt(np.sum(w * (ks - k) ** 2) / w.sum())))
-            ref_mean = float(np.mean([nominal if p is None else p.frequency_hz for s, p in per_sig.items() if s in sigs]))
+            ref_mean = float(np.mean([nominal if p is None else p.frequency_hz
+                                      for s, p in per_sig.items() if s in sigs]))
             out.append(LineEstimate(name, L, h, i, float(v[i]), ref_mean, float(np.mean(fs_)), k, u, tuple(sigs)))
         return out
 

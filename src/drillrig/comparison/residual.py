@@ -39,8 +39,8 @@ registered, so diagnose never takes one for a candidate.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
-from typing import Mapping, Sequence
 
 import numpy as np
 from scipy import stats
@@ -92,7 +92,8 @@ class Unexplained:
     def sentence(self) -> str:
         sig = ", ".join(self.signals)
         if self.kind == "speed_proportional":
-            what = (f"a line moving with speed, wavelength {self.wavelength_m:.3f} ± {self.wavelength_uncertainty_m:.3f} m "
+            what = (f"a line moving with speed, wavelength {self.wavelength_m:.3f} ± "
+                    f"{self.wavelength_uncertainty_m:.3f} m "
                     f"({', '.join(f'{f:.2f}' for f in self.run_frequencies_hz if np.isfinite(f))} Hz)")
         elif self.kind == "fixed_frequency":
             what = f"a line at a fixed {self.frequency_hz:.2f} ± {self.frequency_uncertainty_hz:.2f} Hz"
@@ -248,7 +249,8 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                    "frequency_hz": [float("nan")] * speeds.size}
             for p in members:
                 if p.signal == s:
-                    row["excess_db"][p.run], row["z"][p.run], row["frequency_hz"][p.run] = p.excess_db, p.z, p.frequency_hz
+                    row["excess_db"][p.run], row["z"][p.run] = p.excess_db, p.z
+                    row["frequency_hz"][p.run] = p.frequency_hz
             per_signal[s] = row
         excess = max(float(np.nanmedian(v["excess_db"])) for v in per_signal.values())
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
@@ -371,7 +373,8 @@ def _group_lines(peaks: list[_Peak], speeds, k: float, wavelength_tolerance: flo
     while free:
         options = []
         for p in free:
-            for kind, key in (("speed_proportional", k * speeds[p.run] / p.frequency_hz), ("fixed_frequency", p.frequency_hz)):
+            for kind, key in (("speed_proportional", k * speeds[p.run] / p.frequency_hz),
+                              ("fixed_frequency", p.frequency_hz)):
                 score, members = support(kind, key, free)
                 options.append((score, kind, members))
         score, kind, members = max(options, key=lambda o: (o[0], o[1] == "fixed_frequency"))
@@ -515,7 +518,8 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         where = "in phase on " + ("every terrain track" if set(tracks) == set(TERRAIN_TRACKS) else ", ".join(tracks))
     else:
         if force_point not in FORCE_POINTS:
-            raise DrillrigError(f"estimate_input_size: unknown force point {force_point!r}; known: {list(FORCE_POINTS)}")
+            raise DrillrigError(f"estimate_input_size: unknown force point {force_point!r}; "
+                                f"known: {list(FORCE_POINTS)}")
         where = f"at {force_point.replace('_', ' ')}"
     sigs = sorted({s for _, s in pairs})
 
