@@ -14,8 +14,8 @@ HEAVY = ("numpy", "scipy", "h5py", "pandas", "matplotlib", "numba", "yaml", "imp
 
 
 def _modules_after(argv):
-    code = ("import json, sys\nfrom drillrig.cli import main\ntry:\n    main(%r)\nexcept SystemExit:\n    pass\n"
-            "print(json.dumps(sorted(sys.modules)))" % (argv,))
+    code = (f"import json, sys\nfrom drillrig.cli import main\ntry:\n    main({argv!r})\nexcept SystemExit:\n"
+            f"    pass\nprint(json.dumps(sorted(sys.modules)))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return proc.stdout, set(json.loads(proc.stdout.strip().splitlines()[-1]))

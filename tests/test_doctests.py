@@ -21,5 +21,6 @@ def test_there_are_examples_to_run():
 @pytest.mark.parametrize("module", WITH_EXAMPLES)
 def test_docstring_examples_run(module):
     """Every example runs (one that takes minutes is marked ``# doctest: +SKIP`` with the reason beside it)."""
-    result = doctest.testmod(importlib.import_module(module), optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    flags = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+    result = doctest.testmod(importlib.import_module(module), optionflags=flags)
     assert result.failed == 0

@@ -1,10 +1,9 @@
 """drillrig report renders every thesis figure for a mixed set of simulated and measured runs."""
 import h5py
 import numpy as np
-import pandas as pd
 import pytest
 
-from drillrig.studies.report import FIGURES, runs_table, ReportRun, write_report
+from drillrig.studies.report import FIGURES, ReportRun, runs_table, write_report
 from drillrig.studies.study import Study, run_study
 from tests.studies.conftest import write_study
 
@@ -67,8 +66,9 @@ def test_the_sinkage_illustration_reproduces_the_thesis_numbers():
 
 
 def test_measured_and_simulated_are_drawn_apart_and_the_force_sign_is_stated(simulated_runs, processed_samples):
-    from drillrig.studies.report import STYLE, kind_of, plot_coherence_by_speed, plot_grouped, plot_psd_grid
     from matplotlib.figure import Figure
+
+    from drillrig.studies.report import STYLE, kind_of, plot_coherence_by_speed, plot_grouped, plot_psd_grid
 
     runs = [ReportRun.load(p) for p in simulated_runs + [str(p) for p in processed_samples]]
     table = runs_table(runs)

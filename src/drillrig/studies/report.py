@@ -29,7 +29,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
+from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
 from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import RunFileError
@@ -76,7 +76,7 @@ class ReportRun:
     pw_force_mean_n: float
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "ReportRun":
+    def load(cls, path: str | os.PathLike) -> ReportRun:
         run = open_run(path)
         if run.processed is None or "psd" not in run.analysis_kinds:
             raise RunFileError(f"{run.path}: not processed (no /processed or /analysis/psd); "
