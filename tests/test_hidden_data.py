@@ -24,7 +24,7 @@ from drillrig.simulation import Parameters
 
 SPEC = HiddenDataset("nuisance_test", "residue_clumps", {"clumps_per_m": 0.5}, first_seed=8800,
                      nuisance={"masses.boom_kg": 0.1, "tires.packer.stiffness_n_per_m": -0.05},
-                     more_effects=(("stone_impacts", {"stones_per_m": 0.1}),), speed_factor=0.92)
+                     more_effects=(("stone_impacts", {"stones_per_m": 0.1}),), speed_factor=0.92, depths_mm=(50.0,))
 
 
 def test_a_nuisance_draw_is_uniform_within_its_level_on_every_parameter():
@@ -66,6 +66,7 @@ def test_the_runs_carry_the_set_speed_and_the_truth_the_rest(dataset):
     (path,) = dataset_runs(dataset)
     run = open_run(path)
     assert run.source == "acquired" and run.meta["speed_mps"] == 2.2        # the tractor's display
+    assert run.meta["depth_mm"] == 50.0 and read_truth(dataset)["depths_mm"] == [50.0]
     truth = read_truth(dataset)
     assert truth["speed_factor"] == 0.92                                   # the machine moved at 2.024 m/s
     assert truth["nuisance"]["masses.boom_kg"]["relative"] == 0.1
@@ -77,7 +78,7 @@ def test_playback_through_the_simulated_cdaq_records_the_runs_raw_signals(datase
     (path,) = dataset_runs(dataset)
     got = open_run(play_back(path, tmp_path / "acquired.h5"))
     src = open_run(path)
-    assert got.source == "acquired" and got.meta["speed_mps"] == 2.2 and got.meta["depth_mm"] == 25.0
+    assert got.source == "acquired" and got.meta["speed_mps"] == 2.2 and got.meta["depth_mm"] == 50.0
     assert "simulated cDAQ" in got.meta["notes"]
     assert sorted(got.raw_channels) == sorted(src.raw_channels)
     # the field's signals, as the modules' ADCs deliver them: to within half a code

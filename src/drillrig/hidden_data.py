@@ -53,7 +53,8 @@ NUISANCE_PARAMETERS = ("masses.boom_kg", "masses.subframe_kg", "masses.row_unit_
 class HiddenDataset:
     """What a dataset hides: an effect (registered name or ``module:Class``; None for a control)
     with its parameters, ``more_effects`` beside it, a ``nuisance`` baseline ({dotted key: relative
-    change}) and a ground-speed ``speed_factor`` (true / written speed)."""
+    change}) and a ground-speed ``speed_factor`` (true / written speed); ``depths_mm``: the opener
+    depth of each run (default :data:`DEPTH_MM` for all)."""
 
     name: str
     effect: str | None
@@ -62,6 +63,7 @@ class HiddenDataset:
     nuisance: dict = field(default_factory=dict)
     more_effects: tuple = ()
     speed_factor: float = 1.0
+    depths_mm: tuple | None = None          # one per speed (default: DEPTH_MM for all)
 
     @property
     def effects(self) -> list[tuple[str, dict]]:
@@ -101,7 +103,8 @@ def model_fingerprint(spec: HiddenDataset) -> str:
     the nuisance and the speed factor."""
     from drillrig.simulation import Parameters
 
-    extra = [spec.nuisance, spec.speed_factor] if spec.nuisance or spec.speed_factor != 1.0 else []
+    extra = ([spec.nuisance, spec.speed_factor, spec.depths_mm]
+             if spec.nuisance or spec.speed_factor != 1.0 or spec.depths_mm else [])
     what = [spec.effect, _resolved(spec)[0][1] if spec.effect else {}, *_resolved(spec)[1:], *extra]
     text = Parameters.load(None).to_yaml() + json.dumps(what, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -120,7 +123,9 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
     d = Path(out_dir) / spec.name
     d.mkdir(parents=True, exist_ok=True)
     seeds = [spec.first_seed + i for i in range(len(speeds_mps))]
-    conds = [Conditions(v * spec.speed_factor, PRESSURE_KPA, DEPTH_MM, steady_s, s) for v, s in zip(speeds_mps, seeds)]
+    depths = spec.depths_mm or (DEPTH_MM,) * len(speeds_mps)
+    conds = [Conditions(v * spec.speed_factor, PRESSURE_KPA, d, steady_s, s)
+             for v, d, s in zip(speeds_mps, depths, seeds)]
     overrides = spec.overrides()
     results = simulate_many(conds, n_jobs=n_jobs, effects=spec.effects, overrides=overrides)
     errors = draw_channel_errors(DaqConfig.from_file(daq_config), np.random.default_rng(spec.first_seed))
@@ -140,6 +145,8 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
         truth["nuisance"] = {k: {"relative": d, "value": overrides[k]} for k, d in spec.nuisance.items()}
     if spec.speed_factor != 1.0:
         truth["speed_factor"] = spec.speed_factor
+    if spec.depths_mm:
+        truth["depths_mm"] = list(depths)
     (d / TRUTH_FILE).write_text(json.dumps(truth, indent=2) + "\n")
     return paths
 
