@@ -111,3 +111,26 @@ def test_a_cache_directory_keeps_the_runs_for_the_next_comparison(tmp_path):
     other = compare_reference(one, seeds=2, max_duration_s=6, workers=0, progress=False, cache_dir=tmp_path,
                               effects=[("opener_soil_damping", {})])
     assert other.results[0].model != first.results[0].model                           # another model: new runs
+
+
+def test_a_models_file_is_judged_side_by_side(tmp_path, capsys):
+    ref = tmp_path / "small.yaml"
+    ref.write_text(yaml.safe_dump({**SMALL, "statements": SMALL["statements"][1:2]}))
+    models = tmp_path / "models.yaml"
+    models.write_text(yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1, "models": [
+        {"label": "baseline", "parameter_set": "sim/plotdrill.yaml"},
+        {"label": "damped", "overrides": {"row_unit.link_viscous_nms_per_rad": 140.0},
+         "effects": [{"name": "opener_soil_damping", "params": {"side_viscosity_ns_per_m3": 1.0e5}}]}]}))
+    out = tmp_path / "both.json"
+    code = main(["compare", "--reference", str(ref), "--models", str(models), "--seeds", "2", "--max-duration", "6",
+                 "--workers", "0", "--json", str(out)])
+    printed = capsys.readouterr().out
+    assert code == 0 and "baseline" in printed and "damped" in printed and "variance_level" in printed
+    data = json.loads(out.read_text())
+    both = data["models"]
+    assert set(both) == {"baseline", "damped"}
+    assert both["damped"]["model"]["effects"] == [["opener_soil_damping", {"side_viscosity_ns_per_m3": 1.0e5}]]
+    lo, hi = (both[k]["statements"][0]["model"] for k in ("baseline", "damped"))
+    assert hi < lo                                   # more damping, less row-unit variance
+    assert main(["compare", "--reference", str(ref), "--models", str(models), "--model", "dampd"]) == 2
+    assert "did you mean 'damped'" in capsys.readouterr().err

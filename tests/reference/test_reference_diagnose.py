@@ -106,3 +106,24 @@ def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
     assert best.validation_chi2_after < best.validation_chi2_before
     assert 0.0 <= best.p_value <= 1.0 and d.thresholds[0] > 0
     assert "opener_soil_damping" in d.table()
+
+
+def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
+    import json
+
+    from drillrig.reference.diagnose import Candidate, ReferenceDiagnosis
+    from drillrig.reference.report import _diagnosis_html
+
+    c = Candidate("loose_soil_depth", "softening_exponent", "", [0.02, 0.2, 2.0], 0.7, {"soil.tilled.n": 0.6},
+                  [0.1], 40.0, 12.0, 28.0, p_value=0.001, significant=True, validation_agree_before=60,
+                  validation_agree_after=66, validation_total=103, validation_chi2_before=900.0,
+                  validation_chi2_after=700.0)
+    off = Candidate("residue_clumps", "clumps_per_m", "1/m", [0.05, 0.5, 5.0], float("nan"), {}, [0.0], 40.0, 40.0,
+                    0.0, p_value=1.0)
+    d = ReferenceDiagnosis("thesis", "calibrated.yaml", [[c, off]], [9.5], [c.effect_spec], 0.05, 500, (0, 1), 40.0)
+    data = json.loads(json.dumps(d.to_json(), allow_nan=False))
+    assert data["ranking"][0]["effect"] == "loose_soil_depth" and data["ranking"][1]["value"] is None
+    assert data["selected"] == [["loose_soil_depth", {"softening_exponent": 0.7}]]
+    page = "\n".join(_diagnosis_html(data))
+    assert "loose_soil_depth" in page and "threshold 9.50" in page and "60 → 66 / 103" in page
+    assert "SIGNIFICANT" in d.table() and "off" in d.table()

@@ -12,7 +12,9 @@ diagnosis found on top, so the gain from each step is visible); ``--model LABEL`
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+from pathlib import Path
 
 from drillrig.errors import DrillrigError
 
@@ -52,7 +54,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     from drillrig.reference.compare import compare_reference, side_by_side
-    from drillrig.reference.models import compare_models, load_models, packaged_models
+    from drillrig.reference.models import compare_models, load_models, packaged_diagnosis, packaged_models
+    from drillrig.reference.report import write_report
     from drillrig.reference.schema import load_reference
     from drillrig.simulation.effects import parse_effect_spec
 
@@ -94,9 +97,6 @@ def run(args) -> int:
     first = next(iter(comparisons.values()))
     print(first.table() if len(comparisons) == 1 else side_by_side(comparisons))
     if args.json:
-        from pathlib import Path
-        import json
-
         data = first.to_json() if len(comparisons) == 1 else \
             {"schema": "drillrig.reference_comparisons", "version": 1,
              "models": {lab: c.to_json() for lab, c in comparisons.items()}}
@@ -104,9 +104,8 @@ def run(args) -> int:
         Path(args.json).write_text(json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False))
         print(f"\nJSON: {args.json}")
     if args.report:
-        from drillrig.reference.report import write_report
-
-        print(f"report: {write_report(args.report, comparisons)}")
+        diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None
+        print(f"report: {write_report(args.report, comparisons, diagnosis)}")
     wall = sum(c.wall_time_s for c in comparisons.values())
     print(f"wall time {wall:.0f} s")
     return 0

@@ -338,7 +338,9 @@ def _fit_candidate(name, problem, z, kept, r0, J, noise, grid_points, priors):
                          suspect=bool(u[0] >= len(side) - 1e-9), failed=failed)
         if best is None or cand.gain > best.gain:
             best = cand
-        _, qn_off, qn_best = fit_curves(curves, J, z, noise)
+        # null data: the calibrated baseline's own runs, so the residuals are the model's change
+        # from "off" less the replicate's scatter
+        _, qn_off, qn_best = fit_curves(curves - curves[0], J, z, noise)
         null = np.maximum(null, qn_off - qn_best)
     if best is None:
         best = Candidate(name, main, units, values, math.nan, {}, [0.0] * len(z), math.nan, math.nan, 0.0,

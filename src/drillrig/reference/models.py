@@ -59,6 +59,16 @@ def packaged_models(reference_name: str) -> Path | None:
     return path if path.exists() else None
 
 
+def packaged_diagnosis(reference_name: str) -> dict | None:
+    """The packaged reference diagnosis record (``references/<name>_diagnosis.json``), if any."""
+    import json
+
+    from drillrig.resources import packaged
+
+    path = packaged("references") / f"{reference_name}_diagnosis.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
 def load_models(path: str | os.PathLike) -> list[ModelEntry]:
     """Load and validate a models file; parameter sets resolve relative to it, else as packaged names."""
     from drillrig.resources import resolve

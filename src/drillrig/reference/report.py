@@ -190,8 +190,40 @@ def _cell(r, k) -> str:
     return f'<td class="{cls}">{html.escape(format_model(r))}<br><small>{r.verdict}</small>{reason}</td>'
 
 
-def write_report(directory: str | os.PathLike, comparisons: Mapping) -> Path:
-    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison)."""
+def _diagnosis_html(d: Mapping) -> list[str]:
+    """The reference diagnosis' rounds (``ReferenceDiagnosis.to_json()``) as tables."""
+    h = [f"<h2>Which effect explains what the calibrated baseline misses</h2><p>Diagnosis of "
+         f"<code>{html.escape(str(d.get('parameter_set')))}</code>: each candidate's main parameter fitted to the "
+         f"calibration statements jointly with a refit of the calibrated parameters; its gain (Δχ²) against the "
+         f"family-wise threshold measured on {d.get('n_replicates')} replicates drawn from the calibrated baseline "
+         f"(alpha {d.get('alpha')}); the fitted model judged on the held-out validation statements.</p>"]
+    for k, (rnd, thr) in enumerate(zip(d.get("rounds", []), d.get("thresholds", []))):
+        on = ", ".join(str(e[0]) for e in (rnd[0].get("on_top_of") or [])) if rnd else ""
+        h.append(f"<h3>Round {k + 1}{' (on top of ' + html.escape(on) + ')' if on else ''}: threshold {thr:.2f}</h3>"
+                 "<table><tr><th>effect</th><th>fitted</th><th>χ² calibration set</th><th>gain</th><th>p</th>"
+                 "<th>validation agree</th><th>χ² validation</th><th>notes</th></tr>")
+        for c in rnd:
+            val = c.get("value")
+            fitted = "off" if val is None else f"{c['parameter']} = {val:.3g} {c.get('units', '')}"
+            notes = ("significant; " if c.get("significant") else "") + ("suspect (at its bound); " if c.get(
+                "suspect") else "") + "; ".join(c.get("failed") or [])
+            cls = "ok" if c.get("significant") else ""
+            h.append(f"<tr><td class='{cls}'>{html.escape(c['effect'])}</td><td>{html.escape(fitted)}</td>"
+                     f"<td>{_fmt(c.get('chi2_before'))} → {_fmt(c.get('chi2_after'))}</td><td>{_fmt(c.get('gain'))}"
+                     f"</td><td>{_fmt(c.get('p_value'))}</td><td>{c.get('validation_agree_before')} → "
+                     f"{c.get('validation_agree_after')} / {c.get('validation_total')}</td>"
+                     f"<td>{_fmt(c.get('validation_chi2_before'))} → {_fmt(c.get('validation_chi2_after'))}</td>"
+                     f"<td>{html.escape(notes)}</td></tr>")
+        h.append("</table>")
+    sel = d.get("selected") or []
+    h.append("<p>Selected: " + (html.escape(", ".join(f"{n} {p}" for n, p in sel)) or
+                                "none — no candidate beats the threshold") + ".</p>")
+    return h
+
+
+def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: Mapping | None = None) -> Path:
+    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison), and the
+    reference diagnosis (``ReferenceDiagnosis.to_json()``) when given."""
     if not comparisons:
         raise DrillrigError("report: no comparison to report")
     _check_same_reference(comparisons)
@@ -238,6 +270,8 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping) -> Path:
     h.append("<img src='summary.png'>")
     if has_cal:
         h.append("<h2>Calibration set</h2><img src='calibration_set.png'>")
+    if diagnosis:
+        h += _diagnosis_html(diagnosis)
     if has_levels:
         h.append("<h2>Levels against the figures' axis ranges</h2><img src='levels.png'>")
     for g in ref.groups:
@@ -272,6 +306,8 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping) -> Path:
 
 
 def _fmt(v) -> str:
+    if v is None:
+        return "—"
     if isinstance(v, float):
         return f"{v:.4g}" if math.isfinite(v) else "—"
     return html.escape(str(v))

@@ -38,13 +38,13 @@ class ModelSpec:
     def make(cls, parameter_set=None, effects=(), overrides=None, label: str = "model") -> ModelSpec:
         """From a parameter set (path, :class:`Parameters` or None for the packaged one), effects as
         names or (name, params) pairs, and ``{dotted key: value}`` overrides."""
-        from drillrig.simulation.api import _normalise_effects
         from drillrig.simulation.parameters import Parameters
 
         p = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
         if overrides:
             p = p.with_overrides(dict(overrides))
-        eff = tuple((n, tuple(sorted(dict(v).items()))) for n, v in _normalise_effects(effects))
+        pairs = [(e, {}) if isinstance(e, str) else (e[0], dict(e[1] or {})) for e in effects]
+        eff = tuple((n, tuple(sorted(v.items()))) for n, v in pairs)
         return cls(p.tree, p.origin, eff, label)
 
     def parameters(self):

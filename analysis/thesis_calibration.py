@@ -1,0 +1,106 @@
+"""Calibrate the plot-drill model on the thesis' field results, diagnose what it still misses,
+and write the packaged calibrated parameter set and models file.
+
+1. The spread of one run of every statement, from 8 runs per condition of the baseline
+   (``estimate_spread``): the calibration's fixed weights.
+2. ``calibrate`` with the reference's calibration statements as the target (Fig. 4.5 variance
+   changes and Fig. 4.9 force changes of §4.3.1) over the marked baseline parameters that act on
+   the row unit — the rest (boom, subframe, walking-axle and tail tires, field soil) hardly move
+   the row-unit variance or the packer force and would only cost Jacobian columns.
+3. ``diagnose_reference`` on the calibrated set: which library effect (or pair) removes what the
+   calibrated baseline still misses on the calibration statements, with a family-wise threshold
+   measured on replicates, each judged on the held-out validation statements.
+4. Writes ``sim/plotdrill_thesis_calibrated.yaml`` (fitted values with their uncertainty and the
+   calibration record as its header), ``references/thesis_models.yaml`` (baseline, calibrated,
+   calibrated + the best effect) and ``references/thesis_diagnosis.json`` into the package data.
+
+    python analysis/thesis_calibration.py [--workers 2] [--seeds 2] [--max-duration 60] [--work DIR]
+
+Then ``drillrig compare --reference thesis --report thesis_report/`` judges the three models.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+from pathlib import Path
+
+import yaml
+
+from drillrig.comparison.calibrate import calibrate
+from drillrig.reference.diagnose import diagnose_reference
+from drillrig.reference.evaluate import RunSpread
+from drillrig.reference.target import ReferenceTarget, estimate_spread
+from drillrig.resources import data_dir
+from drillrig.simulation.parameters import Parameters
+
+PARAMS = ["masses.row_unit_kg", "tires.packer.stiffness_n_per_m", "tires.packer.damping_ns_per_m",
+          "soil.tilled.n", "soil.tilled.kphi", "terrain.feedback_fraction", "row_unit.link_viscous_nms_per_rad"]
+CALIBRATED = "sim/plotdrill_thesis_calibrated.yaml"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=2, help="common terrain seeds of the fits")
+    ap.add_argument("--spread-seeds", type=int, default=8)
+    ap.add_argument("--max-duration", type=float, default=60.0)
+    ap.add_argument("--work", default="thesis_calibration", help="where the intermediate records go")
+    ap.add_argument("--data", default=str(data_dir()), help="the package data directory to write into")
+    a = ap.parse_args()
+    work, data = Path(a.work), Path(a.data)
+    work.mkdir(parents=True, exist_ok=True)
+    seeds = tuple(range(a.seeds))
+
+    spread_file = work / "spread_baseline.json"
+    if spread_file.exists():
+        spread = RunSpread.from_json(json.loads(spread_file.read_text()))
+    else:
+        spread = estimate_spread("thesis", seeds=a.spread_seeds, max_duration_s=a.max_duration, workers=a.workers,
+                                 cache_dir=work)
+        spread_file.write_text(json.dumps(spread.to_json()))
+    print(f"spread of one run from {spread.n_seeds} seeds per condition: {spread_file}")
+
+    target = ReferenceTarget("thesis", set="calibration", max_duration_s=a.max_duration, spread=spread)
+    cal = calibrate(target, PARAMS, seeds=seeds, workers=a.workers, progress=True)
+    print(cal.table())
+    cal.write_json(work / "calibration.json")
+    out = data / CALIBRATED
+    cal.write(out)
+    note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
+            f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
+            f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
+            f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n")
+    out.write_text(note + out.read_text())
+    print(f"calibrated parameter set: {out}")
+
+    diag = diagnose_reference("thesis", parameter_set=Parameters.load(out), params=PARAMS, seeds=seeds,
+                              max_duration_s=a.max_duration, spread_seeds=a.spread_seeds, workers=a.workers,
+                              max_effects=2)
+    print(diag.table())
+    diag_file = diag.write_json(data / "references" / "thesis_diagnosis.json")
+    print(f"diagnosis: {diag_file}")
+
+    models = [{"label": "baseline", "parameter_set": "../sim/plotdrill.yaml",
+               "note": "the packaged parameter set"},
+              {"label": "calibrated", "parameter_set": f"../{CALIBRATED}",
+               "note": "fitted to the calibration statements (Fig. 4.5 variance changes, Fig. 4.9 force changes)"}]
+    ranked = diag.selected or [diag.ranking[0].effect_spec]
+    # the baseline refitted jointly with the last effect selected (with the earlier ones on)
+    best = diag.rounds[len(diag.selected) - 1][0] if diag.selected else diag.ranking[0]
+    label = "calibrated + " + " + ".join(n for n, _ in ranked)
+    overrides = {k: float(f"{v:.6g}") for k, v in best.baseline_values.items()}
+    models.append({"label": label, "parameter_set": f"../{CALIBRATED}", "overrides": overrides,
+                   "effects": [{"name": n, "params": {k: float(f"{v:.6g}") for k, v in p.items()}} for n, p in ranked],
+                   "note": ("significant" if diag.selected else "best ranked, not significant")
+                   + f" in the diagnosis (references/thesis_diagnosis.json); baseline refitted with it"})
+    header = ("# The models `drillrig compare --reference thesis` judges side by side: the gain from each step.\n"
+              "# Written by analysis/thesis_calibration.py.\n")
+    models_file = data / "references" / "thesis_models.yaml"
+    models_file.write_text(header + yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1,
+                                                    "reference": "thesis", "models": models}, sort_keys=False))
+    print(f"models: {models_file}")
+
+
+if __name__ == "__main__":
+    main()
