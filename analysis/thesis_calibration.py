@@ -16,6 +16,8 @@ and write the packaged calibrated parameter set and models file.
 
     python analysis/thesis_calibration.py [--workers 2] [--seeds 2] [--max-duration 60] [--work DIR]
 
+Resumable: the spread and the calibration, once made, are read back from ``--work``.
+
 Then ``drillrig compare --reference thesis --report thesis_report/`` judges the three models.
 """
 from __future__ import annotations
@@ -61,18 +63,21 @@ def main() -> None:
         spread_file.write_text(json.dumps(spread.to_json()))
     print(f"spread of one run from {spread.n_seeds} seeds per condition: {spread_file}")
 
-    target = ReferenceTarget("thesis", set="calibration", max_duration_s=a.max_duration, spread=spread)
-    cal = calibrate(target, PARAMS, seeds=seeds, workers=a.workers, progress=True)
-    print(cal.table())
-    cal.write_json(work / "calibration.json")
     out = data / CALIBRATED
-    cal.write(out)
-    note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
-            f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
-            f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
-            f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n")
-    out.write_text(note + out.read_text())
-    print(f"calibrated parameter set: {out}")
+    if (work / "calibration.json").exists() and out.exists():       # resume: the calibration is done
+        print(f"calibrated parameter set (made earlier): {out}")
+    else:
+        target = ReferenceTarget("thesis", set="calibration", max_duration_s=a.max_duration, spread=spread)
+        cal = calibrate(target, PARAMS, seeds=seeds, workers=a.workers, progress=True)
+        print(cal.table())
+        cal.write_json(work / "calibration.json")
+        cal.write(out)
+        note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
+                f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
+                f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
+                f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n")
+        out.write_text(note + out.read_text())
+        print(f"calibrated parameter set: {out}")
 
     diag = diagnose_reference("thesis", parameter_set=Parameters.load(out), params=PARAMS, seeds=seeds,
                               max_duration_s=a.max_duration, spread_seeds=a.spread_seeds, workers=a.workers,
