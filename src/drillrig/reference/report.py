@@ -155,8 +155,8 @@ def _levels_figure(comparisons, path: Path) -> bool:
         return False
     fig = Figure(figsize=(10, 3.8), layout="constrained")
     for j, (key, bounds, ylabel, title) in enumerate((
-            ("ru_var_m2s4", ru, "row-unit acceleration variance, (m/s²)²", "Fig. 4.5 (measured axis range)"),
-            ("pw_force_n", pw, "mean packer-wheel force, N", "Fig. 4.9 (measured axis range)"))):
+            ("ru_var_m2s4", ru, "row-unit acceleration variance, (m/s²)²", "Fig. 4.5"),
+            ("pw_force_n", pw, "mean packer-wheel force, N", "Fig. 4.9"))):
         ax = fig.add_subplot(1, 2, j + 1)
         for s in bounds:
             for edge, ls in ((s.lower, "--"), (s.upper, "-")):
@@ -174,7 +174,8 @@ def _levels_figure(comparisons, path: Path) -> bool:
                             label=f"{label}" if (p, d) == (5500, 25) else None)
         ax.set_xlabel("speed, m/s")
         ax.set_ylabel(ylabel)
-        ax.set_title(title + "; markers: o 5500/25, s 8275/25, D 5500/50, ^ 8275/50", fontsize=8)
+        ax.set_title(f"model vs {title}'s axis range (black: bound, dotted: inferred)\n"
+                     "o 5500 kPa/25 mm, s 8275/25, D 5500/50, ^ 8275/50", fontsize=8)
         if key == "ru_var_m2s4":
             ax.set_yscale("log")
         ax.legend(fontsize=7)
