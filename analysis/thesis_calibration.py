@@ -98,7 +98,7 @@ def main() -> None:
     models.append({"label": label, "parameter_set": f"../{CALIBRATED}", "overrides": overrides,
                    "effects": [{"name": n, "params": {k: float(f"{v:.6g}") for k, v in p.items()}} for n, p in ranked],
                    "note": ("significant" if diag.selected else "best ranked, not significant")
-                   + f" in the diagnosis (references/thesis_diagnosis.json); baseline refitted with it"})
+                   + " in the diagnosis (references/thesis_diagnosis.json); baseline refitted with it"})
     header = ("# The models `drillrig compare --reference thesis` judges side by side: the gain from each step.\n"
               "# Written by analysis/thesis_calibration.py.\n")
     models_file = data / "references" / "thesis_models.yaml"

@@ -2,11 +2,11 @@
 greater depth and speed (thesis 4.3.1)."""
 import numpy as np
 import pytest
+from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, steady
 
 from drillrig.effects.tillage_smoothing import tilled_fraction
-from drillrig.simulation.effects import get_effect
-from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, steady
 from drillrig.simulation import Conditions, simulate
+from drillrig.simulation.effects import get_effect
 
 
 def _cond(v, d):
@@ -76,7 +76,7 @@ def test_the_furrow_response_falls_more_at_greater_depth_and_speed():
     for v, d in ((1.1, 25.0), (4.4, 50.0)):
         f0 = v / FURROW_WAVELENGTH_M
 
-        def power(effects):
+        def power(effects, v=v, d=d, f0=f0):
             res = simulate(Conditions(v, 5500, d, 10.0, 1), effects=effects)
             return band_power(steady(res)[:, RU_LINK], 0.9 * f0, 1.1 * f0)
 

@@ -7,7 +7,7 @@ statement-by-statement table; ``--json FILE`` and ``--report DIR`` (HTML with fi
 By default the models of the reference's packaged models file are judged side by side (the
 thesis: the baseline, the set calibrated to its calibration statements and the best effect the
 diagnosis found on top, so the gain from each step is visible); ``--model LABEL`` picks some,
-``--models FILE`` gives another file, ``--params FILE`` and ``--effect`` judge one model.
+``--models FILE`` gives another file, ``--parameter-set YAML`` and ``--effect`` judge one model.
 """
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     _add(g, "--reference", metavar="NAME|FILE",
                    help="judge the model against a reference of summary measurements: 'thesis' (the thesis' field "
                         "results, packaged) or a reference YAML")
-    _add(g, "--params", metavar="FILE", help="with --reference: the model's parameter set (default: packaged)")
+    _add(g, "--parameter-set", metavar="YAML", help="the model's parameter set (default: packaged)")
     _add(g, "--max-duration", type=float, metavar="S",
                    help="with --reference: cap each simulated run at S seconds (default: as long as the measured run)")
     _add(g, "--workers", type=int, metavar="N",
@@ -47,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --reference: coverage factor of the agreement rule (default 2)")
     _add(g, "--models", metavar="FILE",
          help="with --reference: a models file (baseline, calibrated, …) to judge side by side (default: the "
-              "reference's packaged one, unless --params or --effect choose one model)")
+              "reference's packaged one, unless --parameter-set or --effect choose one model)")
     _add(g, "--model", action="append", default=[], metavar="LABEL", dest="model_labels",
          help="with --reference: judge only this model of the models file (repeatable)")
 
@@ -73,10 +73,10 @@ def run(args) -> int:
     workers = args.workers if getattr(args, "workers", None) is not None else getattr(args, "jobs", None)
     kw = dict(seeds=seeds, first_seed=args.first_seed, max_duration_s=args.max_duration, workers=workers,
               scheduler=args.scheduler, progress=True, cache_dir=args.cache, k=args.k)
-    single = bool(args.params or effects)
+    single = bool(args.parameter_set or effects)
     models_file = args.models or (None if single else packaged_models(ref.name))
     if single and (args.models or args.model_labels):
-        raise DrillrigError("--params/--effect choose one model; --models/--model choose from a models file, "
+        raise DrillrigError("--parameter-set/--effect choose one model; --models/--model choose from a models file, "
                             "not both")
     if models_file is None:
         if args.model_labels:
@@ -90,7 +90,7 @@ def run(args) -> int:
           f"{len(comparisons)} model(s): {', '.join(comparisons)}")
     if models_file is None:
         label = next(iter(comparisons))
-        comparisons[label] = compare_reference(ref, parameter_set=args.params,
+        comparisons[label] = compare_reference(ref, parameter_set=args.parameter_set,
                                                effects=[(e.name, e.params) for e in effects], label=label, **kw)
     else:
         comparisons = compare_models(ref, models_file, labels=args.model_labels or None, **kw)
@@ -106,6 +106,6 @@ def run(args) -> int:
     if args.report:
         diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None
         print(f"report: {write_report(args.report, comparisons, diagnosis)}")
-    wall = sum(c.wall_time_s for c in comparisons.values())
-    print(f"wall time {wall:.0f} s")
+    if len(comparisons) > 1:
+        print(f"wall time {sum(c.wall_time_s for c in comparisons.values()):.0f} s")
     return 0

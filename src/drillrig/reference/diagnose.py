@@ -40,9 +40,9 @@ import logging
 import math
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -209,7 +209,8 @@ def candidate_grid(name: str, n: int = 3) -> tuple[str, str, list[float]]:
     return main, units, values[-n:]
 
 
-def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=None, params: Sequence[str] | None = None,
+def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=None,
+                       params: Sequence[str] | None = None,
                        candidates: Sequence[str] | None = None, seeds: Sequence[int] = (0, 1),
                        max_duration_s: float | None = 60.0, spread: RunSpread | None = None, spread_seeds: int = 8,
                        alpha: float = 0.05, n_replicates: int = 2000, max_effects: int = 2, grid_points: int = 3,
@@ -315,7 +316,6 @@ def _replicate_noise(cal: Reference, spread: RunSpread, problem, z, n: int) -> n
 
 def _fit_candidate(name, problem, z, kept, r0, J, noise, grid_points, priors):
     from drillrig.comparison.engine import Failure
-
     from drillrig.simulation.effects import get_effect
 
     main, units, values = candidate_grid(name, grid_points)
@@ -331,8 +331,9 @@ def _fit_candidate(name, problem, z, kept, r0, J, noise, grid_points, priors):
         curves = np.vstack([r0] + [c for _, c in side])
         u, q_off, q_best = fit_curves(curves, J, z)
         _, delta = refit_objective(interpolate(curves, u)[0], J, z)
-        cand = Candidate(name, main, units, [v for v, _ in side], _value_at([abs(v) for v, _ in side], float(u[0]), lo) *
-                         (-1.0 if side[0][0] < 0 else 1.0),
+        sign = -1.0 if side[0][0] < 0 else 1.0
+        cand = Candidate(name, main, units, [v for v, _ in side],
+                         sign * _value_at([abs(v) for v, _ in side], float(u[0]), lo),
                          {k: priors[k].from_z(z[i] + delta[i]) for i, k in enumerate(problem.keys)},
                          [float(d) for d in delta], float(q_off[0]), float(q_best[0]), float(q_off[0] - q_best[0]),
                          suspect=bool(u[0] >= len(side) - 1e-9), failed=failed)

@@ -43,8 +43,8 @@ statement has one, a failed model run) disagrees, with the reason said.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -99,7 +99,8 @@ class StatementResult:
                 "model": _num(self.model), "shown": _num(self.shown), "sigma_mean": _num(self.sigma_mean),
                 "sigma_run": _num(self.sigma_run), "sigma": _num(self.sigma),
                 "region": [_num(self.region[0]), _num(self.region[1])], "distance": _num(self.distance),
-                "z": _num(self.z), "agree": self.agree, "verdict": self.verdict, "detail": _plain(self.detail), "reason": self.reason,
+                "z": _num(self.z), "agree": self.agree, "verdict": self.verdict, "detail": _plain(self.detail),
+                "reason": self.reason,
                 "note": s.note}
 
 

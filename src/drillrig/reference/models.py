@@ -23,9 +23,10 @@ A models file (YAML, ``schema: drillrig.reference_models``)::
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from drillrig.errors import ConfigError
 from drillrig.validate import check_number, parse_yaml, read_text, reject_unknown_keys, require_keys

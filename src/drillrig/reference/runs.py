@@ -11,9 +11,9 @@ import hashlib
 import json
 import logging
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 
@@ -124,7 +124,7 @@ def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequenc
     in its worker.  With ``cache_dir`` every finished run is appended to
     ``cache_dir/reference_runs.jsonl`` (keyed by the model's fingerprint, condition, seed and
     length) and not simulated again."""
-    from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
+    from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
     from drillrig.reference.evaluate import Ensemble
     from drillrig.simulation import Conditions
     from drillrig.studies.executor import Journal
@@ -150,7 +150,7 @@ def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequenc
             chunk = todo[i:i + step]
             tasks = [Task(Conditions(c.speed_mps, c.pressure_kpa, c.depth_mm, durations[c], s), point, summarise,
                           params) for c, s, _ in chunk]
-            for (c, s, key), out in zip(chunk, pool.map(tasks, desc=f"runs ({model.label})")):
+            for (_, _, key), out in zip(chunk, pool.map(tasks, desc=f"runs ({model.label})")):
                 found[key] = out
                 if journal is not None and not isinstance(out, Failure):
                     journal.append({"run_key": key, "status": "ok", "summary": out.to_dict()})

@@ -58,14 +58,23 @@ from __future__ import annotations
 import itertools
 import os
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from drillrig.errors import ConfigError, LookupNameError
 from drillrig.signals import CANONICAL_SIGNALS
-from drillrig.validate import (check_choice, check_number, did_you_mean, normalise_units, parse_yaml, read_text,
-                               reject_unknown_keys, require_keys)
+from drillrig.validate import (
+    check_choice,
+    check_number,
+    did_you_mean,
+    normalise_units,
+    parse_yaml,
+    read_text,
+    reject_unknown_keys,
+    require_keys,
+)
 
 SCHEMA = "drillrig.reference"
 VERSION = 1
@@ -389,7 +398,8 @@ def _parse_run(raw: Any, w: str) -> RunLength:
         raise ConfigError(f"{w}: expected exactly one of run_length_m or duration_s, got {given or 'neither'}.")
     length = check_number(raw["run_length_m"], f"{w}: run_length_m", lo=1.0, hi=1e5, units="m") \
         if "run_length_m" in raw else None
-    dur = check_number(raw["duration_s"], f"{w}: duration_s", lo=1.0, hi=1e5, units="s") if "duration_s" in raw else None
+    dur = check_number(raw["duration_s"], f"{w}: duration_s", lo=1.0, hi=1e5, units="s") \
+        if "duration_s" in raw else None
     return RunLength(match, length, dur, str(raw.get("source", "")))
 
 

@@ -13,9 +13,10 @@ what its ``CalibrationTarget`` protocol asks for:
   :mod:`drillrig.reference.evaluate`) and the statement's reading tolerance as a uniform error
   (tolerance / sqrt 3), in quadrature.  With ``spread`` (a
   :class:`~drillrig.reference.evaluate.RunSpread` estimated once from a larger ensemble) the
-  model's spreads are fixed weights instead of per-evaluation estimates from a few seeds.  For a value, change or ratio the residual is the model's
-  value minus the measured one; for a bound or a pattern it is how far the model lies outside the
-  allowed range (0 inside), so a fit is pushed into the range and no further.
+  model's spreads are fixed weights instead of per-evaluation estimates from a few seeds.  For a
+  value, change or ratio the residual is the model's value minus the measured one; for a bound
+  or a pattern it is how far the model lies outside the allowed range (0 inside), so a fit is
+  pushed into the range and no further.
 
 A statement the model cannot evaluate (no peak in the search window, a failed run) gives a
 residual of :data:`MISSING_SIGMAS` standard uncertainties, so a fit moves away from where it
@@ -24,7 +25,7 @@ happens instead of stopping on a NaN.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
