@@ -12,7 +12,7 @@ from scipy import signal
 
 from drillrig.comparison import metrics
 from drillrig.comparison.ground_speed import estimate_ground_speed_factor, peak_frequency
-from drillrig.fieldlike import FieldTimeline, write_fieldlike_run
+from drillrig.hidden_data import HiddenDataset, play_back, write_hidden_dataset
 from drillrig.processing import process_run
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import open_run
@@ -81,20 +81,16 @@ def test_without_model_spectra_lines_at_h_v_over_l_give_their_factor():
 # ------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def slow_raw_runs(tmp_path_factory):
-    """Field-like raw runs whose machine moved at 0.92 × the speed in their /meta, processed by the pipeline."""
+    """Runs whose machine moved at 0.92 × the speed in their /meta: field-like raw runs recorded
+    through the simulated cDAQ (nidaqmx over gRPC) and processed by the pipeline."""
     d = tmp_path_factory.mktemp("slow")
-    conds = [Conditions(SLOW * v, 5500.0, 25.0, 24.0, 7100 + i) for i, v in enumerate(SPEEDS_MPS)]
-    paths = []
-    for res, v in zip(simulate_many(conds, n_jobs=2), SPEEDS_MPS):
-        path = write_fieldlike_run(d / f"run_{v:g}.h5", res, run_id=f"slow_{v:g}", seed=res.conditions.seed,
-                                   speed_mps=v)
-        t0 = FieldTimeline().steady_start_s
-        process_run(path, window_s=(t0, t0 + res.conditions.duration_s))
-        paths.append(path)
-    return paths
+    spec = HiddenDataset("slow", None, first_seed=7100, speed_factor=SLOW)
+    return [play_back(f, d / f"acquired_{f.name}") for f in write_hidden_dataset(d, spec, steady_s=24.0)]
 
 
 def test_a_run_made_8_percent_slower_than_its_metadata_gives_its_factor(slow_raw_runs):
+    for p in slow_raw_runs:
+        process_run(p)                   # the operator's markers are not in the signals: the window is detected
     runs = [open_run(p) for p in slow_raw_runs]
     assert [r.meta["speed_mps"] for r in runs] == list(SPEEDS_MPS)     # the files say the set speed
     levels, model_sigma, _ = model_levels()
