@@ -18,7 +18,7 @@ def main() -> None:
         d = design_decimation(FS_IN, 100.0, design=design)
         t_design = time.perf_counter() - t
         decimate(x[:, :10_000], FS_IN, design=d)
-        best = min(_timed(lambda: decimate(x, FS_IN, design=d)) for _ in range(3))
+        best = min(_timed(lambda d=d: decimate(x, FS_IN, design=d)) for _ in range(3))
         print(f"{design:>8}: design {t_design:.2f} s, decimate 20 x 1.2 M samples {best:.2f} s "
               f"({x.size / best / 1e6:.0f} M samples/s); stages {[s.factor for s in d.stages]}, "
               f"alias rejection {d.alias_attenuation_db:.1f} dB")

@@ -10,7 +10,8 @@ from drillrig.processing import process_run
 from drillrig.runfile import open_run
 from drillrig.simulation import Conditions, simulate
 
-KEY_SIGNALS = {"ru_accel_z": "accel_noise_mps2", "sf_accel_z": "accel_noise_mps2", "boom_accel_z": "imu_accel_noise_mps2",
+KEY_SIGNALS = {"ru_accel_z": "accel_noise_mps2", "sf_accel_z": "accel_noise_mps2",
+               "boom_accel_z": "imu_accel_noise_mps2",
                "pw_force": "force_noise_n", "angle_ru_link": "angle_noise_rad", "ru_cyl_length": "length_noise_m"}
 BANDS_HZ = [(0.5 + k, 1.5 + k) for k in range(14)]
 

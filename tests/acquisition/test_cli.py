@@ -9,8 +9,8 @@ import sys
 import time
 
 import pytest
-
 from acqhelpers import CONFIG
+
 from drillrig.acquisition.cli import collect_metadata, keyboard_markers
 from drillrig.cli import main
 from drillrig.errors import DrillrigError
@@ -65,7 +65,7 @@ def test_keyboard_markers_on_a_terminal_become_events():
         def request_stop(self):
             stops.append(True)
 
-    with open(slave, "r", closefd=True) as tty_in, keyboard_markers(Rec(), stdin=tty_in) as active:
+    with open(slave, closefd=True) as tty_in, keyboard_markers(Rec(), stdin=tty_in) as active:
         assert active
         os.write(master, b"lrmrow 3 stone\nq")
         deadline = time.monotonic() + 5

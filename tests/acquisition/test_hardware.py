@@ -5,8 +5,8 @@ import copy
 
 import pytest
 import yaml
-
 from acqhelpers import CONFIG
+
 from drillrig.acquisition.hardware import MODULES, validate_hardware
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import ConfigError
@@ -63,8 +63,10 @@ def test_ni9203_aggregate_rate_is_shared_by_its_channels(cals):
 
 
 @pytest.mark.parametrize("mutate, key", [
-    (lambda d: _channel(d, "p_ru").update(physical_channel="cDAQ1Mod3/ai8"), r"channels\[15\] \(p_ru\)\.physical_channel"),
-    (lambda d: _channel(d, "p_ru").update(physical_channel="cDAQ1Mod4/ai0"), r"channels\[15\] \(p_ru\)\.physical_channel"),
+    (lambda d: _channel(d, "p_ru").update(physical_channel="cDAQ1Mod3/ai8"),
+     r"channels\[15\] \(p_ru\)\.physical_channel"),
+    (lambda d: _channel(d, "p_ru").update(physical_channel="cDAQ1Mod4/ai0"),
+     r"channels\[15\] \(p_ru\)\.physical_channel"),
     (lambda d: _channel(d, "pot_wa_1").update(range=[-12.0, 12.0]), r"channels\[10\] \(pot_wa_1\)\.range"),
     (lambda d: _channel(d, "pot_wa_1").update(measurement="current"), r"channels\[10\] \(pot_wa_1\)\.measurement"),
     (lambda d: _channel(d, "pot_wa_1").update(terminal_config="RSE"), r"\(pot_wa_1\)\.terminal_config"),
@@ -85,5 +87,6 @@ def test_config_errors_name_the_offending_key(cals, mutate, key):
 
 
 def test_an_option_of_another_measurement_type_is_refused_naming_the_channel(cals):
-    with pytest.raises(ConfigError, match=r"\(p_ru\): key\(s\) \['terminal_config'\] do not apply to a current channel"):
+    with pytest.raises(ConfigError,
+                       match=r"\(p_ru\): key\(s\) \['terminal_config'\] do not apply to a current channel"):
         validate_hardware(_cfg(lambda d: _channel(d, "p_ru").update(terminal_config="DIFF")), cals)

@@ -10,7 +10,7 @@ from drillrig.acquisition.monitor import CRITICAL, WARNING, health_flags
 from drillrig.acquisition.recorder import default_monitor
 
 V = dict(measurement="voltage", saturation=(-10.4, 10.4), lsb=20.8 / 65536, valid_raw_range=(-4.096, 4.096))
-I = dict(measurement="current", saturation=(0.0, 0.0215), lsb=0.0215 / 65536, valid_raw_range=(0.0038, 0.0205))
+CURRENT = dict(measurement="current", saturation=(0.0, 0.0215), lsb=0.0215 / 65536, valid_raw_range=(0.0038, 0.0205))
 
 
 def test_health_flags():
@@ -20,10 +20,10 @@ def test_health_flags():
     assert health_flags(3.0, 4.5, full_window=True, **V) == {"out_of_range": WARNING}
     assert health_flags(2.0, 2.0 + V["lsb"], full_window=True, **V) == {"flat_line": WARNING}   # one code of wiggle
     assert health_flags(2.0, 2.0, full_window=False, **V) == {}          # not yet a second of data
-    assert health_flags(0.0, 0.0, full_window=True, **I) == {"loop_break": CRITICAL}   # open loop, not "flat"
-    assert health_flags(0.0035, 0.012, full_window=True, **I) == {"loop_break": CRITICAL}
-    assert health_flags(0.004, 0.012, full_window=True, **I) == {}
-    assert health_flags(0.012, 0.0209, full_window=True, **I) == {"out_of_range": WARNING}
+    assert health_flags(0.0, 0.0, full_window=True, **CURRENT) == {"loop_break": CRITICAL}   # open loop, not "flat"
+    assert health_flags(0.0035, 0.012, full_window=True, **CURRENT) == {"loop_break": CRITICAL}
+    assert health_flags(0.004, 0.012, full_window=True, **CURRENT) == {}
+    assert health_flags(0.012, 0.0209, full_window=True, **CURRENT) == {"out_of_range": WARNING}
 
 
 def _feed(mon, hw, seconds, value_fn):

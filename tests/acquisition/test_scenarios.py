@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import numpy as np
-
 from acqhelpers import META
+
 from drillrig.acquisition.simdaq import ChannelSignal, RunFileScenario, Tone, ToneScenario
 from drillrig.runfile import RunWriter, write_results
 

@@ -4,8 +4,8 @@ import re
 
 import numpy as np
 import pytest
-
 from compare_synth import SIG, realisation, spectrum, welch
+
 from drillrig.comparison import Comparison, compare
 from drillrig.errors import DrillrigError
 

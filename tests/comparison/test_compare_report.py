@@ -2,6 +2,7 @@
 import re
 
 from compare_synth import realisation, spectrum
+
 from drillrig.comparison import compare
 from drillrig.processing.results import Spectrum
 

@@ -1,9 +1,9 @@
 """Comparison kernels (issue 5 §1): Welch statistics, bands, distances, peak matching."""
 import numpy as np
 import pytest
+from compare_synth import FS_HZ, N_SEGMENTS, N, welch
 from scipy import signal
 
-from compare_synth import FS_HZ, N, N_SEGMENTS, welch
 from drillrig.comparison import metrics
 
 

@@ -15,7 +15,8 @@ def long_inputs():
         z = {t: np.zeros(n_nodes) for t in TRACKS}
         taper = {t: np.clip(np.arange(n_nodes) * dx / 2.0, 0, 1) for t in TRACKS}
         return SimulationInputs(x0_m=0.0, dx_m=dx, dt_s=dt, n_steps=n_steps, speed_mps=speed,
-                                roughness={t: v.copy() for t, v in z.items()}, furrow={t: v.copy() for t, v in z.items()},
+                                roughness={t: v.copy() for t, v in z.items()},
+                                furrow={t: v.copy() for t, v in z.items()},
                                 extra_height={t: v.copy() for t, v in z.items()},
                                 soil_strength={t: np.ones(n_nodes) for t in TRACKS},
                                 external_force=np.zeros((n_steps, K.N_EXT)), coefficients={}, taper=taper)

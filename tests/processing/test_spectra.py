@@ -4,9 +4,18 @@ import pytest
 from scipy import signal
 
 from drillrig.errors import DrillrigError
-from drillrig.processing.spectra import (Peak, band_power, coherence, equivalent_segments, n_welch_segments,
-                                         peak_contribution, peak_contribution_difference, psd_peaks,
-                                         variance_ci, welch_psd)
+from drillrig.processing.spectra import (
+    Peak,
+    band_power,
+    coherence,
+    equivalent_segments,
+    n_welch_segments,
+    peak_contribution,
+    peak_contribution_difference,
+    psd_peaks,
+    variance_ci,
+    welch_psd,
+)
 
 FS = 100.0
 

@@ -8,7 +8,9 @@ from drillrig.simulation.linkage import RearLinkage, _rot
 
 
 def _linkage(p):
-    g = lambda k: np.asarray(p[f"geometry.{k}"], float)
+    def g(k):
+        return np.asarray(p[f"geometry.{k}"], float)
+
     return RearLinkage(A=g("subframe_pivot"), J=g("cart_hitch_pivot"), G=g("hitch_end"), D=g("support_lower"),
                        E=g("support_mid"), C=g("tail_link_pivot"), F=g("tail_link_mid"))
 

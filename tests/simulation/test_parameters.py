@@ -26,7 +26,8 @@ def _with(tree, change):
     (lambda t: t["tires"]["packer"]["radius_m"].update(unit="m"),
      r"tires\.packer\.radius_m: unknown key\(s\) \['unit'\] \(did you mean 'units'\?\)"),
     (lambda t: t.update(tyres={}), r"x\.yaml: unknown key\(s\) \['tyres'\] \(did you mean 'tires'\?\)"),
-    (lambda t: t["soil"].update(tiled=t["soil"]["tilled"]), r"soil: unknown key\(s\) \['tiled'\] \(did you mean 'tilled'\?\)"),
+    (lambda t: t["soil"].update(tiled=t["soil"]["tilled"]),
+     r"soil: unknown key\(s\) \['tiled'\] \(did you mean 'tilled'\?\)"),
 ])
 def test_an_unknown_key_is_an_error_naming_its_path_and_the_closest_spelling(tree, change, match):
     with pytest.raises(ConfigError, match=match):
@@ -42,5 +43,6 @@ def test_a_leaf_may_carry_a_prior_and_nothing_else_new(tree):
 
 
 def test_an_override_of_a_misspelt_parameter_suggests_the_known_one():
-    with pytest.raises(ConfigError, match=r"no parameter 'tires\.packer\.raduis_m'.*did you mean 'tires\.packer\.radius_m'"):
+    with pytest.raises(ConfigError,
+                       match=r"no parameter 'tires\.packer\.raduis_m'.*did you mean 'tires\.packer\.radius_m'"):
         Parameters.load(None).with_overrides({"tires.packer.raduis_m": 0.25})

@@ -223,11 +223,13 @@ def validate_hardware(cfg: DaqConfig, calibrations: Mapping | None = None) -> Ha
         misplaced = sorted(set(o) - set(CHANNEL_OPTIONS[spec.measurement]))
         if misplaced:
             raise ConfigError(f"{where}: key(s) {misplaced} do not apply to a {spec.measurement} channel "
-                              f"({spec.model}); its options are {list(CHANNEL_OPTIONS[spec.measurement])}. Remove them.")
+                              f"({spec.model}); its options are {list(CHANNEL_OPTIONS[spec.measurement])}. "
+                              f"Remove them.")
         if spec.terminal_configs != ("DEFAULT",) or "terminal_config" in o:
             check_choice(o.get("terminal_config", "DEFAULT"), spec.terminal_configs, f"{where}.terminal_config")
         if spec.measurement == "current":
-            check_choice(o.get("shunt", "DEFAULT"), spec.shunts, f"{where}.shunt ({spec.model} has internal shunts only)")
+            check_choice(o.get("shunt", "DEFAULT"), spec.shunts,
+                         f"{where}.shunt ({spec.model} has internal shunts only)")
         if spec.measurement == "bridge":
             require_keys(o, ("bridge_config", "excitation_v", "nominal_bridge_resistance_ohm"), where)
             check_choice(o["bridge_config"], spec.bridge_configs, f"{where}.bridge_config")

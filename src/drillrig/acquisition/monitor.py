@@ -118,7 +118,7 @@ class LiveMonitor:
         if self._stale:
             self._stale = False
             changes.append(FlagChange("*", "stale", False, first_sample, "data flowing again"))
-        for i, (name, meas, units, cal, sat, lsb) in enumerate(self.channels):
+        for i, (name, meas, _units, cal, sat, lsb) in enumerate(self.channels):
             x = raw[i]
             self._windows[i].add(x, cal.apply(x, on_out_of_range="ignore"))
             r_min, r_max, *_ = self._windows[i].stats()
