@@ -88,7 +88,7 @@ def test_variance_rises_with_speed():
 
 
 def test_whole_field_matrix_runs_without_instability():
-    res = simulate_many(field_matrix(duration_s=6.0, seed=11), n_jobs=2)
+    res = simulate_many(field_matrix(duration_s=6.0, seed=11), workers=2)
     assert len(res) == 16
     for r in res:
         assert np.all(np.isfinite(r.out))

@@ -2,7 +2,8 @@
 from drillrig._lazy import lazy_exports
 
 _EXPORTS = {
-    "simulate": "api", "simulate_many": "api", "test_matrix": "api", "SimulationResult": "api",
+    "simulate": "api", "simulate_many": "api", "shutdown_workers": "api", "test_matrix": "api",
+    "SimulationResult": "api",
     "EFFECTS": "effects", "Effect": "effects", "get_effect": "effects",
     "SimulationInputs": "inputs",
     "Conditions": "model", "SimulationError": "model",

@@ -270,28 +270,149 @@ def _contact_x(m: Machine, st: StaticState) -> np.ndarray:
     return R[m.c_pt, 0].copy()
 
 
-def _run_one(args):
-    cond, kwargs, out_dir = args
+def _run_one(job):
+    cond, kwargs, out_dir, transform = job
     res = simulate(cond, **kwargs)
     if out_dir is not None:
         path = Path(out_dir) / f"{cond.label()}.h5"
         res.write(path, overwrite=True)
         return path
-    return res
+    return res if transform is None else transform(res)
 
 
-def simulate_many(conditions: Sequence[Conditions], *, n_jobs: int | None = None, out_dir=None,
-                  **kwargs) -> list:
-    """Simulate every condition (same parameters, switches and effects); in parallel over
-    ``n_jobs`` processes (default: all cores).  Returns results, or file paths with ``out_dir``."""
-    jobs = [(c, kwargs, out_dir) for c in conditions]
-    n_jobs = n_jobs or os.cpu_count() or 1
-    if n_jobs == 1 or len(jobs) == 1:
-        return [_run_one(j) for j in jobs]
+_POOL: list = []          # [(workers, ProcessPoolExecutor)]: one pool, reused by later calls
+
+
+def _local_pool(workers: int):
+    """A spawn-context process pool of ``workers`` processes, kept for later calls (its workers
+    keep their numba functions and parameter-set tables loaded, so repeated batches start at once)."""
+    from concurrent.futures import ProcessPoolExecutor
     import multiprocessing as mp
 
-    with mp.get_context("fork").Pool(min(n_jobs, len(jobs))) as pool:
-        return pool.map(_run_one, jobs, chunksize=1)
+    if _POOL and _POOL[0][0] == workers:
+        return _POOL[0][1]
+    shutdown_workers()
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    _POOL.append((workers, pool))
+    return pool
+
+
+def shutdown_workers() -> None:
+    """Stop the local worker processes :func:`simulate_many` keeps between calls (they also
+    stop when this process exits)."""
+    while _POOL:
+        _POOL.pop()[1].shutdown(wait=True, cancel_futures=True)
+
+
+def simulate_many(conditions: Sequence[Conditions], *, workers: int | None = None, scheduler=None,
+                  progress: bool = False, out_dir: str | os.PathLike | None = None, transform=None,
+                  errors: str = "raise", n_jobs: int | None = None, **simulate_kwargs) -> list:
+    """Simulate every condition with the same parameters, switches and effects.
+
+    Parameters
+    ----------
+    conditions : sequence of Conditions
+    workers : int, optional
+        Local worker processes (default: all cores; 1 runs in this process).  The processes use
+        the ``spawn`` start method (as on Windows: a script that calls this needs the
+        ``if __name__ == "__main__":`` guard) and are kept for later calls
+        (:func:`shutdown_workers` stops them).
+    scheduler : str or distributed.Client, optional
+        Run on a Dask cluster instead: a scheduler address (``"tcp://host:8786"``) or a client.
+        Its workers need drillrig installed.  Dask is imported only then.
+    progress : bool
+        A progress bar with the ETA on stderr (drawn on a terminal).
+    out_dir : path, optional
+        Write each run to ``out_dir/<label>.h5`` (in the worker) and return the paths.
+    transform : callable, optional
+        Applied to each :class:`SimulationResult` in the worker; its return value is returned
+        instead (a module-level function: it travels to the workers by name).  Use it to send back
+        only what is needed, e.g. ``SimulationResult.processed``.
+    errors : "raise" or "return"
+        ``"raise"``: the first run that fails raises its error and the runs not yet started are
+        cancelled.  ``"return"``: a failed run's exception takes its place in the list.
+    n_jobs : int, optional
+        Deprecated spelling of ``workers``.
+    **simulate_kwargs
+        Passed to :func:`simulate` (``params``, ``overrides``, ``switches``, ``effects``, ...).
+
+    Returns
+    -------
+    list
+        One entry per condition, in input order: a :class:`SimulationResult`, a path (``out_dir``),
+        what ``transform`` returned, or an exception (``errors="return"``).
+    """
+    if n_jobs is not None:
+        import warnings
+
+        warnings.warn("simulate_many(n_jobs=...) is deprecated; use workers=...", DeprecationWarning, stacklevel=2)
+        workers = n_jobs if workers is None else workers
+    if errors not in ("raise", "return"):
+        raise ConfigError(f"simulate_many: errors={errors!r}; expected 'raise' or 'return'")
+    jobs = [(c, simulate_kwargs, out_dir, transform) for c in conditions]
+    results: list = [None] * len(jobs)
+    from drillrig.progress import progress as progress_bar
+
+    with progress_bar(total=len(jobs), desc="simulate", unit="run", quiet=not progress) as bar:
+        def finish(i, value, error):
+            if error is not None:
+                if errors == "raise":
+                    raise error
+                value = error
+            results[i] = value
+            bar.update(1)
+
+        if scheduler is not None:
+            _run_dask(jobs, scheduler, finish)
+        else:
+            n = workers or os.cpu_count() or 1
+            if n == 1 or len(jobs) <= 1:
+                for i, job in enumerate(jobs):
+                    try:
+                        value, error = _run_one(job), None
+                    except Exception as e:  # noqa: BLE001 -- handed to finish(), which raises or records it
+                        value, error = None, e
+                    finish(i, value, error)
+            else:
+                _run_local(jobs, _local_pool(min(n, len(jobs))), finish)
+    return results
+
+
+def _run_local(jobs, pool, finish) -> None:
+    from concurrent.futures import as_completed
+
+    from concurrent.futures.process import BrokenProcessPool
+
+    futures = {pool.submit(_run_one, job): i for i, job in enumerate(jobs)}
+    try:
+        for fut in as_completed(futures):
+            error = fut.exception()
+            if isinstance(error, BrokenProcessPool):     # a worker died (killed, out of memory): start afresh next time
+                shutdown_workers()
+            finish(futures[fut], None if error else fut.result(), error)
+    finally:
+        for fut in futures:
+            fut.cancel()
+
+
+def _run_dask(jobs, scheduler, finish) -> None:
+    from dask.distributed import Client, as_completed
+
+    own = isinstance(scheduler, str)
+    client = Client(scheduler) if own else scheduler
+    if not hasattr(client, "submit"):
+        raise ConfigError(f"simulate_many: scheduler must be an address or a distributed.Client, got {scheduler!r}")
+    futures = {client.submit(_run_one, job, pure=False): i for i, job in enumerate(jobs)}
+    try:
+        for fut in as_completed(futures):
+            error = fut.exception() if fut.status != "finished" else None
+            finish(futures[fut], None if error else fut.result(), error)
+            fut.release()
+    finally:
+        for fut in futures:
+            fut.cancel()
+        if own:
+            client.close()
 
 
 def test_matrix(duration_s: float = 60.0, seed: int = 0) -> list[Conditions]:
