@@ -15,7 +15,8 @@ def _cylinder_lever_m(res):
     q = res.static.q
     dq = np.zeros_like(q)
     dq[3] = 1e-6
-    length = [generalized_forces(res.machine, q + s * dq, z_tb_guess=res.static.z_tb)[4][2] for s in (1, -1)]
+    length = [generalized_forces(res.machine, q + s * dq, z_tb_guess=res.static.z_tb).ru_cyl_length_m[0]
+              for s in (1, -1)]
     return abs(length[0] - length[1]) / 2e-6
 
 

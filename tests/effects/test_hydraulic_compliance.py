@@ -14,9 +14,9 @@ def _levers(res):
     q, dq = res.static.q, np.zeros(K.NQ)
     dq[3] = 1e-6
     ev = [generalized_forces(res.machine, q + s * dq, z_tb_guess=res.static.z_tb) for s in (1, -1)]
-    d_len = (ev[0][4][2] - ev[1][4][2]) / 2e-6
+    d_len = (ev[0].ru_cyl_length_m[0] - ev[1].ru_cyl_length_m[0]) / 2e-6
     pc = K.P_RU0 + K.RU_PC
-    d_z = (ev[0][5][pc, 1] - ev[1][5][pc, 1]) / 2e-6
+    d_z = (ev[0].R[pc, 1] - ev[1].R[pc, 1]) / 2e-6
     return d_len, d_z
 
 

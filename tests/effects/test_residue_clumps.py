@@ -5,6 +5,7 @@ import pytest
 from scipy.signal import welch
 
 from drillrig.effects.residue_clumps import GAMMA_SHAPE
+from drillrig.simulation import integrator as K
 from drillrig.simulation.effects import get_effect
 from effect_runs import FS_HZ, RU_ACCEL_Z, run, steady
 
@@ -34,7 +35,7 @@ def test_quasi_static_response_follows_the_added_packer_height():
     base, clumps = run(v, duration_s=20.0), run(v, eff, duration_s=20.0)
     o = steady(clumps)
     d = o[:, RU_ACCEL_Z] - steady(base)[:, RU_ACCEL_Z]
-    x_packer = clumps.machine.design["packer_1"][0] + o[:, 82]            # O_XBOOM
+    x_packer = clumps.machine.design["packer_1"][0] + o[:, K.O_XBOOM]
     h = np.interp(x_packer, clumps.inputs.x_m, clumps.inputs.extra_height["packer_1"])
     f, p_d = welch(d, fs=FS_HZ, nperseg=2048)
     _, p_h = welch(h, fs=FS_HZ, nperseg=2048)

@@ -90,10 +90,10 @@ def test_single_bump_reaches_packer_after_separation_over_speed():
 
 def test_natural_frequencies_match_spring_mass_estimates(params):
     m = build_machine(params, 5500, 25)
-    coef = m.coef.copy()
-    coef[K.K_TOOL_SCALE] = 0.0            # row unit on its packer alone
-    st = static_equilibrium(m, coef=coef)
-    f, modes, M, _ = linearise(m, st, coef=coef)
+    laws = m.laws.copy()
+    laws.tool_force_scale = 0.0           # row unit on its packer alone
+    st = static_equilibrium(m, laws=laws)
+    f, modes, M, _ = linearise(m, st, laws=laws)
 
     def series(ci):
         R, b, n, k = soil_k(params, ci)

@@ -22,11 +22,12 @@ import numpy as np
 
 from drillrig.errors import ConfigError
 from drillrig.simulation import integrator as K
-from drillrig.simulation import sensors
+from drillrig.simulation import sensors, soil
 from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.inputs import SimulationInputs
 from drillrig.simulation.model import (BODY_OF_COORDINATE, CONTACT_NAMES, COORDINATES, TRACKS, Conditions, Machine,
-                                       SimulationError, StaticState, build_machine, static_equilibrium)
+                                       SimulationError, StaticState, build_machine, generalized_forces, initial_state,
+                                       node_window, static_equilibrium)
 from drillrig.simulation.parameters import Parameters
 from drillrig.simulation.terrain import random_profiles
 from drillrig.signals import CANONICAL_SIGNALS
@@ -49,7 +50,7 @@ class SimulationResult:
     inputs: SimulationInputs
     out: np.ndarray               # (n_steps, N_OUT), columns in integrator.O_*
     surfaces: np.ndarray          # terrain per track as used (packer tracks as made online)
-    soil_memory: np.ndarray       # deepest sinkage per node, per tire track
+    soil_memory: np.ndarray       # deepest sinkage per node, per tire track (the tracks before the openers')
     effects: list[dict]
     wall_time_s: float
 
@@ -99,16 +100,23 @@ class SimulationResult:
     def truth(self) -> tuple[dict[str, np.ndarray], dict[str, Any], dict[str, dict]]:
         """(datasets, attrs, dataset attrs) for ``/truth``."""
         o = self.out
+
+        def per_contact(col):
+            return o[:, col:col + K.N_CONTACT].T
+
+        def per_opener(col):
+            return o[:, col:col + K.N_RU].T
+
         ds = {"time_s": o[:, K.O_T], "coordinates": o[:, K.O_Q:K.O_Q + K.NQ].T,
-              "treadband_z_m": o[:, K.O_ZTB:K.O_ZTB + 6].T, "contact_force_n": o[:, K.O_FZ:K.O_FZ + 6].T,
-              "contact_drag_n": o[:, K.O_FX:K.O_FX + 6].T, "sinkage_m": o[:, K.O_SINK:K.O_SINK + 6].T,
-              "contact_state": (o[:, K.O_FZ:K.O_FZ + 6].T > 0.0).astype(np.int8),
-              "surface_under_wheel_m": o[:, K.O_SURF:K.O_SURF + 6].T,
-              "opener_depth_m": o[:, K.O_DEPTH:K.O_DEPTH + 3].T, "opener_draft_n": o[:, K.O_DRAFT:K.O_DRAFT + 3].T,
-              "opener_lift_n": o[:, K.O_LIFT:K.O_LIFT + 3].T, "terrain/x_m": self.inputs.x_m}
+              "treadband_z_m": per_contact(K.O_ZTB), "contact_force_n": per_contact(K.O_FZ),
+              "contact_drag_n": per_contact(K.O_FX), "sinkage_m": per_contact(K.O_SINK),
+              "contact_state": (per_contact(K.O_FZ) > 0.0).astype(np.int8),
+              "surface_under_wheel_m": per_contact(K.O_SURF),
+              "opener_depth_m": per_opener(K.O_DEPTH), "opener_draft_n": per_opener(K.O_DRAFT),
+              "opener_lift_n": per_opener(K.O_LIFT), "terrain/x_m": self.inputs.x_m}
         for i, t in enumerate(TRACKS):
             ds[f"terrain/{t}"] = self.surfaces[i]
-        for i, t in enumerate(TRACKS[:5]):
+        for i, t in enumerate(TRACKS[:K.TRACK_OP0]):
             ds[f"soil/{t}_deepest_sinkage"] = self.soil_memory[i]
         attrs = {"parameter_set": self.params.to_yaml(), "effects": json.dumps(self.effects),
                  "seed": int(self.conditions.seed), "dt": self.dt_s, "contacts": list(CONTACT_NAMES),
@@ -189,24 +197,38 @@ def _build_inputs(p: Parameters, m: Machine, st: StaticState, c: Conditions) -> 
                             params=p)
 
 
-def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = None, pressure_kpa: float | None = None,
-             depth_mm: float | None = None, duration_s: float = 60.0, seed: int = 0,
-             params: Parameters | str | os.PathLike | None = None, overrides: Mapping[str, Any] | None = None,
-             switches: Mapping[str, bool] | None = None, effects=None, inputs_hook=None) -> SimulationResult:
-    """Simulate one run.
+@dataclass
+class PreparedRun:
+    """A run made ready for the kernel (:func:`prepare_run`): what :func:`simulate` integrates."""
 
-    ``switches`` overrides the parameter set's ``switches.*`` (e.g. ``{"furrow_input": False}``);
-    ``effects`` is a list of effect names or ``(name, {param: value})`` (or a dict name -> params);
-    ``inputs_hook(inputs, machine, static)`` may edit the prepared inputs last (tests, studies)."""
-    if conditions is None:
-        if None in (speed_mps, pressure_kpa, depth_mm):
-            raise ConfigError("simulate: give Conditions or speed_mps, pressure_kpa and depth_mm")
-        conditions = Conditions(speed_mps, pressure_kpa, depth_mm, duration_s, seed)
-    c = conditions
+    conditions: Conditions
+    params: Parameters
+    machine: Machine
+    static: StaticState
+    inputs: SimulationInputs
+    effects: list[dict]               # the switches and effects applied, as the run records them
+    drive: K.Drive
+    terrain: soil.Terrain             # with the static prints committed
+    window: soil.NodeWindow
+    laws: np.record                   # integrator.LAWS with the effects' coefficients
+
+    def initial_state(self) -> np.record:
+        return initial_state(self.static.q, self.static.z_tb)
+
+
+def _check_conditions(c: Conditions) -> None:
     for name, v, lo, hi in (("speed_mps", c.speed_mps, 0.05, 10.0), ("pressure_kpa", c.pressure_kpa, 0.0, 25000.0),
                             ("depth_mm", c.depth_mm, 0.0, 120.0), ("duration_s", c.duration_s, 0.5, 3600.0)):
         if not (lo <= v <= hi):
             raise ConfigError(f"simulate: {name} = {v} outside [{lo}, {hi}]")
+
+
+def prepare_run(conditions: Conditions, *, params: Parameters | str | os.PathLike | None = None,
+                overrides: Mapping[str, Any] | None = None, switches: Mapping[str, bool] | None = None, effects=None,
+                inputs_hook=None) -> PreparedRun:
+    """Everything :func:`simulate` does before the time loop (arguments as there)."""
+    c = conditions
+    _check_conditions(c)
     if not isinstance(params, Parameters):
         params = Parameters.load(params)
     over = dict(overrides or {})
@@ -216,7 +238,6 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
             raise LookupNameError(f"unknown switch {name!r}; known switches: {list(SWITCHES)}")
         over[f"switches.{name}"] = bool(on)
     p = params.with_overrides(over) if over else params
-    t_wall = time.perf_counter()
     m = build_machine(p, c.pressure_kpa, c.depth_mm)
     st0 = static_equilibrium(m)
     inputs = _build_inputs(p, m, st0, c)
@@ -231,43 +252,60 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
         resolved = eff.resolve(eparams)
         eff.apply(inputs, resolved, c, rng)
         record.append({"name": eff.name or name, "kind": "effect", "params": resolved})
-    coef = inputs.coefficient_array(m.coef)
-    st = static_equilibrium(m, coef=coef) if inputs.coefficients else st0
+    laws = inputs.force_laws(m.laws)
+    st = static_equilibrium(m, laws=laws) if inputs.coefficients else st0
     if inputs_hook is not None:
         inputs_hook(inputs, m, st)
-        coef = inputs.coefficient_array(m.coef)
+        laws = inputs.force_laws(m.laws)
     surf, pw_base = inputs.surfaces()
-    mult = inputs.strength()
-    umax = np.zeros((K.N_TRACK, inputs.n_nodes))
-    from drillrig.simulation.soil import commit_memory
+    ter = soil.terrain(surf, inputs.strength(), inputs.x0_m, inputs.dx_m)
+    win = node_window(m, inputs.dx_m)
     x_contact = _contact_x(m, st)
     for ci in range(K.N_CONTACT):   # the static sinkage prints, on the start positions
-        x_w = x_contact[ci]
-        tr = int(m.crow[ci, 9])
-        commit_memory(st.z_tb[ci], x_w, m.crow[ci, 0], surf[tr], umax[tr], inputs.x0_m, inputs.dx_m)
-    out = np.zeros((inputs.n_steps, K.N_OUT))
-    tip_static = np.stack([st.tip_z, st.tip_x])
-    status, step, idx = K.run_kernel(st.q, np.zeros(K.NQ), st.z_tb.copy(), np.zeros(K.N_RU), inputs.n_steps,
-                                     inputs.dt_s, c.speed_mps, 0.0, m.geo_i, m.geo_f, m.lk, m.crow, m.c_pt, m.c_scale,
-                                     surf, umax, mult, inputs.x0_m, inputs.dx_m, m.tool_h, m.tool_v, coef,
-                                     inputs.external_force, pw_base, tip_static, Q_LIMITS, out)
+        soil.imprint(m.contacts[ci], ci, x_contact[ci], st.z_tb[ci], ter, win)
+    drive = K.Drive(speed_mps=float(c.speed_mps), dt_s=float(inputs.dt_s), n_steps=int(inputs.n_steps), x_boom0_m=0.0,
+                    external_force_n=inputs.external_force, packer_base_m=pw_base, tip_static_z_m=st.tip_z,
+                    tip_static_x_m=st.tip_x, q_limits=Q_LIMITS)
+    return PreparedRun(conditions=c, params=p, machine=m, static=st, inputs=inputs, effects=record, drive=drive,
+                       terrain=ter, window=win, laws=laws)
+
+
+def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = None, pressure_kpa: float | None = None,
+             depth_mm: float | None = None, duration_s: float = 60.0, seed: int = 0,
+             params: Parameters | str | os.PathLike | None = None, overrides: Mapping[str, Any] | None = None,
+             switches: Mapping[str, bool] | None = None, effects=None, inputs_hook=None) -> SimulationResult:
+    """Simulate one run.
+
+    ``switches`` overrides the parameter set's ``switches.*`` (e.g. ``{"furrow_input": False}``);
+    ``effects`` is a list of effect names or ``(name, {param: value})`` (or a dict name -> params);
+    ``inputs_hook(inputs, machine, static)`` may edit the prepared inputs last (tests, studies)."""
+    if conditions is None:
+        if None in (speed_mps, pressure_kpa, depth_mm):
+            raise ConfigError("simulate: give Conditions or speed_mps, pressure_kpa and depth_mm")
+        conditions = Conditions(speed_mps, pressure_kpa, depth_mm, duration_s, seed)
+    t_wall = time.perf_counter()
+    run = prepare_run(conditions, params=params, overrides=overrides, switches=switches, effects=effects,
+                      inputs_hook=inputs_hook)
+    c, m, ter, drive = run.conditions, run.machine, run.terrain, run.drive
+    out = np.zeros((drive.n_steps, K.N_OUT))
+    status, step, idx = K.run_kernel(run.initial_state(), drive, m.geometry, m.contacts, ter, run.window, run.laws,
+                                     K.record(K.WORK), out)
     wall = time.perf_counter() - t_wall
     if status != K.OK:
-        t_fail = step * inputs.dt_s
+        t_fail = step * drive.dt_s
         what = {K.ERR_CONTACT: f"treadband solve of the {CONTACT_NAMES[idx].replace('_', ' ')} did not converge",
                 K.ERR_UNSTABLE: f"unstable: {COORDINATES[idx]} left its range (|q| > {Q_LIMITS[idx]})",
                 K.ERR_NONFINITE: "non-finite acceleration"}[status]
         body = CONTACT_NAMES[idx] if status == K.ERR_CONTACT else BODY_OF_COORDINATE[idx]
         raise SimulationError(f"{c.label()}: {what} at t = {t_fail:.4f} s (body: {body})")
-    return SimulationResult(conditions=c, params=p, machine=m, static=st, inputs=inputs, out=out, surfaces=surf,
-                            soil_memory=umax[:5], effects=record, wall_time_s=wall)
+    return SimulationResult(conditions=c, params=run.params, machine=m, static=run.static, inputs=run.inputs, out=out,
+                            surfaces=ter.nodes["surface_m"].copy(),
+                            soil_memory=ter.nodes["deepest_sinkage_m"][:K.TRACK_OP0].copy(), effects=run.effects,
+                            wall_time_s=wall)
 
 
 def _contact_x(m: Machine, st: StaticState) -> np.ndarray:
-    from drillrig.simulation.model import generalized_forces
-
-    *_, R = generalized_forces(m, st.q, z_tb_guess=st.z_tb)
-    return R[m.c_pt, 0].copy()
+    return generalized_forces(m, st.q, z_tb_guess=st.z_tb).R[m.contacts.point, 0].copy()
 
 
 def _run_one(job):

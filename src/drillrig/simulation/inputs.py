@@ -20,28 +20,17 @@ from drillrig.simulation import integrator as K
 from drillrig.simulation.model import TRACKS
 from drillrig.simulation.terrain import weighted_span
 
-# user-facing names of the built-in force-law coefficients.  Their baseline values come from
-# the parameter set (model.build_machine): feedback_fraction (terrain.feedback_fraction),
-# tool_force_scale (1), side_adhesion_n_per_m (tool.*), link_viscous_nms_per_rad
-# (row_unit.link_viscous_nms_per_rad); all others are neutral (0).  set_coefficient REPLACES
-# the baseline value, so an effect on a neutral coefficient adds its law, and one that sets
-# link_viscous_nms_per_rad gives the total joint damping (read the baseline from the
-# parameter set to add to it).
-COEFFICIENTS = {
-    "feedback_fraction": K.K_FEEDBACK,                         # Eq. 3.3 C_feedback
-    "link_coulomb_nm": K.K_LINK_COULOMB,                       # row-unit link joint friction torque
-    "link_coulomb_velocity_radps": K.K_LINK_COULOMB_VEL,       # its tanh regularisation rate
-    "link_viscous_nms_per_rad": K.K_LINK_VISCOUS,
-    "cylinder_coulomb_n": K.K_CYL_COULOMB,                     # row-unit cylinder seal friction
-    "cylinder_coulomb_velocity_mps": K.K_CYL_COULOMB_VEL,
-    "cylinder_viscous_ns_per_m": K.K_CYL_VISCOUS,
-    "hydraulic_stiffness_n_per_m": K.K_HYD_STIFF,              # oil/hose compliance in series with the cylinder
-    "hydraulic_relaxation_s": K.K_HYD_RELAX,                   # relief valve restores the set force
-    "sinkage_rate_exponent": K.K_SINK_RATE_EXP,                # Grahn (1991) velocity-dependent sinkage
-    "sinkage_rate_reference_mps": K.K_SINK_RATE_REF,
-    "tool_force_scale": K.K_TOOL_SCALE,                        # McKyes-Ali forces (0 = soil-tool off)
-    "side_adhesion_n_per_m": K.K_ADHESION,                     # opener side adhesion per m of depth
-}
+# the built-in force laws effects may set (fields of integrator.LAWS, documented there).  Their
+# baseline values come from the parameter set (model.build_machine): feedback_fraction
+# (terrain.feedback_fraction), tool_force_scale (1), side_adhesion_n_per_m (tool.*),
+# link_viscous_nms_per_rad (row_unit.link_viscous_nms_per_rad); all others are neutral (0).
+# set_coefficient REPLACES the baseline value, so an effect on a neutral coefficient adds its
+# law, and one that sets link_viscous_nms_per_rad gives the total joint damping (read the
+# baseline from the parameter set to add to it).
+COEFFICIENTS = ("feedback_fraction", "link_coulomb_nm", "link_coulomb_velocity_radps", "link_viscous_nms_per_rad",
+                "cylinder_coulomb_n", "cylinder_coulomb_velocity_mps", "cylinder_viscous_ns_per_m",
+                "hydraulic_stiffness_n_per_m", "hydraulic_relaxation_s", "sinkage_rate_exponent",
+                "sinkage_rate_reference_mps", "tool_force_scale", "side_adhesion_n_per_m")
 EXTERNAL_FORCES = {**{f"opener_{k + 1}_x": K.E_OPENER_X0 + k for k in range(K.N_RU)},
                    **{f"opener_{k + 1}_z": K.E_OPENER_Z0 + k for k in range(K.N_RU)},
                    **{f"packer_{k + 1}_x": K.E_PACKER_X0 + k for k in range(K.N_RU)},
@@ -141,8 +130,10 @@ class SimulationInputs:
                 out[K.TRACK_PW0 + k] = s.mean() + self.packer_furrow_gain * (s - s.mean())
         return out
 
-    def coefficient_array(self, base: np.ndarray) -> np.ndarray:
-        coef = base.copy()
+    def force_laws(self, base: np.record) -> np.record:
+        """A copy of the machine's baseline force laws (:data:`integrator.LAWS`) with the
+        coefficients the effects set."""
+        laws = base.copy()
         for name, value in self.coefficients.items():
-            coef[COEFFICIENTS[name]] = value
-        return coef
+            laws[name] = value
+        return laws

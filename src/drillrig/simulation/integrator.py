@@ -14,24 +14,38 @@ zero qdd) are built along that chain, so that::
 Integration: semi-implicit Euler with the velocity-dependent forces (tire dampers seen
 through the treadband, side adhesion, friction and viscous laws) linearly implicit,
 ``(M + dt C) qdd = Q``, so stiff damping (e.g. a Coulomb law with a small regularising
-speed) stays stable.  Each tire's treadband is solved per step (soil.solve_treadband); the
-packer tracks are written online as the openers pass (Eq. 3.3).  No Python runs per step:
-effects act through the input tracks, the external-force series and the coefficients.
+speed) stays stable.  Each tire's treadband is solved per step (soil.solve_treadband, started
+from the last three steps' heights extrapolated); the packer tracks are written online as the
+openers pass (Eq. 3.3).  No Python runs per step: effects act through the input tracks, the
+external-force series and the force-law coefficients.
+
+The kernel's arguments are named records: numpy structured records for everything of fixed
+size (:data:`GEOMETRY` points and bodies, ``soil.CONTACT`` tires, :data:`LAWS` force-law
+coefficients, :data:`STATE`, :data:`WORK` - every array an evaluation writes, allocated once
+per run), and NamedTuples around the run-sized arrays (``soil.Terrain``, ``soil.NodeWindow``,
+:class:`Drive`).  Numba passes a record as a pointer and an array as one reference; a
+NamedTuple of many arrays would cost an atomic reference-count update per array at every
+call (measured: half of the step time).  The record of a run is one array ``out``
+(n_steps x N_OUT) whose columns are the ``O_*`` constants below.
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from drillrig.simulation.soil import C_R, C_TRACK, commit_memory, solve_treadband
+from drillrig.simulation.linkage import TABLE_SIZE as N_LINKAGE
+from drillrig.simulation.soil import commit_memory, solve_treadband
+from drillrig.simulation.tool import TABLE_SIZE as N_TOOL
 
 NQ = 6
 N_RU = 3
 N_CONTACT = 6          # walking axle front, rear, tail wheel, packers 1-3
 N_TRACK = 8            # walking axle, tail wheel, packer 1-3, opener 1-3
 TRACK_WA, TRACK_TW, TRACK_PW0, TRACK_OP0 = 0, 1, 2, 5
+CONTACT_PW0 = 3        # first packer contact
 
 # point ids
 P_BOOM, P_W, P_A, P_J, P_M, P_IMU, P_WACG, P_WF, P_WR, P_SFCG, P_K, P_C, P_D, P_SFACC, \
@@ -42,12 +56,6 @@ N_POINTS = P_RU0 + 8 * N_RU
 # angle ids
 A_WA, A_SF, A_H, A_S, A_T, A_TS, A_L0 = 0, 1, 2, 3, 4, 5, 6
 N_ANG = A_L0 + N_RU
-
-# coefficient ids (effects and switches act on these)
-(K_FEEDBACK, K_LINK_COULOMB, K_LINK_COULOMB_VEL, K_LINK_VISCOUS, K_CYL_COULOMB, K_CYL_COULOMB_VEL,
- K_CYL_VISCOUS, K_HYD_STIFF, K_HYD_RELAX, K_SINK_RATE_EXP, K_SINK_RATE_REF, K_TOOL_SCALE, K_ADHESION,
- K_ADH_VEL, K_FRAME_FORCE, K_RU_FORCE, K_GRAVITY, K_TOL, K_MAXIT, K_TOOL_DEPTH_STEP) = range(20)
-N_COEF = 20
 
 # external force series columns
 (E_OPENER_X0, E_OPENER_Z0) = (0, 3)        # opener tip k: x at 0+k, z at 3+k
@@ -64,43 +72,163 @@ O_RU_CYL_LEN, O_FRAME_CYL_LEN, O_RU_CYL_F, O_FRAME_CYL_F = 68, 71, 72, 75
 O_DOP, O_OPSURF, O_XBOOM, O_ITER = 76, 79, 82, 83
 N_OUT = 84
 
+# quasi-static evaluations (static equilibrium, linearisation) difference Q over 1e-7 steps:
+# their contact force balances are solved to round-off, not to the dynamic tolerance
+STATIC_TOL_N = 1e-9
+
 # status codes
 OK, ERR_CONTACT, ERR_UNSTABLE, ERR_NONFINITE = 0, 1, 2, 3
 
 
-@njit(cache=True)
-def _interp_uniform(x, x0, step, ys):
-    """Linear interpolation in ``ys`` sampled at ``x0 + i step``, held at the ends (tables and tracks)."""
+N_BODIES = 8 + N_RU       # boom, walking axle, subframe, cart hitch, 4 rear links/wheel, row units
+GEOMETRY = np.dtype([     # the machine's kinematic tree and bodies (model.build_machine)
+    ("point_base", np.int64, N_POINTS),            # the point each point hangs from (-1: the boom CG)
+    ("point_angle", np.int64, N_POINTS),           # the angle that turns its offset (-1: none)
+    ("point_offset_m", np.float64, (N_POINTS, 2)),  # offset from the base point in the design pose
+    ("boom_z0_m", np.float64),                     # boom CG height at q[0] = 0
+    ("body_point", np.int64, N_BODIES),            # CG point
+    ("body_angle", np.int64, N_BODIES),            # angle the body turns with (-1: translates)
+    ("body_mass_kg", np.float64, N_BODIES),
+    ("body_inertia_kgm2", np.float64, N_BODIES),
+    ("linkage_rad", np.float64, (3, 4, N_LINKAGE)),   # psi, dpsi/dtheta, d2psi/dtheta2 of the 4 rear links
+    ("linkage_theta0_rad", np.float64),            # ... at subframe angles theta0 + i step
+    ("linkage_step_rad", np.float64),
+], align=True)
+
+# force-law coefficients; the first thirteen are what effects set (inputs.COEFFICIENTS), the
+# rest come from the parameter set
+LAWS = np.dtype([
+    ("feedback_fraction", np.float64),             # Eq. 3.3 C_feedback
+    ("link_coulomb_nm", np.float64),               # row-unit link joint friction torque (tanh law)
+    ("link_coulomb_velocity_radps", np.float64),   # its regularising rate
+    ("link_viscous_nms_per_rad", np.float64),
+    ("cylinder_coulomb_n", np.float64),            # row-unit cylinder seal friction
+    ("cylinder_coulomb_velocity_mps", np.float64),
+    ("cylinder_viscous_ns_per_m", np.float64),
+    ("hydraulic_stiffness_n_per_m", np.float64),   # oil/hose compliance in series with each row-unit cylinder (0: off)
+    ("hydraulic_relaxation_s", np.float64),        # the restriction that restores the set force
+    ("sinkage_rate_exponent", np.float64),         # Grahn (1991) velocity-dependent sinkage (0: off)
+    ("sinkage_rate_reference_mps", np.float64),
+    ("tool_force_scale", np.float64),              # McKyes-Ali forces (0 = soil-tool off)
+    ("side_adhesion_n_per_m", np.float64),         # opener side adhesion, per m of depth
+    ("adhesion_activation_mps", np.float64),
+    ("frame_cylinder_force_n", np.float64),
+    ("ru_cylinder_force_n", np.float64),
+    ("gravity_mps2", np.float64),
+    ("solver_tol_n", np.float64),                  # treadband force balance
+    ("solver_max_iterations", np.int64),
+    ("tool_draft_n", np.float64, N_TOOL),          # opener draft and lift at depths i * tool_depth_step_m
+    ("tool_lift_n", np.float64, N_TOOL),
+    ("tool_depth_step_m", np.float64),
+], align=True)
+
+STATE = np.dtype([
+    ("q", np.float64, NQ),
+    ("qd", np.float64, NQ),
+    ("z_tb_m", np.float64, (3, N_CONTACT)),        # treadband heights of the last three steps, newest first
+    ("hyd_force_n", np.float64, N_RU),             # series-compliance force deviation of the row-unit cylinders
+], align=True)
+
+WORK = np.dtype([         # everything an evaluation writes
+    ("R", np.float64, (N_POINTS, 2)),              # positions
+    ("JP", np.float64, (N_POINTS, 2, NQ)),         # their Jacobians dr/dq
+    ("AC", np.float64, (N_POINTS, 2)),             # acceleration at qdd = 0
+    ("ang", np.float64, N_ANG),                    # absolute angles, their Jacobians, rates,
+    ("JA", np.float64, (N_ANG, NQ)),               # velocity-product accelerations, cos and sin
+    ("W", np.float64, N_ANG),
+    ("alc", np.float64, N_ANG),
+    ("cos_ang", np.float64, N_ANG),
+    ("sin_ang", np.float64, N_ANG),
+    ("M", np.float64, (NQ, NQ)),                   # mass matrix
+    ("C", np.float64, (NQ, NQ)),                   # damping of the implicit velocity terms
+    ("Q", np.float64, NQ),                         # generalised forces
+    ("grad", np.float64, NQ),                      # scratch: one element's J^T e
+    ("chol", np.float64, (NQ, NQ)),                # Cholesky factor of M + dt C
+    ("qdd", np.float64, NQ),
+    ("tire_z_m", np.float64, N_CONTACT),           # treadband bottoms, forces, soil stiffness, sinkage
+    ("tire_fz_n", np.float64, N_CONTACT),
+    ("tire_fx_n", np.float64, N_CONTACT),
+    ("tire_dfz_n_per_m", np.float64, N_CONTACT),
+    ("tire_sinkage_m", np.float64, N_CONTACT),
+    ("tire_converged", np.int8, N_CONTACT),         # 1: the solve met its tolerance
+    ("tire_evaluations", np.int64, N_CONTACT),     # soil-force evaluations of the last solve
+    ("frame_cyl_length_m", np.float64),
+    ("frame_cyl_force_n", np.float64),
+    ("ru_cyl_length_m", np.float64, N_RU),
+    ("ru_cyl_force_n", np.float64, N_RU),
+    ("ru_cyl_rate_mps", np.float64, N_RU),
+    ("opener_depth_m", np.float64, N_RU),
+    ("opener_draft_n", np.float64, N_RU),
+    ("opener_lift_n", np.float64, N_RU),
+    ("opener_surface_m", np.float64, N_RU),
+    ("opener_tip_z_m", np.float64, N_RU),
+], align=True)
+
+
+def record(dtype: np.dtype, **values) -> np.record:
+    """A fresh record of ``dtype`` (zeros where not given), as the kernel takes it."""
+    rec = np.zeros(1, dtype).view(np.recarray)[0]
+    for name, value in values.items():
+        rec[name] = value
+    return rec
+
+
+class Drive(NamedTuple):
+    """What drives one run besides the terrain: towing speed, time step, external forces."""
+
+    speed_mps: float
+    dt_s: float
+    n_steps: int
+    x_boom0_m: float
+    external_force_n: np.ndarray      # (n_steps, N_EXT), columns E_*
+    packer_base_m: np.ndarray         # (N_RU, n_nodes) packer tracks before the opener feedback (Eq. 3.3)
+    tip_static_z_m: np.ndarray        # (N_RU,) opener tips at rest, and their x relative to the boom
+    tip_static_x_m: np.ndarray
+    q_limits: np.ndarray              # (NQ,) beyond these the run is declared unstable
+
+
+@njit(cache=True, error_model="numpy")
+def _uniform_position(x, x0, step, n):
+    """(i, f) of ``x`` among ``n`` samples at ``x0 + i step``: the value there is
+    v[i] (1 - f) + v[i + 1] f, held at the ends (tables and tracks)."""
     s = (x - x0) / step
-    i = int(math.floor(s))
-    if i < 0:
-        return ys[0]
-    if i >= ys.size - 1:
-        return ys[ys.size - 1]
-    f = s - i
+    i = min(max(int(math.floor(s)), 0), n - 2)
+    return i, min(max(s - i, 0.0), 1.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _interp_uniform(x, x0, step, ys):
+    i, f = _uniform_position(x, x0, step, ys.size)
     return ys[i] * (1.0 - f) + ys[i + 1] * f
 
 
-@njit(cache=True)
-def kinematics(q, qd, pt_base, pt_ang, pt_off, boom_z0, lk, lk_t0, lk_step, R, JP, AC, ang, JA, W):
-    """Positions R, Jacobians JP, velocity-product accelerations AC of all points."""
-    # angles
-    for a in range(N_ANG):
-        for i in range(NQ):
-            JA[a, i] = 0.0
+@njit(cache=True, error_model="numpy")
+def _track_at(ter, track, x):
+    """(original surface height, soil-strength multiplier) of ``track`` at ``x``."""
+    i, f = _uniform_position(x, ter.x0_m, ter.dx_m, ter.nodes.shape[1])
+    a, b = ter.nodes[track, i], ter.nodes[track, i + 1]
+    return a.surface_m * (1.0 - f) + b.surface_m * f, a.strength * (1.0 - f) + b.strength * f
+
+
+# ---------------------------------------------------------------------------------------
+# kinematics and the mass matrix
+# ---------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _angles(q, qd, geo, wk):
+    """Absolute angles, their Jacobians, rates and velocity-product accelerations."""
+    ang, JA, W, alc = wk.ang, wk.JA, wk.W, wk.alc
+    JA[:, :] = 0.0
+    alc[:] = 0.0
     ang[A_WA] = q[1]
     JA[A_WA, 1] = 1.0
     ang[A_SF] = q[2]
     JA[A_SF, 2] = 1.0
-    alc = np.zeros(N_ANG)
     th, thd = q[2], qd[2]
-    for i in range(4):
-        psi = _interp_uniform(th, lk_t0, lk_step, lk[0, i])
-        dpsi = _interp_uniform(th, lk_t0, lk_step, lk[1, i])
-        d2psi = _interp_uniform(th, lk_t0, lk_step, lk[2, i])
-        ang[A_H + i] = psi
-        JA[A_H + i, 2] = dpsi
-        alc[A_H + i] = d2psi * thd * thd
+    lk, t0, step = geo.linkage_rad, geo.linkage_theta0_rad, geo.linkage_step_rad
+    for i in range(4):                      # rear links follow the subframe through psi(theta)
+        ang[A_H + i] = _interp_uniform(th, t0, step, lk[0, i])
+        JA[A_H + i, 2] = _interp_uniform(th, t0, step, lk[1, i])
+        alc[A_H + i] = _interp_uniform(th, t0, step, lk[2, i]) * thd * thd
     for k in range(N_RU):
         ang[A_L0 + k] = q[2] + q[3 + k]
         JA[A_L0 + k, 2] = 1.0
@@ -110,30 +238,34 @@ def kinematics(q, qd, pt_base, pt_ang, pt_off, boom_z0, lk, lk_t0, lk_step, R, J
         for i in range(NQ):
             w += JA[a, i] * qd[i]
         W[a] = w
-    # points, in order (bases precede)
-    for p in range(N_POINTS):
-        b = pt_base[p]
-        a = pt_ang[p]
-        if b < 0:          # boom CG: vertical DOF only
-            R[p, 0] = pt_off[p, 0]
-            R[p, 1] = boom_z0 + q[0]
-            for i in range(NQ):
-                JP[p, 0, i] = 0.0
-                JP[p, 1, i] = 0.0
+        wk.cos_ang[a] = math.cos(ang[a])
+        wk.sin_ang[a] = math.sin(ang[a])
+
+
+@njit(cache=True, error_model="numpy")
+def kinematics(q, qd, geo, wk):
+    """Positions R, Jacobians JP and velocity-product accelerations AC of all points."""
+    _angles(q, qd, geo, wk)
+    R, JP, AC, JA, W, alc = wk.R, wk.JP, wk.AC, wk.JA, wk.W, wk.alc
+    for p in range(N_POINTS):              # in order: bases precede
+        b = geo.point_base[p]
+        a = geo.point_angle[p]
+        ox, oz = geo.point_offset_m[p, 0], geo.point_offset_m[p, 1]
+        if b < 0:                          # boom CG: vertical DOF only
+            R[p, 0] = ox
+            R[p, 1] = geo.boom_z0_m + q[0]
+            JP[p, :, :] = 0.0
             JP[p, 1, 0] = 1.0
             AC[p, 0] = 0.0
             AC[p, 1] = 0.0
             continue
-        ox, oz = pt_off[p, 0], pt_off[p, 1]
         if a < 0:
             dxr, dzr = ox, oz
-            for i in range(NQ):
-                JP[p, 0, i] = JP[b, 0, i]
-                JP[p, 1, i] = JP[b, 1, i]
+            JP[p, :, :] = JP[b, :, :]
             AC[p, 0] = AC[b, 0]
             AC[p, 1] = AC[b, 1]
         else:
-            c, s = math.cos(ang[a]), math.sin(ang[a])
+            c, s = wk.cos_ang[a], wk.sin_ang[a]
             dxr = c * ox - s * oz
             dzr = s * ox + c * oz
             w = W[a]
@@ -144,317 +276,315 @@ def kinematics(q, qd, pt_base, pt_ang, pt_off, boom_z0, lk, lk_t0, lk_step, R, J
             AC[p, 1] = AC[b, 1] + dxr * alc[a] - w * w * dzr
         R[p, 0] = R[b, 0] + dxr
         R[p, 1] = R[b, 1] + dzr
-    return alc
 
 
-@njit(cache=True)
-def _add_force(Q, JP, p, fx, fz):
-    for i in range(NQ):
-        Q[i] += JP[p, 0, i] * fx + JP[p, 1, i] * fz
-
-
-@njit(cache=True)
-def _add_damping(Cm, JP, p, dirx, dirz, c):
-    """C += c (J^T e)(e^T J) for a damper of rate c acting along unit direction e at point p."""
-    g = np.empty(NQ)
-    for i in range(NQ):
-        g[i] = JP[p, 0, i] * dirx + JP[p, 1, i] * dirz
-    for i in range(NQ):
-        for j in range(NQ):
-            Cm[i, j] += c * g[i] * g[j]
-
-
-@njit(cache=True)
-def _add_pair_force(Q, Cm, JP, R, p1, p2, f, c_eff, v):
-    """Force f pushing points p1 and p2 apart along their line (cylinder); returns (length, rate)."""
-    ex = R[p1, 0] - R[p2, 0]
-    ez = R[p1, 1] - R[p2, 1]
-    ln = math.sqrt(ex * ex + ez * ez)
-    ex /= ln
-    ez /= ln
-    g = np.empty(NQ)
-    rate = 0.0
-    for i in range(NQ):
-        g[i] = (JP[p1, 0, i] - JP[p2, 0, i]) * ex + (JP[p1, 1, i] - JP[p2, 1, i]) * ez
-        rate += g[i] * v[i]
-    for i in range(NQ):
-        Q[i] += f * g[i]
-    if c_eff > 0.0:
+@njit(cache=True, error_model="numpy")
+def mass_matrix(geo, gravity, wk):
+    """M = sum m J^T J + I Ja^T Ja; Q starts with gravity and the velocity-product terms."""
+    M, Q, JP, AC, JA, alc = wk.M, wk.Q, wk.JP, wk.AC, wk.JA, wk.alc
+    M[:, :] = 0.0
+    Q[:] = 0.0
+    for bi in range(N_BODIES):
+        p = geo.body_point[bi]
+        a = geo.body_angle[bi]
+        m = geo.body_mass_kg[bi]
+        inertia = geo.body_inertia_kgm2[bi]
         for i in range(NQ):
-            for j in range(NQ):
-                Cm[i, j] += c_eff * g[i] * g[j]
-    return ln, rate
-
-
-@njit(cache=True)
-def _cholesky_solve(A, b):
-    n = b.size
-    L = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            s = A[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if s <= 0.0:
-                    return b * np.nan
-                L[i, i] = math.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    y = np.empty(n)
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s -= L[i, k] * y[k]
-        y[i] = s / L[i, i]
-    x = np.empty(n)
-    for i in range(n - 1, -1, -1):
-        s = y[i]
-        for k in range(i + 1, n):
-            s -= L[k, i] * x[k]
-        x[i] = s / L[i, i]
-    return x
-
-
-@njit(cache=True)
-def evaluate(q, qd, x_boom, v, dt, damp_on, geo_i, geo_f, lk, crow, c_pt, c_scale, surf, umax, mult,
-             x0, dx, tool_h, tool_v, coef, ext_row, z_tb_prev, hyd_dev, out_contact, out_misc):
-    """Mass matrix, damping matrix and generalised forces at one instant.
-
-    ``damp_on`` = 0 gives the quasi-static contact (no sidewall damping), used for the static
-    equilibrium and the linearisation.  Per-contact results go to ``out_contact`` (6 x 6:
-    z_tb, Fz, Fx, dFz/dz, sinkage, converged) and the rest to ``out_misc``."""
-    pt_base = geo_i[0]
-    pt_ang = geo_i[1]
-    body_pt = geo_i[2]
-    body_ang = geo_i[3]
-    pt_off = geo_f[0:N_POINTS, 0:2]
-    boom_z0 = geo_f[N_POINTS, 0]
-    lk_t0 = geo_f[N_POINTS, 1]
-    lk_step = geo_f[N_POINTS + 1, 0]
-    R = np.empty((N_POINTS, 2))
-    JP = np.empty((N_POINTS, 2, NQ))
-    AC = np.empty((N_POINTS, 2))
-    ang = np.empty(N_ANG)
-    JA = np.empty((N_ANG, NQ))
-    W = np.empty(N_ANG)
-    alc = kinematics(q, qd, pt_base, pt_ang, pt_off, boom_z0, lk, lk_t0, lk_step, R, JP, AC, ang, JA, W)
-    M = np.zeros((NQ, NQ))
-    Cm = np.zeros((NQ, NQ))
-    Q = np.zeros(NQ)
-    g = coef[K_GRAVITY]
-    nb = body_pt.size
-    for bi in range(nb):
-        p = body_pt[bi]
-        if p < 0:
-            continue
-        a = body_ang[bi]
-        m = geo_f[N_POINTS + 2 + bi, 0]
-        inertia = geo_f[N_POINTS + 2 + bi, 1]
-        for i in range(NQ):
-            Q[i] -= m * (JP[p, 0, i] * AC[p, 0] + JP[p, 1, i] * (AC[p, 1] + g))
-            for j in range(NQ):
+            Q[i] -= m * (JP[p, 0, i] * AC[p, 0] + JP[p, 1, i] * (AC[p, 1] + gravity))
+            for j in range(i, NQ):
                 M[i, j] += m * (JP[p, 0, i] * JP[p, 0, j] + JP[p, 1, i] * JP[p, 1, j])
         if a >= 0 and inertia > 0.0:
             for i in range(NQ):
                 Q[i] -= inertia * JA[a, i] * alc[a]
-                for j in range(NQ):
+                for j in range(i, NQ):
                     M[i, j] += inertia * JA[a, i] * JA[a, j]
-    # tires (A.49-A.51 with the treadband solve)
-    tol = coef[K_TOL]
-    maxit = int(coef[K_MAXIT])
-    iters = 0
+    for i in range(NQ):
+        for j in range(i):
+            M[i, j] = M[j, i]
+
+
+# ---------------------------------------------------------------------------------------
+# forces
+# ---------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _add_force(wk, p, fx, fz):
+    for i in range(NQ):
+        wk.Q[i] += wk.JP[p, 0, i] * fx + wk.JP[p, 1, i] * fz
+
+
+@njit(cache=True, error_model="numpy")
+def _add_damping(wk, g, c):
+    """C += c g g^T for a damper of rate c acting along g = J^T e."""
+    for i in range(NQ):
+        for j in range(NQ):
+            wk.C[i, j] += c * g[i] * g[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _vertical_rate(wk, p, qd):
+    v = 0.0
+    for i in range(NQ):
+        v += wk.JP[p, 1, i] * qd[i]
+    return v
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_direction(wk, p1, p2, qd):
+    """wk.grad = J^T e for the unit vector e from p2 to p1; returns (distance, its rate)."""
+    ex = wk.R[p1, 0] - wk.R[p2, 0]
+    ez = wk.R[p1, 1] - wk.R[p2, 1]
+    ln = math.sqrt(ex * ex + ez * ez)
+    ex /= ln
+    ez /= ln
+    rate = 0.0
+    for i in range(NQ):
+        wk.grad[i] = (wk.JP[p1, 0, i] - wk.JP[p2, 0, i]) * ex + (wk.JP[p1, 1, i] - wk.JP[p2, 1, i]) * ez
+        rate += wk.grad[i] * qd[i]
+    return ln, rate
+
+
+@njit(cache=True, error_model="numpy")
+def tire_forces(st, x_boom, damp_on, dt, v, con, ter, win, laws, wk):
+    """Treadband solves and tire forces (A.49-A.51); the sidewall damper seen through the soil
+    spring enters C.  ``damp_on`` = 0: quasi-static contact (no sidewall damping)."""
+    m_rate = laws.sinkage_rate_exponent if damp_on != 0 else 0.0
     for ci in range(N_CONTACT):
-        p = c_pt[ci]
-        tr = int(crow[ci, C_TRACK])
-        x_w = x_boom + R[p, 0]
-        vz = 0.0
-        for i in range(NQ):
-            vz += JP[p, 1, i] * qd[i]
-        row = crow[ci].copy()
-        if damp_on == 0:
-            row[4] = 0.0
-        # quasi-static calls (damp_on = 0) have no loading rate: z_tb_prev is then only a guess
-        z, fz, fx, dfz, sink, it, conv = solve_treadband(
-            x_w, R[p, 1], vz, z_tb_prev[ci], dt, row, surf[tr], umax[tr], mult[tr], x0, dx, v,
-            coef[K_SINK_RATE_EXP] if damp_on != 0 else 0.0, coef[K_SINK_RATE_REF], tol, maxit)
-        iters += it
-        sc = c_scale[ci]
-        _add_force(Q, JP, p, sc * fx, sc * fz)
-        if damp_on != 0:
+        tire = con[ci]
+        p = tire.point
+        z_prev = st.z_tb_m[0, ci]
+        # quasi-static calls have no loading rate: z_prev is only a guess there
+        guess = z_prev if damp_on == 0 else 3.0 * (z_prev - st.z_tb_m[1, ci]) + st.z_tb_m[2, ci]
+        c = tire.damping_ns_per_m if damp_on != 0 else 0.0
+        z, fz, fx, dfz, sink, evals, conv = solve_treadband(
+            tire, ci, x_boom + wk.R[p, 0], wk.R[p, 1], _vertical_rate(wk, p, st.qd), z_prev, guess, dt, c, ter, win,
+            v, m_rate, laws.sinkage_rate_reference_mps, laws.solver_tol_n if damp_on != 0 else STATIC_TOL_N,
+            laws.solver_max_iterations)
+        _add_force(wk, p, tire.count * fx, tire.count * fz)
+        if c > 0.0:
             ks = -dfz
-            c = row[4]
-            ka = row[2] + 2.0 * row[3] * max(z - (R[p, 1] - row[C_R]), 0.0)
-            c_eff = c * ks / (ka + c / dt + ks)
-            _add_damping(Cm, JP, p, 0.0, 1.0, sc * c_eff)
-        out_contact[ci, 0] = z
-        out_contact[ci, 1] = fz
-        out_contact[ci, 2] = fx
-        out_contact[ci, 3] = dfz
-        out_contact[ci, 4] = sink
-        out_contact[ci, 5] = 1.0 if conv else 0.0
-    # frame cylinder (3.4.1): constant force pushing boom point M and subframe point K apart
-    ln, rate = _add_pair_force(Q, Cm, JP, R, P_M, P_K, coef[K_FRAME_FORCE], 0.0, qd)
-    out_misc[0] = ln
-    out_misc[1] = coef[K_FRAME_FORCE]
-    # row units: cylinders, link friction/damping, opener, external forces
+            d = z - (wk.R[p, 1] - tire.radius_m)
+            ka = tire.sidewall_a_n_per_m + 2.0 * tire.sidewall_b_n_per_m2 * max(d, 0.0)
+            for i in range(NQ):
+                wk.grad[i] = wk.JP[p, 1, i]
+            _add_damping(wk, wk.grad, tire.count * c * ks / (ka + c / dt + ks))
+        wk.tire_z_m[ci] = z
+        wk.tire_fz_n[ci] = fz
+        wk.tire_fx_n[ci] = fx
+        wk.tire_dfz_n_per_m[ci] = dfz
+        wk.tire_sinkage_m[ci] = sink
+        wk.tire_converged[ci] = 1 if conv else 0
+        wk.tire_evaluations[ci] = evals
+
+
+@njit(cache=True, error_model="numpy")
+def cylinder_forces(qd, hyd_force_n, laws, wk):
+    """Frame cylinder (3.4.1: constant force pushing boom point M and subframe point K apart) and
+    the row-unit cylinders: set force plus series-compliance deviation, seal friction, viscosity."""
+    ln, _ = _pair_direction(wk, P_M, P_K, qd)
+    for i in range(NQ):
+        wk.Q[i] += laws.frame_cylinder_force_n * wk.grad[i]
+    wk.frame_cyl_length_m = ln
+    wk.frame_cyl_force_n = laws.frame_cylinder_force_n
+    for k in range(N_RU):
+        ln, rate = _pair_direction(wk, P_RU0 + 8 * k + RU_Y, P_RU0 + 8 * k + RU_B3, qd)
+        f = laws.ru_cylinder_force_n + hyd_force_n[k] - laws.cylinder_viscous_ns_per_m * rate
+        c_eff = laws.cylinder_viscous_ns_per_m
+        fc = laws.cylinder_coulomb_n
+        if fc > 0.0:
+            vs = laws.cylinder_coulomb_velocity_mps
+            th = math.tanh(rate / vs)
+            f -= fc * th
+            c_eff += fc * (1.0 - th * th) / vs
+        for i in range(NQ):
+            wk.Q[i] += f * wk.grad[i]
+        if c_eff > 0.0:
+            _add_damping(wk, wk.grad, c_eff)
+        wk.ru_cyl_length_m[k] = ln
+        wk.ru_cyl_force_n[k] = f
+        wk.ru_cyl_rate_mps[k] = rate
+
+
+@njit(cache=True, error_model="numpy")
+def link_torques(qd, laws, wk):
+    """Coulomb (tanh) and viscous torque on each row unit's relative link angle."""
+    for k in range(N_RU):
+        jl = 3 + k
+        tc = laws.link_coulomb_nm
+        if tc > 0.0:
+            ws = laws.link_coulomb_velocity_radps
+            th = math.tanh(qd[jl] / ws)
+            wk.Q[jl] -= tc * th
+            wk.C[jl, jl] += tc * (1.0 - th * th) / ws
+        cv = laws.link_viscous_nms_per_rad
+        if cv > 0.0:
+            wk.Q[jl] -= cv * qd[jl]
+            wk.C[jl, jl] += cv
+
+
+@njit(cache=True, error_model="numpy")
+def opener_forces(qd, x_boom, damp_on, ext_row, ter, laws, wk):
+    """Openers (3.4.4): McKyes-Ali draft and lift by depth, side adhesion against the vertical
+    motion; external forces at the opener tips and packer centres; boom and subframe loads."""
     for k in range(N_RU):
         base = P_RU0 + 8 * k
-        # cylinder: constant force (+ series-compliance deviation) with optional friction and viscosity
-        p1, p2 = base + RU_Y, base + RU_B3
-        ex = R[p1, 0] - R[p2, 0]
-        ez = R[p1, 1] - R[p2, 1]
-        ln = math.sqrt(ex * ex + ez * ez)
-        rate = 0.0
-        for i in range(NQ):
-            rate += ((JP[p1, 0, i] - JP[p2, 0, i]) * ex + (JP[p1, 1, i] - JP[p2, 1, i]) * ez) / ln * qd[i]
-        f = coef[K_RU_FORCE] + hyd_dev[k]
-        c_eff = coef[K_CYL_VISCOUS]
-        fc = coef[K_CYL_COULOMB]
-        if fc > 0.0:
-            vs = coef[K_CYL_COULOMB_VEL]
-            th_ = math.tanh(rate / vs)
-            f -= fc * th_
-            c_eff += fc * (1.0 - th_ * th_) / vs
-        f -= coef[K_CYL_VISCOUS] * rate
-        ln, rate = _add_pair_force(Q, Cm, JP, R, p1, p2, f, c_eff, qd)
-        out_misc[2 + k] = ln
-        out_misc[5 + k] = f
-        out_misc[8 + k] = rate
-        # link joint: Coulomb (tanh) and viscous torque on the relative link angle
-        jl = 3 + k
-        tc = coef[K_LINK_COULOMB]
-        if tc > 0.0:
-            ws = coef[K_LINK_COULOMB_VEL]
-            th_ = math.tanh(qd[jl] / ws)
-            Q[jl] -= tc * th_
-            Cm[jl, jl] += tc * (1.0 - th_ * th_) / ws
-        if coef[K_LINK_VISCOUS] > 0.0:
-            Q[jl] -= coef[K_LINK_VISCOUS] * qd[jl]
-            Cm[jl, jl] += coef[K_LINK_VISCOUS]
-        # opener (3.4.4): McKyes-Ali draft/lift by depth, side adhesion against the vertical motion
         pt = base + RU_T
-        xt = x_boom + R[pt, 0]
-        surf_op = _interp_uniform(xt, x0, dx, surf[TRACK_OP0 + k])
-        depth = surf_op - R[pt, 1]
+        xt = x_boom + wk.R[pt, 0]
+        surf, strength = _track_at(ter, TRACK_OP0 + k, xt)
+        depth = surf - wk.R[pt, 1]
         draft = 0.0
         lift = 0.0
-        if depth > 0.0 and coef[K_TOOL_SCALE] > 0.0:
-            sm = coef[K_TOOL_SCALE] * _interp_uniform(xt, x0, dx, mult[TRACK_OP0 + k])
-            draft = sm * _interp_uniform(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_h)
-            lift = sm * _interp_uniform(depth, 0.0, coef[K_TOOL_DEPTH_STEP], tool_v)
-            vzt = 0.0
-            for i in range(NQ):
-                vzt += JP[pt, 1, i] * qd[i]
-            fa = sm * coef[K_ADHESION] * depth
-            va = coef[K_ADH_VEL]
-            act = 1.0 - math.exp(-abs(vzt) / va)         # exponential low-speed activation
-            lift -= math.copysign(fa * act, vzt)
+        if depth > 0.0 and laws.tool_force_scale > 0.0:
+            sm = laws.tool_force_scale * strength
+            draft = sm * _interp_uniform(depth, 0.0, laws.tool_depth_step_m, laws.tool_draft_n)
+            lift = sm * _interp_uniform(depth, 0.0, laws.tool_depth_step_m, laws.tool_lift_n)
+            vzt = _vertical_rate(wk, pt, qd)
+            fa = sm * laws.side_adhesion_n_per_m * depth
+            va = laws.adhesion_activation_mps
+            lift -= math.copysign(fa * (1.0 - math.exp(-abs(vzt) / va)), vzt)   # exponential low-speed activation
             if damp_on != 0:
-                _add_damping(Cm, JP, pt, 0.0, 1.0, fa * math.exp(-abs(vzt) / va) / va)
-        _add_force(Q, JP, pt, -draft + ext_row[E_OPENER_X0 + k], lift + ext_row[E_OPENER_Z0 + k])
-        _add_force(Q, JP, base + RU_PC, ext_row[E_PACKER_X0 + k], ext_row[E_PACKER_Z0 + k])
-        out_misc[11 + k] = depth
-        out_misc[14 + k] = draft
-        out_misc[17 + k] = lift
-        out_misc[20 + k] = surf_op
-        out_misc[23 + k] = R[pt, 1]
-    _add_force(Q, JP, P_BOOM, 0.0, ext_row[E_BOOM_Z])
-    _add_force(Q, JP, P_SFCG, 0.0, ext_row[E_SF_Z])
-    out_misc[26] = iters
-    return M, Cm, Q, R, JP, AC
+                for i in range(NQ):
+                    wk.grad[i] = wk.JP[pt, 1, i]
+                _add_damping(wk, wk.grad, fa * math.exp(-abs(vzt) / va) / va)
+        _add_force(wk, pt, -draft + ext_row[E_OPENER_X0 + k], lift + ext_row[E_OPENER_Z0 + k])
+        _add_force(wk, base + RU_PC, ext_row[E_PACKER_X0 + k], ext_row[E_PACKER_Z0 + k])
+        wk.opener_depth_m[k] = depth
+        wk.opener_draft_n[k] = draft
+        wk.opener_lift_n[k] = lift
+        wk.opener_surface_m[k] = surf
+        wk.opener_tip_z_m[k] = wk.R[pt, 1]
+    _add_force(wk, P_BOOM, 0.0, ext_row[E_BOOM_Z])
+    _add_force(wk, P_SFCG, 0.0, ext_row[E_SF_Z])
 
 
-@njit(cache=True)
-def run_kernel(q0, qd0, ztb0, hyd0, n_steps, dt, v, x_boom0, geo_i, geo_f, lk, crow, c_pt, c_scale,
-               surf, umax, mult, x0, dx, tool_h, tool_v, coef, ext, pw_base, tip_static, q_lim, out):
-    """Integrate ``n_steps``; returns (status, failing step, failing coordinate or contact index).
+@njit(cache=True, error_model="numpy")
+def evaluate(st, x_boom, ext_row, damp_on, dt, v, geo, con, ter, win, laws, wk):
+    """Mass matrix M, damping matrix C and generalised forces Q at one instant (into ``wk``)."""
+    kinematics(st.q, st.qd, geo, wk)
+    mass_matrix(geo, laws.gravity_mps2, wk)
+    wk.C[:, :] = 0.0
+    tire_forces(st, x_boom, damp_on, dt, v, con, ter, win, laws, wk)
+    cylinder_forces(st.qd, st.hyd_force_n, laws, wk)
+    link_torques(st.qd, laws, wk)
+    opener_forces(st.qd, x_boom, damp_on, ext_row, ter, laws, wk)
 
-    ``tip_static`` is (2, 3): the openers' static tip heights and their x positions at t = 0."""
-    q = q0.copy()
-    qd = qd0.copy()
-    ztb = ztb0.copy()
-    hyd = hyd0.copy()
-    oc = np.zeros((N_CONTACT, 6))
-    om = np.zeros(32)
-    fb = coef[K_FEEDBACK]
+
+# ---------------------------------------------------------------------------------------
+# the time loop
+# ---------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _solve_accelerations(dt, wk):
+    """qdd from (M + dt C) qdd = Q by Cholesky; False if the matrix is not positive definite."""
+    L, b, x = wk.chol, wk.Q, wk.qdd
+    for i in range(NQ):
+        for j in range(i + 1):
+            s = wk.M[i, j] + dt * wk.C[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if s <= 0.0:
+                    return False
+                L[i, i] = math.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for i in range(NQ):
+        s = b[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(NQ - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, NQ):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _record(o, t, x_boom, st, drive, con, ter, wk):
+    o[O_T] = t
+    for i in range(NQ):
+        o[O_Q + i] = st.q[i]
+        o[O_QD + i] = st.qd[i]
+        o[O_QDD + i] = wk.qdd[i]
+    for s in range(5):                     # accelerometers: boom IMU, subframe, row units 1-3
+        p = P_IMU if s == 0 else (P_SFACC if s == 1 else P_RU0 + 8 * (s - 2) + RU_ACC)
+        ax = wk.AC[p, 0]
+        az = wk.AC[p, 1]
+        for i in range(NQ):
+            ax += wk.JP[p, 0, i] * wk.qdd[i]
+            az += wk.JP[p, 1, i] * wk.qdd[i]
+        o[O_A_IMU + 2 * s] = ax
+        o[O_A_IMU + 2 * s + 1] = az
+    iters = 0
+    for ci in range(N_CONTACT):
+        o[O_ZTB + ci] = wk.tire_z_m[ci]
+        o[O_FZ + ci] = wk.tire_fz_n[ci]
+        o[O_FX + ci] = wk.tire_fx_n[ci]
+        o[O_SINK + ci] = wk.tire_sinkage_m[ci]
+        o[O_SURF + ci] = _track_at(ter, con[ci].track, x_boom + wk.R[con[ci].point, 0])[0]
+        iters += wk.tire_evaluations[ci]
+    for k in range(N_RU):
+        o[O_DEPTH + k] = wk.opener_depth_m[k]
+        o[O_DRAFT + k] = wk.opener_draft_n[k]
+        o[O_LIFT + k] = wk.opener_lift_n[k]
+        o[O_RU_CYL_LEN + k] = wk.ru_cyl_length_m[k]
+        o[O_RU_CYL_F + k] = wk.ru_cyl_force_n[k]
+        o[O_OPSURF + k] = wk.opener_surface_m[k]
+        o[O_DOP + k] = wk.opener_tip_z_m[k] - drive.tip_static_z_m[k]
+    o[O_FRAME_CYL_LEN] = wk.frame_cyl_length_m
+    o[O_FRAME_CYL_F] = wk.frame_cyl_force_n
+    o[O_XBOOM] = x_boom
+    o[O_ITER] = iters
+
+
+@njit(cache=True, error_model="numpy")
+def run_kernel(st, drive, geo, con, ter, win, laws, wk, out):
+    """Integrate ``drive.n_steps`` from ``st`` (advanced in place), recording into ``out``;
+    returns (status, failing step, failing coordinate or contact index)."""
+    dt, v = drive.dt_s, drive.speed_mps
+    q, qd, zh, hyd = st.q, st.qd, st.z_tb_m, st.hyd_force_n
+    ext = drive.external_force_n
+    fb = laws.feedback_fraction
     # next packer-track node to write, per row unit: the node just ahead of the opener tip at t = 0
     next_node = np.zeros(N_RU, dtype=np.int64)
     for k in range(N_RU):
-        next_node[k] = int(math.floor((tip_static[1, k] - x0) / dx)) + 1
-    n_ext = ext.shape[0]
-    for n in range(n_steps):
+        next_node[k] = int(math.floor((drive.tip_static_x_m[k] - ter.x0_m) / ter.dx_m)) + 1
+    for n in range(drive.n_steps):
         t = n * dt
-        xb = x_boom0 + v * t
-        er = ext[min(n, n_ext - 1)]
-        M, Cm, Q, R, JP, AC = evaluate(q, qd, xb, v, dt, 1, geo_i, geo_f, lk, crow, c_pt, c_scale, surf, umax,
-                                       mult, x0, dx, tool_h, tool_v, coef, er, ztb, hyd, oc, om)
+        xb = drive.x_boom0_m + v * t
+        evaluate(st, xb, ext[min(n, ext.shape[0] - 1)], 1, dt, v, geo, con, ter, win, laws, wk)
         for ci in range(N_CONTACT):
-            if oc[ci, 5] == 0.0:
+            if wk.tire_converged[ci] == 0:
                 return ERR_CONTACT, n, ci
-        A = M + dt * Cm
-        qdd = _cholesky_solve(A, Q)
+        if not _solve_accelerations(dt, wk):
+            return ERR_NONFINITE, n, 0
         for i in range(NQ):
-            if not math.isfinite(qdd[i]):
+            if not math.isfinite(wk.qdd[i]):
                 return ERR_NONFINITE, n, i
-        # record
-        o = out[n]
-        o[O_T] = t
-        for i in range(NQ):
-            o[O_Q + i] = q[i]
-            o[O_QD + i] = qd[i]
-            o[O_QDD + i] = qdd[i]
-        pts = (P_IMU, P_SFACC, P_RU0 + RU_ACC, P_RU0 + 8 + RU_ACC, P_RU0 + 16 + RU_ACC)
-        for s in range(5):
-            p = pts[s]
-            ax = AC[p, 0]
-            az = AC[p, 1]
-            for i in range(NQ):
-                ax += JP[p, 0, i] * qdd[i]
-                az += JP[p, 1, i] * qdd[i]
-            o[O_A_IMU + 2 * s] = ax
-            o[O_A_IMU + 2 * s + 1] = az
+        _record(out[n], t, xb, st, drive, con, ter, wk)
+        # soil memory and the treadband history (damper, predictor)
         for ci in range(N_CONTACT):
-            p = c_pt[ci]
-            o[O_ZTB + ci] = oc[ci, 0]
-            o[O_FZ + ci] = oc[ci, 1]
-            o[O_FX + ci] = oc[ci, 2]
-            o[O_SINK + ci] = oc[ci, 4]
-            o[O_SURF + ci] = _interp_uniform(xb + R[p, 0], x0, dx, surf[int(crow[ci, C_TRACK])])
-        for k in range(N_RU):
-            o[O_DEPTH + k] = om[11 + k]
-            o[O_DRAFT + k] = om[14 + k]
-            o[O_LIFT + k] = om[17 + k]
-            o[O_RU_CYL_LEN + k] = om[2 + k]
-            o[O_RU_CYL_F + k] = om[5 + k]
-            o[O_OPSURF + k] = om[20 + k]
-            o[O_DOP + k] = om[23 + k] - tip_static[0, k]
-        o[O_FRAME_CYL_LEN] = om[0]
-        o[O_FRAME_CYL_F] = om[1]
-        o[O_XBOOM] = xb
-        o[O_ITER] = om[26]
-        # soil memory and damper history
-        for ci in range(N_CONTACT):
-            p = c_pt[ci]
-            commit_memory(oc[ci, 0], xb + R[p, 0], crow[ci, C_R], surf[int(crow[ci, C_TRACK])],
-                          umax[int(crow[ci, C_TRACK])], x0, dx)
-            ztb[ci] = oc[ci, 0]
+            commit_memory(con[ci], ci, wk.tire_z_m[ci], ter, win)
+            zh[2, ci] = zh[1, ci]
+            zh[1, ci] = zh[0, ci]
+            zh[0, ci] = wk.tire_z_m[ci]
         # packer terrain made online from the opener's (Eq. 3.3): nodes the opener tip has passed
         for k in range(N_RU):
-            j_tip = int(math.floor((xb + R[P_RU0 + 8 * k + RU_T, 0] - x0) / dx))
-            d_op = om[23 + k] - tip_static[0, k]
-            while next_node[k] <= j_tip and next_node[k] < pw_base.shape[1]:
-                surf[TRACK_PW0 + k, next_node[k]] = pw_base[k, next_node[k]] + fb * d_op
+            j_tip = int(math.floor((xb + wk.R[P_RU0 + 8 * k + RU_T, 0] - ter.x0_m) / ter.dx_m))
+            d_op = wk.opener_tip_z_m[k] - drive.tip_static_z_m[k]
+            while next_node[k] <= j_tip and next_node[k] < drive.packer_base_m.shape[1]:
+                ter.nodes[TRACK_PW0 + k, next_node[k]].surface_m = drive.packer_base_m[k, next_node[k]] + fb * d_op
                 next_node[k] += 1
         # hydraulic series compliance of the row-unit cylinders (off when stiffness is 0)
-        if coef[K_HYD_STIFF] > 0.0:
+        if laws.hydraulic_stiffness_n_per_m > 0.0:
             for k in range(N_RU):
-                hyd[k] += dt * (-coef[K_HYD_STIFF] * om[8 + k] - hyd[k] / coef[K_HYD_RELAX])
+                hyd[k] += dt * (-laws.hydraulic_stiffness_n_per_m * wk.ru_cyl_rate_mps[k]
+                                - hyd[k] / laws.hydraulic_relaxation_s)
         # semi-implicit Euler
         for i in range(NQ):
-            qd[i] += dt * qdd[i]
+            qd[i] += dt * wk.qdd[i]
             q[i] += dt * qd[i]
         for i in range(NQ):
-            if abs(q[i]) > q_lim[i] or not math.isfinite(q[i]):
+            if abs(q[i]) > drive.q_limits[i] or not math.isfinite(q[i]):
                 return ERR_UNSTABLE, n, i
-    return OK, n_steps, -1
+    return OK, drive.n_steps, -1

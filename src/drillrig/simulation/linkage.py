@@ -20,6 +20,11 @@ import numpy as np
 from drillrig.errors import DrillrigError
 
 
+TABLE_HALF_RANGE_RAD = 0.3      # subframe angles tabulated, and the step
+TABLE_STEP_RAD = 5e-4
+TABLE_SIZE = int(round(2 * TABLE_HALF_RANGE_RAD / TABLE_STEP_RAD)) + 1   # the kernel's records hold tables this long
+
+
 class LinkageError(DrillrigError):
     """The rear linkage cannot be closed (locked or out of range)."""
 
@@ -99,9 +104,9 @@ class RearLinkage:
         dpt, dpts = np.linalg.solve(j2, de - dc)
         return np.array([dph, dps, dpt, dpts])
 
-    def table(self, half_range_rad: float = 0.3, step_rad: float = 5e-4):
-        """Grid of theta with psi, dpsi/dtheta and d2psi/dtheta2 (each shaped (4, n))."""
-        theta = np.arange(-half_range_rad, half_range_rad + step_rad / 2, step_rad)
+    def table(self):
+        """Grid of theta with psi, dpsi/dtheta and d2psi/dtheta2 (each shaped (4, TABLE_SIZE))."""
+        theta = -TABLE_HALF_RANGE_RAD + TABLE_STEP_RAD * np.arange(TABLE_SIZE)
         psi = np.zeros((4, theta.size))
         dpsi = np.zeros_like(psi)
         i0 = int(np.argmin(np.abs(theta)))

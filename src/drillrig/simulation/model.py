@@ -8,6 +8,7 @@ angle, subframe angle, row-unit link angles 1-3 (rad, relative to the subframe, 
 """
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -16,6 +17,7 @@ import numpy as np
 from drillrig.constants import G_MPS2
 from drillrig.errors import DrillrigError
 from drillrig.simulation import integrator as K
+from drillrig.simulation import soil
 from drillrig.simulation import tool as tool_model
 from drillrig.simulation.linkage import RearLinkage
 from drillrig.simulation.parameters import Parameters
@@ -58,47 +60,47 @@ class Machine:
     pressure_kpa: float
     depth_m: float
     design: dict[str, np.ndarray]
-    geo_i: np.ndarray
-    geo_f: np.ndarray
-    lk: np.ndarray
-    crow: np.ndarray
-    c_pt: np.ndarray
-    c_scale: np.ndarray
-    tool_h: np.ndarray
-    tool_v: np.ndarray
-    coef: np.ndarray
+    geometry: np.record           # integrator.GEOMETRY
+    contacts: np.ndarray          # soil.CONTACT, one per CONTACT_NAMES
+    laws: np.record               # integrator.LAWS: the baseline force laws (SimulationInputs.force_laws edits a copy)
     link_angle0_rad: float
-    n_bodies: int
     body_names: list[str] = field(default_factory=list)
 
     @property
     def total_mass_kg(self) -> float:
-        return float(self.geo_f[K.N_POINTS + 2: K.N_POINTS + 2 + self.n_bodies, 0].sum())
+        return float(self.geometry.body_mass_kg.sum())
 
 
-def _contact_rows(p: Parameters, spring_loads_n: np.ndarray | None) -> np.ndarray:
-    rows = np.zeros((K.N_CONTACT, 10))
+def _contacts(p: Parameters, spring_loads_n: np.ndarray) -> np.ndarray:
     spec = [("walking_axle", "field", K.TRACK_WA), ("walking_axle", "field", K.TRACK_WA),
             ("tail_wheel", "field", K.TRACK_TW)] + [("packer", "tilled", K.TRACK_PW0 + k) for k in range(K.N_RU)]
-    for ci, (tire, soil, track) in enumerate(spec):
-        t, s = f"tires.{tire}.", f"soil.{soil}."
+    con = np.zeros(K.N_CONTACT, soil.CONTACT).view(np.recarray)
+    for ci, (tire, ground, track) in enumerate(spec):
+        t, s = f"tires.{tire}.", f"soil.{ground}."
         ks, pr = p[t + "stiffness_n_per_m"], p[t + "progressivity"]
         b = p[t + "width_m"]
-        if spring_loads_n is None or pr == 0.0 or spring_loads_n[ci] <= 0.0:
+        if pr == 0.0 or spring_loads_n[ci] <= 0.0:
             ka, kb = ks, 0.0
         else:   # F = a d + b d^2 with dF/dd = ks at the static load (Table 3.1 is quoted there)
             d_s = spring_loads_n[ci] / (ks * (1.0 - pr / 2.0))
             ka, kb = (1.0 - pr) * ks, pr * ks / (2.0 * d_s)
-        rows[ci] = (p[t + "radius_m"], b, ka, kb, p[t + "damping_ns_per_m"], p[s + "n"],
-                    p[s + "kc"] / b + p[s + "kphi"], p[s + "k0"], p[s + "au"], track)   # Eq. 2.9: k = kc/b + kphi
-    return rows
+        for name, value in (("track", track), ("radius_m", p[t + "radius_m"]), ("width_m", b),
+                            ("sidewall_a_n_per_m", ka), ("sidewall_b_n_per_m2", kb),
+                            ("damping_ns_per_m", p[t + "damping_ns_per_m"]), ("soil_n", p[s + "n"]),
+                            ("soil_k", p[s + "kc"] / b + p[s + "kphi"]),     # Eq. 2.9: k = kc/b + kphi
+                            ("rebound_k0_n_per_m3", p[s + "k0"]), ("rebound_au_n_per_m4", p[s + "au"])):
+            con[name][ci] = value
+    count = p["masses.walking_axle_count"]
+    con.point = [K.P_WF, K.P_WR, K.P_TW] + [K.P_RU0 + 8 * k + K.RU_PC for k in range(K.N_RU)]
+    con["count"] = [count, count, 1.0, 1.0, 1.0, 1.0]
+    return con
 
 
 def build_machine(p: Parameters, pressure_kpa: float, depth_mm: float, *, spring_loads_n=None) -> Machine:
     """Assemble the kernel arrays.  ``spring_loads_n`` (per contact) sets the nonlinear sidewall
     laws; by default they are the static loads at :data:`REFERENCE_CONDITIONS`."""
     if spring_loads_n is None:
-        spring_loads_n = reference_spring_loads(p.to_yaml())
+        spring_loads_n = reference_spring_loads(json.dumps(p.tree))
     d = {}
     for key in ("boom_cg", "walking_pivot", "subframe_pivot", "cart_hitch_pivot", "frame_cyl_boom",
                 "frame_cyl_subframe", "subframe_cg", "subframe_accel", "hitch_end", "support_lower", "support_mid",
@@ -179,45 +181,37 @@ def build_machine(p: Parameters, pressure_kpa: float, depth_mm: float, *, spring
     for k in range(K.N_RU):
         bodies.append((f"row unit {k + 1}", K.P_RU0 + 8 * k + K.RU_CG, K.A_SF, p[m + "row_unit_kg"],
                        p[m + "row_unit_inertia_kgm2"]))
-    nb = len(bodies)
-    geo_i = np.full((4, K.N_POINTS), -1, dtype=np.int64)
-    geo_i[0], geo_i[1] = base, angi
-    geo_f = np.zeros((K.N_POINTS + 2 + nb, 2))
-    geo_f[:K.N_POINTS] = off
     lk_link = RearLinkage(A=d["subframe_pivot"], J=d["cart_hitch_pivot"], G=d["hitch_end"], D=d["support_lower"],
                           E=d["support_mid"], C=d["tail_link_pivot"], F=d["tail_link_mid"])
     theta, psi, dpsi, d2psi = _linkage_table(lk_link)
-    geo_f[K.N_POINTS] = (d["boom_cg"][1], theta[0])
-    geo_f[K.N_POINTS + 1] = (theta[1] - theta[0], 0.0)
-    for bi, (_, pid, ang, mass, inertia) in enumerate(bodies):
-        geo_i[2, bi], geo_i[3, bi] = pid, ang
-        geo_f[K.N_POINTS + 2 + bi] = (mass, inertia)
-    lk = np.stack([psi, dpsi, d2psi])
-    c_pt = np.array([K.P_WF, K.P_WR, K.P_TW] + [K.P_RU0 + 8 * k + K.RU_PC for k in range(K.N_RU)], dtype=np.int64)
-    c_scale = np.array([count, count, 1.0, 1.0, 1.0, 1.0])
+    geometry = K.record(K.GEOMETRY, point_base=base, point_angle=angi, point_offset_m=off, boom_z0_m=d["boom_cg"][1],
+                        body_point=[b[1] for b in bodies], body_angle=[b[2] for b in bodies],
+                        body_mass_kg=[b[3] for b in bodies], body_inertia_kgm2=[b[4] for b in bodies],
+                        linkage_rad=np.stack([psi, dpsi, d2psi]), linkage_theta0_rad=theta[0],
+                        linkage_step_rad=theta[1] - theta[0])
     ts = tool_model.ToolSoil.from_parameters(p)
     depth_grid, th, tv = _tool_table(ts, p["tool.max_depth_m"])
-    coef = np.zeros(K.N_COEF)
     hp = p["hydraulics.frame_pressure_kpa"]
     frame_kpa = pressure_kpa if hp is None else hp
-    coef[K.K_FEEDBACK] = p["terrain.feedback_fraction"]
-    coef[K.K_LINK_VISCOUS] = p["row_unit.link_viscous_nms_per_rad"]   # baseline joint damping (effects may replace it)
-    coef[K.K_LINK_COULOMB_VEL] = 0.01
-    coef[K.K_CYL_COULOMB_VEL] = 0.005
-    coef[K.K_HYD_RELAX] = 1.0
-    coef[K.K_SINK_RATE_REF] = 0.1
-    coef[K.K_TOOL_SCALE] = 1.0
-    coef[K.K_ADHESION] = p["tool.side_adhesion_pa"] * 2.0 * p["tool.side_length_m"]   # both sides, per m of depth
-    coef[K.K_ADH_VEL] = p["tool.adhesion_activation_mps"]
-    coef[K.K_FRAME_FORCE] = np.pi / 4 * p["hydraulics.frame_bore_m"] ** 2 * frame_kpa * 1e3     # 3.4.1
-    coef[K.K_RU_FORCE] = np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2 * pressure_kpa * 1e3
-    coef[K.K_GRAVITY] = G_MPS2
-    coef[K.K_TOL] = p["numerics.solver_tol_n"]
-    coef[K.K_MAXIT] = p["numerics.max_iterations"]
-    coef[K.K_TOOL_DEPTH_STEP] = depth_grid[1] - depth_grid[0]
-    return Machine(params=p, pressure_kpa=pressure_kpa, depth_m=depth_m, design=d, geo_i=geo_i, geo_f=geo_f, lk=lk,
-                   crow=_contact_rows(p, spring_loads_n), c_pt=c_pt, c_scale=c_scale, tool_h=th, tool_v=tv,
-                   coef=coef, link_angle0_rad=beta0, n_bodies=nb, body_names=[b[0] for b in bodies])
+    laws = K.record(
+        K.LAWS,
+        feedback_fraction=p["terrain.feedback_fraction"],
+        link_coulomb_nm=0.0, link_coulomb_velocity_radps=0.01,
+        link_viscous_nms_per_rad=p["row_unit.link_viscous_nms_per_rad"],   # baseline joint damping (effects may replace it)
+        cylinder_coulomb_n=0.0, cylinder_coulomb_velocity_mps=0.005, cylinder_viscous_ns_per_m=0.0,
+        hydraulic_stiffness_n_per_m=0.0, hydraulic_relaxation_s=1.0,
+        sinkage_rate_exponent=0.0, sinkage_rate_reference_mps=0.1,
+        tool_force_scale=1.0,
+        side_adhesion_n_per_m=p["tool.side_adhesion_pa"] * 2.0 * p["tool.side_length_m"],   # both sides, per m of depth
+        adhesion_activation_mps=p["tool.adhesion_activation_mps"],
+        frame_cylinder_force_n=np.pi / 4 * p["hydraulics.frame_bore_m"] ** 2 * frame_kpa * 1e3,     # 3.4.1
+        ru_cylinder_force_n=np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2 * pressure_kpa * 1e3,
+        gravity_mps2=G_MPS2, solver_tol_n=p["numerics.solver_tol_n"],
+        solver_max_iterations=p["numerics.max_iterations"],
+        tool_draft_n=th, tool_lift_n=tv, tool_depth_step_m=depth_grid[1] - depth_grid[0])
+    return Machine(params=p, pressure_kpa=pressure_kpa, depth_m=depth_m, design=d, geometry=geometry,
+                   contacts=_contacts(p, spring_loads_n), laws=laws, link_angle0_rad=beta0,
+                   body_names=[b[0] for b in bodies])
 
 
 _LINKAGE_CACHE: dict = {}
@@ -240,14 +234,9 @@ def _tool_table(ts, max_depth):
 
 
 @lru_cache(maxsize=16)
-def reference_spring_loads(params_yaml: str) -> np.ndarray:
+def reference_spring_loads(params_json: str) -> np.ndarray:
     """Static tire loads at the reference conditions, with linear sidewalls (sets the spring laws)."""
-    import yaml
-
-    p = Parameters(yaml.safe_load(params_yaml))
-    m = build_machine(p, *REFERENCE_CONDITIONS, spring_loads_n=np.zeros(K.N_CONTACT))
-    m.crow[:, 3] = 0.0
-    m.crow[:, 2] = [p[f"tires.{t}.stiffness_n_per_m"] for t in ("walking_axle",) * 2 + ("tail_wheel",) + ("packer",) * 3]
+    m = build_machine(Parameters(json.loads(params_json)), *REFERENCE_CONDITIONS, spring_loads_n=np.zeros(K.N_CONTACT))
     return static_equilibrium(m).loads_n
 
 
@@ -269,41 +258,49 @@ class StaticState:
 
 
 @lru_cache(maxsize=4)
-def _flat_arrays(n_nodes: int = 2401, dx: float = 0.005):
+def _flat_terrain(dx: float, n_nodes: int = 2401) -> soil.Terrain:
     """Flat virgin soil around the machine (read-only: the static solve never commits memory)."""
     x0 = -(n_nodes // 2) * dx - 2.0   # covers the machine, from ahead of the openers to behind the tail wheel
-    surf = np.zeros((K.N_TRACK, n_nodes))
-    umax = np.zeros((K.N_TRACK, n_nodes))
-    mult = np.ones((K.N_TRACK, n_nodes))
-    return surf, umax, mult, x0, dx
+    return soil.terrain(np.zeros((K.N_TRACK, n_nodes)), np.ones((K.N_TRACK, n_nodes)), x0, dx)
 
 
-def generalized_forces(m: Machine, q: np.ndarray, *, qd=None, surfaces=None, z_tb_guess=None, damp_on=0,
-                       x_boom=0.0, v=0.0, coef=None):
-    """(M, C, Q, contact results (6 x 6), misc) at ``q`` on flat virgin soil unless ``surfaces`` given."""
-    surf, umax, mult, x0, dx = surfaces if surfaces is not None else _flat_arrays(
-        dx=m.params["numerics.grid_dx_m"])
-    qd = np.zeros(K.NQ) if qd is None else qd
-    ztb = np.zeros(K.N_CONTACT) if z_tb_guess is None else z_tb_guess
-    oc = np.zeros((K.N_CONTACT, 6))
-    om = np.zeros(32)
-    M, C, Q, R, JP, AC = K.evaluate(np.asarray(q, float), qd, x_boom, v, m.params["numerics.dt_s"], damp_on,
-                                    m.geo_i, m.geo_f, m.lk, m.crow, m.c_pt, m.c_scale, surf, umax, mult, x0, dx,
-                                    m.tool_h, m.tool_v, m.coef if coef is None else coef, np.zeros(K.N_EXT), ztb,
-                                    np.zeros(K.N_RU), oc, om)
-    return M, C, Q, oc, om, R
+def node_window(m: Machine, dx_m: float) -> soil.NodeWindow:
+    """Room for the soil nodes under each of ``m``'s tires on a grid of spacing ``dx_m``."""
+    return soil.node_window(K.N_CONTACT, float(m.contacts.radius_m.max()), dx_m)
 
 
-def static_equilibrium(m: Machine, coef=None) -> StaticState:
+def initial_state(q, z_tb_m) -> np.record:
+    """At rest at ``q`` with the treadbands at ``z_tb_m`` (and there in the steps before)."""
+    return K.record(K.STATE, q=q, z_tb_m=np.tile(np.asarray(z_tb_m, dtype=float), (3, 1)))
+
+
+def generalized_forces(m: Machine, q: np.ndarray, *, qd=None, terrain: soil.Terrain | None = None, z_tb_guess=None,
+                       damp_on=0, x_boom=0.0, v=0.0, laws: np.record | None = None, work: np.record | None = None,
+                       window: soil.NodeWindow | None = None) -> np.record:
+    """One evaluation at ``q`` (on flat virgin soil unless ``terrain`` is given): the returned
+    :data:`integrator.WORK` record holds M, C, Q, the point positions R and the tire and element
+    results (``work`` and ``window``: records to reuse instead of new ones)."""
+    ter = terrain if terrain is not None else _flat_terrain(m.params["numerics.grid_dx_m"])
+    st = initial_state(q, np.zeros(K.N_CONTACT) if z_tb_guess is None else z_tb_guess)
+    if qd is not None:
+        st["qd"] = qd
+    wk = K.record(K.WORK) if work is None else work
+    K.evaluate(st, x_boom, np.zeros(K.N_EXT), damp_on, m.params["numerics.dt_s"], v, m.geometry, m.contacts, ter,
+               node_window(m, ter.dx_m) if window is None else window, m.laws if laws is None else laws, wk)
+    return wk
+
+
+def static_equilibrium(m: Machine, laws: np.record | None = None) -> StaticState:
     """Rest position on flat deformable soil, tool forces at the set depth included."""
-    flat = _flat_arrays(dx=m.params["numerics.grid_dx_m"])
+    flat = _flat_terrain(m.params["numerics.grid_dx_m"])
     ztb = np.zeros(K.N_CONTACT)
     scale = np.array([1e4, 1e4, 1e4, 1e3, 1e3, 1e3])
+    reuse = {"work": K.record(K.WORK), "window": node_window(m, flat.dx_m)}
 
     def fun(q):
-        _, _, Q, oc, _, _ = generalized_forces(m, q, surfaces=flat, z_tb_guess=ztb, coef=coef)
-        ztb[:] = oc[:, 0]
-        return Q / scale
+        wk = generalized_forces(m, q, terrain=flat, z_tb_guess=ztb, laws=laws, **reuse)
+        ztb[:] = wk["tire_z_m"]
+        return wk["Q"] / scale
 
     # damped Newton from a pose with every tire pressed in (Bekker's u^n is infinitely stiff at
     # first touch, so start inside contact); finite-difference Jacobian
@@ -328,26 +325,25 @@ def static_equilibrium(m: Machine, coef=None) -> StaticState:
     res = float(np.max(np.abs(fun(q)) * scale))
     if res > 1e-3:
         raise SimulationError(f"static equilibrium not found (residual {res:.3g} N)")
-    sol = type("Sol", (), {"x": q})
-    _, _, Q, oc, om, R = generalized_forces(m, sol.x, surfaces=flat, z_tb_guess=ztb, coef=coef)
+    wk = generalized_forces(m, q, terrain=flat, z_tb_guess=ztb, laws=laws)
     tips = [K.P_RU0 + 8 * k + K.RU_T for k in range(K.N_RU)]
-    return StaticState(q=sol.x, z_tb=oc[:, 0].copy(), loads_n=oc[:, 1].copy(), sinkage_m=oc[:, 4].copy(),
-                       tip_z=R[tips, 1].copy(), tip_x=R[tips, 0].copy(), depth_m=om[11:14].copy(),
-                       lift_n=om[17:20].copy(), draft_n=om[14:17].copy(), residual=res)
+    return StaticState(q=q, z_tb=wk.tire_z_m.copy(), loads_n=wk.tire_fz_n.copy(), sinkage_m=wk.tire_sinkage_m.copy(),
+                       tip_z=wk.R[tips, 1].copy(), tip_x=wk.R[tips, 0].copy(), depth_m=wk.opener_depth_m.copy(),
+                       lift_n=wk.opener_lift_n.copy(), draft_n=wk.opener_draft_n.copy(), residual=res)
 
 
-def linearise(m: Machine, st: StaticState, coef=None, eps: float = 1e-6):
+def linearise(m: Machine, st: StaticState, laws: np.record | None = None, eps: float = 1e-6):
     """Undamped small-motion modes about the static state: (frequencies_hz, mode shapes, M, K).
 
     Contacts are quasi-static (massless treadband: tire and soil springs in series), the
     soil on its loading curve."""
-    M, _, Q0, _, _, _ = generalized_forces(m, st.q, z_tb_guess=st.z_tb, coef=coef)
+    M = generalized_forces(m, st.q, z_tb_guess=st.z_tb, laws=laws).M
     Kmat = np.zeros((K.NQ, K.NQ))
     for j in range(K.NQ):
         dq = np.zeros(K.NQ)
         dq[j] = eps
-        _, _, Qp, _, _, _ = generalized_forces(m, st.q + dq, z_tb_guess=st.z_tb, coef=coef)
-        _, _, Qm, _, _, _ = generalized_forces(m, st.q - dq, z_tb_guess=st.z_tb, coef=coef)
+        Qp = generalized_forces(m, st.q + dq, z_tb_guess=st.z_tb, laws=laws).Q
+        Qm = generalized_forces(m, st.q - dq, z_tb_guess=st.z_tb, laws=laws).Q
         Kmat[:, j] = -(Qp - Qm) / (2 * eps)
     Ks = 0.5 * (Kmat + Kmat.T)
     from scipy.linalg import eigh

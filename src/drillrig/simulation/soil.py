@@ -2,9 +2,9 @@
 (thesis 2.2.2, 3.4.2, Eqs. 2.9-2.16, 3.1-3.2, A.51).
 
 The treadband is a rigid circle (radius R, width b) and massless.  The terrain is a grid of
-nodes (spacing dx) per wheel track, each with its original surface height and the deepest
-sinkage it has seen (``umax``; as Project Chrono's SCM terrain keeps it).  At a node with
-sinkage u below the original surface:
+nodes (spacing dx) per wheel track, each with its original surface height, the deepest
+sinkage it has seen (``u_max``; as Project Chrono's SCM terrain keeps it) and the pressure it
+was loaded to then.  At a node with sinkage u below the original surface:
 
     loading   (u >= umax):  p = (kc/b + kphi) u^n                                   (2.9)
     unloading (u <  umax):  p = p(umax) - k_u (umax - u),  k_u = k0 + Au umax, p >= 0   (2.14-2.16)
@@ -19,6 +19,20 @@ G is strictly increasing (dk/dd > 0, c/dt > 0, dFz_soil/dz <= 0), so it has one 
 always be bracketed; loss of contact is simply a root above the surface.  This replaces the
 thesis' transition-point heuristic and its secant / Nelder-Mead iterations.
 
+Layout: the tires (one record each, :data:`CONTACT`), the soil nodes (one record per node and
+track, :data:`NODE`) and the nodes gathered for a solve (:class:`NodeWindow`) are numpy
+structured arrays.  Numba passes an array as one reference, and a record as a plain pointer,
+whatever its number of fields; a NamedTuple of arrays costs an atomic reference-count
+increment and decrement for every array at every (non-inlined) call, which was half of the
+kernel's time.
+
+Cost: per solve the nodes that can touch the treadband are gathered once (their circle
+heights need a square root each); each evaluation of G then costs one power u^n per node on
+its loading curve only (the unloading curve starts from the stored peak pressure).  Newton's
+step from a good start (the kernel extrapolates the last three steps) is accepted without a
+second evaluation when it provably lands within the tolerance: no node enters or leaves
+contact or changes branch on the way, and the curvature bound |G''| dz^2 / 2 is below it.
+
 Optional (off by default): a Grahn (1991)-type sinkage-rate factor ((w_ref + w)/w_ref)^m on
 the loading pressure, w the downward speed of the treadband point (rolling v tan(theta) plus
 the treadband's sinking rate).
@@ -26,105 +40,200 @@ the treadband's sinking rate).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-# contact description, one row per tire (float64 array), columns:
-C_R, C_B, C_KA, C_KB, C_DAMP, C_N, C_K, C_K0, C_AU, C_TRACK = range(10)
-N_CONTACT_COLS = 10
+
+CONTACT = np.dtype([                   # one tire contact (model.CONTACT_NAMES)
+    ("point", np.int64),                   # tire-centre point (integrator.P_*)
+    ("count", np.float64),                 # physical tires it stands for (both walking axles move alike)
+    ("track", np.int64),                   # terrain track (integrator.TRACK_*)
+    ("radius_m", np.float64),
+    ("width_m", np.float64),
+    ("sidewall_a_n_per_m", np.float64),    # sidewall force a d + b d^2 in compression, a d in extension
+    ("sidewall_b_n_per_m2", np.float64),
+    ("damping_ns_per_m", np.float64),
+    ("soil_n", np.float64),                # Bekker exponent (Eq. 2.9)
+    ("soil_k", np.float64),                # kc/b + kphi, N/m^(n+2)
+    ("rebound_k0_n_per_m3", np.float64),   # Wong unloading modulus k_u = k0 + Au u_max (Eq. 2.16)
+    ("rebound_au_n_per_m4", np.float64),
+], align=True)
+
+NODE = np.dtype([                      # one soil node of one track
+    ("surface_m", np.float64),             # original surface (the packer tracks are written online)
+    ("deepest_sinkage_m", np.float64),     # soil memory u_max
+    ("peak_pressure_pa", np.float64),      # loading pressure at u_max: the top of the unloading curve
+    ("strength", np.float64),              # multiplier on soil_k (effects)
+], align=True)
+
+WINDOW_NODE = np.dtype([               # a node gathered for a treadband solve
+    ("top_m", np.float64),                 # treadband-bottom height at which the node is touched
+    ("slope", np.float64),                 # tan(theta) = dx / sqrt(R^2 - dx^2)
+    ("pressure_pa", np.float64),           # loading pressure (rate factor excluded) at z_eval, 0 if not loading
+    ("dpressure_pa_per_m", np.float64),    # its derivative in sinkage
+], align=True)
+
+WINDOW_SPAN = np.dtype([               # per contact: which nodes were gathered, where it was evaluated
+    ("first", np.int64), ("count", np.int64), ("z_eval_m", np.float64)], align=True)
 
 
-@njit(cache=True)
+class Terrain(NamedTuple):
+    """The soil grid: ``nodes[track, j]`` (:data:`NODE`) at ``x = x0_m + j dx_m``, tracks as
+    ``model.TRACKS``.  One tire type rolls on each track (the walking-axle track carries both
+    walking-axle wheels), so the peak pressure a node has seen belongs to that tire's soil law."""
+
+    nodes: np.ndarray
+    x0_m: float
+    dx_m: float
+
+
+class NodeWindow(NamedTuple):
+    """Per contact, the run of nodes ``span.first + i`` gathered for its last treadband solve
+    (kept until the memory is committed)."""
+
+    nodes: np.ndarray                  # (N_CONTACT, max_nodes) WINDOW_NODE
+    span: np.ndarray                   # (N_CONTACT,) WINDOW_SPAN
+
+
+def node_window(n_contacts: int, max_radius_m: float, dx_m: float) -> NodeWindow:
+    return NodeWindow(np.zeros((n_contacts, int(2.0 * max_radius_m / dx_m) + 4), WINDOW_NODE),
+                      np.zeros(n_contacts, WINDOW_SPAN))
+
+
+def terrain(surface_m: np.ndarray, strength: np.ndarray, x0_m: float, dx_m: float) -> Terrain:
+    """Virgin soil (no memory) on the given surfaces (tracks x nodes)."""
+    nodes = np.zeros(surface_m.shape, NODE)
+    nodes["surface_m"] = surface_m
+    nodes["strength"] = strength
+    return Terrain(nodes, float(x0_m), float(dx_m))
+
+
+@njit(cache=True, error_model="numpy")
 def sidewall(d, ka, kb):
-    """Sidewall force and stiffness: a d + b d^2 in compression, a d in extension."""
+    """Sidewall force, stiffness and curvature: a d + b d^2 in compression, a d in extension."""
     if d > 0.0:
-        return ka * d + kb * d * d, ka + 2.0 * kb * d
-    return ka * d, ka
+        return ka * d + kb * d * d, ka + 2.0 * kb * d, 2.0 * kb
+    return ka * d, ka, 0.0
 
 
-@njit(cache=True)
-def _surface_max(x_w, R, surf, x0, dx):
-    j_lo = max(int(math.ceil((x_w - R - x0) / dx)), 0)
-    j_hi = min(int(math.floor((x_w + R - x0) / dx)), surf.size - 1)
+@njit(cache=True, error_model="numpy")
+def gather(tire, ci, x_w, z_lo, ter, win):
+    """Gather the nodes that can touch the treadband of ``tire`` (contact ``ci``, centre at
+    ``x_w``) when its bottom is above ``z_lo``; returns the highest surface under the wheel."""
+    R = tire.radius_m
+    nodes = ter.nodes[tire.track]
+    x0, dx = ter.x0_m, ter.dx_m
     zmax = -1e30
-    for j in range(j_lo, j_hi + 1):
-        if surf[j] > zmax:
-            zmax = surf[j]
+    for j in range(max(int(math.ceil((x_w - R - x0) / dx)), 0), min(int(math.floor((x_w + R - x0) / dx)),
+                                                                     nodes.size - 1) + 1):
+        zmax = max(zmax, nodes[j].surface_m)
+    span = win.span[ci]
+    span.count = 0
+    if zmax > z_lo:
+        hw = math.sqrt(min(R * R, 2.0 * R * (zmax - z_lo)))
+        j_lo = max(int(math.floor((x_w - hw - x0) / dx)), 0)
+        j_hi = min(int(math.ceil((x_w + hw - x0) / dx)), nodes.size - 1)
+        while j_lo <= j_hi and x0 + j_lo * dx - x_w <= -R:   # the circle's ends
+            j_lo += 1
+        while j_hi >= j_lo and x0 + j_hi * dx - x_w >= R:
+            j_hi -= 1
+        gathered = win.nodes[ci]
+        for i in range(j_hi - j_lo + 1):
+            dxr = x0 + (j_lo + i) * dx - x_w
+            root = math.sqrt(R * R - dxr * dxr)
+            gathered[i].top_m = nodes[j_lo + i].surface_m - R + root
+            gathered[i].slope = dxr / root
+        span.first = j_lo
+        span.count = j_hi - j_lo + 1
     return zmax
 
 
-@njit(cache=True)
-def soil_force(z_bot, x_w, zmax, R, b, n, k, k0, au, surf, umax, mult, x0, dx,
-               v, zdot_down, m_rate, w_ref):
-    """(Fz, Fx, dFz/dz_bot, deepest sinkage) of the treadband whose lowest point is at ``z_bot``."""
-    span = zmax - z_bot
-    if span <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
-    hw = math.sqrt(min(R * R, 2.0 * R * span)) + dx
-    j_lo = max(int(math.ceil((x_w - hw - x0) / dx)), 0)
-    j_hi = min(int(math.floor((x_w + hw - x0) / dx)), surf.size - 1)
-    fz = 0.0
-    fx = 0.0
-    dfz = 0.0
+@njit(cache=True, error_model="numpy")
+def soil_force(tire, ci, z, ter, win, v, zdot_down, dt, m_rate, w_ref):
+    """Soil reaction on the treadband of ``tire`` (contact ``ci``) with its bottom at ``z``, over
+    the nodes gathered for it.
+
+    Returns (Fz, Fx, dFz/dz, dFz/dz of the loading rate, dFx/dz, d2Fz/dz2, deepest sinkage,
+    kink distance).  The loading-rate part of the slope (through zdot_down = (z_prev - z)/dt,
+    with velocity-dependent sinkage) is apart: it belongs to Newton's slope, not to the soil
+    stiffness.  The kink distance is how far z may move before a node enters or leaves contact
+    or changes branch (the force is smooth within it)."""
+    n, k = tire.soil_n, tire.soil_k
+    k0, au = tire.rebound_k0_n_per_m3, tire.rebound_au_n_per_m4
+    nodes = ter.nodes[tire.track]
+    gathered = win.nodes[ci]
+    span = win.span[ci]
+    fz = fx = dfz = dfz_rate = dfx = d2fz = 0.0
     umx = 0.0
-    for j in range(j_lo, j_hi + 1):
-        dxr = x0 + j * dx - x_w
-        q = R * R - dxr * dxr
-        if q <= 0.0:
-            continue
-        root = math.sqrt(q)
-        u = surf[j] - (z_bot + R - root)
+    kink = 1e30
+    span.z_eval_m = z
+    for i in range(span.count):
+        g = gathered[i]
+        u = g.top_m - z
+        g.pressure_pa = 0.0
         if u <= 0.0:
+            kink = min(kink, -u)
             continue
-        kj = k * mult[j]
-        um = umax[j]
+        node = nodes[span.first + i]
+        um = node.deepest_sinkage_m
         if u >= um:                                           # virgin loading, Eq. 2.9
-            p = kj * math.exp(n * math.log(u))
+            p = k * node.strength * math.exp(n * math.log(u))
             dp = n * p / u
-            if m_rate != 0.0:
-                w = v * dxr / root + zdot_down
-                if w < 0.0:
-                    w = 0.0
-                f = ((w_ref + w) / w_ref) ** m_rate
-                dp = dp * f                                   # rate term's slope left out: keeps G monotone
-                p = p * f
+            g.pressure_pa = p
+            g.dpressure_pa_per_m = dp
+            d2p = (n - 1.0) * dp / u
+            kink = min(kink, u, u - um) if um > 0.0 else min(kink, u)
+            if m_rate != 0.0:                                 # Grahn: p ((w_ref + w)/w_ref)^m, w = v tan + sinking rate
+                w = v * g.slope + zdot_down
+                if w > 0.0:
+                    f = ((w_ref + w) / w_ref) ** m_rate
+                    dfz_rate += p * f * m_rate / ((w_ref + w) * dt)   # dw/dz = -1/dt
+                    dp = dp * f
+                    p = p * f
+                    d2p = d2p * f
         else:                                                 # Wong unloading / reloading, Eqs. 2.14-2.16
             ku = k0 + au * um
-            p = kj * math.exp(n * math.log(um)) - ku * (um - u)
+            p = node.peak_pressure_pa - ku * (um - u)
+            kink = min(kink, um - u, u)
+            if ku > 0.0:
+                kink = min(kink, abs(p) / ku)
             if p <= 0.0:
                 continue
             dp = ku
+            d2p = 0.0
         fz += p
         dfz += dp
-        fx -= p * dxr / root
-        if u > umx:
-            umx = u
-    return fz * b * dx, fx * b * dx, -dfz * b * dx, umx
+        d2fz += d2p
+        fx -= p * g.slope
+        dfx += dp * g.slope
+        umx = max(umx, u)
+    a = tire.width_m * ter.dx_m
+    return fz * a, fx * a, -dfz * a, -dfz_rate * a, dfx * a, d2fz * a, umx, kink
 
 
-@njit(cache=True)
-def solve_treadband(x_w, z_wc, zdot_wc, z_prev, dt, row, surf, umax, mult, x0, dx, v, m_rate, w_ref,
-                    tol, max_iter):
-    """Treadband height from the monotone force balance G(z) = 0 (bracketed safeguarded Newton).
+@njit(cache=True, error_model="numpy")
+def solve_treadband(tire, ci, x_w, z_wc, zdot_wc, z_prev, z_guess, dt, c, ter, win, v, m_rate, w_ref, tol,
+                    max_iter):
+    """Treadband height of ``tire`` (contact ``ci``) from the monotone force balance G(z) = 0
+    (bracketed, safeguarded Newton from ``z_guess``), with sidewall damping ``c`` against ``z_prev``.
 
-    Returns (z_bot, Fz, Fx, dFz_soil/dz, sinkage, iterations, converged)."""
-    R, b = row[C_R], row[C_B]
-    ka, kb, c = row[C_KA], row[C_KB], row[C_DAMP]
-    n, k, k0, au = row[C_N], row[C_K], row[C_K0], row[C_AU]
-    zmax = _surface_max(x_w, R, surf, x0, dx)
-    free = z_wc - R
+    Returns (z_bot, Fz, Fx, dFz_soil/dz, sinkage, evaluations, converged)."""
+    ka, kb = tire.sidewall_a_n_per_m, tire.sidewall_b_n_per_m2
+    free = z_wc - tire.radius_m
     trail = z_prev + zdot_wc * dt
-    hi = max(max(zmax, free), trail) + 1e-7       # G(hi) > 0: no soil force, d >= 0, ddot >= 0
     lo = min(free, trail) - 1e-7                  # G(lo) < 0: d < 0, ddot < 0, soil force >= 0
+    zmax = gather(tire, ci, x_w, lo, ter, win)
+    hi = max(max(zmax, free), trail) + 1e-7       # G(hi) > 0: no soil force, d >= 0, ddot >= 0
     if lo >= hi:
         lo = hi - 1e-6
-    z = min(max(z_prev, lo), hi)
+    z = min(max(z_guess, lo), hi)
     fz = fx = dfz = umx = 0.0
     for it in range(max_iter):
-        fz, fx, dfz, umx = soil_force(z, x_w, zmax, R, b, n, k, k0, au, surf, umax, mult, x0, dx,
-                                      v, (z_prev - z) / dt, m_rate, w_ref)
-        fs, ks = sidewall(z - free, ka, kb)
+        fz, fx, dfz, dfz_rate, dfx, d2fz, umx, kink = soil_force(tire, ci, z, ter, win, v, (z_prev - z) / dt, dt,
+                                                                 m_rate, w_ref)
+        fs, ks, d2s = sidewall(z - free, ka, kb)
         g = fs + c * ((z - z_prev) / dt - zdot_wc) - fz
         if abs(g) < tol:
             return z, fz, fx, dfz, umx, it + 1, True
@@ -132,10 +241,15 @@ def solve_treadband(x_w, z_wc, zdot_wc, z_prev, dt, row, surf, umax, mult, x0, d
             hi = z
         else:
             lo = z
-        slope = ks + c / dt - dfz
-        z_new = z - g / slope
-        # plain bisection after a few Newton steps: the slope leaves out the loading-rate term,
-        # so with velocity-dependent sinkage Newton can crawl inside the bracket
+        dz = -g / (ks + c / dt - dfz - dfz_rate)
+        z_new = z + dz
+        # Newton's step lands within the tolerance: accept it with the forces carried along
+        # linearly (they are smooth on the way: no kink, G'' bounded)
+        if (m_rate == 0.0 and lo < z_new < hi and abs(dz) < min(kink, abs(z - free))
+                and 0.5 * abs(d2s - d2fz) * dz * dz < tol):
+            return z_new, fz + dfz * dz, fx + dfx * dz, dfz, umx - dz, it + 1, True
+        # bisection when Newton leaves the bracket, and after a few steps in any case (a node
+        # entering contact, or the loading rate reaching 0, can make it oscillate)
         if not (lo < z_new < hi) or it >= 8:
             z_new = 0.5 * (lo + hi)
         if hi - lo < 1e-12:
@@ -144,31 +258,26 @@ def solve_treadband(x_w, z_wc, zdot_wc, z_prev, dt, row, surf, umax, mult, x0, d
     return z, fz, fx, dfz, umx, max_iter, False
 
 
-@njit(cache=True)
-def commit_memory(z_bot, x_w, R, surf, umax, x0, dx):
-    """Record the deepest sinkage at every node under the treadband (soil memory)."""
-    zmax = _surface_max(x_w, R, surf, x0, dx)
-    span = zmax - z_bot
-    if span <= 0.0:
-        return
-    hw = math.sqrt(min(R * R, 2.0 * R * span)) + dx
-    j_lo = max(int(math.ceil((x_w - hw - x0) / dx)), 0)
-    j_hi = min(int(math.floor((x_w + hw - x0) / dx)), surf.size - 1)
-    for j in range(j_lo, j_hi + 1):
-        dxr = x0 + j * dx - x_w
-        q = R * R - dxr * dxr
-        if q <= 0.0:
-            continue
-        u = surf[j] - (z_bot + R - math.sqrt(q))
-        if u > umax[j]:
-            umax[j] = u
+@njit(cache=True, error_model="numpy")
+def commit_memory(tire, ci, z_bot, ter, win):
+    """Record the deepest sinkage, and the pressure it took, at every node under the treadband
+    of ``tire`` (contact ``ci``) at its final height ``z_bot`` (soil memory)."""
+    nodes = ter.nodes[tire.track]
+    gathered = win.nodes[ci]
+    span = win.span[ci]
+    dz = span.z_eval_m - z_bot
+    for i in range(span.count):
+        g = gathered[i]
+        u = g.top_m - z_bot
+        node = nodes[span.first + i]
+        if u > node.deepest_sinkage_m:   # on its loading curve at the last evaluation (no kink crossed since)
+            node.deepest_sinkage_m = u
+            node.peak_pressure_pa = g.pressure_pa + g.dpressure_pa_per_m * dz
 
 
-def static_sinkage_force(u: float, R: float, b: float, n: float, k: float) -> float:
-    """Vertical force of a treadband pressed straight into flat virgin soil to sinkage ``u``
-    (both halves loading), by the same node quadrature as the kernel on a fine grid."""
-    dx = R / 4000.0
-    x = np.arange(-R, R + dx / 2, dx)
-    h = R - np.sqrt(np.maximum(R * R - x * x, 0.0))
-    s = np.maximum(u - h, 0.0)
-    return float(b * dx * np.sum(k * s ** n))
+@njit(cache=True, error_model="numpy")
+def imprint(tire, ci, x_w, z_bot, ter, win):
+    """Commit the print of ``tire`` (contact ``ci``) standing with its bottom at ``z_bot`` (the static start)."""
+    gather(tire, ci, x_w, z_bot, ter, win)
+    soil_force(tire, ci, z_bot, ter, win, 0.0, 0.0, 1.0, 0.0, 1.0)
+    commit_memory(tire, ci, z_bot, ter, win)

@@ -77,10 +77,13 @@ def solve(depth_m: float, s: ToolSoil) -> tuple[float, float, float, float]:
     return p_n, float(res.x), p_n * np.sin(ad), -p_n * np.cos(ad)   # Eqs. 2.6, 2.7
 
 
-def force_table(s: ToolSoil, max_depth_m: float, n: int = 151) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+TABLE_SIZE = 151          # depths in the kernel's force table
+
+
+def force_table(s: ToolSoil, max_depth_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Depth grid with draft H(d) and lift V(d) for the kernel's linear interpolation."""
-    depth = np.linspace(0.0, max_depth_m, n)
-    h, v = np.zeros(n), np.zeros(n)
+    depth = np.linspace(0.0, max_depth_m, TABLE_SIZE)
+    h, v = np.zeros(TABLE_SIZE), np.zeros(TABLE_SIZE)
     for i, d in enumerate(depth[1:], start=1):
         _, _, h[i], v[i] = solve(d, s)
     return depth, h, v
