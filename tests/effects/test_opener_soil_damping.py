@@ -8,7 +8,6 @@ from effect_runs import RU_LINK_RATE, steady
 from drillrig.effects.opener_soil_damping import link_damping_nms_per_rad
 from drillrig.simulation import Conditions, Parameters, simulate
 from drillrig.simulation import integrator as K
-from drillrig.simulation.inputs import COEFFICIENTS
 
 P = Parameters.load()
 
@@ -19,8 +18,8 @@ def test_the_link_damping_grows_by_the_buried_side_area_times_the_lever_squared(
     c_z = 1e5 * 2 * P["tool.side_length_m"] * 0.050                        # N s/m on the opener
     lever = P["geometry.ru_link_length_m"] * math.cos(P["geometry.ru_link_angle_rad"])
     expected = P["row_unit.link_viscous_nms_per_rad"] + c_z * lever ** 2
-    coef = res.inputs.coefficient_array(res.machine.coef)
-    assert coef[COEFFICIENTS["link_viscous_nms_per_rad"]] == pytest.approx(expected)
+    laws = res.inputs.force_laws(res.machine.laws)
+    assert laws.link_viscous_nms_per_rad == pytest.approx(expected)
     assert link_damping_nms_per_rad(1e5, 25.0, 0.15, 0.4, 0.0) == pytest.approx(1e5 * 2 * 0.15 * 0.025 * 0.16)
 
 

@@ -434,15 +434,16 @@ def _run_local(jobs, pool, finish) -> None:
 
 
 def _run_dask(jobs, scheduler, finish) -> None:
-    from dask.distributed import Client, as_completed
+    from drillrig.optional import optional_import
 
+    distributed = optional_import("dask.distributed", "studies", "simulate_many on a Dask cluster (scheduler=...)")
     own = isinstance(scheduler, str)
-    client = Client(scheduler) if own else scheduler
+    client = distributed.Client(scheduler) if own else scheduler
     if not hasattr(client, "submit"):
         raise ConfigError(f"simulate_many: scheduler must be an address or a distributed.Client, got {scheduler!r}")
     futures = {client.submit(_run_one, job, pure=False): i for i, job in enumerate(jobs)}
     try:
-        for fut in as_completed(futures):
+        for fut in distributed.as_completed(futures):
             error = fut.exception() if fut.status != "finished" else None
             finish(futures[fut], None if error else fut.result(), error)
             fut.release()
