@@ -110,6 +110,9 @@ def terrain(surface_m: np.ndarray, strength: np.ndarray, x0_m: float, dx_m: floa
     return Terrain(nodes, float(x0_m), float(dx_m))
 
 
+GATHER_MARGIN_M = 2e-3     # nodes are gathered for treadband bottoms down to this below the first guess
+
+
 @njit(cache=True, error_model="numpy")
 def sidewall(d, ka, kb):
     """Sidewall force, stiffness and curvature: a d + b d^2 in compression, a d in extension."""
@@ -119,34 +122,50 @@ def sidewall(d, ka, kb):
 
 
 @njit(cache=True, error_model="numpy")
+def _surface_max(nodes, x0, dx, x_lo, x_hi):
+    zmax = -1e30
+    for j in range(max(int(math.ceil((x_lo - x0) / dx)), 0), min(int(math.floor((x_hi - x0) / dx)), nodes.size - 1) + 1):
+        zmax = max(zmax, nodes[j].surface_m)
+    return zmax
+
+
+@njit(cache=True, error_model="numpy")
 def gather(tire, ci, x_w, z_lo, ter, win):
     """Gather the nodes that can touch the treadband of ``tire`` (contact ``ci``, centre at
     ``x_w``) when its bottom is above ``z_lo``; returns the highest surface under the wheel."""
     R = tire.radius_m
     nodes = ter.nodes[tire.track]
     x0, dx = ter.x0_m, ter.dx_m
-    zmax = -1e30
-    for j in range(max(int(math.ceil((x_w - R - x0) / dx)), 0), min(int(math.floor((x_w + R - x0) / dx)),
-                                                                     nodes.size - 1) + 1):
-        zmax = max(zmax, nodes[j].surface_m)
+    zmax = _surface_max(nodes, x0, dx, x_w - R, x_w + R)
     span = win.span[ci]
     span.count = 0
-    if zmax > z_lo:
-        hw = math.sqrt(min(R * R, 2.0 * R * (zmax - z_lo)))
-        j_lo = max(int(math.floor((x_w - hw - x0) / dx)), 0)
-        j_hi = min(int(math.ceil((x_w + hw - x0) / dx)), nodes.size - 1)
-        while j_lo <= j_hi and x0 + j_lo * dx - x_w <= -R:   # the circle's ends
-            j_lo += 1
-        while j_hi >= j_lo and x0 + j_hi * dx - x_w >= R:
-            j_hi -= 1
-        gathered = win.nodes[ci]
-        for i in range(j_hi - j_lo + 1):
-            dxr = x0 + (j_lo + i) * dx - x_w
-            root = math.sqrt(R * R - dxr * dxr)
-            gathered[i].top_m = nodes[j_lo + i].surface_m - R + root
-            gathered[i].slope = dxr / root
-        span.first = j_lo
-        span.count = j_hi - j_lo + 1
+    if zmax <= z_lo:
+        return zmax
+    # a node is touched where its surface rises above the circle: within the half-chord at the
+    # highest surface, and again within the half-chord at the highest surface there
+    hw = math.sqrt(min(R * R, 2.0 * R * (zmax - z_lo)))
+    hw = math.sqrt(min(R * R, 2.0 * R * max(_surface_max(nodes, x0, dx, x_w - hw, x_w + hw) - z_lo, 0.0)))
+    j_lo = max(int(math.floor((x_w - hw - x0) / dx)), 0)
+    j_hi = min(int(math.ceil((x_w + hw - x0) / dx)), nodes.size - 1)
+    while j_lo <= j_hi and x0 + j_lo * dx - x_w <= -R:   # the circle's ends
+        j_lo += 1
+    while j_hi >= j_lo and x0 + j_hi * dx - x_w >= R:
+        j_hi -= 1
+    gathered = win.nodes[ci]
+    for i in range(j_hi - j_lo + 1):
+        dxr = x0 + (j_lo + i) * dx - x_w
+        root = math.sqrt(R * R - dxr * dxr)
+        gathered[i].top_m = nodes[j_lo + i].surface_m - R + root
+        gathered[i].slope = dxr / root
+    first, last = 0, j_hi - j_lo                 # drop the ends that cannot be touched
+    while first <= last and gathered[first].top_m <= z_lo:
+        first += 1
+    while last >= first and gathered[last].top_m <= z_lo:
+        last -= 1
+    for i in range(first, last + 1):
+        gathered[i - first] = gathered[i]
+    span.first = j_lo + first
+    span.count = last - first + 1
     return zmax
 
 
@@ -224,13 +243,18 @@ def solve_treadband(tire, ci, x_w, z_wc, zdot_wc, z_prev, z_guess, dt, c, ter, w
     free = z_wc - tire.radius_m
     trail = z_prev + zdot_wc * dt
     lo = min(free, trail) - 1e-7                  # G(lo) < 0: d < 0, ddot < 0, soil force >= 0
-    zmax = gather(tire, ci, x_w, lo, ter, win)
+    z = max(z_guess, lo)
+    z_gathered = max(z - GATHER_MARGIN_M, lo)     # the nodes for bottoms above this are gathered
+    zmax = gather(tire, ci, x_w, z_gathered, ter, win)
     hi = max(max(zmax, free), trail) + 1e-7       # G(hi) > 0: no soil force, d >= 0, ddot >= 0
     if lo >= hi:
         lo = hi - 1e-6
-    z = min(max(z_guess, lo), hi)
+    z = min(max(z, lo), hi)
     fz = fx = dfz = umx = 0.0
     for it in range(max_iter):
+        if z < z_gathered:                        # far from the guess: all nodes down to the bracket
+            z_gathered = lo
+            gather(tire, ci, x_w, lo, ter, win)
         fz, fx, dfz, dfz_rate, dfx, d2fz, umx, kink = soil_force(tire, ci, z, ter, win, v, (z_prev - z) / dt, dt,
                                                                  m_rate, w_ref)
         fs, ks, d2s = sidewall(z - free, ka, kb)
@@ -245,7 +269,7 @@ def solve_treadband(tire, ci, x_w, z_wc, zdot_wc, z_prev, z_guess, dt, c, ter, w
         z_new = z + dz
         # Newton's step lands within the tolerance: accept it with the forces carried along
         # linearly (they are smooth on the way: no kink, G'' bounded)
-        if (m_rate == 0.0 and lo < z_new < hi and abs(dz) < min(kink, abs(z - free))
+        if (m_rate == 0.0 and max(lo, z_gathered) < z_new < hi and abs(dz) < min(kink, abs(z - free))
                 and 0.5 * abs(d2s - d2fz) * dz * dz < tol):
             return z_new, fz + dfz * dz, fx + dfx * dz, dfz, umx - dz, it + 1, True
         # bisection when Newton leaves the bracket, and after a few steps in any case (a node
