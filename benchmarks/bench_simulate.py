@@ -65,7 +65,7 @@ def _elements(r, st, drive, geo, con, ter, win, laws, wk, o, n):
     xb = drive.x_boom0_m + drive.speed_mps * n * drive.dt_s
     ext = drive.external_force_n[min(n, drive.external_force_n.shape[0] - 1)]
     for _ in range(r):
-        K.cylinder_forces(st.qd, st.hyd_force_n, laws, wk)
+        K.cylinder_forces(st.qd, st.hyd_force_n, 1, drive.dt_s, laws, wk)
         K.link_torques(st.qd, laws, wk)
         K.opener_forces(st.qd, xb, 1, ext, ter, laws, wk)
 

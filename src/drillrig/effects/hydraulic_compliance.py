@@ -18,7 +18,11 @@ sources of the row-unit damping its model lacked (§5.2).
 Model
 -----
 The kernel's series-compliance state (integrator.py): per row unit a force deviation h with
-dh/dt = -k Ldot - h / tau added to the set force, L the cylinder length.
+dh/dt = -k Ldot - h / tau added to the set force, L the cylinder length.  It is integrated by
+backward Euler with the step's new cylinder rate (its stiffness enters the kernel's implicit
+matrix beside the dampers), so it is stable over the whole range: integrated explicitly it
+lagged a step behind the motion, a negative damping of about k dt / 2 that at 1e6 N/m threw
+the row units out of their travel within a second (issue 9).
 
 Orders of magnitude: A = 5.1e-4 m^2 (25.4 mm bore), beta_eff 0.2-1.4 GPa, V 0.1-2 L (cylinder
 plus hose) give k ~ 1e4-1e6 N/m; the default 3e4 N/m is a soft, hose-dominated circuit.

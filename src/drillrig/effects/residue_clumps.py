@@ -23,6 +23,15 @@ Because the clumps are spatial, their temporal content scales with speed: at hig
 the same bumps arrive faster and drive the row unit harder (broadband excess growing with
 speed), the diagnostic signature §4.3.3 suggests.
 
+Range
+-----
+Each parameter's range holds with the others at their defaults (tests/effects/test_effect_ranges.py).
+Not all upper bounds at once: 5 clumps per metre, 1.5 m long, overlap 7.5-fold into a mat about
+0.3 m deep, which is no longer clumps; on it the row units rise beyond their travel and the run
+stops ("ru_link_1 left its range", at the same moment with half the time step: the machine's
+end, not a numerical instability).  Keep ``clumps_per_m * mean_length_m`` (the share of the
+track covered) below about 1.
+
 References: thesis §4.3.3 and §5.2; Figs. 4.14-4.18.
 """
 from __future__ import annotations

@@ -21,6 +21,15 @@ opener_k_z).  The discrete pulse is normalised so that its sum times dt is exact
 impulse.  By Campbell's theorem the added mean draft is rate v E[J_x] (rate v: impacts per
 second).
 
+Range
+-----
+Each parameter's range holds with the others at their defaults (tests/effects/test_effect_ranges.py).
+Not all upper bounds at once at high speed: stones of 20 kg mean mass every half metre, met at
+4.4 m/s with twice the impulse upward (~260 N s on a row unit, about 2.3 kN on average), throw
+the row units beyond their travel and the run stops ("left its range", at the same moment with
+half the time step: the machine's end, not a numerical instability).  A real opener trips or
+breaks there; the model has no trip mechanism.
+
 References: the thesis lists stone impacts among the candidate missing effects (DESIGN.md §7);
 impact mechanics: Goldsmith (1960), Impact: the theory and physical behaviour of colliding
 solids (half-sine contact pulses, restitution).

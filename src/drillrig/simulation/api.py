@@ -15,6 +15,7 @@ import logging
 import os
 import time
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -167,6 +168,16 @@ def _normalise_effects(effects: Iterable[EffectSpec] | Mapping[str, Mapping] | N
     return [(e, {}) if isinstance(e, str) else (e[0], dict(e[1] or {})) for e in effects]
 
 
+@lru_cache(maxsize=16)
+def _random_tracks(seed: int, length_m: float, dx_m: float, terrain_json: str) -> dict:
+    """(roughness, furrow) per random track, kept for repeated runs on the same seeds (calibration,
+    diagnosis: many parameter sets over common terrain)."""
+    tp = {f"terrain.{k}": v["value"] for k, v in json.loads(terrain_json).items()}
+    rng = np.random.default_rng(seed)
+    return {t: random_profiles(rng, length_m, dx_m, tp)
+            for t in ("walking_axle", "tail_wheel", "opener_1", "opener_2", "opener_3")}
+
+
 def _build_inputs(p: Parameters, m: Machine, st: StaticState, c: Conditions) -> SimulationInputs:
     dt = p["numerics.dt_s"]
     dx = p["numerics.grid_dx_m"]
@@ -175,10 +186,9 @@ def _build_inputs(p: Parameters, m: Machine, st: StaticState, c: Conditions) -> 
     rear = float(min(m.design["tail_wheel_centre"][0], st.tip_x.min())) - 2.0
     front = float(max(m.design["wheel_front"][0], st.tip_x.max())) + 2.0
     length = front - rear + c.speed_mps * total
-    rng = np.random.default_rng(c.seed)
-    rough, furrow = {}, {}
-    for t in ("walking_axle", "tail_wheel", "opener_1", "opener_2", "opener_3"):
-        rough[t], furrow[t] = random_profiles(rng, length, dx, p)
+    profiles = _random_tracks(c.seed, length, dx, json.dumps(p.tree["terrain"], sort_keys=True))
+    rough = {t: r.copy() for t, (r, _) in profiles.items()}          # effects may edit them in place
+    furrow = {t: f.copy() for t, (_, f) in profiles.items()}
     n_nodes = rough["walking_axle"].size
     x = rear + dx * np.arange(n_nodes)
     start = {"walking_axle": m.design["wheel_front"][0] + 0.4, "tail_wheel": m.design["tail_wheel_centre"][0] + 0.4,

@@ -157,6 +157,8 @@ WORK = np.dtype([         # everything an evaluation writes
     ("ru_cyl_length_m", np.float64, N_RU),
     ("ru_cyl_force_n", np.float64, N_RU),
     ("ru_cyl_rate_mps", np.float64, N_RU),
+    ("ru_cyl_grad", np.float64, (N_RU, NQ)),       # dL/dq of each row-unit cylinder
+    ("ru_hyd_force_n", np.float64, N_RU),          # series-compliance force at the step's end, before qdd's part
     ("opener_depth_m", np.float64, N_RU),
     ("opener_draft_n", np.float64, N_RU),
     ("opener_lift_n", np.float64, N_RU),
@@ -377,9 +379,14 @@ def tire_forces(st, x_boom, damp_on, dt, v, con, ter, win, laws, wk):
 
 
 @njit(cache=True, error_model="numpy")
-def cylinder_forces(qd, hyd_force_n, laws, wk):
+def cylinder_forces(qd, hyd_force_n, damp_on, dt, laws, wk):
     """Frame cylinder (3.4.1: constant force pushing boom point M and subframe point K apart) and
-    the row-unit cylinders: set force plus series-compliance deviation, seal friction, viscosity."""
+    the row-unit cylinders: set force plus series-compliance deviation, seal friction, viscosity.
+
+    The series compliance (a Maxwell element: dh/dt = -k dL/dt - h/tau) is integrated by
+    backward Euler with the step's new rate, h' = (h - dt k (g.qd + dt g.qdd)) / (1 + dt/tau):
+    its qdd part is a stiffness dt k' g g^T in C (A = M + dt C), so a stiff oil spring stays
+    stable at any k (explicitly it lagged a step behind the motion: negative damping k dt/2)."""
     ln, _ = _pair_direction(wk, P_M, P_K, qd)
     for i in range(NQ):
         wk.Q[i] += laws.frame_cylinder_force_n * wk.grad[i]
@@ -387,8 +394,14 @@ def cylinder_forces(qd, hyd_force_n, laws, wk):
     wk.frame_cyl_force_n = laws.frame_cylinder_force_n
     for k in range(N_RU):
         ln, rate = _pair_direction(wk, P_RU0 + 8 * k + RU_Y, P_RU0 + 8 * k + RU_B3, qd)
-        f = laws.ru_cylinder_force_n + hyd_force_n[k] - laws.cylinder_viscous_ns_per_m * rate
+        h = hyd_force_n[k]
+        k_hyd = laws.hydraulic_stiffness_n_per_m
         c_eff = laws.cylinder_viscous_ns_per_m
+        if k_hyd > 0.0 and damp_on != 0:
+            relax = 1.0 + dt / laws.hydraulic_relaxation_s
+            h = (h - dt * k_hyd * rate) / relax
+            c_eff += dt * k_hyd / relax
+        f = laws.ru_cylinder_force_n + h - laws.cylinder_viscous_ns_per_m * rate
         fc = laws.cylinder_coulomb_n
         if fc > 0.0:
             vs = laws.cylinder_coulomb_velocity_mps
@@ -402,6 +415,9 @@ def cylinder_forces(qd, hyd_force_n, laws, wk):
         wk.ru_cyl_length_m[k] = ln
         wk.ru_cyl_force_n[k] = f
         wk.ru_cyl_rate_mps[k] = rate
+        wk.ru_hyd_force_n[k] = h
+        for i in range(NQ):
+            wk.ru_cyl_grad[k, i] = wk.grad[i]
 
 
 @njit(cache=True, error_model="numpy")
@@ -463,7 +479,7 @@ def evaluate(st, x_boom, ext_row, damp_on, dt, v, geo, con, ter, win, laws, wk):
     mass_matrix(geo, laws.gravity_mps2, wk)
     wk.C[:, :] = 0.0
     tire_forces(st, x_boom, damp_on, dt, v, con, ter, win, laws, wk)
-    cylinder_forces(st.qd, st.hyd_force_n, laws, wk)
+    cylinder_forces(st.qd, st.hyd_force_n, damp_on, dt, laws, wk)
     link_torques(st.qd, laws, wk)
     opener_forces(st.qd, x_boom, damp_on, ext_row, ter, laws, wk)
 
@@ -561,6 +577,15 @@ def run_kernel(st, drive, geo, con, ter, win, laws, wk, out):
         for i in range(NQ):
             if not math.isfinite(wk.qdd[i]):
                 return ERR_NONFINITE, n, i
+        # hydraulic series compliance (off when its stiffness is 0): the force at the step's end
+        if laws.hydraulic_stiffness_n_per_m > 0.0:
+            stiff = dt * dt * laws.hydraulic_stiffness_n_per_m / (1.0 + dt / laws.hydraulic_relaxation_s)
+            for k in range(N_RU):
+                h = wk.ru_hyd_force_n[k]
+                for i in range(NQ):
+                    h -= stiff * wk.ru_cyl_grad[k, i] * wk.qdd[i]
+                wk.ru_cyl_force_n[k] += h - wk.ru_hyd_force_n[k]
+                hyd[k] = h
         _record(out[n], t, xb, st, drive, con, ter, wk)
         # soil memory and the treadband history (damper, predictor)
         for ci in range(N_CONTACT):
@@ -575,11 +600,6 @@ def run_kernel(st, drive, geo, con, ter, win, laws, wk, out):
             while next_node[k] <= j_tip and next_node[k] < drive.packer_base_m.shape[1]:
                 ter.nodes[TRACK_PW0 + k, next_node[k]].surface_m = drive.packer_base_m[k, next_node[k]] + fb * d_op
                 next_node[k] += 1
-        # hydraulic series compliance of the row-unit cylinders (off when stiffness is 0)
-        if laws.hydraulic_stiffness_n_per_m > 0.0:
-            for k in range(N_RU):
-                hyd[k] += dt * (-laws.hydraulic_stiffness_n_per_m * wk.ru_cyl_rate_mps[k]
-                                - hyd[k] / laws.hydraulic_relaxation_s)
         # semi-implicit Euler
         for i in range(NQ):
             qd[i] += dt * wk.qdd[i]
