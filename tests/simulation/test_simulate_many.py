@@ -28,7 +28,7 @@ def test_spawned_workers_return_the_serial_runs_in_input_order(serial, monkeypat
 def test_a_dask_cluster_by_address_returns_the_same_runs(serial):
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
         res = simulate_many(CONDS, scheduler=cluster.scheduler_address, transform=SimulationResult.processed)
     for r, s in zip(res, serial):
         for name, x in s.processed().items():
