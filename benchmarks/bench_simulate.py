@@ -113,7 +113,8 @@ def breakdown(conditions: Conditions, params: Parameters) -> None:
     print(f"per-step cost at steady states of a {conditions.speed_mps:g} m/s run ({load()}):")
     for k, v in mean.items():
         print(f"  {k:34s} {v * 1e6:6.2f} us  {100 * v / total:4.0f} %")
-    print(f"  {'sum of the parts':34s} {total * 1e6:6.2f} us; a whole step of the kernel's loop: {step_s * 1e6:.2f} us; "
+    print(f"  {'sum of the parts':34s} {total * 1e6:6.2f} us; a whole step of the kernel's loop: "
+          f"{step_s * 1e6:.2f} us; "
           f"{evals:.2f} soil-force evaluations per tire solve")
 
 

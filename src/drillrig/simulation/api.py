@@ -14,24 +14,37 @@ import json
 import logging
 import os
 import time
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from drillrig.errors import ConfigError
+from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation import integrator as K
 from drillrig.simulation import sensors, soil
 from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.inputs import SimulationInputs
-from drillrig.simulation.model import (BODY_OF_COORDINATE, CONTACT_NAMES, COORDINATES, TRACKS, Conditions, Machine,
-                                       SimulationError, StaticState, build_machine, generalized_forces, initial_state,
-                                       node_window, static_equilibrium)
+from drillrig.simulation.model import (
+    BODY_OF_COORDINATE,
+    CONTACT_NAMES,
+    COORDINATES,
+    TRACKS,
+    Conditions,
+    Machine,
+    SimulationError,
+    StaticState,
+    build_machine,
+    generalized_forces,
+    initial_state,
+    node_window,
+    static_equilibrium,
+)
 from drillrig.simulation.parameters import Parameters
 from drillrig.simulation.terrain import random_profiles
-from drillrig.signals import CANONICAL_SIGNALS
 
 log = logging.getLogger(__name__)
 
@@ -80,7 +93,8 @@ class SimulationResult:
     def sensor_signals(self) -> dict[str, tuple[np.ndarray, str]]:
         """Sensor-level outputs at the simulation rate (see sensors.sensor_signals)."""
         p = self.params
-        return sensors.sensor_signals(self.out, self.machine.link_angle0_rad, np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2,
+        return sensors.sensor_signals(self.out, self.machine.link_angle0_rad,
+                                      np.pi / 4 * p["hydraulics.ru_bore_m"] ** 2,
                                       np.pi / 4 * p["hydraulics.frame_bore_m"] ** 2,
                                       p["hydraulics.return_pressure_kpa"] * 1e3)
 
@@ -334,8 +348,8 @@ _POOL: list = []          # [(workers, ProcessPoolExecutor)]: one pool, reused b
 def _local_pool(workers: int):
     """A spawn-context process pool of ``workers`` processes, kept for later calls (its workers
     keep their numba functions and parameter-set tables loaded, so repeated batches start at once)."""
-    from concurrent.futures import ProcessPoolExecutor
     import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
 
     if _POOL and _POOL[0][0] == workers:
         return _POOL[0][1]
@@ -428,7 +442,6 @@ def simulate_many(conditions: Sequence[Conditions], *, workers: int | None = Non
 
 def _run_local(jobs, pool, finish) -> None:
     from concurrent.futures import as_completed
-
     from concurrent.futures.process import BrokenProcessPool
 
     futures = {pool.submit(_run_one, job): i for i, job in enumerate(jobs)}

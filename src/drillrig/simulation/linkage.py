@@ -19,7 +19,6 @@ import numpy as np
 
 from drillrig.errors import DrillrigError
 
-
 TABLE_HALF_RANGE_RAD = 0.3      # subframe angles tabulated, and the step
 TABLE_STEP_RAD = 5e-4
 TABLE_SIZE = int(round(2 * TABLE_HALF_RANGE_RAD / TABLE_STEP_RAD)) + 1   # the kernel's records hold tables this long

@@ -197,7 +197,7 @@ def build_machine(p: Parameters, pressure_kpa: float, depth_mm: float, *, spring
         K.LAWS,
         feedback_fraction=p["terrain.feedback_fraction"],
         link_coulomb_nm=0.0, link_coulomb_velocity_radps=0.01,
-        link_viscous_nms_per_rad=p["row_unit.link_viscous_nms_per_rad"],   # baseline joint damping (effects may replace it)
+        link_viscous_nms_per_rad=p["row_unit.link_viscous_nms_per_rad"],   # baseline (effects may replace it)
         cylinder_coulomb_n=0.0, cylinder_coulomb_velocity_mps=0.005, cylinder_viscous_ns_per_m=0.0,
         hydraulic_stiffness_n_per_m=0.0, hydraulic_relaxation_s=1.0,
         sinkage_rate_exponent=0.0, sinkage_rate_reference_mps=0.1,

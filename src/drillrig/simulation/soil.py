@@ -45,7 +45,6 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-
 CONTACT = np.dtype([                   # one tire contact (model.CONTACT_NAMES)
     ("point", np.int64),                   # tire-centre point (integrator.P_*)
     ("count", np.float64),                 # physical tires it stands for (both walking axles move alike)
@@ -124,7 +123,9 @@ def sidewall(d, ka, kb):
 @njit(cache=True, error_model="numpy")
 def _surface_max(nodes, x0, dx, x_lo, x_hi):
     zmax = -1e30
-    for j in range(max(int(math.ceil((x_lo - x0) / dx)), 0), min(int(math.floor((x_hi - x0) / dx)), nodes.size - 1) + 1):
+    j_lo = max(int(math.ceil((x_lo - x0) / dx)), 0)
+    j_hi = min(int(math.floor((x_hi - x0) / dx)), nodes.size - 1)
+    for j in range(j_lo, j_hi + 1):
         zmax = max(zmax, nodes[j].surface_m)
     return zmax
 

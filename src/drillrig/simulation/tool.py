@@ -34,7 +34,7 @@ class ToolSoil:
     surcharge_pa: float = 0.0
 
     @classmethod
-    def from_parameters(cls, p) -> "ToolSoil":
+    def from_parameters(cls, p) -> ToolSoil:
         return cls(width_m=p["tool.width_m"], rake_rad=np.radians(p["tool.rake_angle_deg"]),
                    delta_rad=np.radians(p["tool.soil_metal_friction_deg"]),
                    phi_rad=np.radians(p["tool.friction_angle_deg"]), cohesion_pa=p["tool.cohesion_pa"],
