@@ -27,6 +27,11 @@ per run), and NamedTuples around the run-sized arrays (``soil.Terrain``, ``soil.
 NamedTuple of many arrays would cost an atomic reference-count update per array at every
 call (measured: half of the step time).  The record of a run is one array ``out``
 (n_steps x N_OUT) whose columns are the ``O_*`` constants below.
+
+Numba's on-disk cache is keyed by each function's own source file: the compiled
+``run_kernel`` holds soil.py's functions inlined, and editing soil.py alone does not renew it.
+After changing soil.py, delete the ``*.nbi``/``*.nbc`` files under ``__pycache__`` (an
+installed release replaces every file, so users are not affected).
 """
 from __future__ import annotations
 
