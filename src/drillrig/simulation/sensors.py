@@ -17,9 +17,10 @@ reaction as the load cell reports it (compression negative, thesis Fig. 4.9).
 from __future__ import annotations
 
 from fractions import Fraction
+from functools import lru_cache
 
 import numpy as np
-from scipy.signal import resample_poly
+from scipy.signal import firwin, resample_poly
 
 from drillrig.constants import G_MPS2, PROCESSED_RATE_HZ
 from drillrig.signals import CANONICAL_SIGNALS
@@ -59,9 +60,18 @@ def sensor_signals(out: np.ndarray, link_angle0_rad: float, ru_area_m2: float, f
     return sig
 
 
+@lru_cache(maxsize=8)
+def _decimation_fir(up: int, down: int) -> np.ndarray:
+    """The Kaiser(8) low-pass resample_poly designs for ``window=("kaiser", 8.0)``, made once."""
+    rate = max(up, down)
+    return firwin(20 * rate + 1, 1.0 / rate, window=("kaiser", 8.0))
+
+
 def _to_100hz(x: np.ndarray, fs: float) -> np.ndarray:
+    """Signals along axis 0 resampled to the processed rate (polyphase, Kaiser-windowed FIR)."""
     fr = Fraction(PROCESSED_RATE_HZ / fs).limit_denominator(1000)
-    return resample_poly(x, fr.numerator, fr.denominator, window=("kaiser", 8.0), padtype="line")
+    return resample_poly(x, fr.numerator, fr.denominator, axis=0, window=_decimation_fir(fr.numerator, fr.denominator),
+                         padtype="line")
 
 
 def processed_signals(out: np.ndarray, sensors: dict, fs: float, window_s: tuple[float, float],
@@ -83,11 +93,8 @@ def processed_signals(out: np.ndarray, sensors: dict, fs: float, window_s: tuple
           "angle_ru_link": noise["angle"], "angle_wa_1": noise["angle"], "angle_wa_2": noise["angle"],
           "ru_cyl_length": noise["length"], "p_frame": noise["pressure"], "p_ru": noise["pressure"],
           "p_return": noise["pressure"], "pw_force": noise["force"]}
-    i0 = int(round(window_s[0] * 100.0))
-    n_win = int(round((window_s[1] - window_s[0]) * 100.0))
-    outp = {}
-    for name in CANONICAL_SIGNALS:
-        x = truth[name] + sd[name] * rng.standard_normal(n)
-        y = _to_100hz(x, fs)
-        outp[name] = y[i0:i0 + n_win]
-    return outp
+    i0 = int(round(window_s[0] * PROCESSED_RATE_HZ))
+    n_win = int(round((window_s[1] - window_s[0]) * PROCESSED_RATE_HZ))
+    noisy = np.column_stack([truth[name] + sd[name] * rng.standard_normal(n) for name in CANONICAL_SIGNALS])
+    y = _to_100hz(noisy, fs)[i0:i0 + n_win]
+    return {name: y[:, i].copy() for i, name in enumerate(CANONICAL_SIGNALS)}
