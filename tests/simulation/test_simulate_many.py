@@ -9,17 +9,18 @@ from drillrig.errors import ConfigError
 from drillrig.simulation import Conditions, SimulationResult, simulate, simulate_many
 
 CONDS = [Conditions(2.2, 5500, 25, 0.5, 3), Conditions(1.1, 8270, 50, 0.5, 4), Conditions(4.4, 5500, 25, 0.5, 5)]
+QUICK = {"numerics.settle_s": 0.5}      # 1 s runs: what is tested is the batch, not the physics
 
 
 @pytest.fixture(scope="module")
 def serial():
-    return [simulate(c) for c in CONDS]
+    return [simulate(c, overrides=QUICK) for c in CONDS]
 
 
 def test_spawned_workers_return_the_serial_runs_in_input_order(serial, monkeypatch):
     for mod in ("dask", "distributed"):       # the local route must not need Dask
         monkeypatch.setitem(sys.modules, mod, None)
-    res = simulate_many(CONDS, workers=2)
+    res = simulate_many(CONDS, workers=2, overrides=QUICK)
     assert [r.conditions for r in res] == CONDS
     for r, s in zip(res, serial):
         np.testing.assert_array_equal(r.out, s.out)
@@ -29,7 +30,8 @@ def test_a_dask_cluster_by_address_returns_the_same_runs(serial):
     from dask.distributed import LocalCluster
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
-        res = simulate_many(CONDS, scheduler=cluster.scheduler_address, transform=SimulationResult.processed)
+        res = simulate_many(CONDS, scheduler=cluster.scheduler_address, transform=SimulationResult.processed,
+                            overrides=QUICK)
     for r, s in zip(res, serial):
         for name, x in s.processed().items():
             np.testing.assert_array_equal(r[name], x)
@@ -38,14 +40,14 @@ def test_a_dask_cluster_by_address_returns_the_same_runs(serial):
 def test_a_failed_run_raises_or_takes_its_place():
     bad = [CONDS[0], Conditions(20.0, 5500, 25, 0.5, 1)]          # 20 m/s is outside the simulator's range
     with pytest.raises(ConfigError, match="speed_mps = 20"):
-        simulate_many(bad, workers=2)
-    res = simulate_many(bad, workers=2, errors="return")
+        simulate_many(bad, workers=2, overrides=QUICK)
+    res = simulate_many(bad, workers=2, errors="return", overrides=QUICK)
     assert isinstance(res[0], SimulationResult) and isinstance(res[1], ConfigError)
 
 
 def test_n_jobs_is_a_deprecated_alias_of_workers():
     with pytest.warns(DeprecationWarning, match="workers"):
-        res = simulate_many(CONDS[:1], n_jobs=1)
+        res = simulate_many(CONDS[:1], n_jobs=1, overrides=QUICK)
     assert res[0].conditions == CONDS[0]
 
 
@@ -56,8 +58,8 @@ def test_progress_bar_counts_the_runs(monkeypatch):
 
     err = Terminal()
     monkeypatch.setattr(sys, "stderr", err)
-    simulate_many(CONDS[:2], workers=1, progress=True)
+    simulate_many(CONDS[:2], workers=1, progress=True, overrides=QUICK)
     assert "2/2" in err.getvalue()
     err.truncate(0)
-    simulate_many(CONDS[:2], workers=1)
+    simulate_many(CONDS[:2], workers=1, overrides=QUICK)
     assert err.getvalue() == ""
