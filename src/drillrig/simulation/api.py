@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+import atexit
 import json
 import logging
 import os
@@ -343,6 +344,7 @@ def _run_one(job):
 
 
 _POOL: list = []          # [(workers, ProcessPoolExecutor)]: one pool, reused by later calls
+_POOL_EXIT: list = []     # [True] once shutdown_workers is registered to run at exit
 
 
 def _local_pool(workers: int):
@@ -355,6 +357,9 @@ def _local_pool(workers: int):
         return _POOL[0][1]
     shutdown_workers()
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    if not _POOL_EXIT:     # stop it before the interpreter tears modules down (else a traceback at exit)
+        atexit.register(shutdown_workers)
+        _POOL_EXIT.append(True)
     _POOL.append((workers, pool))
     return pool
 
