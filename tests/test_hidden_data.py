@@ -58,7 +58,7 @@ def test_the_fingerprint_sees_the_nuisance_and_keeps_the_bundled_datasets():
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     d = tmp_path_factory.mktemp("hidden")
-    write_hidden_dataset(d, SPEC, speeds_mps=(2.2,), steady_s=6.0, n_jobs=1)
+    write_hidden_dataset(d, SPEC, speeds_mps=(2.2,), steady_s=6.0, workers=1)
     return d / SPEC.name
 
 

@@ -115,10 +115,18 @@ def _stem(speed_mps: float) -> str:
 
 
 def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, speeds_mps=SPEEDS_MPS,
-                         steady_s: float = STEADY_S, n_jobs: int | None = 2,
-                         daq_config: str | os.PathLike = DEFAULT_DAQ_CONFIG) -> list[Path]:
-    """Simulate and write one dataset into ``out_dir/spec.name``; returns the run files."""
+                         steady_s: float = STEADY_S, workers: int | None = 2,
+                         daq_config: str | os.PathLike = DEFAULT_DAQ_CONFIG, n_jobs: int | None = None) -> list[Path]:
+    """Simulate and write one dataset into ``out_dir/spec.name`` on ``workers`` processes; returns the
+    run files.  ``n_jobs`` is the deprecated spelling of ``workers``."""
     from drillrig.simulation import Conditions, simulate_many
+
+    if n_jobs is not None:
+        import warnings
+
+        warnings.warn("write_hidden_dataset(n_jobs=...) is deprecated; use workers=...", DeprecationWarning,
+                      stacklevel=2)
+        workers = n_jobs
 
     d = Path(out_dir) / spec.name
     d.mkdir(parents=True, exist_ok=True)
@@ -127,7 +135,7 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
     conds = [Conditions(v * spec.speed_factor, PRESSURE_KPA, d, steady_s, s)
              for v, d, s in zip(speeds_mps, depths, seeds)]
     overrides = spec.overrides()
-    results = simulate_many(conds, n_jobs=n_jobs, effects=spec.effects, overrides=overrides)
+    results = simulate_many(conds, workers=workers, effects=spec.effects, overrides=overrides)
     errors = draw_channel_errors(DaqConfig.from_file(daq_config), np.random.default_rng(spec.first_seed))
     paths = []
     for res, seed, v in zip(results, seeds, speeds_mps):

@@ -23,10 +23,15 @@ def spectrum_of(processed: dict, run_id: str = "", signals=SIGNALS) -> Spectrum:
     return Spectrum(f, psd, {}, 0.25, 0.5, "hann", n, run_id)
 
 
+def _spectrum_of_result(result) -> Spectrum:
+    """Module-level (picklable): the workers reduce each simulation to its spectrum."""
+    return spectrum_of(result.processed(), result.conditions.label())
+
+
 def simulate_spectra(speeds_mps, seeds, *, duration_s=DURATION_S, factor=1.0, **kwargs) -> list[Spectrum]:
     """One spectrum per (speed, seed), speed-major; the machine moves at ``factor`` × the speed."""
     conds = [Conditions(round(factor * v, 6), 5500.0, 25.0, duration_s, s) for v in speeds_mps for s in seeds]
-    return [spectrum_of(r.processed(), r.conditions.label()) for r in simulate_many(conds, n_jobs=2, **kwargs)]
+    return simulate_many(conds, workers=2, transform=_spectrum_of_result, **kwargs)
 
 
 @lru_cache(maxsize=4)

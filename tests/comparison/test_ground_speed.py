@@ -120,8 +120,8 @@ def test_a_spurious_peak_and_a_missing_line_do_not_move_the_factor():
     the tone's line is not used."""
     levels, model_sigma, f = model_levels()
     conds = [Conditions(SLOW * v, 5500.0, 25.0, 24.0, 7300 + i) for i, v in enumerate(SPEEDS_MPS)]
-    results = simulate_many(conds, n_jobs=2)
-    no_furrow = simulate_many([conds[2]], n_jobs=1, switches={"furrow_input": False})[0]
+    results = simulate_many(conds, workers=2)
+    no_furrow = simulate_many([conds[2]], workers=1, switches={"furrow_input": False})[0]
     specs = []
     tone_hz = 1.08 * SPEEDS_MPS[1] / LENGTHS["furrow_spacing_along_travel"]
     for i, res in enumerate(results):

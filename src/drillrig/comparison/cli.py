@@ -48,7 +48,7 @@ def conditions_from_run(run) -> dict:
 
 
 def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_dir: Path,
-                        n_jobs: int | None = None, *, params=None, speed_factor: float = 1.0) -> list[Path]:
+                        workers: int | None = None, *, params=None, speed_factor: float = 1.0) -> list[Path]:
     """Simulate ``run``'s conditions once per terrain seed with ``effects`` on; returns the run files.
 
     ``run``: as :func:`conditions_from_run`.  Each simulation lasts as long as the measured
@@ -64,7 +64,7 @@ def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_di
     conds = [Conditions(c["speed_mps"] * speed_factor, c["hydraulic_pressure_kpa"], c["depth_mm"], c["duration_s"],
                         seed, run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
     log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
-    return [Path(p) for p in simulate_many(conds, out_dir=out_dir, n_jobs=n_jobs, params=params,
+    return [Path(p) for p in simulate_many(conds, out_dir=out_dir, workers=workers, params=params,
                                            effects=[(e.name, e.params) for e in effects])]
 
 
@@ -81,6 +81,10 @@ def run_compare(args) -> int:
         raise DrillrigError("give a measured run file (drillrig compare RUN.h5 …) or --reference NAME|FILE")
     if args.seeds is None:
         args.seeds = 5
+    if args.jobs is not None:
+        if args.workers is not None:
+            raise DrillrigError("give --workers only (--jobs is its old name)")
+        args.workers = args.jobs
     if args.sim == bool(args.sims):
         raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
                             + ("both" if args.sim else "neither"))
@@ -98,7 +102,7 @@ def run_compare(args) -> int:
         out = (Path(args.sim_dir) if args.sim_dir else
                Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
         sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
-                                   args.jobs, params=args.parameter_set, speed_factor=args.speed_factor)
+                                   args.workers, params=args.parameter_set, speed_factor=args.speed_factor)
         print(f"simulated {len(sims)} seed(s) into {out}")
     else:
         sims = args.sims
@@ -130,7 +134,8 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
                                               "with --reference 4)")
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
-    p.add_argument("--jobs", type=int, help="with --sim: parallel simulations (default: all cores)")
+    p.add_argument("--workers", type=int, help="with --sim: simulation processes (default: all cores)")
+    p.add_argument("--jobs", type=int, help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
     p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
                                                 "produces when a side is simulated)")

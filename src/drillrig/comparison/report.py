@@ -13,7 +13,7 @@ import re
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
+from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
 from drillrig.comparison import words
 

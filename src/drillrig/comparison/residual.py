@@ -494,7 +494,7 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
     where, per_signal, probe, plugin}``: ``value`` the geometric mean over run and signal,
     ``uncertainty_factor`` ``exp`` of the log-spread (at least 1.1)."""
-    from drillrig.processing import spectra
+    from drillrig.comparison.targets import WelchSummary
     from drillrig.simulation import simulate_many
 
     if item.kind not in ("speed_proportional", "fixed_frequency"):
@@ -523,21 +523,21 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         where = f"at {force_point.replace('_', ' ')}"
     sigs = sorted({s for _, s in pairs})
 
-    def line_powers(results, probe_f=None):
-        """{(run, signal): mean over seeds of the line power} from results ordered run-major, seed-minor."""
+    # the workers reduce each simulation to its Welch PSDs of the line's signals
+    welch = WelchSummary(tuple(sigs), resolution_hz, overlap, window, slice(0, f.size))
+
+    def line_powers(effects_on, probe_f=None):
+        """{(run, signal): mean over seeds of the line power} of the model with ``effects_on``."""
+        psds = simulate_many(conds, workers=workers, params=params, effects=effects_on, transform=welch)
         out = {}
         for n, i in enumerate(runs):
-            for s in sigs:
-                ps = []
-                for res in results[n * len(seeds):(n + 1) * len(seeds)]:
-                    _, p = spectra.welch_psd(res.processed()[s], 100.0, resolution_hz=resolution_hz, overlap=overlap,
-                                             window=window)
-                    ps.append(line_power(f, p[: f.size], line_f[i] if probe_f is None else probe_f(i), half))
-                out[i, s] = float(np.mean(ps))
+            for k, s in enumerate(sigs):
+                out[i, s] = float(np.mean([line_power(f, p[k], line_f[i] if probe_f is None else probe_f(i), half)
+                                           for p in psds[n * len(seeds):(n + 1) * len(seeds)]]))
         return out
 
     conds = [replace(conditions[i], seed=int(sd), run_id=f"probe_r{i}_s{sd}") for i in runs for sd in seeds]
-    base = line_powers(simulate_many(conds, n_jobs=workers, params=params, effects=list(effects)))
+    base = line_powers(list(effects))
     measured = {(i, s): line_power(f, metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size]), line_f[i], half)
                 for i, s in pairs}
 
@@ -549,8 +549,7 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
             spec = (f"{__name__}:ForceProbe", {"frequency_hz": item.frequency_hz, "force_n": size,
                                                "point": FORCE_POINTS.index(force_point)})
             probe_f = lambda i: item.frequency_hz   # noqa: E731
-        with_probe = line_powers(simulate_many(conds, n_jobs=workers, params=params, effects=[*effects, spec]),
-                                 probe_f)
+        with_probe = line_powers([*effects, spec], probe_f)
         est = {}
         for i, s in pairs:
             excess, response = measured[i, s] - base[i, s], with_probe[i, s] - base[i, s]
