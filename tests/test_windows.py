@@ -1,7 +1,15 @@
-"""Windows-ready: no POSIX-only module imported by drillrig at import time."""
+"""Windows-ready: no POSIX-only module imported by drillrig at import time, no POSIX paths, and the
+parallel work (simulate_many, diagnose, a sweep on Dask) runs under the ``spawn`` start method with
+``fork`` unavailable, from a script in a directory whose name has spaces."""
+import ast
 import json
+import shutil
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
+import pytest
 from importblock import import_all_blocked
 
 import drillrig
@@ -38,3 +46,92 @@ def test_no_library_module_chooses_a_matplotlib_backend_or_loads_pyplot():
     proc = run_blocked(code, [], env={"MPLBACKEND": ""})
     assert proc.returncode == 0, proc.stderr
     assert json.loads(proc.stdout.strip().splitlines()[-1]) == [None, False]
+
+
+def _constants_and_calls(path: Path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            yield "str", node.value, node.lineno
+        elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+            yield "attr", f"{node.value.id}.{node.attr}", node.lineno
+
+
+def test_no_posix_device_paths_fork_calls_or_fork_start_method_in_the_package():
+    bad = []
+    for path in SOURCES:
+        for kind, value, line in _constants_and_calls(path):
+            if (kind == "str" and (value.startswith("/dev/") or value in ("fork", "forkserver"))) or \
+                    (kind == "attr" and value in ("os.fork", "os.forkpty", "os.setsid", "os.killpg", "os.getuid")):
+                bad.append(f"{path.relative_to(path.parents[2])}:{line}: {value}")
+    assert bad == []
+
+
+SPAWN_SCRIPT = r'''
+"""A user's script on Windows: no fork, spawn only, the main guard."""
+import json
+import multiprocessing
+import multiprocessing.context
+import os
+import sys
+
+
+def no_fork(*args, **kwargs):
+    raise OSError("os.fork does not exist on Windows")
+
+
+if __name__ == "__main__":
+    os.fork = no_fork
+    for method in ("fork", "forkserver"):
+        multiprocessing.context._concrete_contexts.pop(method, None)
+    multiprocessing.set_start_method("spawn", force=True)
+    import dask
+
+    dask.config.set({"distributed.worker.multiprocessing-method": "spawn"})
+
+    from drillrig.comparison.diagnose import diagnose
+    from drillrig.simulation import Conditions, simulate_many
+    from drillrig.studies.study import Study, run_study
+
+    out = {}
+    results = simulate_many([Conditions(2.2, 5500, 25, 5.0, 1), Conditions(3.3, 5500, 25, 5.0, 2)], workers=2)
+    out["simulate_many"] = [r.conditions.speed_mps for r in results]
+    out["simulate_many_rms"] = [float(r.processed()["ru_accel_z"].std()) for r in results]
+    sweep = run_study(Study.load(sys.argv[1]), "sweep out", workers=2, progress=False)
+    out["sweep"] = sweep.table["status"].tolist()
+    from dataclasses import fields
+
+    from drillrig.comparison.diagnose import Settings
+
+    quick = {k: v for k, v in (("grid_points", 2), ("refine_evaluations", 0))
+             if k in {f.name for f in fields(Settings)}}
+    d = diagnose(sys.argv[2:], ["residue_clumps"], seeds=(1,), max_duration_s=6.0, **quick)
+    out["diagnose"] = [c.effect for c in d.ranking]
+    print(json.dumps(out))
+'''
+
+
+@pytest.mark.slow
+def test_simulate_many_a_sweep_and_diagnose_run_under_spawn_without_fork(repo, tmp_path):
+    work = tmp_path / "field laptop" / "my runs"
+    work.mkdir(parents=True)
+    (work / "user script.py").write_text(SPAWN_SCRIPT)
+    (work / "study.yaml").write_text(textwrap.dedent("""\
+        name: spawn_check
+        conditions: {speed_mps: [2.2, 3.3], pressure_kpa: 5500, depth_mm: 25}
+        duration_s: 5
+        metrics: [ru_accel_variance]
+        """))
+    runs = []
+    for name in ("run_2p2mps.h5", "run_4p4mps.h5"):
+        shutil.copy(repo / "sample_data" / "hidden_a" / name, work / name)
+        runs.append(name)
+    proc = subprocess.run([sys.executable, "user script.py", "study.yaml", *runs], cwd=work,
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["simulate_many"] == [2.2, 3.3]
+    assert all(rms > 0 for rms in out["simulate_many_rms"])
+    assert out["sweep"] == ["ok", "ok"]
+    assert out["diagnose"] == ["residue_clumps"]
+    assert (work / "sweep out" / "results.csv").exists()
