@@ -135,7 +135,7 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
     conds = [Conditions(v * spec.speed_factor, PRESSURE_KPA, d, steady_s, s)
              for v, d, s in zip(speeds_mps, depths, seeds)]
     overrides = spec.overrides()
-    results = simulate_many(conds, workers=workers, effects=spec.effects, overrides=overrides)
+    results = simulate_many(conds, workers=workers, effects=spec.effects, overrides=overrides, progress=True)
     errors = draw_channel_errors(DaqConfig.from_file(daq_config), np.random.default_rng(spec.first_seed))
     paths = []
     for res, seed, v in zip(results, seeds, speeds_mps):

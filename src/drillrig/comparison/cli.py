@@ -65,7 +65,7 @@ def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_di
                         seed, run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
     log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
     return [Path(p) for p in simulate_many(conds, out_dir=out_dir, workers=workers, params=params,
-                                           effects=[(e.name, e.params) for e in effects])]
+                                           effects=[(e.name, e.params) for e in effects], progress=True)]
 
 
 def run_compare(args) -> int:
