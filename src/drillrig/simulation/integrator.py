@@ -570,10 +570,11 @@ def run_kernel(st, drive, geo, con, ter, win, laws, wk, out):
     next_node = np.zeros(N_RU, dtype=np.int64)
     for k in range(N_RU):
         next_node[k] = int(math.floor((drive.tip_static_x_m[k] - ter.x0_m) / ter.dx_m)) + 1
+    damped = np.int64(1)      # a typed value, not the literal 1: one compiled evaluate serves both callers
     for n in range(drive.n_steps):
         t = n * dt
         xb = drive.x_boom0_m + v * t
-        evaluate(st, xb, ext[min(n, ext.shape[0] - 1)], 1, dt, v, geo, con, ter, win, laws, wk)
+        evaluate(st, xb, ext[min(n, ext.shape[0] - 1)], damped, dt, v, geo, con, ter, win, laws, wk)
         for ci in range(N_CONTACT):
             if wk.tire_converged[ci] == 0:
                 return ERR_CONTACT, n, ci
