@@ -176,10 +176,11 @@ def soil_force(tire, ci, z, ter, win, v, zdot_down, dt, m_rate, w_ref):
     the nodes gathered for it.
 
     Returns (Fz, Fx, dFz/dz, dFz/dz of the loading rate, dFx/dz, d2Fz/dz2, deepest sinkage,
-    kink distance).  The loading-rate part of the slope (through zdot_down = (z_prev - z)/dt,
-    with velocity-dependent sinkage) is apart: it belongs to Newton's slope, not to the soil
-    stiffness.  The kink distance is how far z may move before a node enters or leaves contact
-    or changes branch (the force is smooth within it)."""
+    kink distance).  With velocity-dependent sinkage the pressure also falls with z through the
+    loading rate (zdot_down = (z_prev - z)/dt): that part of the slope is returned apart, since
+    it belongs to Newton's slope and not to the soil stiffness; dFx/dz and d2Fz/dz2 hold it.
+    The kink distance is how far z may move before a node enters or leaves contact, changes
+    branch or its loading rate crosses zero (the force is smooth within it)."""
     n, k = tire.soil_n, tire.soil_k
     k0, au = tire.rebound_k0_n_per_m3, tire.rebound_au_n_per_m4
     nodes = ter.nodes[tire.track]
@@ -205,14 +206,18 @@ def soil_force(tire, ci, z, ter, win, v, zdot_down, dt, m_rate, w_ref):
             g.dpressure_pa_per_m = dp
             d2p = (n - 1.0) * dp / u
             kink = min(kink, u, u - um) if um > 0.0 else min(kink, u)
+            dp_rate = 0.0
             if m_rate != 0.0:                                 # Grahn: p ((w_ref + w)/w_ref)^m, w = v tan + sinking rate
                 w = v * g.slope + zdot_down
+                kink = min(kink, abs(w) * dt)                 # dw/dz = -1/dt
                 if w > 0.0:
                     f = ((w_ref + w) / w_ref) ** m_rate
-                    dfz_rate += p * f * m_rate / ((w_ref + w) * dt)   # dw/dz = -1/dt
+                    f1 = m_rate * f / (w_ref + w)             # df/dw, d2f/dw2
+                    f2 = (m_rate - 1.0) * f1 / (w_ref + w)
+                    d2p = d2p * f + 2.0 * dp * f1 / dt + p * f2 / (dt * dt)
+                    dp_rate = p * f1 / dt
                     dp = dp * f
                     p = p * f
-                    d2p = d2p * f
         else:                                                 # Wong unloading / reloading, Eqs. 2.14-2.16
             ku = k0 + au * um
             p = node.peak_pressure_pa - ku * (um - u)
@@ -223,11 +228,13 @@ def soil_force(tire, ci, z, ter, win, v, zdot_down, dt, m_rate, w_ref):
                 continue
             dp = ku
             d2p = 0.0
+            dp_rate = 0.0
         fz += p
         dfz += dp
+        dfz_rate += dp_rate
         d2fz += d2p
         fx -= p * g.slope
-        dfx += dp * g.slope
+        dfx += (dp + dp_rate) * g.slope
         umx = max(umx, u)
     a = tire.width_m * ter.dx_m
     return fz * a, fx * a, -dfz * a, -dfz_rate * a, dfx * a, d2fz * a, umx, kink
@@ -270,9 +277,9 @@ def solve_treadband(tire, ci, x_w, z_wc, zdot_wc, z_prev, z_guess, dt, c, ter, w
         z_new = z + dz
         # Newton's step lands within the tolerance: accept it with the forces carried along
         # linearly (they are smooth on the way: no kink, G'' bounded)
-        if (m_rate == 0.0 and max(lo, z_gathered) < z_new < hi and abs(dz) < min(kink, abs(z - free))
+        if (max(lo, z_gathered) < z_new < hi and abs(dz) < min(kink, abs(z - free))
                 and 0.5 * abs(d2s - d2fz) * dz * dz < tol):
-            return z_new, fz + dfz * dz, fx + dfx * dz, dfz, umx - dz, it + 1, True
+            return z_new, fz + (dfz + dfz_rate) * dz, fx + dfx * dz, dfz, umx - dz, it + 1, True
         # bisection when Newton leaves the bracket, and after a few steps in any case (a node
         # entering contact, or the loading rate reaching 0, can make it oscillate)
         if not (lo < z_new < hi) or it >= 8:
