@@ -10,6 +10,7 @@ import importlib
 import logging
 import os
 import sys
+import warnings
 
 from drillrig.errors import DrillrigError
 
@@ -31,6 +32,10 @@ COMMANDS = {
     "export": ("drillrig.interop.cli", "write a run as CSV, netCDF, MATLAB or TDMS for other tools"),
     "import": ("drillrig.interop.cli", "turn a TDMS recording (LabVIEW, FlexLogger, …) into a raw run file"),
 }
+
+
+DEBUG_ENV = "DRILLRIG_DEBUG"
+EXIT_USER_ERROR, EXIT_ENVIRONMENT, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_BROKEN_PIPE = 2, 1, 70, 130, 141
 
 
 class _Version(argparse.Action):
@@ -57,6 +62,8 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
                                      epilog="`drillrig COMMAND --help` describes each command.")
     parser.add_argument("--version", action=_Version)
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    parser.add_argument("--debug", action="store_true",
+                        help=f"show the traceback of an unexpected error (or set {DEBUG_ENV}=1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     command = _command_in(argv) if argv is not None else None
@@ -71,23 +78,52 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warnings_as_lines(command: str) -> None:
+    """A warning is one line naming the command, not a source line from inside drillrig."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"drillrig {command}: warning: {message}", file=file or sys.stderr)
+
+    warnings.showwarning = show
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run one command.  A user's mistake (a :class:`DrillrigError`) is one line and exit code 2,
+    never a traceback; an unexpected exception is a one-line "internal error" (exit code 70)
+    whose traceback ``--debug`` or ``DRILLRIG_DEBUG=1`` shows."""
     # the command line writes figures to files: a headless backend unless the user chose one (the library
     # modules never choose: they draw on matplotlib.figure.Figure, so notebooks keep their own backend)
     os.environ.setdefault("MPLBACKEND", "Agg")
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
     args = parser.parse_args(argv)
+    debug = args.debug or os.environ.get(DEBUG_ENV, "") not in ("", "0")
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    _show_warnings_as_lines(args.command)
+    name = f"drillrig {args.command}"
     try:
         return int(args.func(args) or 0)
     except DrillrigError as e:
-        print(f"drillrig {args.command}: error: {e}", file=sys.stderr)
-        return 2
+        print(f"{name}: error: {e}", file=sys.stderr)
+        return EXIT_USER_ERROR
     except KeyboardInterrupt:
-        print(f"drillrig {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{name}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader of our output went away (`drillrig process x.h5 | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
+    except Exception as e:  # noqa: BLE001 - the last line of defence: one line, the traceback on request
+        if debug:
+            raise
+        if isinstance(e, OSError) and e.strerror:   # the machine said no: a file, a permission, a device
+            where = f"{e.filename}: " if e.filename else ""
+            print(f"{name}: error: {where}{e.strerror}", file=sys.stderr)
+            return EXIT_ENVIRONMENT
+        print(f"{name}: internal error: {type(e).__name__}: {e}\n"
+              f"  This is a bug in drillrig, not in your input. Run again with --debug (or {DEBUG_ENV}=1) "
+              f"for the traceback and report it.", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -68,8 +68,8 @@ class DaqConfig:
                 log.warning("%s", e)
 
         d = parse_yaml(text, source)
-        require_keys(d, ("chassis", "modules", "sample_rate_hz", "channels"), source)
         unknown(d, TOP_KEYS, source)
+        require_keys(d, ("chassis", "modules", "sample_rate_hz", "channels"), source)
         unknown(d["chassis"], CHASSIS_KEYS, f"{source}: chassis")
         for i, m in enumerate(d["modules"] if isinstance(d["modules"], list) else []):
             unknown(m, MODULE_KEYS, f"{source}: modules[{i}]")

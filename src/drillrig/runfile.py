@@ -22,6 +22,7 @@ Reader: :func:`open_run` returns a :class:`Run`.
 from __future__ import annotations
 
 import json
+import logging
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -32,8 +33,15 @@ from typing import Any
 import h5py
 import numpy as np
 
+from drillrig import guardian
 from drillrig.constants import PROCESSED_RATE_HZ  # noqa: F401  (re-exported: drillrig.runfile.PROCESSED_RATE_HZ)
 from drillrig.errors import RunFileError
+from drillrig.h5superblock import SuperblockError, clear_status_flags, read_superblock
+from drillrig.safeio import (GuardedFile, RunBusyError, WriterLock, describe_holder, journal_path, lock_path,
+                             replay_journal)
+from drillrig.validate import check_number, check_run_conditions
+
+log = logging.getLogger(__name__)
 
 SCHEMA = "drillrig.run"
 SCHEMA_VERSION = 1
@@ -44,6 +52,11 @@ _META, _RAW, _EVENTS, _PROCESSED, _ANALYSIS, _TRUTH = "meta", "raw", "events", "
 _DAQ_CONFIG, _CALIBRATIONS = "daq_config", "calibrations"
 _STAGING = "_staging"
 _EVENT_FIELDS = ("t_s", "sample_index", "kind", "message")
+EVENT_IO_ERROR, EVENT_RECOVERED = "io_error", "recovered"
+WRITE_RESERVE_BYTES = 1 << 20      # a writer stops this far from a full disk, so the file can still be closed
+PENDING_LIMIT_BYTES = 16 << 20     # a stream writes its appends at least this often, flush or not
+LOCK_WAIT_S = 2.0                  # how long a new writer waits for another's lock (a reader probing it)
+RESULTS_LOCK_WAIT_S = 60.0         # how long writing results waits for another writer of the same file
 # Fixed-length strings: appendable under SWMR, where variable-length data is not.
 _EVENT_KIND_DTYPE, _EVENT_MESSAGE_DTYPE = "S32", "S240"
 
@@ -84,7 +97,17 @@ def _attrs_dict(obj) -> dict[str, Any]:
 
 def _set_attrs(obj, attrs: Mapping[str, Any]) -> None:
     for k, v in attrs.items():
-        obj.attrs[k] = _attr_value(v)
+        v = _attr_value(v)
+        if k in obj.attrs and _same_value(_read_attr(obj.attrs[k]), v):
+            continue   # rewriting an unchanged string leaves its old copy in the global heap: the file grows
+        obj.attrs[k] = v
+
+
+def _same_value(old: Any, new: Any) -> bool:
+    try:
+        return bool(np.array_equal(np.asarray(old), np.asarray(new))) and type(old) is type(_read_attr(new))
+    except (TypeError, ValueError):
+        return False
 
 
 def _string_dataset(group, name: str, text: str, **attrs):
@@ -107,29 +130,80 @@ def _check_meta(path, meta: Mapping[str, Any]) -> None:
     missing = [k for k in REQUIRED_META if k not in meta]
     if missing:
         raise RunFileError(f"{path}: run metadata lacks {missing} (required: {list(REQUIRED_META)})")
+    check_run_conditions(meta, str(path), exc=RunFileError)
+
+
+def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> Path:
+    """Check that a run file can be created at ``path`` before anything is recorded.
+
+    The directory must exist; ``path`` must not be a symbolic link (drillrig never writes
+    through one, dangling or not) nor a directory, and may exist only with ``overwrite``.
+    """
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    if path.is_symlink():
+        raise RunFileError(f"{path}: is a symbolic link (to {os.readlink(path)}); drillrig does not write run "
+                           f"files through links. Give the real path, or remove the link.")
+    if not parent.is_dir():
+        raise RunFileError(f"{path}: directory {parent} does not exist; create it first (mkdir -p {parent})")
+    if path.is_dir():
+        raise RunFileError(f"{path}: is a directory; give a file name such as {path / 'run.h5'}")
+    if path.exists() and not overwrite:
+        raise RunFileError(f"{path}: exists already; choose another name or pass overwrite (--overwrite)")
+    if not os.access(parent, os.W_OK):
+        raise RunFileError(f"{path}: directory {parent} is not writable; record elsewhere")
+    return path
 
 
 class RunWriter:
     """Create a run file and fill it.  Use as a context manager.
 
-    ``streaming=True`` suits acquisition: define the channels, then call :meth:`start_streaming`
-    (SWMR mode); after that only appends are allowed, and the file stays readable after a
-    crash at any moment up to the last :meth:`flush`.
+    A run file is built beside its name (``NAME.partial``) and renamed into place when it is
+    complete, so a crash never leaves a half-made file under the real name and ``overwrite``
+    keeps the old file until the new one exists.  ``streaming=True`` suits acquisition:
+    define the channels, call :meth:`start_streaming` (SWMR mode, only appends from then on);
+    appends are kept in memory and written together at each :meth:`flush`, so the channels on
+    disk always hold equal counts, and the file is in place from the first flush that holds
+    data.  After a crash at any moment it holds every sample up to the last flush (see
+    :func:`recover_run`).  Raw channels carry Fletcher-32 checksums; a write that fails
+    (a full disk) stops the writer cleanly with :class:`RunFileError` and keeps what was
+    flushed, with an ``io_error`` event.
     """
 
     def __init__(self, path: str | os.PathLike, *, source: str, meta: Mapping[str, Any],
                  daq_config_text: str | None = None, daq_config_name: str = "",
                  calibrations: Mapping[str, str] | None = None, overwrite: bool = False,
-                 streaming: bool = False):
+                 streaming: bool = False, reserve_bytes: int = WRITE_RESERVE_BYTES):
         self.path = Path(path)
         if source not in SOURCES:
             raise RunFileError(f"{self.path}: source {source!r} is not one of {list(SOURCES)}")
         _check_meta(self.path, meta)
-        if self.path.exists() and not overwrite:
-            raise RunFileError(f"{self.path}: exists already; choose another name or pass overwrite")
+        check_new_run_path(self.path, overwrite=overwrite)
         self.streaming = streaming
-        kw = {"libver": "latest"} if streaming else {}  # SWMR needs the latest file format
-        self._h = h5py.File(self.path, "w", **kw)
+        self._lock = WriterLock(self.path).acquire(timeout_s=LOCK_WAIT_S)
+        self._h = None
+        # a stream goes straight to its name unless an old file is to be kept until it holds data
+        self._work = self.path if streaming and not self.path.exists() else partial_path(self.path)
+        try:
+            guardian.watch(self._work)
+            self._gf = GuardedFile(self._work, "w+b", reserve_bytes=reserve_bytes, fsync_on_flush=streaming)
+            self._h = _create_h5(self._gf)
+        except BaseException:
+            self._discard()
+            raise
+        self.failure: str | None = None
+        self.recovery: Recovery | None = None     # what closing repaired after a failed write
+        self._pending: dict[str, list[np.ndarray]] = {}
+        self._pending_events: list[tuple] = []
+        self._ds: dict[str, h5py.Dataset] = {}
+        self._raw_len: dict[str, int] = {}
+        try:
+            self._guarded(self._write_skeleton, source, meta, daq_config_text, daq_config_name, calibrations)
+        except BaseException:
+            self._discard()
+            raise
+
+    def _write_skeleton(self, source, meta, daq_config_text, daq_config_name, calibrations) -> None:
         h = self._h
         _set_attrs(h, {"schema": SCHEMA, "schema_version": SCHEMA_VERSION, "source": source,
                        "software_version": _software_version(), "created_utc": _utc_now()})
@@ -144,7 +218,6 @@ class RunWriter:
         for f, dt in zip(_EVENT_FIELDS, ("f8", "i8", _EVENT_KIND_DTYPE, _EVENT_MESSAGE_DTYPE)):
             ev.create_dataset(f, shape=(0,), maxshape=(None,), dtype=dt, chunks=(256,))
         h.create_group(_RAW)
-        self._raw_len: dict[str, int] = {}
 
     # -- raw channels -------------------------------------------------------------------
     def add_raw_channel(self, name: str, *, units: str, sample_rate_hz: float, physical_channel: str = "",
@@ -153,23 +226,25 @@ class RunWriter:
         raw = self._h[_RAW]
         if name in raw:
             raise RunFileError(f"{self.path}: raw channel {name!r} defined twice")
+        # Fletcher-32: a damaged chunk is reported, never read as data; NaN fill: a sample that
+        # was never written cannot pass for a measured 0.0
+        fill = np.nan if np.dtype(dtype).kind == "f" else None
         # shuffle (byte-transposing each chunk before compression) shrinks noisy float data a further ~20 %
-        ds = raw.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(chunk_samples,),
-                                compression=compression, shuffle=shuffle)
+        ds = self._guarded(raw.create_dataset, name, shape=(0,), maxshape=(None,), dtype=dtype,
+                           chunks=(chunk_samples,), compression=compression, shuffle=shuffle, fletcher32=True,
+                           fillvalue=fill)
         _set_attrs(ds, {"units": units, "sample_rate_hz": float(sample_rate_hz),
                         "physical_channel": physical_channel, "sensor": sensor, "t0_s": 0.0, **attrs})
+        self._ds[name] = ds
         self._raw_len[name] = 0
 
     def append_raw(self, name: str, samples: np.ndarray) -> None:
-        try:
-            ds = self._h[_RAW][name]
-        except KeyError:
-            raise RunFileError(f"{self.path}: no raw channel {name!r}; defined: {sorted(self._raw_len)}") from None
-        samples = np.asarray(samples).ravel()
-        n0 = self._raw_len[name]
-        ds.resize((n0 + samples.size,))
-        ds[n0:] = samples
-        self._raw_len[name] = n0 + samples.size
+        if name not in self._ds:
+            raise RunFileError(f"{self.path}: no raw channel {name!r}; defined: {sorted(self._raw_len)}")
+        self._pending.setdefault(name, []).append(np.asarray(samples).ravel())
+        self._raw_len[name] += np.asarray(samples).size
+        if not self.streaming or sum(a.nbytes for v in self._pending.values() for a in v) > PENDING_LIMIT_BYTES:
+            self._write_pending()
 
     def append_raw_block(self, block: Mapping[str, np.ndarray]) -> None:
         for name, samples in block.items():
@@ -185,43 +260,166 @@ class RunWriter:
 
     # -- events, meta, truth ------------------------------------------------------------
     def add_event(self, t_s: float, kind: str, message: str = "", sample_index: int = -1) -> None:
-        _append_event(self._h[_EVENTS], t_s, kind, message, sample_index)
+        self._pending_events.append((t_s, kind, message, sample_index))
+        if not self.streaming:
+            self._write_pending()
 
     def set_meta(self, **attrs) -> None:
-        _set_attrs(self._h[_META], attrs)
+        self._guarded(_set_attrs, self._h[_META], attrs)
 
     def set_root_attrs(self, **attrs) -> None:
-        _set_attrs(self._h, attrs)
+        self._guarded(_set_attrs, self._h, attrs)
 
     def write_truth(self, datasets: Mapping[str, np.ndarray], attrs: Mapping[str, Any] | None = None,
                     dataset_attrs: Mapping[str, Mapping[str, Any]] | None = None) -> None:
         """Write ``/truth``.  Dataset names may contain ``/`` for sub-groups (e.g. ``terrain/opener``)."""
-        t = self._h.require_group(_TRUTH)
-        _set_attrs(t, attrs or {})
-        for name, data in datasets.items():
-            ds = t.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=1)
-            _set_attrs(ds, (dataset_attrs or {}).get(name, {}))
+        def write():
+            t = self._h.require_group(_TRUTH)
+            _set_attrs(t, attrs or {})
+            for name, data in datasets.items():
+                ds = t.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=1)
+                _set_attrs(ds, (dataset_attrs or {}).get(name, {}))
+        self._guarded(write)
 
     # -- streaming ------------------------------------------------------------------------
     def start_streaming(self) -> None:
         """Switch to SWMR mode: after this only appends to existing datasets are allowed."""
         if not self.streaming:
             raise RunFileError(f"{self.path}: start_streaming needs RunWriter(..., streaming=True)")
-        self._h.swmr_mode = True
+        self._guarded(setattr, self._h, "swmr_mode", True)
 
     def flush(self) -> None:
-        self._h.flush()
+        """Write what was appended since the last flush, all channels and events together, and make it durable."""
+        self._write_pending()
+        self._guarded(self._h.flush)
+        if self._work != self.path and any(self._raw_len.values()):
+            self._move_into_place()
 
+    def _write_pending(self) -> None:
+        def write():
+            for name, parts in self._pending.items():
+                ds, x = self._ds[name], np.concatenate(parts)
+                n0 = ds.shape[0]
+                ds.resize((n0 + x.size,))
+                ds[n0:] = x
+            self._pending.clear()
+            for t_s, kind, message, sample_index in self._pending_events:
+                _append_event(self._h[_EVENTS], t_s, kind, message, sample_index)
+            self._pending_events.clear()
+        if self._pending or self._pending_events:
+            self._guarded(write)
+
+    def _move_into_place(self) -> None:
+        """The stream holds data: replace the old file (closed, renamed, reopened; Windows renames closed files only)."""
+        self._h.close()
+        self._gf.close()
+        os.replace(self._work, self.path)
+        guardian.watch(self.path)
+        guardian.unwatch(self._work)
+        self._work = self.path
+        self._gf = GuardedFile(self.path, "r+b", reserve_bytes=self._gf.reserve_bytes, fsync_on_flush=True)
+        self._h = _open_h5_rw(self._gf)
+        self._h.swmr_mode = True
+        self._ds = {name: self._h[_RAW][name] for name in self._ds}
+
+    def _guarded(self, fn, *args, **kw):
+        """Run an HDF5 write; once the disk refused one, stop cleanly (no further writes) with one error."""
+        if self.failure is not None:
+            raise RunFileError(self.failure)
+        try:
+            out = fn(*args, **kw)
+        except (OSError, RuntimeError) as e:
+            if self._gf.failure is None:
+                raise RunFileError(f"{self.path}: writing failed: {e}") from None
+            out = None
+        if self._gf.failure is not None:
+            self.failure = (f"{self.path}: writing failed: {self._gf.failure.strerror or self._gf.failure}; "
+                            f"the file keeps what was flushed before")
+            raise RunFileError(self.failure)
+        return out
+
+    # -- closing ------------------------------------------------------------------------------
     def close(self) -> None:
-        if self._h.id.valid:
-            self._h.flush()
-            self._h.close()
+        """Flush and close; after a failed write, close without writing and repair the file as after a crash."""
+        if self._h is None:
+            return
+        if self.failure is None:
+            try:
+                self.flush()
+            except RunFileError:
+                pass
+        failed = self.failure is not None or self._gf.failure is not None
+        try:
+            self._h.close()           # after a failure HDF5 writes only to memory (GuardedFile)
+        except (OSError, RuntimeError):
+            failed = True
+        self._gf.close()
+        self._h = None
+        if self._gf.failure is not None and self.failure is None:    # refused while closing
+            why = self._gf.failure.strerror or self._gf.failure
+            failed, self.failure = True, f"{self.path}: closing failed: {why}; the file keeps what was flushed before"
+        if failed and self._work != self.path:    # the first data never reached the disk: keep the old file
+            self._abandon()
+            return
+        if failed:
+            self.recovery = recover_run(self._work, holding_lock=True, quiet=True,
+                                        event=(EVENT_IO_ERROR, self.failure or "writing failed"))
+        elif self._work != self.path:
+            os.replace(self._work, self.path)
+        guardian.unwatch(self._work)
+        self._lock.release()
+
+    def _discard(self) -> None:
+        """Close and remove what was made (a failed start, or an exception before a built file was complete)."""
+        if self._h is not None:
+            try:
+                self._h.close()
+            except (OSError, RuntimeError):
+                pass
+            self._h = None
+        if getattr(self, "_gf", None) is not None:
+            self._gf.close()
+        try:
+            os.unlink(self._work)
+        except OSError:
+            pass
+        guardian.unwatch(self._work)
+        self._lock.release()
+
+    def _abandon(self) -> None:
+        """Nothing usable was written: remove the partial file, keep any old one."""
+        if self._work != self.path:
+            try:
+                os.unlink(self._work)
+            except OSError:
+                pass
+        guardian.unwatch(self._work)
+        self._lock.release()
 
     def __enter__(self):
         return self
 
-    def __exit__(self, *exc):
-        self.close()
+    def __exit__(self, exc_type, *exc):
+        if exc_type is not None and self._work != self.path:
+            self._discard()       # an exception inside the with block: a half-made file replaces nothing
+        else:
+            self.close()
+
+
+def partial_path(path: Path) -> Path:
+    """Where a run file is built before it is renamed into place."""
+    return path.with_name(path.name + ".partial")
+
+
+def _open_h5_rw(fileobj) -> h5py.File:
+    return h5py.File(fileobj, "r+", libver=("v110", "v110"))
+
+
+def _create_h5(fileobj) -> h5py.File:
+    # HDF5 1.10 formats (SWMR, the superblock's open-for-write mark, persistent free space) and no
+    # newer ones, so MATLAB and HDFView built on HDF5 1.10+ read every run file; freed space is
+    # remembered across sessions so that re-processing reuses the space of earlier results
+    return h5py.File(fileobj, "w", libver=("v110", "v110"), fs_strategy="fsm", fs_persist=True)
 
 
 # ---------------------------------------------------------------------------------------
@@ -289,13 +487,55 @@ class ProcessedSignals:
         return df
 
 
-def _open_h5(path: Path, mode: str = "r", swmr: bool = False) -> h5py.File:
+def _open_h5(path: Path) -> h5py.File:
+    """Open a run file for reading, whatever state its last writer left it in.
+
+    A file marked open-for-write is read in SWMR mode while its writer lives (a recording in
+    progress); if the writer is gone (killed, crashed, power lost) the file is repaired first
+    (:func:`recover_run`).  Every other file is opened plainly, never in SWMR mode: HDF5 retries
+    SWMR reads of damaged metadata in a loop of growing sleeps, so a truncated file would hang
+    the reader instead of failing at once.
+    """
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
     try:
-        return h5py.File(path, mode, swmr=swmr) if mode == "r" else h5py.File(path, mode)
+        sb = read_superblock(path)
+    except SuperblockError as e:
+        raise RunFileError(f"{path}: cannot be read as HDF5 (truncated or corrupt?): {e}") from None
+    except OSError as e:
+        raise RunFileError(f"{path}: cannot be read: {e.strerror or e}") from None
+    swmr = False
+    if sb.marked_open or lock_path(path).exists() or journal_path(path).exists():   # being written, or its writer died
+        holder = WriterLock.holder(path)
+        if holder is not None and sb.marked_open:
+            swmr = True              # a recording in progress: read what its writer has flushed
+        elif holder is not None:     # results being written (a short transaction): wait for them
+            WriterLock(path).acquire(timeout_s=RESULTS_LOCK_WAIT_S).release()
+        elif os.access(path, os.W_OK):
+            recover_run(path)
+        elif sb.marked_open:
+            raise RunFileError(f"{path}: was left open by a writer that stopped (crash or kill) and needs "
+                               f"repairing, but is read-only here; make it writable, or open a writable copy")
+    try:
+        return h5py.File(path, "r", swmr=swmr)
     except (OSError, RuntimeError) as e:  # h5py raises either for a damaged superblock
         raise RunFileError(f"{path}: cannot be read as HDF5 (truncated or corrupt?): {e}") from None
+
+
+def _damage(ds: h5py.Dataset, error: Exception) -> str:
+    """Which samples of ``ds`` cannot be read: chunk by chunk, so the message names the sample ranges."""
+    if not ds.chunks:
+        return f"cannot be read ({error})"
+    step, n = ds.chunks[0], ds.shape[0]
+    bad = []
+    for c0 in range(0, n, step):
+        try:
+            ds[c0:min(c0 + step, n)]
+        except (OSError, RuntimeError):
+            bad.append(f"{c0}..{min(c0 + step, n) - 1}")
+    why = "fail their Fletcher-32 checksum" if ds.fletcher32 else "cannot be decoded"
+    where = ", ".join(bad[:5]) + (f" and {len(bad) - 5} more chunks" if len(bad) > 5 else "")
+    return f"samples {where} (of {n}) {why}" if bad else f"cannot be read ({error})"
 
 
 def _check_schema(path: Path, h: h5py.File) -> None:
@@ -328,10 +568,12 @@ class Run:
 
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
+        self.writer: dict | None = None      # who is writing the file now ({pid, host, what, since}), if anyone
         with self._h5() as h:
             _check_schema(self.path, h)
             self.attrs = _attrs_dict(h)
             self.meta = _attrs_dict(h[_META])
+            check_run_conditions(self.meta, str(self.path), exc=RunFileError)
             m = h[_META]
             self.daq_config_text = m[_DAQ_CONFIG][()].decode() if _DAQ_CONFIG in m else None
             self.calibration_texts = ({k: v[()].decode() for k, v in m[_CALIBRATIONS].items()}
@@ -340,9 +582,16 @@ class Run:
             self.has_processed = _PROCESSED in h
             self.analysis_kinds = list(h[_ANALYSIS].keys()) if _ANALYSIS in h else []
             self.has_truth = _TRUTH in h
+        self.writer = WriterLock.holder(self.path)
+
+    def require_not_being_written(self) -> None:
+        """Raise :class:`RunBusyError` if a live process is writing the file (a recording in progress)."""
+        if self.writer is not None:
+            raise RunBusyError(f"{self.path}: is being written by {describe_holder(self.writer)}; "
+                               f"use it when that has finished")
 
     def _h5(self) -> h5py.File:
-        return _open_h5(self.path, "r", swmr=True)
+        return _open_h5(self.path)
 
     @property
     def source(self) -> str:
@@ -366,23 +615,36 @@ class Run:
         if _RAW not in h or name not in h[_RAW]:
             raise RunFileError(f"{self.path}: raw channel {name!r} missing; present: {self.raw_channels}")
         ds = h[_RAW][name]
+        where = f"{self.path}: /raw/{name}"
+        if not isinstance(ds, h5py.Dataset) or ds.ndim != 1 or not np.issubdtype(ds.dtype, np.number):
+            what = (f"a {ds.ndim}-D dataset of {ds.dtype}" if isinstance(ds, h5py.Dataset) else "a group")
+            raise RunFileError(f"{where}: expected a 1-D dataset of numbers (raw samples), found {what}. "
+                               f"The file is damaged or was not written by drillrig; re-import the recording.")
         a = _attrs_dict(ds)
         for req in ("units", "sample_rate_hz"):
             if req not in a:
-                raise RunFileError(f"{self.path}: /raw/{name} lacks required attr {req!r}")
+                raise RunFileError(f"{where} lacks required attr {req!r}")
+        if not isinstance(a["units"], str):
+            raise RunFileError(f"{where}: attr units: expected a unit string, got {a['units']!r}")
+        rate = check_number(a["sample_rate_hz"], f"{where}: attr sample_rate_hz", lo=1e-3, units="Hz",
+                            exc=RunFileError)
         known = ("units", "sample_rate_hz", "physical_channel", "sensor", "t0_s")
-        return ChannelStats(channel=name, units=a["units"], sample_rate_hz=float(a["sample_rate_hz"]),
-                            n_samples=int(ds.shape[0]), physical_channel=a.get("physical_channel", ""),
-                            sensor=a.get("sensor", ""), t0_s=float(a.get("t0_s", 0.0)),
+        return ChannelStats(channel=name, units=a["units"], sample_rate_hz=rate,
+                            n_samples=int(ds.shape[0]), physical_channel=str(a.get("physical_channel", "")),
+                            sensor=str(a.get("sensor", "")),
+                            t0_s=check_number(a.get("t0_s", 0.0), f"{where}: attr t0_s", units="s", exc=RunFileError),
                             extra={k: v for k, v in a.items() if k not in known})
 
     def raw(self, name: str, dtype=np.float64) -> RawChannel:
         with self._h5() as h:
             stats = self._stats(h, name)
+            ds = h[_RAW][name]
             try:
-                data = h[_RAW][name][()].astype(dtype, copy=False)
-            except OSError as e:
-                raise RunFileError(f"{self.path}: /raw/{name} cannot be read (corrupt?): {e}") from None
+                data = ds[()].astype(dtype, copy=False)
+            except (OSError, RuntimeError) as e:
+                raise RunFileError(f"{self.path}: /raw/{name}: {_damage(ds, e)}; the raw data are damaged there "
+                                   f"(disk or copy error) and are not read as samples. Restore the file from a "
+                                   f"copy.") from None
         data.flags.writeable = False  # raw data are read-only to processing
         return RawChannel(data, stats)
 
@@ -401,6 +663,8 @@ class Run:
                 return pd.DataFrame({f: [] for f in _EVENT_FIELDS})
             ev = h[_EVENTS]
             cols = {f: ev[f][()] for f in _EVENT_FIELDS}
+        n = min(len(c) for c in cols.values())      # a writer cut short may leave the fields uneven
+        cols = {f: c[:n] for f, c in cols.items()}
         for f in ("kind", "message"):
             cols[f] = [x.decode() for x in cols[f]]
         return pd.DataFrame(cols)
@@ -470,49 +734,289 @@ def write_results(path: str | os.PathLike, *, processed: Datasets | None = None,
                   processed_attrs: Mapping[str, Any] | None = None,
                   analysis: Mapping[str, tuple[Datasets, Mapping[str, Any]]] | None = None,
                   provenance: list[dict] | None = None, events: Iterable[tuple[float, str, str]] = ()) -> None:
-    """Replace ``/processed`` and/or ``/analysis`` of an existing run.
+    """Replace ``/processed`` and/or ``/analysis`` of an existing run, all or nothing.
 
-    New results are written to a staging group first and swapped in only once complete,
-    so a crash part-way leaves raw data and any earlier results as they were.  Raw data
-    are never touched.  ``processed_attrs`` must hold ``t_start`` and ``t_end``;
-    ``provenance`` (a list of ``{"step", "params", ...}``) is recorded with them.
-    ``events`` (t_s, kind, message) found by processing are appended to ``/events``.
+    The caller has computed everything; this writes it in one transaction under the file's
+    :class:`WriterLock` (a second writer waits): HDF5's writes are held in memory, written to
+    a journal beside the file and made durable, and only then applied (:class:`GuardedFile`).
+    A crash before the journal is complete leaves the file as it was; after, the next open
+    (or the guardian at once) finishes the transaction — so a crash at any moment leaves the
+    earlier results or the new ones, and raw data are never touched.  Because nothing reaches
+    the file before the commit, the new results reuse the space of the ones they replace: the
+    file does not grow when a run is processed again.  ``processed_attrs`` must hold
+    ``t_start`` and ``t_end``; ``provenance`` (a list of ``{"step", "params", ...}``) is
+    recorded with them.  ``events`` (t_s, kind, message) found by processing replace those
+    the previous results added to ``/events``.
     """
     path = Path(path)
-    h = _open_h5(path, "r+")
-    with h:
-        _check_schema(path, h)
-        if _STAGING in h:  # left over from an interrupted earlier attempt
-            del h[_STAGING]
-        st = h.create_group(_STAGING)
-        prov = json.dumps(provenance or [])
-        if processed is not None:
-            attrs = dict(processed_attrs or {})
-            for req in ("t_start", "t_end"):
-                if req not in attrs:
-                    raise RunFileError(f"{path}: processed results lack attr {req!r}")
-            attrs.setdefault("sample_rate_hz", PROCESSED_RATE_HZ)
-            g = st.create_group(_PROCESSED)
-            _set_attrs(g, {**attrs, "provenance": prov, "software_version": _software_version(),
-                           "created_utc": _utc_now()})
-            for name, (data, a) in processed.items():
-                ds = g.create_dataset(name, data=np.asarray(data, dtype=np.float64))
-                _set_attrs(ds, a)
-        if analysis is not None:
-            ga = st.create_group(_ANALYSIS)
-            _set_attrs(ga, {"provenance": prov, "software_version": _software_version(), "created_utc": _utc_now()})
-            for kind, (datasets, gattrs) in analysis.items():
-                gk = ga.create_group(kind)
-                _set_attrs(gk, gattrs)
-                for name, (data, a) in datasets.items():
-                    ds = gk.create_dataset(name, data=np.asarray(data))
-                    _set_attrs(ds, a)
-        h.flush()
+    if processed is not None:
+        for req in ("t_start", "t_end"):
+            if req not in (processed_attrs or {}):
+                raise RunFileError(f"{path}: processed results lack attr {req!r}")
+    if not path.exists():
+        raise RunFileError(f"{path}: no such file")
+    events = list(events)
+    with WriterLock(path).acquire(timeout_s=RESULTS_LOCK_WAIT_S) as lock:
+        if lock.found_stale or journal_path(path).exists() or read_superblock(path).marked_open:
+            recover_run(path, holding_lock=True)          # an earlier writer died mid-write
+        guardian.watch(path)
+        gf = GuardedFile(path, "r+b", reserve_bytes=WRITE_RESERVE_BYTES, journal=journal_path(path))
+        try:
+            with _open_h5_rw(gf) as h:
+                _check_schema(path, h)
+                _write_results(h, processed, processed_attrs, analysis, provenance, events)
+            gf.commit()
+        except (OSError, RuntimeError) as e:
+            raise RunFileError(f"{path}: writing results failed: {getattr(e, 'strerror', None) or e}; the file "
+                               f"is unchanged (earlier results kept). Free some space and process again.") from None
+        finally:
+            gf.close()
+            guardian.unwatch(path)
+
+
+def _write_results(h, processed, processed_attrs, analysis, provenance, events) -> None:
+    if _STAGING in h:          # left by an interrupted write of an older drillrig
+        _remove_leftovers(h)
+    prov = json.dumps(provenance or [])
+    stamp = {"provenance": prov, "software_version": _software_version(), "created_utc": _utc_now()}
+    if processed is not None:
+        _put_group(h, _PROCESSED, {n: (np.asarray(d, dtype=np.float64), a) for n, (d, a) in processed.items()},
+                   {"sample_rate_hz": PROCESSED_RATE_HZ, **dict(processed_attrs), **stamp})
+    if analysis is not None:
+        if _ANALYSIS in h and set(h[_ANALYSIS]) != set(analysis):
+            del h[_ANALYSIS]
+        ga = h.require_group(_ANALYSIS)
+        _put_attrs(ga, stamp)
+        for kind, (datasets, gattrs) in analysis.items():
+            _put_group(ga, kind, {n: (np.asarray(d), a) for n, (d, a) in datasets.items()}, gattrs)
+    if processed is not None or events:
+        _replace_results_events(h[_EVENTS], events)
+
+
+def _put_group(parent, name: str, datasets: Mapping[str, tuple[np.ndarray, Mapping]], attrs: Mapping) -> None:
+    """Make ``parent/name`` hold exactly ``datasets`` and ``attrs``, overwriting in place when the layout
+    is unchanged (a run processed again): the file's space is reused, not freed and allocated anew."""
+    g = parent.get(name)
+    same = (g is not None and set(g) == set(datasets) and
+            all(isinstance(g[k], h5py.Dataset) and g[k].shape == d.shape and g[k].dtype == d.dtype
+                for k, (d, _) in datasets.items()))
+    if not same:
+        if g is not None:
+            del parent[name]
+        g = parent.create_group(name)
+    for k, (d, a) in datasets.items():
+        if same:
+            g[k][...] = d
+        else:
+            g.create_dataset(k, data=d)
+        _put_attrs(g[k], a)
+    _put_attrs(g, attrs)
+
+
+def _put_attrs(obj, attrs: Mapping) -> None:
+    for k in set(obj.attrs) - set(attrs):
+        del obj.attrs[k]
+    _set_attrs(obj, attrs)
+
+
+def _replace_results_events(ev, events) -> None:
+    """Events are a log; those a processing run adds (opener trips) belong to its results and go with them."""
+    start, count = (int(x) for x in ev.attrs.get("results_events", (ev["t_s"].shape[0], 0)))
+    cols = {f: ev[f][()] for f in _EVENT_FIELDS}
+    n = min(len(c) for c in cols.values())
+    keep = np.r_[0:min(start, n), min(start + count, n):n]
+    for f in _EVENT_FIELDS:
+        ev[f].resize((keep.size,))
+        if keep.size:
+            ev[f][:] = cols[f][keep]
+    ev.attrs["results_events"] = np.array([keep.size, len(events)], dtype=np.int64)
+    for t_s, kind, message in events:
+        _append_event(ev, t_s, kind, message)
+
+
+def _remove_leftovers(h) -> list[str]:
+    """Delete ``/_staging`` left by an interrupted results write, unless it still links an object a
+    current group links too (deleting it would free that object; it is then left alone)."""
+    removed = []
+    for name in (_STAGING,):
+        if name in h:
+            if _shares_objects(h, name):
+                log.warning("%s: /%s shares objects with the current results; left in place", h.filename, name)
+                continue
+            del h[name]
+            removed.append(f"/{name}")
+    return removed
+
+
+def _shares_objects(h, name: str) -> bool:
+    def addrs(g):
+        out = set()
+        g.visititems(lambda n, o: out.add(h5py.h5o.get_info(o.id).addr))
+        out.add(h5py.h5o.get_info(g.id).addr)
+        return out
+    try:
+        mine = addrs(h[name])
+        others = set()
         for grp in (_PROCESSED, _ANALYSIS):
-            if grp in st:
-                if grp in h:
-                    del h[grp]
-                h.move(f"{_STAGING}/{grp}", grp)
-        del h[_STAGING]
-        for t_s, kind, message in events:
-            _append_event(h[_EVENTS], t_s, kind, message)
+            if grp in h:
+                others |= addrs(h[grp])
+        return bool(mine & others)
+    except (OSError, RuntimeError, KeyError):
+        return True         # unreadable: do not risk freeing anything
+
+
+# ---------------------------------------------------------------------------------------
+# Recovery
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Recovery:
+    """What :func:`recover_run` found and did."""
+
+    path: Path
+    flags: int                               # the superblock's open-for-write flags as found
+    samples_found: tuple[int, int]           # shortest and longest raw channel as found
+    samples_kept: int                        # every raw channel now
+    events_found: tuple[int, int]
+    events_kept: int
+    results: tuple[str, ...]                 # what was done to results an interrupted write left
+    message: str
+
+
+def recover_run(path: str | os.PathLike, *, wait_s: float = 0.0, holding_lock: bool = False,
+                event: tuple[str, str] | None = None, quiet: bool = False) -> Recovery | None:
+    """Repair a run file whose writer stopped without closing it; None if it needed nothing.
+
+    After ``kill -9``, a crash, power loss or a full disk the file is as its writer last
+    flushed it but still marked open-for-write, which HDF5 readers refuse.  This
+
+    1. clears the mark (:func:`drillrig.h5superblock.clear_status_flags`: one byte, the
+       end-of-file address and the checksum of the superblock);
+    2. cuts every raw channel to the count all of them hold (a flush cut short leaves some
+       channels ahead; samples never written read NaN or fail their checksum and are cut
+       too) and the event fields likewise — extents shrink, no sample is rewritten;
+    3. finishes or undoes an interrupted results write (``/_staging``): the earlier results
+       or the new ones, never a mix of half-written ones;
+    4. records a ``recovered`` event saying what it did (and ``event``, e.g. the
+       ``io_error`` that stopped the writer).
+
+    The writer must be gone: the file's :class:`WriterLock` is taken first (waiting up to
+    ``wait_s``), unless the caller holds it.
+    """
+    path = Path(path)
+    if not path.exists():
+        return None
+    lock = None if holding_lock else WriterLock(path).acquire(timeout_s=wait_s)
+    try:
+        journal = replay_journal(path)       # a results transaction a killed writer left: finish or drop it
+        sb = read_superblock(path)
+        if not sb.marked_open and event is None and journal is None and (lock is None or not lock.found_stale):
+            return None
+        if not sb.marked_open and event is None:      # a results writer died: the journal settled it
+            note = ("results write interrupted: " + ("its journal was complete and is applied (new results)"
+                    if journal else "before it touched the file (earlier results kept)" if journal is False
+                    else "nothing to finish"))
+            log.log(logging.INFO if quiet else logging.WARNING, "%s: %s", path, note)
+            return Recovery(path, 0, (0, 0), 0, (0, 0), 0, (note,), f"{path}: {note}")
+        clear_status_flags(path)
+        try:
+            rec = _repair(path, sb.flags, event)
+        except (OSError, RuntimeError, KeyError, ValueError) as e:
+            raise RunFileError(f"{path}: was left open by its writer, and repairing it failed: {e}") from None
+        finally:
+            clear_status_flags(path)   # a repair cut short (a full disk) must not leave its own mark
+    finally:
+        if lock is not None:
+            lock.release()
+    log.log(logging.INFO if quiet else logging.WARNING, "%s", rec.message)
+    return rec
+
+
+def _repair(path: Path, flags: int, event) -> Recovery:
+    gf = GuardedFile(path, "r+b")
+    try:
+        with _open_h5_rw(gf) as h:
+            found, kept, rate = (0, 0), 0, None
+            raw = h.get(_RAW)
+            chans = {k: v for k, v in raw.items() if isinstance(v, h5py.Dataset) and v.ndim == 1} if raw else {}
+            if chans:
+                lengths = {k: v.shape[0] for k, v in chans.items()}
+                kept = min(_valid_length(v) for v in chans.values())
+                found = (min(lengths.values()), max(lengths.values()))
+                for v in chans.values():
+                    if v.shape[0] != kept:
+                        v.resize((kept,))
+                rate = float(next(iter(chans.values())).attrs.get("sample_rate_hz", 0.0)) or None
+            ev = h.require_group(_EVENTS)
+            lens = [ev[f].shape[0] for f in _EVENT_FIELDS if f in ev]
+            ev_found = (min(lens), max(lens)) if lens else (0, 0)
+            for f in _EVENT_FIELDS:
+                if f in ev and ev[f].shape[0] != ev_found[0]:
+                    ev[f].resize((ev_found[0],))
+            results = _repair_results(h)
+            parts = [f"{path}: its writer stopped without closing it (flags {flags:#04x}); recovered"]
+            if chans:
+                parts.append(f"raw {found[0]}..{found[1]} -> {kept} samples/channel" if found != (kept, kept)
+                             else f"{kept} samples/channel")
+            if ev_found[0] != ev_found[1]:
+                parts.append(f"events {ev_found[1]} -> {ev_found[0]}")
+            parts += list(results)
+            message = "; ".join(parts)
+            t_s = kept / rate if rate else 0.0
+            if all(f in ev for f in _EVENT_FIELDS):
+                if event is not None:
+                    _append_event(ev, t_s, event[0], event[1], sample_index=kept)
+                _append_event(ev, t_s, EVENT_RECOVERED, message.split(": ", 1)[1], sample_index=kept)
+    finally:
+        gf.close()
+    return Recovery(path, flags, found, kept, ev_found, ev_found[0], tuple(results), message)
+
+
+def _valid_length(ds: h5py.Dataset) -> int:
+    """Samples at the start of ``ds`` that were really written: a chunk failing its checksum, or the
+    NaN fill of samples never written, ends them (scanned from the end, chunk by chunk)."""
+    n = ds.shape[0]
+    step = ds.chunks[0] if ds.chunks else max(n, 1)
+    end, c0 = n, ((n - 1) // step) * step if n else -1
+    while c0 >= 0:
+        try:
+            x = ds[c0:end]
+        except (OSError, RuntimeError):
+            end, c0 = c0, c0 - step
+            continue
+        bad = np.isnan(x) if ds.dtype.kind == "f" else np.zeros(x.shape, bool)
+        if not bad.any():
+            break
+        end, c0 = c0 + int(np.argmax(bad)), c0 - step
+    return end
+
+
+def _repair_results(h) -> list[str]:
+    """After an interrupted results write: every current results group readable, the staging removed."""
+    done = []
+    staging = h.get(_STAGING)
+    for grp in (_PROCESSED, _ANALYSIS):
+        ok = grp in h and _readable(h[grp])
+        if not ok and grp in h:
+            try:
+                del h[grp]
+                done.append(f"/{grp} was half-written and is removed")
+            except (OSError, RuntimeError, KeyError):
+                done.append(f"/{grp} is damaged")
+                continue
+        if not ok and staging is not None and grp in staging and _readable(staging[grp]):
+            h.move(f"{_STAGING}/{grp}", grp)
+            done.append(f"/{grp} from the interrupted write is complete and now current")
+    if _STAGING in h:
+        gone = _remove_leftovers(h)
+        if gone:
+            done.append("the unfinished new results were dropped; the earlier results are kept")
+    return done
+
+
+def _readable(g) -> bool:
+    try:
+        g.visititems(lambda n, o: o[()] if isinstance(o, h5py.Dataset) else dict(o.attrs))
+        dict(g.attrs)
+        return True
+    except (OSError, RuntimeError, KeyError, ValueError):
+        return False

@@ -77,6 +77,62 @@ def check_number(value: Any, where: str, *, lo: float | None = None, hi: float |
     return int(value) if integer else float(value)
 
 
+# Plausible test conditions of a towed hoe drill (the thesis ran 1.1-4.4 m/s, 5500-8275 kPa,
+# 25-50 mm); outside these a value is a mistake, not a condition.
+CONDITION_RANGES = {"speed_mps": (0.05, 10.0, "m/s"), "pressure_kpa": (0.0, 25000.0, "kPa"),
+                    "depth_mm": (0.0, 120.0, "mm")}
+# the run file's /meta attribute of each condition (the file format keeps its names)
+CONDITION_META_ATTRS = {"speed_mps": "speed_mps", "pressure_kpa": "hydraulic_pressure_kpa", "depth_mm": "depth_mm"}
+
+
+def check_run_conditions(meta: Mapping, where: str, exc=ConfigError) -> dict[str, float]:
+    """Speed, pressure and depth of a run's ``/meta``: finite numbers in :data:`CONDITION_RANGES`.
+
+    Returns them by their API names; the message names the attribute and the range allowed.
+    """
+    out = {}
+    for name, attr in CONDITION_META_ATTRS.items():
+        lo, hi, units = CONDITION_RANGES[name]
+        v = meta.get(attr)
+        try:
+            out[name] = check_number(v, f"{where}: /meta attr {attr}", lo=lo, hi=hi, units=units, exc=exc)
+        except exc as e:
+            raise exc(f"{e} Record the run's real {name.split('_')[0]} there (h5py: "
+                      f"f['meta'].attrs['{attr}'] = ...).") from None
+    return out
+
+
+def check_equal_lengths(lengths: Mapping[str, int], where: str, exc=ConfigError) -> int:
+    """All channels of one hardware-timed task hold the same number of samples; returns it."""
+    counts = sorted(set(lengths.values()))
+    if len(counts) > 1:
+        short = min(lengths, key=lengths.get)
+        long = max(lengths, key=lengths.get)
+        raise exc(f"{where}: raw channels have unequal lengths ({short}: {lengths[short]}, {long}: "
+                  f"{lengths[long]} samples; {len(counts)} different counts). One task clock samples every "
+                  f"channel alike, so the file is damaged or was not written by drillrig acquire; "
+                  f"fix or re-import it before processing.")
+    return counts[0] if counts else 0
+
+
+def arg_number(*, lo: float | None = None, hi: float | None = None, integer: bool = False, units: str = ""):
+    """An argparse ``type=`` accepting a number in [lo, hi]; a bad value is argparse's one-line usage error."""
+    import argparse
+
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            value = text
+        try:
+            return check_number(value, "value", lo=lo, hi=hi, units=units, integer=integer)
+        except ConfigError as e:
+            raise argparse.ArgumentTypeError(str(e).partition(": ")[2]) from None
+
+    parse.__name__ = "integer" if integer else "number"
+    return parse
+
+
 def check_units(got: str, want: str, where: str, exc=ConfigError) -> None:
     if normalise_units(got) != normalise_units(want):
         _fail(where, f"units {want!r}", got, "Use a table or channel with matching units.", exc)

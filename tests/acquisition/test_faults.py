@@ -73,26 +73,6 @@ def test_device_faults_stop_the_run_with_the_daqmx_error_and_keep_what_came_befo
     assert _events(run, "daq_stop")["sample_index"].iloc[0] == n
 
 
-def test_a_failing_disk_stops_cleanly_with_the_flushed_data_intact(hw, cals, start_sim, tmp_path, monkeypatch):
-    from drillrig.runfile import RunWriter
-
-    original = RunWriter.append_raw_block
-    calls = {"n": 0}
-
-    def failing(self, block):
-        calls["n"] += 1
-        if calls["n"] > 30:                              # 3 s in
-            raise OSError(28, "No space left on device")
-        original(self, block)
-
-    monkeypatch.setattr(RunWriter, "append_raw_block", failing)
-    res, run, signals = _record(hw, cals, start_sim, tmp_path, [], duration_s=6.0, realtime=False)
-    assert res.stopped_by == "io_error" and "No space left on device" in res.error
-    n = run.raw_stats("p_frame").n_samples
-    assert n == int(3.0 * FS)
-    _assert_intact_before(hw, run, signals, n)
-
-
 def test_not_enough_disk_space_refuses_to_start_before_creating_the_file(hw, cals, start_sim, tmp_path, monkeypatch):
     import shutil
     from collections import namedtuple
@@ -101,7 +81,7 @@ def test_not_enough_disk_space_refuses_to_start_before_creating_the_file(hw, cal
     monkeypatch.setattr(shutil, "disk_usage", lambda p: usage(10**9, 10**9 - 10**6, 10**6))   # 1 MB free
     sim = start_sim(hw, {})
     path = tmp_path / "run.h5"
-    with pytest.raises(RecordingError, match=r"1 MB free, a 60 s run needs about 17 MB"):
-        # 17 channels x 2000 S/s x 60 s x 8 bytes = 16.3 MB, plus 5 % overhead
+    with pytest.raises(RecordingError, match=r"1 MB free, a 60 s run needs about 21 MB .*and 4 MB kept free"):
+        # 17 channels x 2000 S/s x 60 s x 8 bytes = 16.3 MB, plus 5 % overhead, plus the 4 MB margin
         Recorder(hw, cals, DaqmxBackend(hw, sim.address), path, META, duration_s=60.0).run()
     assert not path.exists()

@@ -171,3 +171,40 @@ def test_fault_specs_parse_and_refuse_nonsense():
     for bad in ("loop_break@3", "overflow:p_ru@2", "melt@1", "flat:x"):
         with pytest.raises(ConfigError):
             Fault.parse(bad)
+
+
+def test_a_killed_client_releases_its_task_and_the_next_client_records(hw, cals, start_sim, tmp_path):
+    """kill -9 never calls ClearTask: the server notices the closed connection and frees the task name and modules."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from acqhelpers import CONFIG, META
+    from drillrig.acquisition.recorder import Recorder
+    from drillrig.runfile import open_run
+
+    sim = start_sim(hw, resting_signals(hw, cals), realtime=True)
+    client = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "acquire", "--config", str(CONFIG),
+                               "--simdaq", sim.address, "--duration", "600", "--speed", "2.2", "--pressure", "5500",
+                               "--depth", "25", "--quiet", "--out", str(tmp_path / "killed.h5")],
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not any(t.running for t in sim.servicer.tasks.values()):
+            assert client.poll() is None and time.monotonic() < deadline, "the first client never started its task"
+            time.sleep(0.05)
+        os.kill(client.pid, signal.SIGKILL)
+        client.wait(timeout=30)
+        t_kill = time.monotonic()
+    finally:
+        if client.poll() is None:
+            client.kill()
+    while sim.servicer.tasks and time.monotonic() - t_kill < 10:
+        time.sleep(0.05)
+    released_s = time.monotonic() - t_kill
+    assert not sim.servicer.tasks and released_s < 5.0, f"task still held {released_s:.1f} s after the kill"
+    res = Recorder(hw, cals, DaqmxBackend(hw, sim.address), tmp_path / "next.h5", META, duration_s=1.0).run()
+    assert res.stopped_by == "duration" and res.error is None
+    run = open_run(tmp_path / "next.h5")
+    assert {run.raw_stats(c).n_samples for c in run.raw_channels} == {2000}

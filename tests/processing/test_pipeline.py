@@ -121,7 +121,8 @@ def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy, truth)
     run = open_run(run_copy)
     assert run.processed.t_start == 10.0 and run.processed.t_end == 40.0
     assert run.provenance[1]["params"]["design"] == "thesis30"
-    assert len(run.events[run.events["kind"] == "opener_trip"]) == 2  # one per processing pass, both recorded
+    # the events processing finds belong to its results: processing again replaces them (no duplicates)
+    assert len(run.events[run.events["kind"] == "opener_trip"]) == 1
 
 
 def test_cli_process_prints_summary_and_writes_figures(run_copy, tmp_path, capsys):

@@ -37,3 +37,19 @@ def test_process_cli_uses_the_batch_executor_with_workers(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "processed 1 of 2 files, 1 failed" in out
     assert f"{missing}: error:" in out and "run synthetic_1p1mps: steady window" in out
+
+
+def test_a_successful_two_worker_batch_is_quiet(tmp_path):
+    """Dask logs only warnings by default, and a normal shutdown prints no traceback."""
+    import subprocess
+    import sys
+
+    files = [tmp_path / f"{i}.h5" for i in range(2)]
+    for f in files:
+        shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", f)
+    p = subprocess.run([sys.executable, "-m", "drillrig.cli", "process", *map(str, files), "--workers", "2"],
+                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "processed 2 of 2 files" in p.stdout
+    noise = [line for line in p.stderr.splitlines() if "INFO" in line or "Traceback" in line or "Error" in line]
+    assert not noise, "\n".join(noise)

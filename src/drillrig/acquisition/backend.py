@@ -25,6 +25,10 @@ log = logging.getLogger(__name__)
 BUFFER_OVERFLOW = (-200279, -200222, -200613, -200283)   # samples no longer available / overwritten
 DEVICE_GONE = (-201003, -200324, -50405, -88709, -88705)
 READ_TIMEOUT = (-200284,)
+NO_DRIVER_MESSAGE = ("NI-DAQmx is not installed on this machine, so there is no local cDAQ to record from. "
+                     "Install the NI-DAQmx driver (with the cDAQ-9174 plugged in), or record from a simulated "
+                     "cDAQ with --simulate, or from a DAQmx gRPC server with --simdaq HOST:PORT "
+                     "(e.g. `drillrig simdaq serve`).")
 
 
 class AcquisitionError(DrillrigError):
@@ -91,13 +95,19 @@ class DaqmxBackend:
     def check_devices(self) -> list[str]:
         """Compare the chassis that answers with the config's modules; returns the device names found."""
         import nidaqmx.system
-        from nidaqmx.errors import DaqError
+        from nidaqmx.errors import DaqError, DaqNotFoundError, DaqNotSupportedError, RpcError
 
         try:
             system = nidaqmx.system.System(grpc_options=self._grpc) if self._grpc else nidaqmx.system.System.local()
             names = system.devices.device_names
             found = {n: nidaqmx.system.Device(n, grpc_options=self._grpc).product_type if self._grpc
                      else nidaqmx.system.Device(n).product_type for n in names}
+        except (DaqNotFoundError, DaqNotSupportedError):
+            raise AcquisitionError(NO_DRIVER_MESSAGE) from None
+        except RpcError as e:
+            raise AcquisitionError(f"cannot reach the DAQmx gRPC server at {self.grpc_address}: "
+                                   f"{str(e).splitlines()[0]}. Is `drillrig simdaq serve` (or the NI gRPC Device "
+                                   f"Server) running there?") from None
         except DaqError as e:
             raise AcquisitionError(f"cannot enumerate DAQ devices: DAQmx error {e.error_code}: {e}") from None
         for m in self.hw.modules:

@@ -17,6 +17,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from drillrig.errors import DrillrigError
+from drillrig.validate import arg_number
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +37,7 @@ def register(subparsers) -> None:
                    "else ./calibrations, else the packaged tables)")
     p.add_argument("--out", required=True, help="run file to create (.h5)")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: until Ctrl-C / q)")
+    p.add_argument("--duration", type=arg_number(lo=0.1, units="s"), metavar="S", help="stop after S seconds (default: until Ctrl-C / q)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--simulate", action="store_true", help="start a simulated cDAQ in-process and record from it")
     src.add_argument("--simdaq", metavar="HOST:PORT", help="record from a DAQmx gRPC server (e.g. drillrig simdaq serve)")
@@ -70,10 +71,20 @@ def collect_metadata(args, stdin=None) -> dict:
             text = input(f"{what} ({units}): ").strip()
             try:
                 value = float(text)
-            except ValueError:
-                print(f"  a number in {units}, please", file=sys.stderr)
-        meta[key] = value
+                _check_condition(flag, key, value)
+            except (ValueError, DrillrigError) as e:
+                print(f"  {e if isinstance(e, DrillrigError) else f'a number in {units}, please'}", file=sys.stderr)
+                value = None
+        meta[key] = _check_condition(flag, key, value)
     return meta
+
+
+def _check_condition(flag: str, key: str, value: float) -> float:
+    from drillrig.validate import CONDITION_META_ATTRS, CONDITION_RANGES, check_number
+
+    name = next(n for n, a in CONDITION_META_ATTRS.items() if a == key)
+    lo, hi, units = CONDITION_RANGES[name]
+    return check_number(value, f"--{flag}", lo=lo, hi=hi, units=units)
 
 
 @contextmanager
@@ -175,13 +186,12 @@ def acquire(args) -> int:
     from drillrig.acquisition.hardware import load_hardware_config
     from drillrig.acquisition.recorder import Recorder, default_monitor
     from drillrig.calibration import CalibrationSet
+    from drillrig.runfile import check_new_run_path
 
     cals = CalibrationSet.from_directory(args.calibrations or default_calibrations_dir(args.config))
     hw = load_hardware_config(args.config, cals)
     meta = collect_metadata(args)
-    out = Path(args.out)
-    if out.exists() and not args.overwrite:
-        raise DrillrigError(f"{out}: exists already; choose another --out or pass --overwrite")
+    out = check_new_run_path(args.out, overwrite=args.overwrite)
     sim = None
     address = args.simdaq
     if args.simulate:
@@ -211,9 +221,9 @@ def acquire(args) -> int:
             signal.signal(sig, handler)
         if sim is not None:
             sim.stop()
-    print(f"acquire: {res.stopped_by}: {res.samples_per_channel} samples/channel ({res.duration_s:.2f} s) in {out}; "
-          f"{len(res.events)} events", file=sys.stderr)
-    if res.error:
-        print(f"acquire: error: {res.error}", file=sys.stderr)
+    held = f"{res.samples_per_channel} samples/channel ({res.duration_s:.2f} s) in {out}; {len(res.events)} events"
+    if res.error:      # one line: what stopped the run, and what the file holds
+        print(f"acquire: error: {res.error} — {held}", file=sys.stderr)
         return 1
+    print(f"acquire: {res.stopped_by}: {held}", file=sys.stderr)
     return 0

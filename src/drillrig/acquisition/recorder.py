@@ -18,7 +18,6 @@ from __future__ import annotations
 import logging
 import os
 import queue
-import shutil
 import threading
 import time
 from dataclasses import dataclass, field
@@ -31,6 +30,7 @@ from drillrig.acquisition.hardware import HardwareConfig
 from drillrig.acquisition.monitor import FLAG_LEVELS, FlagChange, LiveMonitor
 from drillrig.errors import DrillrigError
 from drillrig.runfile import RunWriter
+from drillrig.safeio import free_bytes
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +41,8 @@ EVENT_SENSOR_OK = "sensor_ok"
 BYTES_PER_SAMPLE = 8          # raw samples are stored as float64
 FILE_OVERHEAD_FACTOR = 1.05   # chunk index, events, config and calibration texts
 MIN_FREE_S = 600.0            # without --duration: refuse to start with room for less than this
+DISK_MARGIN_S = 10.0          # stop while the disk still holds this much more recording ...
+DISK_MARGIN_MIN_BYTES = 4 << 20   # ... and at least this: room to close the file and record why
 
 
 class RecordingError(DrillrigError):
@@ -72,16 +74,22 @@ def expected_bytes(hw: HardwareConfig, duration_s: float) -> int:
     return int(len(hw.channels) * hw.sample_rate_hz * duration_s * BYTES_PER_SAMPLE * FILE_OVERHEAD_FACTOR)
 
 
+def disk_margin_bytes(hw: HardwareConfig) -> int:
+    """Free space a recording keeps: it stops cleanly (an ``io_error`` event) when less is left."""
+    return max(DISK_MARGIN_MIN_BYTES, expected_bytes(hw, DISK_MARGIN_S))
+
+
 def check_free_space(path: Path, hw: HardwareConfig, duration_s: float | None) -> None:
-    """Refuse to start when the disk cannot hold the run (or, open-ended, ``MIN_FREE_S`` of it)."""
-    free = shutil.disk_usage(path.parent if str(path.parent) else ".").free
+    """Refuse to start when the disk cannot hold the run (or, open-ended, ``MIN_FREE_S`` of it) and the margin."""
+    free = free_bytes(path)
     need_s = duration_s if duration_s is not None else MIN_FREE_S
-    need = expected_bytes(hw, need_s)
+    need = expected_bytes(hw, need_s) + disk_margin_bytes(hw)
     if free < need:
-        fits_s = free / max(expected_bytes(hw, 1.0), 1)
+        fits_s = max(free - disk_margin_bytes(hw), 0) / max(expected_bytes(hw, 1.0), 1)
         raise RecordingError(f"{path.parent}: {free / 1e6:.0f} MB free, a {need_s:g} s run needs about "
-                             f"{need / 1e6:.0f} MB ({len(hw.channels)} channels at {hw.sample_rate_hz:g} S/s); "
-                             f"room for {fits_s:.0f} s. Free space or record elsewhere.")
+                             f"{need / 1e6:.0f} MB ({len(hw.channels)} channels at {hw.sample_rate_hz:g} S/s, and "
+                             f"{disk_margin_bytes(hw) / 1e6:.0f} MB kept free); room for {fits_s:.0f} s. "
+                             f"Free space or record elsewhere.")
 
 
 def _chunk_samples(rate_hz: float) -> int:
@@ -219,12 +227,26 @@ class Recorder:
                     res.flushes += 1
                     res.max_flush_interval_s = max(res.max_flush_interval_s, now - last_flush)
                     last_flush = now
-            except (OSError, RuntimeError) as e:   # h5py raises these for a full disk or a failed write
-                res.stopped_by, res.error = "io_error", f"{self.path}: writing failed: {e}"
+                    if self._disk_nearly_full(w, res):
+                        return
+            except DrillrigError as e:   # the writer stopped at a failed write (full disk, I/O error)
+                res.stopped_by, res.error = "io_error", str(e)
                 self._stop.set()
                 return
             self.monitor.maybe_render(elapsed_s=now - t0, file_bytes=_file_size(self.path),
                                       markers_help=self.markers_help)
+
+    def _disk_nearly_full(self, w: RunWriter, res: RecordingResult) -> bool:
+        """Checked at every flush: stop with an ``io_error`` event while the file can still be closed."""
+        free, margin = free_bytes(self.path), disk_margin_bytes(self.hw)
+        if free >= margin:
+            return False
+        res.stopped_by = "io_error"
+        res.error = (f"{self.path}: disk nearly full ({free / 1e6:.1f} MB left for the file, "
+                     f"{margin / 1e6:.1f} MB kept free): recording stopped; free space and record again")
+        self._event(w, res, res.samples_per_channel, EVENT_IO_ERROR, res.error)
+        self._stop.set()
+        return True
 
     def _drain(self, w, res, t0) -> None:
         """After Ctrl-C: write the blocks already read, then finish."""
@@ -233,7 +255,7 @@ class Recorder:
                 item = self._q.get(timeout=1.0)
                 if not self._handle(item, w, res):
                     return
-        except (queue.Empty, OSError, RuntimeError):
+        except (queue.Empty, DrillrigError):
             return
 
     def _drain_quietly(self) -> None:
@@ -288,13 +310,17 @@ class Recorder:
 
     def _close(self, w: RunWriter, res: RecordingResult) -> None:
         try:
-            if res.stopped_by != "io_error":
+            if w.failure is None:
                 self._event(w, res, res.samples_per_channel, EVENT_STOP,
                             f"{res.stopped_by}: {res.samples_per_channel} samples/channel")
-            w.close()
-        except (OSError, RuntimeError) as e:
-            res.stopped_by = "io_error"
-            res.error = res.error or f"{self.path}: closing failed: {e}"
+        except DrillrigError as e:
+            res.stopped_by, res.error = "io_error", res.error or str(e)
+        w.close()
+        if w.failure is not None:
+            res.stopped_by, res.error = "io_error", res.error or w.failure
+        if w.recovery is not None:     # what the file holds: the samples flushed before the failure
+            res.samples_per_channel = w.recovery.samples_kept
+            res.events.append((w.recovery.samples_kept / self.hw.sample_rate_hz, EVENT_IO_ERROR, res.error or ""))
 
 
 def _file_size(path: Path) -> int:

@@ -16,6 +16,7 @@ from pathlib import Path
 from drillrig.errors import DrillrigError
 from drillrig.runfile import Run
 from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
+from drillrig.validate import arg_number
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +74,8 @@ def run_compare(args) -> int:
 
     from drillrig.comparison.compare import ConditionsWarning, compare, load_spectrum
 
+    if not args.band[0] < args.band[1]:
+        raise DrillrigError(f"--band LO_HZ HI_HZ: expected LO < HI, got {args.band[0]:g} {args.band[1]:g}")
     if args.reference:
         from drillrig.reference.cli import run as run_reference
 
@@ -131,11 +134,11 @@ def register(subparsers) -> None:
     p.add_argument("--sim", action="store_true", help="simulate RUN's conditions as the model ensemble")
     p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
-    p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
+    p.add_argument("--seeds", type=arg_number(lo=1, integer=True), help="with --sim: terrain seeds in the ensemble (default 5; "
                                               "with --reference 4)")
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
-    p.add_argument("--workers", type=int, help="with --sim: simulation processes (default: all cores)")
-    p.add_argument("--jobs", type=int, help=argparse.SUPPRESS)   # old name of --workers
+    p.add_argument("--workers", type=arg_number(lo=1, integer=True), help="with --sim: simulation processes (default: all cores)")
+    p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
     p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
                                                 "produces when a side is simulated)")
@@ -146,9 +149,9 @@ def register(subparsers) -> None:
     p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
                    help="with --sim: the model runs at K x RUN's speed (the ground-speed factor, true / set speed); "
                         "the conditions check expects that speed")
-    p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
+    p.add_argument("--band", nargs=2, type=arg_number(lo=0.0, units="Hz"), default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
                    help="band of interest (default 0.5 15)")
-    p.add_argument("--band-width", type=float, default=1.0, help="width of the error bands, Hz (default 1)")
+    p.add_argument("--band-width", type=arg_number(lo=1e-3, units="Hz"), default=1.0, help="width of the error bands, Hz (default 1)")
     p.add_argument("--threshold-db", type=float, default=3.0, help="smallest band error reported in words (dB)")
     p.add_argument("--json", metavar="FILE", help="write the metrics and findings as JSON")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures")

@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 
 from drillrig.errors import DrillrigError
+from drillrig.validate import arg_number
 
 
 def parse_span(text: str) -> tuple[float, float]:
@@ -31,7 +32,7 @@ def register(sub) -> None:
     p.add_argument("--allow-out-of-range", action="store_true",
                    help="flag raw values outside a calibration's valid range instead of stopping")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures to DIR")
-    p.add_argument("--workers", type=int, metavar="N",
+    p.add_argument("--workers", type=arg_number(lo=0, integer=True), metavar="N",
                    help="process several files in parallel on N local Dask worker processes (0 = serially)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="process several files on an existing Dask cluster")
     p.set_defaults(func=run)

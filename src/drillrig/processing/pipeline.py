@@ -23,6 +23,7 @@ from drillrig.processing.results import Coherence, ProcessingResult, Spectrum, V
 from drillrig.runfile import open_run, write_results
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
+from drillrig.validate import check_equal_lengths
 
 log = logging.getLogger(__name__)
 
@@ -81,6 +82,8 @@ class _Chain:
 def _calibrate_and_decimate(run, cfg: DaqConfig, cal: CalibrationSet, opts: ProcessingOptions, chain: _Chain):
     """Channel by channel, so that memory holds one full-rate channel at a time."""
     run.require_raw([c.name for c in cfg.channels])
+    check_equal_lengths({c.name: run.raw_stats(c.name).n_samples for c in cfg.channels}, str(run.path),
+                        exc=RunFileError)
     design = None
     for c in cfg.channels:
         stats = run.raw_stats(c.name)
@@ -204,6 +207,7 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     """
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
+    run.require_not_being_written()
     if not run.raw_channels:
         raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r})")
     cfg = DaqConfig.from_run(run)

@@ -120,6 +120,9 @@ def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
 
     distributed = optional_import("dask.distributed", "studies", "running tasks on Dask (workers=0 runs them here)")
     Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
+    # Dask's own INFO lines (scheduler, nanny, connections) only with -v
+    dask_log = logging.getLogger("distributed")
+    dask_log.setLevel(logging.INFO if logging.getLogger().isEnabledFor(logging.INFO) else logging.WARNING)
     cluster = None
     if scheduler is None:
         n = workers or os.cpu_count() or 1
@@ -143,6 +146,12 @@ def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
             fut.cancel()
         raise
     finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        # a normal shutdown races connections closing (CommClosedError): not worth a traceback
+        level = dask_log.level
+        dask_log.setLevel(logging.CRITICAL)
+        try:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            dask_log.setLevel(level)

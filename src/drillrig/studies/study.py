@@ -49,12 +49,10 @@ from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, SCHEMA, Parameters
 from drillrig.studies.designs import Design
 from drillrig.studies.metrics import METRICS
-from drillrig.validate import check_number, did_you_mean, reject_unknown_keys, require_keys
+from drillrig.validate import CONDITION_RANGES, check_number, did_you_mean, reject_unknown_keys, require_keys
 
 STUDY_KEYS = ("name", "description", "parameter_set", "designs", "conditions", "parameters", "overrides",
               "switches", "effects", "duration_s", "seeds", "metrics", "resolution_hz")
-CONDITION_RANGES = {"speed_mps": (0.05, 10.0, "m/s"), "pressure_kpa": (0.0, 25000.0, "kPa"),
-                    "depth_mm": (0.0, 120.0, "mm")}
 BASELINE = "baseline"
 
 
@@ -133,8 +131,9 @@ class Study:
     def from_dict(cls, tree: Any, origin: str = "<memory>", base_dir: str | os.PathLike = ".") -> "Study":
         base_dir = Path(base_dir)
         w = origin
-        require_keys(tree, ["name", "conditions"], w)
+        require_keys(tree, [], w)
         reject_unknown_keys(tree, STUDY_KEYS, w)
+        require_keys(tree, ["name", "conditions"], w)
         if not isinstance(tree["name"], str) or not tree["name"].strip() or "/" in tree["name"]:
             raise ConfigError(f"{w}: name: expected a non-empty name without '/', got {tree['name']!r}. "
                               f"It names the output directory.")
@@ -147,8 +146,8 @@ class Study:
             else:
                 designs[str(dname)] = Design.load(resolve(str(dpath), base_dir=base_dir, what=f"{w}: designs.{dname}"))
         conds = tree["conditions"]
-        require_keys(conds, list(CONDITION_RANGES), f"{w}: conditions")
         reject_unknown_keys(conds, CONDITION_RANGES, f"{w}: conditions")
+        require_keys(conds, list(CONDITION_RANGES), f"{w}: conditions")
         conditions = {k: [check_number(v, f"{w}: conditions.{k}[{i}]", lo=lo, hi=hi, units=u)
                           for i, v in enumerate(_as_list(conds[k], f"{w}: conditions.{k}"))]
                       for k, (lo, hi, u) in CONDITION_RANGES.items()}

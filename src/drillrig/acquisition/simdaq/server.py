@@ -28,6 +28,7 @@ from drillrig.optional import missing_extra
 
 try:
     import grpc
+    import psutil
     from nidaqmx._stubs import nidaqmx_pb2 as pb
     from nidaqmx._stubs import nidaqmx_pb2_grpc as pb_grpc
     from session_pb2 import Session
@@ -42,6 +43,7 @@ from drillrig.acquisition.simdaq.scenarios import ScenarioFactory
 log = logging.getLogger(__name__)
 
 DRIVER_VERSION = (24, 5, 0)
+CLIENT_CHECK_S = 0.5   # how often the server looks for clients that went away without clearing their tasks
 FLOATING_INPUT_NOISE_FRACTION = 1e-4   # an unconnected input: noise of this fraction of full scale
 
 # DAQmx error codes the simulator answers with (nidaqmx.error_codes.DAQmxErrors)
@@ -159,9 +161,34 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         self.realtime = realtime
         self.faults = tuple(faults)
         self.tasks: dict[str, SimTask] = {}
+        self.owners: dict[str, str] = {}  # task name → gRPC peer (client address) that last used it
         self._lock = threading.Lock()
         self._n_tasks = 0
         self.calls: dict[str, int] = {}   # RPC name → count, for tests and diagnostics
+
+    def release_tasks_of_gone_clients(self, connected) -> list[str]:
+        """Clear every task whose client connection has closed (``connected(peer)`` is False).
+
+        A killed client never calls ClearTask; without this its task name and modules stay
+        reserved and every later client gets -200089 / -50103 until the server restarts.
+        """
+        released = []
+        for name, peer in list(self.owners.items()):
+            if not connected(peer):
+                t = self.tasks.pop(name, None)
+                self.owners.pop(name, None)
+                if t is not None:
+                    with t.cond:
+                        t.running = False
+                        t.cond.notify_all()
+                    released.append(name)
+                    log.warning("simulated cDAQ: client %s went away; released its task %s", peer, name)
+        return released
+
+    def _note_owner(self, request, context) -> None:
+        name = getattr(getattr(request, "task", None), "name", None)
+        if name and name in self.tasks:
+            self.owners[name] = context.peer()
 
     # -- plumbing --------------------------------------------------------------------------
     def _task(self, handle: Session) -> SimTask:
@@ -268,6 +295,7 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
             if name in self.tasks:
                 raise DaqFault(E_DUPLICATE_TASK, f"Task name specified conflicts with an existing task: {name}")
             self.tasks[name] = SimTask(name)
+            self.owners[name] = context.peer()
         return pb.CreateTaskResponse(task=Session(name=name), new_session_initialized=True)
 
     def GetTaskAttributeString(self, request, context):
@@ -434,6 +462,7 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
 
     def ClearTask(self, request, context):
         t = self.tasks.pop(request.task.name, None)
+        self.owners.pop(request.task.name, None)
         if t is not None:
             with t.cond:
                 t.running = False
@@ -617,6 +646,7 @@ def _wrap(method, name, servicer):
 
     def unary(request, context):
         servicer.calls[name] = servicer.calls.get(name, 0) + 1
+        servicer._note_owner(request, context)
         try:
             return method(request, context)
         except DaqFault as e:
@@ -624,6 +654,7 @@ def _wrap(method, name, servicer):
 
     def stream(request, context):
         servicer.calls[name] = servicer.calls.get(name, 0) + 1
+        servicer._note_owner(request, context)
         try:
             yield from method(request, context)
         except DaqFault as e:
@@ -651,12 +682,20 @@ class SimulatedCDAQ:
 
     def __init__(self, scenario_factory: ScenarioFactory, *, chassis: SimChassis | None = None,
                  channel_map: dict[str, str] | None = None, realtime: bool = True,
-                 faults: tuple[Fault, ...] = (), host: str = "127.0.0.1", port: int = 0, max_workers: int = 8):
+                 faults: tuple[Fault, ...] = (), host: str = "127.0.0.1", port: int = 0, max_workers: int = 8,
+                 client_check_s: float = CLIENT_CHECK_S):
         self.servicer = SimulatedDAQmx(chassis or SimChassis(), scenario_factory, channel_map,
                                        realtime=realtime, faults=faults)
+        # keepalive pings close the connection of a client whose machine vanished (no FIN ever comes)
         self._server = grpc.server(futures.ThreadPoolExecutor(max_workers=max_workers),
                                    options=[("grpc.max_send_message_length", 256 << 20),
-                                            ("grpc.max_receive_message_length", 256 << 20)])
+                                            ("grpc.max_receive_message_length", 256 << 20),
+                                            ("grpc.keepalive_time_ms", 2000), ("grpc.keepalive_timeout_ms", 2000),
+                                            ("grpc.keepalive_permit_without_calls", 1),
+                                            ("grpc.http2.max_pings_without_data", 0)])
+        self.client_check_s = client_check_s
+        self._stopping = threading.Event()
+        self._watcher = threading.Thread(target=self._watch_clients, name="simdaq-clients", daemon=True)
         for name in dir(pb_grpc.NiDAQmxServicer):
             if name[0].isupper():
                 setattr(self.servicer, name, _wrap(getattr(self.servicer, name), name, self.servicer))
@@ -672,9 +711,29 @@ class SimulatedCDAQ:
 
     def start(self) -> SimulatedCDAQ:
         self._server.start()
+        self._watcher.start()
         return self
 
+    def connected_peers(self) -> set[tuple[str, int]]:
+        """(ip, port) of every client connection open to this server now."""
+        return {(_plain_ip(c.raddr.ip), c.raddr.port) for c in psutil.Process().net_connections(kind="tcp")
+                if c.raddr and c.laddr.port == self.port and c.status == psutil.CONN_ESTABLISHED}
+
+    def _watch_clients(self) -> None:
+        """Release the tasks of clients whose connection closed (killed, crashed, or gone without ClearTask)."""
+        while not self._stopping.wait(self.client_check_s):
+            if not self.servicer.owners:
+                continue
+            try:
+                peers = self.connected_peers()
+            except psutil.Error as e:   # cannot see the sockets: keep the tasks (as the NI server does)
+                log.warning("simulated cDAQ: cannot list client connections (%s); tasks of dead clients stay", e)
+                return
+            self.servicer.release_tasks_of_gone_clients(lambda peer: _peer_address(peer) in peers
+                                                        or _peer_address(peer) is None)
+
     def stop(self, grace_s: float = 0.5) -> None:
+        self._stopping.set()
         for t in list(self.servicer.tasks.values()):
             with t.cond:
                 t.running = False
@@ -686,3 +745,16 @@ class SimulatedCDAQ:
 
     def __exit__(self, *exc):
         self.stop()
+
+
+def _plain_ip(ip: str) -> str:
+    return ip[7:] if ip.startswith("::ffff:") else ip   # IPv4 seen through an IPv6 socket
+
+
+def _peer_address(peer: str) -> tuple[str, int] | None:
+    """``ipv4:127.0.0.1:5123`` / ``ipv6:[::1]:5123`` → (ip, port); None for other transports."""
+    kind, _, rest = peer.partition(":")
+    if kind not in ("ipv4", "ipv6") or ":" not in rest:
+        return None
+    host, _, port = rest.rpartition(":")
+    return _plain_ip(host.strip("[]")), int(port)
