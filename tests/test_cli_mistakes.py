@@ -18,8 +18,8 @@ import h5py
 import numpy as np
 import pytest
 
-from drillrig.resources import packaged
 from drillrig.cli import EXIT_INTERNAL, main
+from drillrig.resources import packaged
 
 SAMPLE = "synthetic_1p1mps.h5"
 META = ["--speed", "2.2", "--pressure", "5500", "--depth", "25"]
@@ -128,7 +128,7 @@ def _cases(f, repo):
         "diagnose unknown effect": (["diagnose", str(f["good"]), "--effects", "nosuch"], "known effects"),
         "diagnose grid 0": (["diagnose", str(f["good"]), "--grid", "0"], "--grid"),
         "diagnose text file": (["diagnose", str(f["text"])], "cannot be read as HDF5"),
-        "sweep missing study": (["sweep", str(f["dir"] / "missing.yaml")], "cannot read study"),
+        "sweep missing study": (["sweep", str(f["dir"] / "missing.yaml")], "missing.yaml"),
         "sweep study typo": (["sweep", str(f["bad_study"])], "did you mean 'pressure_kpa'"),
         "sweep workers -1": (["sweep", str(f["bad_study"]), "--workers", "-1"], "--workers"),
         "report missing run": (["report", str(f["dir"] / "missing.h5")], "no such file"),

@@ -140,3 +140,36 @@ def test_truth_round_trip(tmp_path, meta):
     data, attrs = open_run(p).truth()
     np.testing.assert_allclose(data["terrain/opener"], np.linspace(0, 1, 4))
     assert json.loads(attrs["effects"]) == {"furrow_input": True}
+
+
+def test_overwrite_keeps_the_old_file_until_the_new_one_holds_data(tmp_path, meta):
+    p = tmp_path / "r.h5"
+    with RunWriter(p, source="acquired", meta=meta) as w:
+        w.write_raw("a", np.arange(3.0), units="V", sample_rate_hz=10.0)
+    old = p.read_bytes()
+    # a stream replacing it: the old file stays until the first flush that holds samples
+    w = RunWriter(p, source="acquired", meta=meta, streaming=True, overwrite=True)
+    w.add_raw_channel("a", units="V", sample_rate_hz=10.0)
+    w.start_streaming()
+    w.flush()
+    assert p.read_bytes() == old
+    w.append_raw("a", np.arange(7.0))
+    w.flush()
+    assert open_run(p).raw_stats("a").n_samples == 7
+    w.close()
+    assert not (tmp_path / "r.h5.partial").exists() and not (tmp_path / "r.h5.lock").exists()
+    # a writer that fails before it is complete replaces nothing
+    new = p.read_bytes()
+    with pytest.raises(ZeroDivisionError), RunWriter(p, source="acquired", meta=meta, overwrite=True) as w:
+        w.write_raw("a", np.arange(9.0), units="V", sample_rate_hz=10.0)
+        1 / 0
+    assert p.read_bytes() == new and not (tmp_path / "r.h5.partial").exists()
+
+
+def test_out_never_follows_a_symbolic_link(tmp_path, meta):
+    target = tmp_path / "elsewhere.h5"
+    link = tmp_path / "link.h5"
+    link.symlink_to(target)
+    with pytest.raises(RunFileError, match="is a symbolic link"):
+        RunWriter(link, source="acquired", meta=meta, overwrite=True)
+    assert not target.exists()

@@ -17,10 +17,10 @@ import h5py
 import numpy as np
 import pytest
 
-from drillrig.resources import packaged
 from drillrig.errors import RunFileError
 from drillrig.h5superblock import read_superblock
 from drillrig.processing import process_run
+from drillrig.resources import packaged
 from drillrig.runfile import open_run
 
 WINDOW_A, WINDOW_B = (7.0, 27.0), (8.0, 25.0)     # two processings told apart by their steady window
@@ -81,19 +81,19 @@ def test_process_killed_while_writing_leaves_the_earlier_results_or_the_new_ones
     expected = {WINDOW_A: _results(ref_a), WINDOW_B: _results(ref_b)}
     raw = _raw_digest(ref_a)
     kills = []
-    for i, delay_ms in enumerate((0, 5, 20, 50)):        # side by side: one child per kill moment
+    for delay_ms in (0, 5, 20, 50):        # side by side: one child per kill moment
         path = tmp_path / f"killed_{delay_ms}ms.h5"
         shutil.copy(ref_a, path)                         # processed once with window A
         p = subprocess.Popen([sys.executable, "-c", _KILLER, str(path), *map(str, WINDOW_B)],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         kills.append((delay_ms, path, p))
-    for delay_ms, path, p in kills:
+    for delay_ms, _, p in kills:
         assert p.stdout.readline() == b"WRITING\n", p.stderr.read().decode()
         time.sleep(delay_ms / 1000)
         os.kill(p.pid, signal.SIGKILL)
         p.wait(timeout=30)
     outcomes = []
-    for delay_ms, path, p in kills:
+    for delay_ms, path, _ in kills:
         lock = path.with_name(path.name + ".lock")
         deadline = time.monotonic() + 60                 # the guardian repairs it once the writer is dead
         while (lock.exists() or read_superblock(path).marked_open) and time.monotonic() < deadline:
@@ -164,7 +164,7 @@ def test_reprocessing_twenty_times_grows_the_file_by_less_than_five_percent(fres
     print(f"20 re-processings: {first} -> {path.stat().st_size} bytes ({100 * growth:+.2f} %)")
     assert growth < 0.05
     kinds = list(open_run(path).events["kind"])
-    assert kinds.count("opener_trip") == kinds.count("opener_trip") and len(kinds) < 10   # events replaced, not piled up
+    assert kinds.count("opener_trip") <= 2 and len(kinds) < 10      # processing's events replaced, not piled up
 
 
 def test_a_damaged_raw_chunk_is_reported_by_channel_and_sample_range(fresh_run, tmp_path):

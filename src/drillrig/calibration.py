@@ -29,8 +29,15 @@ from pathlib import Path
 import numpy as np
 
 from drillrig.errors import CalibrationError, CalibrationRangeWarning, LookupNameError
-from drillrig.validate import (check_choice, check_number, check_units, parse_yaml, read_text,
-                              reject_unknown_keys, require_keys)
+from drillrig.validate import (
+    check_choice,
+    check_number,
+    check_units,
+    parse_yaml,
+    read_text,
+    reject_unknown_keys,
+    require_keys,
+)
 
 FORMS = ("linear", "polynomial", "table")
 COMMON_KEYS = ("sensor", "serial", "calibration_date", "status", "source", "raw_units", "units", "form",

@@ -26,7 +26,7 @@ import logging
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -37,8 +37,15 @@ from drillrig import guardian
 from drillrig.constants import PROCESSED_RATE_HZ  # noqa: F401  (re-exported: drillrig.runfile.PROCESSED_RATE_HZ)
 from drillrig.errors import RunFileError
 from drillrig.h5superblock import SuperblockError, clear_status_flags, read_superblock
-from drillrig.safeio import (GuardedFile, RunBusyError, WriterLock, describe_holder, journal_path, lock_path,
-                             replay_journal)
+from drillrig.safeio import (
+    GuardedFile,
+    RunBusyError,
+    WriterLock,
+    describe_holder,
+    journal_path,
+    lock_path,
+    replay_journal,
+)
 from drillrig.validate import check_number, check_run_conditions
 
 log = logging.getLogger(__name__)
@@ -68,7 +75,7 @@ def _software_version() -> str:
 
 
 def _utc_now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 def _attr_value(v: Any) -> Any:
@@ -310,7 +317,7 @@ class RunWriter:
             self._guarded(write)
 
     def _move_into_place(self) -> None:
-        """The stream holds data: replace the old file (closed, renamed, reopened; Windows renames closed files only)."""
+        """The stream holds data: replace the old file (close, rename, reopen: Windows renames closed files only)."""
         self._h.close()
         self._gf.close()
         os.replace(self._work, self.path)

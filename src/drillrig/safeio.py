@@ -320,7 +320,8 @@ class WriterLock:
                 _unlock(fd)
             os.close(fd)
             if time.monotonic() >= deadline:
-                raise RunBusyError(f"{self.run_path}: is being written by {describe_holder(self.holder(self.run_path))}; "
+                who = describe_holder(self.holder(self.run_path))
+                raise RunBusyError(f"{self.run_path}: is being written by {who}; "
                                    f"wait until it has finished, or use another file")
             time.sleep(poll_s)
 
@@ -405,32 +406,36 @@ def _same_file(fd: int, path: Path) -> bool:
     return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
 
 
-if os.name == "nt":
-    import msvcrt
+def _try_lock(fd: int) -> bool:
+    """Take the lock without waiting (imported here: each platform has only its own locking module)."""
+    if os.name == "nt":
+        import msvcrt
 
-    def _try_lock(fd: int) -> bool:
         os.lseek(fd, WriterLock._WINDOWS_LOCK_OFFSET, os.SEEK_SET)
         try:
             msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
             return True
         except OSError:
             return False
+    import fcntl
 
-    def _unlock(fd: int) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return True
+    except OSError:
+        return False
+
+
+def _unlock(fd: int) -> None:
+    if os.name == "nt":
+        import msvcrt
+
         os.lseek(fd, WriterLock._WINDOWS_LOCK_OFFSET, os.SEEK_SET)
         try:
             msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
         except OSError:
             pass
-else:
+        return
     import fcntl
 
-    def _try_lock(fd: int) -> bool:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            return True
-        except OSError:
-            return False
-
-    def _unlock(fd: int) -> None:
-        fcntl.flock(fd, fcntl.LOCK_UN)
+    fcntl.flock(fd, fcntl.LOCK_UN)

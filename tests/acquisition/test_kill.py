@@ -15,8 +15,8 @@ import time
 import h5py
 import numpy as np
 import pytest
-
 from acqhelpers import CONFIG, resting_signals
+
 from drillrig.h5superblock import read_superblock
 from drillrig.processing import process_run
 
@@ -38,7 +38,7 @@ def _delivered(sim) -> int:
 def test_kill_9_at_random_moments_leaves_files_that_open_anywhere_and_lose_at_most_a_second(hw, cals, start_sim,
                                                                                             tmp_path):
     rng = np.random.default_rng(20261215)
-    kill_after_s = np.sort(rng.uniform(3.5, 8.0, N_KILLS))      # of recorded data (real-time clock)
+    kill_after_s = np.sort(rng.uniform(2.5, 5.5, N_KILLS))      # of recorded data (real-time clock)
     runs = []
     for i, after in enumerate(kill_after_s):
         sim = start_sim(hw, resting_signals(hw, cals), realtime=True)
@@ -69,15 +69,17 @@ def test_kill_9_at_random_moments_leaves_files_that_open_anywhere_and_lose_at_mo
         path = r["path"]
         assert r["proc"].returncode == -signal.SIGKILL
         # the guardian repairs the file as soon as its writer is dead: no drillrig call needed
-        _wait(lambda: not read_superblock(path).marked_open and not path.with_name(path.name + ".lock").exists(),
-              60, f"{path} still marked open for write")
+        lock = path.with_name(path.name + ".lock")
+        _wait(lambda p=path, lk=lock: not read_superblock(p).marked_open and not lk.exists(), 60,
+              f"{path} still marked open for write")
         with h5py.File(path, "r") as f:                # plain h5py, as HDFView and MATLAB open it
             counts = {k: f["raw"][k].shape[0] for k in f["raw"]}
             kinds = [k.decode() for k in f["events/kind"][()]]
             assert len(counts) == 17 and len(set(counts.values())) == 1, counts
             n = next(iter(counts.values()))
             lost_s = (r["delivered"] - n) / FS
-            assert -0.2 <= lost_s <= 1.0, f"{path.name}: {lost_s:.2f} s lost"   # ≤ 0.1 s block read after the kill check
+            # (a block of 0.1 s may be read between the count and the kill)
+            assert -0.2 <= lost_s <= 1.0, f"{path.name}: {lost_s:.2f} s lost"
             assert not np.isnan(f["raw/p_ru"][()]).any()
         assert kinds[0] == "daq_start" and kinds[-1] == "recovered"
         r["n"], r["lost_s"] = n, lost_s

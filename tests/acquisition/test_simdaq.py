@@ -8,10 +8,10 @@ import nidaqmx
 import nidaqmx.system
 import numpy as np
 import pytest
+from acqhelpers import hw_with, resting_signals
 from nidaqmx.constants import AcquisitionType, CurrentShuntResistorLocation, TerminalConfiguration
 from nidaqmx.errors import DaqError
 
-from acqhelpers import hw_with, resting_signals
 from drillrig.acquisition.backend import AcquisitionError, DaqmxBackend, grpc_session_options
 from drillrig.acquisition.simdaq import ChannelSignal
 from drillrig.acquisition.simdaq.faults import Fault
@@ -181,6 +181,7 @@ def test_a_killed_client_releases_its_task_and_the_next_client_records(hw, cals,
     import sys
 
     from acqhelpers import CONFIG, META
+
     from drillrig.acquisition.recorder import Recorder
     from drillrig.runfile import open_run
 

@@ -13,6 +13,7 @@ the sample index at which the data stop.
 from __future__ import annotations
 
 import logging
+
 import numpy as np
 
 from drillrig.acquisition.hardware import RATE_RTOL, HardwareConfig
@@ -122,8 +123,16 @@ class DaqmxBackend:
 
     def open(self) -> None:
         import nidaqmx
-        from nidaqmx.constants import (AcquisitionType, BridgeConfiguration, BridgeUnits, CurrentShuntResistorLocation,
-                                       CurrentUnits, ExcitationSource, TerminalConfiguration, VoltageUnits)
+        from nidaqmx.constants import (
+            AcquisitionType,
+            BridgeConfiguration,
+            BridgeUnits,
+            CurrentShuntResistorLocation,
+            CurrentUnits,
+            ExcitationSource,
+            TerminalConfiguration,
+            VoltageUnits,
+        )
         from nidaqmx.errors import DaqError
         from nidaqmx.stream_readers import AnalogMultiChannelReader
 

@@ -18,8 +18,14 @@ import yaml
 
 from drillrig import resources
 from drillrig.errors import ConfigError
-from drillrig.validate import (check_choice, check_number, did_you_mean, reject_unknown_keys, require_keys,
-                               safe_load_yaml)
+from drillrig.validate import (
+    check_choice,
+    check_number,
+    did_you_mean,
+    reject_unknown_keys,
+    require_keys,
+    safe_load_yaml,
+)
 
 DEFAULT_PARAMETER_FILE = resources.packaged(resources.PARAMETER_SET)
 
@@ -90,7 +96,7 @@ class Parameters:
 
     # -- construction ---------------------------------------------------------------------
     @classmethod
-    def load(cls, path: str | os.PathLike | None = None, *, base_dir: str | os.PathLike | None = None) -> "Parameters":
+    def load(cls, path: str | os.PathLike | None = None, *, base_dir: str | os.PathLike | None = None) -> Parameters:
         """Read a parameter set: a path or a packaged name (``sim/plotdrill.yaml``, the default).
 
         ``base_dir``: the directory of the file that names this set (a design or a study).
@@ -107,7 +113,7 @@ class Parameters:
             raise ConfigError(f"{path}: not valid YAML ({e})") from None
         return cls(tree, origin=str(path))
 
-    def copy(self) -> "Parameters":
+    def copy(self) -> Parameters:
         return Parameters(self.tree, self.origin)
 
     # -- access -------------------------------------------------------------------------------
@@ -130,7 +136,7 @@ class Parameters:
     def __getitem__(self, key: str) -> Any:
         return self.leaf(key)["value"]
 
-    def with_overrides(self, overrides: dict[str, Any]) -> "Parameters":
+    def with_overrides(self, overrides: dict[str, Any]) -> Parameters:
         """A copy with ``{dotted key: value}`` replaced (the source notes the override)."""
         tree = copy.deepcopy(self.tree)
         new = Parameters.__new__(Parameters)

@@ -17,8 +17,9 @@ from __future__ import annotations
 import json
 import logging
 import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from drillrig.progress import progress as progress_bar
 
@@ -127,7 +128,9 @@ def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
     if scheduler is None:
         n = workers or os.cpu_count() or 1
         cluster = LocalCluster(n_workers=min(n, len(todo)), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               # workers' own logs: a heartbeat racing the shutdown logs a CommClosedError
+                               # traceback; a task's failure reaches this process through its future anyway
+                               dashboard_address=None, silence_logs=logging.CRITICAL)
         client = Client(cluster)
     else:
         client = Client(scheduler)

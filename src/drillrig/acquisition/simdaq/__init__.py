@@ -6,8 +6,14 @@ The chassis model, faults and scenarios need only the core install; :class:`Simu
 from drillrig._lazy import lazy_exports
 from drillrig.acquisition.simdaq.device import SimChassis, quantise
 from drillrig.acquisition.simdaq.faults import FAULT_KINDS, Fault
-from drillrig.acquisition.simdaq.scenarios import (ChannelSignal, RunFileScenario, Tone, ToneScenario,
-                                                    default_scenario_factory, tone_set_for_config)
+from drillrig.acquisition.simdaq.scenarios import (
+                                                    ChannelSignal,
+                                                    RunFileScenario,
+                                                    Tone,
+                                                    ToneScenario,
+                                                    default_scenario_factory,
+                                                    tone_set_for_config,
+)
 
 __all__ = ["SimChassis", "quantise", "FAULT_KINDS", "Fault", "ChannelSignal", "RunFileScenario", "Tone",
            "ToneScenario", "default_scenario_factory", "tone_set_for_config", "SimulatedCDAQ"]

@@ -729,8 +729,8 @@ class SimulatedCDAQ:
             except psutil.Error as e:   # cannot see the sockets: keep the tasks (as the NI server does)
                 log.warning("simulated cDAQ: cannot list client connections (%s); tasks of dead clients stay", e)
                 return
-            self.servicer.release_tasks_of_gone_clients(lambda peer: _peer_address(peer) in peers
-                                                        or _peer_address(peer) is None)
+            self.servicer.release_tasks_of_gone_clients(
+                lambda peer, open_peers=peers: _peer_address(peer) in open_peers or _peer_address(peer) is None)
 
     def stop(self, grace_s: float = 0.5) -> None:
         self._stopping.set()
