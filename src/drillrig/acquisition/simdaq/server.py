@@ -31,6 +31,8 @@ try:
     import psutil
     from nidaqmx._stubs import nidaqmx_pb2 as pb
     from nidaqmx._stubs import nidaqmx_pb2_grpc as pb_grpc
+    from nidaqmx.constants import AcquisitionType, ChannelType, FillMode, ProductCategory, TaskMode, UsageTypeAI
+    from nidaqmx.error_codes import DAQmxErrors
     from session_pb2 import Session
 except ImportError as e:
     raise missing_extra("daq", "the simulated cDAQ (drillrig.acquisition.simdaq)", e) from None
@@ -46,19 +48,19 @@ DRIVER_VERSION = (24, 5, 0)
 CLIENT_CHECK_S = 0.5   # how often the server looks for clients that went away without clearing their tasks
 FLOATING_INPUT_NOISE_FRACTION = 1e-4   # an unconnected input: noise of this fraction of full scale
 
-# DAQmx error codes the simulator answers with (nidaqmx.error_codes.DAQmxErrors)
-E_INVALID_ATTRIBUTE_VALUE = -200077
-E_MIN_NOT_LESS_THAN_MAX = -200082
-E_INVALID_TASK = -200088
-E_DUPLICATE_TASK = -200089
-E_PHYSICAL_CHAN_DOES_NOT_EXIST = -200170
-E_SAMPLES_NO_LONGER_AVAILABLE = -200279
-E_SAMPLES_NOT_YET_AVAILABLE = -200284
-E_DEV_ABSENT_OR_UNAVAILABLE = -200324
-E_PHYS_CHAN_MEAS_TYPE = -200431
-E_DEV_CANNOT_BE_ACCESSED = -201003
-E_RESOURCE_RESERVED = -50103
-E_ATTRIBUTE_NOT_SUPPORTED = -200197
+# DAQmx error codes the simulator answers with: nidaqmx's own (nidaqmx.error_codes)
+E_INVALID_ATTRIBUTE_VALUE = DAQmxErrors.INVALID_ATTRIBUTE_VALUE.value
+E_MIN_NOT_LESS_THAN_MAX = DAQmxErrors.MIN_NOT_LESS_THAN_MAX.value
+E_INVALID_TASK = DAQmxErrors.INVALID_TASK.value
+E_DUPLICATE_TASK = DAQmxErrors.DUPLICATE_TASK.value
+E_PHYSICAL_CHAN_DOES_NOT_EXIST = DAQmxErrors.PHYSICAL_CHAN_DOES_NOT_EXIST.value
+E_SAMPLES_NO_LONGER_AVAILABLE = DAQmxErrors.SAMPLES_NO_LONGER_AVAILABLE.value
+E_SAMPLES_NOT_YET_AVAILABLE = DAQmxErrors.SAMPLES_NOT_YET_AVAILABLE.value
+E_DEV_ABSENT_OR_UNAVAILABLE = DAQmxErrors.DEV_ABSENT_OR_UNAVAILABLE.value
+E_PHYS_CHAN_MEAS_TYPE = DAQmxErrors.PHYS_CHAN_MEAS_TYPE.value
+E_DEV_CANNOT_BE_ACCESSED = DAQmxErrors.DEV_CANNOT_BE_ACCESSED.value
+E_RESOURCE_RESERVED = DAQmxErrors.PAL_RESOURCE_RESERVED.value
+E_ATTRIBUTE_NOT_SUPPORTED = DAQmxErrors.ATTR_NOT_SUPPORTED.value
 
 _MESSAGES = {
     E_SAMPLES_NO_LONGER_AVAILABLE: (
@@ -72,7 +74,7 @@ _MESSAGES = {
     E_RESOURCE_RESERVED: "The specified resource is reserved. The operation could not be completed as specified.",
 }
 
-# DAQmx attribute ids (nidaqmx's generated properties)
+# DAQmx attribute ids (nidaqmx's generated properties; nidaqmx exports no constants for them)
 A_SYS_DEV_NAMES, A_SYS_MAJOR, A_SYS_MINOR, A_SYS_UPDATE = 0x193B, 0x1272, 0x1923, 0x2F22
 A_DEV_PRODUCT_TYPE, A_DEV_SERIAL, A_DEV_AI_PHYS_CHANS = 0x0631, 0x0632, 0x231E
 A_DEV_CHASSIS_MODULES, A_DEV_CDAQ_CHASSIS, A_DEV_CDAQ_SLOT = 0x29B6, 0x29B7, 0x29B8
@@ -83,13 +85,15 @@ A_TASK_NAME, A_TASK_CHANNELS, A_TASK_NUM_CHANS, A_TASK_DEVICES = 0x1276, 0x1273,
 A_READ_NUM_CHANS, A_READ_AVAIL, A_READ_DEFAULT_N = 0x217B, 0x1223, 0x31E8
 A_READ_TOTAL_ACQ, A_READ_CURR_POS, A_READ_CHANNELS_TO_READ = 0x192A, 0x1221, 0x1823
 A_CHAN_TYPE, A_CHAN_AI_MEAS_TYPE = 0x187F, 0x0695
-CHAN_TYPE_AI = 10100
-AI_MEAS_TYPES = {"voltage": 10322, "current": 10134, "bridge": 15908}
+CHAN_TYPE_AI = ChannelType.ANALOG_INPUT.value
+AI_MEAS_TYPES = {"voltage": UsageTypeAI.VOLTAGE.value, "current": UsageTypeAI.CURRENT.value,
+                 "bridge": UsageTypeAI.BRIDGE.value}
 A_TIMING_SAMP_CLK_RATE, A_BUF_INPUT_SIZE = 0x1344, 0x186C
-PRODUCT_CATEGORY_CDAQ_CHASSIS, PRODUCT_CATEGORY_C_SERIES = 14658, 14659
-CONTINUOUS, FINITE = 10123, 10178
-GROUP_BY_CHANNEL = 0
-TASK_ACTIONS = {0: "start", 1: "stop", 2: "verify", 3: "commit", 4: "reserve", 5: "unreserve", 6: "abort"}
+PRODUCT_CATEGORY_CDAQ_CHASSIS = ProductCategory.COMPACT_DAQ_CHASSIS.value
+PRODUCT_CATEGORY_C_SERIES = ProductCategory.C_SERIES_MODULE.value
+CONTINUOUS, FINITE = AcquisitionType.CONTINUOUS.value, AcquisitionType.FINITE.value
+GROUP_BY_CHANNEL = FillMode.GROUP_BY_CHANNEL.value
+TASK_ACTIONS = {m.value: m.name.removeprefix("TASK_").lower() for m in TaskMode}   # 0: "start", …, 6: "abort"
 
 
 class DaqFault(Exception):
@@ -234,7 +238,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         elif a == A_DEV_CDAQ_CHASSIS and mod is not None:
             v = self.chassis.name
         else:
-            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED, f"device attribute {a:#x} not simulated for {request.device_name}")
+            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED,
+                           f"device attribute {a:#x} not simulated for {request.device_name}")
         return pb.GetDeviceAttributeStringResponse(value=v)
 
     def GetDeviceAttributeUInt32(self, request, context):
@@ -245,7 +250,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         elif a == A_DEV_CDAQ_SLOT and mod is not None:
             v = mod.slot
         else:
-            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED, f"device attribute {a:#x} not simulated for {request.device_name}")
+            raise DaqFault(E_ATTRIBUTE_NOT_SUPPORTED,
+                           f"device attribute {a:#x} not simulated for {request.device_name}")
         return pb.GetDeviceAttributeUInt32Response(value=v)
 
     def GetDeviceAttributeInt32(self, request, context):
