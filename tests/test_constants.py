@@ -22,5 +22,6 @@ def test_no_module_but_constants_spells_them():
             continue
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Constant) and isinstance(node.value, float) and node.value in OWNED:
-                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}: {node.value} (use constants.{OWNED[node.value]})")
+                found.append(f"{path.relative_to(PACKAGE)}:{node.lineno}: {node.value} "
+                             f"(use constants.{OWNED[node.value]})")
     assert not found, "\n".join(found)

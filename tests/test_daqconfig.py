@@ -41,12 +41,14 @@ def test_channel_lookup_lists_known_names(data):
 
 
 @pytest.mark.parametrize("mutate, match", [
-    (lambda d: d.update(sampel_rate=4000), r"p\.yaml: unknown key\(s\) \['sampel_rate'\] \(did you mean 'sample_rate_hz'\?\)"),
+    (lambda d: d.update(sampel_rate=4000),
+     r"p\.yaml: unknown key\(s\) \['sampel_rate'\] \(did you mean 'sample_rate_hz'\?\)"),
     (lambda d: d["channels"][3].update(rnage=[0, 1]),
      r"p\.yaml: channels\[3\] \(boom_gyro_x\): unknown key\(s\) \['rnage'\] \(did you mean 'range'\?\)"),
     (lambda d: d["modules"][0].update(slto=1), r"modules\[0\]: unknown key\(s\) \['slto'\] \(did you mean 'slot'\?\)"),
     (lambda d: d["chassis"].update(nmae="x"), r"chassis: unknown key\(s\) \['nmae'\] \(did you mean 'name'\?\)"),
-    (lambda d: d["acquisition"].update(bufer_s=5), r"acquisition: unknown key\(s\) \['bufer_s'\] \(did you mean 'buffer_s'\?\)"),
+    (lambda d: d["acquisition"].update(bufer_s=5),
+     r"acquisition: unknown key\(s\) \['bufer_s'\] \(did you mean 'buffer_s'\?\)"),
     (lambda d: d.update(zzz=1), r"unknown key\(s\) \['zzz'\]; allowed: \["),    # nothing close: no guess
 ])
 def test_an_unknown_key_anywhere_is_an_error_naming_it_with_the_closest_spelling(data, mutate, match):

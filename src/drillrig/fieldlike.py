@@ -40,10 +40,10 @@ and errors.  The front-centre row unit (row unit 1) carries the row-unit sensors
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 from scipy.signal import resample_poly

@@ -68,7 +68,7 @@ def test_the_maximum_likelihood_level_of_a_model_that_is_right_is_unbiased(nu, m
         Y = S * rng.chisquare(nu, S.size) / nu
         X = S if np.isinf(mu) else S * rng.chisquare(mu, S.size) / mu
         t = likelihood.log_ratio(Y, X)
-        fits.append(optimize.minimize_scalar(lambda c: likelihood.deviance(t - c, nu, mu).sum(),
+        fits.append(optimize.minimize_scalar(lambda c, t=t: likelihood.deviance(t - c, nu, mu).sum(),
                                              bounds=(-1, 1), method="bounded").x)
     fits = np.array(fits)
     se = fits.std() / np.sqrt(fits.size)

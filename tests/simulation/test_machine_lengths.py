@@ -13,7 +13,9 @@ from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, MACHINE_LENGT
 def test_machine_lengths_are_the_parameter_set_s_geometry():
     # read the YAML independently of Parameters
     tree = yaml.safe_load(DEFAULT_PARAMETER_FILE.read_text())
-    v = lambda section, *keys: _leaf(tree[section], keys)
+    def v(section, *keys):
+        return _leaf(tree[section], keys)
+
     lengths = machine_lengths_m()
     assert set(lengths) == set(MACHINE_LENGTH_LABELS)
     spacing = v("terrain", "furrow_row_spacing_m") / math.sin(math.radians(v("terrain", "furrow_crossing_angle_deg")))

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure   # not pyplot: no backend chosen here (the CLI or the user chooses it)
+from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
 from drillrig.processing.results import Coherence, Spectrum, VarianceTable
 

@@ -60,12 +60,12 @@ class Design:
     origin: str = "<memory>"
 
     @classmethod
-    def baseline(cls, parameter_file: str | os.PathLike | None = None) -> "Design":
+    def baseline(cls, parameter_file: str | os.PathLike | None = None) -> Design:
         p = Parameters.load(parameter_file)
         return cls("baseline", "the plot drill as tested", p, origin=p.origin)
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Design":
+    def load(cls, path: str | os.PathLike) -> Design:
         import yaml
 
         path = resolve(path, what="design file")
