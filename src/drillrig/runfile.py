@@ -804,19 +804,20 @@ def _put_group(parent, name: str, datasets: Mapping[str, tuple[np.ndarray, Mappi
     """Make ``parent/name`` hold exactly ``datasets`` and ``attrs``, overwriting in place when the layout
     is unchanged (a run processed again): the file's space is reused, not freed and allocated anew."""
     g = parent.get(name)
-    same = (g is not None and set(g) == set(datasets) and
-            all(isinstance(g[k], h5py.Dataset) and g[k].shape == d.shape and g[k].dtype == d.dtype
-                for k, (d, _) in datasets.items()))
+    old = {k: g[k] for k in g} if g is not None and set(g) == set(datasets) else None
+    same = old is not None and all(isinstance(old[k], h5py.Dataset) and old[k].shape == d.shape and
+                                   old[k].dtype == d.dtype for k, (d, _) in datasets.items())
     if not same:
         if g is not None:
             del parent[name]
         g = parent.create_group(name)
     for k, (d, a) in datasets.items():
         if same:
-            g[k][...] = d
+            ds = old[k]
+            ds[...] = d
         else:
-            g.create_dataset(k, data=d)
-        _put_attrs(g[k], a)
+            ds = g.create_dataset(k, data=d)
+        _put_attrs(ds, a)
     _put_attrs(g, attrs)
 
 
