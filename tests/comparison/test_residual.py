@@ -101,9 +101,9 @@ def test_a_known_length_that_matches_is_a_hint_and_a_near_miss_is_none():
     circ = LENGTHS["packer_wheel_circumference"]
     on = _describe(rng, [[v / circ] for v in SPEEDS_MPS], amplitude=0.25)[0]
     assert "packer-wheel circumference" in on.hint and "run-out" in on.hint and "not an explanation" in on.hint
-    # 1.5 m is 3.8 % from the 1.445 m circumference: many standard uncertainties away
+    # 1.5 m is 3.8 % from the 1.445 m circumference: more than two standard uncertainties away
     off = _describe(rng, [[v / 1.5] for v in SPEEDS_MPS], amplitude=0.25)[0]
-    assert off.wavelength_uncertainty_m < 0.01
+    assert (off.wavelength_m - circ) / off.wavelength_uncertainty_m > 2.5
     assert "circumference" not in off.hint and "no machine length" in off.hint
 
 

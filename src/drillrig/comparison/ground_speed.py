@@ -22,7 +22,8 @@ bin-to-bin correlation (:func:`drillrig.comparison.metrics.bin_correlation`); th
 standard uncertainty follows by the delta method.
 
 Combination: the signals of one run see the same terrain, so their estimates of one line are
-not independent — they are averaged with the uncertainty of the best single signal.  The
+not independent — they are averaged with the uncertainty of a typical signal
+(:func:`combine_correlated`).  The
 (run, line) estimates are then robustly combined: lines more than ``reject_sigma`` standard
 deviations from the median are rejected (a spurious peak, a line missed for another),
 every line is looked for again near the new estimate, and the factor is the inverse-variance
@@ -56,16 +57,23 @@ class PeakFrequency:
     n_bins: int
 
 
-def peak_frequency(frequency_hz, level_db, index: int, sigma_db: float, r=None, max_half_width: int = 4,
-                   drop_db: float = 3.0) -> PeakFrequency:
+def peak_frequency(frequency_hz, level_db, index: int, sigma_db, r=None, max_half_width: int = 4,
+                   drop_db: float = 3.0, background=None) -> PeakFrequency:
     """Sub-bin frequency of the local maximum at ``index`` of ``level_db`` (dB).
 
     Fits ``a + b x + c x²`` (x in bins from ``index``) to the bins within ``drop_db`` of the
     maximum (at least one each side, at most ``max_half_width``) by generalised least squares
-    with the per-bin standard deviation ``sigma_db`` and bin correlation ``r`` (``r[m]`` between
-    bins ``m`` apart, default uncorrelated); the vertex ``-b / 2c`` and its delta-method
-    uncertainty.  A fit that does not curve down, or whose vertex leaves the fitted span, falls
-    back to the bin frequency with a uniform-within-the-bin uncertainty (``Δf / √12``)."""
+    with the standard deviation ``sigma_db`` (a number or one per bin) and bin correlation ``r``
+    (``r[m]`` between bins ``m`` apart, default uncorrelated); the vertex ``-b / 2c`` and its
+    delta-method uncertainty.
+
+    ``background`` (linear power per bin): ``level_db`` is then an *excess* over it and
+    ``sigma_db`` the scatter of the measured (excess + background) power, so a bin's excess is
+    the noisier the more of the measurement the background is: ``σ_j · (B_j + E_j) / E_j``.  The
+    excess ``E_j`` in that weight is the first fit's (unweighted), not the noisy bin itself —
+    weights that followed the noisy values would pull the vertex towards the bins that came out
+    high.  A fit that does not curve down, or whose vertex leaves the fitted span, falls back to
+    the bin frequency with a uniform-within-the-bin uncertainty (``Δf / √12``)."""
     f = np.asarray(frequency_hz, dtype=float)
     y = np.asarray(level_db, dtype=float)
     df = float(f[1] - f[0])
@@ -80,11 +88,18 @@ def peak_frequency(frequency_hz, level_db, index: int, sigma_db: float, r=None, 
         return fallback
     x = np.arange(lo, hi + 1) - i
     X = np.column_stack([np.ones(x.size), x, x**2])
-    r = np.array([1.0]) if r is None else np.asarray(r, dtype=float)
-    C = metrics._correlation_matrix(x.size, r) * float(sigma_db) ** 2
-    Ci = np.linalg.inv(C)
-    cov = np.linalg.inv(X.T @ Ci @ X)
-    a, b, c = cov @ X.T @ Ci @ y[lo:hi + 1]
+    R = metrics._correlation_matrix(x.size, np.array([1.0]) if r is None else np.asarray(r, dtype=float))
+    sd = np.broadcast_to(np.asarray(sigma_db, dtype=float), y.shape)[lo:hi + 1]
+
+    def gls(sd_bins):
+        Ci = np.linalg.inv(R * np.outer(sd_bins, sd_bins))
+        cov = np.linalg.inv(X.T @ Ci @ X)
+        return cov @ X.T @ Ci @ y[lo:hi + 1], cov
+
+    (a, b, c), cov = gls(sd)
+    if background is not None:
+        excess = metrics.from_db(X @ (a, b, c))
+        (a, b, c), cov = gls(sd * (np.asarray(background, dtype=float)[lo:hi + 1] + excess) / excess)
     if not c < 0:
         return fallback
     xv = -b / (2 * c)
@@ -93,6 +108,16 @@ def peak_frequency(frequency_hz, level_db, index: int, sigma_db: float, r=None, 
     grad = np.array([0.0, -1 / (2 * c), b / (2 * c**2)])
     sd_bins = float(np.sqrt(grad @ cov @ grad))
     return PeakFrequency(float(f[i] + xv * df), sd_bins * df, float(a - b**2 / (4 * c)), int(x.size))
+
+
+def combine_correlated(values, sigmas) -> tuple[float, float]:
+    """Mean of estimates whose errors may be fully correlated (one run's signals see one terrain):
+    the inverse-variance mean, with the uncertainty of a typical member, ``sqrt(n / Σ σ⁻²)`` — no
+    √n gain — or the members' weighted scatter when that is larger."""
+    v, s = np.asarray(values, dtype=float), np.asarray(sigmas, dtype=float)
+    w = 1 / s**2
+    mean = float(np.sum(w * v) / w.sum())
+    return mean, float(max(np.sqrt(v.size / w.sum()), np.sqrt(np.sum(w * (v - mean) ** 2) / w.sum())))
 
 
 @dataclass(frozen=True)
@@ -303,11 +328,7 @@ def estimate_ground_speed_factor(speeds_mps: Sequence[float], spectra: Sequence[
                     nominal if p is None else p.frequency_hz for p in per_sig.values()])), np.nan, np.nan, np.nan,
                     (), False, "no measured peak near the reference"))
                 continue
-            ks, us = np.array(ks), np.array(us)
-            w = 1 / us**2
-            # one terrain drives every signal of a run: average, but claim no more than the best signal's precision
-            k = float(np.sum(w * ks) / w.sum())
-            u = float(max(us.min(), np.sqrt(np.sum(w * (ks - k) ** 2) / w.sum())))
+            k, u = combine_correlated(ks, us)
             ref_mean = float(np.mean([nominal if p is None else p.frequency_hz
                                       for s, p in per_sig.items() if s in sigs]))
             out.append(LineEstimate(name, L, h, i, float(v[i]), ref_mean, float(np.mean(fs_)), k, u, tuple(sigs)))

@@ -11,9 +11,13 @@ over runs at several speeds and describes what is left:
   stays put is ``speed_proportional`` (``k`` the ground-speed factor, 1 unless given), one whose
   frequency stays put is ``fixed_frequency``.  A line must be seen in ``min_runs`` runs.  The
   signals of one run see the same input, so their estimates are averaged per run without a
-  √n gain; the runs are combined by inverse variance, the uncertainty scaled up by the Birge
-  ratio when the runs scatter more than their precision (and by the ground-speed factor's own
-  uncertainty).
+  √n gain (:func:`~drillrig.comparison.ground_speed.combine_correlated`); the runs are combined
+  by inverse variance, the uncertainty scaled up by the Birge ratio when the runs scatter more
+  than their precision (and by the ground-speed factor's own uncertainty).  The χ² scatter is
+  taken for the line too (a random, narrow-band input); for a deterministic one (a sinusoidal
+  undulation, an engine) that over-states the frequency uncertainty by up to 2×.  Peaks within 4
+  resolution bins of 0 Hz, skewed by the Welch segments' mean removal, locate a line only when
+  it has no others.
 * **broadband excess** — 1 Hz bands (line bins left out) whose mean residual exceeds
   ``min_broadband_db`` and ``z_broadband`` times its standard error (bin correlation included)
   in at least ``min_runs`` runs, merged into frequency ranges; with three or more speeds the
@@ -47,7 +51,7 @@ from scipy import stats
 from scipy.signal import find_peaks
 
 from drillrig.comparison import metrics, peaks_tracking
-from drillrig.comparison.ground_speed import machine_length_keys, peak_frequency
+from drillrig.comparison.ground_speed import combine_correlated, machine_length_keys, peak_frequency
 from drillrig.errors import DrillrigError
 from drillrig.simulation.effects import Effect
 
@@ -144,16 +148,10 @@ class _Peak:
 
 
 def _combine(values, sigmas, groups):
-    """Inverse-variance mean over groups (averaged within a group without a √n gain) with the Birge ratio."""
-    per_v, per_s = [], []
-    for g in sorted(set(groups)):
-        m = np.array([x == g for x in groups])
-        v, s = np.asarray(values)[m], np.asarray(sigmas)[m]
-        w = 1 / s**2
-        mean = float(np.sum(w * v) / w.sum())
-        per_v.append(mean)
-        per_s.append(float(max(s.min(), np.sqrt(np.sum(w * (v - mean) ** 2) / w.sum()))))
-    v, s = np.array(per_v), np.array(per_s)
+    """Inverse-variance mean over groups (within a group :func:`combine_correlated`) with the Birge ratio."""
+    per = [combine_correlated(np.asarray(values)[m], np.asarray(sigmas)[m])
+           for m in (np.array([x == g for x in groups]) for g in sorted(set(groups)))]
+    v, s = np.array(per).T
     w = 1 / s**2
     mean = float(np.sum(w * v) / w.sum())
     birge = float(np.sqrt(np.sum(w * (v - mean) ** 2) / (v.size - 1))) if v.size > 1 else 1.0
@@ -228,10 +226,10 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                     continue
                 if not meas_max & {j - 1, j, j + 1}:
                     continue    # no line in the measurement: the model has a notch there
-                # locate the line on the excess power, so the model's slope does not pull it
-                excess = p_meas - p_model
-                pk = peak_frequency(f, metrics.to_db(np.maximum(excess, p_meas * 1e-3)), j,
-                                    float(sd[j] * p_meas[j] / excess[j]), r)
+                # locate the line on the excess power, so the model's slope does not pull it (its dB
+                # scatter grows where the model's power is most of the measured)
+                excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
+                pk = peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
                 peaks[s][i].append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, float(d[j]), float(d[j] / sd[j]), j))
     groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
                           frequency_tolerance_hz, min_runs)
@@ -256,16 +254,19 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
                            frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
                            per_signal=per_signal)
+        # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards:
+        # such members locate the line only when there are no others
+        located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)] or members
         if kind == "speed_proportional":
-            lam = [k * speeds[p.run] / p.frequency_hz for p in members]
-            lam_u = [lv * p.uncertainty_hz / p.frequency_hz for lv, p in zip(lam, members)]
-            value, unc = _combine(lam, lam_u, [p.run for p in members])
+            lam = [k * speeds[p.run] / p.frequency_hz for p in located]
+            lam_u = [lv * p.uncertainty_hz / p.frequency_hz for lv, p in zip(lam, located)]
+            value, unc = _combine(lam, lam_u, [p.run for p in located])
             item.wavelength_m = value
             item.wavelength_uncertainty_m = float(np.hypot(unc, value * k_unc / k))
             item.hint = _length_hint(value, item.wavelength_uncertainty_m, known_lengths_m, hint_tolerance)
         else:
-            value, unc = _combine([p.frequency_hz for p in members], [p.uncertainty_hz for p in members],
-                                  [p.run for p in members])
+            value, unc = _combine([p.frequency_hz for p in located], [p.uncertainty_hz for p in located],
+                                  [p.run for p in located])
             item.frequency_hz, item.frequency_uncertainty_hz = value, unc
             if resonances is None:
                 resonances = _model_resonances(f, model, speeds, sigs, band_hz)
