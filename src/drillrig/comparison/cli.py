@@ -134,11 +134,11 @@ def register(subparsers) -> None:
     p.add_argument("--sim", action="store_true", help="simulate RUN's conditions as the model ensemble")
     p.add_argument("--effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
-    p.add_argument("--seeds", type=arg_number(lo=1, integer=True), help="with --sim: terrain seeds in the ensemble (default 5; "
+    p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
                                               "with --reference 4)")
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
-    p.add_argument("--workers", type=arg_number(lo=1, integer=True), help="with --sim: simulation processes (default: all cores)")
-    p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
+    p.add_argument("--workers", type=arg_number(lo=0, integer=True), help="with --sim: simulation processes (default: all cores)")
+    p.add_argument("--jobs", type=arg_number(lo=0, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
     p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
                                                 "produces when a side is simulated)")
