@@ -126,16 +126,16 @@ def main() -> None:
     a = ap.parse_args()
     simulate(Conditions(2.2, 5500, 25, 2.0, 0))          # warm the numba cache and the per-parameter-set tables
     dur = a.duration - 4.0                                # 4 s settle + steady window
-    best = None
+    walls, cpus = [], []
     for _ in range(3):                                    # best of three: other processes share the cores
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = simulate(Conditions(2.2, 5500, 25, dur, 1))
-        wall = time.perf_counter() - t
-        best = wall if best is None else min(best, wall)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
     sim_s = r.t_s.size * r.dt_s
-    print(f"one run: {sim_s:.0f} s simulated in {best:.3f} s wall = {sim_s / best:.0f}x real time "
+    print(f"one run: {sim_s:.0f} s simulated in {min(walls):.3f} s wall = {sim_s / min(walls):.0f}x real time "
           f"(dt {r.dt_s * 1e3:g} ms, one core, best of 3; parameter load, static equilibrium and terrain "
-          f"included; {load()})")
+          f"included; {load()}); its CPU time {min(cpus):.3f} s = {sim_s / min(cpus):.0f}x")
     if not a.no_breakdown:
         breakdown(Conditions(2.2, 5500, 25, 12.0, 1), r.params)
     simulate_many(test_matrix(duration_s=1.0, seed=1)[:a.workers], workers=a.workers)   # start the workers
