@@ -279,3 +279,29 @@ def test_write_raw_run_looks_acquired_and_keeps_the_truth_outside(cfg, cal, tmp_
     truth = json.loads(truth_path(path).read_text())
     assert truth["timeline"]["steady_start_s"] == tl.steady_start_s
     assert {t["origin"] for t in truth["tones"]} >= {"furrow pass v/0.36 m", "non-harmonic test tone"}
+
+
+# -- the packer force against the simulator ---------------------------------------------
+def test_acquired_synthetic_run_and_simulated_run_agree_on_the_mean_packer_force(tmp_path):
+    """Both sources read the load cell's compression negative (thesis 4.3.1, Fig. 4.9) and of about the same
+    size: the run recorded from the simulated cDAQ and processed by the pipeline, and the simulator's run at
+    the same speed, pressure and depth (its /processed, as it writes it)."""
+    pytest.importorskip("nidaqmx")
+    from drillrig.cli import main
+    from drillrig.processing import process_run
+    from drillrig.simulation import Conditions, simulate
+
+    speed_mps, pressure_kpa, depth_mm = 3.3, 8275.0, 50.0       # away from the defaults of both
+    path = tmp_path / "acquired.h5"
+    assert main(["acquire", "--config", "daq_configs/plotdrill.yaml", "--simulate", "--fast", "--quiet",
+                 "--duration", "20", "--speed", f"{speed_mps:g}", "--pressure", f"{pressure_kpa:g}",
+                 "--depth", f"{depth_mm:g}",
+                 "--out", str(path)]) == 0
+    process_run(path)
+    run = open_run(path)
+    measured = float(np.mean(run.processed.signals["pw_force"]))
+    sim = simulate(Conditions(speed_mps=speed_mps, pressure_kpa=pressure_kpa, depth_mm=depth_mm, duration_s=6.0,
+                              seed=3))
+    simulated = float(np.mean(sim.processed()["pw_force"]))
+    assert measured < 0 and simulated < 0, (measured, simulated)
+    assert 0.7 < measured / simulated < 1.4, (measured, simulated)

@@ -288,7 +288,10 @@ class SyntheticScenario:
             "p_frame_pa": {"rest": 0.35 * p_kpa * 1e3, "working": p_kpa * 1e3},
             "p_ru_pa": {"rest": 50e3, "working": p_kpa * 1e3},
             "p_return_pa": {"rest": 150e3, "raised_after_run": 3.0e6},
-            "pw_force_n": {"rest": 0.0, "working": 0.12 * p_kpa},
+            # the load cell in compression reads negative (thesis 4.3.1, Fig. 4.9); the size is the
+            # simulator's static packer reaction on the packaged parameter set (about -2400 N at
+            # 5500 kPa and 25 mm: +0.3 N per kPa of cylinder pressure, the opener's lift ~9 N per mm)
+            "pw_force_n": {"rest": 0.0, "working": -(740.0 + 0.30 * p_kpa) + 8.6 * (depth_mm - 25.0)},
         }
         baselines["imu_rest_specific_force_mps2"] = self._specific_force(
             np.array([baselines["boom_rest_pitch_rad"]]), np.array([baselines["boom_rest_roll_rad"]]),

@@ -3,7 +3,7 @@ sensor: Interface SSM-1000
 serial: NOMINAL
 calibration_date: null
 status: nominal   # datasheet values; replace with the certificate's when one is issued
-source: "Interface SSM-1000: 1000 lbf capacity, 3 mV/V rated output, tension and compression, full bridge. Compression positive. Nominal."
+source: "Interface SSM-1000: 1000 lbf capacity, 3 mV/V rated output, tension and compression, full bridge. Tension positive, compression negative (Interface's output polarity; the thesis' Fig. 4.9 reads the packer force negative). Nominal."
 raw_units: V/V
 units: N
 form: linear      # eng = gain * raw + offset
