@@ -105,7 +105,8 @@ def run_compare(args) -> int:
         out = (Path(args.sim_dir) if args.sim_dir else
                Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
         sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
-                                   args.workers, params=args.parameter_set, speed_factor=args.speed_factor)
+                                   1 if args.workers == 0 else args.workers,   # 0: serial, as --reference
+                                   params=args.parameter_set, speed_factor=args.speed_factor)
         print(f"simulated {len(sims)} seed(s) into {out}")
     else:
         sims = args.sims
@@ -137,7 +138,8 @@ def register(subparsers) -> None:
     p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
                                               "with --reference 4)")
     p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
-    p.add_argument("--workers", type=arg_number(lo=0, integer=True), help="with --sim: simulation processes (default: all cores)")
+    p.add_argument("--workers", type=arg_number(lo=0, integer=True),
+                   help="with --sim: simulation processes (default: all cores; 0 = serial)")
     p.add_argument("--jobs", type=arg_number(lo=0, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
     p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
@@ -149,9 +151,10 @@ def register(subparsers) -> None:
     p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
                    help="with --sim: the model runs at K x RUN's speed (the ground-speed factor, true / set speed); "
                         "the conditions check expects that speed")
-    p.add_argument("--band", nargs=2, type=arg_number(lo=0.0, units="Hz"), default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
-                   help="band of interest (default 0.5 15)")
-    p.add_argument("--band-width", type=arg_number(lo=1e-3, units="Hz"), default=1.0, help="width of the error bands, Hz (default 1)")
+    p.add_argument("--band", nargs=2, type=arg_number(lo=0.0, units="Hz"), default=(0.5, 15.0),
+                   metavar=("LO_HZ", "HI_HZ"), help="band of interest (default 0.5 15)")
+    p.add_argument("--band-width", type=arg_number(lo=1e-3, units="Hz"), default=1.0,
+                   help="width of the error bands, Hz (default 1)")
     p.add_argument("--threshold-db", type=float, default=3.0, help="smallest band error reported in words (dB)")
     p.add_argument("--json", metavar="FILE", help="write the metrics and findings as JSON")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures")
