@@ -470,36 +470,44 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     :class:`~drillrig.simulation.Parameters` (default: the packaged set).  ``effects``: effects kept on
     in every simulation.  ``workers``/``scheduler``/``progress``: as :class:`~.engine.ModelPool`
     (or pass a ``pool`` to share its workers)."""
-    from drillrig.progress import progress as progress_bar
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
 
-    t0 = time.perf_counter()
-    opts = options or FitOptions()
     base = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
     priors = select_priors(base.priors(), params)
     tgt = as_target(target, **target_options)
     own = pool is None
     pool = pool or ModelPool(workers=workers, scheduler=scheduler, progress=progress)
-    n0 = pool.n_simulations
     try:
-        problem = FitProblem(tgt, base, priors, seeds, pool, effects)
-        z0 = np.array([priors[k].to_z(base[k]) for k in problem.keys])
-        outside = [k for k, z in zip(problem.keys, z0) if abs(z) > Z_BOUND]
-        z0 = np.clip(z0, -Z_BOUND, Z_BOUND)
-        p = len(problem.keys)
-        budget = opts.max_rounds * (opts.max_evaluations + p) + 1
-        with progress_bar(total=budget, desc="calibrate", unit="model", quiet=progress is False) as bar:
-            (r_start,) = problem.residuals([problem.point(z0)], desc="model")
-            if isinstance(r_start, Failure):
-                raise DrillrigError(f"the model fails at the parameter set's values: {r_start}")
-            z, r, J, n_eval, failures = solve(problem, z0, opts, bar=bar)
-            bar.total = bar.n
-            bar.refresh()
-        (res,) = problem.residuals([problem.point(z)])
+        return fit(FitProblem(tgt, base, priors, seeds, pool, effects), options, progress)
     finally:
         if own:
             pool.close()
+
+
+def fit(problem: FitProblem, options: FitOptions | None = None, progress: bool | None = None,
+        z0: np.ndarray | None = None) -> Calibration:
+    """Calibrate ``problem`` from ``z0`` (default: the parameter set's values); see :func:`calibrate`."""
+    from drillrig.progress import progress as progress_bar
+
+    t0 = time.perf_counter()
+    opts = options or FitOptions()
+    base, priors, pool = problem.base, problem.priors, problem.pool
+    n0 = pool.n_simulations
+    z_set = np.array([priors[k].to_z(base[k]) for k in problem.keys])
+    z0 = z_set if z0 is None else np.asarray(z0, dtype=float)
+    outside = [k for k, z in zip(problem.keys, z0) if abs(z) > Z_BOUND]
+    z0 = np.clip(z0, -Z_BOUND, Z_BOUND)
+    p = len(problem.keys)
+    budget = opts.max_rounds * (opts.max_evaluations + p) + 1
+    with progress_bar(total=budget, desc="calibrate", unit="model", quiet=progress is False) as bar:
+        (r_start,) = problem.residuals([problem.point(z0)], desc="model")
+        if isinstance(r_start, Failure):
+            raise DrillrigError(f"the model fails at the parameter set's values: {r_start}")
+        z, r, J, n_eval, failures = solve(problem, z0, opts, bar=bar)
+        bar.total = bar.n
+        bar.refresh()
+    (res,) = problem.residuals([problem.point(z)])
     cov = posterior_covariance(J, res.correlation, res.chi2, res.values.size) if p else np.zeros((0, 0))
     warnings = [f"{k} = {base[k]:g} lies outside its prior range [{priors[k].lo:g}, {priors[k].hi:g}]: the fit "
                 f"started at the nearest bound" for k in outside]
@@ -511,7 +519,7 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     if failures:
         warnings.append(f"{len(failures)} simulation(s) failed during the fit, e.g. {failures[0]}")
     return Calibration(keys=problem.keys, priors=priors, z=z, z_covariance=cov, start_z=z0, base=base,
-                       target_description=tgt.describe(), seeds=problem.seeds, effects=problem.effects,
+                       target_description=problem.target.describe(), seeds=problem.seeds, effects=problem.effects,
                        chi2=res.chi2, chi2_start=r_start.chi2, n_residuals=res.values.size, warnings=warnings,
                        jacobian=J, residuals=res, n_simulations=pool.n_simulations - n0, n_iterations=n_eval,
                        wall_s=time.perf_counter() - t0, failures=failures)

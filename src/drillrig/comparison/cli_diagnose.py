@@ -1,16 +1,18 @@
-"""``drillrig diagnose RUN.h5 … [--effects a,b,…] [--seeds N] [--json FILE] [--report DIR]``.
+"""``drillrig diagnose RUN.h5 … [--effects a,b,…] [--calibration calibrated.yaml] [--json FILE] [--report DIR]``.
 
-Over runs at several speeds: tracks PSD peaks across speeds (spatial inputs vs resonances),
-flags broadband excess growing with speed, fits each candidate effect's main parameter on
-common terrain seeds, scores it on held-out runs and ranks the candidates by how much they
-lower the model–measurement error, with a paired test against run-to-run variability.
-Runs without ``/processed`` are processed first.
+Over runs at several speeds: calibrates the baseline's uncertain parameters to the runs (or takes
+a calibration made by ``drillrig calibrate``), fits every candidate effect on the calibrated
+baseline (effect off included, the baseline re-fitted with it), scores each by its held-out
+likelihood gain, and calls it significant only beyond the threshold measured on data simulated
+from the calibrated baseline (the false-positive rate is ``--alpha`` over all candidates
+together).  Forward selection then adds the winner and tests the rest on top of it.  Peaks
+across speeds and broadband excess are described too.  Raw runs are processed first.
 """
 from __future__ import annotations
 
 import argparse
 
-from drillrig.validate import arg_number
+from drillrig.comparison.cli_calibrate import add_model_options, model_kwargs
 
 
 def run_diagnose(args) -> int:
@@ -18,30 +20,41 @@ def run_diagnose(args) -> int:
     from drillrig.comparison.diagnose import diagnose
     from drillrig.errors import DrillrigError
 
-    if args.seeds < 1:
-        raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
+    if args.jobs is not None:
+        if args.workers is not None:
+            raise DrillrigError("give --workers only (--jobs is its old name)")
+        args.workers = args.jobs
+    if args.calibration and args.no_calibrate:
+        raise DrillrigError("give --calibration FILE or --no-calibrate, not both")
+    if args.bootstrap < 19:
+        raise DrillrigError(f"--bootstrap must be at least 19 replicates for a 5 % threshold (got {args.bootstrap})")
     candidates = [e for item in args.effects for e in item.split(",") if e] if args.effects else None
     from drillrig.simulation import get_effect
 
     for name in candidates or ():   # a misspelt effect is an error before any run is processed
         get_effect(name)
     model = [(s.name, s.params) for s in map(parse_effect_spec, args.with_effect)]
-    d = diagnose(args.runs, candidates, model_effects=model, seeds=tuple(range(args.first_seed,
-                                                                               args.first_seed + args.seeds)),
-                 max_duration_s=args.max_duration, n_jobs=args.jobs, grid_points=args.grid)
+    kw = model_kwargs(args)
+    names = [n for item in args.params for n in item.split(",") if n] if args.params else None
+    calibration = args.calibration or (False if args.no_calibrate else None)
+    d = diagnose(args.runs, candidates, model_effects=model, calibration=calibration,
+                 parameter_set=args.parameter_set, scheduler=kw.pop("scheduler"), progress=kw.pop("progress"),
+                 grid_points=args.grid, bootstrap=args.bootstrap, alpha=args.alpha, max_effects=args.max_effects,
+                 calibrate_params=None if names is None else tuple(names), **kw)
     print(d.table())
     if args.json:
         print(f"\nJSON: {d.write_json(args.json)}")
     if args.report:
         print(f"report: {d.write_report(args.report)}")
-    if d.best is not None:
-        print(f"\nnext: drillrig compare {args.runs[0]} --sim --effect "
-              f"{d.best.effect}:{d.best.main_parameter}={d.best.params[d.best.main_parameter]:.4g}")
+    if d.selected:
+        spec = " ".join(f"--effect {c.effect}" + (f":{c.main_parameter}={c.params[c.main_parameter]:.4g}"
+                                                  if c.main_parameter else "") for c in d.selected)
+        print(f"\nnext: drillrig compare {args.runs[0]} --sim {spec}")
     return 0
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("diagnose", help="rank the effects the model lacks, from runs at several speeds",
+    p = subparsers.add_parser("diagnose", help="find the effects the model lacks, from runs at several speeds",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", help="measured run files (processed or raw)")
     p.add_argument("--effects", action="append", default=[], metavar="A,B,…",
@@ -49,12 +62,18 @@ def register(subparsers) -> None:
                         "effect that is not a baseline switch)")
     p.add_argument("--with", dest="with_effect", action="append", default=[], metavar="NAME[:param=value,…]",
                    help="an effect already in the model (kept on, not a candidate); repeatable")
-    p.add_argument("--seeds", type=arg_number(lo=1, integer=True), default=2, help="terrain seeds per run in each ensemble (default 2)")
-    p.add_argument("--first-seed", type=int, default=0, help="first terrain seed (default 0)")
-    p.add_argument("--max-duration", type=arg_number(lo=1.0, units="s"), default=20.0,
-                   help="cap on each simulation's steady duration, s (default 20)")
-    p.add_argument("--grid", type=arg_number(lo=2, integer=True), default=5, help="grid points per candidate parameter (default 5)")
-    p.add_argument("--jobs", type=arg_number(lo=1, integer=True), default=2, help="parallel simulations (default 2)")
-    p.add_argument("--json", metavar="FILE", help="write the ranking, peaks and diagnosis as JSON")
+    p.add_argument("--calibration", metavar="YAML", help="a calibrated parameter set (drillrig calibrate --out): "
+                   "used as it is instead of calibrating here")
+    p.add_argument("--no-calibrate", action="store_true", help="keep the parameter set's values (no baseline fit)")
+    p.add_argument("--params", action="append", default=[], metavar="A,B,…",
+                   help="baseline parameters to calibrate and refit (default: all with a prior)")
+    add_model_options(p, seeds=2)
+    p.add_argument("--grid", type=int, default=4, help="grid points per candidate besides 'off' (default 4)")
+    p.add_argument("--bootstrap", type=int, default=100, help="null data sets simulated from the calibrated "
+                   "baseline (default 100)")
+    p.add_argument("--alpha", type=float, default=0.05, help="false-positive rate over all candidates (default 0.05)")
+    p.add_argument("--max-effects", type=int, default=2, help="forward selection stops after this many (default 2)")
+    p.add_argument("--jobs", type=int, help=argparse.SUPPRESS)   # old name of --workers
+    p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")
     p.set_defaults(func=run_diagnose)

@@ -1,36 +1,36 @@
-"""Which physics does the model lack?  ``diagnose(runs) -> Diagnosis`` (DESIGN.md §7, issue 5 §3).
+"""Which physics does the model lack?  ``diagnose(runs) -> Diagnosis`` (issue 9).
 
-Over measured runs at several speeds:
+Over measured runs (any mix of speeds, pressures and depths):
 
-1. **Peaks across speeds** (:mod:`.peaks_tracking`): the measured PSD peaks of the key
-   signals are followed from run to run; a peak whose wavelength ``λ = v/f`` stays put is a
-   spatial input, matched against the machine's and the field's lengths (furrow spacing
-   along travel ``s / sin θ``, opener-to-packer distance, wheel circumferences); one whose
-   frequency stays put is a resonance, whose natural frequency and damping ratio are fitted
-   on the measured PSD and on the baseline model's near the same frequency.
-2. **Broadband excess growing with speed**: the median over 1 Hz bands of measured − model
-   (dB) per run, regressed on speed; a significant positive slope points to impulsive inputs.
-3. **Candidate effects**: for each effect not in the current model, its main parameter (the
-   first of its table) is fitted on a bounded grid (log-spaced when the range is one-sided and
-   wide) refined by ``scipy.optimize.minimize_scalar``, its other parameters at their
-   defaults.  Every evaluation simulates every run's conditions over the *same* terrain seeds
-   (common random numbers: the candidates differ only by the effect).  The summary error of a
-   run is the mean log-spectral distance (:func:`metrics.log_spectral_distance`, model
-   ensemble median vs measured, 0.5–15 Hz) over :data:`SUMMARY_SIGNALS`.
-   **Held-out scoring**: a run's error "after" is taken at the parameter fitted on the *other*
-   runs only (leave-one-out over the evaluated parameter values), so a flexible effect cannot
-   win by fitting each run's noise.  Candidates are ranked by the mean held-out error.
-   **Significance**: one-sided paired t-test over runs of error before − after
-   (``scipy.stats.ttest_rel``), at ``alpha``, and a mean reduction larger than the run-to-run
-   variability: ``max(run_to_run_db, σ_seed)``, the thesis' ±0.58 dB between repeated
-   baseline runs (§4.2.5) or the spread of one seed's summary error to the next in the
-   baseline ensemble, whichever is larger.
-   **Suspect**: a fit that ends at a bound of the parameter's range.  (The baseline's own
-   parameters are not refitted here, so an effect cannot pull them.)
+1. **Calibrate the baseline** (:mod:`.calibrate`): the uncertain parameters marked with a prior are
+   fitted to all runs jointly (or a calibration is given), so a baseline misfit is not mistaken for
+   a missing effect.
+2. **Each candidate effect on the calibrated baseline**: its main parameter on a grid that includes
+   "effect off" (the baseline itself) and reaches both ends of its range, every point simulated
+   over every run's conditions on the *same* terrain seeds; between grid points the model is
+   interpolated, and at every point the baseline parameters are re-fitted jointly through the
+   calibration's Jacobian (:mod:`.effect_test`).  A fit at a bound of the range, next to a
+   value where the model failed, or that pushes a baseline parameter to its prior's bound is
+   marked suspect.
+3. **A statistic whose false-positive rate is measured**: the held-out (leave-one-run-out) gain in
+   Whittle/F log-likelihood (:mod:`.likelihood`) over the calibrated baseline.  Its threshold is the
+   (1 − alpha) quantile of the largest gain over all candidates on data simulated from the
+   calibrated baseline at fresh seeds (a parametric bootstrap, ``bootstrap`` replicates; the
+   grids and the Jacobian do not depend on the data, so a replicate costs only its own
+   simulations), so "some candidate is significant" happens with probability alpha when none
+   is missing.  The candidates are ranked by held-out gain; the summary error in dB (the mean
+   log-spectral distance, :func:`metrics.log_spectral_distance`, before and held-out after) stays
+   as the number a user reads.
+4. **Two effects at once**: forward selection — the best significant effect is added, the baseline
+   recalibrated with it, the null measured again, the next candidate tested; it stops at the
+   threshold (or at ``max_effects``).
+5. **Peaks across speeds and broadband excess** (:mod:`.peaks_tracking`): measured peaks followed
+   from run to run (wavelength ``v/f`` or a fixed resonance, matched against machine lengths as
+   hints) and the broadband excess over the calibrated model regressed on speed.
 
-Simulations last as long as each run's steady window, capped at ``max_duration_s``, and
-are processed in memory (``SimulationResult.processed()``) with the measured spectrum's
-Welch settings, so both sides see the same estimator.
+Simulations last as long as each run's steady window, capped at ``max_duration_s`` (the null
+data as long as the measured window, so they have its Welch dof), and are reduced in the worker
+to the Welch PSDs of the summary signals with the measured spectrum's settings.
 """
 from __future__ import annotations
 
@@ -38,148 +38,124 @@ import json
 import logging
 import os
 import time
-from dataclasses import asdict, dataclass, field, replace
+import warnings
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
-from scipy import optimize, stats
+from scipy import stats
 
-from drillrig.comparison import metrics, peaks_tracking
-from drillrig.comparison.settings import SUMMARY_SIGNALS
-from drillrig.comparison.targets import MeasuredRun, load_run  # noqa: F401 (load_run is part of the API)
+from drillrig.comparison import effect_test, metrics, peaks_tracking
+from drillrig.comparison.calibrate import Calibration, FitOptions, FitProblem, fit
+from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
+from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
+from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
 from drillrig.errors import DrillrigError
 
 log = logging.getLogger(__name__)
 
 JSON_SCHEMA = "drillrig.diagnosis"
-JSON_VERSION = 1
+JSON_VERSION = 2
 PEAK_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
 BROADBAND_SIGNALS = ("ru_accel_z", "pw_force")
+DB = 10.0 / np.log(10.0)
+_DEPRECATED = {"n_jobs": "workers", "band_hz": "band_of_interest_hz"}
 
 
 @dataclass(frozen=True)
-class Settings:
+class Settings(AnalysisSettings):
     """The knobs of a diagnosis (all recorded in its JSON)."""
 
     signals: tuple[str, ...] = SUMMARY_SIGNALS
-    band_hz: tuple[float, float] = (0.5, 15.0)
     seeds: tuple[int, ...] = (0, 1)
     max_duration_s: float = 20.0
-    grid_points: int = 5
-    refine_evaluations: int = 2
-    alpha: float = 0.05
-    run_to_run_db: float = 0.58
-    n_jobs: int = 2
+    grid_points: int = 4                  # per candidate, besides "effect off"
+    alpha: float = 0.05                   # family-wise false-positive rate
+    bootstrap: int = 100                  # null replicates
+    null_first_seed: int = 100_000        # terrain seeds of the null data (never the model's)
+    max_effects: int = 2                  # forward selection stops here
+    calibrate_params: tuple[str, ...] | None = None   # None: every parameter with a prior
+    jacobian_step: float = 0.2            # prior sd
+    workers: int | None = None
     peak_prominence_db: float = 6.0
     wavelength_tolerance: float = 0.1
     length_tolerance: float = 0.12
     broadband_min_db: float = 3.0
 
 
-# ------------------------------------------------------------------------------------------
-# Model evaluations
-# ------------------------------------------------------------------------------------------
-@dataclass
-class Evaluation:
-    """The model with one set of effects, over every run and seed."""
-
-    effects: list[tuple[str, dict]]
-    error_db: np.ndarray            # (n_runs,) summary error of the ensemble median
-    member_error_db: np.ndarray     # (n_runs, n_seeds) summary error of each seed alone
-    signal_error_db: np.ndarray     # (n_runs, n_signals) LSD per signal (ensemble median)
-    model_db: dict[str, np.ndarray]  # signal -> (n_runs, n_bins) ensemble median level, dB
-    failed: str = ""
-
-
-class Evaluator:
-    """Simulates every run's conditions over the common seeds for a set of effects; caches."""
-
-    def __init__(self, runs: Sequence[MeasuredRun], settings: Settings, model_effects=()):
-        self.runs, self.settings = list(runs), settings
-        self.model_effects = [(n, dict(p)) for n, p in model_effects]
-        self.cache: dict[str, Evaluation] = {}
-        self.n_simulations = 0
-        self.simulation_wall_s = 0.0
-        self.spectra_wall_s = 0.0
-        s0 = runs[0].spectrum
-        self.f = s0.frequency_hz
-        self.band_mask = metrics.band_masks(self.f, [settings.band_hz])[0]
-        self.measured_db = {sig: np.array([metrics.to_db(r.spectrum.psd[sig][: self.f.size]) for r in runs])
-                            for sig in settings.signals}
-
-    def __call__(self, effects: list[tuple[str, dict]]) -> Evaluation:
-        key = json.dumps(effects, sort_keys=True)
-        if key not in self.cache:
-            self.cache[key] = self._evaluate(effects)
-        return self.cache[key]
-
-    def _evaluate(self, effects) -> Evaluation:
-        from drillrig.processing import spectra
-        from drillrig.simulation import Conditions, SimulationError, simulate_many
-
-        s = self.settings
-        conds = [Conditions(r.speed_mps, r.pressure_kpa, r.depth_mm, min(r.duration_s, s.max_duration_s), seed,
-                            run_id=f"{r.run_id}_diag_s{seed}") for r in self.runs for seed in s.seeds]
-        t0 = time.perf_counter()
-        try:
-            results = simulate_many(conds, n_jobs=s.n_jobs, effects=self.model_effects + list(effects))
-        except SimulationError as e:
-            n = len(self.runs)
-            return Evaluation(list(effects), np.full(n, np.inf), np.full((n, len(s.seeds)), np.inf),
-                              np.full((n, len(s.signals)), np.inf), {}, failed=str(e))
-        t1 = time.perf_counter()
-        self.n_simulations += len(conds)
-        self.simulation_wall_s += t1 - t0
-        spec = self.runs[0].spectrum
-        levels = {sig: [] for sig in s.signals}
-        for res in results:
-            proc = res.processed()
-            for sig in s.signals:
-                _, p = spectra.welch_psd(proc[sig], 100.0, resolution_hz=spec.resolution_hz, overlap=spec.overlap,
-                                         window=spec.window)
-                levels[sig].append(metrics.to_db(p[: self.f.size]))
-        n_runs, n_seeds = len(self.runs), len(s.seeds)
-        model_db, sig_err, member_err = {}, np.empty((n_runs, len(s.signals))), np.zeros((n_runs, n_seeds))
-        m = self.band_mask
-        for j, sig in enumerate(s.signals):
-            lv = np.array(levels[sig]).reshape(n_runs, n_seeds, -1)
-            med = np.array([metrics.ensemble_stats_db(lv[i])[0] for i in range(n_runs)])
-            model_db[sig] = med
-            meas = self.measured_db[sig]
-            sig_err[:, j] = [metrics.log_spectral_distance(self.f, metrics.from_db(med[i]), metrics.from_db(meas[i]),
-                                                           s.band_hz) for i in range(n_runs)]
-            # each seed alone: how far one model realisation sits from the measurement
-            member_err += np.sqrt(np.mean((lv[:, :, m] - meas[:, None, m]) ** 2, axis=-1)) / len(s.signals)
-        self.spectra_wall_s += time.perf_counter() - t1
-        return Evaluation(list(effects), sig_err.mean(axis=1), member_err, sig_err, model_db)
+def make_settings(settings: Settings | None = None, **overrides) -> Settings:
+    """``settings`` with ``overrides``; the old names ``n_jobs`` and ``band_hz`` still work (with a warning)."""
+    for old, new in _DEPRECATED.items():
+        if old in overrides:
+            warnings.warn(f"diagnose: {old!r} is deprecated, use {new!r}", DeprecationWarning, stacklevel=3)
+            overrides[new] = overrides.pop(old)
+    known = {f.name for f in fields(Settings)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise DrillrigError(f"diagnose: unknown setting(s) {unknown}; known: {sorted(known)}")
+    s = replace(settings or Settings(), **overrides)
+    cp = None if s.calibrate_params is None else tuple(s.calibrate_params)
+    return replace(s, seeds=tuple(int(x) for x in s.seeds), signals=tuple(s.signals), calibrate_params=cp,
+                   band_of_interest_hz=tuple(map(float, s.band_of_interest_hz)))
 
 
 # ------------------------------------------------------------------------------------------
-# Fitting one candidate
+# Candidate grids
 # ------------------------------------------------------------------------------------------
+def parameter_grid(lo: float, hi: float, n: int) -> tuple[np.ndarray, int]:
+    """Grid values of a candidate's main parameter, "effect off" included, and the index of "off".
+
+    A signed range (``lo < 0 < hi``) gets ``n//2`` points on each side of 0 (off), geometric by 3
+    towards the ends; a one-sided range gets ``n`` points geometric by 3 down from ``hi`` (not
+    below ``lo``), and "off" — the baseline — at its low end (0, or ``lo`` for a range that does
+    not reach 0: the baseline stands in for the weakest setting)."""
+    if lo < 0 < hi:
+        k = max(n // 2, 1)
+        neg = lo / 3.0 ** np.arange(k)
+        pos = hi / 3.0 ** np.arange(k)
+        values = np.concatenate([neg, [0.0], pos[::-1]])
+        return values, k
+    top = hi / 3.0 ** np.arange(n)[::-1]
+    top = np.unique(np.clip(top, lo, hi))
+    top = top[top > max(lo, 0.0)] if lo <= 0 else top[top > lo]
+    off = 0.0 if lo <= 0 else float(lo)
+    return np.concatenate([[off], top]), 0
+
+
 @dataclass
 class CandidateResult:
+    """One candidate fitted on the calibrated baseline (see the module docstring)."""
+
     effect: str
     params: dict
     main_parameter: str
+    units: str
+    bounds: tuple[float, float]
+    grid: list[float]
     error_before_db: float
     error_after_db: float
     before_per_run_db: list[float]
     after_per_run_db: list[float]
     held_out_params: list[float]
-    p_value: float
+    gain: float                     # held-out log-likelihood gain × 2 (deviance units)
+    in_sample_gain: float
+    p_value: float                  # family-wise, from the bootstrap null
     significant: bool
     suspect: bool
     suspect_reason: str
-    units: str
-    bounds: tuple[float, float]
+    baseline_shift: dict            # standardised change of each baseline parameter at the fit
     evaluations: list[dict] = field(default_factory=list)
-    failed: str = ""
+    failures: list[dict] = field(default_factory=list)
+    verified: dict | None = None
 
     @property
     def improvement_db(self) -> float:
         return self.error_before_db - self.error_after_db
+
+    @property
+    def failed(self) -> str:
+        return "; ".join(f"{f['value_text']}: {f['message']}" for f in self.failures)
 
     def to_json(self) -> dict:
         d = asdict(self)
@@ -187,177 +163,52 @@ class CandidateResult:
         return d
 
 
-def parameter_grid(lo: float, hi: float, n: int) -> tuple[np.ndarray, bool]:
-    """Grid over a parameter's range and whether it is logarithmic.
-
-    One-sided wide ranges (``lo >= 0`` and ``hi/max(lo, hi/100) >= 10``) get a log grid from
-    ``max(lo, hi/100)`` to ``hi`` (an effect's size usually matters in ratios); signed or narrow
-    ranges a linear one."""
-    if lo >= 0 and hi > 0:
-        start = max(lo, hi / 100.0)
-        if hi / start >= 10:
-            return np.geomspace(start, hi, n), True
-    return np.linspace(lo, hi, n), False
-
-
-def fit_candidate(evaluate: Evaluator, name: str, baseline: Evaluation, sigma_rr_db: float) -> CandidateResult:
-    from drillrig.simulation import get_effect
-
-    s = evaluate.settings
-    eff = get_effect(name)
-    table = eff.parameters
-    before = baseline.error_db
-    if not table:
-        ev = evaluate([(name, {})])
-        values, errs, main, units, bounds, log_grid = [np.nan], ev.error_db[None, :], "", "", (np.nan, np.nan), False
-    else:
-        main = next(iter(table))
-        default, lo, hi, units = table[main]
-        bounds = (float(lo), float(hi))
-        grid, log_grid = parameter_grid(lo, hi, s.grid_points)
-        evals = {}
-
-        def run_at(v):
-            v = float(np.clip(v, lo, hi))
-            if v not in evals:
-                evals[v] = evaluate([(name, {main: v})])
-            return evals[v]
-
-        for v in grid:
-            run_at(v)
-        # refine the all-run optimum between the neighbours of the best grid point
-        vs = sorted(evals)
-        i = int(np.argmin([np.mean(evals[v].error_db) for v in vs]))
-        a, b = vs[max(i - 1, 0)], vs[min(i + 1, len(vs) - 1)]
-        if s.refine_evaluations > 0 and b > a:
-            to_x = (lambda v: np.log(v)) if log_grid else (lambda v: v)
-            from_x = (lambda x: float(np.exp(x))) if log_grid else (lambda x: float(x))
-            optimize.minimize_scalar(lambda x: float(np.mean(run_at(from_x(x)).error_db)),
-                                     bounds=(to_x(a), to_x(b)), method="bounded",
-                                     options={"maxiter": s.refine_evaluations, "xatol": 1e-3})
-        values = np.array(sorted(evals))
-        errs = np.array([evals[v].error_db for v in values])   # (n_values, n_runs)
-    n = len(before)
-    # leave-one-out: each run scored at the value fitted on the other runs
-    after, held = np.empty(n), []
-    for k in range(n):
-        others = [j for j in range(n) if j != k] or [k]
-        best = int(np.argmin(errs[:, others].mean(axis=1)))
-        after[k] = errs[best, k]
-        held.append(float(values[best]))
-    best_all = int(np.argmin(errs.mean(axis=1)))
-    v_best = float(values[best_all])
-    params = eff.resolve({main: v_best} if main else {})
-    diff = before - after
-    finite = np.all(np.isfinite(diff))
-    if n >= 2 and finite and np.ptp(diff) > 0:
-        p = float(stats.ttest_rel(before, after, alternative="greater").pvalue)
-    else:
-        p = 0.0 if finite and n >= 2 and np.all(diff > 0) else 1.0
-    significant = bool(finite and p < s.alpha and diff.mean() > sigma_rr_db)
-    reason = ""
-    if main and np.isfinite(v_best) and (np.isclose(v_best, bounds[0]) or np.isclose(v_best, bounds[1])):
-        u = f" {units}" if units else ""
-        reason = f"{main} fitted at the bound of its range ({v_best:g}{u}; range {bounds[0]:g} .. {bounds[1]:g}{u})"
-    failed = "; ".join(sorted({e.failed for e in evaluate.cache.values()
-                               if e.failed and e.effects and e.effects[0][0] == name}))
-    return CandidateResult(
-        effect=name, params=params, main_parameter=main, error_before_db=float(before.mean()),
-        error_after_db=float(after.mean()), before_per_run_db=before.tolist(), after_per_run_db=after.tolist(),
-        held_out_params=held, p_value=p, significant=significant, suspect=bool(reason), suspect_reason=reason,
-        units=units, bounds=bounds, failed=failed,
-        evaluations=[{"value": float(v), "error_db": float(np.mean(e)), "error_per_run_db": np.asarray(e).tolist()}
-                     for v, e in zip(values, errs)])
-
-
-# ------------------------------------------------------------------------------------------
-# Peaks and broadband trend
-# ------------------------------------------------------------------------------------------
-def known_lengths_m(params=None) -> dict[str, float]:
-    """Machine and field lengths a spatial input could have (m), from the simulator's parameter set."""
-    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS, machine_lengths_m
-
-    return {MACHINE_LENGTH_LABELS[k]: v for k, v in machine_lengths_m(params).items()}
-
-
-def _peaks(runs, baseline: Evaluation, s: Settings) -> list[dict]:
-    f = runs[0].spectrum.frequency_hz
-    speeds = [r.speed_mps for r in runs]
-    lengths = known_lengths_m()
-    out = []
-    for sig in PEAK_SIGNALS:
-        if not all(sig in r.spectrum.psd for r in runs):
-            continue
-        per_run = []
-        for r in runs:
-            db = metrics.to_db(r.spectrum.psd[sig][: f.size])
-            per_run.append(peaks_tracking.refine_peak_frequencies(
-                f, db, metrics.find_psd_peaks(f, db, s.peak_prominence_db, s.band_hz)))
-        for tr in peaks_tracking.track_peaks(speeds, per_run, s.wavelength_tolerance):
-            row = {"signal": sig, "kind": tr.kind,
-                   "runs": [{"run_id": runs[i].run_id, "speed_mps": speeds[i], "f_hz": fr} for i, fr in tr.members]}
-            if tr.kind == "speed_proportional":
-                lam = float(np.median(tr.wavelengths_m(speeds)))
-                row["wavelength_m"] = lam
-                hit = peaks_tracking.match_length(lam, lengths, s.length_tolerance)
-                row["matches"] = None if hit is None else {"length": hit[0], "harmonic": hit[1], "length_m": hit[2]}
-            elif tr.kind == "fixed":
-                meas, model = [], []
-                for i, fr in tr.members:
-                    spec = runs[i].spectrum
-                    meas.append(peaks_tracking.fit_resonance(f, spec.psd[sig][: f.size], fr, spec.resolution_hz,
-                                                             spec.window))
-                    if sig in baseline.model_db:
-                        mdb = baseline.model_db[sig][i]
-                        near = np.flatnonzero(np.abs(f - fr) <= max(0.5, 0.1 * fr))
-                        fm = float(f[near[np.argmax(mdb[near])]])
-                        model.append(peaks_tracking.fit_resonance(f, metrics.from_db(mdb), fm, spec.resolution_hz,
-                                                                  spec.window))
-                row["measured"] = _resonance_summary(meas)
-                row["model"] = _resonance_summary(model) if model else None
-            out.append(row)
-    return out
-
-
-def _resonance_summary(res: list) -> dict:
-    ok = [r for r in res if r.fit_ok] or res
-    return {"fn_hz": float(np.median([r.fn_hz for r in ok])), "zeta": float(np.median([r.zeta for r in ok])),
-            "zeta_half_power": float(np.median([r.zeta_half_power for r in res])), "n_fits_ok": sum(r.fit_ok for r in res)}
-
-
-def _broadband(runs, baseline: Evaluation, s: Settings) -> list[dict]:
-    f = runs[0].spectrum.frequency_hz
-    bands = metrics.band_edges(s.band_hz, 1.0)
-    speeds = np.array([r.speed_mps for r in runs])
-    out = []
-    for sig in BROADBAND_SIGNALS:
-        if sig not in baseline.model_db:
-            continue
-        excess = []
-        for i, r in enumerate(runs):
-            meas = metrics.band_power(f, r.spectrum.psd[sig][: f.size], bands)
-            model = metrics.band_power(f, metrics.from_db(baseline.model_db[sig][i]), bands)
-            excess.append(float(np.median(metrics.signed_error_db(meas, model))))
-        row = {"signal": sig, "excess_db": excess, "speeds_mps": speeds.tolist(), "slope_db_per_mps": None,
-               "p_value": None, "grows_with_speed": False}
-        if len(set(speeds)) >= 3:
-            lr = stats.linregress(speeds, excess)
-            p_one = lr.pvalue / 2 if lr.slope > 0 else 1 - lr.pvalue / 2
-            row.update(slope_db_per_mps=float(lr.slope), p_value=float(p_one),
-                       grows_with_speed=bool(p_one < 0.1 and max(excess) > s.broadband_min_db))
-        out.append(row)
-    return out
+def _value_text(main: str, v: float, units: str) -> str:
+    return f"{main} = {v:.3g} {units}".strip() if main else "on"
 
 
 # ------------------------------------------------------------------------------------------
 # The diagnosis
 # ------------------------------------------------------------------------------------------
 @dataclass
+class Round:
+    """One step of the forward selection: the candidates tested on top of ``model_effects``."""
+
+    model_effects: list
+    calibration: Calibration
+    ranking: list[CandidateResult]
+    threshold: float
+    null_max: list[float]
+    n_null: int
+    alpha: float
+
+    @property
+    def best(self) -> CandidateResult | None:
+        ok = [c for c in self.ranking if c.significant and not c.suspect]
+        return ok[0] if ok else None
+
+    def to_json(self) -> dict:
+        return {"model_effects": [list(e) for e in self.model_effects],
+                "calibration": calibration_json(self.calibration),
+                "ranking": [c.to_json() for c in self.ranking], "threshold": self.threshold,
+                "null": {"replicates": self.n_null, "alpha": self.alpha, "max_gain": self.null_max,
+                         "false_positive_rate": self.alpha,
+                         "monte_carlo_error": float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.n_null, 1)))},
+                "best": None if self.best is None else self.best.effect}
+
+
+def calibration_json(c: Calibration) -> dict:
+    return {"params": c.params, "uncertainty": c.uncertainty, "warnings": c.warnings,
+            "start": {k: c.priors[k].from_z(z) for k, z in zip(c.keys, c.start_z)},
+            "chi2": c.chi2, "chi2_start": c.chi2_start, "n_residuals": c.n_residuals,
+            "reduced_chi2": c.reduced_chi2, "parameter_set": c.base.origin, "effects": [list(e) for e in c.effects]}
+
+
+@dataclass
 class Diagnosis:
     runs: list[dict]
     settings: Settings
-    baseline: dict
-    ranking: list[CandidateResult]
+    rounds: list[Round]
     peaks: list[dict]
     broadband: list[dict]
     timing: dict
@@ -365,11 +216,35 @@ class Diagnosis:
     measured_db: dict = field(repr=False, default_factory=dict)
     baseline_db: dict = field(repr=False, default_factory=dict)
     winner_db: dict = field(repr=False, default_factory=dict)
+    ground_speed_factor: dict | None = None
+    unexplained: list[dict] = field(default_factory=list)
+
+    # ---------------------------------------------------------------- shortcuts
+    @property
+    def ranking(self) -> list[CandidateResult]:
+        """The candidates on the calibrated baseline (the first round), best first."""
+        return self.rounds[0].ranking
+
+    @property
+    def calibration(self) -> Calibration:
+        return self.rounds[0].calibration
+
+    @property
+    def selected(self) -> list[CandidateResult]:
+        """The effects forward selection added, in order."""
+        return [r.best for r in self.rounds if r.best is not None]
 
     @property
     def best(self) -> CandidateResult | None:
-        sig = [c for c in self.ranking if c.significant and not c.suspect]
-        return sig[0] if sig else None
+        return self.rounds[0].best
+
+    @property
+    def baseline(self) -> dict:
+        r = self.rounds[0]
+        before = r.ranking[0].before_per_run_db if r.ranking else []
+        return {"effects": [list(e) for e in r.model_effects], "error_db": float(np.mean(before)) if before else None,
+                "error_per_run_db": before, "run_to_run_db": self.settings.run_to_run_db,
+                "threshold": r.threshold}
 
     # ---------------------------------------------------------------- words
     def sentences(self) -> list[str]:
@@ -379,10 +254,9 @@ class Diagnosis:
             if p["kind"] == "speed_proportional":
                 hit = p.get("matches")
                 what = ("no known length" if hit is None else
-                        f"the {hit['length']} ({hit['length_m']:.2f} m" + (f", harmonic {hit['harmonic']})"
-                                                                         if hit["harmonic"] > 1 else ")"))
-                out.append(f"{p['signal']}: peak moving with speed ({fs}): wavelength {p['wavelength_m']:.2f} m, "
-                           f"{what}")
+                        f"as long as the {hit['length']} ({hit['length_m']:.2f} m" +
+                        (f", harmonic {hit['harmonic']})" if hit["harmonic"] > 1 else ")") + " — a hint, not an explanation")
+                out.append(f"{p['signal']}: peak moving with speed ({fs}): wavelength {p['wavelength_m']:.2f} m, {what}")
             elif p["kind"] == "fixed":
                 m, mo = p["measured"], p.get("model")
                 model = (f"model {mo['fn_hz']:.2f} Hz, ζ = {mo['zeta']:.2f}" if mo else "no model peak")
@@ -390,45 +264,60 @@ class Diagnosis:
                            f"(half-power {m['zeta_half_power']:.2f}); {model}")
         for b in self.broadband:
             if b["grows_with_speed"]:
-                out.append(f"{b['signal']}: broadband excess over the model grows with speed "
+                out.append(f"{b['signal']}: broadband excess over the calibrated model grows with speed "
                            f"({b['slope_db_per_mps']:+.1f} dB per m/s, {b['excess_db'][0]:+.1f} dB at "
-                           f"{b['speeds_mps'][0]:g} m/s to {b['excess_db'][-1]:+.1f} dB at {b['speeds_mps'][-1]:g} m/s): "
-                           f"impulsive inputs are likely")
-        rr = self.baseline["run_to_run_db"]
-        best = self.best
-        if best is None:
-            out.append(f"No candidate lowers the error significantly beyond the run-to-run variability "
-                       f"({rr:.2f} dB): the missing physics is not among the candidates tried, or there is none.")
-        else:
-            out.append(f"The model most likely lacks {best.effect} ({_params_text(best)}): it lowers the summary "
-                       f"error from {best.error_before_db:.2f} to {best.error_after_db:.2f} dB (held-out runs), "
-                       f"on {sum(a < b for a, b in zip(best.after_per_run_db, best.before_per_run_db))} of "
-                       f"{len(self.runs)} runs, p = {best.p_value:.3g}, beyond the run-to-run variability of "
-                       f"{rr:.2f} dB.")
-            others = [c.effect for c in self.ranking if c.significant and c is not best and not c.suspect]
-            if others:
-                out.append("Also significant, but less: " + ", ".join(others) + ".")
-        sus = [c for c in self.ranking if c.suspect and c.significant]
-        for c in sus:
-            out.append(f"{c.effect} lowers the error too but is suspect: {c.suspect_reason}.")
+                           f"{b['speeds_mps'][0]:g} m/s to {b['excess_db'][-1]:+.1f} dB at {b['speeds_mps'][-1]:g} m/s)")
+        r0 = self.rounds[0]
+        level = f"{100 * self.settings.alpha:g} % false-positive rate, {r0.n_null} null replicates"
+        if not self.selected:
+            out.append(f"No candidate improves the held-out likelihood beyond what chance gives ({level}): the "
+                       f"missing physics is not among the candidates tried, or there is none.")
+        for k, (r, c) in enumerate((r, r.best) for r in self.rounds if r.best is not None):
+            lead = "The model most likely lacks" if k == 0 else "On top of that, it lacks"
+            out.append(f"{lead} {c.effect} ({_params_text(c)}): held-out gain {c.gain:.1f} (threshold "
+                       f"{r.threshold:.1f}, p = {c.p_value:.3g}); summary error {c.error_before_db:.2f} → "
+                       f"{c.error_after_db:.2f} dB (held out), lower on "
+                       f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of {len(self.runs)} runs.")
+        for c in r0.ranking:
+            if c.significant and c.suspect:
+                out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
         return out
 
     def table(self) -> str:
-        lines = [f"diagnosis over {len(self.runs)} runs ("
-                 + ", ".join(f"{r['run_id']} {r['speed_mps']:g} m/s" for r in self.runs) + ")",
-                 f"summary error: mean log-spectral distance over {self.settings.band_hz[0]:g}–"
-                 f"{self.settings.band_hz[1]:g} Hz of {', '.join(self.settings.signals)}; baseline "
-                 f"{self.baseline['error_db']:.2f} dB; run-to-run variability {self.baseline['run_to_run_db']:.2f} dB",
-                 "", f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'before → after dB':>18} {'p':>7}  verdict"]
-        for k, c in enumerate(self.ranking, 1):
-            verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "") + \
-                      (", failed runs" if c.failed else "")
-            lines.append(f"{k:>4}  {c.effect:<28} {_params_text(c):<36} "
-                         f"{c.error_before_db:7.2f} → {c.error_after_db:6.2f}   {c.p_value:7.3g}  {verdict}")
-        lines += ["", "diagnosis:"] + [f"  {s}" for s in self.sentences()]
+        s = self.settings
+        cal = self.calibration
+        lines = [f"diagnosis over {len(self.runs)} runs (" + ", ".join(
+                     f"{r['run_id']} {r['speed_mps']:g} m/s" for r in self.runs) + ")",
+                 f"calibrated baseline: {len(cal.keys)} parameters, χ² {cal.chi2_start:.0f} → {cal.chi2:.0f} over "
+                 f"{cal.n_residuals} bins (reduced {cal.reduced_chi2:.2f})"
+                 + "".join(f"\n  ! {w}" for w in cal.warnings)]
+        if self.ground_speed_factor:
+            g = self.ground_speed_factor
+            lines.append(f"ground-speed factor {g['value']:.3f} ± {g['uncertainty']:.3f}"
+                         + (" (used in the model runs)" if g.get("used") else ""))
+        for k, r in enumerate(self.rounds):
+            head = "candidates on the calibrated baseline" if k == 0 else \
+                f"round {k + 1}: on top of {', '.join(e[0] for e in r.model_effects[len(self.rounds[0].model_effects):])}"
+            lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out) against the threshold "
+                          f"{r.threshold:.1f} ({100 * r.alpha:g} % false-positive rate over the family, from "
+                          f"{r.n_null} null replicates ± {100 * np.sqrt(r.alpha * (1 - r.alpha) / max(r.n_null, 1)):.1f} %)",
+                      f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'before → after dB':>18}  verdict"]
+            for i, c in enumerate(r.ranking, 1):
+                verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
+                gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
+                lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.p_value:7.3g} "
+                             f"{c.error_before_db:7.2f} → {c.error_after_db:6.2f}   {verdict}")
+            fails = [(c, f) for c in r.ranking for f in c.failures]
+            if fails:
+                lines += ["", "failed model runs:"] + [f"  {c.effect} at {f['value_text']}: {f['message']}"
+                                                       for c, f in fails]
+        lines += ["", "diagnosis:"] + [f"  {x}" for x in self.sentences()]
+        if self.unexplained:
+            lines += ["", "unexplained by the model:"] + [f"  {u.get('text', u)}" for u in self.unexplained]
         t = self.timing
-        lines += ["", f"time: {t['total_s']:.1f} s ({t['n_simulations']} simulations, {t['simulation_s']:.1f} s; "
-                      f"spectra {t['spectra_s']:.1f} s; processing {t['processing_s']:.1f} s)"]
+        lines += ["", f"time: {t['total_s']:.1f} s ({t['n_simulations']} simulations on {t['workers']} workers; "
+                      f"calibration {t['calibration_s']:.1f} s, candidates {t['candidates_s']:.1f} s, "
+                      f"null {t['null_s']:.1f} s)"]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -440,9 +329,14 @@ class Diagnosis:
 
         return _plain({
             "schema": JSON_SCHEMA, "version": JSON_VERSION, "runs": self.runs, "settings": asdict(self.settings),
+            "calibration": calibration_json(self.calibration),
+            "ground_speed_factor": self.ground_speed_factor,
             "baseline": self.baseline,
             "ranking": [c.to_json() for c in self.ranking],
             "best": None if self.best is None else self.best.effect,
+            "selected": [{"effect": c.effect, "params": c.params} for c in self.selected],
+            "rounds": [r.to_json() for r in self.rounds],
+            "unexplained": self.unexplained,
             "peaks": self.peaks, "broadband": self.broadband, "diagnosis": self.sentences(), "timing": self.timing,
             "spectra": {"frequency_hz": self.frequency_hz, "measured_db": self.measured_db,
                         "baseline_db": self.baseline_db, "winner_db": self.winner_db},
@@ -463,8 +357,7 @@ class Diagnosis:
 def _params_text(c: CandidateResult) -> str:
     if not c.main_parameter:
         return "(no parameters)"
-    v = c.params[c.main_parameter]
-    return f"{c.main_parameter} = {v:.3g} {c.units}".strip()
+    return _value_text(c.main_parameter, c.params[c.main_parameter], c.units)
 
 
 def default_candidates(model_effects=()) -> list[str]:
@@ -477,64 +370,400 @@ def default_candidates(model_effects=()) -> list[str]:
     return [n for n in EFFECTS.names() if n not in SWITCHES and n not in have]
 
 
+# ------------------------------------------------------------------------------------------
+# Peaks and broadband trend (on the calibrated model)
+# ------------------------------------------------------------------------------------------
+def known_lengths_m(params=None) -> dict[str, float]:
+    """Machine and field lengths a spatial input could have (m), from the simulator's parameter set."""
+    from drillrig.simulation.parameters import MACHINE_LENGTH_LABELS, machine_lengths_m
+
+    return {MACHINE_LENGTH_LABELS[k]: v for k, v in machine_lengths_m(params).items()}
+
+
+def _peaks(runs, f, model_db: dict, s: Settings, lengths) -> list[dict]:
+    speeds = [r.speed_mps for r in runs]
+    out = []
+    for sig in PEAK_SIGNALS:
+        if not all(sig in r.spectrum.psd for r in runs):
+            continue
+        per_run = []
+        ff = runs[0].spectrum.frequency_hz
+        for r in runs:
+            db = metrics.to_db(r.spectrum.psd[sig][: ff.size])
+            per_run.append(peaks_tracking.refine_peak_frequencies(
+                ff, db, metrics.find_psd_peaks(ff, db, s.peak_prominence_db, s.band_of_interest_hz)))
+        for tr in peaks_tracking.track_peaks(speeds, per_run, s.wavelength_tolerance):
+            row = {"signal": sig, "kind": tr.kind,
+                   "runs": [{"run_id": runs[i].run_id, "speed_mps": speeds[i], "f_hz": fr} for i, fr in tr.members]}
+            if tr.kind == "speed_proportional":
+                lam = float(np.median(tr.wavelengths_m(speeds)))
+                row["wavelength_m"] = lam
+                hit = peaks_tracking.match_length(lam, lengths, s.length_tolerance)
+                row["matches"] = None if hit is None else {"length": hit[0], "harmonic": hit[1], "length_m": hit[2]}
+            elif tr.kind == "fixed":
+                meas, model = [], []
+                for i, fr in tr.members:
+                    spec = runs[i].spectrum
+                    meas.append(peaks_tracking.fit_resonance(ff, spec.psd[sig][: ff.size], fr, spec.resolution_hz,
+                                                             spec.window))
+                    if sig in model_db:
+                        mdb = model_db[sig][i]
+                        near = np.flatnonzero(np.abs(f - fr) <= max(0.5, 0.1 * fr))
+                        if near.size:
+                            fm = float(f[near[np.argmax(mdb[near])]])
+                            model.append(peaks_tracking.fit_resonance(f, metrics.from_db(mdb), fm, spec.resolution_hz,
+                                                                      spec.window))
+                row["measured"] = _resonance_summary(meas)
+                row["model"] = _resonance_summary(model) if model else None
+            out.append(row)
+    return out
+
+
+def _resonance_summary(res: list) -> dict:
+    ok = [r for r in res if r.fit_ok] or res
+    return {"fn_hz": float(np.median([r.fn_hz for r in ok])), "zeta": float(np.median([r.zeta for r in ok])),
+            "zeta_half_power": float(np.median([r.zeta_half_power for r in res])), "n_fits_ok": sum(r.fit_ok for r in res)}
+
+
+def _broadband(runs, f, measured_db: dict, model_db: dict, s: Settings) -> list[dict]:
+    bands = metrics.band_edges(s.band_of_interest_hz, 1.0)
+    speeds = np.array([r.speed_mps for r in runs])
+    out = []
+    for sig in BROADBAND_SIGNALS:
+        if sig not in model_db:
+            continue
+        excess = []
+        for i in range(len(runs)):
+            meas = metrics.band_power(f, metrics.from_db(measured_db[sig][i]), bands)
+            model = metrics.band_power(f, metrics.from_db(model_db[sig][i]), bands)
+            excess.append(float(np.median(metrics.signed_error_db(meas, model))))
+        row = {"signal": sig, "excess_db": excess, "speeds_mps": speeds.tolist(), "slope_db_per_mps": None,
+               "p_value": None, "grows_with_speed": False}
+        if len(set(speeds)) >= 3:
+            lr = stats.linregress(speeds, excess)
+            p_one = lr.pvalue / 2 if lr.slope > 0 else 1 - lr.pvalue / 2
+            row.update(slope_db_per_mps=float(lr.slope), p_value=float(p_one),
+                       grows_with_speed=bool(p_one < 0.1 and max(excess) > s.broadband_min_db))
+        out.append(row)
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# The machinery
+# ------------------------------------------------------------------------------------------
+def _lsd_per_run(log_x: np.ndarray, log_y: np.ndarray) -> np.ndarray:
+    """Summary error per run (dB): the log-spectral distance per signal, averaged over signals."""
+    return np.sqrt(np.mean((DB * (log_x - log_y)) ** 2, axis=-1)).mean(axis=-1)
+
+
+class _Engine:
+    """One diagnosis' simulations: the target, the pool and the cached model evaluations."""
+
+    def __init__(self, target: SpectralTarget, base, priors, s: Settings, pool: ModelPool, model_effects):
+        self.target, self.s, self.pool = target, s, pool
+        self.problem = FitProblem(target, base, priors, s.seeds, pool, model_effects)
+        self.log_y = np.log(target.measured_psd)
+        self.mu = target.model_dof(len(s.seeds))
+
+    def with_effects(self, effects) -> _Engine:
+        new = _Engine.__new__(_Engine)
+        new.__dict__.update(self.__dict__)
+        p = self.problem
+        new.problem = FitProblem(p.target, p.base, p.priors, p.seeds, p.pool, list(effects))
+        new.problem._summaries = p._summaries          # same model points, same cache
+        return new
+
+    def log_x(self, points: Sequence[ModelPoint], desc: str) -> list:
+        """ln ensemble-mean PSD (runs, signals, bins) per point, or its :class:`Failure`."""
+        out = []
+        for s in self.problem.summaries(points, desc=desc):
+            out.append(s if isinstance(s, Failure) else np.log(self.target.ensemble_mean(s)))
+        return out
+
+    def jacobian(self, z: np.ndarray) -> np.ndarray:
+        """∂ ln X / ∂z (runs, signals, bins, p) at ``z`` by forward differences (the calibration's points)."""
+        p = len(self.problem.keys)
+        step = self.s.jacobian_step
+        (x0,) = self.log_x([self.problem.point(z)], "model")
+        if isinstance(x0, Failure):
+            raise DrillrigError(f"the model fails at the calibrated parameters: {x0}")
+        J = np.zeros(x0.shape + (p,))
+        signs = np.where(z + step > effect_test.Z_BOUND, -1.0, 1.0)
+        todo = list(range(p))
+        for _ in range(2):
+            pts = []
+            for j in todo:
+                zj = z.copy()
+                zj[j] += signs[j] * step
+                pts.append(self.problem.point(zj))
+            retry = []
+            for j, x in zip(todo, self.log_x(pts, "Jacobian")):
+                if isinstance(x, Failure):
+                    signs[j] = -signs[j]
+                    retry.append(j)
+                else:
+                    J[..., j] = (x - x0) / (signs[j] * step)
+            todo = retry
+            if not todo:
+                break
+        return J
+
+    def null_replicates(self, z: np.ndarray, n: int, first_seed: int) -> np.ndarray:
+        """ln PSD of ``n`` data sets simulated from the model at ``z`` (fresh seeds, the measured durations)."""
+        from drillrig.simulation import Conditions
+
+        point = self.problem.point(z)
+        conds = [Conditions(c.speed_mps, c.pressure_kpa, c.depth_mm, r.duration_s, 0, run_id=f"{r.run_id}_null")
+                 for c, r in zip(self.target.conditions(), self.target.runs)]
+        n_runs = len(conds)
+        tasks = [Task(with_seed(c, first_seed + b * n_runs + i), point, self.target.summarise, self.problem.base)
+                 for b in range(n) for i, c in enumerate(conds)]
+        flat = self.pool.map(tasks, desc="null data")
+        reps = []
+        for b in range(n):
+            block = flat[b * n_runs:(b + 1) * n_runs]
+            if not any(isinstance(x, Failure) for x in block):
+                reps.append(np.log(np.maximum(np.array(block), 1e-300)))
+        if not reps:
+            raise DrillrigError("every null data set failed to simulate")
+        return np.array(reps)
+
+
+def _candidate_points(engine: _Engine, z, name: str, s: Settings):
+    from drillrig.simulation import get_effect
+
+    eff = get_effect(name)
+    table = eff.parameters
+    if table:
+        main = next(iter(table))
+        default, lo, hi, units = table[main]
+        values, off = parameter_grid(float(lo), float(hi), s.grid_points)
+    else:
+        main, units, lo, hi = "", "", 0.0, 1.0
+        values, off = np.array([0.0, 1.0]), 0
+    points = []
+    for i, v in enumerate(values):
+        if i == off:
+            points.append(engine.problem.point(z))
+        else:
+            points.append(engine.problem.point(z, [(name, {main: float(v)} if main else {})]))
+    return eff, main, units, (float(lo), float(hi)), values, off, points
+
+
+def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str], s: Settings, round_index: int,
+                    lengths) -> tuple[Round, dict]:
+    """Grids, fits, null, ranking of one forward-selection round."""
+    t0 = time.perf_counter()
+    z = np.asarray(cal.z, dtype=float)
+    J = engine.jacobian(z) if len(z) else np.zeros(engine.log_y.shape + (0,))
+    base = effect_test.Baseline(z, J, engine.mu, engine.target.dof_measured)
+    specs = {name: _candidate_points(engine, z, name, s) for name in candidates}
+    all_points = [p for spec in specs.values() for p in spec[-1]]
+    log_xs = dict(zip(all_points, engine.log_x(all_points, f"candidates (round {round_index + 1})")))
+    (x0,) = engine.log_x([engine.problem.point(z)], "model")
+    grids, info = [], {}
+    for name, (eff, main, units, bounds, values, off, points) in specs.items():
+        got = [log_xs[p] for p in points]
+        # the usable grid: contiguous points around "off" that simulated
+        lo_i, hi_i = off, off
+        while lo_i - 1 >= 0 and not isinstance(got[lo_i - 1], Failure):
+            lo_i -= 1
+        while hi_i + 1 < len(got) and not isinstance(got[hi_i + 1], Failure):
+            hi_i += 1
+        failures = [{"value": float(v), "value_text": _value_text(main, float(v), units), "message": str(g)}
+                    for v, g in zip(values, got) if isinstance(g, Failure)]
+        grid = effect_test.Grid(name, values[lo_i:hi_i + 1], np.array(got[lo_i:hi_i + 1]), off - lo_i)
+        grids.append(grid)
+        info[name] = (eff, main, units, bounds, values, failures, (lo_i, hi_i))
+    t_grid = time.perf_counter()
+    # the observed data
+    bf = effect_test.baseline_fit(engine.log_y[None], base, x0)
+    fits = {g.name: effect_test.fit_candidate(engine.log_y[None], base, g, bf) for g in grids}
+    # the null
+    reps = engine.null_replicates(z, s.bootstrap, s.null_first_seed + 10_000 * round_index)
+    t_null_sim = time.perf_counter()
+    null = effect_test.null_gains(reps, base, grids, x0)
+    thr = effect_test.threshold(null, s.alpha)
+    before = _lsd_per_run(x0, engine.log_y)
+    ranking = []
+    for g in grids:
+        eff, main, units, bounds, values, failures, (lo_i, hi_i) = info[g.name]
+        f = fits[g.name]
+        value = float(f.value[0])
+        params = eff.resolve({main: value} if main else {})
+        # held-out dB error: each run at the fit made without it
+        after = np.empty(len(before))
+        for k in range(len(before)):
+            _, lx = g.interpolate(np.array([f.held_out_u[0, k]]))
+            lx = lx[0] + np.einsum("rsbp,p->rsb", J, f.held_out_delta[0, k])
+            after[k] = _lsd_per_run(lx[k:k + 1], engine.log_y[k:k + 1])[0]
+        reasons = []
+        u = float(f.u[0])
+        if u >= g.values.size - 1 - 1e-9 and g.values.size > 1:
+            if hi_i < len(values) - 1:
+                reasons.append(f"fitted at the largest value that simulated ({_value_text(main, value, units)}); "
+                               f"the next one failed")
+            elif g.off < g.values.size - 1:
+                reasons.append(f"{main or 'the effect'} fitted at the bound of its range ({_value_text(main, value, units)};"
+                               f" range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
+        if u <= 1e-9 and g.off > 0:
+            if lo_i > 0:
+                reasons.append(f"fitted at the smallest value that simulated ({_value_text(main, value, units)}); "
+                               f"the next one failed")
+            else:
+                reasons.append(f"{main} fitted at the bound of its range ({_value_text(main, value, units)}; "
+                               f"range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
+        zfit = z + f.delta[0]
+        pushed = [k for k, zk in zip(cal.keys, zfit) if abs(zk) >= 1.98 and abs(z[cal.keys.index(k)]) < 1.98]
+        if pushed:
+            reasons.append(f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range")
+        gain = float(f.gain[0])
+        significant = bool(gain > thr.value and f.u[0] != g.off)
+        ev = [{"value": float(v), "objective": float(o)} for v, o in
+              zip(g.interpolate(f.u_grid)[0], f.profile[0])]
+        ranking.append(CandidateResult(
+            effect=g.name, params=params, main_parameter=main, units=units, bounds=bounds,
+            grid=[float(v) for v in values], error_before_db=float(before.mean()), error_after_db=float(after.mean()),
+            before_per_run_db=before.tolist(), after_per_run_db=after.tolist(),
+            held_out_params=[float(v) for v in f.held_out_values[0]], gain=gain,
+            in_sample_gain=float(f.in_sample_gain[0]), p_value=thr.p_value(gain), significant=significant,
+            suspect=bool(reasons), suspect_reason="; ".join(reasons),
+            baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])}, evaluations=ev, failures=failures))
+    ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
+    rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
+                s.alpha)
+    timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
+              "null_simulation_s": t_null_sim - t_grid}
+    return rnd, {"x0": x0, "J": J, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}
+
+
+def _verify(engine: _Engine, cal: Calibration, c: CandidateResult, detail: dict) -> tuple[dict, np.ndarray | None]:
+    """One simulation of the winner at its fit (baseline refit included): the model, not the emulator."""
+    z = np.clip(np.asarray(cal.z) + np.array([c.baseline_shift[k] for k in cal.keys]), -2.0, 2.0)
+    eff_params = {c.main_parameter: c.params[c.main_parameter]} if c.main_parameter else {}
+    (lx,) = engine.log_x([engine.problem.point(z, [(c.effect, eff_params)])], "verify")
+    if isinstance(lx, Failure):
+        return {"failed": str(lx)}, None
+    err = _lsd_per_run(lx, engine.log_y)
+    d = effect_test._deviance(engine.log_y - lx, engine.target.dof_measured[:, None, None], engine.mu[:, None, None])
+    f = detail["fits"][c.effect]
+    return {"error_db": float(err.mean()), "error_per_run_db": err.tolist(), "deviance": float(d.sum()),
+            "predicted_deviance": float(f.objective[0] - np.sum(z ** 2))}, lx
+
+
+def _to_db_dict(log_x: np.ndarray, signals) -> dict:
+    return {sig: DB * log_x[:, j, :] for j, sig in enumerate(signals)}
+
+
+def _calibration_from_set(engine: _Engine) -> Calibration:
+    """A given calibrated parameter set taken as it is: its values, no fit (the Jacobian is computed)."""
+    prob = engine.problem
+    z = np.clip(np.array([prob.priors[k].to_z(prob.base[k]) for k in prob.keys]), -2.0, 2.0)
+    (res,) = prob.residuals([prob.point(z)], desc="model")
+    if isinstance(res, Failure):
+        raise DrillrigError(f"the model fails at the given calibration's values: {res}")
+    return Calibration(keys=prob.keys, priors=prob.priors, z=z, z_covariance=np.zeros((len(z), len(z))), start_z=z,
+                       base=prob.base, target_description=prob.target.describe(), seeds=prob.seeds,
+                       effects=prob.effects, chi2=res.chi2, chi2_start=res.chi2, n_residuals=res.values.size,
+                       warnings=[f"calibration given ({prob.base.origin}): not refitted"],
+                       jacobian=np.zeros((res.values.size, len(z))), residuals=res)
+
+
 def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequence[str] | None = None, *,
              model_effects: Sequence[tuple[str, dict]] = (), settings: Settings | None = None,
+             calibration: Calibration | str | os.PathLike | bool | None = None, parameter_set=None,
+             scheduler=None, progress: bool | None = None, pool: ModelPool | None = None,
              **overrides) -> Diagnosis:
     """Diagnose what the model lacks from measured ``runs`` (paths or :class:`MeasuredRun`).
 
-    ``candidates``: effect names (registered, or ``module:Class``); default
-    :func:`default_candidates`.  ``model_effects``: ``(name, params)`` already in the model
-    (kept on in every simulation, never a candidate).  ``overrides`` set :class:`Settings` fields.
-    """
+    ``candidates``: effect names (registered, or ``module:Class``); default :func:`default_candidates`.
+    ``model_effects``: ``(name, params)`` already in the model (kept on, never a candidate).
+    ``calibration``: ``None`` calibrates the baseline here; a :class:`Calibration` or a calibrated
+    parameter-set path is used as given; ``False`` keeps the parameter set's values (no baseline refit).
+    ``parameter_set``: the base parameter set (path or Parameters) to calibrate.
+    ``scheduler``: a Dask scheduler address or client; ``progress``: bars (``None``: on a terminal).
+    ``overrides`` set :class:`Settings` fields (``workers``, ``seeds``, ``bootstrap``, ``alpha`` …)."""
+    from drillrig.simulation.parameters import Parameters
+    from drillrig.simulation.priors import select_priors
+
     t_start = time.perf_counter()
-    s = replace(settings or Settings(), **overrides)
-    s = replace(s, seeds=tuple(int(x) for x in s.seeds), signals=tuple(s.signals))
-    loaded = [r if isinstance(r, MeasuredRun) else load_run(r) for r in runs]
-    if not loaded:
-        raise DrillrigError("diagnose needs at least one run")
-    loaded.sort(key=lambda r: r.speed_mps)
-    missing = [(r.run_id, sig) for r in loaded for sig in s.signals if sig not in r.spectrum.psd]
-    if missing:
-        raise DrillrigError(f"diagnose: signals missing from the measured spectra: {missing}")
+    s = make_settings(settings, **overrides)
+    target = SpectralTarget(runs, signals=s.signals, band_of_interest_hz=s.band_of_interest_hz,
+                            max_duration_s=s.max_duration_s)
     t_loaded = time.perf_counter()
-    cands = list(candidates) if candidates is not None else default_candidates(model_effects)
+    model_effects = [(n, dict(p)) for n, p in model_effects]
     in_model = {n for n, _ in model_effects}
-    cands = [c for c in cands if c not in in_model]
-    ev = Evaluator(loaded, s, model_effects)
-    base = ev([])
-    if base.failed:
-        raise DrillrigError(f"the baseline model fails on these conditions: {base.failed}")
-    seed_sd = (float(np.sqrt(np.mean(np.var(base.member_error_db, axis=1, ddof=1))))
-               if len(s.seeds) > 1 else 0.0)
-    sigma_rr = max(s.run_to_run_db, seed_sd)
-    results, per_candidate = [], {}
-    for name in cands:
-        t0, n0 = time.perf_counter(), ev.n_simulations
-        r = fit_candidate(ev, name, base, sigma_rr)
-        per_candidate[name] = {"wall_s": time.perf_counter() - t0, "n_simulations": ev.n_simulations - n0,
-                               "n_evaluations": len(r.evaluations)}
-        log.info("%s: %.2f -> %.2f dB (%.1f s)", name, r.error_before_db, r.error_after_db, per_candidate[name]["wall_s"])
-        results.append(r)
-    results.sort(key=lambda c: (not np.isfinite(c.error_after_db), c.error_after_db))
-    f = ev.f
-    winner = next((c for c in results if c.significant and not c.suspect), results[0] if results else None)
+    cands = [c for c in (list(candidates) if candidates is not None else default_candidates(model_effects))
+             if c not in in_model]
+    if isinstance(calibration, Calibration):
+        base = calibration.parameter_set()
+    elif isinstance(calibration, (str, os.PathLike)):
+        base = Parameters.load(calibration)
+    else:
+        base = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
+    priors = {} if calibration is False else select_priors(base.priors(), s.calibrate_params, "calibrate_params")
+    if isinstance(calibration, Calibration):
+        priors = {k: priors[k] for k in calibration.keys if k in priors}
+    own = pool is None
+    pool = pool or ModelPool(workers=s.workers, scheduler=scheduler, progress=progress)
+    lengths = known_lengths_m(base)
+    try:
+        engine = _Engine(target, base, priors, s, pool, model_effects)
+        t0 = time.perf_counter()
+        if calibration is None:
+            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress)
+        else:
+            cal = _calibration_from_set(engine)
+        t_cal = time.perf_counter() - t0
+        rounds, details = [], []
+        timing = {"candidates_s": 0.0, "null_s": 0.0, "null_simulation_s": 0.0, "calibration_s": t_cal}
+        remaining = list(cands)
+        while True:
+            rnd, det = _evaluate_round(engine, cal, remaining, s, len(rounds), lengths)
+            for k, v in det["timing"].items():
+                timing[k] += v
+            rounds.append(rnd)
+            details.append(det)
+            best = rnd.best
+            if best is not None:
+                verified, _ = _verify(engine, cal, best, det)
+                best.verified = verified
+            if best is None or len(rounds) >= s.max_effects or len(remaining) <= 1:
+                break
+            # forward selection: the winner joins the model, the baseline is recalibrated with it
+            winner = (best.effect, {best.main_parameter: best.params[best.main_parameter]} if best.main_parameter
+                      else {})
+            engine = engine.with_effects(list(engine.problem.effects) + [winner])
+            remaining = [c for c in remaining if c != best.effect]
+            t1 = time.perf_counter()
+            z_start = np.clip(np.asarray(cal.z) + np.array([best.baseline_shift[k] for k in cal.keys]), -2, 2)
+            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if priors else \
+                _calibration_from_set(engine)
+            timing["calibration_s"] += time.perf_counter() - t1
+        n_sim = pool.n_simulations
+        workers = pool.n_workers
+    finally:
+        if own:
+            pool.close()
+    det0 = details[0]
+    f = target.frequency_hz
+    baseline_db = _to_db_dict(det0["x0"], s.signals)
+    measured_db = _to_db_dict(engine.log_y, s.signals)
     winner_db = {}
-    if winner is not None:
-        w = ev([(winner.effect, {winner.main_parameter: winner.params[winner.main_parameter]})]
-               if winner.main_parameter else [(winner.effect, {})])
-        winner_db = {"effect": winner.effect, **{sig: v for sig, v in w.model_db.items()}}
+    first = rounds[0].ranking[0] if rounds[0].ranking else None
+    show = rounds[0].best or first
+    if show is not None:
+        g, fit0 = det0["grids"][show.effect], det0["fits"][show.effect]
+        _, lx = g.interpolate(fit0.u[:1])
+        lx = lx[0] + np.einsum("rsbp,p->rsb", det0["J"], fit0.delta[0])
+        winner_db = {"effect": show.effect, **_to_db_dict(lx, s.signals)}
     diag = Diagnosis(
         runs=[{"run_id": r.run_id, "path": r.path, "speed_mps": r.speed_mps, "pressure_kpa": r.pressure_kpa,
-               "depth_mm": r.depth_mm, "window_s": list(r.window_s)} for r in loaded],
-        settings=s,
-        baseline={"effects": [list(e) for e in model_effects], "error_db": float(base.error_db.mean()),
-                  "error_per_run_db": base.error_db.tolist(),
-                  "signal_error_db": {sig: base.signal_error_db[:, j].tolist() for j, sig in enumerate(s.signals)},
-                  "seed_spread_db": seed_sd, "run_to_run_db": sigma_rr},
-        ranking=results, peaks=_peaks(loaded, base, s), broadband=_broadband(loaded, base, s),
-        timing={}, frequency_hz=f, measured_db=ev.measured_db, baseline_db=base.model_db, winner_db=winner_db)
-    total = time.perf_counter() - t_start
-    diag.timing = {"total_s": total, "processing_s": t_loaded - t_start, "n_simulations": ev.n_simulations,
-                   "n_evaluations": len(ev.cache), "simulation_s": ev.simulation_wall_s, "spectra_s": ev.spectra_wall_s,
-                   "n_jobs": s.n_jobs, "per_candidate": per_candidate}
+               "depth_mm": r.depth_mm, "window_s": list(r.window_s)} for r in target.runs],
+        settings=s, rounds=rounds,
+        peaks=_peaks(target.runs, f, baseline_db, s, lengths),
+        broadband=_broadband(target.runs, f, measured_db, baseline_db, s),
+        timing={}, frequency_hz=f, measured_db=measured_db, baseline_db=baseline_db, winner_db=winner_db)
+    diag.timing = {"total_s": time.perf_counter() - t_start, "processing_s": t_loaded - t_start,
+                   "n_simulations": n_sim, "workers": workers, **timing}
     return diag

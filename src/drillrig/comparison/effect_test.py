@@ -1,0 +1,227 @@
+"""Does a candidate effect explain the data better than chance allows?  Pure array kernels.
+
+The data are the measured log-PSDs ``ln Y`` (runs × signals × bins, ``ν`` dof per run); the model
+is the calibrated baseline's ensemble-mean log-PSD ``ln X`` (``μ`` dof per run).  Both sides enter
+through the Whittle/F deviance of :mod:`.likelihood`.
+
+**Candidate fit (an emulator, so the test is cheap to repeat).** A candidate's main parameter
+was simulated on a grid that includes "effect off" (the baseline itself, at the grid's neutral
+end, or at 0 for a signed range); between grid points the model log-PSD is interpolated linearly
+in the grid coordinate ``u``.  At each ``u`` the baseline parameters are re-fitted jointly, to
+first order: ``ln X(u, δ) = ln X(u) + J δ`` with ``J = ∂ ln X/∂z`` the calibration's Jacobian
+(the baseline's standardised parameters ``z``, prior penalty ``|z + δ|²``) — Newton steps on a
+convex objective, no simulation.  So an effect can neither win by absorbing a baseline misfit
+nor be hidden by a baseline refit, and the whole fit depends on the data only through ``ln Y``.
+
+**Statistic.** The held-out gain: each run in turn is left out, the candidate (``u`` and ``δ``)
+and the baseline (``δ``) are fitted on the other runs, and the left-out run's deviance is
+compared; the gain is the sum over runs of baseline − candidate deviance (= 2 × the held-out
+log-likelihood ratio).  A flexible effect that fits each run's noise gains nothing on the runs it
+did not see.
+
+**Null distribution.** The threshold is measured, not assumed: data are simulated from the
+calibrated baseline at fresh seeds, processed the same way, and put through the same test
+(:func:`null_gains`, which needs no further simulation: the grids and ``J`` do not depend on the
+data).  The family of candidates is tested at once — the null of the *largest* gain over
+candidates sets the threshold, so the false-positive rate of "some candidate is significant" is
+``alpha``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drillrig.comparison import likelihood
+
+Z_BOUND = 2.0
+
+
+@dataclass(frozen=True)
+class Baseline:
+    """The calibrated baseline, linearised: ``z`` (p,), ``jacobian`` ∂ln X/∂z (runs, signals, bins, p),
+    the ensemble dof ``dof_model`` (runs,) and the measured dof ``dof_measured`` (runs,)."""
+
+    z: np.ndarray
+    jacobian: np.ndarray
+    dof_model: np.ndarray
+    dof_measured: np.ndarray
+
+    @property
+    def n_params(self) -> int:
+        return int(self.z.size)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A candidate's main parameter on a grid: ``values`` (sorted), ``log_x`` (values, runs, signals,
+    bins) the model log-PSD at each (the baseline's at ``off``, the index of "effect off")."""
+
+    name: str
+    values: np.ndarray
+    log_x: np.ndarray
+    off: int
+
+    def interpolate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Parameter values and model log-PSDs at grid coordinates ``u`` (0 … n-1)."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, self.values.size - 1)
+        i = np.minimum(np.floor(u).astype(int), self.values.size - 2) if self.values.size > 1 else np.zeros_like(u,
+                                                                                                              int)
+        w = (u - i) if self.values.size > 1 else np.zeros_like(u)
+        j = np.minimum(i + 1, self.values.size - 1)
+        v = (1 - w) * self.values[i] + w * self.values[j]
+        lx = (1 - w)[:, None, None, None] * self.log_x[i] + w[:, None, None, None] * self.log_x[j]
+        return v, lx
+
+
+def _deviance(t, nu, mu):
+    """Per-bin deviance D(t) (log-F form; Whittle where mu = inf)."""
+    if np.all(np.isfinite(mu)):
+        a = nu / mu
+        return np.maximum(-nu * t + (nu + mu) * (np.log1p(a * np.exp(np.minimum(t, 50.0))) - np.log1p(a)), 0.0)
+    return np.maximum(likelihood.deviance(t, nu, mu), 0.0)
+
+
+def _deviance_derivatives(t, nu, mu):
+    """dD/dt and d²D/dt² (log-F form; Whittle where mu = inf)."""
+    e = np.exp(np.minimum(t, 50.0))
+    if np.all(np.isfinite(mu)):
+        ae = (nu / mu) * e
+        q = ae / (1.0 + ae)
+        return -nu + (nu + mu) * q, (nu + mu) * q * (1.0 - q)
+    fin = np.isfinite(mu)
+    ae = np.where(fin, nu / np.where(fin, mu, 1.0), 0.0) * e
+    q = ae / (1.0 + ae)
+    return np.where(fin, -nu + (nu + mu) * q, nu * (e - 1.0)), np.where(fin, (nu + mu) * q * (1.0 - q), nu * e)
+
+
+def refit(log_y: np.ndarray, log_x: np.ndarray, base: Baseline, runs: np.ndarray, iterations: int = 3):
+    """Baseline refit ``δ`` for data ``log_y`` against model log-PSDs ``log_x`` (both ``(..., runs, signals,
+    bins)``, broadcast over their leading axes: several data sets, several grid points), fitted on
+    ``runs`` (a boolean mask over runs).  Returns ``(objective (...), δ (..., p), per-run deviance
+    (..., runs))``; the objective is the deviance over the fitted runs plus the prior penalty."""
+    t0 = np.asarray(log_y) - np.asarray(log_x)
+    lead, shape = t0.shape[:-3], t0.shape[-3:]
+    t0 = t0.reshape(-1, *shape)
+    nb, p = t0.shape[0], base.n_params
+    nu = np.broadcast_to(base.dof_measured[:, None, None], shape)
+    mu = np.broadcast_to(base.dof_model[:, None, None], shape)
+    mask = np.broadcast_to(runs[:, None, None], shape)
+    delta = np.zeros((nb, p))
+    if p:
+        J = base.jacobian[mask]                                # (n, p) on the fitted runs
+        JJ = (J[:, :, None] * J[:, None, :]).reshape(J.shape[0], p * p)
+        for _ in range(iterations):
+            t = t0[:, mask] - delta @ J.T                      # (nb, n)
+            d1, d2 = _deviance_derivatives(t, nu[mask], mu[mask])
+            grad = -(d1 @ J) + 2.0 * (base.z + delta)
+            hess = (d2 @ JJ).reshape(nb, p, p) + 2.0 * np.eye(p)
+            delta = delta - np.linalg.solve(hess, grad[:, :, None])[:, :, 0]
+            delta = np.clip(base.z + delta, -Z_BOUND, Z_BOUND) - base.z
+        t0 = t0 - np.einsum("rsbp,np->nrsb", base.jacobian, delta)
+    D = _deviance(t0, nu, mu)
+    per_run = D.sum(axis=(2, 3))
+    objective = per_run[:, runs].sum(axis=1) + np.sum((base.z + delta) ** 2, axis=1)
+    return objective.reshape(lead), delta.reshape(*lead, p), per_run.reshape(*lead, shape[0])
+
+
+@dataclass
+class CandidateFit:
+    """A candidate fitted to data sets ``log_y`` (leading axis: data sets; see the module docstring)."""
+
+    name: str
+    u: np.ndarray                  # fitted grid coordinate (all runs)
+    value: np.ndarray              # fitted main parameter
+    delta: np.ndarray              # baseline refit (standardised), (sets, p)
+    objective: np.ndarray          # deviance + prior at the fit (all runs)
+    gain: np.ndarray               # held-out gain over the baseline (deviance units)
+    in_sample_gain: np.ndarray     # all-run gain over the baseline (≥ 0: "off" is a grid point)
+    held_out_values: np.ndarray    # (sets, runs) main parameter fitted without each run
+    held_out_u: np.ndarray         # (sets, runs) its grid coordinate
+    held_out_delta: np.ndarray     # (sets, runs, p) and the baseline refit
+    held_out_deviance: np.ndarray  # (sets, runs) left-out run's deviance with the candidate
+    baseline_held_out: np.ndarray  # (sets, runs) the same for the baseline alone
+    profile: np.ndarray = field(default=None, repr=False)   # (sets, n_u) objective over the u grid
+    u_grid: np.ndarray = field(default=None, repr=False)
+
+
+def subgrid(n_values: int, per_segment: int = 8) -> np.ndarray:
+    """The grid coordinates ``u`` at which a candidate is evaluated (every grid point and between)."""
+    return np.linspace(0.0, n_values - 1, (n_values - 1) * per_segment + 1) if n_values > 1 else np.zeros(1)
+
+
+def baseline_fit(log_y: np.ndarray, base: Baseline, log_x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The baseline alone on data sets ``log_y`` (sets, runs, …): (objective on all runs, per-run held-out
+    deviance (sets, runs))."""
+    n_runs = log_y.shape[-3]
+    obj, _, _ = refit(log_y, log_x0, base, np.ones(n_runs, bool))
+    held = np.empty(log_y.shape[:-3] + (n_runs,))
+    for k in range(n_runs):
+        fit = np.arange(n_runs) != k
+        _, _, per_run = refit(log_y, log_x0, base, fit if fit.any() else ~fit)
+        held[..., k] = per_run[..., k]
+    return obj, held
+
+
+def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, per_segment: int = 8) -> CandidateFit:
+    """Fit one candidate to data sets ``log_y`` (sets, runs, signals, bins) with the linearised baseline
+    refit; held-out gain over the baseline (``base_fit`` from :func:`baseline_fit`, computed if not given)."""
+    n_sets, n_runs = log_y.shape[0], log_y.shape[1]
+    u = subgrid(grid.values.size, per_segment)
+    values, lx = grid.interpolate(u)
+    ys = log_y[:, None]                                          # (sets, 1, runs, …) against (n_u, runs, …)
+    obj, delta, _ = refit(ys, lx[None], base, np.ones(n_runs, bool))
+    b = np.argmin(obj, axis=1)
+    rows = np.arange(n_sets)
+    base_obj, base_held = base_fit if base_fit is not None else baseline_fit(log_y, base, grid.log_x[grid.off])
+    held_dev, held_val, held_u = (np.empty((n_sets, n_runs)) for _ in range(3))
+    held_delta = np.empty((n_sets, n_runs, base.n_params))
+    for k in range(n_runs):
+        fit = np.arange(n_runs) != k
+        o, d, per_run = refit(ys, lx[None], base, fit if fit.any() else ~fit)
+        i = np.argmin(o, axis=1)
+        held_dev[:, k], held_val[:, k], held_u[:, k] = per_run[rows, i, k], values[i], u[i]
+        held_delta[:, k] = d[rows, i]
+    return CandidateFit(grid.name, u[b], values[b], delta[rows, b], obj[rows, b],
+                        np.sum(base_held - held_dev, axis=1), base_obj - obj[rows, b], held_val, held_u, held_delta,
+                        held_dev, base_held, profile=obj, u_grid=u)
+
+
+def null_gains(replicates: np.ndarray, base: Baseline, grids: list[Grid], log_x0: np.ndarray,
+               per_segment: int = 4, chunk: int = 25) -> np.ndarray:
+    """Held-out gain of each candidate on each null data set: ``(n_replicates, n_candidates)``.
+
+    ``replicates`` (B, runs, signals, bins) are ``ln Y`` of data simulated from the calibrated
+    baseline (fresh seeds), processed as the measurement was."""
+    out = np.empty((replicates.shape[0], len(grids)))
+    for s in range(0, replicates.shape[0], chunk):
+        ys = replicates[s:s + chunk]
+        bf = baseline_fit(ys, base, log_x0)
+        for c, g in enumerate(grids):
+            out[s:s + chunk, c] = fit_candidate(ys, base, g, bf, per_segment).gain
+    return out
+@dataclass(frozen=True)
+class Threshold:
+    """The significance threshold of the largest held-out gain over the candidates, from its null."""
+
+    alpha: float
+    value: float
+    null_max: np.ndarray            # (B,) the largest gain of each null replicate
+
+    def p_value(self, gain: float) -> float:
+        """Family-wise p-value of a gain: the share of null replicates whose largest gain reaches it
+        (with the observed one counted, so never 0)."""
+        return float((1 + np.sum(self.null_max >= gain)) / (1 + self.null_max.size))
+
+    @property
+    def monte_carlo_error(self) -> float:
+        """Standard error of the false-positive rate this threshold achieves (binomial, B replicates)."""
+        return float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.null_max.size, 1)))
+
+
+def threshold(null: np.ndarray, alpha: float) -> Threshold:
+    """The (1 − alpha) quantile of the largest gain over candidates (``null``: (B, n_candidates)),
+    floored at 0 (a candidate must at least improve the held-out likelihood)."""
+    mx = null.max(axis=1) if null.size else np.zeros(0)
+    value = float(np.quantile(mx, 1.0 - alpha, method="higher")) if mx.size else np.inf
+    return Threshold(alpha, max(value, 0.0), mx)

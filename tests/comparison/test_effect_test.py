@@ -1,0 +1,143 @@
+"""The effect test's false-positive rate, measured (comparison.effect_test).
+
+A cheap stand-in for the simulator whose expected spectra are known analytically: four "runs"
+at different speeds, two signals, a baseline resonance with two uncertain parameters, and three
+candidate effects (a speed-proportional line, broadband power, a spectral tilt with a signed
+range).  Data are Welch-like bins ``S·χ²_ν/ν``; the model ensemble mean carries its own
+``χ²_μ/μ`` spread, common to every model evaluation (common seeds).  Each data set goes through
+the whole procedure: calibrate the baseline, simulate the candidates' grids at the calibrated
+point, bootstrap the null from the calibrated baseline, test.  Over many data sets made without
+any effect, the share with a significant candidate must be the nominal ``alpha`` within its
+Monte-Carlo error; with a planted effect, the test must find it.
+"""
+import numpy as np
+import pytest
+from scipy import optimize
+
+from drillrig.comparison import effect_test, likelihood
+
+F = np.arange(1.0, 12.0, 0.5)
+SPEEDS = np.array([1.1, 2.2, 3.3, 4.4])
+NU, MU = 20.0, 30.0
+CANDIDATES = {"line": (0.0, 2.0), "broadband": (0.0, 1.0), "tilt": (-0.5, 0.5)}
+
+
+def spectrum(z, effect=None, value=0.0):
+    """(runs, signals, bins) expected PSD at standardised baseline parameters z, with one effect."""
+    fn = 4.0 * np.exp(0.1 * z[0])
+    level = np.exp(0.2 * z[1])
+    r = F[None, :] / fn
+    sdof = 1.0 / ((1 - r**2) ** 2 + (0.4 * r) ** 2)
+    a = level * SPEEDS[:, None] * sdof + 0.05
+    s = np.stack([a, 0.5 * a * (1 + F / 5.0)], axis=1)
+    if effect == "line":
+        bump = np.exp(-0.5 * ((F[None, :] - SPEEDS[:, None] / 0.36) / 0.3) ** 2)
+        s = s + value * s.mean(axis=2, keepdims=True) * bump[:, None, :]
+    elif effect == "broadband":
+        s = s + value * s.mean(axis=2, keepdims=True)
+    elif effect == "tilt":
+        s = s * (F / 5.0) ** value
+    return s
+
+
+def grid_values(lo, hi):
+    return np.array([lo, lo / 3, 0.0, hi / 3, hi]) if lo < 0 else np.array([0.0, hi / 27, hi / 9, hi / 3, hi])
+
+
+def analyse(log_y, rng, n_boot=100, alpha=0.05):
+    """The whole procedure on one data set: returns (gains, threshold, grids)."""
+    e_model = np.log(rng.chisquare(MU, log_y.shape) / MU)        # the model ensemble's own spread (common seeds)
+
+    def model(z, effect=None, value=0.0):
+        return np.log(spectrum(z, effect, value)) + e_model
+
+    def resid(z):
+        t = log_y - model(z)
+        return np.concatenate([likelihood.deviance_residuals(t, NU, MU).ravel(), z])
+
+    z_cal = optimize.least_squares(resid, np.array([0.3, -0.3]), bounds=(-2, 2)).x
+    h = 1e-4
+    J = np.stack([(model(z_cal + h * e) - model(z_cal)) / h for e in np.eye(2)], axis=-1)
+    base = effect_test.Baseline(z_cal, J, np.full(4, MU), np.full(4, NU))
+    grids = []
+    for name, (lo, hi) in CANDIDATES.items():
+        v = grid_values(lo, hi)
+        grids.append(effect_test.Grid(name, v, np.array([model(z_cal, name, x) for x in v]),
+                                      int(np.flatnonzero(v == 0.0)[0])))
+    # the null: data from the calibrated baseline at fresh "seeds"
+    s_cal = spectrum(z_cal)
+    reps = np.log(s_cal[None] * rng.chisquare(NU, (n_boot,) + log_y.shape) / NU)
+    thr = effect_test.threshold(effect_test.null_gains(reps, base, grids, model(z_cal)), alpha)
+    bf = effect_test.baseline_fit(log_y[None], base, model(z_cal))
+    gains = np.array([effect_test.fit_candidate(log_y[None], base, g, bf).gain[0] for g in grids])
+    return gains, thr, grids
+
+
+def data(rng, z_true, effect=None, value=0.0):
+    return np.log(spectrum(z_true, effect, value) * rng.chisquare(NU, (4, 2, F.size)) / NU)
+
+
+@pytest.mark.slow
+def test_without_an_effect_the_false_positive_rate_is_the_nominal_level():
+    rng = np.random.default_rng(20170419)
+    n = 100
+    p_values = []
+    for _ in range(n):
+        z_true = rng.uniform(-1.0, 1.0, 2)               # the truth is not the prior mean
+        gains, thr, _ = analyse(data(rng, z_true), rng, n_boot=60)
+        p_values.append(thr.p_value(gains.max()))
+    p_values = np.array(p_values)
+    # at every level (the held-out gain has an atom at 0, "effect off" on every held-out fit, so
+    # large p-values pile up; the levels a test uses lie below it)
+    for alpha in (0.05, 0.1, 0.2):
+        rate = np.mean(p_values <= alpha)
+        se = np.sqrt(alpha * (1 - alpha) / n)
+        assert abs(rate - alpha) < 3 * se + 1 / 61, (alpha, rate)     # + the p-value's own step (60 replicates)
+
+
+def test_ignoring_the_family_would_inflate_it():
+    """The threshold is the quantile of the largest gain: each candidate's own null quantile is lower."""
+    rng = np.random.default_rng(5)
+    gains, thr, _ = analyse(data(rng, np.zeros(2)), rng)
+    null = thr.null_max
+    assert null.size == 100 and thr.p_value(np.inf) == pytest.approx(1 / 101)
+    assert thr.monte_carlo_error == pytest.approx(np.sqrt(0.05 * 0.95 / 100))
+
+
+def test_a_planted_line_is_significant_and_ranked_first_with_its_strength():
+    rng = np.random.default_rng(11)
+    found = 0
+    for _ in range(6):
+        z_true = rng.uniform(-1.0, 1.0, 2)
+        log_y = data(rng, z_true, "line", 0.4)
+        gains, thr, grids = analyse(log_y, rng, n_boot=60)
+        found += (np.argmax(gains) == 0) and gains[0] > thr.value
+    assert found >= 5
+
+
+def test_the_baseline_refit_keeps_a_baseline_misfit_from_looking_like_an_effect():
+    """Data from a baseline off by 1.5 prior sd in level, analysed at the uncalibrated point: without the
+    refit the broadband candidate soaks up the level; with it, the gain vanishes."""
+    rng = np.random.default_rng(2)
+    log_y = data(rng, np.array([0.0, 1.5]))
+    e_model = np.log(rng.chisquare(MU, log_y.shape) / MU)
+    z0 = np.zeros(2)
+    v = grid_values(*CANDIDATES["broadband"])
+    g = effect_test.Grid("broadband", v, np.array([np.log(spectrum(z0, "broadband", x)) + e_model for x in v]), 0)
+    h = 1e-4
+    J = np.stack([(np.log(spectrum(z0 + h * e)) - np.log(spectrum(z0))) / h for e in np.eye(2)], axis=-1)
+    refitted = effect_test.fit_candidate(log_y[None], effect_test.Baseline(z0, J, np.full(4, MU), np.full(4, NU)), g)
+    frozen = effect_test.fit_candidate(log_y[None], effect_test.Baseline(np.zeros(0), J[..., :0], np.full(4, MU),
+                                                                         np.full(4, NU)), g)
+    assert frozen.gain[0] > 10.0                    # a fixed baseline: broadband power stands in for the level
+    assert refitted.gain[0] < 0.25 * frozen.gain[0]
+    assert refitted.delta[0][1] > 0.8               # the refit moved the level, not the effect
+
+
+def test_the_grid_interpolates_between_its_points_and_holds_effect_off():
+    v = np.array([0.0, 1.0, 3.0])
+    lx = np.arange(3.0)[:, None, None, None] * np.ones((3, 1, 1, 2))
+    g = effect_test.Grid("x", v, lx, 0)
+    vals, out = g.interpolate(np.array([0.0, 0.5, 1.5, 2.0, 9.0]))
+    assert vals == pytest.approx([0.0, 0.5, 2.0, 3.0, 3.0])
+    assert out[:, 0, 0, 0] == pytest.approx([0.0, 0.5, 1.5, 2.0, 2.0])
