@@ -77,6 +77,8 @@ class Settings(AnalysisSettings):
     max_effects: int = 2                  # forward selection stops here
     calibrate_params: tuple[str, ...] | None = None   # None: every parameter with a prior
     jacobian_step: float = 0.2            # prior sd
+    ground_speed: bool = True             # estimate the ground-speed factor and use it when it differs from 1
+    estimate_inputs: int = 2              # size the largest unexplained lines through the model (0: none)
     workers: int | None = None
     peak_prominence_db: float = 6.0
     wavelength_tolerance: float = 0.1
@@ -523,7 +525,7 @@ class _Engine:
         for b in range(n):
             block = flat[b * n_runs:(b + 1) * n_runs]
             if not any(isinstance(x, Failure) for x in block):
-                reps.append(np.log(np.maximum(np.array(block), 1e-300)))
+                reps.append(np.log(np.maximum(self.target.band(np.array(block)), 1e-300)))
         if not reps:
             raise DrillrigError("every null data set failed to simulate")
         return np.array(reps)
@@ -550,8 +552,8 @@ def _candidate_points(engine: _Engine, z, name: str, s: Settings):
     return eff, main, units, (float(lo), float(hi)), values, off, points
 
 
-def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str], s: Settings, round_index: int,
-                    lengths) -> tuple[Round, dict]:
+def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str], s: Settings,
+                    round_index: int) -> tuple[Round, dict]:
     """Grids, fits, null, ranking of one forward-selection round."""
     t0 = time.perf_counter()
     z = np.asarray(cal.z, dtype=float)
@@ -669,6 +671,71 @@ def _calibration_from_set(engine: _Engine) -> Calibration:
                        jacobian=np.zeros((res.values.size, len(z))), residuals=res)
 
 
+def _trimmed_spectra(target: SpectralTarget) -> list:
+    """The measured spectra from 0 Hz to the band's top (what the evidence functions read)."""
+    n = target.frequency_hz_full.size
+    return [replace(r.spectrum, frequency_hz=r.spectrum.frequency_hz[:n],
+                    psd={sig: r.spectrum.psd[sig][:n] for sig in target.signals}) for r in target.runs]
+
+
+def _sigma_db(target: SpectralTarget, mu: np.ndarray) -> np.ndarray:
+    """Per-run standard uncertainty (dB) of measured − model in one bin: both sides' χ² spread."""
+    return np.sqrt(metrics.db_std(target.dof_measured) ** 2 + metrics.db_std(mu) ** 2)
+
+
+def estimate_ground_speed(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
+                          s: Settings) -> dict | None:
+    """The ground-speed factor (true / set speed) from the known-length lines (:mod:`.ground_speed`),
+    with the model at the set speeds as the lines' references; ``used`` when it differs from 1 by
+    more than twice its uncertainty."""
+    from drillrig.comparison import ground_speed
+
+    sigs = [x for x in ground_speed.DEFAULT_SIGNALS if x in target.signals]
+    if len({r.speed_mps for r in target.runs}) < 1 or not sigs:
+        return None
+    model_db = _to_db_dict(np.log(np.maximum(model_psd_full, 1e-300)), target.signals)
+    try:
+        g = ground_speed.estimate_ground_speed_factor(
+            [r.speed_mps for r in target.runs], _trimmed_spectra(target), lengths_m, model_spectra=model_db,
+            model_sigma_db=metrics.db_std(mu), signals=sigs, band_hz=s.band_of_interest_hz)
+    except DrillrigError as e:
+        log.info("no ground-speed factor: %s", e)
+        return None
+    if not (np.isfinite(g.value) and np.isfinite(g.uncertainty)):
+        return None
+    used = bool(abs(g.value - 1.0) > 2.0 * g.uncertainty)
+    return {"value": float(g.value), "uncertainty": float(g.uncertainty), "used": used,
+            "n_lines": int(sum(line.used for line in g.lines))}
+
+
+def describe_unexplained(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
+                         s: Settings, gsf: dict | None, params, effects, workers) -> list[dict]:
+    """What the final model (calibrated, selected effects on) leaves unexplained (:mod:`.residual`), and
+    the size of the input that would make the largest lines (``s.estimate_inputs`` of them)."""
+    from drillrig.comparison import residual
+
+    f = target.frequency_hz_full
+    measured_db = _to_db_dict(np.log(np.maximum(target.measured_psd_full, 1e-300)), target.signals)
+    model_db = _to_db_dict(np.log(np.maximum(model_psd_full, 1e-300)), target.signals)
+    s0 = target.runs[0].spectrum
+    items = residual.describe_residual(
+        f, measured_db, model_db, _sigma_db(target, mu)[:, None], [r.speed_mps for r in target.runs], lengths_m,
+        signals=target.signals, band_hz=s.band_of_interest_hz, resolution_hz=s0.resolution_hz, window=s0.window,
+        ground_speed_factor=gsf["value"] if gsf and gsf["used"] else None)
+    sized = 0
+    for item in items:
+        if sized >= s.estimate_inputs or item.kind not in ("speed_proportional", "fixed_frequency"):
+            continue
+        try:
+            residual.estimate_input_size(item, target.conditions(), f, measured_db, params=params, effects=effects,
+                                         seeds=s.seeds[:1], resolution_hz=s0.resolution_hz, overlap=s0.overlap,
+                                         window=s0.window, workers=workers)
+            sized += 1
+        except DrillrigError as e:
+            item.input_estimate = {"failed": str(e)}
+    return [{**item.to_json(), "text": item.sentence()} for item in items]
+
+
 def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequence[str] | None = None, *,
              model_effects: Sequence[tuple[str, dict]] = (), settings: Settings | None = None,
              calibration: Calibration | str | os.PathLike | bool | None = None, parameter_set=None,
@@ -706,9 +773,21 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         priors = {k: priors[k] for k in calibration.keys if k in priors}
     own = pool is None
     pool = pool or ModelPool(workers=s.workers, scheduler=scheduler, progress=progress)
-    lengths = known_lengths_m(base)
+    from drillrig.simulation.parameters import machine_lengths_m
+
+    lengths = machine_lengths_m(base)
     try:
         engine = _Engine(target, base, priors, s, pool, model_effects)
+        gsf = None
+        if s.ground_speed:
+            z_set = np.clip([priors[k].to_z(base[k]) for k in engine.problem.keys], -2.0, 2.0)
+            (start,) = engine.problem.summaries([engine.problem.point(z_set)], desc="model")
+            if not isinstance(start, Failure):
+                gsf = estimate_ground_speed(target, target.ensemble_mean(start, band=False), engine.mu, lengths, s)
+            if gsf is not None and gsf["used"]:
+                target = SpectralTarget(target.runs, signals=s.signals, band_of_interest_hz=s.band_of_interest_hz,
+                                        max_duration_s=s.max_duration_s, speed_factor=gsf["value"])
+                engine = _Engine(target, base, priors, s, pool, model_effects)
         t0 = time.perf_counter()
         if calibration is None:
             cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress)
@@ -719,7 +798,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         timing = {"candidates_s": 0.0, "null_s": 0.0, "null_simulation_s": 0.0, "calibration_s": t_cal}
         remaining = list(cands)
         while True:
-            rnd, det = _evaluate_round(engine, cal, remaining, s, len(rounds), lengths)
+            rnd, det = _evaluate_round(engine, cal, remaining, s, len(rounds))
             for k, v in det["timing"].items():
                 timing[k] += v
             rounds.append(rnd)
@@ -740,11 +819,29 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
             cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if priors else \
                 _calibration_from_set(engine)
             timing["calibration_s"] += time.perf_counter() - t1
+        # the final model: calibrated, every selected effect on (the last one at its fit)
+        last = rounds[-1].best
+        if last is None:
+            final_point = engine.problem.point(np.asarray(cal.z))
+        else:
+            z_last = np.clip(np.asarray(cal.z) + np.array([last.baseline_shift[k] for k in cal.keys]), -2.0, 2.0)
+            final_point = engine.problem.point(z_last, [(last.effect, {last.main_parameter: last.params[
+                last.main_parameter]} if last.main_parameter else {})])
+        (final,) = engine.problem.summaries([final_point], desc="model")
+        if isinstance(final, Failure):
+            final_point = engine.problem.point(np.asarray(cal.z))
+            (final,) = engine.problem.summaries([final_point], desc="model")
         n_sim = pool.n_simulations
         workers = pool.n_workers
     finally:
         if own:
             pool.close()
+    t_unexplained = time.perf_counter()
+    final_params = engine.problem.base.with_overrides(dict(final_point.overrides)) if final_point.overrides else \
+        engine.problem.base
+    unexplained = describe_unexplained(target, target.ensemble_mean(final, band=False), engine.mu, lengths, s, gsf,
+                                       final_params, final_point.effect_list(), s.workers)
+    timing["unexplained_s"] = time.perf_counter() - t_unexplained
     det0 = details[0]
     f = target.frequency_hz
     baseline_db = _to_db_dict(det0["x0"], s.signals)
@@ -761,9 +858,10 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         runs=[{"run_id": r.run_id, "path": r.path, "speed_mps": r.speed_mps, "pressure_kpa": r.pressure_kpa,
                "depth_mm": r.depth_mm, "window_s": list(r.window_s)} for r in target.runs],
         settings=s, rounds=rounds,
-        peaks=_peaks(target.runs, f, baseline_db, s, lengths),
+        peaks=_peaks(target.runs, f, baseline_db, s, known_lengths_m(base)),
         broadband=_broadband(target.runs, f, measured_db, baseline_db, s),
-        timing={}, frequency_hz=f, measured_db=measured_db, baseline_db=baseline_db, winner_db=winner_db)
+        timing={}, frequency_hz=f, measured_db=measured_db, baseline_db=baseline_db, winner_db=winner_db,
+        ground_speed_factor=gsf, unexplained=unexplained)
     diag.timing = {"total_s": time.perf_counter() - t_start, "processing_s": t_loaded - t_start,
                    "n_simulations": n_sim, "workers": workers, **timing}
     return diag

@@ -22,7 +22,6 @@ from drillrig.comparison.engine import Failure
 from drillrig.comparison.settings import SUMMARY_SIGNALS
 from drillrig.errors import DrillrigError
 from drillrig.processing.results import Spectrum
-from drillrig.runfile import open_run
 
 log = logging.getLogger(__name__)
 
@@ -47,20 +46,16 @@ class MeasuredRun:
         return f"{self.run_id} ({self.speed_mps:g} m/s, {self.pressure_kpa:g} kPa, {self.depth_mm:g} mm)"
 
 
-def load_run(path: str | os.PathLike) -> MeasuredRun:
-    """A run with its spectrum; a raw run without ``/processed`` is processed first (the
-    processing writes ``/processed`` and ``/analysis`` beside ``/raw``, which stays untouched)."""
+def load_run(path: str | os.PathLike, *, write_processed: bool = False) -> MeasuredRun:
+    """A run with its spectrum and conditions (:func:`drillrig.comparison.compare.load_spectrum`: a raw
+    run is processed in memory, leaving the file as it was, unless ``write_processed``)."""
     from drillrig.comparison.cli import conditions_from_run
-    from drillrig.processing import process_run
+    from drillrig.comparison.compare import load_spectrum
 
-    run = open_run(path)
-    if run.processed is None or "psd" not in run.analysis_kinds:
-        log.info("processing %s", path)
-        process_run(path)
-        run = open_run(path)
-    c = conditions_from_run(run)
-    return MeasuredRun(str(path), run.run_id, c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"],
-                       tuple(c["steady_window_s"]), Spectrum.from_run(run))
+    loaded = load_spectrum(path, write_processed=write_processed)
+    c = conditions_from_run(loaded)
+    return MeasuredRun(str(path), loaded.spectrum.run_id or c["run_id"], c["speed_mps"], c["hydraulic_pressure_kpa"],
+                       c["depth_mm"], tuple(map(float, c["steady_window_s"])), loaded.spectrum)
 
 
 @dataclass(frozen=True)
@@ -118,10 +113,13 @@ class SpectralTarget:
             raise DrillrigError(f"the band of interest {self.band_of_interest_hz} Hz holds {idx.size} PSD bins of "
                                 f"{s0.resolution_hz} Hz; widen it")
         self.frequency_hz = f[idx]
-        self.summarise = WelchSummary(self.signals, s0.resolution_hz, s0.overlap, s0.window,
-                                      slice(int(idx[0]), int(idx[-1]) + 1))
-        # measured PSD (n_runs, n_signals, n_bins) and dof per run
-        self.measured_psd = np.array([[r.spectrum.psd[s][idx] for s in self.signals] for r in self.runs])
+        self._lo = int(idx[0])
+        self.frequency_hz_full = f[: int(idx[-1]) + 1]          # from 0 Hz to the band's top
+        self.summarise = WelchSummary(self.signals, s0.resolution_hz, s0.overlap, s0.window, slice(0, int(idx[-1]) + 1))
+        # measured PSD (n_runs, n_signals, n_bins) over the band (and from 0 Hz) and dof per run
+        self.measured_psd_full = np.array([[r.spectrum.psd[s][: int(idx[-1]) + 1] for s in self.signals]
+                                           for r in self.runs])
+        self.measured_psd = self.measured_psd_full[..., self._lo:]
         self.dof_measured = np.array([_dof(r.spectrum) for r in self.runs])
         if not np.all(np.isfinite(self.dof_measured)):
             bad = [r.path for r, d in zip(self.runs, self.dof_measured) if not np.isfinite(d)]
@@ -155,16 +153,22 @@ class SpectralTarget:
             out.append(n_seeds * metrics.welch_dof(k, 100.0, s0.resolution_hz, s0.overlap, s0.window))
         return np.array(out)
 
-    def ensemble_mean(self, summaries: Sequence[Sequence[np.ndarray]]) -> np.ndarray:
-        """``(n_runs, n_signals, n_bins)`` ensemble-mean model PSD from ``summaries[run][seed]``."""
+    def ensemble_mean(self, summaries: Sequence[Sequence[np.ndarray]], band: bool = True) -> np.ndarray:
+        """``(n_runs, n_signals, n_bins)`` ensemble-mean model PSD from ``summaries[run][seed]``, over the
+        band of interest (``band=False``: from 0 Hz to the band's top, on ``frequency_hz_full``)."""
         failed = [s for per in summaries for s in per if isinstance(s, Failure)]
         if failed:
             raise DrillrigError(f"model run failed: {failed[0]}")
-        return np.array([np.mean(np.array(per), axis=0) for per in summaries])
+        mean = np.array([np.mean(np.array(per), axis=0) for per in summaries])
+        return mean[..., self._lo:] if band else mean
+
+    def band(self, psd: np.ndarray) -> np.ndarray:
+        """A summary's (or an array of them) bins over the band of interest."""
+        return np.asarray(psd)[..., self._lo:]
 
     def residuals(self, summaries: Sequence[Sequence[np.ndarray]]) -> Residuals:
         model = self.ensemble_mean(summaries)
-        return self.residuals_of(model, len(summaries[0]), signal_correlation(summaries))
+        return self.residuals_of(model, len(summaries[0]), signal_correlation(summaries, self._lo))
 
     def residuals_of(self, model_psd: np.ndarray, n_seeds: int, signal_corr: np.ndarray | None = None,
                      measured_psd: np.ndarray | None = None) -> Residuals:
@@ -184,16 +188,16 @@ class SpectralTarget:
         return sparse.block_diag([sparse.kron(c, self._bin_block)] * len(self.runs), format="csr")
 
 
-def signal_correlation(summaries) -> np.ndarray | None:
+def signal_correlation(summaries, lo: int = 0) -> np.ndarray | None:
     """Correlation between signals of the log-PSD estimation errors at one bin, from the ensemble's
-    seed-to-seed deviations pooled over runs and bins (``None`` with a single seed).
+    seed-to-seed deviations pooled over runs and the bins from ``lo`` on (``None`` with a single seed).
 
     The signals of one run share its terrain, so their PSD errors are correlated (the row-unit
     acceleration and the packer force by about 0.8): counted as independent they would overstate
     what the data know."""
     if len(summaries[0]) < 2:
         return None
-    logs = np.log(np.maximum(np.array(summaries, dtype=float), 1e-300))       # (runs, seeds, signals, bins)
+    logs = np.log(np.maximum(np.array(summaries, dtype=float)[..., lo:], 1e-300))   # (runs, seeds, signals, bins)
     dev = logs - logs.mean(axis=1, keepdims=True)
     x = dev.transpose(2, 0, 1, 3).reshape(logs.shape[2], -1)
     c = np.corrcoef(x)
