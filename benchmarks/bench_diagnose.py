@@ -1,43 +1,93 @@
-"""Wall time of ``diagnose`` over the 4 runs of a hidden-effect dataset x every candidate effect,
-with the default settings (2 seeds, 20 s cap, 5-point grid + 2 refinements, 2 processes),
-and where the time goes.
+"""Wall time of calibrate + diagnose over the 4 runs of a hidden-effect dataset × every candidate
+effect (the defaults: every parameter with a prior calibrated, 2 seeds, 20 s cap, the full
+bootstrap), where the time goes, and the speed-up on a Dask cluster of 1 vs 2 workers reached
+through ``scheduler`` (the same code path as ``drillrig diagnose --scheduler ADDR``).
 
-    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--jobs 2]
+    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2] [--bootstrap 100]
+                                                  [--scaling-only] [--no-scaling]
+
+The target (issue 9): the full diagnosis in < 5 min on this 2-core machine; near-linear speed-up
+from 1 to 2 Dask workers.  The load average is printed beside each figure: the machine is shared.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 
-from drillrig.comparison.diagnose import diagnose
-from drillrig.hidden_data import HIDDEN_DATASETS, write_hidden_dataset
+
+def _load() -> str:
+    try:
+        return "load %.2f %.2f %.2f" % os.getloadavg()
+    except (AttributeError, OSError):   # Windows has no getloadavg
+        return "load n/a"
+
+
+def _full(runs, a) -> None:
+    from drillrig.comparison.diagnose import diagnose
+
+    before = _load()
+    t = time.perf_counter()
+    d = diagnose(runs, workers=a.workers, bootstrap=a.bootstrap, progress=False)
+    wall = time.perf_counter() - t
+    tm = d.timing
+    print(d.table())
+    cal = d.calibration
+    print(f"\ncalibrate ({len(cal.keys)} parameters) + diagnose ({len(d.ranking)} candidates, {len(d.rounds)} "
+          f"round(s), {a.bootstrap} null replicates), {len(d.runs)} runs: {wall:.1f} s wall on {a.workers} "
+          f"local processes ({'<' if wall < 300 else '>='} 5 min); {before} before, {_load()} after")
+    print(f"  processing the raw runs   {tm['processing_s']:7.1f} s")
+    print(f"  calibration               {tm['calibration_s']:7.1f} s  ({cal.n_simulations} simulations in the first)")
+    print(f"  candidate grids           {tm['candidates_s']:7.1f} s")
+    print(f"  null (bootstrap)          {tm['null_s']:7.1f} s  (simulating {tm['null_simulation_s']:.1f} s)")
+    print(f"  unexplained, input sizes  {tm['unexplained_s']:7.1f} s")
+    print(f"  {tm['n_simulations']} simulations, {wall / max(tm['n_simulations'], 1) * a.workers:.2f} s "
+          f"per simulation and worker")
+
+
+def _scaling(runs, a) -> None:
+    """The same reduced diagnosis on a local Dask cluster of 1, then 2 single-threaded workers."""
+    from dask.distributed import LocalCluster
+
+    from drillrig.comparison.diagnose import diagnose
+
+    work = dict(candidates=["residue_clumps", "stone_impacts", "furrow_soil_strength"],
+                calibrate_params=("masses.boom_kg", "masses.row_unit_kg", "tires.packer.stiffness_n_per_m"),
+                bootstrap=a.scaling_bootstrap, max_effects=1, estimate_inputs=0, progress=False)
+    walls = {}
+    for n in (1, 2):
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+            before = _load()
+            t = time.perf_counter()
+            d = diagnose(runs, work["candidates"], scheduler=cluster.scheduler_address,
+                         **{k: v for k, v in work.items() if k != "candidates"})
+            walls[n] = time.perf_counter() - t
+            print(f"Dask, {n} worker(s) at {cluster.scheduler_address}: {walls[n]:.1f} s wall "
+                  f"({d.timing['n_simulations']} simulations; {before} before, {_load()} after)")
+    print(f"speed-up 1 → 2 workers: {walls[1] / walls[2]:.2f}x (2.0 is linear)")
 
 
 def main() -> None:
+    from drillrig.hidden_data import HIDDEN_DATASETS, write_hidden_dataset
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dataset", default="hidden_a")
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--bootstrap", type=int, default=100)
+    ap.add_argument("--scaling-bootstrap", type=int, default=19)
+    ap.add_argument("--scaling-only", action="store_true")
+    ap.add_argument("--no-scaling", action="store_true")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         runs = write_hidden_dataset(tmp, next(s for s in HIDDEN_DATASETS if s.name == a.dataset))   # raw runs
-        t_make = time.perf_counter() - t
-        t = time.perf_counter()
-        diag = diagnose(runs, n_jobs=a.jobs)
-        wall = time.perf_counter() - t
-    print(f"(made the {len(runs)} raw runs of {a.dataset} in {t_make:.1f} s, not counted below)")
-    tm = diag.timing
-    print(diag.table())
-    print(f"\ndiagnose, {len(diag.runs)} runs x {len(diag.ranking)} candidates: {wall:.1f} s wall on {a.jobs} processes")
-    print(f"  processing the raw runs   {tm['processing_s']:6.1f} s")
-    print(f"  simulations               {tm['simulation_s']:6.1f} s  ({tm['n_simulations']} runs in "
-          f"{tm['n_evaluations']} evaluations, {tm['simulation_s'] / max(tm['n_simulations'], 1):.2f} s wall each)")
-    print(f"  model spectra and errors  {tm['spectra_s']:6.1f} s")
-    rest = wall - tm["processing_s"] - tm["simulation_s"] - tm["spectra_s"]
-    print(f"  peaks, fits, the rest     {rest:6.1f} s")
-    for name, c in tm["per_candidate"].items():
-        print(f"    {name:<28} {c['wall_s']:6.1f} s  {c['n_evaluations']} evaluations, {c['n_simulations']} simulations")
+        print(f"(made the {len(runs)} raw runs of {a.dataset} in {time.perf_counter() - t:.1f} s, not counted)")
+        if not a.scaling_only:
+            _full(runs, a)
+        if not a.no_scaling:
+            print()
+            _scaling(runs, a)
 
 
 if __name__ == "__main__":

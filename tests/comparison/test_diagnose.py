@@ -1,12 +1,16 @@
-"""drillrig diagnose on field-like datasets with a hidden effect (issue 5 §3, §4).
+"""drillrig diagnose (comparison.diagnose): calibrated baseline, candidate fits, measured threshold,
+forward selection, failed runs, JSON/HTML — on field-like datasets the diagnosis was not made from.
 
-The datasets are the simulator with one effect switched on, played back as raw field runs
-(drillrig.fieldlike) on terrain seeds the diagnosis never uses; the truth is read from
-truth.json only to check the answer.  Simulation-heavy: short simulated windows, candidate
-subsets where a test is about one effect, one diagnosis per dataset shared by its tests.
+The datasets are the simulator with effects switched on (or an input outside the library), on a
+baseline whose masses, tires, soil and damping are off by up to ±10 % (``hidden_data.draw_nuisance``),
+played back as field-like raw runs (calibration errors, sensor noise, ramps) on terrain seeds the
+diagnosis never uses; the truth is read only to check the answer.  Simulation-heavy: short windows,
+one model seed, a small bootstrap, a few calibrated parameters and candidate subsets; one
+diagnosis per dataset, shared by its tests.
 """
 import json
 import shutil
+import warnings
 from pathlib import Path
 
 import h5py
@@ -14,134 +18,190 @@ import numpy as np
 import pytest
 
 from drillrig.cli import main
+from drillrig.comparison import likelihood
+from drillrig.comparison.diagnose import default_candidates, diagnose, make_settings, parameter_grid
+from drillrig.comparison.engine import ModelPool, ModelPoint, Task
+from drillrig.comparison.targets import SpectralTarget, load_run, with_seed
+from drillrig.errors import DrillrigError
 from drillrig.fieldlike import write_fieldlike_run
-from drillrig.comparison.diagnose import default_candidates, diagnose, load_run
-from drillrig.hidden_data import (HIDDEN_DATASETS, HiddenDataset, dataset_complete, dataset_runs, read_truth,
-                                  write_hidden_dataset)
+from drillrig.hidden_data import (HIDDEN_DATASETS, HiddenDataset, dataset_complete, dataset_runs, draw_nuisance,
+                                  read_truth, write_hidden_dataset)
 from drillrig.simulation import Conditions, simulate
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
-FAST = dict(max_duration_s=15.0, grid_points=4, refine_evaluations=0, seeds=(0, 1))
-REFINED = {"hidden_a": 1, "hidden_b": 1}   # the refinement step is exercised on the two effect datasets
-PLUGIN = "plugin_effect:PackerWheelRunout"
-CANDIDATES = {
-    "hidden_a": ("residue_clumps", "stone_impacts", "furrow_soil_strength", "furrow_smoothing"),
-    "hidden_b": ("furrow_soil_strength", "residue_clumps", "furrow_smoothing", "coulomb_friction"),
-}
+STEADY_S = 16.0
+FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
+            calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0)
+TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 1.0}, first_seed=9600,
+                    nuisance=draw_nuisance(np.random.default_rng(9600), 0.1),
+                    more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.5}),))
+OUTSIDE = HiddenDataset("outside", "outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
+                        first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
 
 @pytest.fixture(scope="session")
-def datasets(tmp_path_factory):
-    """A private copy of each hidden dataset (made here if ``make sample-data`` has not run)."""
-    root = tmp_path_factory.mktemp("hidden")
-    made = {}
-
-    def get(name):
-        if name not in made:
-            spec = next(s for s in HIDDEN_DATASETS if s.name == name)
-            if dataset_complete(SAMPLE / name, spec):
-                shutil.copytree(SAMPLE / name, root / name)
-            else:
-                write_hidden_dataset(root, spec)
-            made[name] = root / name
-        return made[name]
-
-    return get
-
-
-@pytest.fixture(scope="session")
-def diagnosis(datasets):
+def made(tmp_path_factory):
+    root = tmp_path_factory.mktemp("diagnose_data")
     cache = {}
 
-    def get(name, candidates):
-        key = (name, candidates)
-        if key not in cache:
-            cache[key] = diagnose(dataset_runs(datasets(name)), candidates,
-                                  **{**FAST, "refine_evaluations": REFINED.get(name, 0)})
-        return cache[key]
+    def get(spec):
+        if spec.name not in cache:
+            cache[spec.name] = write_hidden_dataset(root, spec, steady_s=STEADY_S)
+        return cache[spec.name]
 
     return get
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["hidden_a", "hidden_b"])
-def test_the_hidden_effect_is_ranked_first_significant_and_lowers_every_run(name, datasets, diagnosis):
-    truth = read_truth(datasets(name))
-    d = diagnosis(name, CANDIDATES[name])
-    first = d.ranking[0]
-    assert first.effect == truth["effect"], d.table()
-    assert first.significant and not first.suspect, d.table()
-    assert d.best is first
-    assert all(a < b for a, b in zip(first.after_per_run_db, first.before_per_run_db)), d.table()
-    assert first.improvement_db > d.baseline["run_to_run_db"]
+@pytest.fixture(scope="session")
+def hidden_a(tmp_path_factory):
+    """A private copy of the bundled hidden_a dataset (made here if ``make sample-data`` has not run)."""
+    root = tmp_path_factory.mktemp("hidden")
+    spec = next(s for s in HIDDEN_DATASETS if s.name == "hidden_a")
+    if dataset_complete(SAMPLE / "hidden_a", spec):
+        shutil.copytree(SAMPLE / "hidden_a", root / "hidden_a")
+        return root / "hidden_a"
+    write_hidden_dataset(root, spec)
+    return root / "hidden_a"
 
 
-@pytest.mark.slow
-def test_the_fitted_parameters_land_near_the_hidden_ones(datasets, diagnosis):
-    a = diagnosis("hidden_a", CANDIDATES["hidden_a"]).ranking[0]
-    assert 0.5 < a.params["clumps_per_m"] / read_truth(datasets("hidden_a"))["params"]["clumps_per_m"] < 2.0
-    b = diagnosis("hidden_b", CANDIDATES["hidden_b"]).ranking[0]
-    assert b.params["packer_amplitude"] == pytest.approx(read_truth(datasets("hidden_b"))["params"]
-                                                         ["packer_amplitude"], abs=0.15)
+@pytest.fixture(scope="session")
+def two_effects(made):
+    return diagnose(made(TWO), ["residue_clumps", "furrow_soil_strength", "stone_impacts"], max_effects=2, **FAST)
 
 
-@pytest.mark.slow
-def test_on_the_control_no_candidate_is_significant(datasets, diagnosis):
-    assert read_truth(datasets("hidden_control"))["effect"] is None
-    d = diagnosis("hidden_control", None)
-    assert {c.effect for c in d.ranking} >= set(CANDIDATES["hidden_a"]) | set(CANDIDATES["hidden_b"])
-    assert not [c.effect for c in d.ranking if c.significant], d.table()
-    assert d.best is None
-    assert "No candidate" in d.sentences()[-1]
+# ------------------------------------------------------------------------------------------
+# grids and settings
+# ------------------------------------------------------------------------------------------
+def test_every_grid_holds_effect_off_and_reaches_the_ends_of_the_range():
+    v, off = parameter_grid(0.0, 5.0, 4)
+    assert off == 0 and v[0] == 0.0 and v[-1] == 5.0 and np.allclose(v[2:] / v[1:-1], 3.0)
+    v, off = parameter_grid(-0.9, 0.9, 4)
+    assert v[off] == 0.0 and v[0] == -0.9 and v[-1] == 0.9 and list(v) == sorted(v)
+    v, off = parameter_grid(1e3, 1e6, 4)        # a range that does not reach 0: off at its low end
+    assert off == 0 and v[0] == 1e3 and v[-1] == 1e6 and v.size == 5
 
 
-@pytest.mark.slow
-def test_the_furrow_peak_is_a_spatial_input_and_the_broadband_excess_grows_with_speed(diagnosis):
-    d = diagnosis("hidden_a", CANDIDATES["hidden_a"])
-    furrow = [p for p in d.peaks if p["signal"] == "ru_accel_z" and p["kind"] == "speed_proportional"
-              and (p.get("matches") or {}).get("length") == "furrow spacing along travel"]
-    assert furrow and len(furrow[0]["runs"]) >= 3
-    assert furrow[0]["wavelength_m"] == pytest.approx(0.36, rel=0.1)
-    ru = next(b for b in d.broadband if b["signal"] == "ru_accel_z")
-    assert ru["grows_with_speed"] and ru["slope_db_per_mps"] > 0      # residue clumps: more at speed
+def test_settings_keep_the_old_names_as_deprecated_aliases_and_refuse_unknown_ones():
+    with pytest.warns(DeprecationWarning, match="is deprecated"):
+        s = make_settings(n_jobs=3, band_hz=(1.0, 10.0))
+    assert s.workers == 3 and s.band_of_interest_hz == (1.0, 10.0)
+    with pytest.raises(DrillrigError, match="bootstrap"):
+        make_settings(bootstrapp=10)
 
 
-@pytest.mark.slow
-def test_a_user_plugin_effect_hidden_in_a_dataset_is_found(tmp_path):
-    spec = HiddenDataset("hidden_plugin", PLUGIN, {"runout_m": 0.008}, first_seed=9400)
-    runs = write_hidden_dataset(tmp_path, spec, steady_s=20.0)
-    assert PLUGIN not in default_candidates()       # named by import path: the user's, not drillrig's
-    d = diagnose(runs, [PLUGIN, "residue_clumps", "furrow_soil_strength"], **{**FAST, "refine_evaluations": 1})
-    assert d.ranking[0].effect == PLUGIN and d.ranking[0].significant, d.table()
-    assert all(a < b for a, b in zip(d.ranking[0].after_per_run_db, d.ranking[0].before_per_run_db))
-
-
-def test_a_raw_run_is_processed_and_its_raw_data_left_alone(tmp_path):
+def test_a_raw_run_is_processed_in_memory_and_its_file_left_as_it_was(tmp_path):
     res = simulate(Conditions(1.1, 5500.0, 25.0, duration_s=12.0, seed=9500))
     path = write_fieldlike_run(tmp_path / "run.h5", res, run_id="raw", seed=1)
-    with h5py.File(path) as h:
-        raw = h["raw/ru_accel_z"][:]
-        assert "processed" not in h
+    before = path.read_bytes()
     run = load_run(path)
+    assert path.read_bytes() == before
     with h5py.File(path) as h:
-        assert np.array_equal(h["raw/ru_accel_z"][:], raw)
-        assert "processed" in h and "psd" in h["analysis"]
-    assert run.speed_mps == 1.1 and 10.0 < run.duration_s <= 12.0
+        assert "processed" not in h
+    assert run.speed_mps == 1.1 and 10.0 < run.duration_s <= 12.0 and "ru_accel_z" in run.spectrum.psd
+
+
+# ------------------------------------------------------------------------------------------
+# the likelihood on the real simulator and the real processing chain
+# ------------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_on_field_like_runs_of_the_model_the_deviance_is_about_one_per_bin(made):
+    """The null the statistic rests on, checked on the simulator: field-like raw runs (the processing
+    chain of a measurement) of the model against its own ensemble (other seeds, processed() route)
+    give a deviance of ~1 per bin and ~5 % of bins beyond ±1.96; a baseline 30 % off does not."""
+    spec = HiddenDataset("null_check", None, {}, first_seed=9900)
+    target = SpectralTarget(made(spec), max_duration_s=STEADY_S)
+    with ModelPool(workers=2, progress=False) as pool:
+        def residuals(point):
+            tasks = [Task(with_seed(c, s), point, target.summarise) for c in target.conditions() for s in (0, 1, 2)]
+            out = pool.map(tasks)
+            return target.residuals([out[3 * i:3 * i + 3] for i in range(len(target.runs))]).normalised
+
+        d = residuals(ModelPoint())
+        off = residuals(ModelPoint.make({"masses.row_unit_kg": 45.0 * 1.3, "tires.packer.stiffness_n_per_m": 6e4}))
+    assert np.mean(d**2) == pytest.approx(1.0, abs=0.25)
+    assert 0.02 < np.mean(np.abs(d) > 1.96) < 0.09
+    assert np.mean(off**2) > 1.5 * np.mean(d**2)
+
+
+# ------------------------------------------------------------------------------------------
+# two planted effects on a nuisance baseline
+# ------------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_forward_selection_finds_two_planted_effects(two_effects):
+    d = two_effects
+    assert {c.effect for c in d.selected} == {"residue_clumps", "furrow_soil_strength"}, d.table()
+    first = d.rounds[0]
+    assert first.ranking[0].effect in ("residue_clumps", "furrow_soil_strength") and first.ranking[0].significant
+    assert d.rounds[1].model_effects[-1][0] == first.best.effect          # recalibrated with the winner on
+    assert "stone_impacts" not in {c.effect for c in d.selected}
+    for r in d.rounds:
+        assert np.isfinite(r.threshold) and r.n_null >= 19
 
 
 @pytest.mark.slow
-def test_the_command_prints_the_ranking_and_writes_json_and_a_report(datasets, tmp_path, capsys):
-    runs = [str(p) for p in dataset_runs(datasets("hidden_a"))]
+def test_the_fitted_strengths_land_near_the_planted_ones(two_effects):
+    fits = {c.effect: c for c in two_effects.selected}
+    assert 0.4 < fits["residue_clumps"].params["clumps_per_m"] / 1.0 < 2.5
+    assert 0.15 < fits["furrow_soil_strength"].params["packer_amplitude"] < 0.9
+    winner = two_effects.rounds[0].best
+    assert winner.verified is not None and "error_db" in winner.verified
+    assert winner.verified["error_db"] < winner.error_before_db                # the model, not the emulator
+    assert all(a < b for a, b in zip(winner.after_per_run_db, winner.before_per_run_db))
+
+
+# ------------------------------------------------------------------------------------------
+# an input outside the library
+# ------------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_an_input_outside_the_library_is_not_claimed_and_is_reported_unexplained(made):
+    d = diagnose(made(OUTSIDE), ["residue_clumps", "furrow_smoothing", "stone_impacts"],
+                 **{**FAST, "max_effects": 1})
+    assert not d.selected, d.table()
+    lines = [u for u in d.unexplained if u["kind"] == "speed_proportional"]
+    assert lines, d.table()
+    assert any(abs(u["wavelength_m"] / 1.5 - 1.0) < 0.05 for u in lines), d.table()
+
+
+# ------------------------------------------------------------------------------------------
+# the command: text, JSON, HTML, failed runs
+# ------------------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_report(hidden_a, tmp_path, capsys):
+    runs = [str(p) for p in dataset_runs(hidden_a)]
     out_json, report = tmp_path / "d.json", tmp_path / "report"
-    assert main(["diagnose", *runs, "--effects", "residue_clumps", "--grid", "3",
-                 "--max-duration", "10", "--json", str(out_json), "--report", str(report)]) == 0
+    assert main(["diagnose", *runs, "--effects", "residue_clumps,diagnose_plugins:PackerLift",
+                 "--params", "masses.row_unit_kg", "--seeds", "1", "--grid", "3", "--bootstrap", "19",
+                 "--max-duration", "12", "--max-effects", "1", "--workers", "2", "--no-progress",
+                 "--json", str(out_json), "--report", str(report)]) == 0
     text = capsys.readouterr().out
     assert "residue_clumps" in text and "before → after" in text and "diagnosis:" in text
+    assert "failed model runs:" in text and "PackerLift at lift_n = 6.67e+03 N" in text and "left its range" in text
     d = json.loads(out_json.read_text())
-    assert [r["effect"] for r in d["ranking"]][0] == "residue_clumps"
+    assert [r["effect"] for r in d["ranking"]][0] == "residue_clumps" and d["ranking"][0]["significant"]
     for row in d["ranking"]:
-        assert {"effect", "params", "error_before_db", "error_after_db", "significant", "suspect"} <= set(row)
-        assert row["error_after_db"] <= row["error_before_db"] + 1.0
-    assert d["peaks"] and {"signal", "kind", "runs"} <= set(d["peaks"][0])
-    assert (report / "index.html").exists() and (report / "diagnose_ru_accel_z.png").stat().st_size > 1000
-    assert "drillrig compare" in text   # the next step is printed
+        assert {"effect", "params", "error_before_db", "error_after_db", "significant", "suspect",
+                "p_value", "gain", "failures"} <= set(row)
+    lift = next(r for r in d["ranking"] if r["effect"].endswith("PackerLift"))
+    assert [f["value"] for f in lift["failures"]] == pytest.approx([20000 / 3, 20000])
+    assert {"params", "uncertainty", "warnings"} <= set(d["calibration"])
+    assert set(d["calibration"]["params"]) == {"masses.row_unit_kg"}
+    g = d["ground_speed_factor"]
+    assert g is None or {"value", "uncertainty"} <= set(g)
+    assert isinstance(d["unexplained"], list)
+    for u in d["unexplained"]:
+        assert {"kind", "wavelength_m", "frequency_hz", "signals", "excess_db", "input_estimate"} <= set(u)
+    page = (report / "index.html").read_text()
+    assert "left its range" in page and "lift_n = 6.67e+03 N" in page
+    assert (report / "diagnose_ru_accel_z.png").stat().st_size > 1000
+    assert "drillrig compare" in text and "--effect residue_clumps:clumps_per_m=" in text
+
+
+def test_the_command_names_a_bad_option_without_a_traceback(capsys):
+    assert main(["diagnose", "x.h5", "--bootstrap", "5"]) == 2
+    err = capsys.readouterr().err
+    assert "--bootstrap" in err and "Traceback" not in err
+
+
+def test_user_plugins_are_candidates_by_import_path_only():
+    assert "diagnose_plugins:PackerLift" not in default_candidates()
+    assert "residue_clumps" in default_candidates() and "furrow_input" not in default_candidates()
