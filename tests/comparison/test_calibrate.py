@@ -28,9 +28,10 @@ class LinearGaussianProblem:
     """r(z) = (A z - y) / sigma, plus the fit's unit prior on z: the posterior is Gaussian with
     precision AᵀA/σ² + I, known in closed form."""
 
-    def __init__(self, A, y, sigma, fail_beyond=np.inf):
+    def __init__(self, A, y, sigma, fail_beyond=np.inf, weights=None):
         self.A, self.y, self.sigma, self.fail_beyond = A, y, sigma, fail_beyond
         self.keys = [f"p{j}" for j in range(A.shape[1])]
+        self.weights = np.ones(len(self.keys)) if weights is None else np.asarray(weights, dtype=float)
         self.n_evaluations = 0
 
     def point(self, z, effects=()):
@@ -64,6 +65,21 @@ def test_the_fit_finds_the_analytic_posterior_mean_and_covariance(rng):
     assert cov == pytest.approx(np.linalg.inv(precision), rel=1e-6)
     assert z == pytest.approx(mean, abs=0.02 * np.sqrt(np.diag(cov).min()))   # within 2 % of a posterior sd
     assert not failures and n_eval < 15
+
+
+def test_a_flat_parameter_is_not_pulled_to_the_prior_mean(rng):
+    """An effect's parameter refitted beside the baseline has weight 0: only its range bounds it."""
+    A = rng.normal(size=(30, 2))
+    z_true = np.array([0.5, 1.5])
+    sigma = 1.0                                      # weak data: a unit prior would pull p1 towards 0
+    y = A @ z_true + sigma * rng.normal(size=30)
+    w = np.array([1.0, 0.0])
+    z, r, J, n_eval, failures = solve(LinearGaussianProblem(A, y, sigma, weights=w), np.zeros(2))
+    precision = A.T @ A / sigma**2 + np.diag(w)
+    mean = np.linalg.solve(precision, A.T @ y / sigma**2)
+    cov = posterior_covariance(J, None, weights=w)
+    assert cov == pytest.approx(np.linalg.inv(precision), rel=1e-6)
+    assert z == pytest.approx(mean, abs=0.02 * np.sqrt(np.diag(cov).min()))
 
 
 def test_correlated_residuals_widen_the_covariance_by_the_sandwich():

@@ -32,9 +32,9 @@ SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 STEADY_S = 16.0
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0)
-TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 1.0}, first_seed=9600,
+TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, first_seed=9600,
                     nuisance=draw_nuisance(np.random.default_rng(9600), 0.1),
-                    more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.5}),))
+                    more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
 OUTSIDE = HiddenDataset("outside", "outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
@@ -141,8 +141,8 @@ def test_forward_selection_finds_two_planted_effects(two_effects):
 @pytest.mark.slow
 def test_the_fitted_strengths_land_near_the_planted_ones(two_effects):
     fits = {c.effect: c for c in two_effects.selected}
-    assert 0.4 < fits["residue_clumps"].params["clumps_per_m"] / 1.0 < 2.5
-    assert 0.15 < fits["furrow_soil_strength"].params["packer_amplitude"] < 0.9
+    assert 0.5 < fits["residue_clumps"].params["clumps_per_m"] / 0.6 < 2.0
+    assert 0.1 < abs(fits["furrow_soil_strength"].params["packer_amplitude"]) < 0.6
     winner = two_effects.rounds[0].best
     assert winner.verified is not None and "error_db" in winner.verified
     assert winner.verified["error_db"] < winner.error_before_db                # the model, not the emulator

@@ -67,7 +67,8 @@ def analyse(log_y, rng, n_boot=100, alpha=0.05):
     # the null: data from the calibrated baseline at fresh "seeds"
     s_cal = spectrum(z_cal)
     reps = np.log(s_cal[None] * rng.chisquare(NU, (n_boot,) + log_y.shape) / NU)
-    thr = effect_test.threshold(effect_test.null_gains(reps, base, grids, model(z_cal)), alpha)
+    gains, objective = effect_test.null_gains(reps, base, grids, model(z_cal))
+    thr = effect_test.threshold(gains, alpha, objective)
     bf = effect_test.baseline_fit(log_y[None], base, model(z_cal))
     gains = np.array([effect_test.fit_candidate(log_y[None], base, g, bf).gain[0] for g in grids])
     return gains, thr, grids

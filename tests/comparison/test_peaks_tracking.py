@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from drillrig.comparison.diagnose import known_lengths_m, parameter_grid
+from drillrig.comparison.diagnose import known_lengths_m
 from drillrig.comparison.peaks_tracking import fit_resonance, match_length, track_peaks
 
 SPEEDS = [1.1, 2.2, 3.3, 4.4]
@@ -61,15 +61,6 @@ def test_known_lengths_follow_the_parameter_set_and_match_harmonics():
     assert match_length(0.35, lengths)[:2] == ("furrow spacing along travel", 1)
     assert match_length(2 * np.pi * 0.23 / 2, lengths)[:2] == ("packer-wheel circumference", 2)
     assert match_length(5.0, lengths) is None
-
-
-def test_parameter_grids_are_logarithmic_for_wide_one_sided_ranges():
-    g, log = parameter_grid(0.0, 5.0, 5)
-    assert log and g[0] == pytest.approx(0.05) and g[-1] == 5.0 and np.allclose(np.diff(np.log(g)), np.log(10) / 2)
-    g, log = parameter_grid(-0.9, 0.9, 5)
-    assert not log and np.allclose(g, [-0.9, -0.45, 0.0, 0.45, 0.9])
-    g, log = parameter_grid(0.2, 0.8, 3)
-    assert not log and np.allclose(g, [0.2, 0.5, 0.8])
 
 
 def test_a_fundamental_match_wins_over_a_closer_harmonic():

@@ -52,6 +52,7 @@ from scipy import optimize
 
 from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
 from drillrig.errors import DrillrigError
+from drillrig.simulation.priors import Prior
 
 log = logging.getLogger(__name__)
 
@@ -59,6 +60,7 @@ JSON_SCHEMA = "drillrig.calibration"
 JSON_VERSION = 1
 Z_BOUND = 2.0            # the prior range [lo, hi] is ±2 prior sd
 AT_BOUND_Z = 1.98
+EFFECT_KEY = "effect:"   # a fitted parameter of an effect in the model: "effect:<name>.<parameter>"
 
 
 # ------------------------------------------------------------------------------------------
@@ -130,6 +132,23 @@ def as_target(target, **options) -> CalibrationTarget:
     return SpectralTarget(runs, **options)
 
 
+def effect_prior(effect: str, parameter: str, value: float) -> Prior:
+    """A flat prior over an effect parameter's range, for fitting it with the baseline (forward
+    selection refits the effects it has added): log scale for a positive range (from ``hi/100``, or
+    below ``value``), linear for a signed one."""
+    from drillrig.simulation import get_effect
+
+    _, lo, hi, units = get_effect(effect).parameters[parameter]
+    lo, hi = float(lo), float(hi)
+    if lo >= 0.0 and hi > 0.0:
+        floor = max(lo, hi / 100.0)
+        lo_eff = min(floor, value / 2.0) if value > 0 else floor
+        return Prior(f"{EFFECT_KEY}{effect}.{parameter}", lo_eff, hi, "log",
+                     "a parameter of an effect in the model, fitted freely within its range", units, weight=0.0)
+    return Prior(f"{EFFECT_KEY}{effect}.{parameter}", lo, hi, "linear",
+                 "a parameter of an effect in the model, fitted freely within its range", units, weight=0.0)
+
+
 # ------------------------------------------------------------------------------------------
 # The fitting problem: model points, cached evaluations, Jacobians
 # ------------------------------------------------------------------------------------------
@@ -148,10 +167,25 @@ class FitProblem:
         self.conditions = list(target.conditions())
         self._summaries: dict[ModelPoint, list] = {}
 
+    @property
+    def weights(self) -> np.ndarray:
+        """Each parameter's prior weight (1: Gaussian prior; 0: flat within its range)."""
+        return np.array([self.priors[k].weight for k in self.keys], dtype=float)
+
     def point(self, z, effects: Sequence[tuple[str, dict]] = ()) -> ModelPoint:
+        """The model at ``z``: parameter-set overrides, and the values of the model effects' fitted
+        parameters (keys ``effect:<name>.<parameter>``), plus ``effects``."""
         z = np.asarray(z, dtype=float)
-        overrides = {k: self.priors[k].from_z(float(zk)) for k, zk in zip(self.keys, z)}
-        return ModelPoint.make(overrides, self.effects + [(n, dict(p)) for n, p in effects])
+        overrides, fitted = {}, {}
+        for k, zk in zip(self.keys, z):
+            v = self.priors[k].from_z(float(zk))
+            if k.startswith(EFFECT_KEY):
+                name, param = k[len(EFFECT_KEY):].rsplit(".", 1)
+                fitted.setdefault(name, {})[param] = v
+            else:
+                overrides[k] = v
+        model = [(n, {**p, **fitted.get(n, {})}) for n, p in self.effects]
+        return ModelPoint.make(overrides, model + [(n, dict(p)) for n, p in effects])
 
     def summaries(self, points: Sequence[ModelPoint], desc: str = "simulations") -> list:
         """``summaries[point][condition][seed]`` (cached); a point with a failed simulation gets its :class:`Failure`."""
@@ -263,6 +297,8 @@ class Calibration:
         new = Parameters(self.base.tree, self.base.origin)
         unc = self.uncertainty
         for k, v in self.params.items():
+            if k.startswith(EFFECT_KEY):
+                continue          # an effect's parameter is not a parameter-set leaf (it is in self.effects)
             leaf = new.leaf(k)
             u = f" {leaf.get('units')}" if leaf.get("units") else ""
             leaf["source"] = (f"calibrated {self.created}: {_num(v)} ± {_num(unc[k])}{u} (prior "
@@ -347,6 +383,7 @@ class FitOptions:
 def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(), bar=None):
     """Least squares of ``[r(z), z]`` from ``z0``; returns ``(z, r, J, n_evaluations, failures)``."""
     p = len(problem.keys)
+    w = problem.weights if p else np.zeros(0)
     z0 = np.clip(np.asarray(z0, dtype=float), -Z_BOUND, Z_BOUND)
     cache: dict[tuple, np.ndarray | Failure] = {}
     failures: list[str] = []
@@ -374,7 +411,7 @@ def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(
             if state["best"] is None:
                 raise DrillrigError(f"the model fails at the start of the calibration: {r}")
             r = 3.0 * state["best"]      # a failed point costs 9x the best: the trust region shrinks
-        return np.concatenate([r, z])
+        return np.concatenate([r, w * z])
 
     def full_jacobian(z, r):
         J, fl = problem.jacobian(z, r, options.step, effects)
@@ -395,7 +432,7 @@ def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(
             J = state["J"]
             state["J"] = J + np.outer(df - J @ dz, dz) / float(dz @ dz)   # Broyden's rank-one update
             state.update(zJ=np.array(z), fJ=r, fresh=False)
-        return np.vstack([state["J"], np.eye(p)])
+        return np.vstack([state["J"], np.diag(w)])
 
     z = z0
     r = fun(z)[:-p] if p else fun(z)
@@ -416,21 +453,24 @@ def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(
             break
         J = full_jacobian(z, r)
         # what would a Gauss-Newton step from here, with the fresh Jacobian, still gain?
-        lin = optimize.lsq_linear(np.vstack([J, np.eye(p)]), -np.concatenate([r, z]),
+        lin = optimize.lsq_linear(np.vstack([J, np.diag(w)]), -np.concatenate([r, w * z]),
                                   bounds=(-Z_BOUND - z, Z_BOUND - z))
-        now = float(r @ r + z @ z)
+        now = float(r @ r + (w * z) @ (w * z))
         if now - 2.0 * lin.cost < max(1.0, options.ftol * now):
             break
     return z, r, state["J"], state["n"], failures
 
 
-def posterior_covariance(J: np.ndarray, correlation=None, chi2: float | None = None, n_residuals: int = 0):
-    """``A⁻¹ (JᵀCJ + I) A⁻¹`` with ``A = JᵀJ + I``, scaled by the reduced χ² when it exceeds 1."""
+def posterior_covariance(J: np.ndarray, correlation=None, chi2: float | None = None, n_residuals: int = 0,
+                         weights: np.ndarray | None = None):
+    """``A⁻¹ (JᵀCJ + W) A⁻¹`` with ``A = JᵀJ + W`` (``W`` the prior weights, identity by default),
+    scaled by the reduced χ² when it exceeds 1."""
     p = J.shape[1]
-    A = J.T @ J + np.eye(p)
+    W = np.eye(p) if weights is None else np.diag(np.asarray(weights, dtype=float) ** 2)
+    A = J.T @ J + W
     CJ = J if correlation is None else correlation @ J
-    B = J.T @ np.asarray(CJ) + np.eye(p)
-    Ainv = np.linalg.inv(A)
+    B = J.T @ np.asarray(CJ) + W
+    Ainv = np.linalg.pinv(A)
     cov = Ainv @ B @ Ainv
     if chi2 is not None and n_residuals > p:
         cov *= max(1.0, chi2 / (n_residuals - p))
@@ -494,10 +534,11 @@ def fit(problem: FitProblem, options: FitOptions | None = None, progress: bool |
     opts = options or FitOptions()
     base, priors, pool = problem.base, problem.priors, problem.pool
     n0 = pool.n_simulations
-    z_set = np.array([priors[k].to_z(base[k]) for k in problem.keys])
-    z0 = z_set if z0 is None else np.asarray(z0, dtype=float)
-    outside = [k for k, z in zip(problem.keys, z0) if abs(z) > Z_BOUND]
-    z0 = np.clip(z0, -Z_BOUND, Z_BOUND)
+    if z0 is None:
+        z0 = np.array([priors[k].to_z(base[k]) for k in problem.keys])
+    z_start = np.asarray(z0, dtype=float)
+    outside = [k for k, z in zip(problem.keys, z_start) if abs(z) > Z_BOUND]
+    z0 = np.clip(z_start, -Z_BOUND, Z_BOUND)
     p = len(problem.keys)
     budget = opts.max_rounds * (opts.max_evaluations + p) + 1
     with progress_bar(total=budget, desc="calibrate", unit="model", quiet=progress is False) as bar:
@@ -508,9 +549,11 @@ def fit(problem: FitProblem, options: FitOptions | None = None, progress: bool |
         bar.total = bar.n
         bar.refresh()
     (res,) = problem.residuals([problem.point(z)])
-    cov = posterior_covariance(J, res.correlation, res.chi2, res.values.size) if p else np.zeros((0, 0))
-    warnings = [f"{k} = {base[k]:g} lies outside its prior range [{priors[k].lo:g}, {priors[k].hi:g}]: the fit "
-                f"started at the nearest bound" for k in outside]
+    cov = posterior_covariance(J, res.correlation, res.chi2, res.values.size, problem.weights) if p else \
+        np.zeros((0, 0))
+    warnings = [f"{k} = {priors[k].from_z(z_k):g} lies outside its prior range [{priors[k].lo:g}, "
+                f"{priors[k].hi:g}]: the fit started at the nearest bound"
+                for k, z_k in zip(problem.keys, z_start) if k in outside]
     warnings += identifiability_warnings(problem.keys, z, cov, opts)
     red = res.chi2 / max(res.values.size - p, 1)
     if red > 1.5:
@@ -519,7 +562,7 @@ def fit(problem: FitProblem, options: FitOptions | None = None, progress: bool |
     if failures:
         warnings.append(f"{len(failures)} simulation(s) failed during the fit, e.g. {failures[0]}")
     return Calibration(keys=problem.keys, priors=priors, z=z, z_covariance=cov, start_z=z0, base=base,
-                       target_description=problem.target.describe(), seeds=problem.seeds, effects=problem.effects,
-                       chi2=res.chi2, chi2_start=r_start.chi2, n_residuals=res.values.size, warnings=warnings,
+                       target_description=problem.target.describe(), seeds=problem.seeds,
+                       effects=problem.point(z).effect_list(), chi2=res.chi2, chi2_start=r_start.chi2, n_residuals=res.values.size, warnings=warnings,
                        jacobian=J, residuals=res, n_simulations=pool.n_simulations - n0, n_iterations=n_eval,
                        wall_s=time.perf_counter() - t0, failures=failures)

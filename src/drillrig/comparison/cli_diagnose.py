@@ -54,7 +54,7 @@ def run_diagnose(args) -> int:
 
 
 def register(subparsers) -> None:
-    p = subparsers.add_parser("diagnose", help="find the effects the model lacks, from runs at several speeds",
+    p = subparsers.add_parser("diagnose", help="rank the effects the model lacks, from runs at several speeds",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("runs", nargs="+", help="measured run files (processed or raw)")
     p.add_argument("--effects", action="append", default=[], metavar="A,B,…",

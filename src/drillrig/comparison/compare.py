@@ -57,6 +57,7 @@ import numpy as np
 import pandas as pd
 
 from drillrig.comparison import metrics, words
+from drillrig.comparison.settings import AnalysisSettings
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import Run, open_run
@@ -73,14 +74,13 @@ class ConditionsWarning(UserWarning):
 
 
 @dataclass(frozen=True)
-class Settings:
-    """The knobs of a comparison (all recorded in its JSON)."""
+class Settings(AnalysisSettings):
+    """The knobs of a comparison (all recorded in its JSON); ``band_of_interest_hz`` and
+    ``run_to_run_db`` are the :class:`~.settings.AnalysisSettings` diagnose shares."""
 
-    band_of_interest_hz: tuple[float, float] = (0.5, 15.0)
     bands_hz: tuple[tuple[float, float], ...] = ()
     threshold_db: float = 3.0
     z: float = 2.0
-    run_to_run_db: float = 0.58
     confidence: float = 0.95
     ensemble_percentiles: tuple[float, float] = (10.0, 90.0)
     prominence_db: float = 3.0

@@ -47,7 +47,7 @@ import numpy as np
 from scipy import stats
 
 from drillrig.comparison import effect_test, metrics, peaks_tracking
-from drillrig.comparison.calibrate import Calibration, FitOptions, FitProblem, fit
+from drillrig.comparison.calibrate import Calibration, FitOptions, FitProblem, effect_prior, fit
 from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
 from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
@@ -147,6 +147,7 @@ class CandidateResult:
     suspect: bool
     suspect_reason: str
     baseline_shift: dict            # standardised change of each baseline parameter at the fit
+    explained: float = float("nan")  # share of the baseline's excess deviance (over the null's median) removed
     evaluations: list[dict] = field(default_factory=list)
     failures: list[dict] = field(default_factory=list)
     verified: dict | None = None
@@ -183,6 +184,8 @@ class Round:
     null_max: list[float]
     n_null: int
     alpha: float
+    objective: float = float("nan")          # the calibrated baseline's deviance + prior on the data
+    null_objective: float = float("nan")     # its median on the null data sets (a model that is right)
 
     @property
     def best(self) -> CandidateResult | None:
@@ -193,7 +196,9 @@ class Round:
         return {"model_effects": [list(e) for e in self.model_effects],
                 "calibration": calibration_json(self.calibration),
                 "ranking": [c.to_json() for c in self.ranking], "threshold": self.threshold,
+                "objective": self.objective,
                 "null": {"replicates": self.n_null, "alpha": self.alpha, "max_gain": self.null_max,
+                         "median_objective": self.null_objective,
                          "false_positive_rate": self.alpha,
                          "monte_carlo_error": float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.n_null, 1)))},
                 "best": None if self.best is None else self.best.effect}
@@ -303,12 +308,14 @@ class Diagnosis:
             lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out) against the threshold "
                           f"{r.threshold:.1f} ({100 * r.alpha:g} % false-positive rate over the family, from "
                           f"{r.n_null} null replicates ± {100 * np.sqrt(r.alpha * (1 - r.alpha) / max(r.n_null, 1)):.1f} %)",
-                      f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'before → after dB':>18}  verdict"]
+                      f"baseline deviance {r.objective:.0f}; a right model leaves about {r.null_objective:.0f}",
+                      f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'explains':>8} "
+                      f"{'before → after dB':>18}  verdict"]
             for i, c in enumerate(r.ranking, 1):
                 verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
                 gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
                 lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.p_value:7.3g} "
-                             f"{c.error_before_db:7.2f} → {c.error_after_db:6.2f}   {verdict}")
+                             f"{100 * c.explained:7.0f}% {c.error_before_db:7.2f} → {c.error_after_db:6.2f}   {verdict}")
             fails = [(c, f) for c in r.ranking for f in c.failures]
             if fails:
                 lines += ["", "failed model runs:"] + [f"  {c.effect} at {f['value_text']}: {f['message']}"
@@ -467,11 +474,12 @@ class _Engine:
         self.log_y = np.log(target.measured_psd)
         self.mu = target.model_dof(len(s.seeds))
 
-    def with_effects(self, effects) -> _Engine:
+    def with_effects(self, effects, priors) -> _Engine:
+        """The same runs and cache with ``effects`` in the model and ``priors`` (baseline and effect keys) fitted."""
         new = _Engine.__new__(_Engine)
         new.__dict__.update(self.__dict__)
         p = self.problem
-        new.problem = FitProblem(p.target, p.base, p.priors, p.seeds, p.pool, list(effects))
+        new.problem = FitProblem(p.target, p.base, priors, p.seeds, p.pool, list(effects))
         new.problem._summaries = p._summaries          # same model points, same cache
         return new
 
@@ -558,7 +566,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
     t0 = time.perf_counter()
     z = np.asarray(cal.z, dtype=float)
     J = engine.jacobian(z) if len(z) else np.zeros(engine.log_y.shape + (0,))
-    base = effect_test.Baseline(z, J, engine.mu, engine.target.dof_measured)
+    base = effect_test.Baseline(z, J, engine.mu, engine.target.dof_measured, engine.problem.weights)
     specs = {name: _candidate_points(engine, z, name, s) for name in candidates}
     all_points = [p for spec in specs.values() for p in spec[-1]]
     log_xs = dict(zip(all_points, engine.log_x(all_points, f"candidates (round {round_index + 1})")))
@@ -584,8 +592,9 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
     # the null
     reps = engine.null_replicates(z, s.bootstrap, s.null_first_seed + 10_000 * round_index)
     t_null_sim = time.perf_counter()
-    null = effect_test.null_gains(reps, base, grids, x0)
-    thr = effect_test.threshold(null, s.alpha)
+    null, null_objective = effect_test.null_gains(reps, base, grids, x0)
+    thr = effect_test.threshold(null, s.alpha, null_objective)
+    base_objective = float(bf[0][0])
     before = _lsd_per_run(x0, engine.log_y)
     ranking = []
     for g in grids:
@@ -630,10 +639,11 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             held_out_params=[float(v) for v in f.held_out_values[0]], gain=gain,
             in_sample_gain=float(f.in_sample_gain[0]), p_value=thr.p_value(gain), significant=significant,
             suspect=bool(reasons), suspect_reason="; ".join(reasons),
-            baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])}, evaluations=ev, failures=failures))
+            baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
+            explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
-                s.alpha)
+                s.alpha, base_objective, float(np.median(null_objective)))
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_sim - t_grid}
     return rnd, {"x0": x0, "J": J, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}
@@ -809,14 +819,20 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
                 best.verified = verified
             if best is None or len(rounds) >= s.max_effects or len(remaining) <= 1:
                 break
-            # forward selection: the winner joins the model, the baseline is recalibrated with it
+            # forward selection: the winner joins the model and the baseline is recalibrated with it, the
+            # winner's main parameter fitted with it (and refitted with every later candidate)
             winner = (best.effect, {best.main_parameter: best.params[best.main_parameter]} if best.main_parameter
                       else {})
-            engine = engine.with_effects(list(engine.problem.effects) + [winner])
+            z_start = np.clip(np.asarray(cal.z) + np.array([best.baseline_shift[k] for k in cal.keys]), -2, 2)
+            fit_priors = dict(engine.problem.priors)
+            if best.main_parameter:
+                ep = effect_prior(best.effect, best.main_parameter, best.params[best.main_parameter])
+                fit_priors[ep.key] = ep
+                z_start = np.append(z_start, ep.to_z(best.params[best.main_parameter]))
+            engine = engine.with_effects(list(engine.problem.effects) + [winner], fit_priors)
             remaining = [c for c in remaining if c != best.effect]
             t1 = time.perf_counter()
-            z_start = np.clip(np.asarray(cal.z) + np.array([best.baseline_shift[k] for k in cal.keys]), -2, 2)
-            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if priors else \
+            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
                 _calibration_from_set(engine)
             timing["calibration_s"] += time.perf_counter() - t1
         # the final model: calibrated, every selected effect on (the last one at its fit)

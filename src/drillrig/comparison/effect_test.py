@@ -46,10 +46,15 @@ class Baseline:
     jacobian: np.ndarray
     dof_model: np.ndarray
     dof_measured: np.ndarray
+    prior_weight: np.ndarray | None = None     # per parameter: 1 Gaussian prior, 0 flat (default: all 1)
 
     @property
     def n_params(self) -> int:
         return int(self.z.size)
+
+    @property
+    def weights(self) -> np.ndarray:
+        return np.ones(self.n_params) if self.prior_weight is None else np.asarray(self.prior_weight, dtype=float)
 
 
 @dataclass(frozen=True)
@@ -108,20 +113,22 @@ def refit(log_y: np.ndarray, log_x: np.ndarray, base: Baseline, runs: np.ndarray
     mu = np.broadcast_to(base.dof_model[:, None, None], shape)
     mask = np.broadcast_to(runs[:, None, None], shape)
     delta = np.zeros((nb, p))
+    w = base.weights
     if p:
         J = base.jacobian[mask]                                # (n, p) on the fitted runs
         JJ = (J[:, :, None] * J[:, None, :]).reshape(J.shape[0], p * p)
+        ridge = 2.0 * np.diag(w) + 1e-9 * np.eye(p)
         for _ in range(iterations):
             t = t0[:, mask] - delta @ J.T                      # (nb, n)
             d1, d2 = _deviance_derivatives(t, nu[mask], mu[mask])
-            grad = -(d1 @ J) + 2.0 * (base.z + delta)
-            hess = (d2 @ JJ).reshape(nb, p, p) + 2.0 * np.eye(p)
+            grad = -(d1 @ J) + 2.0 * w * (base.z + delta)
+            hess = (d2 @ JJ).reshape(nb, p, p) + ridge
             delta = delta - np.linalg.solve(hess, grad[:, :, None])[:, :, 0]
             delta = np.clip(base.z + delta, -Z_BOUND, Z_BOUND) - base.z
         t0 = t0 - np.einsum("rsbp,np->nrsb", base.jacobian, delta)
     D = _deviance(t0, nu, mu)
     per_run = D.sum(axis=(2, 3))
-    objective = per_run[:, runs].sum(axis=1) + np.sum((base.z + delta) ** 2, axis=1)
+    objective = per_run[:, runs].sum(axis=1) + np.sum(w * (base.z + delta) ** 2, axis=1)
     return objective.reshape(lead), delta.reshape(*lead, p), per_run.reshape(*lead, shape[0])
 
 
@@ -188,18 +195,22 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
 
 
 def null_gains(replicates: np.ndarray, base: Baseline, grids: list[Grid], log_x0: np.ndarray,
-               per_segment: int = 4, chunk: int = 25) -> np.ndarray:
-    """Held-out gain of each candidate on each null data set: ``(n_replicates, n_candidates)``.
+               per_segment: int = 4, chunk: int = 25) -> tuple[np.ndarray, np.ndarray]:
+    """Held-out gain of each candidate on each null data set ``(n_replicates, n_candidates)``, and the
+    baseline's own objective (deviance + prior) on each ``(n_replicates,)``: what a model that is
+    right leaves.
 
     ``replicates`` (B, runs, signals, bins) are ``ln Y`` of data simulated from the calibrated
     baseline (fresh seeds), processed as the measurement was."""
     out = np.empty((replicates.shape[0], len(grids)))
+    base_obj = np.empty(replicates.shape[0])
     for s in range(0, replicates.shape[0], chunk):
         ys = replicates[s:s + chunk]
         bf = baseline_fit(ys, base, log_x0)
+        base_obj[s:s + chunk] = bf[0]
         for c, g in enumerate(grids):
             out[s:s + chunk, c] = fit_candidate(ys, base, g, bf, per_segment).gain
-    return out
+    return out, base_obj
 @dataclass(frozen=True)
 class Threshold:
     """The significance threshold of the largest held-out gain over the candidates, from its null."""
@@ -207,6 +218,14 @@ class Threshold:
     alpha: float
     value: float
     null_max: np.ndarray            # (B,) the largest gain of each null replicate
+    null_objective: np.ndarray = field(default_factory=lambda: np.zeros(0))   # (B,) baseline objective
+
+    def explained(self, objective_before: float, objective_after: float) -> float:
+        """The share of the baseline's excess over a right model (its objective minus the null's
+        median) that a candidate removes: about 1 for the missing effect, well below for an effect
+        that only trades a misfit it cannot make for one it can."""
+        excess = objective_before - (float(np.median(self.null_objective)) if self.null_objective.size else 0.0)
+        return float((objective_before - objective_after) / excess) if excess > 0 else 0.0
 
     def p_value(self, gain: float) -> float:
         """Family-wise p-value of a gain: the share of null replicates whose largest gain reaches it
@@ -219,9 +238,9 @@ class Threshold:
         return float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.null_max.size, 1)))
 
 
-def threshold(null: np.ndarray, alpha: float) -> Threshold:
+def threshold(null: np.ndarray, alpha: float, null_objective: np.ndarray | None = None) -> Threshold:
     """The (1 − alpha) quantile of the largest gain over candidates (``null``: (B, n_candidates)),
     floored at 0 (a candidate must at least improve the held-out likelihood)."""
     mx = null.max(axis=1) if null.size else np.zeros(0)
     value = float(np.quantile(mx, 1.0 - alpha, method="higher")) if mx.size else np.inf
-    return Threshold(alpha, max(value, 0.0), mx)
+    return Threshold(alpha, max(value, 0.0), mx, np.zeros(0) if null_objective is None else null_objective)

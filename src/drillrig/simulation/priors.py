@@ -37,6 +37,7 @@ class Prior:
     scale: str
     reason: str
     units: str = ""
+    weight: float = 1.0      # 0: flat within [lo, hi] (no Gaussian penalty), e.g. a selected effect's parameter
 
     # -- scaled coordinate --------------------------------------------------------------
     def to_x(self, value: float) -> float:
