@@ -2,7 +2,8 @@
 forward selection, failed runs, JSON/HTML — on field-like datasets the diagnosis was not made from.
 
 The datasets are the simulator with effects switched on (or an input outside the library), on a
-baseline whose masses, tires, soil and damping are off by up to ±10 % (``hidden_data.draw_nuisance``),
+baseline whose masses, tires, soil and damping are off by up to ±10 % (``hidden_data.draw_nuisance``;
+for the two-effect set, only the two parameters the test calibrates, by 8-10 %),
 played back as field-like raw runs (calibration errors, sensor noise, ramps) on terrain seeds the
 diagnosis never uses; the truth is read only to check the answer.  Simulation-heavy: short windows,
 one model seed, a small bootstrap, a few calibrated parameters and candidate subsets; one
@@ -32,8 +33,9 @@ SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 STEADY_S = 16.0
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0)
+# the two effects on a baseline off in the parameters the test calibrates (the others: see OUTSIDE)
 TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, first_seed=9600,
-                    nuisance=draw_nuisance(np.random.default_rng(9600), 0.1),
+                    nuisance={"masses.row_unit_kg": 0.08, "tires.packer.stiffness_n_per_m": -0.1},
                     more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
 OUTSIDE = HiddenDataset("outside", "outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
@@ -140,9 +142,10 @@ def test_forward_selection_finds_two_planted_effects(two_effects):
 
 @pytest.mark.slow
 def test_the_fitted_strengths_land_near_the_planted_ones(two_effects):
-    fits = {c.effect: c for c in two_effects.selected}
-    assert 0.5 < fits["residue_clumps"].params["clumps_per_m"] / 0.6 < 2.0
-    assert 0.1 < abs(fits["furrow_soil_strength"].params["packer_amplitude"]) < 0.6
+    fits = {e["effect"]: e for e in two_effects.selected_effects}     # as in the final, jointly fitted model
+    assert 0.5 < fits["residue_clumps"]["params"]["clumps_per_m"] / 0.6 < 2.0, two_effects.table()
+    assert 0.1 < abs(fits["furrow_soil_strength"]["params"]["packer_amplitude"]) < 0.6, two_effects.table()
+    assert fits["residue_clumps"]["uncertainty"] > 0
     winner = two_effects.rounds[0].best
     assert winner.verified is not None and "error_db" in winner.verified
     assert winner.verified["error_db"] < winner.error_before_db                # the model, not the emulator

@@ -40,15 +40,16 @@ def run_diagnose(args) -> int:
     d = diagnose(args.runs, candidates, model_effects=model, calibration=calibration,
                  parameter_set=args.parameter_set, scheduler=kw.pop("scheduler"), progress=kw.pop("progress"),
                  grid_points=args.grid, bootstrap=args.bootstrap, alpha=args.alpha, max_effects=args.max_effects,
+                 estimate_inputs=args.input_sizes,
                  calibrate_params=None if names is None else tuple(names), **kw)
     print(d.table())
     if args.json:
         print(f"\nJSON: {d.write_json(args.json)}")
     if args.report:
         print(f"report: {d.write_report(args.report)}")
-    if d.selected:
-        spec = " ".join(f"--effect {c.effect}" + (f":{c.main_parameter}={c.params[c.main_parameter]:.4g}"
-                                                  if c.main_parameter else "") for c in d.selected)
+    if d.selected_effects:
+        spec = " ".join(f"--effect {e['effect']}" + (f":{e['main_parameter']}={e['params'][e['main_parameter']]:.4g}"
+                                                     if e["main_parameter"] else "") for e in d.selected_effects)
         print(f"\nnext: drillrig compare {args.runs[0]} --sim {spec}")
     return 0
 
@@ -73,6 +74,8 @@ def register(subparsers) -> None:
                    "baseline (default 100)")
     p.add_argument("--alpha", type=float, default=0.05, help="false-positive rate over all candidates (default 0.05)")
     p.add_argument("--max-effects", type=int, default=2, help="forward selection stops after this many (default 2)")
+    p.add_argument("--input-sizes", type=int, default=2, metavar="N",
+                   help="size the N largest unexplained lines through the model's response (default 2; 0: none)")
     p.add_argument("--jobs", type=int, help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")

@@ -225,6 +225,7 @@ class Diagnosis:
     winner_db: dict = field(repr=False, default_factory=dict)
     ground_speed_factor: dict | None = None
     unexplained: list[dict] = field(default_factory=list)
+    final: Calibration | None = None        # the last calibration: baseline and every selected effect fitted
 
     # ---------------------------------------------------------------- shortcuts
     @property
@@ -238,8 +239,25 @@ class Diagnosis:
 
     @property
     def selected(self) -> list[CandidateResult]:
-        """The effects forward selection added, in order."""
+        """The effects forward selection added, in order (as fitted in their round)."""
         return [r.best for r in self.rounds if r.best is not None]
+
+    @property
+    def selected_effects(self) -> list[dict]:
+        """The selected effects as in the final model: parameters fitted jointly with the baseline and
+        with each other (the main parameter's uncertainty from the final calibration)."""
+        from drillrig.simulation import get_effect
+
+        if self.final is None:
+            return []
+        on = {n: get_effect(n).resolve(p) for n, p in self.final.effects}
+        unc = self.final.uncertainty
+        out = []
+        for c in self.selected:
+            key = f"effect:{c.effect}.{c.main_parameter}"
+            out.append({"effect": c.effect, "params": on.get(c.effect, c.params),
+                        "main_parameter": c.main_parameter, "uncertainty": unc.get(key)})
+        return out
 
     @property
     def best(self) -> CandidateResult | None:
@@ -279,9 +297,15 @@ class Diagnosis:
         if not self.selected:
             out.append(f"No candidate improves the held-out likelihood beyond what chance gives ({level}): the "
                        f"missing physics is not among the candidates tried, or there is none.")
+        final = {e["effect"]: e for e in self.selected_effects}
         for k, (r, c) in enumerate((r, r.best) for r in self.rounds if r.best is not None):
             lead = "The model most likely lacks" if k == 0 else "On top of that, it lacks"
-            out.append(f"{lead} {c.effect} ({_params_text(c)}): held-out gain {c.gain:.1f} (threshold "
+            e = final.get(c.effect)
+            fitted = _params_text(c) if e is None or not c.main_parameter else (
+                _value_text(c.main_parameter, e["params"][c.main_parameter], c.units)
+                + (f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else "")
+                + ", fitted with the baseline")
+            out.append(f"{lead} {c.effect} ({fitted}): held-out gain {c.gain:.1f} (threshold "
                        f"{r.threshold:.1f}, p = {c.p_value:.3g}); summary error {c.error_before_db:.2f} → "
                        f"{c.error_after_db:.2f} dB (held out), lower on "
                        f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of {len(self.runs)} runs.")
@@ -326,7 +350,7 @@ class Diagnosis:
         t = self.timing
         lines += ["", f"time: {t['total_s']:.1f} s ({t['n_simulations']} simulations on {t['workers']} workers; "
                       f"calibration {t['calibration_s']:.1f} s, candidates {t['candidates_s']:.1f} s, "
-                      f"null {t['null_s']:.1f} s)"]
+                      f"null {t['null_s']:.1f} s, unexplained and input sizes {t.get('unexplained_s', 0.0):.1f} s)"]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -343,7 +367,8 @@ class Diagnosis:
             "baseline": self.baseline,
             "ranking": [c.to_json() for c in self.ranking],
             "best": None if self.best is None else self.best.effect,
-            "selected": [{"effect": c.effect, "params": c.params} for c in self.selected],
+            "selected": self.selected_effects,
+            "final_calibration": None if self.final is None else calibration_json(self.final),
             "rounds": [r.to_json() for r in self.rounds],
             "unexplained": self.unexplained,
             "peaks": self.peaks, "broadband": self.broadband, "diagnosis": self.sentences(), "timing": self.timing,
@@ -814,13 +839,11 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
             rounds.append(rnd)
             details.append(det)
             best = rnd.best
-            if best is not None:
-                verified, _ = _verify(engine, cal, best, det)
-                best.verified = verified
-            if best is None or len(rounds) >= s.max_effects or len(remaining) <= 1:
+            if best is None:
                 break
+            best.verified, _ = _verify(engine, cal, best, det)
             # forward selection: the winner joins the model and the baseline is recalibrated with it, the
-            # winner's main parameter fitted with it (and refitted with every later candidate)
+            # winner's main parameter fitted jointly (and refitted with every later candidate)
             winner = (best.effect, {best.main_parameter: best.params[best.main_parameter]} if best.main_parameter
                       else {})
             z_start = np.clip(np.asarray(cal.z) + np.array([best.baseline_shift[k] for k in cal.keys]), -2, 2)
@@ -835,18 +858,11 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
             cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
                 _calibration_from_set(engine)
             timing["calibration_s"] += time.perf_counter() - t1
-        # the final model: calibrated, every selected effect on (the last one at its fit)
-        last = rounds[-1].best
-        if last is None:
-            final_point = engine.problem.point(np.asarray(cal.z))
-        else:
-            z_last = np.clip(np.asarray(cal.z) + np.array([last.baseline_shift[k] for k in cal.keys]), -2.0, 2.0)
-            final_point = engine.problem.point(z_last, [(last.effect, {last.main_parameter: last.params[
-                last.main_parameter]} if last.main_parameter else {})])
+            if len(rounds) >= s.max_effects or not remaining:
+                break
+        # the final model: the last calibration, every selected effect on at its jointly fitted value
+        final_point = engine.problem.point(np.asarray(cal.z))
         (final,) = engine.problem.summaries([final_point], desc="model")
-        if isinstance(final, Failure):
-            final_point = engine.problem.point(np.asarray(cal.z))
-            (final,) = engine.problem.summaries([final_point], desc="model")
         n_sim = pool.n_simulations
         workers = pool.n_workers
     finally:
@@ -877,7 +893,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         peaks=_peaks(target.runs, f, baseline_db, s, known_lengths_m(base)),
         broadband=_broadband(target.runs, f, measured_db, baseline_db, s),
         timing={}, frequency_hz=f, measured_db=measured_db, baseline_db=baseline_db, winner_db=winner_db,
-        ground_speed_factor=gsf, unexplained=unexplained)
+        ground_speed_factor=gsf, unexplained=unexplained, final=cal)
     diag.timing = {"total_s": time.perf_counter() - t_start, "processing_s": t_loaded - t_start,
                    "n_simulations": n_sim, "workers": workers, **timing}
     return diag

@@ -90,6 +90,11 @@ def write_report(d, directory: str | os.PathLike) -> Path:
     gsf = d.ground_speed_factor
     gs = (f"<p>Ground-speed factor {gsf['value']:.3f} ± {gsf['uncertainty']:.3f}"
           f"{' (used in the model runs)' if gsf.get('used') else ''}.</p>") if gsf else ""
+    sel = "".join(f"<li>{html.escape(e['effect'])}: "
+                  + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in e["params"].items()))
+                  + (f" (± {e['uncertainty']:.2g} on {html.escape(e['main_parameter'])})"
+                     if e.get("uncertainty") is not None else "") + "</li>"
+                  for e in d.selected_effects)
     imgs = "".join(f'<p><img src="{p.name}" alt="{p.stem}"></p>' for p in figs)
     lo, hi = d.settings.band_of_interest_hz
     page = f"""<!doctype html><html><head><meta charset="utf-8"><title>drillrig diagnosis</title>
@@ -101,6 +106,7 @@ Summary error: mean log-spectral distance over {lo:g}–{hi:g} Hz of {html.escap
 against the calibrated baseline; "after" errors are held out (each run at the fit made without it).</p>
 {gs}
 <h2>Diagnosis</h2><ul>{words}</ul>
+{f"<h2>The model with the effects found</h2><p>Fitted jointly with the baseline:</p><ul>{sel}</ul>" if sel else ""}
 {f"<h2>Unexplained</h2><ul>{unexpl}</ul>" if unexpl else ""}
 <h2>Candidates</h2>{"".join(rounds)}
 <h2>Calibrated baseline</h2>
