@@ -3,8 +3,8 @@ effect (the defaults: every parameter with a prior calibrated, 2 seeds, 20 s cap
 bootstrap), where the time goes, and the speed-up on a Dask cluster of 1 vs 2 workers reached
 through ``scheduler`` (the same code path as ``drillrig diagnose --scheduler ADDR``).
 
-    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2] [--bootstrap 100]
-                                                  [--scaling-only] [--no-scaling]
+    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2]
+                                                  [--bootstrap 100] [--scaling-only] [--no-scaling]
 
 The target (issue 9): the full diagnosis in < 5 min on this 2-core machine; near-linear speed-up
 from 1 to 2 Dask workers.  The load average is printed beside each figure: the machine is shared.
@@ -19,7 +19,7 @@ import time
 
 def _load() -> str:
     try:
-        return "load %.2f %.2f %.2f" % os.getloadavg()
+        return "load {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     except (AttributeError, OSError):   # Windows has no getloadavg
         return "load n/a"
 

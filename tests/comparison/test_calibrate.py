@@ -11,8 +11,15 @@ import numpy as np
 import pytest
 
 from drillrig.cli import main
-from drillrig.comparison.calibrate import (CalibrationTarget, FitOptions, Residuals, calibrate,
-                                           identifiability_warnings, posterior_covariance, solve)
+from drillrig.comparison.calibrate import (
+    CalibrationTarget,
+    FitOptions,
+    Residuals,
+    calibrate,
+    identifiability_warnings,
+    posterior_covariance,
+    solve,
+)
 from drillrig.comparison.engine import Failure
 from drillrig.errors import DrillrigError
 from drillrig.simulation import Conditions, Parameters, simulate

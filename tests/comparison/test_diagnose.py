@@ -11,7 +11,6 @@ diagnosis per dataset, shared by its tests.
 """
 import json
 import shutil
-import warnings
 from pathlib import Path
 
 import h5py
@@ -19,14 +18,19 @@ import numpy as np
 import pytest
 
 from drillrig.cli import main
-from drillrig.comparison import likelihood
 from drillrig.comparison.diagnose import default_candidates, diagnose, make_settings, parameter_grid
-from drillrig.comparison.engine import ModelPool, ModelPoint, Task
+from drillrig.comparison.engine import ModelPoint, ModelPool, Task
 from drillrig.comparison.targets import SpectralTarget, load_run, with_seed
 from drillrig.errors import DrillrigError
 from drillrig.fieldlike import write_fieldlike_run
-from drillrig.hidden_data import (HIDDEN_DATASETS, HiddenDataset, dataset_complete, dataset_runs, draw_nuisance,
-                                  read_truth, write_hidden_dataset)
+from drillrig.hidden_data import (
+    HIDDEN_DATASETS,
+    HiddenDataset,
+    dataset_complete,
+    dataset_runs,
+    draw_nuisance,
+    write_hidden_dataset,
+)
 from drillrig.simulation import Conditions, simulate
 
 SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"

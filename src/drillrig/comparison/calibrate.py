@@ -42,15 +42,16 @@ import json
 import logging
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, Sequence, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import pandas as pd
 from scipy import optimize
 
-from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
+from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.errors import DrillrigError
 from drillrig.simulation.priors import Prior
 
@@ -188,7 +189,8 @@ class FitProblem:
         return ModelPoint.make(overrides, model + [(n, dict(p)) for n, p in effects])
 
     def summaries(self, points: Sequence[ModelPoint], desc: str = "simulations") -> list:
-        """``summaries[point][condition][seed]`` (cached); a point with a failed simulation gets its :class:`Failure`."""
+        """``summaries[point][condition][seed]`` (cached); a point with a failed simulation gets its
+        :class:`Failure`."""
         from drillrig.comparison.targets import with_seed
 
         todo = list(dict.fromkeys(p for p in points if p not in self._summaries))
@@ -327,7 +329,7 @@ class Calibration:
                  f"(reduced χ² {self.reduced_chi2:.2f}); {self.n_iterations} evaluations, "
                  f"{self.n_simulations} simulations, {self.wall_s:.0f} s", "",
                  f"{'parameter':<38} {'prior range':>24} {'start':>11} {'fitted':>11} {'± sd':>10} {'sd/prior':>8}"]
-        for (k, v), zs, z0, s in zip(self.params.items(), self.z, self.start_z, self.sd_z):
+        for (k, v), z0, s in zip(self.params.items(), self.start_z, self.sd_z):
             pr = self.priors[k]
             rng = f"{_num(pr.lo)} .. {_num(pr.hi)}"
             lines.append(f"{k:<38} {rng:>24} {_num(pr.from_z(z0)):>11} {_num(v):>11} {_num(unc[k]):>10} "
@@ -441,7 +443,7 @@ def solve(problem: FitProblem, z0, options: FitOptions = FitOptions(), effects=(
     for _ in range(options.max_rounds):
         # least_squares starts with a trust radius of |x0|: shift the variables so that it is one prior sd
         shift = z - np.ones(p) / np.sqrt(p)
-        res = optimize.least_squares(lambda u: fun(u + shift), z - shift, jac=lambda u: jac(u + shift),
+        res = optimize.least_squares(lambda u, s=shift: fun(u + s), z - shift, jac=lambda u, s=shift: jac(u + s),
                                      bounds=(-Z_BOUND - shift, Z_BOUND - shift), method="trf", x_scale=1.0,
                                      ftol=options.ftol, xtol=options.xtol, gtol=1e-8,
                                      max_nfev=options.max_evaluations)
@@ -563,6 +565,7 @@ def fit(problem: FitProblem, options: FitOptions | None = None, progress: bool |
         warnings.append(f"{len(failures)} simulation(s) failed during the fit, e.g. {failures[0]}")
     return Calibration(keys=problem.keys, priors=priors, z=z, z_covariance=cov, start_z=z0, base=base,
                        target_description=problem.target.describe(), seeds=problem.seeds,
-                       effects=problem.point(z).effect_list(), chi2=res.chi2, chi2_start=r_start.chi2, n_residuals=res.values.size, warnings=warnings,
+                       effects=problem.point(z).effect_list(), chi2=res.chi2, chi2_start=r_start.chi2,
+                       n_residuals=res.values.size, warnings=warnings,
                        jacobian=J, residuals=res, n_simulations=pool.n_simulations - n0, n_iterations=n_eval,
                        wall_s=time.perf_counter() - t0, failures=failures)

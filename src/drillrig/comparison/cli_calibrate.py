@@ -71,7 +71,10 @@ def run_calibrate(args) -> int:
                                  parameter_set=base)
         kw = {k: kw[k] for k in ("seeds", "workers", "scheduler", "progress")}
     else:
+        if not args.speed_factor > 0:
+            raise DrillrigError(f"--speed-factor must be > 0 (got {args.speed_factor})")
         target = args.runs
+        kw["speed_factor"] = args.speed_factor
     c = calibrate(target, names, parameter_set=base, effects=effects, **kw)
     print(c.table())
     if args.out:
@@ -94,6 +97,9 @@ def register(subparsers) -> None:
                    help="fit to the calibration statements of a measured reference instead of runs: 'thesis' (the "
                         "thesis' field results) or a reference YAML (see drillrig compare --reference)")
     add_model_options(p, seeds=2)
+    p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
+                   help="ground-speed factor: the model runs at K × each run's set speed (default 1; diagnose "
+                        "estimates it)")
     p.add_argument("--out", metavar="YAML", help="write the calibrated parameter set")
     p.add_argument("--json", metavar="FILE", help="write the calibration record as JSON")
     p.set_defaults(func=run_calibrate)

@@ -39,16 +39,16 @@ import logging
 import os
 import time
 import warnings
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Sequence
 
 import numpy as np
 from scipy import stats
 
 from drillrig.comparison import effect_test, metrics, peaks_tracking
 from drillrig.comparison.calibrate import Calibration, FitOptions, FitProblem, effect_prior, fit
-from drillrig.comparison.engine import Failure, ModelPool, ModelPoint, Task
+from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
 from drillrig.errors import DrillrigError
@@ -199,9 +199,13 @@ class Round:
                 "objective": self.objective,
                 "null": {"replicates": self.n_null, "alpha": self.alpha, "max_gain": self.null_max,
                          "median_objective": self.null_objective,
-                         "false_positive_rate": self.alpha,
-                         "monte_carlo_error": float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.n_null, 1)))},
+                         "false_positive_rate": self.alpha, "monte_carlo_error": _mc_error(self.alpha, self.n_null)},
                 "best": None if self.best is None else self.best.effect}
+
+
+def _mc_error(alpha: float, n: int) -> float:
+    """Standard error of a false-positive rate ``alpha`` measured with ``n`` replicates (binomial)."""
+    return float(np.sqrt(alpha * (1 - alpha) / max(n, 1)))
 
 
 def calibration_json(c: Calibration) -> dict:
@@ -280,8 +284,10 @@ class Diagnosis:
                 hit = p.get("matches")
                 what = ("no known length" if hit is None else
                         f"as long as the {hit['length']} ({hit['length_m']:.2f} m" +
-                        (f", harmonic {hit['harmonic']})" if hit["harmonic"] > 1 else ")") + " — a hint, not an explanation")
-                out.append(f"{p['signal']}: peak moving with speed ({fs}): wavelength {p['wavelength_m']:.2f} m, {what}")
+                        (f", harmonic {hit['harmonic']})" if hit["harmonic"] > 1 else ")")
+                        + " — a hint, not an explanation")
+                out.append(f"{p['signal']}: peak moving with speed ({fs}): wavelength {p['wavelength_m']:.2f} m, "
+                           f"{what}")
             elif p["kind"] == "fixed":
                 m, mo = p["measured"], p.get("model")
                 model = (f"model {mo['fn_hz']:.2f} Hz, ζ = {mo['zeta']:.2f}" if mo else "no model peak")
@@ -291,7 +297,8 @@ class Diagnosis:
             if b["grows_with_speed"]:
                 out.append(f"{b['signal']}: broadband excess over the calibrated model grows with speed "
                            f"({b['slope_db_per_mps']:+.1f} dB per m/s, {b['excess_db'][0]:+.1f} dB at "
-                           f"{b['speeds_mps'][0]:g} m/s to {b['excess_db'][-1]:+.1f} dB at {b['speeds_mps'][-1]:g} m/s)")
+                           f"{b['speeds_mps'][0]:g} m/s to {b['excess_db'][-1]:+.1f} dB at "
+                           f"{b['speeds_mps'][-1]:g} m/s)")
         r0 = self.rounds[0]
         level = f"{100 * self.settings.alpha:g} % false-positive rate, {r0.n_null} null replicates"
         if not self.selected:
@@ -308,14 +315,14 @@ class Diagnosis:
             out.append(f"{lead} {c.effect} ({fitted}): held-out gain {c.gain:.1f} (threshold "
                        f"{r.threshold:.1f}, p = {c.p_value:.3g}); summary error {c.error_before_db:.2f} → "
                        f"{c.error_after_db:.2f} dB (held out), lower on "
-                       f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of {len(self.runs)} runs.")
+                       f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of "
+                       f"{len(self.runs)} runs.")
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
         return out
 
     def table(self) -> str:
-        s = self.settings
         cal = self.calibration
         lines = [f"diagnosis over {len(self.runs)} runs (" + ", ".join(
                      f"{r['run_id']} {r['speed_mps']:g} m/s" for r in self.runs) + ")",
@@ -327,11 +334,12 @@ class Diagnosis:
             lines.append(f"ground-speed factor {g['value']:.3f} ± {g['uncertainty']:.3f}"
                          + (" (used in the model runs)" if g.get("used") else ""))
         for k, r in enumerate(self.rounds):
+            added = r.model_effects[len(self.rounds[0].model_effects):]
             head = "candidates on the calibrated baseline" if k == 0 else \
-                f"round {k + 1}: on top of {', '.join(e[0] for e in r.model_effects[len(self.rounds[0].model_effects):])}"
+                f"round {k + 1}: on top of {', '.join(e[0] for e in added)}"
             lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out) against the threshold "
                           f"{r.threshold:.1f} ({100 * r.alpha:g} % false-positive rate over the family, from "
-                          f"{r.n_null} null replicates ± {100 * np.sqrt(r.alpha * (1 - r.alpha) / max(r.n_null, 1)):.1f} %)",
+                          f"{r.n_null} null replicates ± {100 * _mc_error(r.alpha, r.n_null):.1f} %)",
                       f"baseline deviance {r.objective:.0f}; a right model leaves about {r.null_objective:.0f}",
                       f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'explains':>8} "
                       f"{'before → after dB':>18}  verdict"]
@@ -339,7 +347,8 @@ class Diagnosis:
                 verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
                 gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
                 lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.p_value:7.3g} "
-                             f"{100 * c.explained:7.0f}% {c.error_before_db:7.2f} → {c.error_after_db:6.2f}   {verdict}")
+                             f"{100 * c.explained:7.0f}% {c.error_before_db:7.2f} → {c.error_after_db:6.2f}   "
+                             f"{verdict}")
             fails = [(c, f) for c in r.ranking for f in c.failures]
             if fails:
                 lines += ["", "failed model runs:"] + [f"  {c.effect} at {f['value_text']}: {f['message']}"
@@ -456,7 +465,8 @@ def _peaks(runs, f, model_db: dict, s: Settings, lengths) -> list[dict]:
 def _resonance_summary(res: list) -> dict:
     ok = [r for r in res if r.fit_ok] or res
     return {"fn_hz": float(np.median([r.fn_hz for r in ok])), "zeta": float(np.median([r.zeta for r in ok])),
-            "zeta_half_power": float(np.median([r.zeta_half_power for r in res])), "n_fits_ok": sum(r.fit_ok for r in res)}
+            "zeta_half_power": float(np.median([r.zeta_half_power for r in res])),
+            "n_fits_ok": sum(r.fit_ok for r in res)}
 
 
 def _broadband(runs, f, measured_db: dict, model_db: dict, s: Settings) -> list[dict]:
@@ -640,8 +650,9 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
                 reasons.append(f"fitted at the largest value that simulated ({_value_text(main, value, units)}); "
                                f"the next one failed")
             elif g.off < g.values.size - 1:
-                reasons.append(f"{main or 'the effect'} fitted at the bound of its range ({_value_text(main, value, units)};"
-                               f" range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
+                reasons.append(f"{main or 'the effect'} fitted at the bound of its range "
+                               f"({_value_text(main, value, units)}; range {bounds[0]:g} .. {bounds[1]:g} {units})"
+                               .replace(" )", ")"))
         if u <= 1e-9 and g.off > 0:
             if lo_i > 0:
                 reasons.append(f"fitted at the smallest value that simulated ({_value_text(main, value, units)}); "

@@ -14,7 +14,7 @@ import numpy as np
 
 
 def write_figures(d, directory: str | os.PathLike) -> list[Path]:
-    from matplotlib.figure import Figure   # not pyplot: no backend chosen here
+    from matplotlib.figure import Figure  # not pyplot: no backend chosen here
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)
     f = d.frequency_hz

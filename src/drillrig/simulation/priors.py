@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import fnmatch
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Iterable
+from typing import TYPE_CHECKING
 
 from drillrig.errors import ConfigError
 from drillrig.validate import check_choice, check_number, reject_unknown_keys, require_keys
