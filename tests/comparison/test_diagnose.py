@@ -204,9 +204,14 @@ def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_repor
 
 
 def test_the_command_names_a_bad_option_without_a_traceback(capsys):
-    assert main(["diagnose", "x.h5", "--bootstrap", "5"]) == 2
+    with pytest.raises(SystemExit) as e:
+        main(["diagnose", "x.h5", "--bootstrap", "5"])
+    assert e.value.code == 2
     err = capsys.readouterr().err
-    assert "--bootstrap" in err and "Traceback" not in err
+    assert "--bootstrap" in err and "[19, inf]" in err and "Traceback" not in err
+    assert main(["diagnose", "x.h5", "--effects", "residue_clumpz"]) == 2      # before any run is read
+    err = capsys.readouterr().err
+    assert "residue_clumpz" in err and "residue_clumps" in err
 
 
 def test_user_plugins_are_candidates_by_import_path_only():

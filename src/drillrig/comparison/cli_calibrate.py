@@ -12,19 +12,24 @@ from __future__ import annotations
 
 import argparse
 
+from drillrig.validate import arg_number
+
 
 def add_model_options(p: argparse.ArgumentParser, seeds: int) -> None:
     """Options calibrate and diagnose share: the model, its ensemble and where it runs."""
     p.add_argument("--parameter-set", metavar="YAML", help="simulator parameter set (default: the packaged one)")
     p.add_argument("--signals", nargs="+", metavar="SIGNAL", help="signals whose spectra are fitted "
                    "(default: ru_accel_z sf_accel_z boom_accel_z pw_force)")
-    p.add_argument("--band", nargs=2, type=float, default=(0.5, 15.0), metavar=("LO_HZ", "HI_HZ"),
+    p.add_argument("--band", nargs=2, type=arg_number(lo=0.0, units="Hz"), default=(0.5, 15.0),
+                   metavar=("LO_HZ", "HI_HZ"),
                    help="band of interest (default 0.5 15)")
-    p.add_argument("--seeds", type=int, default=seeds, help=f"terrain seeds per run in each ensemble (default {seeds})")
+    p.add_argument("--seeds", type=arg_number(lo=1, integer=True), default=seeds,
+                   help=f"terrain seeds per run in each ensemble (default {seeds})")
     p.add_argument("--first-seed", type=int, default=0, help="first terrain seed (default 0)")
-    p.add_argument("--max-duration", type=float, default=20.0,
+    p.add_argument("--max-duration", type=arg_number(lo=1.0, units="s"), default=20.0,
                    help="cap on each simulation's steady duration, s (default 20)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: all cores; 1 = in this process)")
+    p.add_argument("--workers", type=arg_number(lo=0, integer=True),
+                   help="local worker processes (default: all cores; 1 = in this process)")
     p.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler (tcp://host:8786) to run the simulations on")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
@@ -32,10 +37,8 @@ def add_model_options(p: argparse.ArgumentParser, seeds: int) -> None:
 def model_kwargs(args) -> dict:
     from drillrig.errors import DrillrigError
 
-    if args.seeds < 1:
-        raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
-    if args.workers is not None and args.workers < 0:
-        raise DrillrigError(f"--workers must be 0 or more (got {args.workers})")
+    if args.band[1] <= args.band[0]:
+        raise DrillrigError(f"--band: expected LO_HZ < HI_HZ, got {args.band[0]:g} {args.band[1]:g}")
     kw = {"seeds": tuple(range(args.first_seed, args.first_seed + args.seeds)), "workers": args.workers,
           "scheduler": args.scheduler, "progress": False if args.no_progress else None,
           "band_of_interest_hz": tuple(args.band), "max_duration_s": args.max_duration}
@@ -71,8 +74,6 @@ def run_calibrate(args) -> int:
                                  parameter_set=base)
         kw = {k: kw[k] for k in ("seeds", "workers", "scheduler", "progress")}
     else:
-        if not args.speed_factor > 0:
-            raise DrillrigError(f"--speed-factor must be > 0 (got {args.speed_factor})")
         target = args.runs
         kw["speed_factor"] = args.speed_factor
     c = calibrate(target, names, parameter_set=base, effects=effects, **kw)
@@ -97,7 +98,7 @@ def register(subparsers) -> None:
                    help="fit to the calibration statements of a measured reference instead of runs: 'thesis' (the "
                         "thesis' field results) or a reference YAML (see drillrig compare --reference)")
     add_model_options(p, seeds=2)
-    p.add_argument("--speed-factor", type=float, default=1.0, metavar="K",
+    p.add_argument("--speed-factor", type=arg_number(lo=0.5, hi=2.0), default=1.0, metavar="K",
                    help="ground-speed factor: the model runs at K × each run's set speed (default 1; diagnose "
                         "estimates it)")
     p.add_argument("--out", metavar="YAML", help="write the calibrated parameter set")

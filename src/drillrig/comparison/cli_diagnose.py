@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 
 from drillrig.comparison.cli_calibrate import add_model_options, model_kwargs
+from drillrig.validate import arg_number
 
 
 def run_diagnose(args) -> int:
@@ -26,8 +27,6 @@ def run_diagnose(args) -> int:
         args.workers = args.jobs
     if args.calibration and args.no_calibrate:
         raise DrillrigError("give --calibration FILE or --no-calibrate, not both")
-    if args.bootstrap < 19:
-        raise DrillrigError(f"--bootstrap must be at least 19 replicates for a 5 % threshold (got {args.bootstrap})")
     candidates = [e for item in args.effects for e in item.split(",") if e] if args.effects else None
     from drillrig.simulation import get_effect
 
@@ -69,14 +68,18 @@ def register(subparsers) -> None:
     p.add_argument("--params", action="append", default=[], metavar="A,B,…",
                    help="baseline parameters to calibrate and refit (default: all with a prior)")
     add_model_options(p, seeds=2)
-    p.add_argument("--grid", type=int, default=4, help="grid points per candidate besides 'off' (default 4)")
-    p.add_argument("--bootstrap", type=int, default=100, help="null data sets simulated from the calibrated "
+    p.add_argument("--grid", type=arg_number(lo=1, integer=True), default=4,
+                   help="grid points per candidate besides 'off' (default 4)")
+    p.add_argument("--bootstrap", type=arg_number(lo=19, integer=True), default=100,
+                   help="null data sets simulated from the calibrated "
                    "baseline (default 100)")
-    p.add_argument("--alpha", type=float, default=0.05, help="false-positive rate over all candidates (default 0.05)")
-    p.add_argument("--max-effects", type=int, default=2, help="forward selection stops after this many (default 2)")
-    p.add_argument("--input-sizes", type=int, default=2, metavar="N",
+    p.add_argument("--alpha", type=arg_number(lo=0.001, hi=0.5), default=0.05,
+                   help="false-positive rate over all candidates (default 0.05)")
+    p.add_argument("--max-effects", type=arg_number(lo=1, integer=True), default=2,
+                   help="forward selection stops after this many (default 2)")
+    p.add_argument("--input-sizes", type=arg_number(lo=0, integer=True), default=2, metavar="N",
                    help="size the N largest unexplained lines through the model's response (default 2; 0: none)")
-    p.add_argument("--jobs", type=int, help=argparse.SUPPRESS)   # old name of --workers
+    p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")
     p.set_defaults(func=run_diagnose)
