@@ -76,7 +76,7 @@ def main() -> None:
                 f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
                 f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
                 f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n")
-        out.write_text(note + out.read_text())
+        out.write_text(note + out.read_text().replace(str(data) + "/", "drillrig/data/"))   # no machine paths
         print(f"calibrated parameter set: {out}")
 
     diag = diagnose_reference("thesis", parameter_set=Parameters.load(out), params=PARAMS, seeds=seeds,

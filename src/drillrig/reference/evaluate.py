@@ -387,7 +387,8 @@ class RunSpread:
         ok = np.isfinite(x)
         sd = np.array([np.std(x[ok[:, j], j], ddof=1) if ok[:, j].sum() > 2 else math.nan
                        for j in range(x.shape[1])])
-        z = np.where(ok, (x - np.nanmean(x, axis=0)) / np.where(sd > 0, sd, 1.0), 0.0)
+        mean = np.array([np.mean(x[ok[:, j], j]) if ok[:, j].any() else 0.0 for j in range(x.shape[1])])
+        z = np.where(ok, (x - mean) / np.where(sd > 0, sd, 1.0), 0.0)
         corr = (z.T @ z) / max(x.shape[0] - 1, 1)
         np.fill_diagonal(corr, 1.0)
         return cls(tuple(st.id for st in statements), sd, np.clip(corr, -1.0, 1.0), ensemble.n_seeds)

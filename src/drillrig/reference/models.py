@@ -136,6 +136,10 @@ def compare_models(reference="thesis", models: Sequence[ModelEntry] | str | os.P
     for lab in labels or ():
         if lab not in known:
             raise ConfigError(f"no model {lab!r}{did_you_mean([lab], known)}; the models are {known}")
-    chosen = [m for m in entries if labels is None or m.label in labels]
-    return {m.label: compare_reference(ref, parameter_set=m.parameter_set, effects=list(m.effects),
-                                       overrides=m.overrides, label=m.label, **compare_kw) for m in chosen}
+    out = {}
+    for m in (m for m in entries if labels is None or m.label in labels):
+        c = compare_reference(ref, parameter_set=m.parameter_set, effects=list(m.effects), overrides=m.overrides,
+                              label=m.label, **compare_kw)
+        c.model.update(note=m.note, overrides=dict(m.overrides))
+        out[m.label] = c
+    return out

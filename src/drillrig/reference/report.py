@@ -257,8 +257,12 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
          "<th>validation set</th><th>all</th><th>wall time</th></tr>"]
     for label, c in comparisons.items():
         s = c.summary()
-        h.append(f"<tr><td>{html.escape(label)}</td><td><code>{html.escape(str(c.model.get('parameter_set')))}</code>"
-                 f"</td><td>{html.escape(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
+        note = f"<br><small>{html.escape(c.model['note'])}</small>" if c.model.get("note") else ""
+        over = c.model.get("overrides") or {}
+        over_txt = f"<br><small>with {html.escape(', '.join(f'{k} = {v:.4g}' for k, v in over.items()))}</small>" \
+            if over else ""
+        h.append(f"<tr><td>{html.escape(label)}{note}</td><td><code>{html.escape(str(c.model.get('parameter_set')))}"
+                 f"</code>{over_txt}</td><td>{html.escape(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
                  + "".join(f"<td>{s[x]['agree']}/{s[x]['total']}</td>" for x in ("calibration", "validation", "all"))
                  + f"<td>{c.wall_time_s:.0f} s</td></tr>")
     h.append("</table>")

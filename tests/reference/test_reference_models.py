@@ -1,0 +1,58 @@
+"""Models files (the models a reference is judged with side by side) and the packaged thesis ones."""
+import pytest
+import yaml
+
+from drillrig.errors import ConfigError
+from drillrig.reference.models import load_models, packaged_diagnosis, packaged_models
+from drillrig.simulation.parameters import Parameters
+
+
+def _write(tmp_path, models, **top):
+    path = tmp_path / "models.yaml"
+    path.write_text(yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1, "models": models, **top}))
+    return path
+
+
+def test_a_models_file_resolves_parameter_sets_beside_it_or_packaged(tmp_path):
+    (tmp_path / "mine.yaml").write_text(Parameters.load().to_yaml())
+    entries = load_models(_write(tmp_path, [
+        {"label": "packaged", "parameter_set": "sim/plotdrill.yaml"},
+        {"label": "mine", "parameter_set": "mine.yaml", "overrides": {"masses.row_unit_kg": 50.0},
+         "effects": [{"name": "loose_soil_depth", "params": {"softening_exponent": 0.5}}]}]))
+    assert [e.label for e in entries] == ["packaged", "mine"]
+    assert entries[1].parameter_set == tmp_path / "mine.yaml"
+    spec = entries[1].spec()
+    assert spec.parameters()["masses.row_unit_kg"] == 50.0
+    assert spec.effect_list == [("loose_soil_depth", {"softening_exponent": 0.5})]
+
+
+@pytest.mark.parametrize("models, match", [
+    ([{"label": "a"}, {"label": "a"}], r"models\[1\]: label 'a' is used twice"),
+    ([{"label": "a", "parameter_set": "nowhere.yaml"}], r"nowhere\.yaml: parameter set not found"),
+    ([{"label": "a", "overides": {}}], r"unknown key\(s\) \['overides'\] \(did you mean 'overrides'\?\)"),
+    ([{"label": "a", "overrides": {"masses.row_unit_kg": "heavy"}}], r"overrides\.masses\.row_unit_kg: expected a number"),
+    ([{"label": "a", "effects": [{"nam": "x"}]}], r"effects\[0\]: missing required key\(s\) \['name'\]"),
+])
+def test_malformed_models_files_are_refused_naming_the_entry(tmp_path, models, match):
+    with pytest.raises(ConfigError, match=match):
+        load_models(_write(tmp_path, models))
+
+
+def test_the_packaged_thesis_models_are_the_baseline_the_calibrated_set_and_an_effect():
+    path = packaged_models("thesis")
+    if path is None:
+        pytest.skip("the thesis models file is written by analysis/thesis_calibration.py")
+    entries = load_models(path)
+    assert [e.label for e in entries][:2] == ["baseline", "calibrated"]
+    calibrated = Parameters.load(entries[1].parameter_set)
+    base = Parameters.load(entries[0].parameter_set)
+    priors = base.priors()
+    for key, prior in priors.items():                       # fitted values stay in their prior range
+        assert prior.lo <= calibrated[key] <= prior.hi, key
+    moved = [k for k in priors if calibrated[k] != base[k]]
+    assert moved and all("calibrated" in calibrated.leaf(k)["source"] for k in moved)
+    assert "calibration statements" in entries[1].parameter_set.read_text().splitlines()[0]
+    effect = entries[2]
+    assert effect.effects and effect.parameter_set == entries[1].parameter_set
+    diagnosis = packaged_diagnosis("thesis")
+    assert diagnosis is not None and diagnosis["ranking"][0]["effect"] == effect.effects[0][0]
