@@ -30,7 +30,8 @@ def test_a_models_file_resolves_parameter_sets_beside_it_or_packaged(tmp_path):
     ([{"label": "a"}, {"label": "a"}], r"models\[1\]: label 'a' is used twice"),
     ([{"label": "a", "parameter_set": "nowhere.yaml"}], r"nowhere\.yaml: parameter set not found"),
     ([{"label": "a", "overides": {}}], r"unknown key\(s\) \['overides'\] \(did you mean 'overrides'\?\)"),
-    ([{"label": "a", "overrides": {"masses.row_unit_kg": "heavy"}}], r"overrides\.masses\.row_unit_kg: expected a number"),
+    ([{"label": "a", "overrides": {"masses.row_unit_kg": "heavy"}}],
+     r"overrides\.masses\.row_unit_kg: expected a number"),
     ([{"label": "a", "effects": [{"nam": "x"}]}], r"effects\[0\]: missing required key\(s\) \['name'\]"),
 ])
 def test_malformed_models_files_are_refused_naming_the_entry(tmp_path, models, match):
