@@ -52,7 +52,7 @@ def run60(cfg, cal):
 
 
 def _window(sc, t0, t1):
-    fs = sc.fs_hz
+    fs = sc.sample_rate_hz
     return slice(int(np.ceil(t0 * fs)), int(t1 * fs))
 
 
@@ -61,9 +61,9 @@ def _steady(sc):
     return _window(sc, tl.steady_start_s, tl.steady_end_s)
 
 
-def _fit_sine(x, fs_hz, f_guess):
+def _fit_sine(x, sample_rate_hz, f_guess):
     """Least-squares fit of mean + a sin(2π f t) + b cos(2π f t), frequency free: (f, amplitude)."""
-    t = np.arange(x.size) / fs_hz
+    t = np.arange(x.size) / sample_rate_hz
 
     def model(t, f, a, b, c):
         return a * np.sin(2 * np.pi * f * t) + b * np.cos(2 * np.pi * f * t) + c
@@ -75,8 +75,8 @@ def _fit_sine(x, fs_hz, f_guess):
     return f, np.hypot(a, b)
 
 
-def _periodogram_peak(x, fs_hz, band):
-    f, p = sps.periodogram(x - x.mean(), fs=fs_hz, window="hann")
+def _periodogram_peak(x, sample_rate_hz, band):
+    f, p = sps.periodogram(x - x.mean(), fs=sample_rate_hz, window="hann")
     sel = (f >= band[0]) & (f <= band[1])
     return f[sel][np.argmax(p[sel])]
 
@@ -136,15 +136,15 @@ def test_calibrated_tone_has_its_planted_frequency_and_amplitude(run60, channel,
     sc, _, eng = run60
     tone, = [t for t in sc.truth.tones_for(quantity) if t.origin == origin]
     x = eng[channel][_steady(sc)]
-    f_peak = _periodogram_peak(x, sc.fs_hz, (tone.frequency_hz - 1, tone.frequency_hz + 1))
-    f, amp = _fit_sine(x, sc.fs_hz, f_peak)
+    f_peak = _periodogram_peak(x, sc.sample_rate_hz, (tone.frequency_hz - 1, tone.frequency_hz + 1))
+    f, amp = _fit_sine(x, sc.sample_rate_hz, f_peak)
     assert f == pytest.approx(tone.frequency_hz, abs=0.005)
     # the planted noise under the tone sets the fit's standard error, sqrt(S(f) / T) (least squares in
     # noise of one-sided PSD S); across seeds the error is that size, so allow 4 of them
-    psd = sum(noise_psd(s, quantity, np.array([tone.frequency_hz]), sc.fs_hz)[0]
+    psd = sum(noise_psd(s, quantity, np.array([tone.frequency_hz]), sc.sample_rate_hz)[0]
               for s in sc.truth.noise_sources if quantity in s.rms)
-    psd += 2 * sc.truth.sensor_noise_rms[quantity] ** 2 / sc.fs_hz
-    standard_error = np.sqrt(psd / (x.size / sc.fs_hz))
+    psd += 2 * sc.truth.sensor_noise_rms[quantity] ** 2 / sc.sample_rate_hz
+    standard_error = np.sqrt(psd / (x.size / sc.sample_rate_hz))
     assert amp == pytest.approx(tone.amplitude, abs=max(rel_tol * tone.amplitude, 4 * standard_error))
 
 
@@ -153,7 +153,7 @@ def test_row_unit_peaks_are_the_furrow_and_opener_packer_passes_and_move_with_sp
     sc11 = SyntheticScenario(cfg, cal, speed_mps=1.1, duration_s=30.0)
     eng11 = cal["cxl25gp1_ru"].apply(_read_all(sc11)["ru_accel_z"])
     for sc, x, v in ((sc22, eng22["ru_accel_z"], 2.2), (sc11, eng11, 1.1)):
-        f, p = sps.welch(x[_steady(sc)], fs=sc.fs_hz, nperseg=8000)    # 0.25 Hz resolution
+        f, p = sps.welch(x[_steady(sc)], fs=sc.sample_rate_hz, nperseg=8000)    # 0.25 Hz resolution
         peaks, _ = sps.find_peaks(np.where(f < 0.5, 0.0, p))
         top2 = np.sort(f[peaks[np.argsort(p[peaks])[-2:]]])
         np.testing.assert_allclose(top2, [v / 0.66, v / 0.36], atol=0.25)    # thesis 4.3.1: v/0.66 m, v/0.36 m
@@ -166,12 +166,13 @@ def test_coloured_noise_has_its_stated_spectrum(run60):
     """Welch PSD of the calibrated load cell between the tones = the planted noise PSD + sensor noise."""
     sc, _, eng = run60
     x = eng["loadcell_pw"][_steady(sc)]
-    f, p = sps.welch(x, fs=sc.fs_hz, nperseg=4096)
+    f, p = sps.welch(x, fs=sc.sample_rate_hz, nperseg=4096)
     src, = [s for s in sc.truth.noise_sources if "pw_force" in s.rms]
-    expected = noise_psd(src, "pw_force", f, sc.fs_hz) + 2 * sc.truth.sensor_noise_rms["pw_force"] ** 2 / sc.fs_hz
+    fs = sc.sample_rate_hz
+    expected = noise_psd(src, "pw_force", f, fs) + 2 * sc.truth.sensor_noise_rms["pw_force"] ** 2 / fs
     band = (f > 8.0) & (f < 30.0)   # clear of the tones at 3.3 and 6.1 Hz
     assert np.mean(p[band]) / np.mean(expected[band]) == pytest.approx(1.0, rel=0.15)
-    assert _periodogram_peak(eng["sf_accel_z"][_steady(sc)], sc.fs_hz, (1.0, 40.0)) == pytest.approx(4.0, abs=0.35)
+    assert _periodogram_peak(eng["sf_accel_z"][_steady(sc)], fs, (1.0, 40.0)) == pytest.approx(4.0, abs=0.35)
 
 
 # -- IMU ----------------------------------------------------------------------------------
@@ -191,12 +192,12 @@ def test_imu_at_rest_reads_gravity_through_the_rest_attitude(run60):
 
 def test_gyro_rates_are_the_rates_of_the_orientation_the_accelerometers_see(run60):
     sc, _, eng = run60
-    n0, n = int(20 * sc.fs_hz), int(5 * sc.fs_hz)
+    n0, n = int(20 * sc.sample_rate_hz), int(5 * sc.sample_rate_hz)
     q = sc.engineering(n0, n + 1)
     rot = Rotation.from_euler("ZYX", np.column_stack([np.zeros(n + 1), q["boom_pitch"], q["boom_roll"]]))
     # body-frame rate over each step from the relative rotation R_k^-1 R_k+1
-    w_fd = (rot[:-1].inv() * rot[1:]).as_rotvec() * sc.fs_hz
-    t = (n0 + np.arange(n + 1)) / sc.fs_hz
+    w_fd = (rot[:-1].inv() * rot[1:]).as_rotvec() * sc.sample_rate_hz
+    t = (n0 + np.arange(n + 1)) / sc.sample_rate_hz
     sensed = sc.sensor_values(q, t)            # what the gyros measure, before sensor noise
     w_true = np.column_stack([sensed[f"boom_gyro_{a}"] for a in "xyz"])
     w_mid = 0.5 * (w_true[:-1] + w_true[1:])
@@ -227,7 +228,7 @@ def test_timeline_is_ordered_and_visible_in_the_pressures_and_link_angle(run60, 
     # without noise and planted tones, the physical link angle settles to within 2 % of the
     # lowering step at steady_start, and not earlier than 0.3 s before it
     q = sc.engineering(0, sc.n_total)
-    t = np.arange(sc.n_total) / sc.fs_hz
+    t = np.arange(sc.n_total) / sc.sample_rate_hz
     tones = sum(tn.amplitude * np.sin(2 * np.pi * tn.frequency_hz * t + tn.phase_rad)
                 for tn in sc.truth.tones_for("angle_ru_link"))
     dev = np.abs(q["angle_ru_link"] - tones - b["angle_ru_link_working_rad"])
@@ -244,7 +245,7 @@ def test_string_pot_departs_from_the_link_geometry_only_during_the_trip(run60):
     geom = sc.linkages.geometry
     length = linkage.cylinder_length_from_string_pot(eng["stringpot_ru_cyl"], geom.row_unit)
     departure = length - linkage.cylinder_length_from_link_angle(q["angle_ru_link"], geom.row_unit)
-    t = np.arange(sc.n_total) / sc.fs_hz
+    t = np.arange(sc.n_total) / sc.sample_rate_hz
     inside = (t > trip.start_s) & (t < trip.start_s + trip.duration_s)
     assert trip.peak_departure_m < 0                              # the rod is pushed in
     assert np.abs(departure[~inside]).max() < 6e-4               # sensor noise only (1e-4 m RMS)

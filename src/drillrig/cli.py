@@ -27,7 +27,7 @@ COMMANDS = {
     "diagnose": ("drillrig.comparison.cli_diagnose", "rank the effects the model lacks, from runs at several speeds"),
     "demo": ("drillrig.demo", "run the whole story on the embedded default"),
     "sweep": ("drillrig.studies.cli", "run a study of simulations on Dask (resumable)"),
-    "report": ("drillrig.studies.cli", "thesis-style figures (Figs. 4.5-4.12) for a set of processed runs"),
+    "report": ("drillrig.studies.cli_report", "thesis-style figures (Figs. 4.5-4.12) for a set of processed runs"),
     "init": ("drillrig.resources", "copy the packaged configs, calibrations and parameter sets into DIR for editing"),
     "export": ("drillrig.interop.cli", "write a run as CSV, netCDF, MATLAB or TDMS for other tools"),
     "import": ("drillrig.interop.cli", "turn a TDMS recording (LabVIEW, FlexLogger, …) into a raw run file"),
@@ -58,7 +58,7 @@ def _command_in(argv: list[str]) -> str | None:
 
 def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     """The parser; with ``argv`` naming a command, only that command's module is imported and registered."""
-    parser = argparse.ArgumentParser(prog="drillrig", description=__doc__.split("\n")[0],
+    parser = argparse.ArgumentParser(prog="drillrig", description=(__doc__ or "").partition("\n")[0],
                                      epilog="`drillrig COMMAND --help` describes each command.")
     parser.add_argument("--version", action=_Version)
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")

@@ -11,13 +11,13 @@ again without drillrig touching it.  Power loss kills the guardian too: then the
 drillrig process that opens the file repairs it.
 
 The guardian ignores Ctrl-C and lives in its own session or process group, so only the
-end of its writer ends it.  ``python -m drillrig.guardian`` is the guardian itself.
+end of its writer ends it.  ``python -m drillrig.guardian_process`` is the guardian itself (its
+own module: the writer's side here is imported by the run file, the guardian's side imports it).
 """
 from __future__ import annotations
 
 import logging
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -61,7 +61,7 @@ def _spawn() -> subprocess.Popen | None:
     kw: dict = {"start_new_session": True} if os.name != "nt" else {
         "creationflags": subprocess.CREATE_NEW_PROCESS_GROUP | getattr(subprocess, "CREATE_NO_WINDOW", 0)}
     try:
-        return subprocess.Popen([sys.executable, "-m", "drillrig.guardian"], stdin=subprocess.PIPE, bufsize=0,
+        return subprocess.Popen([sys.executable, "-m", "drillrig.guardian_process"], stdin=subprocess.PIPE, bufsize=0,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, close_fds=True, **kw)
     except OSError as e:
         log.warning("cannot start the run-file guardian (%s); a killed writer's file is repaired when next opened", e)
@@ -81,28 +81,3 @@ def _forget_in_child() -> None:
 
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_forget_in_child)
-
-
-def main() -> int:
-    for sig in ("SIGINT", "SIGHUP", "SIGTERM"):
-        if hasattr(signal, sig):
-            signal.signal(getattr(signal, sig), signal.SIG_IGN)
-    watched: list[str] = []
-    for raw in sys.stdin.buffer:
-        verb, _, path = raw.decode(errors="replace").rstrip("\n").partition(" ")
-        if verb == "watch" and path not in watched:
-            watched.append(path)
-        elif verb == "unwatch" and path in watched:
-            watched.remove(path)
-    for path in watched:      # the writer ended with these still open
-        try:
-            from drillrig.runfile import recover_run
-
-            recover_run(path, wait_s=3600.0)
-        except Exception:     # noqa: BLE001 - nobody to tell; the next open repairs it
-            pass
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -63,7 +63,7 @@ def write_sample_runs(out_dir: str | Path, *, if_missing: bool = False,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m drillrig.sample_data", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m drillrig.sample_data", description=(__doc__ or "").partition("\n")[0])
     ap.add_argument("--out", default="sample_data", help="directory for the run files (default: sample_data)")
     ap.add_argument("--if-missing", action="store_true", help="write only the runs that are missing")
     ap.add_argument("--no-hidden", action="store_true", help="skip the hidden-effect datasets (hidden_*/)")

@@ -34,4 +34,3 @@ CANONICAL_SIGNALS: dict[str, SignalSpec] = {
     )
 }
 
-ACCELERATION_SIGNALS = tuple(n for n, s in CANONICAL_SIGNALS.items() if s.units == "m/s^2")

@@ -49,6 +49,7 @@ from scipy.spatial.transform import Rotation
 from drillrig.calibration import CalibrationSet
 from drillrig.constants import G_MPS2
 from drillrig.daqconfig import DaqConfig
+from drillrig.deprecation import renamed_parameters
 from drillrig.errors import ConfigError
 from drillrig.processing import linkage as linkage_mod
 from drillrig.runfile import RunWriter
@@ -150,10 +151,10 @@ def _stream_seed(seed: int, name: str) -> np.random.SeedSequence:
 class _ColouredNoise:
     """Unit-variance filtered Gaussian noise whose filter state carries across blocks."""
 
-    def __init__(self, src: NoiseSource, fs_hz: float, seed: int):
+    def __init__(self, src: NoiseSource, sample_rate_hz: float, seed: int):
         btype = "bandpass" if src.kind == "bandpass" else "lowpass"
         wn = src.band_hz if src.kind == "bandpass" else src.band_hz[0]
-        self.sos = sps.butter(src.order, wn, btype=btype, fs=fs_hz, output="sos")
+        self.sos = sps.butter(src.order, wn, btype=btype, fs=sample_rate_hz, output="sos")
         _, h = sps.sosfreqz(self.sos, worN=1 << 16)
         self.gain = 1.0 / np.sqrt(np.mean(np.abs(h) ** 2))   # white unit variance in → unit variance out
         self.zi = np.zeros((self.sos.shape[0], 2))
@@ -166,11 +167,12 @@ class _ColouredNoise:
         return self.gain * y
 
 
-def noise_psd(src: NoiseSource, quantity: str, frequency_hz: np.ndarray, fs_hz: float) -> np.ndarray:
+@renamed_parameters(fs_hz="sample_rate_hz")
+def noise_psd(src: NoiseSource, quantity: str, frequency_hz: np.ndarray, sample_rate_hz: float) -> np.ndarray:
     """One-sided PSD (units²/Hz) that ``src`` plants on ``quantity`` at full envelope."""
-    cn = _ColouredNoise(src, fs_hz, 0)
-    _, h = sps.sosfreqz(cn.sos, worN=np.asarray(frequency_hz, float), fs=fs_hz)
-    return src.rms[quantity] ** 2 * cn.gain ** 2 * np.abs(h) ** 2 * 2.0 / fs_hz
+    cn = _ColouredNoise(src, sample_rate_hz, 0)
+    _, h = sps.sosfreqz(cn.sos, worN=np.asarray(frequency_hz, float), fs=sample_rate_hz)
+    return src.rms[quantity] ** 2 * cn.gain ** 2 * np.abs(h) ** 2 * 2.0 / sample_rate_hz
 
 
 # ---------------------------------------------------------------------------------------
@@ -211,15 +213,22 @@ class SyntheticScenario:
             raise ConfigError(f"synthetic scenario: duration_s={duration_s} s is too short; it needs the "
                               f"stationary period ({stationary_s} s) plus at least 15 s of run")
         self.cfg = cfg
-        self.fs_hz = float(cfg.sample_rate_hz)
+        self.sample_rate_hz = float(cfg.sample_rate_hz)
         self.calibrations = calibrations.subset(c.sensor for c in cfg.channels)
-        self.n_total = int(round(duration_s * self.fs_hz))
+        self.n_total = int(round(duration_s * self.sample_rate_hz))
         self.position = 0
         self.linkages = _Linkages(cfg)
         self.truth = self._plant(speed_mps, pressure_kpa, depth_mm, duration_s, seed, stationary_s)
-        self._noise = [(s, _ColouredNoise(s, self.fs_hz, seed)) for s in self.truth.noise_sources]
+        self._noise = [(s, _ColouredNoise(s, self.sample_rate_hz, seed)) for s in self.truth.noise_sources]
         self._sensor_rng = {c.name: np.random.default_rng(_stream_seed(seed, "sensor/" + c.name))
                             for c in cfg.channels}
+
+    @property
+    def fs_hz(self) -> float:
+        import warnings
+
+        warnings.warn("SyntheticScenario.fs_hz is deprecated, use .sample_rate_hz", DeprecationWarning, stacklevel=2)
+        return self.sample_rate_hz
 
     # -- planting ------------------------------------------------------------------------
     def _plant(self, v, p_kpa, depth_mm, duration_s, seed, stationary_s) -> ScenarioTruth:
@@ -316,7 +325,7 @@ class SyntheticScenario:
         }
         cond = {"speed_mps": v, "pressure_kpa": p_kpa, "depth_mm": depth_mm, "duration_s": duration_s,
                 "seed": seed}
-        return ScenarioTruth(cond, self.fs_hz, timeline, trip, tuple(tones), tuple(noises), sensor_noise,
+        return ScenarioTruth(cond, self.sample_rate_hz, timeline, trip, tuple(tones), tuple(noises), sensor_noise,
                              baselines, conventions)
 
     # -- engineering quantities ------------------------------------------------------------
@@ -335,7 +344,7 @@ class SyntheticScenario:
         ``boom_roll_rate`` (rad/s).
         """
         tr, b = self.truth, self.truth.baselines
-        t = (n0 + np.arange(n)) / self.fs_hz
+        t = (n0 + np.arange(n)) / self.sample_rate_hz
         env = self._envelopes(t)
         q = {k: np.zeros(n) for k in ("boom_accel_x", "boom_accel_y", "boom_accel_z", "sf_accel_z",
                                       "ru_accel_z", "angle_boom_sf", "angle_ru_link", "angle_wa_1",
@@ -419,7 +428,7 @@ class SyntheticScenario:
         """Raw values of the next ``n_samples`` samples of every channel (fewer at the end of the run)."""
         n = max(0, min(int(n_samples), self.n_total - self.position))
         n0 = self.position
-        t = (n0 + np.arange(n)) / self.fs_hz
+        t = (n0 + np.arange(n)) / self.sample_rate_hz
         env = self._envelopes(t)
         noise: dict[str, np.ndarray] = {}
         for src, gen in self._noise:
@@ -471,7 +480,7 @@ def write_raw_run(path: str | os.PathLike, scenario: SyntheticScenario, *, run_i
                    overwrite=overwrite) as w:
         for ch in cfg.channels:
             cal = scenario.calibrations[ch.sensor]
-            w.add_raw_channel(ch.name, units=cal.raw_units, sample_rate_hz=scenario.fs_hz,
+            w.add_raw_channel(ch.name, units=cal.raw_units, sample_rate_hz=scenario.sample_rate_hz,
                               physical_channel=ch.physical_channel, sensor=ch.sensor, dtype=dtype,
                               chunk_samples=chunk_samples, compression=compression, shuffle=compression is not None)
         for block in scenario.blocks():
@@ -480,7 +489,7 @@ def write_raw_run(path: str | os.PathLike, scenario: SyntheticScenario, *, run_i
                                     "operator: row units lowered"),
                                    (tr.timeline.raising_start_s + operator_delay_s, EVENT_RAISED,
                                     "operator: row units raised")):
-            w.add_event(t_s, kind, message, sample_index=int(round(t_s * scenario.fs_hz)))
+            w.add_event(t_s, kind, message, sample_index=int(round(t_s * scenario.sample_rate_hz)))
     if truth_json:
         tr.to_json(truth_path(path))
     return path

@@ -7,7 +7,7 @@ from scipy import signal
 from acqhelpers import META, TEST_TONE, expected_raw, resting_signals
 from drillrig.acquisition.backend import DaqmxBackend
 from drillrig.acquisition.recorder import Recorder
-from drillrig.runfile import open_run
+from drillrig.runfile import Spectrum, open_run
 
 
 def _tone_power_db(f_hz, psd, f0_hz, half_band_hz=1.0):
@@ -52,8 +52,8 @@ def test_ten_seconds_end_to_end_tone_survives_acquisition_and_processing(hw, cal
     from drillrig.processing import process_run
 
     process_run(path, window_s=(1.0, 9.0), stationary_s=(0.0, 1.0))
-    psd, _, attrs = open_run(path).analysis("psd")
-    f, p = psd["frequency_hz"], psd[ch.signal]
-    assert attrs["resolution_hz"] == 0.25
+    spectrum = Spectrum.from_run(open_run(path))
+    f, p = spectrum.frequency_hz, spectrum.psd[ch.signal]
+    assert spectrum.resolution_hz == 0.25
     assert abs(f[np.argmax(p)] - f0) <= 0.25
     assert abs(_tone_power_db(f, p, f0) - expected_db) <= 0.5

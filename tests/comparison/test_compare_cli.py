@@ -8,7 +8,7 @@ from compare_synth import N_SEGMENTS, SIG, realisation, welch
 from drillrig.cli import main
 from drillrig.comparison.cli import EffectSpec, conditions_from_run, parse_effect_spec
 from drillrig.errors import ConfigError
-from drillrig.runfile import RunWriter, open_run, write_results
+from drillrig.runfile import RunWriter, Spectrum, open_run, write_results
 
 
 def write_run(path, x, run_id, source="acquired"):
@@ -18,10 +18,7 @@ def write_run(path, x, run_id, source="acquired"):
     f, p = welch(x)
     write_results(path, processed={SIG: (x, {"units": "m/s^2"})},
                   processed_attrs={"t_start": 12.0, "t_end": 72.0},
-                  analysis={"psd": ({"frequency_hz": (f, {"units": "Hz"}),
-                                     SIG: (p, {"units": "(m/s^2)^2/Hz", "signal_units": "m/s^2"})},
-                                    {"resolution_hz": 0.25, "overlap": 0.5, "window": "hann",
-                                     "n_segments": N_SEGMENTS})})
+                  analysis=[Spectrum(f, {SIG: p}, {SIG: "m/s^2"}, 0.25, 0.5, "hann", N_SEGMENTS, run_id)])
     return path
 
 
@@ -51,7 +48,7 @@ def test_bad_effect_specs_say_what_is_wrong_and_the_form_expected(spec, what):
 def test_conditions_come_from_meta_and_the_steady_window(tmp_path, rng):
     run = open_run(write_run(tmp_path / "m.h5", realisation(rng), "m1"))
     c = conditions_from_run(run)
-    assert (c["speed_mps"], c["hydraulic_pressure_kpa"], c["depth_mm"]) == (2.2, 5500.0, 50.0)
+    assert (c["speed_mps"], c["pressure_kpa"], c["depth_mm"]) == (2.2, 5500.0, 50.0)
     assert c["steady_window_s"] == (12.0, 72.0) and c["duration_s"] == 60.0
 
 
@@ -86,7 +83,7 @@ def test_sim_simulates_the_runs_conditions_over_seeds_and_compares(tmp_path, cap
     from drillrig.simulation import Conditions, simulate
 
     meas = simulate(Conditions(2.2, 5500.0, 50.0, 20.0, seed=99, run_id="field")).write(tmp_path / "field.h5")
-    rc = main(["compare", str(meas), "--sim", "--seeds", "2", "--first-seed", "3", "--jobs", "1",
+    rc = main(["compare", str(meas), "--sim", "--seeds", "2", "--first-seed", "3", "--workers", "1",
                "--sim-dir", str(tmp_path / "sims"), "--signals", "ru_accel_z,sf_accel_z",
                "--json", str(tmp_path / "c.json")])
     assert rc == 0, capsys.readouterr().err
@@ -102,7 +99,7 @@ def test_sim_simulates_the_runs_conditions_over_seeds_and_compares(tmp_path, cap
 
 def test_sim_with_an_unknown_effect_names_the_known_ones(tmp_path, rng, capsys):
     meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
-    assert main(["compare", str(meas), "--sim", "--seeds", "1", "--jobs", "1", "--sim-dir", str(tmp_path / "s"),
+    assert main(["compare", str(meas), "--sim", "--seeds", "1", "--workers", "1", "--sim-dir", str(tmp_path / "s"),
                  "--effect", "no_such_effect:rate_per_m=0.5"]) == 2
     err = capsys.readouterr().err
     assert "no_such_effect" in err and "furrow_input" in err

@@ -20,7 +20,7 @@ from drillrig.comparison.compare import ConditionsWarning, load_spectrum
 from drillrig.fieldlike import write_fieldlike_run
 from drillrig.processing import process_run
 from drillrig.processing.results import Spectrum
-from drillrig.runfile import RunWriter, open_run, write_results
+from drillrig.runfile import RunWriter, Spectrum, open_run, write_results
 from drillrig.simulation import Conditions, simulate
 
 
@@ -87,10 +87,8 @@ def _synthetic_run(path, rng, source, **meta):
     f, p = welch(x)
     write_results(path, processed={"ru_accel_z": (x, {"units": "m/s^2"})}, processed_attrs={"t_start": 0.0,
                                                                                             "t_end": 60.0},
-                  analysis={"psd": ({"frequency_hz": (f, {"units": "Hz"}),
-                                     "ru_accel_z": (p, {"units": "(m/s^2)^2/Hz", "signal_units": "m/s^2"})},
-                                    {"resolution_hz": 0.25, "overlap": 0.5, "window": "hann",
-                                     "n_segments": N_SEGMENTS})})
+                  analysis=[Spectrum(f, {"ru_accel_z": p}, {"ru_accel_z": "m/s^2"}, 0.25, 0.5, "hann", N_SEGMENTS,
+                                     path.stem)])
     return path
 
 

@@ -13,7 +13,7 @@ from drillrig.cli import main
 from drillrig.errors import DrillrigError
 from drillrig.interop.export import export_run
 from drillrig.processing import process_run
-from drillrig.runfile import open_run
+from drillrig.runfile import Spectrum, open_run
 
 
 @pytest.fixture(scope="module")
@@ -28,10 +28,9 @@ def run_path(repo, tmp_path_factory):
 def expected(run_path):
     run = open_run(run_path)
     p = run.processed
-    psd, attrs, _ = run.analysis("psd")
-    f = psd.pop("frequency_hz")
-    return {"t": p.times(), "signals": p.signals, "units": {n: p.units(n) for n in p.signals}, "f": f, "psd": psd,
-            "psd_units": {n: attrs[n]["units"] for n in psd}, "run": run}
+    s = Spectrum.from_run(run)
+    return {"t": p.times(), "signals": p.signals, "units": {n: p.units(n) for n in p.signals}, "f": s.frequency_hz,
+            "psd": s.psd, "psd_units": {n: s.psd_units(n) for n in s.psd}, "run": run}
 
 
 def test_csv_has_named_columns_with_units_on_the_time_and_frequency_axes(run_path, expected, tmp_path):

@@ -11,22 +11,22 @@ FS_IN, FS_OUT = 2000.0, 100.0
 EDGE_S = 1.0  # ignore the edge transients when measuring
 
 
-def tone(f_hz, fs_hz=FS_IN, duration_s=10.0, amplitude=1.0, phase=0.3, delay_s=0.0):
-    t = np.arange(int(duration_s * fs_hz)) / fs_hz
+def tone(f_hz, sample_rate_hz=FS_IN, duration_s=10.0, amplitude=1.0, phase=0.3, delay_s=0.0):
+    t = np.arange(int(duration_s * sample_rate_hz)) / sample_rate_hz
     return amplitude * np.sin(2 * np.pi * f_hz * (t - delay_s) + phase)
 
 
-def sine_fit(y, f_hz, fs_hz=FS_OUT):
+def sine_fit(y, f_hz, sample_rate_hz=FS_OUT):
     """Least-squares amplitude and phase of a tone at a known frequency, away from the edges."""
-    t = np.arange(len(y)) / fs_hz
+    t = np.arange(len(y)) / sample_rate_hz
     keep = (t > EDGE_S) & (t < t[-1] - EDGE_S)
     A = np.column_stack([np.sin(2 * np.pi * f_hz * t), np.cos(2 * np.pi * f_hz * t), np.ones_like(t)])[keep]
     (s, c, _), *_ = np.linalg.lstsq(A, y[keep], rcond=None)
     return np.hypot(s, c), np.arctan2(c, s)
 
 
-def interior_rms(y, fs_hz=FS_OUT):
-    n = int(EDGE_S * fs_hz)
+def interior_rms(y, sample_rate_hz=FS_OUT):
+    n = int(EDGE_S * sample_rate_hz)
     return np.sqrt(np.mean(y[n:-n] ** 2))
 
 
@@ -111,9 +111,9 @@ def test_channels_are_filtered_independently_and_length_is_ceil_n_over_ratio():
 
 
 def test_other_integer_ratios_and_identity():
-    y, fs = decimate(tone(20.0, fs_hz=1000.0), 1000.0)
+    y, fs = decimate(tone(20.0, sample_rate_hz=1000.0), 1000.0)
     assert fs == 100.0 and abs(20 * np.log10(sine_fit(y, 20.0)[0])) < 0.1
-    x = tone(20.0, fs_hz=100.0)
+    x = tone(20.0, sample_rate_hz=100.0)
     y, _ = decimate(x, 100.0)
     np.testing.assert_array_equal(y, x)
 

@@ -14,7 +14,7 @@ from scipy import signal as sps
 from drillrig.cli import main as cli_main
 from drillrig.errors import CalibrationError, RunFileError
 from drillrig.processing import ProcessingOptions, Spectrum, process_run
-from drillrig.runfile import open_run
+from drillrig.runfile import BandPower, Coherence, PeakContribution, VarianceTable, open_run
 
 SAMPLE = "synthetic_2p2mps"
 
@@ -104,25 +104,54 @@ def test_outputs_follow_the_contract_and_raw_is_untouched(repo, run_copy, truth)
     assert [s["step"] for s in run.provenance] == ["calibrate", "decimate", "linkage", "opener_trip_detection",
                                                    "steady_window", "gravity_correction", "analysis"]
     assert set(run.analysis_kinds) >= {"psd", "variance", "coherence", "band_power", "peak_contribution"}
-    shares, _, attrs = run.analysis("peak_contribution")
+    shares = PeakContribution.from_run(run)
     # centred on the planted furrow and opener-to-packer tones (the same machine lengths)
-    np.testing.assert_allclose(shares["centres_hz"], [_tone(truth, "ru_accel_z", "furrow")["frequency_hz"],
-                                                      _tone(truth, "ru_accel_z", "opener")["frequency_hz"]])
+    np.testing.assert_allclose(shares.centres_hz, [_tone(truth, "ru_accel_z", "furrow")["frequency_hz"],
+                                                   _tone(truth, "ru_accel_z", "opener")["frequency_hz"]])
     # both planted row-unit tones hold a large share; the furrow tone (2.5 vs 1.5 m/s^2) the larger
-    assert shares["ru_accel_z"][0] > shares["ru_accel_z"][1] > 5.0
+    assert shares.share_pct("ru_accel_z", "furrow_pass") > shares.share_pct("ru_accel_z", "opener_packer_pass") > 5.0
+    assert result.peak_contribution.shares_pct.keys() == shares.shares_pct.keys()
     df = run.to_dataframe()
     assert len(df) == pytest.approx((result.window_s[1] - result.window_s[0]) * 100, abs=1)
     checker = repo.parent / "shared" / "tools" / "check_runfile.py"
     if checker.exists():
         r = subprocess.run([sys.executable, str(checker), str(run_copy)], capture_output=True, text=True)
         assert r.returncode == 0, r.stdout
-    # re-processing with a manual window replaces the results
-    process_run(run_copy, window_s=(10.0, 40.0), filter_design="thesis30")
+    # re-processing with other options replaces the results; its provenance records the arguments it ran with
+    result = process_run(run_copy, window_s=(10.0, 40.0), filter_design="thesis30", resolution_hz=0.5,
+                         peak_bandwidth_hz=1.0, on_out_of_range="warn")
     run = open_run(run_copy)
     assert run.processed.t_start == 10.0 and run.processed.t_end == 40.0
     assert run.provenance[1]["params"]["design"] == "thesis30"
     # the events processing finds belong to its results: processing again replaces them (no duplicates)
     assert len(run.events[run.events["kind"] == "opener_trip"]) == 1
+    _check_provenance_is_the_arguments_of_the_calls(run, result)
+
+
+def _check_provenance_is_the_arguments_of_the_calls(run, result):
+    """Recorded by the step decorator, not by hand: the changed options appear, and the analysis
+    parameters recorded are the result objects' own."""
+    steps = {s["step"]: s["params"] for s in run.provenance}
+    assert run.provenance == result.provenance
+    cfg = run.daq_config
+    assert steps["calibrate"] == {"tables": {c["name"]: c["sensor"] for c in cfg["channels"]},
+                                  "on_out_of_range": "warn"}
+    assert steps["decimate"] == {"sample_rate_hz": run.raw_stats(run.raw_channels[0]).sample_rate_hz,
+                                 "output_rate_hz": 100.0, "design": "thesis30"}
+    assert steps["steady_window"] == {"t_start_s": 10.0, "t_end_s": 40.0, "method": "manual"}
+    a = steps["analysis"]
+    spectrum, variance = Spectrum.from_run(run), VarianceTable.from_run(run)
+    bands, peaks, coherence = BandPower.from_run(run), PeakContribution.from_run(run), Coherence.from_run(run)
+    assert (a["resolution_hz"], a["overlap"], a["psd_window"]) == (spectrum.resolution_hz, spectrum.overlap,
+                                                                   spectrum.window) == (0.5, 0.5, "hann")
+    assert a["confidence"] == variance.confidence
+    np.testing.assert_array_equal(a["bands_hz"], bands.bands_hz)
+    assert a["peak_bandwidth_hz"] == peaks.bandwidth_hz == 1.0 and a["speed_mps"] == peaks.speed_mps == 2.2
+    np.testing.assert_allclose(peaks.centres_hz, [2.2 / a["furrow_spacing_along_travel_m"],
+                                                  2.2 / a["opener_packer_distance_m"]])
+    assert set(coherence.pairs) <= {tuple(p) for p in a["coherence_pairs"]}
+    g = steps["gravity_correction"]
+    assert g["stationary_s"][1] < 10.0 and len(g["gyro_bias_rad_s"]) == 3
 
 
 def test_cli_process_prints_summary_and_writes_figures(run_copy, tmp_path, capsys):
@@ -183,3 +212,16 @@ def test_cli_reports_errors_without_traceback(tmp_path, capsys):
     assert cli_main(["process", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "junk.h5" in err and "Traceback" not in err
+
+
+def test_processing_runs_under_python_OO_and_records_its_variance_method(repo, tmp_path):
+    """No docstring is data: with docstrings stripped the CLI builds and processing writes the same method text."""
+    from drillrig.processing.spectra import VARIANCE_CI_METHOD
+    from drillrig.runfile import VarianceTable
+
+    path = tmp_path / "oo.h5"
+    shutil.copyfile(repo / "sample_data" / "synthetic_1p1mps.h5", path)
+    code = "import sys; from drillrig.cli import main; sys.exit(main(['process', sys.argv[1]]))"
+    r = subprocess.run([sys.executable, "-OO", "-c", code, str(path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert VarianceTable.from_run(open_run(path)).method == VARIANCE_CI_METHOD

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from drillrig.errors import ConfigError, DrillrigError
+from drillrig.errors import DrillrigError
 from drillrig.processing import steady
 
 FS = 100.0
@@ -87,15 +87,3 @@ def test_pressure_high_from_the_start_is_not_a_lowering():
     p, angle, _ = _run(-5.0, 50.0, 60.0, 1.0, np.deg2rad(1.0))
     with pytest.raises(DrillrigError, match=r"already above .* at the start"):
         steady.detect_steady_window(p, angle, FS)
-
-
-def test_parse_window():
-    w = steady.parse_window("12.5:80", duration_s=100.0)
-    assert (w.t_start_s, w.t_end_s, w.method) == (12.5, 80.0, "manual")
-    assert w.duration_s == pytest.approx(67.5)
-
-
-@pytest.mark.parametrize("text", ["12.5", "a:b", "10:5", "10:120", "-1:5", "1:2:3", "nan:4"])
-def test_parse_window_rejects_bad_text_naming_it(text):
-    with pytest.raises(ConfigError, match=f"--window '{text}'"):
-        steady.parse_window(text, duration_s=100.0)

@@ -18,9 +18,10 @@ def test_cli_writes_a_valid_simulated_run(tmp_path):
     assert p.t_end - p.t_start == 6.0 and len(p.signals["ru_accel_z"]) == 600
     assert all(np.all(np.isfinite(v)) for v in p.signals.values())
     assert p.signal_attrs["ru_accel_z"]["frame"] == "earth"
-    truth, attrs = run.truth()
-    assert "terrain/opener_1" in truth and "opener_depth_m" in truth and "contact_state" in truth
-    assert "furrow_input" in attrs["effects"] and "furrow_rms_m" in attrs["parameter_set"]
+    truth = run.truth()
+    assert "opener_1" in truth.terrain_m and truth.opener_depth_m.shape == (3, truth.time_s.size)
+    assert set(np.unique(truth.contact_state)) <= {0, 1}
+    assert "furrow_input" in [e["name"] for e in truth.effects] and "furrow_rms_m" in truth.parameter_set
     assert {"psd", "variance"} <= set(run.analysis_kinds)
     like = tmp_path / "like.h5"
     assert main(["simulate", "--like", str(out), "--out", str(like), "--no-analysis"]) == 0
@@ -38,8 +39,6 @@ def test_sensor_level_outputs_include_gravity():
 
 def test_cli_effect_given_by_import_path_with_parameters(tmp_path):
     """`--effect module:Class:k=v` reaches the simulation with its parameters (recorded in /truth)."""
-    import json
-
     from drillrig.cli import main
     from drillrig.runfile import open_run
 
@@ -47,6 +46,5 @@ def test_cli_effect_given_by_import_path_with_parameters(tmp_path):
     assert main(["simulate", "--speed", "2.2", "--pressure", "5500", "--depth", "25", "--duration", "3",
                  "--no-analysis", "--effect", "drillrig.effects.residue_clumps:ResidueClumps:clumps_per_m=0.7",
                  "--out", str(out)]) == 0
-    _, attrs = open_run(out).truth()
-    applied = [e for e in json.loads(attrs["effects"]) if e["kind"] == "effect"]
+    applied = [e for e in open_run(out).truth().effects if e["kind"] == "effect"]
     assert applied[0]["params"]["clumps_per_m"] == 0.7

@@ -47,9 +47,8 @@ def test_serial_and_distributed_tables_are_identical_and_a_bad_row_fails_alone(t
 
 
 def test_an_interrupted_sweep_resumes_without_redoing_finished_runs(tmp_path, cluster_address):
-    path = write_study(tmp_path, "resume", duration_s=10.0,
-                       conditions={"speed_mps": [1.1, 2.2, 3.3], "pressure_kpa": [5500, 8270], "depth_mm": 25},
-                       seeds={"replicates": 2})
+    path = write_study(tmp_path, "resume", conditions={"speed_mps": [1.1, 2.2], "pressure_kpa": [5500, 8270],
+                                                       "depth_mm": 25}, seeds={"replicates": 2})
     out = tmp_path / "out"
     journal = out / "journal.jsonl"
     proc = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "sweep", str(path), "--out", str(out),

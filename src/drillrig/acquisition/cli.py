@@ -31,7 +31,7 @@ def register(subparsers) -> None:
     from drillrig.acquisition.cli_simdaq import add_simulation_arguments
 
     p = subparsers.add_parser("acquire", help="record a run from the cDAQ (or a simulated one) to a run file",
-                              description=__doc__.split("\n")[0])
+                              description=(__doc__ or "").partition("\n")[0])
     p.add_argument("--config", required=True, help="DAQ config: a path or a packaged name, e.g. daq_configs/plotdrill.yaml")
     p.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's directory, "
                    "else ./calibrations, else the packaged tables)")

@@ -50,7 +50,7 @@ def build_simulator(args, hw, cals, *, port: int = 0, host: str = "127.0.0.1", d
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("simdaq", help="a simulated cDAQ-9174 that nidaqmx talks to over gRPC",
-                              description=__doc__.split("\n")[0])
+                              description=(__doc__ or "").partition("\n")[0])
     sub = p.add_subparsers(dest="simdaq_command", metavar="ACTION")
     sub.required = True
     s = sub.add_parser("serve", help="serve the simulated cDAQ until interrupted")

@@ -45,13 +45,14 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 import pandas as pd
 from scipy import optimize
 
 from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
+from drillrig.comparison.protocol import CalibrationTarget, Residuals  # noqa: F401 (the protocol; re-exported)
 from drillrig.errors import DrillrigError
 from drillrig.simulation.priors import Prior
 
@@ -62,63 +63,6 @@ JSON_VERSION = 1
 Z_BOUND = 2.0            # the prior range [lo, hi] is ±2 prior sd
 AT_BOUND_Z = 1.98
 EFFECT_KEY = "effect:"   # a fitted parameter of an effect in the model: "effect:<name>.<parameter>"
-
-
-# ------------------------------------------------------------------------------------------
-# The target protocol
-# ------------------------------------------------------------------------------------------
-@dataclass
-class Residuals:
-    """What a target returns for one model: ``values`` (model − target, in the target's units),
-    their standard uncertainties ``sigma`` (measurement and the model ensemble's spread combined),
-    optional ``labels`` (one per entry, for reports) and ``correlation`` (``None`` for independent
-    entries, or a dense/sparse matrix: the correlation of ``values / sigma``)."""
-
-    values: np.ndarray
-    sigma: np.ndarray
-    labels: Sequence[str] | None = None
-    correlation: Any = None
-
-    def __post_init__(self):
-        self.values = np.asarray(self.values, dtype=float).ravel()
-        self.sigma = np.asarray(self.sigma, dtype=float).ravel()
-        if self.values.shape != self.sigma.shape:
-            raise DrillrigError(f"residuals: {self.values.size} values but {self.sigma.size} uncertainties")
-        if not np.all(self.sigma > 0):
-            raise DrillrigError("residuals: every standard uncertainty must be > 0")
-
-    @property
-    def normalised(self) -> np.ndarray:
-        """``values / sigma``: about N(0, 1) each when the model is right."""
-        return self.values / self.sigma
-
-    @property
-    def chi2(self) -> float:
-        return float(np.sum(self.normalised**2))
-
-
-@runtime_checkable
-class CalibrationTarget(Protocol):
-    """What :func:`calibrate` fits the model to.
-
-    * ``conditions()`` — the :class:`~drillrig.simulation.Conditions` to simulate (their ``seed`` is
-      replaced by each of the calibration's terrain seeds);
-    * ``summarise(result)`` — a small, picklable summary of one
-      :class:`~drillrig.simulation.SimulationResult` (it runs in the worker that simulated it; must
-      be a picklable callable, e.g. a module-level function or a small dataclass);
-    * ``residuals(summaries)`` — :class:`Residuals` from ``summaries[i][j]``, the summary of
-      condition ``i`` at seed ``j`` (model − target with standard uncertainties that include the
-      seed-to-seed spread);
-    * ``describe()`` — one line saying what the target is (recorded in the calibrated set).
-    """
-
-    def describe(self) -> str: ...
-
-    def conditions(self) -> Sequence[Any]: ...
-
-    def summarise(self, result: Any) -> Any: ...
-
-    def residuals(self, summaries: Sequence[Sequence[Any]]) -> Residuals: ...
 
 
 def as_target(target, **options) -> CalibrationTarget:

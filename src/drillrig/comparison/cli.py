@@ -13,6 +13,7 @@ import logging
 import tempfile
 from pathlib import Path
 
+from drillrig.deprecation import AliasedDict
 from drillrig.errors import DrillrigError
 from drillrig.runfile import Run
 from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
@@ -25,8 +26,8 @@ def conditions_from_run(run) -> dict:
     """The operating conditions a simulation of ``run`` must reproduce.
 
     ``run``: a :class:`Run` with ``/processed``, or a :class:`~drillrig.comparison.compare.LoadedSpectrum`
-    (a raw run processed in memory).  ``speed_mps``, ``hydraulic_pressure_kpa``, ``depth_mm`` from
-    ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
+    (a raw run processed in memory).  ``speed_mps``, ``pressure_kpa`` (attr ``hydraulic_pressure_kpa``),
+    ``depth_mm`` from ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
     """
     if isinstance(run, Run):
         path, run_id, meta = run.path, run.run_id, run.meta
@@ -42,10 +43,10 @@ def conditions_from_run(run) -> dict:
     missing = [k for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k not in meta]
     if missing:
         raise DrillrigError(f"{path}: /meta lacks {missing}, needed to simulate its conditions")
-    return {"run_id": run_id, "speed_mps": float(meta["speed_mps"]),
-            "hydraulic_pressure_kpa": float(meta["hydraulic_pressure_kpa"]),
-            "depth_mm": float(meta["depth_mm"]), "steady_window_s": tuple(window),
-            "duration_s": window[1] - window[0]}
+    return AliasedDict({"run_id": run_id, "speed_mps": float(meta["speed_mps"]),
+                        "pressure_kpa": float(meta["hydraulic_pressure_kpa"]),
+                        "depth_mm": float(meta["depth_mm"]), "steady_window_s": tuple(window),
+                        "duration_s": window[1] - window[0]}, {"hydraulic_pressure_kpa": "pressure_kpa"})
 
 
 def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_dir: Path,
@@ -62,7 +63,7 @@ def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_di
 
     c = conditions_from_run(run)
     out_dir.mkdir(parents=True, exist_ok=True)
-    conds = [Conditions(c["speed_mps"] * speed_factor, c["hydraulic_pressure_kpa"], c["depth_mm"], c["duration_s"],
+    conds = [Conditions(c["speed_mps"] * speed_factor, c["pressure_kpa"], c["depth_mm"], c["duration_s"],
                         seed, run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
     log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
     return [Path(p) for p in simulate_many(conds, out_dir=out_dir, workers=workers, params=params,

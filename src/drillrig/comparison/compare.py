@@ -227,8 +227,8 @@ def _check_units(sig: str, sources: list[LoadedSpectrum]) -> str:
 
 
 def _spectrum_dof(s: Spectrum) -> float:
-    fs_hz = 2.0 * float(s.frequency_hz[-1])  # one-sided axis up to Nyquist (even segment length)
-    return metrics.welch_dof(s.n_segments, fs_hz, s.resolution_hz, s.overlap, s.window)
+    sample_rate_hz = 2.0 * float(s.frequency_hz[-1])  # one-sided axis up to Nyquist (even segment length)
+    return metrics.welch_dof(s.n_segments, sample_rate_hz, s.resolution_hz, s.overlap, s.window)
 
 
 class _SignalData:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import optimize, signal, special, stats
 
+from drillrig.deprecation import renamed_parameters
 from drillrig.processing import spectra
 
 DB_PER_NEPER_POWER = 10.0 / np.log(10.0)  # d(10 log10 P) = 4.343 dP/P
@@ -35,7 +36,8 @@ def from_db(level_db) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 # Welch-estimate statistics
 # --------------------------------------------------------------------------------------
-def welch_dof(n_segments: int, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
+@renamed_parameters(fs_hz="sample_rate_hz")
+def welch_dof(n_segments: int, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
               window: str = "hann") -> float:
     """Equivalent χ² degrees of freedom ν of one bin of a Welch PSD averaged over ``n_segments``.
 
@@ -48,9 +50,9 @@ def welch_dof(n_segments: int, fs_hz: float, resolution_hz: float = 0.25, overla
     k = int(n_segments)
     if k < 1:
         return float("nan")
-    nperseg = int(round(fs_hz / resolution_hz))
+    nperseg = int(round(sample_rate_hz / resolution_hz))
     step = nperseg - int(round(overlap * nperseg))
-    return 2.0 * spectra.equivalent_segments(nperseg + (k - 1) * step, fs_hz, resolution_hz, overlap, window)
+    return 2.0 * spectra.equivalent_segments(nperseg + (k - 1) * step, sample_rate_hz, resolution_hz, overlap, window)
 
 
 def db_std(dof) -> np.ndarray:

@@ -17,8 +17,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drillrig.comparison import likelihood, metrics
-from drillrig.comparison.calibrate import Residuals
 from drillrig.comparison.engine import Failure
+from drillrig.comparison.protocol import Residuals
 from drillrig.comparison.settings import SUMMARY_SIGNALS
 from drillrig.errors import DrillrigError
 from drillrig.processing.results import Spectrum
@@ -54,7 +54,7 @@ def load_run(path: str | os.PathLike, *, write_processed: bool = False) -> Measu
 
     loaded = load_spectrum(path, write_processed=write_processed)
     c = conditions_from_run(loaded)
-    return MeasuredRun(str(path), loaded.spectrum.run_id or c["run_id"], c["speed_mps"], c["hydraulic_pressure_kpa"],
+    return MeasuredRun(str(path), loaded.spectrum.run_id or c["run_id"], c["speed_mps"], c["pressure_kpa"],
                        c["depth_mm"], tuple(map(float, c["steady_window_s"])), loaded.spectrum)
 
 

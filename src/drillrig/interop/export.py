@@ -57,7 +57,7 @@ class Exported:
 
 def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
     """Read what an export holds from a run file."""
-    from drillrig.runfile import open_run
+    from drillrig.runfile import Spectrum, open_run
 
     run = open_run(run_path)
     meta = {"run_id": run.run_id, "source": run.source,
@@ -66,10 +66,9 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
     p = run.processed
     if p is not None:
         processed = Table("time_s", p.times(), "s", dict(p.signals), {n: p.units(n) for n in p.signals})
-    if "psd" in run.analysis_kinds:
-        data, attrs, _ = run.analysis("psd")
-        f = data.pop("frequency_hz")
-        psd = Table("frequency_hz", f, "Hz", data, {n: str(attrs[n].get("units", "")) for n in data})
+    if Spectrum.KIND in run.analysis_kinds:
+        s = Spectrum.from_run(run)
+        psd = Table("frequency_hz", s.frequency_hz, "Hz", s.psd, {n: s.psd_units(n) for n in s.psd})
     if raw:
         stats = [run.raw_stats(n) for n in run.raw_channels]
         if len({(s.sample_rate_hz, s.n_samples, s.t0_s) for s in stats}) > 1:

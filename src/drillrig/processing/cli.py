@@ -45,9 +45,7 @@ def run(args) -> int:
                              resolution_hz=args.resolution,
                              on_out_of_range="warn" if args.allow_out_of_range else "error")
     if len(args.runs) > 1 and (args.workers is not None or args.scheduler):
-        from drillrig.studies.batch import run_cli
-
-        return run_cli(args, opts)
+        return _run_batch(args, opts)
     failed = 0
     for path in args.runs:
         try:
@@ -64,6 +62,23 @@ def run(args) -> int:
 
             for p in write_run_figures(result, args.plot):
                 print(f"  figure: {p}")
+    return 1 if failed else 0
+
+
+def _run_batch(args, opts) -> int:
+    """Many files on the study executor (:func:`drillrig.studies.batch.process_many`)."""
+    from drillrig.studies.batch import process_many
+
+    rows = process_many(args.runs, opts, plot_dir=args.plot, workers=args.workers, scheduler=args.scheduler)
+    for row in rows:
+        if row["status"] == "ok":
+            print_summary(row["result"])
+            for p in row["figures"]:
+                print(f"  figure: {p}")
+        else:
+            print(f"{row['path']}: error: {row['error']}")
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"processed {len(rows) - failed} of {len(rows)} files" + (f", {failed} failed" if failed else ""))
     return 1 if failed else 0
 
 

@@ -50,12 +50,14 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
 
 from drillrig.constants import PROCESSED_RATE_HZ
+from drillrig.deprecation import renamed_parameters
 from drillrig.errors import DrillrigError
 from drillrig.validate import check_choice, check_number
 
@@ -67,6 +69,11 @@ STAGE_RIPPLE_DB = 0.01
 STAGE_ATTENUATION_DB = 90.0
 MAX_STAGES = 3
 _GRID = 8192
+
+
+def _deprecated_attr(obj, old: str, new: str):
+    warnings.warn(f"{type(obj).__name__}.{old} is deprecated, use .{new}", DeprecationWarning, stacklevel=3)
+    return getattr(obj, new)
 
 
 class DecimationError(DrillrigError, ValueError):
@@ -83,7 +90,7 @@ class DecimationStage:
     stopband) are measured on the applied taps.
     """
 
-    fs_in_hz: float
+    sample_rate_hz: float
     factor: int
     taps: np.ndarray
     passband_hz: float
@@ -92,8 +99,11 @@ class DecimationStage:
     attenuation_db: float
 
     @property
-    def fs_out_hz(self) -> float:
-        return self.fs_in_hz / self.factor
+    def output_rate_hz(self) -> float:
+        return self.sample_rate_hz / self.factor
+
+    fs_in_hz = property(lambda self: _deprecated_attr(self, "fs_in_hz", "sample_rate_hz"))
+    fs_out_hz = property(lambda self: _deprecated_attr(self, "fs_out_hz", "output_rate_hz"))
 
     @property
     def delay_samples(self) -> int:
@@ -103,12 +113,16 @@ class DecimationStage:
 
 @dataclass(frozen=True, eq=False)
 class DecimationDesign:
-    """A complete fs_in → fs_out decimator: the stages, in order, and what they achieve."""
+    """A complete decimator from ``sample_rate_hz`` to ``output_rate_hz``: the stages, in order, and
+    what they achieve."""
 
-    fs_in_hz: float
-    fs_out_hz: float
+    sample_rate_hz: float
+    output_rate_hz: float
     design: str
     stages: tuple[DecimationStage, ...]
+
+    fs_in_hz = property(lambda self: _deprecated_attr(self, "fs_in_hz", "sample_rate_hz"))
+    fs_out_hz = property(lambda self: _deprecated_attr(self, "fs_out_hz", "output_rate_hz"))
 
     @property
     def ripple_db(self) -> float:
@@ -122,10 +136,10 @@ class DecimationDesign:
 
     @property
     def description(self) -> str:
-        lines = [f"{self.design} FIR decimation {self.fs_in_hz:g} Hz -> {self.fs_out_hz:g} Hz, "
+        lines = [f"{self.design} FIR decimation {self.sample_rate_hz:g} Hz -> {self.output_rate_hz:g} Hz, "
                  f"{len(self.stages)} stage(s), zero-phase (delay removed by indexing)"]
         for i, s in enumerate(self.stages, 1):
-            lines.append(f"  stage {i}: {s.fs_in_hz:g} Hz /{s.factor}, {len(s.taps)} taps, "
+            lines.append(f"  stage {i}: {s.sample_rate_hz:g} Hz /{s.factor}, {len(s.taps)} taps, "
                          f"pass 0-{s.passband_hz:g} Hz ({s.ripple_db:.3g} dB), "
                          f"stop >= {s.stopband_hz:g} Hz ({s.attenuation_db:.3g} dB)")
         lines.append(f"  passband deviation <= {self.ripple_db:.3g} dB, "
@@ -133,21 +147,23 @@ class DecimationDesign:
         return "\n".join(lines)
 
 
-def _ratio(fs_in_hz: float, fs_out_hz: float) -> int:
-    fs_in_hz = check_number(fs_in_hz, "decimate: fs_in_hz", lo=1e-6, units="Hz", exc=DecimationError)
-    fs_out_hz = check_number(fs_out_hz, "decimate: fs_out_hz", lo=1e-6, units="Hz", exc=DecimationError)
-    ratio = fs_in_hz / fs_out_hz
+def _ratio(sample_rate_hz: float, output_rate_hz: float) -> int:
+    sample_rate_hz = check_number(sample_rate_hz, "decimate: sample_rate_hz", lo=1e-6, units="Hz",
+                                  exc=DecimationError)
+    output_rate_hz = check_number(output_rate_hz, "decimate: output_rate_hz", lo=1e-6, units="Hz",
+                                  exc=DecimationError)
+    ratio = sample_rate_hz / output_rate_hz
     r = round(ratio)
     if r < 1 or abs(ratio - r) > 1e-9 * ratio:
         raise DecimationError(
-            f"decimate: fs_in_hz / fs_out_hz must be a whole number >= 1, got {fs_in_hz:g} / "
-            f"{fs_out_hz:g} = {ratio:.6g}. Choose an output rate that divides the input rate "
-            f"(e.g. {fs_in_hz / max(math.ceil(ratio), 1):g} Hz) or resample first.")
+            f"decimate: sample_rate_hz / output_rate_hz must be a whole number >= 1, got {sample_rate_hz:g} / "
+            f"{output_rate_hz:g} = {ratio:.6g}. Choose an output rate that divides the input rate "
+            f"(e.g. {sample_rate_hz / max(math.ceil(ratio), 1):g} Hz) or resample first.")
     return r
 
 
-def _measure(taps: np.ndarray, fs_hz: float, passband_hz: float, stopband_hz: float) -> tuple[float, float]:
-    f, h = signal.freqz(taps, worN=_GRID, fs=fs_hz)
+def _measure(taps: np.ndarray, sample_rate_hz: float, passband_hz: float, stopband_hz: float) -> tuple[float, float]:
+    f, h = signal.freqz(taps, worN=_GRID, fs=sample_rate_hz)
     gain_db = 20 * np.log10(np.maximum(np.abs(h), 1e-300))
     return float(np.abs(gain_db[f <= passband_hz]).max()), float(-gain_db[f >= stopband_hz].max())
 
@@ -159,18 +175,18 @@ def _aligned(taps: np.ndarray, factor: int) -> np.ndarray:
     return np.pad(taps, pad)
 
 
-def _remez_stage(fs_in_hz: float, factor: int, passband_hz: float, stopband_hz: float) -> DecimationStage:
+def _remez_stage(sample_rate_hz: float, factor: int, passband_hz: float, stopband_hz: float) -> DecimationStage:
     """Shortest odd-length equiripple low-pass meeting the stage targets (bisection on length)."""
     d_pass = 10 ** (STAGE_RIPPLE_DB / 20) - 1
     d_stop = 10 ** (-STAGE_ATTENUATION_DB / 20)
 
     def attempt(n_taps: int):
-        taps = signal.remez(n_taps, [0, passband_hz, stopband_hz, fs_in_hz / 2], [1, 0],
-                            weight=[1 / d_pass, 1 / d_stop], fs=fs_in_hz, maxiter=100)
-        ripple, att = _measure(taps, fs_in_hz, passband_hz, stopband_hz)
+        taps = signal.remez(n_taps, [0, passband_hz, stopband_hz, sample_rate_hz / 2], [1, 0],
+                            weight=[1 / d_pass, 1 / d_stop], fs=sample_rate_hz, maxiter=100)
+        ripple, att = _measure(taps, sample_rate_hz, passband_hz, stopband_hz)
         return (ripple <= STAGE_RIPPLE_DB and att >= STAGE_ATTENUATION_DB), taps
 
-    estimate, _ = signal.kaiserord(STAGE_ATTENUATION_DB, (stopband_hz - passband_hz) / (fs_in_hz / 2))
+    estimate, _ = signal.kaiserord(STAGE_ATTENUATION_DB, (stopband_hz - passband_hz) / (sample_rate_hz / 2))
     lo, hi = 1, max(estimate // 2, 2)  # half-lengths: n_taps = 2 h + 1
     while not attempt(2 * hi + 1)[0]:
         lo, hi = hi, 2 * hi
@@ -178,8 +194,8 @@ def _remez_stage(fs_in_hz: float, factor: int, passband_hz: float, stopband_hz: 
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if attempt(2 * mid + 1)[0] else (mid, hi)
     taps = _aligned(attempt(2 * hi + 1)[1], factor)
-    return DecimationStage(fs_in_hz, factor, taps, passband_hz, stopband_hz,
-                           *_measure(taps, fs_in_hz, passband_hz, stopband_hz))
+    return DecimationStage(sample_rate_hz, factor, taps, passband_hz, stopband_hz,
+                           *_measure(taps, sample_rate_hz, passband_hz, stopband_hz))
 
 
 def _factorisations(n: int, max_parts: int):
@@ -195,51 +211,54 @@ def _factorisations(n: int, max_parts: int):
                 yield (d, *rest)
 
 
-def _stage_edges(fs_in_hz: float, factors: tuple[int, ...], fs_out_hz: float):
-    fp = PASSBAND_FRACTION * fs_out_hz
+def _stage_edges(sample_rate_hz: float, factors: tuple[int, ...], output_rate_hz: float):
+    fp = PASSBAND_FRACTION * output_rate_hz
     for i, d in enumerate(factors):
-        fs_i_out = fs_in_hz / d
+        rate_out_i = sample_rate_hz / d
         last = i == len(factors) - 1
-        yield fs_in_hz, d, fp, (STOPBAND_FRACTION * fs_out_hz if last else fs_i_out - fp)
-        fs_in_hz = fs_i_out
+        yield sample_rate_hz, d, fp, (STOPBAND_FRACTION * output_rate_hz if last else rate_out_i - fp)
+        sample_rate_hz = rate_out_i
 
 
-def _cost(fs_in_hz: float, factors: tuple[int, ...], fs_out_hz: float) -> float:
+def _cost(sample_rate_hz: float, factors: tuple[int, ...], output_rate_hz: float) -> float:
     """Estimated multiplies per input sample of a polyphase cascade."""
     cost, rate = 0.0, 1.0
-    for fs_i, d, fp, fst in _stage_edges(fs_in_hz, factors, fs_out_hz):
-        n_taps, _ = signal.kaiserord(STAGE_ATTENUATION_DB, (fst - fp) / (fs_i / 2))
+    for rate_i, d, fp, fst in _stage_edges(sample_rate_hz, factors, output_rate_hz):
+        n_taps, _ = signal.kaiserord(STAGE_ATTENUATION_DB, (fst - fp) / (rate_i / 2))
         rate /= d
         cost += n_taps * rate
     return cost
 
 
 @functools.lru_cache(maxsize=32)
-def _design(fs_in_hz: float, fs_out_hz: float, design: str) -> DecimationDesign:
-    ratio = _ratio(fs_in_hz, fs_out_hz)
-    fp, fst = PASSBAND_FRACTION * fs_out_hz, STOPBAND_FRACTION * fs_out_hz
+def _design(sample_rate_hz: float, output_rate_hz: float, design: str) -> DecimationDesign:
+    ratio = _ratio(sample_rate_hz, output_rate_hz)
+    fp, fst = PASSBAND_FRACTION * output_rate_hz, STOPBAND_FRACTION * output_rate_hz
     if ratio == 1:
         stages = ()
     elif design == "thesis30":
         # MATLAB decimate(x, r, 'fir') -> fir1(30, 1/r): Hamming, cutoff at fs_out / 2.
-        taps = _aligned(signal.firwin(31, fs_out_hz / 2, window="hamming", fs=fs_in_hz), ratio)
-        stages = (DecimationStage(fs_in_hz, ratio, taps, fp, fst, *_measure(taps, fs_in_hz, fp, fst)),)
+        taps = _aligned(signal.firwin(31, output_rate_hz / 2, window="hamming", fs=sample_rate_hz), ratio)
+        stages = (DecimationStage(sample_rate_hz, ratio, taps, fp, fst, *_measure(taps, sample_rate_hz, fp, fst)),)
     else:
-        factors = min(_factorisations(ratio, MAX_STAGES), key=lambda f: _cost(fs_in_hz, f, fs_out_hz))
-        stages = tuple(_remez_stage(fs_i, d, p, s) for fs_i, d, p, s in _stage_edges(fs_in_hz, factors, fs_out_hz))
-    return DecimationDesign(float(fs_in_hz), float(fs_out_hz), design, stages)
+        factors = min(_factorisations(ratio, MAX_STAGES), key=lambda f: _cost(sample_rate_hz, f, output_rate_hz))
+        stages = tuple(_remez_stage(rate_i, d, p, s)
+                       for rate_i, d, p, s in _stage_edges(sample_rate_hz, factors, output_rate_hz))
+    return DecimationDesign(float(sample_rate_hz), float(output_rate_hz), design, stages)
 
 
-def design_decimation(fs_in_hz: float, fs_out_hz: float = PROCESSED_RATE_HZ, design: str = "default") -> DecimationDesign:
-    """Design the anti-alias FIR cascade for decimating ``fs_in_hz`` to ``fs_out_hz``.
+@renamed_parameters(fs_in_hz="sample_rate_hz", fs_out_hz="output_rate_hz")
+def design_decimation(sample_rate_hz: float, output_rate_hz: float = PROCESSED_RATE_HZ,
+                      design: str = "default") -> DecimationDesign:
+    """Design the anti-alias FIR cascade for decimating ``sample_rate_hz`` to ``output_rate_hz``.
 
     ``design`` is ``"default"`` (≤ 0.01 dB per stage in 0 – 0.4·fs_out, ≥ 90 dB against
     aliasing into it) or ``"thesis30"`` (the thesis' single 31-tap Hamming FIR); see the
-    module docstring for the measured figures.  ``fs_in_hz / fs_out_hz`` must be a whole
+    module docstring for the measured figures.  ``sample_rate_hz / output_rate_hz`` must be a whole
     number, otherwise :class:`DecimationError` is raised.  Designs are cached.
     """
     check_choice(design, DESIGNS, "decimate: design", exc=DecimationError)
-    return _design(float(fs_in_hz), float(fs_out_hz), design)
+    return _design(float(sample_rate_hz), float(output_rate_hz), design)
 
 
 def _apply_stage(x: np.ndarray, stage: DecimationStage) -> np.ndarray:
@@ -252,25 +271,27 @@ def _apply_stage(x: np.ndarray, stage: DecimationStage) -> np.ndarray:
     return y[..., 2 * q: 2 * q + n_out]
 
 
-def decimate(x, fs_in_hz: float, fs_out_hz: float = PROCESSED_RATE_HZ,
+@renamed_parameters(fs_in_hz="sample_rate_hz", fs_out_hz="output_rate_hz")
+def decimate(x, sample_rate_hz: float, output_rate_hz: float = PROCESSED_RATE_HZ,
              design: str | DecimationDesign = "default") -> tuple[np.ndarray, float]:
-    """Low-pass and decimate ``x`` (1-D, or 2-D channels × samples) to ``fs_out_hz``.
+    """Low-pass and decimate ``x`` (1-D, or 2-D channels × samples) to ``output_rate_hz``.
 
-    Returns ``(y, fs_out_hz)`` with ``y`` float64 of length ceil(n / (fs_in/fs_out)) along
-    the last axis; ``y[..., k]`` is the filtered signal at ``x[..., k·fs_in/fs_out]``, i.e.
-    at time k/fs_out from the same t0 (zero phase, channels stay aligned).  The filter is
-    :func:`design_decimation` ``(fs_in_hz, fs_out_hz, design)``, or ``design`` itself when
+    Returns ``(y, output_rate_hz)`` with ``y`` float64 of length ceil(n / (input rate / output rate)) along
+    the last axis; ``y[..., k]`` is the filtered signal at ``x[..., k·input rate / output rate]``, i.e.
+    at time k / output_rate_hz from the same t0 (zero phase, channels stay aligned).  The filter is
+    :func:`design_decimation` ``(sample_rate_hz, output_rate_hz, design)``, or ``design`` itself when
     it is a :class:`DecimationDesign` for these rates; see the module docstring for the
     stages and measured response.  About half a filter length at each end is an
     edge transient (odd-reflection extension), ≈ 0.13 s for the default at 2 kHz → 100 Hz.
     """
     if isinstance(design, DecimationDesign):
         plan = design
-        if (plan.fs_in_hz, plan.fs_out_hz) != (float(fs_in_hz), float(fs_out_hz)):
-            raise DecimationError(f"decimate: the design is for {plan.fs_in_hz:g} Hz -> {plan.fs_out_hz:g} Hz, "
-                                  f"the call asks {fs_in_hz:g} Hz -> {fs_out_hz:g} Hz. Design it for these rates.")
+        if (plan.sample_rate_hz, plan.output_rate_hz) != (float(sample_rate_hz), float(output_rate_hz)):
+            raise DecimationError(f"decimate: the design is for {plan.sample_rate_hz:g} Hz -> "
+                                  f"{plan.output_rate_hz:g} Hz, the call asks {sample_rate_hz:g} Hz -> "
+                                  f"{output_rate_hz:g} Hz. Design it for these rates.")
     else:
-        plan = design_decimation(fs_in_hz, fs_out_hz, design)
+        plan = design_decimation(sample_rate_hz, output_rate_hz, design)
     y = np.asarray(x, dtype=np.float64)
     if y.ndim not in (1, 2):
         raise DecimationError(f"decimate: x must be 1-D (samples) or 2-D (channels x samples), "
@@ -279,4 +300,4 @@ def decimate(x, fs_in_hz: float, fs_out_hz: float = PROCESSED_RATE_HZ,
         raise DecimationError("decimate: x has no samples.")
     for stage in plan.stages:
         y = _apply_stage(y, stage)
-    return y, plan.fs_out_hz
+    return y, plan.output_rate_hz

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from drillrig.constants import G_MPS2
+from drillrig.deprecation import renamed_parameters
 
 
 def _xyz(a, name: str) -> np.ndarray:
@@ -48,7 +49,8 @@ def gyro_bias(gyro_xyz) -> np.ndarray:
     return _xyz(gyro_xyz, "gyro_xyz").mean(axis=1)
 
 
-def propagate_orientation(gyro_xyz, fs_hz: float, roll0: float, pitch0: float, bias) -> Rotation:
+@renamed_parameters(fs_hz="sample_rate_hz")
+def propagate_orientation(gyro_xyz, sample_rate_hz: float, roll0: float, pitch0: float, bias) -> Rotation:
     """Boom orientation at every sample from the bias-corrected body rates (B.7-B.8).
 
     The initial orientation is yaw 0, ``pitch0``, ``roll0`` (B.4, intrinsic z-y-x).  Instead of
@@ -64,7 +66,7 @@ def propagate_orientation(gyro_xyz, fs_hz: float, roll0: float, pitch0: float, b
     r0 = Rotation.from_euler("ZYX", [0.0, pitch0, roll0])
     if w.shape[1] < 2:
         raise ValueError(f"gyro_xyz: need at least 2 samples, got {w.shape[1]}")
-    steps = Rotation.from_rotvec(0.5 * (w[:, :-1] + w[:, 1:]).T / fs_hz).as_quat()
+    steps = Rotation.from_rotvec(0.5 * (w[:, :-1] + w[:, 1:]).T / sample_rate_hz).as_quat()
     return Rotation.from_quat(_compose_body_steps(r0.as_quat(), steps))
 
 

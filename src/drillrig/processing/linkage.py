@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from drillrig.deprecation import renamed_parameters
 from drillrig.errors import ConfigError, LookupNameError
 from drillrig.validate import check_choice, check_number, reject_unknown_keys, require_keys
 
@@ -123,7 +124,8 @@ def cylinder_length_from_string_pot(extension_m, geom: RowUnitGeometry):
     return geom.stringpot_zero_length_m + np.asarray(extension_m, float)
 
 
-def detect_opener_trips(cyl_length_m, link_angle_rad, fs_hz: float, geom: RowUnitGeometry, *,
+@renamed_parameters(fs_hz="sample_rate_hz")
+def detect_opener_trips(cyl_length_m, link_angle_rad, sample_rate_hz: float, geom: RowUnitGeometry, *,
                         tolerance_m: float = 0.01, min_duration_s: float = 0.05):
     """Opener-trip events: where the measured cylinder length departs from the link-angle one.
 
@@ -143,8 +145,9 @@ def detect_opener_trips(cyl_length_m, link_angle_rad, fs_hz: float, geom: RowUni
     trips = []
     for sl in ndimage.find_objects(labels):
         seg = departure[sl[0]]
-        if len(seg) / fs_hz >= min_duration_s:
-            trips.append((sl[0].start / fs_hz, sl[0].stop / fs_hz, float(seg[np.argmax(np.abs(seg))])))
+        if len(seg) / sample_rate_hz >= min_duration_s:
+            trips.append((sl[0].start / sample_rate_hz, sl[0].stop / sample_rate_hz,
+                          float(seg[np.argmax(np.abs(seg))])))
     return trips
 
 

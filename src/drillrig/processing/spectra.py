@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import fft, signal, stats
 
+from drillrig.deprecation import renamed_parameters
 from drillrig.errors import DrillrigError
 from drillrig.validate import check_number
 
@@ -29,36 +30,42 @@ class SpectrumError(DrillrigError, ValueError):
     """Spectral analysis cannot be done as asked (record too short, bad parameters)."""
 
 
-def _segments(fs_hz: float, resolution_hz: float, overlap: float) -> tuple[int, int]:
+#: How :func:`variance_ci` makes its interval (recorded with every variance table).
+VARIANCE_CI_METHOD = "Variance with a chi-square CI on effective dof from the autocorrelation (Bartlett 1946)."
+
+
+def _segments(sample_rate_hz: float, resolution_hz: float, overlap: float) -> tuple[int, int]:
     """(nperseg, noverlap) for a frequency resolution and fractional overlap."""
-    fs_hz = check_number(fs_hz, "spectra: fs_hz", lo=1e-6, units="Hz", exc=SpectrumError)
+    sample_rate_hz = check_number(sample_rate_hz, "spectra: sample_rate_hz", lo=1e-6, units="Hz", exc=SpectrumError)
     resolution_hz = check_number(resolution_hz, "spectra: resolution_hz", lo=1e-6,
-                                 hi=fs_hz / 2, units="Hz", exc=SpectrumError)
+                                 hi=sample_rate_hz / 2, units="Hz", exc=SpectrumError)
     overlap = check_number(overlap, "spectra: overlap", lo=0.0, hi=0.95, exc=SpectrumError)
-    nperseg = int(round(fs_hz / resolution_hz))
+    nperseg = int(round(sample_rate_hz / resolution_hz))
     return nperseg, int(round(overlap * nperseg))
 
 
-def _check_length(n_samples: int, fs_hz: float, nperseg: int, resolution_hz: float) -> None:
+def _check_length(n_samples: int, sample_rate_hz: float, nperseg: int, resolution_hz: float) -> None:
     if n_samples < nperseg:
         raise SpectrumError(
-            f"spectra: the record is {n_samples} samples ({n_samples / fs_hz:.3g} s) but a "
+            f"spectra: the record is {n_samples} samples ({n_samples / sample_rate_hz:.3g} s) but a "
             f"{resolution_hz:g} Hz resolution needs segments of {nperseg} samples "
-            f"({nperseg / fs_hz:.3g} s). Use a longer steady-state window or a coarser resolution.")
+            f"({nperseg / sample_rate_hz:.3g} s). Use a longer steady-state window or a coarser resolution.")
 
 
-def n_welch_segments(n_samples: int, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5) -> int:
+@renamed_parameters(fs_hz="sample_rate_hz")
+def n_welch_segments(n_samples: int, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5) -> int:
     """Number K of Welch segments that :func:`welch_psd` averages for a record of ``n_samples``."""
-    nperseg, noverlap = _segments(fs_hz, resolution_hz, overlap)
-    _check_length(n_samples, fs_hz, nperseg, resolution_hz)
+    nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
+    _check_length(n_samples, sample_rate_hz, nperseg, resolution_hz)
     return 1 + (n_samples - nperseg) // (nperseg - noverlap)
 
 
-def equivalent_segments(n_samples: int, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
+@renamed_parameters(fs_hz="sample_rate_hz")
+def equivalent_segments(n_samples: int, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
                         window: str = "hann") -> float:
     """Effective number of independent segments n_eff of a Welch estimate (module docstring)."""
-    nperseg, noverlap = _segments(fs_hz, resolution_hz, overlap)
-    k = n_welch_segments(n_samples, fs_hz, resolution_hz, overlap)
+    nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
+    k = n_welch_segments(n_samples, sample_rate_hz, resolution_hz, overlap)
     w = signal.get_window(window, nperseg)
     step = nperseg - noverlap
     lags = np.arange(1, min(k, -(-nperseg // step)))
@@ -66,7 +73,8 @@ def equivalent_segments(n_samples: int, fs_hz: float, resolution_hz: float = 0.2
     return float(k / (1 + 2 * np.sum((1 - lags / k) * rho ** 2)))
 
 
-def welch_psd(x, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
+@renamed_parameters(fs_hz="sample_rate_hz")
+def welch_psd(x, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
               window: str = "hann") -> tuple[np.ndarray, np.ndarray]:
     """One-sided Welch PSD (units²/Hz), segment mean removed, segments of fs/resolution samples.
 
@@ -75,9 +83,9 @@ def welch_psd(x, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5
     (windowed, mean-removed) segments, ≈ the variance for a stationary record.
     """
     x = np.asarray(x, dtype=np.float64)
-    nperseg, noverlap = _segments(fs_hz, resolution_hz, overlap)
-    _check_length(x.shape[-1], fs_hz, nperseg, resolution_hz)
-    return signal.welch(x, fs=fs_hz, window=window, nperseg=nperseg, noverlap=noverlap,
+    nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
+    _check_length(x.shape[-1], sample_rate_hz, nperseg, resolution_hz)
+    return signal.welch(x, fs=sample_rate_hz, window=window, nperseg=nperseg, noverlap=noverlap,
                         detrend="constant", scaling="density", axis=-1)
 
 
@@ -91,7 +99,8 @@ class VarianceEstimate:
     effective_dof: float | np.ndarray
 
 
-def variance_ci(x, fs_hz: float, confidence: float = 0.95, max_lag_s: float = 4.0) -> VarianceEstimate:
+@renamed_parameters(fs_hz="sample_rate_hz")
+def variance_ci(x, sample_rate_hz: float, confidence: float = 0.95, max_lag_s: float = 4.0) -> VarianceEstimate:
     """Variance with a chi-square CI on effective dof from the autocorrelation (Bartlett 1946).
 
     For a stationary Gaussian record of N samples with autocorrelation ρ(k), the sample
@@ -109,11 +118,11 @@ def variance_ci(x, fs_hz: float, confidence: float = 0.95, max_lag_s: float = 4.
     x = np.asarray(x, dtype=np.float64)
     confidence = check_number(confidence, "variance_ci: confidence", lo=0.5, hi=0.9999, exc=SpectrumError)
     max_lag_s = check_number(max_lag_s, "variance_ci: max_lag_s", lo=0.0, units="s", exc=SpectrumError)
-    fs_hz = check_number(fs_hz, "variance_ci: fs_hz", lo=1e-6, units="Hz", exc=SpectrumError)
+    sample_rate_hz = check_number(sample_rate_hz, "variance_ci: sample_rate_hz", lo=1e-6, units="Hz", exc=SpectrumError)
     n = x.shape[-1]
     if n < 8:
         raise SpectrumError(f"variance_ci: need at least 8 samples, got {n}.")
-    m = min(int(round(max_lag_s * fs_hz)), n // 4)
+    m = min(int(round(max_lag_s * sample_rate_hz)), n // 4)
     y = x - x.mean(axis=-1, keepdims=True)
     spectrum = fft.rfft(y, n=fft.next_fast_len(2 * n), axis=-1)
     acov = fft.irfft(np.abs(spectrum) ** 2, axis=-1)[..., : m + 1] / n
@@ -129,7 +138,8 @@ def variance_ci(x, fs_hz: float, confidence: float = 0.95, max_lag_s: float = 4.
     return VarianceEstimate(variance, low, high, dof)
 
 
-def coherence(x, y, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5, window: str = "hann",
+@renamed_parameters(fs_hz="sample_rate_hz")
+def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5, window: str = "hann",
               confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, float]:
     """Magnitude-squared coherence γ²_xy = |G_xy|² / (G_xx G_yy) (§4.3.2) and its spurious threshold.
 
@@ -147,11 +157,11 @@ def coherence(x, y, fs_hz: float, resolution_hz: float = 0.25, overlap: float = 
     if x.shape != y.shape:
         raise SpectrumError(f"coherence: x and y must have the same shape, got {x.shape} and {y.shape}.")
     confidence = check_number(confidence, "coherence: confidence", lo=0.5, hi=0.9999, exc=SpectrumError)
-    nperseg, noverlap = _segments(fs_hz, resolution_hz, overlap)
-    _check_length(x.shape[-1], fs_hz, nperseg, resolution_hz)
-    f, cxy = signal.coherence(x, y, fs=fs_hz, window=window, nperseg=nperseg, noverlap=noverlap,
+    nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
+    _check_length(x.shape[-1], sample_rate_hz, nperseg, resolution_hz)
+    f, cxy = signal.coherence(x, y, fs=sample_rate_hz, window=window, nperseg=nperseg, noverlap=noverlap,
                               detrend="constant", axis=-1)
-    n_d = equivalent_segments(x.shape[-1], fs_hz, resolution_hz, overlap, window)
+    n_d = equivalent_segments(x.shape[-1], sample_rate_hz, resolution_hz, overlap, window)
     threshold = 1 - (1 - confidence) ** (1 / (n_d - 1)) if n_d > 1 else 1.0
     return f, cxy, float(threshold)
 

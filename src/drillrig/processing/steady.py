@@ -3,7 +3,7 @@ link angle has settled, until before it is raised.
 
 Times are seconds from the first sample of the arrays given.
 
-Detection, from ``p_ru`` and ``angle_ru_link`` at rate ``fs_hz``:
+Detection, from ``p_ru`` and ``angle_ru_link`` at rate ``sample_rate_hz``:
 
 1. Lowered period: the first sustained run of the (0.2 s-smoothed) row-unit pressure above the
    midpoint between its low and high levels (1st and 99th percentiles).  Runs and gaps
@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage, optimize
 
-from drillrig.errors import ConfigError, DrillrigError
+from drillrig.deprecation import renamed_parameters
+from drillrig.errors import DrillrigError
 
 _TO_DO = "Give the window by hand with --window T0:T1."
 
@@ -64,7 +65,8 @@ def _step(t, c, a, t1, tau):
     return c + a * np.exp(-np.clip(t - t1, 0.0, None) / tau)
 
 
-def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressure_rise_pa: float = 1.0e6,
+@renamed_parameters(fs_hz="sample_rate_hz")
+def detect_steady_window(p_ru_pa, angle_ru_link_rad, sample_rate_hz: float, *, min_pressure_rise_pa: float = 1.0e6,
                          min_duration_s: float = 1.0, smooth_s: float = 0.2, n_tau: float = 4.0,
                          max_settle_s: float = 30.0, hold_s: float = 2.0, fallback_settle_s: float = 3.0,
                          end_margin_s: float = 0.5) -> SteadyWindow:
@@ -77,7 +79,7 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
     ang = np.asarray(angle_ru_link_rad, dtype=float)
     if p.shape != ang.shape or p.ndim != 1:
         raise ValueError(f"p_ru and angle_ru_link must be 1-D and of equal length, got {p.shape}, {ang.shape}")
-    n_smooth = max(int(round(smooth_s * fs_hz)), 1)
+    n_smooth = max(int(round(smooth_s * sample_rate_hz)), 1)
     p_s = ndimage.uniform_filter1d(p, n_smooth, mode="nearest")
     ang_s = ndimage.uniform_filter1d(ang, n_smooth, mode="nearest")
 
@@ -86,28 +88,28 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
     if hi - lo < min_pressure_rise_pa:
         raise DrillrigError(f"no row-unit lowering found: p_ru varies by only {(hi - lo) / 1e3:.0f} kPa "
                             f"(a lowering raises it by at least {min_pressure_rise_pa / 1e3:.0f} kPa). {_TO_DO}")
-    high = _sustained(p_s > 0.5 * (lo + hi), int(round(min_duration_s * fs_hz)))
+    high = _sustained(p_s > 0.5 * (lo + hi), int(round(min_duration_s * sample_rate_hz)))
     runs = [sl for (sl,) in ndimage.find_objects(ndimage.label(high)[0]) if sl.start > 0]
     if not runs:
         raise DrillrigError(f"no row-unit lowering found: p_ru is already above {0.5 * (lo + hi) / 1e3:.0f} kPa "
                             f"at the start of the record and stays there. {_TO_DO}")
     i_low, i_release = runs[0].start, runs[0].stop
-    t_lowered = i_low / fs_hz
+    t_lowered = i_low / sample_rate_hz
 
     # 2. settling of the link angle: first-order step fitted from just before the lowering
-    span = min(max_settle_s, 0.5 * (i_release - i_low) / fs_hz)
-    i0 = max(i_low - int(0.5 * fs_hz), 0)
-    seg = slice(i0, i_low + int(span * fs_hz))
-    t = np.arange(seg.start, seg.stop) / fs_hz
+    span = min(max_settle_s, 0.5 * (i_release - i_low) / sample_rate_hz)
+    i0 = max(i_low - int(0.5 * sample_rate_hz), 0)
+    seg = slice(i0, i_low + int(span * sample_rate_hz))
+    t = np.arange(seg.start, seg.stop) / sample_rate_hz
     y = ang[seg]
     c0 = np.median(y[len(y) // 2:])
     a0 = np.median(ang[i0:i_low + 1]) - c0
     below = np.flatnonzero(np.abs(ang_s[i_low:seg.stop] - c0) < abs(a0) / np.e)
-    tau0 = max(below[0] / fs_hz if below.size else span / 4, 2 / fs_hz)
+    tau0 = max(below[0] / sample_rate_hz if below.size else span / 4, 2 / sample_rate_hz)
     try:
         (c, a, t1, tau), _ = optimize.curve_fit(
             _step, t, y, p0=(c0, a0, t_lowered, tau0),
-            bounds=([-np.inf, -np.inf, t[0], 1 / fs_hz], [np.inf, np.inf, t_lowered + span / 2, span]))
+            bounds=([-np.inf, -np.inf, t[0], 1 / sample_rate_hz], [np.inf, np.inf, t_lowered + span / 2, span]))
     except (RuntimeError, ValueError) as e:
         raise DrillrigError(f"cannot fit the link-angle settling after the lowering at {t_lowered:.2f} s: {e}. "
                             f"{_TO_DO}") from None
@@ -119,17 +121,17 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
         dev = ang_s[i_low:seg.stop] - c
         band = max(0.02 * abs(a), 4 * _robust_std(dev[len(dev) // 2:]))
         dev = np.abs(dev)
-        hold = int(round(hold_s * fs_hz))
+        hold = int(round(hold_s * sample_rate_hz))
         outside = np.append(-1, np.flatnonzero(dev > band))
         inside_run = np.diff(np.append(outside, len(dev))) - 1   # samples inside after each exit
         held = np.flatnonzero(inside_run >= hold)
-        t_band = (i_low + outside[held[0]] + 1) / fs_hz if held.size else -np.inf
+        t_band = (i_low + outside[held[0]] + 1) / sample_rate_hz if held.size else -np.inf
         t_start, method = max(t1 + n_tau * tau, t_band), "p_ru+angle_fit"
     else:
         t_start, method = t_lowered + fallback_settle_s, "p_ru+fallback_settle"
 
     # 3. end: pressure release, or the link angle leaving its steady level, if earlier
-    i_start = min(int(np.ceil(t_start * fs_hz)), i_release)
+    i_start = min(int(np.ceil(t_start * sample_rate_hz)), i_release)
     dev = ang_s[i_start:i_release] - c
     sigma = _robust_std(dev) if dev.size else 0.0
     dev = np.abs(dev)
@@ -138,25 +140,10 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, fs_hz: float, *, min_pressu
     if away.size:
         back = np.flatnonzero(dev[:away[0]] <= 3 * sigma)
         i_raise = i_start + (back[-1] + 1 if back.size else 0)
-    t_raised = None if i_raise is None else i_raise / fs_hz
-    t_end = (len(p) / fs_hz if t_raised is None else t_raised) - end_margin_s
+    t_raised = None if i_raise is None else i_raise / sample_rate_hz
+    t_end = (len(p) / sample_rate_hz if t_raised is None else t_raised) - end_margin_s
     if t_end <= t_start:
         raise DrillrigError(f"steady window is empty: the link angle settles at {t_start:.2f} s but the row "
                             f"unit rises at {t_end + end_margin_s:.2f} s. {_TO_DO}")
     return SteadyWindow(float(t_start), float(t_end), float(t_lowered),
                         None if t_raised is None else float(t_raised), method)
-
-
-def parse_window(text: str, duration_s: float) -> SteadyWindow:
-    """A manual window ``"T0:T1"`` (s from the start of the record), checked to lie inside it."""
-    parts = str(text).split(":")
-    try:
-        t0, t1 = (float(x) for x in parts) if len(parts) == 2 else (None, None)
-    except ValueError:
-        t0 = t1 = None
-    if t0 is None or not (np.isfinite(t0) and np.isfinite(t1)):
-        raise ConfigError(f"--window {text!r}: expected 'T0:T1' in seconds, e.g. '12.5:80'.")
-    if not 0.0 <= t0 < t1 <= duration_s:
-        raise ConfigError(f"--window {text!r}: expected 0 <= T0 < T1 <= {duration_s:.2f} s "
-                          "(the record's length). Pick a window inside the record.")
-    return SteadyWindow(t0, t1, None, None, "manual")

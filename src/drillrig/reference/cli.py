@@ -70,7 +70,7 @@ def run(args) -> int:
     if args.statement_set:
         ref = ref.subset(set=args.statement_set)
     effects = [parse_effect_spec(e) for e in args.effect]
-    workers = args.workers if getattr(args, "workers", None) is not None else getattr(args, "jobs", None)
+    workers = getattr(args, "workers", None)
     kw = dict(seeds=seeds, first_seed=args.first_seed, max_duration_s=args.max_duration, workers=workers,
               scheduler=args.scheduler, progress=True, cache_dir=args.cache, k=args.k)
     single = bool(args.parameter_set or effects)

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drillrig.reference.evaluate import K_COVERAGE, MC_DRAWS, Ensemble, StatementResult, evaluate_all
+from drillrig.reference.evaluate import K_COVERAGE, MC_DRAWS, Ensemble, StatementResult, evaluate_all, format_model
 from drillrig.reference.runs import ModelSpec, run_durations, simulate_reference
 from drillrig.reference.schema import Reference, load_reference
 
@@ -137,18 +137,6 @@ class ReferenceComparison:
         from drillrig.reference.report import write_report
 
         return write_report(directory, {self.model.get("label", "model"): self, **others})
-
-
-def format_model(r: StatementResult) -> str:
-    """The model's side as a reader compares it: value ± uncertainty (a pattern's margin)."""
-    if not np.isfinite(r.shown):
-        return "—"
-    st = r.statement
-    u = "" if st.units in ("1", "") else f" {st.units}"
-    sig = f" ± {r.sigma:.3g}" if np.isfinite(r.sigma) and r.sigma > 0 else ""
-    if st.kind == "pattern":
-        return f"margin {r.shown:+.3g}{sig}{u}"
-    return f"{r.shown:.4g}{sig}{u}"
 
 
 def _plain(x):

@@ -104,6 +104,18 @@ class StatementResult:
                 "note": s.note}
 
 
+def format_model(r: StatementResult) -> str:
+    """The model's side as a reader compares it: value ± uncertainty (a pattern's margin)."""
+    if not np.isfinite(r.shown):
+        return "—"
+    st = r.statement
+    u = "" if st.units in ("1", "") else f" {st.units}"
+    sig = f" ± {r.sigma:.3g}" if np.isfinite(r.sigma) and r.sigma > 0 else ""
+    if st.kind == "pattern":
+        return f"margin {r.shown:+.3g}{sig}{u}"
+    return f"{r.shown:.4g}{sig}{u}"
+
+
 def _num(x):
     return float(x) if x is not None and np.isfinite(x) else None
 

@@ -184,7 +184,7 @@ def _levels_figure(comparisons, path: Path) -> bool:
 
 
 def _cell(r, k) -> str:
-    from drillrig.reference.compare import format_model
+    from drillrig.reference.evaluate import format_model
 
     cls = {"agree": "ok", "agree within uncertainty": "near", "disagree": "bad"}[r.verdict]
     reason = f"<br><small>{html.escape(r.reason)}</small>" if r.reason else ""

@@ -27,7 +27,7 @@ from drillrig.errors import ConfigError
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation import integrator as K
 from drillrig.simulation import sensors, soil
-from drillrig.simulation.effects import SWITCHES, get_effect
+from drillrig.simulation.effects import SWITCHES, EffectSpec, get_effect
 from drillrig.simulation.inputs import SimulationInputs
 from drillrig.simulation.model import (
     BODY_OF_COORDINATE,
@@ -51,7 +51,8 @@ log = logging.getLogger(__name__)
 
 Q_LIMITS = np.array([0.3, 0.5, 0.25, 0.8, 0.8, 0.8])   # beyond these the run is declared unstable
 TAPER_M = 2.0        # terrain fades in over this distance ahead of each wheel's start (static start on flat soil)
-EffectSpec = tuple[str, Mapping[str, float]] | str
+# what simulate(effects=[...]) takes per effect: an EffectSpec, a name, or (name, {param: value})
+EffectLike = EffectSpec | tuple[str, Mapping[str, float]] | str
 
 
 @dataclass
@@ -113,8 +114,10 @@ class SimulationResult:
     def channel(self, column: int) -> np.ndarray:
         return self.out[:, column]
 
-    def truth(self) -> tuple[dict[str, np.ndarray], dict[str, Any], dict[str, dict]]:
-        """(datasets, attrs, dataset attrs) for ``/truth``."""
+    def truth(self):
+        """What the simulation knows, as the run file's ``/truth`` (:class:`~drillrig.runfile.SimulationTruth`)."""
+        from drillrig.runfile import SimulationTruth
+
         o = self.out
 
         def per_contact(col):
@@ -123,25 +126,16 @@ class SimulationResult:
         def per_opener(col):
             return o[:, col:col + K.N_RU].T
 
-        ds = {"time_s": o[:, K.O_T], "coordinates": o[:, K.O_Q:K.O_Q + K.NQ].T,
-              "treadband_z_m": per_contact(K.O_ZTB), "contact_force_n": per_contact(K.O_FZ),
-              "contact_drag_n": per_contact(K.O_FX), "sinkage_m": per_contact(K.O_SINK),
-              "contact_state": (per_contact(K.O_FZ) > 0.0).astype(np.int8),
-              "surface_under_wheel_m": per_contact(K.O_SURF),
-              "opener_depth_m": per_opener(K.O_DEPTH), "opener_draft_n": per_opener(K.O_DRAFT),
-              "opener_lift_n": per_opener(K.O_LIFT), "terrain/x_m": self.inputs.x_m}
-        for i, t in enumerate(TRACKS):
-            ds[f"terrain/{t}"] = self.surfaces[i]
-        for i, t in enumerate(TRACKS[:K.TRACK_OP0]):
-            ds[f"soil/{t}_deepest_sinkage"] = self.soil_memory[i]
-        attrs = {"parameter_set": self.params.to_yaml(), "effects": json.dumps(self.effects),
-                 "seed": int(self.conditions.seed), "dt": self.dt_s, "contacts": list(CONTACT_NAMES),
-                 "coordinates": list(COORDINATES), "tracks": list(TRACKS),
-                 "static_state": json.dumps({k: np.asarray(v).tolist() for k, v in asdict(self.static).items()})}
-        units = {"time_s": "s", "coordinates": "m, rad", "treadband_z_m": "m", "contact_force_n": "N",
-                 "contact_drag_n": "N", "sinkage_m": "m", "contact_state": "1", "surface_under_wheel_m": "m",
-                 "opener_depth_m": "m", "opener_draft_n": "N", "opener_lift_n": "N"}
-        return ds, attrs, {k: {"units": u} for k, u in units.items()}
+        return SimulationTruth(
+            time_s=o[:, K.O_T], coordinates=o[:, K.O_Q:K.O_Q + K.NQ].T, treadband_z_m=per_contact(K.O_ZTB),
+            contact_force_n=per_contact(K.O_FZ), contact_drag_n=per_contact(K.O_FX), sinkage_m=per_contact(K.O_SINK),
+            contact_state=(per_contact(K.O_FZ) > 0.0).astype(np.int8), surface_under_wheel_m=per_contact(K.O_SURF),
+            opener_depth_m=per_opener(K.O_DEPTH), opener_draft_n=per_opener(K.O_DRAFT),
+            opener_lift_n=per_opener(K.O_LIFT), terrain_x_m=self.inputs.x_m, terrain_m=dict(zip(TRACKS, self.surfaces)),
+            deepest_sinkage_m=dict(zip(TRACKS[:K.TRACK_OP0], self.soil_memory)),
+            parameter_set=self.params.to_yaml(), effects=self.effects, seed=int(self.conditions.seed), dt_s=self.dt_s,
+            contacts=CONTACT_NAMES, coordinate_names=COORDINATES, tracks=TRACKS,
+            static_state={k: np.asarray(v).tolist() for k, v in asdict(self.static).items()})
 
     def write(self, path: str | os.PathLike, *, overwrite: bool = False, analyse: bool = True) -> Path:
         """Write the run file (schema v1, source = simulated), then /analysis by the processing code."""
@@ -153,11 +147,10 @@ class SimulationResult:
                 "depth_mm": float(c.depth_mm), "seed": int(c.seed), "duration_s": float(c.duration_s),
                 "parameter_set": str(self.params.tree.get("name", "")), "parameter_file": self.params.origin,
                 "notes": "drillrig 2-D plot-drill simulation (thesis ch. 3, app. A)"}
-        ds, attrs, ds_attrs = self.truth()
         with RunWriter(path, source="simulated", meta=meta, overwrite=overwrite) as w:
             w.add_event(0.0, "lowered", "row units in work from the start (static equilibrium)")
             w.add_event(float(self.t_s[-1]), "raised", "end of simulation")
-            w.write_truth(ds, attrs, ds_attrs)
+            w.write_truth(self.truth())
         proc = self.processed()
         frame = {n: "earth" for n in CANONICAL_SIGNALS if n.startswith(("ru_accel", "sf_accel", "boom_"))}
         t0, t1 = self.window_s
@@ -175,12 +168,13 @@ class SimulationResult:
         return path
 
 
-def _normalise_effects(effects: Iterable[EffectSpec] | Mapping[str, Mapping] | None):
+def _normalise_effects(effects: Iterable[EffectLike] | Mapping[str, Mapping] | None):
     if effects is None:
         return []
     if isinstance(effects, Mapping):
         return [(k, dict(v or {})) for k, v in effects.items()]
-    return [(e, {}) if isinstance(e, str) else (e[0], dict(e[1] or {})) for e in effects]
+    return [(e, {}) if isinstance(e, str) else (e.name, dict(e.params)) if isinstance(e, EffectSpec)
+            else (e[0], dict(e[1] or {})) for e in effects]
 
 
 @lru_cache(maxsize=16)

@@ -20,7 +20,7 @@ def _switch(text: str) -> tuple[str, bool]:
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="simulate a run of the 2-D plot-drill model",
-                              description=__doc__.strip())
+                              description=(__doc__ or "").strip())
     p.add_argument("--speed", type=float, help="towing speed (m/s)")
     p.add_argument("--pressure", type=float, help="row-unit hydraulic pressure (kPa)")
     p.add_argument("--depth", type=float, help="geometric depth setting (mm)")

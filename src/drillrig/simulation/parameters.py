@@ -117,7 +117,7 @@ class Parameters:
         return Parameters(self.tree, self.origin)
 
     # -- access -------------------------------------------------------------------------------
-    def _node(self, key: str, create: bool = False):
+    def _node(self, key: str):
         node = self.tree
         parts = key.split(".")
         for i, part in enumerate(parts):

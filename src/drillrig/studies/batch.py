@@ -1,5 +1,6 @@
-"""``drillrig process`` over many run files on the study executor: in parallel, with the same
-progress bar and per-file failure capture (one file's error does not stop the others)."""
+"""Processing many run files on the study executor: in parallel, with the same progress bar and
+per-file failure capture (one file's error does not stop the others).  ``drillrig process A.h5
+B.h5 … --workers N`` (:mod:`drillrig.processing.cli`) is its CLI face."""
 from __future__ import annotations
 
 import os
@@ -38,20 +39,3 @@ def process_many(paths: list[str | os.PathLike], options=None, *, plot_dir: str 
                                                       "result": None, "figures": []},
                         workers=workers, scheduler=scheduler, progress=progress, label="files")
     return rows
-
-
-def run_cli(args, options) -> int:
-    """The batch face of ``drillrig process A.h5 B.h5 … --workers N`` (called by processing.cli)."""
-    from drillrig.processing.cli import print_summary
-
-    rows = process_many(args.runs, options, plot_dir=args.plot, workers=args.workers, scheduler=args.scheduler)
-    for row in rows:
-        if row["status"] == "ok":
-            print_summary(row["result"])
-            for p in row["figures"]:
-                print(f"  figure: {p}")
-        else:
-            print(f"{row['path']}: error: {row['error']}")
-    failed = sum(r["status"] != "ok" for r in rows)
-    print(f"processed {len(rows) - failed} of {len(rows)} files" + (f", {failed} failed" if failed else ""))
-    return 1 if failed else 0

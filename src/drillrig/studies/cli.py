@@ -1,5 +1,4 @@
-"""``drillrig sweep STUDY.yaml`` and ``drillrig report RUN.h5 …``: the CLI faces of
-:func:`drillrig.studies.study.run_study` and :func:`drillrig.studies.report.write_report`."""
+"""``drillrig sweep STUDY.yaml``: the CLI face of :func:`drillrig.studies.study.run_study`."""
 from __future__ import annotations
 
 import argparse
@@ -14,33 +13,19 @@ def _workers(text: str) -> int:
 
 
 def register(sub) -> None:
-    # COMMANDS lists this module for both sub-commands, so it is called twice: add each once
-    if "sweep" not in sub.choices:
-        p = sub.add_parser("sweep", help="run a study of simulations on Dask (resumable)",
-                           description="Expand STUDY.yaml into runs, simulate them on a local Dask cluster (or "
-                                       "--scheduler), and write results.parquet / results.csv, one row per run. "
-                                       "Finished runs are journaled: rerun the same command to resume.")
-        p.add_argument("study", metavar="STUDY.yaml",
-                       help="a study file, or a packaged one (e.g. sim/studies/packer_tire.yaml)")
-        p.add_argument("--out", metavar="DIR", help="output directory (default: sweeps/<study name>)")
-        p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
-        p.add_argument("--workers", type=_workers, metavar="N",
-                       help="local worker processes (default: all cores; 0 = serial, no Dask)")
-        p.add_argument("--write-runs", action="store_true", help="also write every run file to DIR/runs/")
-        p.add_argument("--no-progress", action="store_true", help="no progress bar")
-        p.set_defaults(func=sweep)
-    if "report" not in sub.choices:
-        p = sub.add_parser("report", help="thesis-style figures (Figs. 4.5-4.12) for a set of processed runs",
-                           description="PNG figures and one HTML page for processed run files, measured or "
-                                       "simulated: variance with CI, PSD grid, peak contribution, packer force, "
-                                       "coherence.")
-        p.add_argument("runs", nargs="+", metavar="RUN.h5")
-        p.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
-        p.add_argument("--title", default="drillrig report")
-        p.add_argument("--no-single-inputs", action="store_true",
-                       help="leave out Fig. 4.11 (it simulates four single-input runs, ~20 s each)")
-        p.add_argument("--no-progress", action="store_true", help="no progress bar")
-        p.set_defaults(func=report)
+    p = sub.add_parser("sweep", help="run a study of simulations on Dask (resumable)",
+                       description="Expand STUDY.yaml into runs, simulate them on a local Dask cluster (or "
+                                   "--scheduler), and write results.parquet / results.csv, one row per run. "
+                                   "Finished runs are journaled: rerun the same command to resume.")
+    p.add_argument("study", metavar="STUDY.yaml",
+                   help="a study file, or a packaged one (e.g. sim/studies/packer_tire.yaml)")
+    p.add_argument("--out", metavar="DIR", help="output directory (default: sweeps/<study name>)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--workers", type=_workers, metavar="N",
+                   help="local worker processes (default: all cores; 0 = serial, no Dask)")
+    p.add_argument("--write-runs", action="store_true", help="also write every run file to DIR/runs/")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=sweep)
 
 
 def sweep(args) -> int:
@@ -57,12 +42,3 @@ def sweep(args) -> int:
         print(f"  failed {row['run_id']}: {row['error'].splitlines()[0]}")
     print(f"results: {out / 'results.parquet'}, {out / 'results.csv'}")
     return 1 if res.n_failed else 0
-
-
-def report(args) -> int:
-    from drillrig.studies.report import write_report
-
-    page = write_report(args.runs, args.out, title=args.title, single_inputs=not args.no_single_inputs,
-                        progress=not args.no_progress)
-    print(f"report: {page}")
-    return 0

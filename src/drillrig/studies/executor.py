@@ -100,16 +100,14 @@ def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *
             on_row(row)
 
     try:
-        if not todo:
-            pass
-        elif scheduler is None and workers == 0:
+        if todo and scheduler is None and workers == 0:
             for i in todo:
                 try:
                     row = fn(tasks[i])
                 except Exception as e:  # noqa: BLE001 -- recorded in the row
                     row = failure_row(tasks[i], f"{type(e).__name__}: {e}")
                 finish(i, row)
-        else:
+        elif todo:
             _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler)
     finally:
         bar.close()

@@ -35,12 +35,10 @@ class RunData:
     @classmethod
     def from_result(cls, res, resolution_hz: float = 0.25) -> "RunData":
         """From a :class:`~drillrig.simulation.SimulationResult` (in memory, nothing written)."""
-        t0, t1 = res.window_s
-        t = res.t_s
-        keep = (t >= t0) & (t < t1)
-        ds, _, _ = res.truth()
+        truth = res.truth()
+        keep = truth.in_window(*res.window_s)
         return cls(res.conditions.label(), float(res.conditions.speed_mps), res.processed(),
-                   ds["opener_depth_m"][:, keep], resolution_hz, machine_lengths_m(res.params))
+                   truth.opener_depth_m[:, keep], resolution_hz, machine_lengths_m(res.params))
 
     @classmethod
     def from_run(cls, run, resolution_hz: float = 0.25) -> "RunData":
@@ -49,15 +47,9 @@ class RunData:
         p = run.processed
         depth, lengths = None, machine_lengths_m()
         if run.source == "simulated":
-            import yaml
-
-            from drillrig.simulation.parameters import Parameters
-
-            ds, attrs = run.truth()
-            t = ds["time_s"]
-            keep = (t >= p.t_start) & (t < p.t_end)
-            depth = ds["opener_depth_m"][:, keep]
-            lengths = machine_lengths_m(Parameters(yaml.safe_load(attrs["parameter_set"]), f"{run.path}: /truth"))
+            truth = run.truth()
+            depth = truth.opener_depth_m[:, truth.in_window(p.t_start, p.t_end)]
+            lengths = machine_lengths_m(truth.parameters())
         return cls(run.run_id, float(run.meta["speed_mps"]), p.signals, depth, resolution_hz, lengths)
 
 

@@ -34,7 +34,7 @@ from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the 
 from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import RunFileError
 from drillrig.processing.plots import plot_psd
-from drillrig.processing.results import Coherence, Spectrum, VarianceTable
+from drillrig.processing.results import Analysis, Coherence, Spectrum, VarianceTable
 from drillrig.runfile import open_run
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
@@ -78,19 +78,16 @@ class ReportRun:
     @classmethod
     def load(cls, path: str | os.PathLike) -> ReportRun:
         run = open_run(path)
-        if run.processed is None or "psd" not in run.analysis_kinds:
+        if run.processed is None or Spectrum.KIND not in run.analysis_kinds:
             raise RunFileError(f"{run.path}: not processed (no /processed or /analysis/psd); "
                                f"run `drillrig process {run.path}` first")
         m = run.meta
-        diff = np.nan
-        if "peak_contribution" in run.analysis_kinds:
-            data, _, _ = run.analysis("peak_contribution")
-            if "ru_accel_z" in data:
-                diff = float(data["ru_accel_z"][0] - data["ru_accel_z"][1])   # furrow − opener-to-packer
+        a = Analysis.from_run(run)
+        pc = a.peak_contribution
+        diff = pc.difference_pct("ru_accel_z") if pc is not None and "ru_accel_z" in pc.shares_pct else np.nan
         pw = run.processed.signals.get("pw_force")
-        coh = Coherence.from_run(run) if "coherence" in run.analysis_kinds else None
         return cls(str(path), run.run_id, run.source, float(m["speed_mps"]), float(m["hydraulic_pressure_kpa"]),
-                   float(m["depth_mm"]), Spectrum.from_run(run), VarianceTable.from_run(run), coh, diff,
+                   float(m["depth_mm"]), a.spectrum, a.variance, a.coherence, diff,
                    float(np.mean(pw)) if pw is not None else np.nan)
 
 

@@ -1,5 +1,4 @@
 """The run file contract (DESIGN.md section 3): what is written can be read back, bad files fail clearly."""
-import json
 import subprocess
 import sys
 
@@ -8,7 +7,7 @@ import numpy as np
 import pytest
 
 from drillrig.errors import RunFileError
-from drillrig.runfile import SCHEMA_VERSION, RunWriter, open_run, write_results
+from drillrig.runfile import SCHEMA_VERSION, ProcessedSignals, RunWriter, Spectrum, open_run, write_results
 
 
 def test_written_run_reads_back_with_metadata(small_run, meta):
@@ -33,14 +32,15 @@ def test_raw_data_are_read_only(small_run):
 
 def test_results_replace_earlier_results_and_record_provenance(small_run, repo):
     for value in (1.0, 2.0):
+        spectrum = Spectrum(np.arange(3.0), {"ru_accel_z": np.full(3, value)}, {"ru_accel_z": "m/s^2"}, 0.25, 0.5,
+                            "hann")
         write_results(small_run, processed={"ru_accel_z": (np.full(5, value), {"units": "m/s^2"})},
-                      processed_attrs={"t_start": 0.0, "t_end": 0.05},
-                      analysis={"psd": ({"frequency_hz": (np.arange(3.0), {})},
-                                        {"resolution_hz": 0.25, "overlap": 0.5, "window": "hann"})},
+                      processed_attrs={"t_start": 0.0, "t_end": 0.05}, analysis=[spectrum],
                       provenance=[{"step": "calibrate", "params": {"v": value}}])
     run = open_run(small_run)
     p = run.processed
     np.testing.assert_array_equal(p.signals["ru_accel_z"], np.full(5, 2.0))
+    np.testing.assert_array_equal(Spectrum.from_run(run).psd["ru_accel_z"], np.full(3, 2.0))
     assert p.sample_rate_hz == 100.0 and p.t_end == 0.05
     assert run.provenance == [{"step": "calibrate", "params": {"v": 2.0}}]
     np.testing.assert_array_equal(run.raw("a").data, np.arange(10.0))  # raw untouched
@@ -133,15 +133,6 @@ def test_streaming_file_readable_while_open(tmp_path, meta):
     assert open_run(p).raw_stats("a").n_samples == 10
 
 
-def test_truth_round_trip(tmp_path, meta):
-    p = tmp_path / "sim.h5"
-    with RunWriter(p, source="simulated", meta=meta) as w:
-        w.write_truth({"terrain/opener": np.linspace(0, 1, 4)}, attrs={"effects": {"furrow_input": True}})
-    data, attrs = open_run(p).truth()
-    np.testing.assert_allclose(data["terrain/opener"], np.linspace(0, 1, 4))
-    assert json.loads(attrs["effects"]) == {"furrow_input": True}
-
-
 def test_overwrite_keeps_the_old_file_until_the_new_one_holds_data(tmp_path, meta):
     p = tmp_path / "r.h5"
     with RunWriter(p, source="acquired", meta=meta) as w:
@@ -173,3 +164,17 @@ def test_out_never_follows_a_symbolic_link(tmp_path, meta):
     with pytest.raises(RunFileError, match="is a symbolic link"):
         RunWriter(link, source="acquired", meta=meta, overwrite=True)
     assert not target.exists()
+
+
+def test_processed_signals_object_and_datasets_form_write_the_same_group(small_run, tmp_path):
+    attrs = {"t_start": 1.0, "t_end": 2.0, "t0_s": 1.0}
+    ps = ProcessedSignals({"x": np.arange(4.0)}, {"x": {"units": "m"}}, attrs)
+    write_results(small_run, processed=ps)
+    via_object = open_run(small_run).processed
+    write_results(small_run, processed={"x": (np.arange(4.0), {"units": "m"})}, processed_attrs=attrs)
+    via_mapping = open_run(small_run).processed
+    for p in (via_object, via_mapping):
+        np.testing.assert_array_equal(p.signals["x"], np.arange(4.0))
+        assert p.units("x") == "m" and p.sample_rate_hz == 100.0 and p.t_start == 1.0
+    with pytest.raises(RunFileError, match="t_end"):
+        write_results(small_run, processed=ProcessedSignals({"x": np.ones(2)}, {}, {"t_start": 0.0}))

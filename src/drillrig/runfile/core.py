@@ -1,6 +1,10 @@
-"""The run file: the one module that knows the HDF5 layout (DESIGN.md section 3, schema v1).
+"""The run file's HDF5 layout: writer, reader and the result transaction (schema v1, docs/schema.md).
 
-Every stage reads and writes runs through this module; nothing else spells an HDF5 path.
+Every stage reads and writes runs through :mod:`drillrig.runfile`; nothing else spells an HDF5
+path.  This module owns the paths, h5py and the root, ``/meta``, ``/raw``, ``/events`` and
+``/processed`` groups; what ``/analysis/<kind>`` and ``/truth`` hold is given by their typed
+objects (:mod:`drillrig.runfile.analysis`, :mod:`drillrig.runfile.truth`) as plain
+``({dataset: (array, attrs)}, attrs)`` forms, which this module writes and reads.
 
 Layout::
 
@@ -11,8 +15,8 @@ Layout::
     /raw/<channel>    raw samples, attrs units, sample_rate_hz, physical_channel, sensor, t0_s
     /events           parallel datasets t_s, sample_index, kind, message (appendable)
     /processed        attrs sample_rate_hz=100, t_start, t_end, provenance; one dataset per signal
-    /analysis/<kind>  psd, variance, coherence, band_power, ...: datasets with attrs
-    /truth            simulated runs only: what the simulation knows
+    /analysis/<kind>  psd, variance, coherence, band_power, peak_contribution (analysis.py)
+    /truth            simulated runs only: what the simulation knows (truth.py)
 
 Writers: :class:`RunWriter` creates a run (acquisition streams into it, the simulator
 fills it); :func:`write_results` replaces ``/processed`` and ``/analysis`` of an
@@ -34,7 +38,7 @@ import h5py
 import numpy as np
 
 from drillrig import guardian
-from drillrig.constants import PROCESSED_RATE_HZ  # noqa: F401  (re-exported: drillrig.runfile.PROCESSED_RATE_HZ)
+from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import RunFileError
 from drillrig.h5superblock import SuperblockError, clear_status_flags, read_superblock
 from drillrig.safeio import (
@@ -277,15 +281,19 @@ class RunWriter:
     def set_root_attrs(self, **attrs) -> None:
         self._guarded(_set_attrs, self._h, attrs)
 
-    def write_truth(self, datasets: Mapping[str, np.ndarray], attrs: Mapping[str, Any] | None = None,
-                    dataset_attrs: Mapping[str, Mapping[str, Any]] | None = None) -> None:
-        """Write ``/truth``.  Dataset names may contain ``/`` for sub-groups (e.g. ``terrain/opener``)."""
+    def write_truth(self, truth) -> None:
+        """Write ``/truth`` from a :class:`~drillrig.runfile.truth.SimulationTruth` (its ``to_hdf5()``
+        form; dataset names with ``/`` make sub-groups, e.g. ``terrain/opener_1``)."""
+        datasets, attrs = truth.to_hdf5()
+
         def write():
-            t = self._h.require_group(_TRUTH)
-            _set_attrs(t, attrs or {})
-            for name, data in datasets.items():
+            if _TRUTH in self._h:
+                raise RunFileError(f"{self.path}: /truth written twice")
+            t = self._h.create_group(_TRUTH)
+            _set_attrs(t, attrs)
+            for name, (data, a) in datasets.items():
                 ds = t.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=1)
-                _set_attrs(ds, (dataset_attrs or {}).get(name, {}))
+                _set_attrs(ds, a)
         self._guarded(write)
 
     # -- streaming ------------------------------------------------------------------------
@@ -493,6 +501,17 @@ class ProcessedSignals:
         df.attrs["units"] = {n: self.units(n) for n in self.signals}
         return df
 
+    @classmethod
+    def from_datasets(cls, datasets: Datasets, attrs: Mapping[str, Any]) -> ProcessedSignals:
+        """From ``{signal: (samples, attrs)}`` and the group attrs."""
+        return cls({k: d for k, (d, _) in datasets.items()}, {k: dict(a) for k, (_, a) in datasets.items()},
+                   dict(attrs))
+
+    def to_hdf5(self) -> tuple[dict[str, tuple[np.ndarray, dict]], dict]:
+        """``({signal: (float64 samples, attrs)}, group attrs)``, the form :func:`write_results` writes."""
+        return ({k: (np.asarray(v, dtype=np.float64), dict(self.signal_attrs.get(k, {})))
+                 for k, v in self.signals.items()}, {"sample_rate_hz": PROCESSED_RATE_HZ, **self.attrs})
+
 
 def _open_h5(path: Path) -> h5py.File:
     """Open a run file for reading, whatever state its last writer left it in.
@@ -570,7 +589,8 @@ class Run:
 
     ``run.meta`` (dict), ``run.source``, ``run.raw_channels``, ``run.raw(name)``,
     ``run.events`` (DataFrame), ``run.processed`` (:class:`ProcessedSignals` or None),
-    ``run.analysis(kind)``, ``run.truth()``, ``run.provenance``, ``run.daq_config``.
+    ``run.read_analysis(Spectrum)`` (or ``Spectrum.from_run(run)``, …), ``run.truth()``
+    (:class:`~drillrig.runfile.truth.SimulationTruth`), ``run.provenance``, ``run.daq_config``.
     """
 
     def __init__(self, path: str | os.PathLike):
@@ -693,22 +713,48 @@ class Run:
             raise RunFileError(f"{self.path}: has no /processed group; run `drillrig process {self.path}` first")
         return p.to_dataframe()
 
-    def analysis(self, kind: str) -> tuple[dict[str, np.ndarray], dict[str, dict], dict]:
-        """``(datasets, dataset_attrs, group_attrs)`` of ``/analysis/<kind>``."""
+    def _read_group(self, path: str, what: str) -> tuple[dict[str, np.ndarray], dict[str, dict], dict]:
+        """``(datasets, dataset_attrs, group_attrs)`` of a group; dataset keys are paths below it."""
         with self._h5() as h:
-            if _ANALYSIS not in h or kind not in h[_ANALYSIS]:
-                raise RunFileError(f"{self.path}: no /analysis/{kind}; present: {self.analysis_kinds}")
-            g = h[_ANALYSIS][kind]
-            return ({k: v[()] for k, v in g.items()}, {k: _attrs_dict(v) for k, v in g.items()}, _attrs_dict(g))
+            if path not in h:
+                raise RunFileError(f"{self.path}: no /{path}; {what}")
+            g = h[path]
+            data: dict[str, np.ndarray] = {}
+            attrs: dict[str, dict] = {}
 
-    def truth(self) -> tuple[dict[str, np.ndarray], dict]:
-        """``(datasets, attrs)`` of ``/truth``; dataset keys are paths relative to /truth."""
-        with self._h5() as h:
-            if _TRUTH not in h:
-                raise RunFileError(f"{self.path}: no /truth group (source is {self.source!r})")
-            out: dict[str, np.ndarray] = {}
-            h[_TRUTH].visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset) else None)
-            return out, _attrs_dict(h[_TRUTH])
+            def take(name, obj):
+                if isinstance(obj, h5py.Dataset):
+                    data[name], attrs[name] = obj[()], _attrs_dict(obj)
+            g.visititems(take)
+            return data, attrs, _attrs_dict(g)
+
+    def read_analysis(self, result_type):
+        """The ``/analysis/<result_type.KIND>`` group as ``result_type`` (e.g. :class:`Spectrum`)."""
+        kind = result_type.KIND
+        data, dattrs, gattrs = self._read_group(f"{_ANALYSIS}/{kind}", f"present: {self.analysis_kinds}")
+        try:
+            return result_type.from_hdf5(data, dattrs, gattrs, run_id=self.run_id)
+        except KeyError as e:
+            raise RunFileError(f"{self.path}: /analysis/{kind} is incomplete: {e} missing") from None
+
+    def analysis(self, kind: str) -> tuple[dict[str, np.ndarray], dict[str, dict], dict]:
+        """Deprecated raw view ``(datasets, dataset_attrs, group_attrs)`` of ``/analysis/<kind>``;
+        read the typed objects instead (``Spectrum.from_run(run)``, ``run.read_analysis(...)``)."""
+        import warnings
+
+        warnings.warn("Run.analysis(kind) is deprecated: read the typed result, e.g. Spectrum.from_run(run)",
+                      DeprecationWarning, stacklevel=2)
+        return self._read_group(f"{_ANALYSIS}/{kind}", f"present: {self.analysis_kinds}")
+
+    def truth(self):
+        """``/truth`` as a :class:`~drillrig.runfile.truth.SimulationTruth` (simulated runs)."""
+        from drillrig.runfile.truth import SimulationTruth
+
+        data, dattrs, gattrs = self._read_group(_TRUTH, f"source is {self.source!r}")
+        try:
+            return SimulationTruth.from_hdf5(data, dattrs, gattrs)
+        except KeyError as e:
+            raise RunFileError(f"{self.path}: /truth is incomplete: {e} missing") from None
 
     @property
     def provenance(self) -> list[dict]:
@@ -737,11 +783,14 @@ def open_run(path: str | os.PathLike) -> Run:
 Datasets = Mapping[str, tuple[np.ndarray, Mapping[str, Any]]]
 
 
-def write_results(path: str | os.PathLike, *, processed: Datasets | None = None,
-                  processed_attrs: Mapping[str, Any] | None = None,
-                  analysis: Mapping[str, tuple[Datasets, Mapping[str, Any]]] | None = None,
+def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Datasets | None = None,
+                  processed_attrs: Mapping[str, Any] | None = None, analysis=None,
                   provenance: list[dict] | None = None, events: Iterable[tuple[float, str, str]] = ()) -> None:
     """Replace ``/processed`` and/or ``/analysis`` of an existing run, all or nothing.
+
+    ``processed`` is a :class:`ProcessedSignals` or ``{signal: (samples, attrs)}`` with the group's
+    ``processed_attrs``; ``analysis`` is an :class:`~drillrig.runfile.analysis.Analysis` or an
+    iterable of result objects, each stored as ``/analysis/<KIND>`` in its ``to_hdf5()`` form.
 
     The caller has computed everything; this writes it in one transaction under the file's
     :class:`WriterLock` (a second writer waits): HDF5's writes are held in memory, written to
@@ -756,10 +805,21 @@ def write_results(path: str | os.PathLike, *, processed: Datasets | None = None,
     the previous results added to ``/events``.
     """
     path = Path(path)
+    if isinstance(processed, ProcessedSignals):
+        if processed_attrs:
+            raise RunFileError(f"{path}: give processed_attrs with a datasets mapping, not with ProcessedSignals")
+        processed, processed_attrs = processed.to_hdf5()
     if processed is not None:
         for req in ("t_start", "t_end"):
             if req not in (processed_attrs or {}):
                 raise RunFileError(f"{path}: processed results lack attr {req!r}")
+    if analysis is not None:
+        results = analysis.results() if hasattr(analysis, "results") else list(analysis)
+        wrong = [type(r).__name__ for r in results if not (hasattr(r, "KIND") and hasattr(r, "to_hdf5"))]
+        if wrong:
+            raise RunFileError(f"{path}: write_results(analysis=...) takes result objects (Spectrum, VarianceTable, "
+                               f"Coherence, BandPower, PeakContribution) or an Analysis; got {wrong}")
+        analysis = {r.KIND: r.to_hdf5() for r in results}
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
     events = list(events)
