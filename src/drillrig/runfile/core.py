@@ -717,7 +717,7 @@ class Run:
         """``(datasets, dataset_attrs, group_attrs)`` of a group; dataset keys are paths below it."""
         with self._h5() as h:
             if path not in h:
-                raise RunFileError(f"{self.path}: no /{path}; {what}")
+                raise RunFileError(f"{self.path}: no /{path} group ({what})")
             g = h[path]
             data: dict[str, np.ndarray] = {}
             attrs: dict[str, dict] = {}
