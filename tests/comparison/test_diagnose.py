@@ -10,8 +10,6 @@ one model seed, a small bootstrap, a few calibrated parameters and candidate sub
 diagnosis per dataset, shared by its tests.
 """
 import json
-import shutil
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -23,17 +21,9 @@ from drillrig.comparison.engine import ModelPoint, ModelPool, Task
 from drillrig.comparison.targets import SpectralTarget, load_run, with_seed
 from drillrig.errors import DrillrigError
 from drillrig.fieldlike import write_fieldlike_run
-from drillrig.hidden_data import (
-    HIDDEN_DATASETS,
-    HiddenDataset,
-    dataset_complete,
-    dataset_runs,
-    draw_nuisance,
-    write_hidden_dataset,
-)
+from drillrig.hidden_data import HiddenDataset, draw_nuisance, write_hidden_dataset
 from drillrig.simulation import Conditions, simulate
 
-SAMPLE = Path(__file__).resolve().parents[2] / "sample_data"
 STEADY_S = 16.0
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0)
@@ -41,6 +31,8 @@ FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, worker
 TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, first_seed=9600,
                     nuisance={"masses.row_unit_kg": 0.08, "tires.packer.stiffness_n_per_m": -0.1},
                     more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
+CLUMPS = HiddenDataset("clumps", "residue_clumps", {"clumps_per_m": 0.8}, first_seed=9650,
+                       nuisance={"masses.row_unit_kg": -0.1})
 OUTSIDE = HiddenDataset("outside", "outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
@@ -56,18 +48,6 @@ def made(tmp_path_factory):
         return cache[spec.name]
 
     return get
-
-
-@pytest.fixture(scope="session")
-def hidden_a(tmp_path_factory):
-    """A private copy of the bundled hidden_a dataset (made here if ``make sample-data`` has not run)."""
-    root = tmp_path_factory.mktemp("hidden")
-    spec = next(s for s in HIDDEN_DATASETS if s.name == "hidden_a")
-    if dataset_complete(SAMPLE / "hidden_a", spec):
-        shutil.copytree(SAMPLE / "hidden_a", root / "hidden_a")
-        return root / "hidden_a"
-    write_hidden_dataset(root, spec)
-    return root / "hidden_a"
 
 
 @pytest.fixture(scope="session")
@@ -175,8 +155,8 @@ def test_an_input_outside_the_library_is_not_claimed_and_is_reported_unexplained
 # the command: text, JSON, HTML, failed runs
 # ------------------------------------------------------------------------------------------
 @pytest.mark.slow
-def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_report(hidden_a, tmp_path, capsys):
-    runs = [str(p) for p in dataset_runs(hidden_a)]
+def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_report(made, tmp_path, capsys):
+    runs = [str(p) for p in made(CLUMPS)]
     out_json, report = tmp_path / "d.json", tmp_path / "report"
     assert main(["diagnose", *runs, "--effects", "residue_clumps,diagnose_plugins:PackerLift",
                  "--params", "masses.row_unit_kg", "--seeds", "1", "--grid", "3", "--bootstrap", "19",

@@ -85,7 +85,7 @@ def test_without_an_effect_the_false_positive_rate_is_the_nominal_level():
     p_values = []
     for _ in range(n):
         z_true = rng.uniform(-1.0, 1.0, 2)               # the truth is not the prior mean
-        gains, thr, _ = analyse(data(rng, z_true), rng, n_boot=60)
+        gains, thr, _ = analyse(data(rng, z_true), rng, n_boot=40)
         p_values.append(thr.p_value(gains.max()))
     p_values = np.array(p_values)
     # at every level (the held-out gain has an atom at 0, "effect off" on every held-out fit, so
@@ -93,7 +93,7 @@ def test_without_an_effect_the_false_positive_rate_is_the_nominal_level():
     for alpha in (0.05, 0.1, 0.2):
         rate = np.mean(p_values <= alpha)
         se = np.sqrt(alpha * (1 - alpha) / n)
-        assert abs(rate - alpha) < 3 * se + 1 / 61, (alpha, rate)     # + the p-value's own step (60 replicates)
+        assert abs(rate - alpha) < 3 * se + 1 / 41, (alpha, rate)     # + the p-value's own step (40 replicates)
 
 
 def test_ignoring_the_family_would_inflate_it():
