@@ -154,6 +154,20 @@ def _check_provenance_is_the_arguments_of_the_calls(run, result):
     assert g["stationary_s"][1] < 10.0 and len(g["gyro_bias_rad_s"]) == 3
 
 
+def test_the_written_coherence_is_scipys_on_the_processed_signals(processed):
+    """An independent computation: scipy.signal.coherence on /processed with the recorded settings."""
+    run = open_run(processed[0])
+    coherence, signals = Coherence.from_run(run), run.processed.signals
+    a = next(s for s in run.provenance if s["step"] == "analysis")["params"]
+    nperseg = int(round(100.0 / a["resolution_hz"]))
+    assert coherence.pairs
+    for (x, y), cxy in coherence.pairs.items():
+        f, ref = sps.coherence(signals[x], signals[y], fs=100.0, window=a["psd_window"], nperseg=nperseg,
+                               noverlap=int(round(a["overlap"] * nperseg)))
+        np.testing.assert_array_equal(coherence.frequency_hz, f)
+        np.testing.assert_allclose(cxy, ref, rtol=1e-10, atol=1e-15)
+
+
 def test_cli_process_prints_summary_and_writes_figures(run_copy, tmp_path, capsys):
     assert cli_main(["process", str(run_copy), "--plot", str(tmp_path / "figs")]) == 0
     out = capsys.readouterr().out

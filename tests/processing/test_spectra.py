@@ -174,6 +174,30 @@ def test_partly_related_signals_have_the_coherence_of_their_snr():
     assert np.mean(cxy[1:-1]) == pytest.approx(0.5, abs=0.02)
 
 
+def test_coherence_from_psds_already_computed_equals_scipys():
+    """Given the two PSDs (as the pipeline has them), only the cross-spectrum is new: the result is
+    scipy.signal.coherence's on the same input, bin for bin."""
+    rng = np.random.default_rng(33)
+    x = ar1(rng, 5000)
+    y = signal.lfilter(*signal.butter(2, 10.0, fs=FS), x) + rng.standard_normal(x.size)
+    _, (pxx, pyy) = welch_psd(np.vstack([x, y]), FS, resolution_hz=0.5)
+    f, cxy, thr = coherence(x, y, FS, resolution_hz=0.5, psd_x=pxx, psd_y=pyy)
+    f_ref, c_ref = signal.coherence(x, y, fs=FS, nperseg=200, noverlap=100, window="hann")
+    np.testing.assert_array_equal(f, f_ref)
+    np.testing.assert_allclose(cxy, c_ref, rtol=1e-12, atol=0)
+    assert thr == coherence(x, y, FS, resolution_hz=0.5)[2]          # the threshold does not depend on the path
+
+
+def test_variance_of_many_signals_at_once_equals_one_at_a_time():
+    rng = np.random.default_rng(34)
+    X = np.vstack([ar1(rng, 3000), resonance(rng, 3000), rng.standard_normal(3000)])
+    both = variance_ci(X, FS)
+    for i, x in enumerate(X):
+        one = variance_ci(x, FS)
+        assert (both.variance[i], both.ci_low[i], both.ci_high[i], both.effective_dof[i]) == pytest.approx(
+            (one.variance, one.ci_low, one.ci_high, one.effective_dof), rel=1e-12)
+
+
 # ---------------------------------------------------------------- band power, peaks, Fig. 4.7
 
 F_GRID = np.arange(201) * 0.25  # 0 .. 50 Hz

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from drillrig.cli import main
+from drillrig.runfile.core import DIMENSION_SCALE_ATTRS
 from drillrig.signals import CANONICAL_SIGNALS
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "schema.md"
@@ -138,6 +139,8 @@ def check_file(path: Path, sections: dict[str, Section]) -> list[str]:
                     if isinstance(v, h5py.Group) and sub not in sections:
                         problems.append(f"{sub}: group not documented")
             for a, v in obj.attrs.items():
+                if a in DIMENSION_SCALE_ATTRS:      # HDF5's own, managed by h5py's Dataset.dims
+                    continue
                 item = sec.lookup(None, a)
                 if item is None:
                     problems.append(f"{p}@{a}: attribute not documented")
@@ -151,6 +154,8 @@ def check_file(path: Path, sections: dict[str, Section]) -> list[str]:
                 if not _dataset_type_ok(item.type, ds):
                     problems.append(f"{p}/{name}: {ds.dtype} {ds.shape} is not {item.type}")
                 for a, v in ds.attrs.items():
+                    if a in DIMENSION_SCALE_ATTRS:
+                        continue
                     ai = sec.lookup(name, a)
                     if ai is None:
                         problems.append(f"{p}/{name}@{a}: attribute not documented")
@@ -202,8 +207,10 @@ def _processed_signals_are_canonical(path):
     """The measured and the simulated run carry the same signals in the same SI units, finite (DESIGN.md)."""
     with h5py.File(path, "r") as h:
         p = h["processed"]
-        assert set(p) == set(CANONICAL_SIGNALS)
+        assert set(p) == set(CANONICAL_SIGNALS) | {"time_s"}               # the signals and their time axis
         for name, ds in p.items():
+            if name == "time_s":
+                continue
             assert ds.attrs["units"] == CANONICAL_SIGNALS[name].units, name
             assert np.all(np.isfinite(ds[()])), name
 

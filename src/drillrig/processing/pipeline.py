@@ -281,11 +281,9 @@ def _analysis(chain: _Chain, *, speed_mps: float | None, run_id: str, resolution
     n_seg = spectra.n_welch_segments(X.shape[1], fs, resolution_hz, overlap)
     psd = dict(zip(names, P))
     spectrum = Spectrum(f, psd, {k: units[k] for k in names}, resolution_hz, overlap, psd_window, n_seg, run_id)
-    rows = []
-    for k in names:
-        v = spectra.variance_ci(signals[k], fs, confidence=confidence)
-        rows.append({"signal": k, "units": f"({units[k]})^2", "variance": v.variance, "ci_low": v.ci_low,
-                     "ci_high": v.ci_high, "effective_dof": v.effective_dof})
+    v = spectra.variance_ci(X, fs, confidence=confidence)      # all signals in one vectorised call
+    rows = [{"signal": k, "units": f"({units[k]})^2", "variance": float(v.variance[i]), "ci_low": float(v.ci_low[i]),
+             "ci_high": float(v.ci_high[i]), "effective_dof": float(v.effective_dof[i])} for i, k in enumerate(names)]
     import pandas as pd
 
     variance = VarianceTable(pd.DataFrame(rows).set_index("signal"), confidence, run_id, spectra.VARIANCE_CI_METHOD)
@@ -295,7 +293,7 @@ def _analysis(chain: _Chain, *, speed_mps: float | None, run_id: str, resolution
         coh = {}
         for a, b in pairs:
             fc, coh[(a, b)], thr = spectra.coherence(signals[a], signals[b], fs, resolution_hz=resolution_hz,
-                                                     overlap=overlap, window=psd_window)
+                                                     overlap=overlap, window=psd_window, psd_x=psd[a], psd_y=psd[b])
         coherence = Coherence(fc, coh, float(thr), run_id, resolution_hz, overlap)
     bands = np.asarray(bands_hz, dtype=float)
     band_power = BandPower(bands, {k: spectra.band_power(f, p, bands) for k, p in psd.items()},

@@ -140,7 +140,7 @@ def variance_ci(x, sample_rate_hz: float, confidence: float = 0.95, max_lag_s: f
 
 @renamed_parameters(fs_hz="sample_rate_hz")
 def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5, window: str = "hann",
-              confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, float]:
+              confidence: float = 0.95, *, psd_x=None, psd_y=None) -> tuple[np.ndarray, np.ndarray, float]:
     """Magnitude-squared coherence γ²_xy = |G_xy|² / (G_xx G_yy) (§4.3.2) and its spurious threshold.
 
     Returns ``(f_hz, cxy, threshold)``.  For two independent Gaussian signals the Welch
@@ -151,6 +151,8 @@ def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap:
     overlapping segments n_d is :func:`equivalent_segments`, not the segment count (which
     would make the threshold too low: ≈ 5.7 % exceedance instead of 5 % for Hann at 50 %).
     The threshold holds for 0 < f < fs/2 (the DC and Nyquist bins are real-valued).
+    ``psd_x``, ``psd_y``: the two signals' :func:`welch_psd` with the same settings, when the
+    caller has them already (then only the cross-spectrum is computed).
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
@@ -159,8 +161,12 @@ def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap:
     confidence = check_number(confidence, "coherence: confidence", lo=0.5, hi=0.9999, exc=SpectrumError)
     nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
     _check_length(x.shape[-1], sample_rate_hz, nperseg, resolution_hz)
-    f, cxy = signal.coherence(x, y, fs=sample_rate_hz, window=window, nperseg=nperseg, noverlap=noverlap,
-                              detrend="constant", axis=-1)
+    kw = dict(fs=sample_rate_hz, window=window, nperseg=nperseg, noverlap=noverlap, detrend="constant", axis=-1)
+    if psd_x is None or psd_y is None:
+        f, cxy = signal.coherence(x, y, **kw)
+    else:   # scipy's coherence, |Pxy|² / (Pxx Pyy), without recomputing the two PSDs
+        f, pxy = signal.csd(x, y, **kw)
+        cxy = np.abs(pxy) ** 2 / np.asarray(psd_x) / np.asarray(psd_y)
     n_d = equivalent_segments(x.shape[-1], sample_rate_hz, resolution_hz, overlap, window)
     threshold = 1 - (1 - confidence) ** (1 / (n_d - 1)) if n_d > 1 else 1.0
     return f, cxy, float(threshold)

@@ -2,7 +2,8 @@
 
 ``KIND`` names the group; ``to_hdf5()`` gives its form — ``({dataset: (array, attrs)}, group
 attrs)`` — and ``from_hdf5(datasets, dataset_attrs, attrs, run_id)`` builds the object from it;
-``from_run(run)`` reads it from a run file.  The objects never touch h5py: :mod:`.core` writes
+``from_run(run)`` reads it from a run file; ``AXIS``, where there is one, names the dataset the
+others lie on (stored as an HDF5 dimension scale).  The objects never touch h5py: :mod:`.core` writes
 and reads the forms (transactionally, reusing the file's space).  Processing builds the objects
 (the kernels are in :mod:`drillrig.processing.spectra`), :func:`drillrig.runfile.write_results`
 stores them; comparison, studies and reports read them.  Each object carries the parameters
@@ -42,6 +43,7 @@ class Spectrum:
     """One-sided Welch PSDs (units²/Hz) of a run's processed signals on one frequency axis."""
 
     KIND: ClassVar[str] = "psd"
+    AXIS: ClassVar[str] = FREQUENCY      # the dataset the PSDs are on (an HDF5 dimension scale in the file)
 
     frequency_hz: np.ndarray
     psd: dict[str, np.ndarray]
@@ -148,6 +150,7 @@ class Coherence:
     """Magnitude-squared coherence of signal pairs with the 95 % spurious-coherence threshold."""
 
     KIND: ClassVar[str] = "coherence"
+    AXIS: ClassVar[str] = FREQUENCY
 
     frequency_hz: np.ndarray
     pairs: dict[tuple[str, str], np.ndarray]

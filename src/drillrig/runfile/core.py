@@ -60,6 +60,7 @@ SOURCES = ("acquired", "simulated", "imported")
 REQUIRED_META = ("run_id", "speed_mps", "hydraulic_pressure_kpa", "depth_mm")
 
 _META, _RAW, _EVENTS, _PROCESSED, _ANALYSIS, _TRUTH = "meta", "raw", "events", "processed", "analysis", "truth"
+TIME = "time_s"   # /processed's time axis (s): a dimension scale of every signal
 _DAQ_CONFIG, _CALIBRATIONS = "daq_config", "calibrations"
 _STAGING = "_staging"
 _EVENT_FIELDS = ("t_s", "sample_index", "kind", "message")
@@ -102,8 +103,13 @@ def _read_attr(v: Any) -> Any:
     return v
 
 
+# attributes HDF5 dimension scales keep on datasets (h5py's Dataset.dims manages them, drillrig does not read them)
+DIMENSION_SCALE_ATTRS = frozenset({"CLASS", "NAME", "DIMENSION_LIST", "DIMENSION_LABELS", "REFERENCE_LIST",
+                                   "_Netcdf4Dimid", "_Netcdf4Coordinates"})
+
+
 def _attrs_dict(obj) -> dict[str, Any]:
-    return {k: _read_attr(v) for k, v in obj.attrs.items()}
+    return {k: _read_attr(v) for k, v in obj.attrs.items() if k not in DIMENSION_SCALE_ATTRS}
 
 
 def _set_attrs(obj, attrs: Mapping[str, Any]) -> None:
@@ -702,8 +708,9 @@ class Run:
             return None
         with self._h5() as h:
             g = h[_PROCESSED]
-            return ProcessedSignals(signals={k: v[()] for k, v in g.items()},
-                                    signal_attrs={k: _attrs_dict(v) for k, v in g.items()},
+            signals = {k: v for k, v in g.items() if k != TIME}
+            return ProcessedSignals(signals={k: v[()] for k, v in signals.items()},
+                                    signal_attrs={k: _attrs_dict(v) for k, v in signals.items()},
                                     attrs=_attrs_dict(g))
 
     def to_dataframe(self):
@@ -819,7 +826,7 @@ def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Data
         if wrong:
             raise RunFileError(f"{path}: write_results(analysis=...) takes result objects (Spectrum, VarianceTable, "
                                f"Coherence, BandPower, PeakContribution) or an Analysis; got {wrong}")
-        analysis = {r.KIND: r.to_hdf5() for r in results}
+        analysis = {r.KIND: (*r.to_hdf5(), getattr(r, "AXIS", None)) for r in results}
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
     events = list(events)
@@ -847,22 +854,33 @@ def _write_results(h, processed, processed_attrs, analysis, provenance, events) 
     prov = json.dumps(provenance or [])
     stamp = {"provenance": prov, "software_version": _software_version(), "created_utc": _utc_now()}
     if processed is not None:
-        _put_group(h, _PROCESSED, {n: (np.asarray(d, dtype=np.float64), a) for n, (d, a) in processed.items()},
-                   {"sample_rate_hz": PROCESSED_RATE_HZ, **dict(processed_attrs), **stamp})
+        attrs = {"sample_rate_hz": PROCESSED_RATE_HZ, **dict(processed_attrs), **stamp}
+        datasets = {n: (np.asarray(d, dtype=np.float64), a) for n, (d, a) in processed.items()}
+        if datasets:
+            n = len(next(iter(datasets.values()))[0])
+            t_s = float(attrs.get("t0_s", attrs["t_start"])) + np.arange(n) / float(attrs["sample_rate_hz"])
+            datasets[TIME] = (t_s, {"units": "s"})
+        _put_group(h, _PROCESSED, datasets, attrs, axis=TIME if datasets else None)
     if analysis is not None:
         if _ANALYSIS in h and set(h[_ANALYSIS]) != set(analysis):
             del h[_ANALYSIS]
         ga = h.require_group(_ANALYSIS)
         _put_attrs(ga, stamp)
-        for kind, (datasets, gattrs) in analysis.items():
-            _put_group(ga, kind, {n: (np.asarray(d), a) for n, (d, a) in datasets.items()}, gattrs)
+        for kind, (datasets, gattrs, axis) in analysis.items():
+            _put_group(ga, kind, {n: (np.asarray(d), a) for n, (d, a) in datasets.items()}, gattrs, axis=axis)
     if processed is not None or events:
         _replace_results_events(h[_EVENTS], events)
 
 
-def _put_group(parent, name: str, datasets: Mapping[str, tuple[np.ndarray, Mapping]], attrs: Mapping) -> None:
+def _put_group(parent, name: str, datasets: Mapping[str, tuple[np.ndarray, Mapping]], attrs: Mapping,
+               axis: str | None = None) -> None:
     """Make ``parent/name`` hold exactly ``datasets`` and ``attrs``, overwriting in place when the layout
-    is unchanged (a run processed again): the file's space is reused, not freed and allocated anew."""
+    is unchanged (a run processed again): the file's space is reused, not freed and allocated anew.
+
+    ``axis`` names the dataset that is the others' axis (``time_s``, ``frequency_hz``): it becomes an
+    HDF5 dimension scale attached to every 1-D dataset of its length, so netCDF-4 readers (xarray
+    through h5netcdf) see a labelled axis with its units instead of ``phony_dim_*``.
+    """
     g = parent.get(name)
     old = {k: g[k] for k in g} if g is not None and set(g) == set(datasets) else None
     same = old is not None and all(isinstance(old[k], h5py.Dataset) and old[k].shape == d.shape and
@@ -879,10 +897,22 @@ def _put_group(parent, name: str, datasets: Mapping[str, tuple[np.ndarray, Mappi
             ds = g.create_dataset(k, data=d)
         _put_attrs(ds, a)
     _put_attrs(g, attrs)
+    if axis is not None:
+        _attach_axis(g, axis)
+
+
+def _attach_axis(g, axis: str) -> None:
+    scale = g[axis]
+    if not scale.is_scale:
+        scale.make_scale(axis)
+    for key, ds in g.items():
+        if key != axis and ds.ndim == 1 and ds.shape == scale.shape and not ds.dims[0].keys():
+            ds.dims[0].attach_scale(scale)
+            ds.dims[0].label = axis
 
 
 def _put_attrs(obj, attrs: Mapping) -> None:
-    for k in set(obj.attrs) - set(attrs):
+    for k in set(obj.attrs) - set(attrs) - DIMENSION_SCALE_ATTRS:
         del obj.attrs[k]
     _set_attrs(obj, attrs)
 
