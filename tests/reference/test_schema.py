@@ -63,6 +63,20 @@ def test_every_quote_is_in_the_thesis_text(thesis):
             assert re.sub(r"\s+", "", part) in text, (s.id, part)
 
 
+def test_the_thesis_reference_names_its_source_as_the_title_page_does(thesis):
+    for part in ("Ian W. P. Paulson", "The dynamics of towed seeding equipment", "MSc thesis",
+                 "University of Saskatchewan", "March 2017"):
+        assert part in thesis.source, part
+    assert "The dynamics of towed seeding equipment" in thesis.title
+
+
+@pytest.mark.skipif(not THESIS_TEXT.exists(), reason="the thesis text is not on this machine")
+def test_the_title_and_author_it_cites_are_those_of_the_thesis_text(thesis):
+    title_page = " ".join(THESIS_TEXT.read_text().split()[:80])
+    assert title_page.startswith("The dynamics of towed seeding equipment")
+    assert "By Ian W. P. Paulson" in title_page and "March 2017" in title_page
+
+
 def test_a_users_reference_file_loads_the_same_way(tmp_path):
     path = tmp_path / "mine.yaml"
     path.write_text(yaml.safe_dump(reference_tree(statement(), runs=[{"match": {"depth_mm": 25},

@@ -1,7 +1,7 @@
 # The thesis' field measurements of the plot drill as summary statements the model is judged by.
 #
-# Source: I. W. P. Paulson (2017), "Dynamics of a towed hoe drill", MSc thesis (University of
-# Saskatchewan): Chapter 4 (field measurements, section 4.3 results) and the measured curves that
+# Source: Ian W. P. Paulson, "The dynamics of towed seeding equipment", MSc thesis, Department of
+# Mechanical Engineering, University of Saskatchewan, March 2017: Chapter 4 (field measurements, section 4.3 results) and the measured curves that
 # section 3.6 compares the thesis' simulation with.  The figures survive only as captions, axis tick
 # labels and the numbers the text quotes, so every statement rests on the words quoted with it
 # (joined by " … " where the words are not contiguous) or on a figure's axis range.
@@ -45,8 +45,10 @@
 schema: drillrig.reference
 version: 1
 name: thesis
-title: "Field measurements of the CNH plot drill (thesis Chapter 4 and the measured curves of section 3.6)"
-source: "I. W. P. Paulson (2017), MSc thesis, University of Saskatchewan; field tests near Saskatoon, fall 2015"
+title: "Field measurements of the CNH plot drill (Paulson 2017, The dynamics of towed seeding equipment:
+  Chapter 4 and the measured curves of section 3.6)"
+source: "Ian W. P. Paulson, The dynamics of towed seeding equipment, MSc thesis, University of Saskatchewan,
+  March 2017; field tests near Saskatoon after the fall harvest of 2015"
 
 # How long the measured runs were: the model simulates runs of the same length, so its
 # seed-to-seed spread is the spread of one measured run.
