@@ -25,6 +25,8 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import shlex
+import sys
 from pathlib import Path
 
 import yaml
@@ -51,6 +53,7 @@ def main() -> None:
     ap.add_argument("--data", default=str(data_dir()), help="the package data directory to write into")
     a = ap.parse_args()
     work, data = Path(a.work), Path(a.data)
+    command = shlex.join(["python", "analysis/thesis_calibration.py", *sys.argv[1:]])
     work.mkdir(parents=True, exist_ok=True)
     seeds = tuple(range(a.seeds))
 
@@ -75,7 +78,8 @@ def main() -> None:
         note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
                 f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
                 f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
-                f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n")
+                f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n"
+                f"# command: {command}\n")
         out.write_text(note + out.read_text().replace(str(data) + "/", "drillrig/data/"))   # no machine paths
         print(f"calibrated parameter set: {out}")
 
@@ -83,7 +87,10 @@ def main() -> None:
                               max_duration_s=a.max_duration, spread_seeds=a.spread_seeds, workers=a.workers,
                               max_effects=2)
     print(diag.table())
-    diag_file = diag.write_json(data / "references" / "thesis_diagnosis.json")
+    record = {**diag.to_json(), "command": command}
+    record["parameter_set"] = f"drillrig/data/{CALIBRATED}"                 # no machine paths
+    diag_file = data / "references" / "thesis_diagnosis.json"
+    diag_file.write_text(json.dumps(record, indent=1, allow_nan=False, ensure_ascii=False))
     print(f"diagnosis: {diag_file}")
 
     models = [{"label": "baseline", "parameter_set": "../sim/plotdrill.yaml",

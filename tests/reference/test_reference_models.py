@@ -1,4 +1,6 @@
 """Models files (the models a reference is judged with side by side) and the packaged thesis ones."""
+from pathlib import Path
+
 import pytest
 import yaml
 
@@ -57,3 +59,33 @@ def test_the_packaged_thesis_models_are_the_baseline_the_calibrated_set_and_an_e
     assert effect.effects and effect.parameter_set == entries[1].parameter_set
     diagnosis = packaged_diagnosis("thesis")
     assert diagnosis is not None and diagnosis["ranking"][0]["effect"] == effect.effects[0][0]
+
+
+def _leaves(tree, path=""):
+    if isinstance(tree, dict) and "value" in tree:
+        yield path, tree
+    elif isinstance(tree, dict):
+        for k, v in tree.items():
+            yield from _leaves(v, f"{path}.{k}" if path else k)
+
+
+def test_the_calibrated_set_carries_its_provenance_and_differs_from_the_baseline_only_where_fitted():
+    base = Parameters.load("sim/plotdrill.yaml")
+    calibrated = Parameters.load("sim/plotdrill_thesis_calibrated.yaml")
+    header = "\n".join(line for line in Path(calibrated.origin).read_text().splitlines() if line.startswith("#"))
+    fitted = [line.split()[1] for line in header.splitlines()
+              if line.startswith("# ") and len(line.split()) > 1 and line.split()[1] in base.priors()]
+    assert fitted, "the header's table of fitted parameters"
+    # what it was fitted to, how, when, and how well
+    for part in ("fitted to reference 'thesis'", "ru_var.pressure_25mm.2p2", "packer_force.depth_change",
+                 "command: python analysis/thesis_calibration.py", "calibrated 20", "± sd", "warnings:",
+                 "The validation statements were not used"):
+        assert part in header, part
+    base_leaves, cal_leaves = dict(_leaves(base.tree)), dict(_leaves(calibrated.tree))
+    assert base_leaves.keys() == cal_leaves.keys()
+    for key, leaf in base_leaves.items():
+        if key in fitted:                                    # the fitted value, its sd and prior in its source
+            assert "±" in cal_leaves[key]["source"] and "prior" in cal_leaves[key]["source"], key
+            assert cal_leaves[key]["prior"] == leaf["prior"], key
+        else:
+            assert cal_leaves[key] == leaf, key

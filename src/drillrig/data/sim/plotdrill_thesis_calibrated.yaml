@@ -1,4 +1,5 @@
 # Made by analysis/thesis_calibration.py on 2026-12-15: calibrated on the thesis' calibration statements (references/thesis_measured.yaml, set: calibration), 2 common terrain seeds, runs of 40 s, the spread of one measured run from 6 baseline runs per condition.  The validation statements were not used.
+# command: python analysis/thesis_calibration.py --spread-seeds 6 --max-duration 40 (2 worker processes)
 # drillrig calibrated parameter set (drillrig calibrate)
 #
 # calibrated 2026-12-15T04:06:44 from drillrig/data/sim/plotdrill.yaml
