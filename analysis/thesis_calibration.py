@@ -17,6 +17,10 @@ and write the packaged calibrated parameter set and models file.
     python analysis/thesis_calibration.py [--workers 2] [--seeds 2] [--max-duration 60] [--work DIR]
 
 Resumable: the spread and the calibration, once made, are read back from ``--work``.
+``--confirm-existing`` takes the packaged diagnosis instead of running it again: every significant
+candidate's fitted model is simulated on the calibration conditions (``confirm_candidates``, the
+diagnosis' step 5, which records made before it existed lack), rounds after an unconfirmed
+selection are dropped, and the record and the models file are rewritten.
 
 Then ``drillrig compare --reference thesis --report thesis_report/`` judges the three models.
 """
@@ -25,14 +29,16 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import shlex
 import sys
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from drillrig.comparison.calibrate import calibrate
-from drillrig.reference.diagnose import diagnose_reference
+from drillrig.reference.diagnose import Candidate, ReferenceDiagnosis, confirm_candidates, diagnose_reference
 from drillrig.reference.evaluate import RunSpread
 from drillrig.reference.target import ReferenceTarget, estimate_spread
 from drillrig.resources import data_dir
@@ -51,45 +57,60 @@ def main() -> None:
     ap.add_argument("--max-duration", type=float, default=60.0)
     ap.add_argument("--work", default="thesis_calibration", help="where the intermediate records go")
     ap.add_argument("--data", default=str(data_dir()), help="the package data directory to write into")
+    ap.add_argument("--confirm-existing", action="store_true",
+                    help="confirm the packaged diagnosis by simulation instead of diagnosing again")
     a = ap.parse_args()
     work, data = Path(a.work), Path(a.data)
     command = shlex.join(["python", "analysis/thesis_calibration.py", *sys.argv[1:]])
     work.mkdir(parents=True, exist_ok=True)
     seeds = tuple(range(a.seeds))
 
-    spread_file = work / "spread_baseline.json"
-    if spread_file.exists():
-        spread = RunSpread.from_json(json.loads(spread_file.read_text()))
-    else:
-        spread = estimate_spread("thesis", seeds=a.spread_seeds, max_duration_s=a.max_duration, workers=a.workers,
-                                 cache_dir=work)
-        spread_file.write_text(json.dumps(spread.to_json()))
-    print(f"spread of one run from {spread.n_seeds} seeds per condition: {spread_file}")
-
     out = data / CALIBRATED
-    if (work / "calibration.json").exists() and out.exists():       # resume: the calibration is done
-        print(f"calibrated parameter set (made earlier): {out}")
-    else:
-        target = ReferenceTarget("thesis", set="calibration", max_duration_s=a.max_duration, spread=spread)
-        cal = calibrate(target, PARAMS, seeds=seeds, workers=a.workers, progress=True)
-        print(cal.table())
-        cal.write_json(work / "calibration.json")
-        cal.write(out)
-        note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
-                f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
-                f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
-                f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n"
-                f"# command: {command}\n")
-        out.write_text(note + out.read_text().replace(str(data) + "/", "drillrig/data/"))   # no machine paths
-        print(f"calibrated parameter set: {out}")
+    if not a.confirm_existing:                            # spread, then calibration
+        spread_file = work / "spread_baseline.json"
+        if spread_file.exists():
+            spread = RunSpread.from_json(json.loads(spread_file.read_text()))
+        else:
+            spread = estimate_spread("thesis", seeds=a.spread_seeds, max_duration_s=a.max_duration, workers=a.workers,
+                                     cache_dir=work)
+            spread_file.write_text(json.dumps(spread.to_json()))
+        print(f"spread of one run from {spread.n_seeds} seeds per condition: {spread_file}")
 
-    diag = diagnose_reference("thesis", parameter_set=Parameters.load(out), params=PARAMS, seeds=seeds,
-                              max_duration_s=a.max_duration, spread_seeds=a.spread_seeds, workers=a.workers,
-                              max_effects=2)
+        if (work / "calibration.json").exists() and out.exists():       # resume: the calibration is done
+            print(f"calibrated parameter set (made earlier): {out}")
+        else:
+            target = ReferenceTarget("thesis", set="calibration", max_duration_s=a.max_duration, spread=spread)
+            cal = calibrate(target, PARAMS, seeds=seeds, workers=a.workers, progress=True)
+            print(cal.table())
+            cal.write_json(work / "calibration.json")
+            cal.write(out)
+            note = (f"# Made by analysis/thesis_calibration.py on {datetime.date.today()}: calibrated on the thesis' "
+                    f"calibration statements (references/thesis_measured.yaml, set: calibration), {len(seeds)} common "
+                    f"terrain seeds, runs of {a.max_duration:g} s, the spread of one measured run from "
+                    f"{spread.n_seeds} baseline runs per condition.  The validation statements were not used.\n"
+                    f"# command: {command}\n")
+            out.write_text(note + out.read_text().replace(str(data) + "/", "drillrig/data/"))   # no machine paths
+            print(f"calibrated parameter set: {out}")
+
+    diag_file = data / "references" / "thesis_diagnosis.json"
+    if a.confirm_existing:
+        diag = confirm_existing(json.loads(diag_file.read_text()), Parameters.load(out), a)
+    else:
+        diag = diagnose_reference("thesis", parameter_set=Parameters.load(out), params=PARAMS, seeds=seeds,
+                                  max_duration_s=a.max_duration, spread_seeds=a.spread_seeds, workers=a.workers,
+                                  max_effects=2)
     print(diag.table())
     record = {**diag.to_json(), "command": command}
     record["parameter_set"] = f"drillrig/data/{CALIBRATED}"                 # no machine paths
-    diag_file = data / "references" / "thesis_diagnosis.json"
+    if a.confirm_existing:
+        old = json.loads(diag_file.read_text())
+        record["command"] = f"{old.get('command', '?')}; confirmed by simulation: {command}"
+        record["n_simulations"] += old.get("n_simulations", 0)
+        record["wall_s"] += old.get("wall_s", 0.0)
+        if len(diag.rounds) < len(old.get("rounds", [])):
+            record["note"] = (f"Confirmed by simulation afterwards; of the {len(old['rounds'])} rounds of the "
+                              f"diagnosis, those fitted on top of a selection the simulation does not confirm "
+                              f"were dropped.")
     diag_file.write_text(json.dumps(record, indent=1, allow_nan=False, ensure_ascii=False))
     print(f"diagnosis: {diag_file}")
 
@@ -99,19 +120,65 @@ def main() -> None:
                "note": "fitted to the calibration statements (Fig. 4.5 variance changes, Fig. 4.9 force changes)"}]
     ranked = diag.selected or [diag.ranking[0].effect_spec]
     # the baseline refitted jointly with the last effect selected (with the earlier ones on)
-    best = diag.rounds[len(diag.selected) - 1][0] if diag.selected else diag.ranking[0]
+    best = next(c for c in diag.rounds[max(len(diag.selected) - 1, 0)] if c.effect == ranked[-1][0])
     label = "calibrated + " + " + ".join(n for n, _ in ranked)
     overrides = {k: float(f"{v:.6g}") for k, v in best.baseline_values.items()}
+    verdict = ("significant and confirmed by simulation" if diag.selected else
+               "best ranked; significant on the linearised fit but NOT confirmed by simulation" if best.significant
+               else "best ranked, not significant")
     models.append({"label": label, "parameter_set": f"../{CALIBRATED}", "overrides": overrides,
                    "effects": [{"name": n, "params": {k: float(f"{v:.6g}") for k, v in p.items()}} for n, p in ranked],
-                   "note": ("significant" if diag.selected else "best ranked, not significant")
-                   + " in the diagnosis (references/thesis_diagnosis.json); baseline refitted with it"})
+                   "note": f"{verdict} in the diagnosis (references/thesis_diagnosis.json); baseline refitted with it"})
     header = ("# The models `drillrig compare --reference thesis` judges side by side: the gain from each step.\n"
               "# Written by analysis/thesis_calibration.py.\n")
     models_file = data / "references" / "thesis_models.yaml"
     models_file.write_text(header + yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1,
                                                     "reference": "thesis", "models": models}, sort_keys=False))
     print(f"models: {models_file}")
+
+
+def confirm_existing(record: dict, calibrated: Parameters, a) -> ReferenceDiagnosis:
+    """The packaged diagnosis with its significant candidates confirmed by simulation: the same
+    fit problem (the calibrated set's spread on the diagnosis' seeds, its parameters and seeds),
+    each round's start, residuals and Jacobian simulated again, then ``confirm_candidates``."""
+    from drillrig.comparison.calibrate import FitProblem
+    from drillrig.comparison.engine import ModelPool
+    from drillrig.reference.runs import ModelSpec, simulate_reference
+    from drillrig.reference.schema import load_reference
+    from drillrig.simulation.priors import select_priors
+
+    ref = load_reference(record["reference"])
+    cal = ref.subset(set="calibration")
+    seeds, max_s = tuple(record["seeds"]), record["max_duration_s"]
+    fields = set(Candidate.__dataclass_fields__)
+    rounds = [[Candidate(**{**{k: v for k, v in c.items() if k in fields},
+                            "value": math.nan if c["value"] is None else c["value"],
+                            "on_top_of": [tuple(e) for e in c["on_top_of"]]}) for c in rnd] for rnd in record["rounds"]]
+    priors = select_priors(calibrated.priors(), PARAMS)
+    with ModelPool(workers=a.workers, progress=True) as pool:
+        ens = simulate_reference(ref, ModelSpec.make(calibrated, label="spread"),
+                                 seeds=list(range(100, 100 + a.spread_seeds)), max_duration_s=max_s, pool=pool)
+        spread = RunSpread.estimate(ens, ref.statements)
+        problem = FitProblem(ReferenceTarget(cal, max_duration_s=max_s, parameter_set=calibrated, spread=spread),
+                             calibrated, priors, seeds, pool)
+        z = np.array([priors[k].to_z(calibrated[k]) for k in problem.keys])
+        kept, selected, done = [], [], []
+        for rnd, thr in zip(rounds, record["thresholds"]):
+            if [tuple(e) for e in (rnd[0].on_top_of if rnd else [])] != [(n, p) for n, p in kept]:
+                break                                   # fitted on top of a selection that is not confirmed
+            (r0,) = problem.residuals([problem.point(z, kept)], desc="baseline")
+            J, _ = problem.jacobian(z, r0.normalised, 0.2, kept, desc="baseline Jacobian")
+            confirm_candidates(rnd, thr, problem, z, kept, r0.normalised, J)
+            done.append(rnd)
+            best = next((c for c in rnd if c.significant and c.confirmed), None)
+            if best is None:
+                break
+            kept.append(best.effect_spec)
+            selected.append(best.effect_spec)
+            z = z + np.asarray(best.baseline_shift_z)
+        n_sim = pool.n_simulations
+    return ReferenceDiagnosis(record["reference"], record["parameter_set"], done, record["thresholds"][:len(done)],
+                              selected, record["alpha"], record["n_replicates"], seeds, max_s, n_sim)
 
 
 if __name__ == "__main__":

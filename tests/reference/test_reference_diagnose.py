@@ -117,13 +117,76 @@ def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     c = Candidate("loose_soil_depth", "softening_exponent", "", [0.02, 0.2, 2.0], 0.7, {"soil.tilled.n": 0.6},
                   [0.1], 40.0, 12.0, 28.0, p_value=0.001, significant=True, validation_agree_before=60,
                   validation_agree_after=66, validation_total=103, validation_chi2_before=900.0,
-                  validation_chi2_after=700.0)
+                  validation_chi2_after=700.0, confirmed=True, chi2_simulated_before=41.0, chi2_simulated_after=15.0,
+                  gain_simulated=26.0)
+    mirage = Candidate("velocity_dependent_sinkage", "sinkage_rate_exponent", "", [0.1, 0.3, 0.5], 0.45, {}, [0.2],
+                       40.0, 20.0, 20.0, p_value=0.002, significant=True, confirmed=False,
+                       chi2_simulated_before=41.0, chi2_simulated_after=900.0, gain_simulated=-859.0)
     off = Candidate("residue_clumps", "clumps_per_m", "1/m", [0.05, 0.5, 5.0], float("nan"), {}, [0.0], 40.0, 40.0,
                     0.0, p_value=1.0)
-    d = ReferenceDiagnosis("thesis", "calibrated.yaml", [[c, off]], [9.5], [c.effect_spec], 0.05, 500, (0, 1), 40.0)
+    d = ReferenceDiagnosis("thesis", "calibrated.yaml", [[c, mirage, off]], [9.5], [c.effect_spec], 0.05, 500, (0, 1),
+                           40.0)
     data = json.loads(json.dumps(d.to_json(), allow_nan=False))
-    assert data["ranking"][0]["effect"] == "loose_soil_depth" and data["ranking"][1]["value"] is None
+    assert data["ranking"][0]["effect"] == "loose_soil_depth" and data["ranking"][2]["value"] is None
     assert data["selected"] == [["loose_soil_depth", {"softening_exponent": 0.7}]]
     page = "\n".join(_diagnosis_html(data))
     assert "loose_soil_depth" in page and "threshold 9.50" in page and "60 → 66 / 103" in page
     assert "SIGNIFICANT" in d.table() and "off" in d.table()
+    assert "41 → 15" in page and "NOT confirmed by simulation" in page and "NOT CONFIRMED" in d.table()
+
+
+class _ToyProblem:
+    """A 'simulator' whose normalised calibration residuals are known functions of the baseline
+    coordinate z and the effects switched on: the confirmation must use them, not the linear fit."""
+
+    def __init__(self, truth):
+        self.truth = truth                     # (z tuple, effect names) -> residuals, or a Failure
+        self.asked = []
+
+    def point(self, z, effects=()):
+        return (tuple(np.round(np.asarray(z, float), 9)), tuple(n for n, _ in effects))
+
+    def residuals(self, points, desc=""):
+        from types import SimpleNamespace
+
+        self.asked += points
+        out = []
+        for p in points:
+            r = self.truth(*p)
+            out.append(r if not isinstance(r, np.ndarray) else SimpleNamespace(normalised=r))
+        return out
+
+
+def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate():
+    from drillrig.comparison.engine import Failure
+    from drillrig.reference.diagnose import Candidate, confirm_candidates
+
+    z = np.array([0.5])
+    r0 = np.array([3.0, 4.0])                       # simulated start: |r0|² + |z|² = 25.25
+    J = np.array([[1.0], [0.0]])                    # the refit with the effect off moves residual 0 only
+
+    def truth(zs, effects):
+        if effects == ("real",):
+            return np.array([0.5, 0.5])             # really removes the misfit
+        if effects == ("mirage",):
+            return np.array([9.0, 9.0])             # predicted to, but the simulated model is worse
+        if effects == ("broken",):
+            return Failure("ref_v4.4", "unstable: ru_link_2 left its range")
+        return r0 + J @ (np.asarray(zs) - z)        # no effect: linear in z
+
+    def cand(name, significant=True, value=1.0):
+        return Candidate(name, "p", "", [1.0], value, {}, [0.1], 20.0, 2.0, 18.0, significant=significant)
+
+    rnd = [cand("real"), cand("mirage"), cand("broken"), cand("weak", significant=False)]
+    problem = _ToyProblem(truth)
+    confirm_candidates(rnd, 5.0, problem, z, [], r0, J)
+    # the best simulated model without an effect: the off-refit, delta = -(r0_0 + z) / 2 = -1.75
+    q_off = (3.0 - 1.75) ** 2 + 16.0 + (0.5 - 1.75) ** 2
+    real, mirage, broken, weak = rnd
+    assert real.chi2_simulated_before == pytest.approx(q_off)
+    assert real.chi2_simulated_after == pytest.approx(0.5 + 0.6 ** 2) and real.confirmed is True
+    assert real.gain_simulated == pytest.approx(q_off - 0.86)
+    assert mirage.confirmed is False and mirage.gain_simulated < 0
+    assert broken.confirmed is False and "unstable" in broken.failed[-1]
+    assert weak.confirmed is None and np.isnan(weak.chi2_simulated_after)        # not significant: not simulated
+    assert all(p[1] != ("weak",) for p in problem.asked)

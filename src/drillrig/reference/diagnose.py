@@ -29,9 +29,16 @@ statements held out (so the verdict on them stays untuned).
 4. **Held out.**  The fitted model (baseline + δ(û), effect at û) is simulated on every
    condition of the reference and its validation statements judged: agreeing statements and
    χ² (normalised residuals, :class:`ReferenceTarget`) before and after.
-5. **Two effects.**  Forward selection: the best significant candidate is kept on (at its fitted
-   value, its baseline refit applied) and the others are tested again on top of it, until none is
-   significant or ``max_effects`` are in.
+5. **Confirmed by simulation.**  Steps 2-3 rest on a linear interpolation between grid points and
+   a first-order baseline refit, which a strongly non-linear response (a row unit that starts to
+   leave the ground) defeats.  A significant candidate's fitted model is therefore simulated on
+   the calibration conditions: its simulated objective ``|r|² + |z + δ|²`` must lie below that of
+   the best simulated model without it (the round's start, or the baseline refitted with the
+   effect off, ``δ_off``) by more than the threshold, or the candidate is *not confirmed* and is
+   not selected.
+6. **Two effects.**  Forward selection: the best significant, confirmed candidate is kept on (at
+   its fitted value, its baseline refit applied) and the others are tested again on top of it,
+   until none is or ``max_effects`` are in.
 """
 from __future__ import annotations
 
@@ -82,6 +89,10 @@ class Candidate:
     validation_chi2_before: float = math.nan
     validation_chi2_after: float = math.nan
     on_top_of: list = field(default_factory=list)
+    confirmed: bool | None = None            # simulated gain > threshold (None: not significant, not simulated)
+    chi2_simulated_before: float = math.nan  # simulated objective of the best model without it
+    chi2_simulated_after: float = math.nan   # simulated objective of its fitted model
+    gain_simulated: float = math.nan
 
     @property
     def effect_spec(self) -> tuple[str, dict]:
@@ -121,13 +132,16 @@ class ReferenceDiagnosis:
             for c in rnd:
                 fitted = "off" if not math.isfinite(c.value) else f"{c.parameter}={c.value:.3g}"
                 notes = ("SIGNIFICANT " if c.significant else "") + ("suspect (at its bound) " if c.suspect else "")
+                if c.confirmed is not None:
+                    notes += ("confirmed" if c.confirmed else "NOT CONFIRMED") + \
+                        f" by simulation (chi2 cal {c.chi2_simulated_before:.1f}→{c.chi2_simulated_after:.1f}) "
                 notes += ("; failed: " + "; ".join(c.failed)) if c.failed else ""
                 lines.append(f"  {c.effect:<28} {fitted:>22} {c.chi2_before:7.1f}→{c.chi2_after:<7.1f} "
                              f"{c.gain:7.2f} {c.p_value:6.3f} {c.validation_agree_before:>7}→"
                              f"{c.validation_agree_after:<3}/{c.validation_total:<4} "
                              f"{c.validation_chi2_before:8.1f}→{c.validation_chi2_after:<8.1f} {notes}")
         lines += ["", "selected: " + (", ".join(f"{n} {p}" for n, p in self.selected) or
-                                      "none (no candidate beats the threshold)")]
+                                      "none (no candidate beats the threshold, confirmed by simulation)")]
         return "\n".join(lines)
 
     def __str__(self) -> str:
@@ -280,12 +294,13 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
                 c.p_value = float(np.mean(largest >= c.gain))
                 c.significant = bool(c.gain > thr and math.isfinite(c.value))
             rnd.sort(key=lambda c: -c.gain)
+            confirm_candidates(rnd, thr, cal_problem, zk, kept, r0.normalised, J)
             if val_problem is not None:
                 _held_out(rnd, val_problem, zk, kept)
             rounds.append(rnd)
             thresholds.append(thr)
-            best = rnd[0]
-            if not best.significant:
+            best = next((c for c in rnd if c.significant and c.confirmed), None)
+            if best is None:
                 break
             kept.append(best.effect_spec)
             selected.append(best.effect_spec)
@@ -360,6 +375,40 @@ def _value_at(values: Sequence[float], u: float, lo: float = 0.0) -> float:
     w = u - i
     v = float((1 - w) * vals[i] + w * vals[i + 1])
     return max(v, lo) if lo > 0 else v
+
+
+def confirm_candidates(rnd, threshold: float, problem, z, kept, r0: np.ndarray, J: np.ndarray) -> None:
+    """Simulate every significant candidate's fitted model on the calibration conditions (module
+    docstring, step 5) and set its ``confirmed``, simulated objectives and ``gain_simulated``.
+
+    ``z``, ``kept``, ``r0`` and ``J``: the round's starting point, the effects already kept on, its
+    normalised residuals and their Jacobian."""
+    from drillrig.comparison.engine import Failure
+
+    todo = [c for c in rnd if c.significant and math.isfinite(c.value)]
+    if not todo:
+        return
+    _, delta_off = refit_objective(r0, J, z)
+    pts = [problem.point(z + delta_off, kept)] + [
+        problem.point(z + np.asarray(c.baseline_shift_z), kept + [c.effect_spec]) for c in todo]
+    res = problem.residuals(pts, desc="confirm")
+    q_without = float(r0 @ r0 + z @ z)
+    if not isinstance(res[0], Failure):
+        q_without = min(q_without, _objective(res[0].normalised, z + delta_off))
+    for c, r in zip(todo, res[1:]):
+        c.chi2_simulated_before = q_without
+        if isinstance(r, Failure):
+            c.failed.append(f"confirmation: {r}")
+            c.confirmed = False
+            continue
+        c.chi2_simulated_after = _objective(r.normalised, z + np.asarray(c.baseline_shift_z))
+        c.gain_simulated = q_without - c.chi2_simulated_after
+        c.confirmed = bool(c.gain_simulated > threshold)
+
+
+def _objective(normalised: np.ndarray, z: np.ndarray) -> float:
+    """``|r|² + |z|²``: the normalised misfit plus the prior penalty (what the refit minimises)."""
+    return float(normalised @ normalised + np.asarray(z) @ np.asarray(z))
 
 
 def _held_out(rnd, val_problem, z, kept) -> None:

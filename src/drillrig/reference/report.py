@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from drillrig.errors import DrillrigError
 
@@ -87,7 +88,7 @@ def _group_figure(comparisons, group: str, k: float, path: Path) -> None:
     rows = [r for r in first.results if r.statement.group == group]
     ids = [r.statement.id for r in rows]
     n = len(ids)
-    fig = Figure(figsize=(8.5, 1.2 + 0.24 * n), layout="constrained")
+    fig = Figure(figsize=(8.5, 1.6 + 0.24 * n), layout="constrained")
     ax = fig.add_subplot()
     ax.axvspan(-k, k, color="0.9", zorder=0, label=f"agrees (within k = {k:g} σ)")
     ax.axvline(0, color="0.5", lw=0.8)
@@ -105,10 +106,10 @@ def _group_figure(comparisons, group: str, k: float, path: Path) -> None:
                   fontsize=7)
     ax.invert_yaxis()
     ax.set_xlim(-CLIP_SIGMAS - 0.5, CLIP_SIGMAS + 0.5)
-    ax.set_xlabel(f"model outside the measured range, in combined standard uncertainties (clipped at ±{CLIP_SIGMAS:g}; "
-                  f"x: no model value)", fontsize=8)
+    ax.set_xlabel(f"model below (−) or above (+) the measured range, in combined standard uncertainties "
+                  f"(clipped at ±{CLIP_SIGMAS:g}; x: no model value)", fontsize=8)
     ax.set_title(f"{group}", fontsize=10)
-    ax.legend(fontsize=7, loc="lower right")
+    fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="outside upper center", ncols=2, frameon=False)
     fig.savefig(path, dpi=110)
 
 
@@ -133,11 +134,13 @@ def _calibration_figure(comparisons, k: float, path: Path) -> bool:
                             label=label)
         ax.set_xticks(range(len(comparisons)), [])
         ax.set_xlim(-0.7, len(comparisons) - 0.3)
-        ax.set_title(st.id, fontsize=7)
+        where = f"§{st.section}" + (f", Fig. {st.figure}" if st.figure else "")
+        ax.set_title(f"{st.id}\n{where} ({st.kind}, {st.quantity.signal})", fontsize=7)
         ax.set_ylabel(st.units, fontsize=8)
         ax.tick_params(labelsize=7)
         if j == 0:
-            ax.legend(fontsize=6)
+            handles = ax.get_legend_handles_labels()
+    fig.legend(*handles, fontsize=7, loc="outside lower center", ncols=len(comparisons) + 1, frameon=False)
     fig.suptitle(f"Calibration set: measured ± tolerance (grey), models ± {k:g} σ", fontsize=9)
     fig.savefig(path, dpi=110)
     return True
@@ -153,15 +156,23 @@ def _levels_figure(comparisons, path: Path) -> bool:
           and s.basis in ("axis", "axis_inferred")]
     if not ru and not pw:
         return False
-    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    fig = Figure(figsize=(10, 4.4), layout="constrained")
     for j, (key, bounds, ylabel, title) in enumerate((
             ("ru_var_m2s4", ru, "row-unit acceleration variance, (m/s²)²", "Fig. 4.5"),
             ("pw_force_n", pw, "mean packer-wheel force, N", "Fig. 4.9"))):
         ax = fig.add_subplot(1, 2, j + 1)
+        drawn = set()
         for s in bounds:
-            for edge, ls in ((s.lower, "--"), (s.upper, "-")):
-                if edge is not None:
-                    ax.axhline(edge, color="k", ls=ls if s.basis == "axis" else ":", lw=1)
+            for edge, side in ((s.lower, "≥"), (s.upper, "≤")):
+                if edge is None or edge in drawn:
+                    continue
+                drawn.add(edge)
+                inferred = s.basis == "axis_inferred"
+                ax.axhline(edge, color="k", ls=":" if inferred else "-", lw=1)
+                words = {(False, "≤"): "axis top", (False, "≥"): "axis bottom",
+                         (True, "≤"): "smallest value plotted ≤", (True, "≥"): "largest value plotted ≥"}
+                ax.annotate(f"{title} {words[inferred, side]} {edge:g}", (0.01, edge),
+                            xycoords=("axes fraction", "data"), fontsize=7, va="bottom" if side == "≤" else "top")
         for i, (label, c) in enumerate(comparisons.items()):
             rows = [r for r in c.conditions if key in r]
             col = _COLOURS[i % len(_COLOURS)]
@@ -174,11 +185,14 @@ def _levels_figure(comparisons, path: Path) -> bool:
                             label=f"{label}" if (p, d) == (5500, 25) else None)
         ax.set_xlabel("speed, m/s")
         ax.set_ylabel(ylabel)
-        ax.set_title(f"model vs {title}'s axis range (black: bound, dotted: inferred)\n"
-                     "o 5500 kPa/25 mm, s 8275/25, D 5500/50, ^ 8275/50", fontsize=8)
+        ax.set_title(f"the models against what {title}'s axes allow the measurements", fontsize=8)
         if key == "ru_var_m2s4":
             ax.set_yscale("log")
-        ax.legend(fontsize=7)
+    shapes = [Line2D([], [], color="0.4", marker=mk, ls="none", ms=4, label=f"{p} kPa, {d} mm")
+              for (p, d), mk in zip(((5500, 25), (8275, 25), (5500, 50), (8275, 50)), "osD^")]
+    fig.legend(*fig.axes[0].get_legend_handles_labels(), fontsize=7, loc="outside upper center",
+               ncols=len(comparisons), frameon=False)
+    fig.legend(handles=shapes, fontsize=7, loc="outside lower center", ncols=4, frameon=False)
     fig.savefig(path, dpi=110)
     return True
 
@@ -197,28 +211,62 @@ def _diagnosis_html(d: Mapping) -> list[str]:
          f"<code>{html.escape(str(d.get('parameter_set')))}</code>: each candidate's main parameter fitted to the "
          f"calibration statements jointly with a refit of the calibrated parameters; its gain (Δχ²) against the "
          f"family-wise threshold measured on {d.get('n_replicates')} replicates drawn from the calibrated baseline "
-         f"(alpha {d.get('alpha')}); the fitted model judged on the held-out validation statements.</p>"]
+         f"(alpha {d.get('alpha')}); a significant candidate's fitted model simulated on the calibration "
+         f"conditions, to confirm that the gain the linearised fit predicts is there in the simulated model "
+         f"(its simulated objective below that of the best model without it by more than the threshold); the "
+         f"fitted model judged on the held-out validation statements.</p>"]
     for k, (rnd, thr) in enumerate(zip(d.get("rounds", []), d.get("thresholds", []))):
         on = ", ".join(str(e[0]) for e in (rnd[0].get("on_top_of") or [])) if rnd else ""
         h.append(f"<h3>Round {k + 1}{' (on top of ' + html.escape(on) + ')' if on else ''}: threshold {thr:.2f}</h3>"
-                 "<table><tr><th>effect</th><th>fitted</th><th>χ² calibration set</th><th>gain</th><th>p</th>"
-                 "<th>validation agree</th><th>χ² validation</th><th>notes</th></tr>")
+                 "<table><tr><th>effect</th><th>fitted</th><th>χ² calibration set (linearised)</th><th>gain</th>"
+                 "<th>p</th><th>χ² calibration set (simulated)</th><th>validation agree</th><th>χ² validation</th>"
+                 "<th>notes</th></tr>")
         for c in rnd:
             val = c.get("value")
             fitted = "off" if val is None else f"{c['parameter']} = {val:.3g} {c.get('units', '')}"
+            confirmed = c.get("confirmed")
             notes = ("significant; " if c.get("significant") else "") + ("suspect (at its bound); " if c.get(
-                "suspect") else "") + "; ".join(c.get("failed") or [])
-            cls = "ok" if c.get("significant") else ""
+                "suspect") else "") + {True: "confirmed by simulation; ", False: "NOT confirmed by simulation; ",
+                                       None: ""}[confirmed] + "; ".join(c.get("failed") or [])
+            cls = "ok" if c.get("significant") and confirmed is not False else ("bad" if confirmed is False else "")
+            simulated = (f"{_fmt(c.get('chi2_simulated_before'))} → {_fmt(c.get('chi2_simulated_after'))}"
+                         if confirmed is not None else "—")
             h.append(f"<tr><td class='{cls}'>{html.escape(c['effect'])}</td><td>{html.escape(fitted)}</td>"
                      f"<td>{_fmt(c.get('chi2_before'))} → {_fmt(c.get('chi2_after'))}</td><td>{_fmt(c.get('gain'))}"
-                     f"</td><td>{_fmt(c.get('p_value'))}</td><td>{c.get('validation_agree_before')} → "
+                     f"</td><td>{_fmt(c.get('p_value'))}</td><td>{simulated}</td>"
+                     f"<td>{c.get('validation_agree_before')} → "
                      f"{c.get('validation_agree_after')} / {c.get('validation_total')}</td>"
                      f"<td>{_fmt(c.get('validation_chi2_before'))} → {_fmt(c.get('validation_chi2_after'))}</td>"
                      f"<td>{html.escape(notes)}</td></tr>")
         h.append("</table>")
     sel = d.get("selected") or []
     h.append("<p>Selected: " + (html.escape(", ".join(f"{n} {p}" for n, p in sel)) or
-                                "none — no candidate beats the threshold") + ".</p>")
+                                "none — no candidate beats the threshold and is confirmed by simulation") + ".</p>")
+    if d.get("note"):
+        h.append(f"<p>{html.escape(str(d['note']))}</p>")
+    return h
+
+
+def _steps_html(comparisons: Mapping) -> list[str]:
+    """What each model gains and loses against the one before it: the statements that come to
+    agree and those that stop agreeing, per set."""
+    labels = list(comparisons)
+    if len(labels) < 2:
+        return []
+    h = ["<h2>The gain from each step</h2><table><tr><th>step</th><th>set</th><th>agree</th>"
+         "<th>now agree</th><th>no longer agree</th></tr>"]
+    for before, after in zip(labels, labels[1:]):
+        a = {r.statement.id: r for r in comparisons[before].results}
+        b = {r.statement.id: r for r in comparisons[after].results}
+        for name in ("calibration", "validation"):
+            ids = [i for i, r in a.items() if r.statement.set == name]
+            gained = [i for i in ids if b[i].agree and not a[i].agree]
+            lost = [i for i in ids if a[i].agree and not b[i].agree]
+            n_a, n_b = sum(a[i].agree for i in ids), sum(b[i].agree for i in ids)
+            h.append(f"<tr><td>{html.escape(before)} → {html.escape(after)}</td><td>{name}</td>"
+                     f"<td>{n_a} → {n_b} / {len(ids)}</td><td><small>{html.escape(', '.join(gained)) or '—'}</small>"
+                     f"</td><td><small>{html.escape(', '.join(lost)) or '—'}</small></td></tr>")
+    h.append("</table>")
     return h
 
 
@@ -273,6 +321,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
              f"variability and the model's seed-to-seed spread for a run of the measured length). "
              f"<i>agree within uncertainty</i> marks the second case.  [cal]: calibration set.</p>")
     h.append("<img src='summary.png'>")
+    h += _steps_html(comparisons)
     if has_cal:
         h.append("<h2>Calibration set</h2><img src='calibration_set.png'>")
     if diagnosis:
