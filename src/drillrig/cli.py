@@ -31,6 +31,7 @@ COMMANDS = {
     "init": ("drillrig.resources", "copy the packaged configs, calibrations and parameter sets into DIR for editing"),
     "export": ("drillrig.interop.cli", "write a run as CSV, netCDF, MATLAB or TDMS for other tools"),
     "import": ("drillrig.interop.cli", "turn a TDMS recording (LabVIEW, FlexLogger, …) into a raw run file"),
+    "recover": ("drillrig.runfile.cli", "repair run files a killed writer left open for write (keeps every sample)"),
 }
 
 

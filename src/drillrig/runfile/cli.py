@@ -1,0 +1,49 @@
+"""``drillrig recover RUN.h5 …``: repair run files a writer left open (kill -9, power loss, a full disk).
+
+Every drillrig command repairs such a file when it first opens it; this command does only that,
+for a file another tool (HDFView, MATLAB, plain h5py) refuses with "file is already open for
+write".  It is :func:`drillrig.runfile.recover_run`: the open-for-write mark cleared (what
+``h5clear -s`` does), raw channels cut to the count all of them hold, an interrupted results
+write finished or undone, and a ``recovered`` event saying so.  No sample is rewritten.
+"""
+from __future__ import annotations
+
+import sys
+
+from drillrig.errors import DrillrigError
+
+
+def register(sub) -> None:
+    p = sub.add_parser("recover", help="repair run files a killed writer left open for write (keeps every sample)",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="+", metavar="RUN.h5")
+    p.add_argument("--wait", type=float, default=0.0, metavar="S",
+                   help="wait up to S seconds for a writer still holding a file (default: do not wait)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from drillrig.h5superblock import SuperblockError
+    from drillrig.runfile import recover_run
+
+    failed = 0
+    for path in args.runs:
+        try:
+            if not Path(path).is_file():
+                raise DrillrigError(f"{path}: no such run file")
+            recovery = recover_run(path, wait_s=args.wait, quiet=True)
+        except SuperblockError as e:
+            print(f"error: {path}: not an HDF5 run file ({e})", file=sys.stderr)
+            failed += 1
+            continue
+        except DrillrigError as e:
+            print(f"error: {e}", file=sys.stderr)
+            failed += 1
+            continue
+        if recovery is None:
+            print(f"{path}: nothing to repair")
+        else:
+            print(recovery.message)
+    return 1 if failed else 0

@@ -1,0 +1,62 @@
+"""``drillrig recover``: a file its writer left open opens anywhere again, with every sample kept."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import h5py
+import pytest
+
+from drillrig.cli import main
+from drillrig.h5superblock import read_superblock
+from drillrig.resources import packaged
+
+# a writer that opens the run for writing, flushes and dies without closing (as kill -9 would leave it)
+_DIE_OPEN = "import h5py, os, sys; f = h5py.File(sys.argv[1], 'r+'); f.flush(); os._exit(0)"
+
+
+@pytest.fixture
+def left_open(tmp_path):
+    from drillrig.calibration import CalibrationSet
+    from drillrig.daqconfig import DaqConfig
+    from drillrig.synthetic import SyntheticScenario, write_raw_run
+
+    path = tmp_path / "left open.h5"
+    scenario = SyntheticScenario(DaqConfig.from_file(packaged("daq_configs/plotdrill.yaml")),
+                                 CalibrationSet.from_directory(packaged("calibrations")), speed_mps=2.2,
+                                 pressure_kpa=5500.0, depth_mm=25.0, duration_s=20.0, seed=3)
+    write_raw_run(path, scenario, run_id="left_open")
+    with h5py.File(path, "r") as f:
+        counts = {name: f["raw"][name].shape[0] for name in f["raw"]}
+    subprocess.run([sys.executable, "-c", _DIE_OPEN, str(path)], check=True)
+    return path, counts
+
+
+def test_a_file_left_open_is_repaired_and_keeps_every_sample(left_open, capsys):
+    path, counts = left_open
+    assert read_superblock(path).marked_open
+    with pytest.raises(OSError, match="already open for write"):
+        h5py.File(path, "r")
+    assert main(["recover", str(path)]) == 0
+    assert str(path) in capsys.readouterr().out
+    assert not read_superblock(path).marked_open
+    with h5py.File(path, "r") as f:                 # plain h5py, as HDFView or MATLAB would open it
+        assert {name: f["raw"][name].shape[0] for name in f["raw"]} == counts
+
+
+def test_a_sound_file_needs_nothing_and_is_left_byte_for_byte(left_open, capsys):
+    path, _ = left_open
+    main(["recover", str(path)])
+    before = path.read_bytes()
+    assert main(["recover", str(path)]) == 0
+    assert "nothing to repair" in capsys.readouterr().out
+    assert path.read_bytes() == before
+
+
+def test_a_missing_or_foreign_file_is_a_message_naming_it(tmp_path, capsys):
+    junk = tmp_path / "notes.h5"
+    junk.write_text("not HDF5")
+    assert main(["recover", str(tmp_path / "absent.h5"), str(junk)]) == 1
+    err = capsys.readouterr().err
+    assert "absent.h5: no such run file" in err and "notes.h5: not an HDF5 run file" in err
+    assert "Traceback" not in err
