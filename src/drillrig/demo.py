@@ -1,129 +1,202 @@
-"""``drillrig demo``: the main job on the embedded default, end to end, ending with where the output is.
+"""``drillrig demo``: the whole story on ONE acquired dataset, end to end, ending with where the output is.
 
-The story a test engineer follows, each step the same command a user would type:
+A test engineer takes four runs at 1.1, 2.2, 3.3 and 4.4 m/s and asks what the model lacks.  Here
+the "field" is the simulator with an effect the baseline model does not have, on a machine whose
+masses, tires and soil are some 10 % off the parameter set (a nuisance baseline, as any real
+machine is), written as the raw signals its sensors would give (:mod:`drillrig.fieldlike`).  What
+is hidden stays in ``OUT/field/truth.json`` until the end.  Then, each step the command a user
+would type:
 
-1. acquire a run from the simulated cDAQ-9174 (the real ``nidaqmx`` client over gRPC);
-2. process it (calibrate, decimate, gravity-correct, trim, analyse) and draw its figures;
-3. compare it with the simulator run at the same conditions over several terrain seeds;
-4. diagnose the bundled hidden-effect runs: which missing effect explains the misfit;
-5. compare again with the winning effect switched on, and watch the error fall;
-6. the thesis-style report over those runs.
+1. **acquire** every run from the simulated cDAQ-9174, which plays the field's signals back:
+   the real nidaqmx client over gRPC (``drillrig acquire --simulate --scenario …``);
+2. **process** the acquired runs (calibrate, decimate, gravity-correct, trim, analyse);
+3. **compare** each with the baseline model at its conditions: where the model fails;
+4. **calibrate** the baseline's uncertain parameters to the four runs;
+5. **diagnose** which effect is missing, on the calibrated baseline;
+6. **compare again** with the calibrated parameters and the effect found: the error falls — on
+   the same acquired runs, with terrain seeds the fits never saw;
+7. the thesis-style report over the runs.
 
-It runs from an installed package in any directory: the DAQ config and calibrations are the
-packaged ones, and the hidden-effect dataset is ``sample_data/hidden_a`` of the working
-directory or of the source checkout when ``make sample-data`` made it (and the current model
-did), else it is simulated into ``OUT/sample_data/`` once (about a minute on two cores).
+Long steps show a progress bar with an ETA; the whole takes about 6–9 minutes on two cores.
+It runs from an installed package in any directory (packaged DAQ config and calibrations).
 """
 from __future__ import annotations
 
 import json
-import shutil
+import time
 from pathlib import Path
 
 from drillrig.errors import DrillrigError
 
-HIDDEN_DATASET = "hidden_a"  # neutral name: which effect is hidden lives only in its truth.json
 KEY_SIGNALS = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
-
-
-def hidden_dataset(out: Path) -> Path:
-    """The directory of the hidden-effect dataset, simulated into ``out/sample_data`` if none is at hand."""
-    from drillrig.hidden_data import HIDDEN_DATASETS, dataset_complete, write_hidden_dataset
-
-    spec = next(s for s in HIDDEN_DATASETS if s.name == HIDDEN_DATASET)
-    places = [Path.cwd(), Path(__file__).resolve().parents[2], out]   # cwd, a source checkout, an earlier demo
-    for place in places:
-        if dataset_complete(place / "sample_data" / HIDDEN_DATASET, spec):
-            return place / "sample_data" / HIDDEN_DATASET
-    print(f"  simulating the {HIDDEN_DATASET} dataset into {out / 'sample_data'} (once)", flush=True)
-    write_hidden_dataset(out / "sample_data", spec)
-    return out / "sample_data" / HIDDEN_DATASET
+DAQ_CONFIG = "daq_configs/plotdrill.yaml"
+# the field: an effect the baseline lacks, on a machine ~10 % off its parameter set
+HIDDEN_EFFECT = ("residue_clumps", {"clumps_per_m": 0.8})
+NUISANCE = {"masses.boom_kg": 0.08, "masses.row_unit_kg": -0.10, "tires.walking_axle.stiffness_n_per_m": -0.07,
+            "tires.packer.stiffness_n_per_m": 0.10, "soil.tilled.kphi": 0.10,
+            "row_unit.link_viscous_nms_per_rad": -0.10}
+FIELD_SEED = 9400                    # terrain seeds 9400-9403: the fits use 0, 1, the final check 100-102
+CHECK_SEEDS = (100, 101, 102)
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="run the whole story on the embedded default")
+    p = sub.add_parser("demo", help="run the whole story on one acquired dataset (about 6-9 minutes)",
+                       description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="demo_output", metavar="DIR", help="output directory (default demo_output)")
-    p.add_argument("--duration", type=float, default=40.0, metavar="S", help="acquisition length (s)")
-    p.add_argument("--seeds", type=int, default=3, help="terrain seeds in the model ensemble")
+    p.add_argument("--steady", type=float, default=24.0, metavar="S", help="steady-state length of each run (s)")
+    p.add_argument("--seeds", type=int, default=2, help="terrain seeds per run in calibrate and diagnose (default 2)")
+    p.add_argument("--bootstrap", type=int, default=19, help="null data sets for diagnose's threshold (default 19)")
+    p.add_argument("--workers", type=int, help="simulation processes (default: all cores)")
     p.set_defaults(func=run)
 
 
-def _step(n: int, total: int, text: str) -> None:
+def _step(n: int, total: int, text: str) -> float:
     print(f"\n=== [{n}/{total}] {text}", flush=True)
+    return time.perf_counter()
 
 
 def _cli(argv: list[str]) -> None:
     from drillrig.cli import main
 
+    print("  $ drillrig " + " ".join(argv), flush=True)
     code = main(argv)
     if code != 0:
         raise DrillrigError(f"demo: `drillrig {' '.join(argv)}` exited with {code}")
 
 
-def error_falls(runs: list[str], winner: dict, n_seeds: int, sim_dir: Path) -> None:
-    """Per run: log-spectral distance of the key signals, baseline model → model with the winner.
+def make_field(directory: Path, steady_s: float, workers: int | None) -> list[Path]:
+    """The field's four raw runs (the simulator with the hidden effect on the nuisance machine)."""
+    from drillrig.hidden_data import HiddenDataset, dataset_complete, dataset_runs, write_hidden_dataset
 
-    Seeds differ from the ones diagnose fitted on, so this is a fresh check, not a replay.
-    """
+    spec = HiddenDataset(directory.name, HIDDEN_EFFECT[0], HIDDEN_EFFECT[1], first_seed=FIELD_SEED, nuisance=NUISANCE)
+    if not dataset_complete(directory, spec):
+        write_hidden_dataset(directory.parent, spec, steady_s=steady_s, workers=workers)
+    return dataset_runs(directory)
+
+
+def summary_errors(runs: list[Path], sim_dir: Path, *, parameter_set=None, effects=(), workers=None) -> dict:
+    """Per run: the log-spectral distance (dB) of each key signal and their mean, model vs run,
+    over :data:`CHECK_SEEDS` (seeds no fit used)."""
+    import warnings
+
     from drillrig.comparison import compare
     from drillrig.comparison.cli import simulate_conditions
-    from drillrig.runfile import open_run
-    from drillrig.simulation.effects import EffectSpec
+    from drillrig.comparison.compare import load_spectrum
+    from drillrig.progress import progress
 
-    seeds = list(range(100, 100 + n_seeds))
-    with_winner = [EffectSpec(winner["effect"], winner["params"])]
-    print(f"  {'run':<14}" + "".join(f"{s:>24}" for s in KEY_SIGNALS))
-    for path in runs:
-        run = open_run(path)
-        errors = []
-        for label, effects in (("baseline", []), ("winner", with_winner)):
-            sims = simulate_conditions(run, effects, seeds, sim_dir / f"{run.run_id}_{label}")
-            errors.append(compare(run, sims, signals=list(KEY_SIGNALS)).per_signal["lsd_db"])
-        print(f"  {run.run_id:<14}" + "".join(f"{f'{errors[0][s]:.2f} -> {errors[1][s]:.2f} dB':>24}"
-                                              for s in KEY_SIGNALS))
+    out = {}
+    for path in progress(runs, desc="compare", unit="run"):
+        measured = load_spectrum(path)
+        sims = simulate_conditions(measured, list(effects), list(CHECK_SEEDS), sim_dir / Path(path).stem, workers,
+                                   params=parameter_set)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")          # the model runs at the run's own conditions
+            lsd = compare(measured, sims, signals=list(KEY_SIGNALS)).per_signal["lsd_db"]
+        out[measured.spectrum.run_id] = {**{s: float(lsd[s]) for s in KEY_SIGNALS},
+                                         "mean": float(lsd[list(KEY_SIGNALS)].mean())}
+    return out
+
+
+def error_table(columns: dict[str, dict]) -> str:
+    """Per run, the mean key-signal LSD under each model of ``columns`` ({label: summary_errors(...)})."""
+    labels = list(columns)
+    runs = list(next(iter(columns.values())))
+    lines = [f"  {'run':<16}" + "".join(f"{lab:>22}" for lab in labels)]
+    for r in runs:
+        lines.append(f"  {r:<16}" + "".join(f"{columns[lab][r]['mean']:>19.2f} dB" for lab in labels))
+    first, last = columns[labels[0]], columns[labels[-1]]
+    fell = sum(last[r]["mean"] < first[r]["mean"] for r in runs)
+    lines.append(f"  the error fell on {fell} of {len(runs)} runs (mean log-spectral distance of "
+                 f"{', '.join(KEY_SIGNALS)})")
+    return "\n".join(lines)
 
 
 def run(args) -> int:
+    from drillrig.hidden_data import play_back, read_truth
+    from drillrig.progress import progress
+
+    t_start = time.perf_counter()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    acquired = out / "acquired_2p2mps.h5"
-    total = 6
-    _step(1, total, "acquire from the simulated cDAQ-9174 (nidaqmx over gRPC)")
-    _cli(["acquire", "--config", "daq_configs/plotdrill.yaml", "--simulate", "--fast",
-          "--duration", str(args.duration), "--speed", "2.2", "--pressure", "5500", "--depth", "25",
-          "--notes", "drillrig demo", "--quiet", "--overwrite", "--out", str(acquired)])
-    _step(2, total, f"process {acquired.name}")
-    _cli(["process", str(acquired), "--plot", str(out / "figures")])
-    _step(3, total, "compare with the model at the same conditions")
-    _cli(["compare", str(acquired), "--sim", "--seeds", str(args.seeds), "--signals", *KEY_SIGNALS,
-          "--json", str(out / "compare_acquired.json"),
-          "--report", str(out / "compare_acquired")])
-    hidden = hidden_dataset(out)
-    runs = sorted(str(p) for p in hidden.glob("*.h5"))
-    work = out / HIDDEN_DATASET
-    work.mkdir(exist_ok=True)
-    copies = []
-    for r in runs:  # processing writes into a run: keep the bundled samples pristine
-        dst = work / Path(r).name
-        shutil.copyfile(r, dst)
-        copies.append(str(dst))
-    _step(4, total, f"diagnose the {len(copies)} runs of {HIDDEN_DATASET} (the effect is hidden from drillrig)")
+    total = 7
+    workers = ["--workers", str(args.workers)] if args.workers else []
+    field_dir = out / "field"
+    print(f"The field: four runs of a drill whose model is incomplete and ~10 % off, written as raw sensor signals "
+          f"into {field_dir} (what it hides is in {field_dir / 'truth.json'}; drillrig does not look).", flush=True)
+    field = make_field(field_dir, args.steady, args.workers)
+
+    _step(1, total, "acquire each run from the simulated cDAQ-9174 playing the field back (nidaqmx over gRPC)")
+    acquired_dir = out / "acquired"
+    acquired_dir.mkdir(exist_ok=True)
+    acquired = []
+    for f in progress(field, desc="acquire", unit="run"):
+        acquired.append(play_back(f, acquired_dir / f.name, daq_config=DAQ_CONFIG))
+    runs = [str(p) for p in acquired]
+    print(f"  {len(runs)} runs in {acquired_dir}")
+
+    _step(2, total, "process the acquired runs")
+    _cli(["process", *runs, "--plot", str(out / "figures")])
+
+    _step(3, total, "compare each run with the baseline model at its conditions: where the model fails")
+    _cli(["compare", runs[1], "--sim", "--seeds", "3", "--first-seed", str(CHECK_SEEDS[0]),
+          "--sim-dir", str(out / "simulations" / "compare_baseline"),
+          "--json", str(out / "compare_baseline.json"), "--report", str(out / "compare_baseline"), *workers])
+    baseline = summary_errors(acquired, out / "simulations" / "baseline", workers=args.workers)
+
+    _step(4, total, "calibrate the baseline's uncertain parameters to the four runs")
+    calibrated = out / "calibrated.yaml"
+    _cli(["calibrate", *runs, "--seeds", str(args.seeds), "--out", str(calibrated),
+          "--json", str(out / "calibration.json"), *workers])
+    recalibrated = summary_errors(acquired, out / "simulations" / "calibrated", parameter_set=calibrated,
+                                  workers=args.workers)
+
+    _step(5, total, "diagnose which effect the calibrated model lacks")
     diag_json = out / "diagnosis.json"
-    _cli(["diagnose", *copies, "--json", str(diag_json), "--report", str(out / "diagnosis")])
-    ranking = json.loads(diag_json.read_text())["ranking"]
-    winner = ranking[0]
-    spec = winner["effect"] + (":" + ",".join(f"{k}={v:.6g}" for k, v in winner["params"].items())
-                               if winner["params"] else "")
-    _step(5, total, f"compare each run with the baseline model and with the winner, {spec}")
-    error_falls(copies, winner, args.seeds, out / "simulations")
-    _step(6, total, "thesis-style report over the runs")
-    _cli(["report", *copies, "--out", str(out / "report")])
-    truth = json.loads((hidden / "truth.json").read_text())
-    print(f"\nDiagnosis ranked {winner['effect']!r} first (significant: {winner['significant']}); "
-          f"the dataset's hidden effect was {truth['effect']!r}.")
-    print(f"\nDone. Everything is under {out}:\n"
-          f"  figures of the acquired run: {out / 'figures'}\n"
-          f"  model vs measurement report: {out / 'compare_acquired' / 'index.html'}\n"
-          f"  diagnosis report:            {out / 'diagnosis' / 'index.html'}\n"
-          f"  thesis-style report:         {out / 'report' / 'index.html'}")
+    _cli(["diagnose", *runs, "--calibration", str(calibrated), "--seeds", str(args.seeds), "--bootstrap",
+          str(args.bootstrap), "--json", str(diag_json), "--report", str(out / "diagnosis"), *workers])
+    diagnosis = json.loads(diag_json.read_text())
+    found = [c for c in diagnosis["ranking"] if c["effect"] in (diagnosis.get("selected") or [])] or \
+        [c for c in diagnosis["ranking"][:1] if c["significant"]]
+    from drillrig.simulation.effects import EffectSpec
+
+    effects = [EffectSpec(c["effect"], c["params"]) for c in found]
+    what = ", ".join(f"{e.name} (" + ", ".join(f"{k} = {v:.3g}" for k, v in e.params.items()) + ")" for e in effects)
+
+    columns = {"baseline model": baseline, "calibrated": recalibrated}
+    if effects:
+        _step(6, total, f"compare again, calibrated and with {what}: the error falls")
+        columns["calibrated + effect"] = summary_errors(acquired, out / "simulations" / "with_effect",
+                                                        parameter_set=calibrated, effects=effects,
+                                                        workers=args.workers)
+        _cli(["compare", runs[1], "--sim", "--seeds", "3", "--first-seed", str(CHECK_SEEDS[0]),
+              "--parameter-set", str(calibrated), *[a for e in effects for a in ("--effect", _spec(e))],
+              "--sim-dir", str(out / "simulations" / "compare_with_effect"),
+              "--json", str(out / "compare_with_effect.json"), "--report", str(out / "compare_with_effect"), *workers])
+    else:
+        _step(6, total, "no effect was significant: nothing to add; the calibrated baseline is the model")
+    print(error_table(columns))
+    (out / "errors.json").write_text(json.dumps(columns, indent=1) + "\n")
+
+    _step(7, total, "thesis-style report over the runs")
+    _cli(["report", *runs, "--out", str(out / "report")])
+
+    truth = read_truth(field_dir)
+    hidden = ", ".join(f"{k} = {v:g}" for k, v in truth["params"].items())
+    off = ", ".join(f"{k} {v['relative']:+.0%}" for k, v in truth["nuisance"].items())
+    print(f"\nThe field hid {truth['effect']} ({hidden}) on a machine off by {off}; "
+          f"drillrig found: {what or 'no significant effect'}.")
+    print("\nError per run, model vs acquired run (mean log-spectral distance of the key signals, fresh seeds):")
+    print(error_table(columns))
+    print(f"\nDone in {(time.perf_counter() - t_start) / 60:.1f} min. Everything is under {out}:\n"
+          f"  the acquired runs:            {acquired_dir}\n"
+          f"  their figures:                {out / 'figures'}\n"
+          f"  model vs measurement, before: {out / 'compare_baseline' / 'index.html'}\n"
+          f"  calibration:                  {calibrated}\n"
+          f"  diagnosis:                    {out / 'diagnosis' / 'index.html'}\n"
+          + (f"  model vs measurement, after:  {out / 'compare_with_effect' / 'index.html'}\n" if effects else "")
+          + f"  thesis-style report:          {out / 'report' / 'index.html'}")
     return 0
+
+
+def _spec(e) -> str:
+    return e.name + (":" + ",".join(f"{k}={v:.6g}" for k, v in e.params.items()) if e.params else "")

@@ -1,0 +1,379 @@
+"""Power of ``diagnose`` on data the model did not make (issue 9, "Performance").
+
+Datasets of four runs (1.1, 2.2, 3.3, 4.4 m/s, 5500 kPa, 25 mm), made by this benchmark's own
+generator (:mod:`drillrig.hidden_data` with its own seeds, 7000 and up), on a **nuisance
+baseline** (11 masses, tire stiffness and damping, soil kφ/n and link damping, each drawn
+uniformly within ±10 % or ±25 % of the parameter set), written as field-like raw runs and
+**recorded through the simulated cDAQ** (``drillrig acquire --simulate --scenario``: nidaqmx over
+gRPC), then calibrated and diagnosed with diagnose's public API:
+
+* every library effect at three strengths (weak, middle, strong; see "Strengths" below) at ±10 %,
+  at its middle strength at ±25 % (``--all-strengths``: all three there too);
+* controls: no effect, only the nuisance;
+* inputs outside the library (``benchmarks/power_plugins.py``, registered nowhere): a 1.5 m field
+  undulation, packer-wheel run-out, an engine shaking the boom at 9.5 Hz, soil stripes at 2.4 m.
+
+It prints, per effect and strength, the detection rate (the hidden effect ranked first and
+significant), the false-positive rate on the controls (any effect significant), and for the
+outside inputs how often no library effect was significant *and* an unexplained line of the
+right kind lay within 5 % of the input's wavelength (or frequency).
+
+**Strengths.** For each effect its main parameter (the first of its table) is scanned over its
+declared range (log-spaced from hi/100 when one-sided): the model with the effect is compared
+with the model without it on common terrain seeds (so only the effect differs), and its
+*visibility* is the mean log-spectral distance between the two over the four speeds and the
+summary signals.  The weak, middle and strong strengths are where the visibility reaches 1, 2
+and 4 dB (against a run-to-run floor of about 1.3 dB of the summary error), interpolated in the
+scan (an effect invisible at one depth, ``loose_soil_depth``, is scanned and run with the depths
+alternating 25 and 50 mm); an effect whose visibility stays below 4 dB over its whole range takes the same fractions
+(¼, ½, 1) of the most it shows.  A signed parameter is scanned from 0 towards the bound on its
+default's side; one whose effect grows as it falls (a hydraulic stiffness) from its upper bound down.  The
+scan is cached (``strengths.json``).
+
+Resumable and parallel: each dataset's result is cached on disk (``CACHE/results/<name>.json``)
+and skipped when present; the simulations of calibrate and diagnose run on ``--workers`` local
+processes or a Dask cluster (``--scheduler ADDR``).  The full set takes hours; ``--subset``
+picks a few datasets to try the chain.
+
+    .venv/bin/python benchmarks/bench_diagnose_power.py [--cache DIR] [--levels 0.1 0.25] [--subset N]
+        [--only NAME …] [--workers N] [--scheduler ADDR] [--table]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+# the out-of-library plug-ins are imported by path in the simulation workers too (spawned processes)
+os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(HERE), os.environ.get("PYTHONPATH")]))
+sys.path.insert(0, str(HERE))
+
+SPEEDS_MPS = (1.1, 2.2, 3.3, 4.4)
+STEADY_S = 24.0
+LEVELS_DB = {"weak": 1.0, "middle": 2.0, "strong": 4.0}
+OUTSIDE = {
+    "undulation": ("power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.003},
+                   {"kind": "speed_proportional", "wavelength_m": 1.5}),
+    "packer_runout": ("power_plugins:PackerRunout", {"runout_m": 0.0015, "radius_m": 0.23},
+                      {"kind": "speed_proportional", "wavelength_m": 2 * np.pi * 0.23}),
+    "boom_vibration": ("power_plugins:BoomVibration", {"frequency_hz": 9.5, "force_n": 600.0},
+                       {"kind": "fixed_frequency", "frequency_hz": 9.5}),
+    "soil_stripes": ("power_plugins:SoilStripes", {"spacing_m": 2.4, "amplitude": 0.4},
+                     {"kind": "speed_proportional", "wavelength_m": 2.4}),
+}
+N_CONTROLS = 6
+MIXED_DEPTHS_MM = (25.0, 50.0, 25.0, 50.0)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One dataset of the benchmark."""
+
+    name: str
+    group: str                        # "effect" | "control" | "outside"
+    effect: str | None
+    params: dict
+    level: float                      # nuisance: ± relative
+    seed: int
+    strength: str = ""
+    expect: dict = field(default_factory=dict)
+    depths_mm: tuple | None = None
+
+    def spec(self):
+        from drillrig.hidden_data import HiddenDataset, draw_nuisance
+
+        nuisance = draw_nuisance(np.random.default_rng([self.seed, 1]), self.level)
+        return HiddenDataset(self.name, self.effect, dict(self.params), first_seed=self.seed, nuisance=nuisance,
+                             depths_mm=self.depths_mm)
+
+
+# ------------------------------------------------------------------------------------------
+# strengths
+# ------------------------------------------------------------------------------------------
+def visibility_scan(effect: str, workers, n_points: int = 6, seed: int = 0, depths_mm=None) -> dict:
+    """Visibility (dB) of ``effect`` over its main parameter's range (see the module docstring)."""
+    from drillrig.comparison import metrics
+    from drillrig.comparison.diagnose import parameter_grid
+    from drillrig.processing import spectra
+    from drillrig.simulation import Conditions, get_effect, simulate_many
+
+    main_name = next(iter(get_effect(effect).parameters))
+    default, lo, hi, units = get_effect(effect).parameters[main_name]
+    if lo < 0 < hi:   # signed: from off (0) towards the bound on the default's side
+        grid = (hi if default >= 0 else lo) * np.geomspace(0.01, 1.0, n_points)
+    else:
+        grid, _ = parameter_grid(lo, hi, n_points)
+    conds = [Conditions(v, 5500.0, d, 20.0, seed) for v, d in zip(SPEEDS_MPS, depths_mm or (25.0,) * 4)]
+    signals = ("ru_accel_z", "sf_accel_z", "boom_accel_z", "pw_force")
+
+    def levels(effects):
+        out = []
+        for res in simulate_many(conds, workers=workers, effects=effects):
+            proc = res.processed()
+            out.append({s: spectra.welch_psd(proc[s], 100.0) for s in signals})
+        return out
+
+    base = levels([])
+    vis = []
+    for x in grid:
+        try:
+            on = levels([(effect, {main_name: float(x)})])
+        except Exception as e:    # an unstable value is not a strength to use
+            vis.append(float("nan"))
+            print(f"  {effect} {main_name}={x:g}: {e}", flush=True)
+            continue
+        vis.append(float(np.mean([metrics.log_spectral_distance(a[s][0], a[s][1], b[s][1], (0.5, 15.0))
+                                  for a, b in zip(on, base) for s in signals])))
+    return {"parameter": main_name, "units": units, "lo": lo, "hi": hi, "grid": [float(x) for x in grid],
+            "visibility_db": vis, "depths_mm": list(depths_mm) if depths_mm else None}
+
+
+def strengths_from_scan(scan: dict) -> dict[str, float]:
+    """The parameter values where the visibility first reaches each of :data:`LEVELS_DB` (log-interpolated)."""
+    x = np.asarray(scan["grid"], float)
+    v = np.asarray(scan["visibility_db"], float)
+    ok = np.isfinite(v)
+    x, v = x[ok], v[ok]
+    if v[0] > v[-1]:                                # the effect grows as the parameter falls (a compliance)
+        x, v = x[::-1], v[::-1]
+    v = np.maximum.accumulate(v)                    # the first crossing of a rising envelope
+    sign = np.sign(x[-1]) or 1.0
+    x = sign * x                                    # a signed parameter scanned towards its negative bound
+    log = x.min() > 0 and x.max() / x.min() >= 10
+    out = {}
+    for name, level in LEVELS_DB.items():
+        # an effect that never shows the level within its range: the same fraction of what it does show
+        level = min(level, v[-1] * level / max(LEVELS_DB.values()))
+        if v[-1] < level:
+            out[name] = float(x[-1])
+        elif v[0] >= level:
+            out[name] = float(x[0])
+        else:
+            i = int(np.argmax(v >= level))
+            t = (level - v[i - 1]) / (v[i] - v[i - 1])
+            a, b = (np.log(x[i - 1]), np.log(x[i])) if log else (x[i - 1], x[i])
+            out[name] = float(np.exp(a + t * (b - a)) if log else a + t * (b - a))
+    return {k: sign * v for k, v in out.items()}
+
+
+def strengths(cache: Path, workers) -> dict:
+    from drillrig.comparison.diagnose import default_candidates
+
+    path = cache / "strengths.json"
+    known = json.loads(path.read_text()) if path.exists() else {}
+    for effect in default_candidates():
+        if effect not in known:
+            t = time.perf_counter()
+            known[effect] = visibility_scan(effect, workers)
+            if np.nanmax(known[effect]["visibility_db"]) < 0.1:
+                # invisible at one depth (an effect of the depth itself): the runs alternate 25 and 50 mm
+                known[effect] = visibility_scan(effect, workers, depths_mm=MIXED_DEPTHS_MM)
+            path.write_text(json.dumps(known, indent=1) + "\n")
+            print(f"  scanned {effect} in {time.perf_counter() - t:.0f} s", flush=True)
+    for scan in known.values():
+        scan["strengths"] = strengths_from_scan(scan)
+    return known
+
+
+# ------------------------------------------------------------------------------------------
+# cases
+# ------------------------------------------------------------------------------------------
+def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_above: float = 0.1) -> list[Case]:
+    """Every effect at every strength, the controls and the outside inputs at each nuisance level;
+    above ``all_strengths_above`` only the middle strength (what ±25 % does to it is the question)."""
+    out = []
+    for li, level in enumerate(levels):
+        tag = f"n{round(level * 100):02d}"
+        seed = 7000 + 1000 * li
+        for effect, scan in sorted(scans.items()):
+            for strength, value in scan["strengths"].items():
+                if level > all_strengths_above and strength != "middle":
+                    continue
+                for r in range(replicates):
+                    seed += 10
+                    depths = tuple(scan["depths_mm"]) if scan.get("depths_mm") else None
+                    out.append(Case(f"{tag}_{effect}_{strength}" + (f"_{r}" if replicates > 1 else ""), "effect",
+                                    effect, {scan["parameter"]: value}, level, seed, strength, depths_mm=depths))
+        for k in range(N_CONTROLS):
+            seed += 10
+            out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
+        for name, (plugin, params, expect) in OUTSIDE.items():
+            seed += 10
+            out.append(Case(f"{tag}_outside_{name}", "outside", plugin, params, level, seed, expect=expect))
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# one dataset: generate, play back, calibrate + diagnose, score
+# ------------------------------------------------------------------------------------------
+def acquire(case: Case, work: Path, workers) -> list[Path]:
+    """The dataset's field-like runs, recorded through the simulated cDAQ into ``work/acquired``."""
+    from drillrig.hidden_data import play_back, write_hidden_dataset
+
+    field_runs = write_hidden_dataset(work / "field", case.spec(), steady_s=STEADY_S, workers=workers)
+    (work / "acquired").mkdir(parents=True, exist_ok=True)
+    acquired = [play_back(f, work / "acquired" / f.name) for f in field_runs]
+    shutil.rmtree(work / "field")
+    return acquired
+
+
+def diagnose_runs(runs: list[Path], args) -> dict:
+    """Calibrate and diagnose through diagnose's public API; the JSON a user would get."""
+    from drillrig.comparison import diagnose
+
+    d = diagnose([str(r) for r in runs], workers=args.workers, scheduler=args.scheduler, progress=False)
+    return d.to_json()
+
+
+def score(case: Case, diagnosis: dict) -> dict:
+    """What the case asks of the diagnosis: detection, a false positive, an unexplained line found."""
+    ranking = diagnosis.get("ranking") or []
+    significant = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")]
+    first = ranking[0] if ranking else {}
+    out = {"first": first.get("effect"), "first_significant": bool(first.get("significant")),
+           "significant": significant, "selected": diagnosis.get("selected")}
+    if case.group == "effect":
+        out["detected"] = bool(first.get("effect") == case.effect and first.get("significant"))
+    elif case.group == "control":
+        out["false_positive"] = bool(significant)
+    else:
+        e = case.expect
+        hits = []
+        for u in diagnosis.get("unexplained") or []:
+            if u.get("kind") != e["kind"]:
+                continue
+            got = u.get("wavelength_m") if e["kind"] == "speed_proportional" else u.get("frequency_hz")
+            want = e.get("wavelength_m") or e.get("frequency_hz")
+            if got is not None and abs(got / want - 1) <= 0.05:
+                hits.append(got)
+        out["unexplained_match"] = hits
+        out["outside_ok"] = bool(not significant and hits)
+    return out
+
+
+def run_case(case: Case, cache: Path, args) -> dict:
+    path = cache / "results" / f"{case.name}.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    work = cache / "work" / case.name
+    t0 = time.perf_counter()
+    runs = acquire(case, work, args.workers)
+    t1 = time.perf_counter()
+    diagnosis = diagnose_runs(runs, args)
+    t2 = time.perf_counter()
+    rec = {"case": asdict(case), "nuisance": case.spec().nuisance, "score": score(case, diagnosis),
+           "timing_s": {"make_and_acquire": t1 - t0, "calibrate_and_diagnose": t2 - t1},
+           "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "unexplained", "calibration",
+                                                        "ground_speed_factor", "diagnosis", "timing")}}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(rec, indent=1, default=str) + "\n")
+    tmp.replace(path)                                  # a result is there whole or not at all
+    if not args.keep_runs:
+        shutil.rmtree(work, ignore_errors=True)
+    return rec
+
+
+# ------------------------------------------------------------------------------------------
+# the table
+# ------------------------------------------------------------------------------------------
+def table(records: list[dict]) -> str:
+    lines = []
+    for level in sorted({r["case"]["level"] for r in records}):
+        rs = [r for r in records if r["case"]["level"] == level]
+        lines += ["", f"nuisance ±{level:.0%} on {len(rs[0]['nuisance'])} baseline parameters "
+                      f"({len(rs)} datasets done)"]
+        eff = [r for r in rs if r["case"]["group"] == "effect"]
+        if eff:
+            lines.append(f"  {'effect':<28}" + "".join(f"{s:>20}" for s in LEVELS_DB))
+            for effect in sorted({r["case"]["effect"] for r in eff}):
+                cells = []
+                for s in LEVELS_DB:
+                    c = [r for r in eff if r["case"]["effect"] == effect and r["case"]["strength"] == s]
+                    val = next(iter(c[0]["case"]["params"].values())) if c else None
+                    cells.append(f"{sum(x['score']['detected'] for x in c)}/{len(c)} ({val:.3g})" if c else "-")
+                lines.append(f"  {effect:<28}" + "".join(f"{x:>20}" for x in cells))
+            for s in LEVELS_DB:
+                c = [r for r in eff if r["case"]["strength"] == s]
+                if c:
+                    n = sum(x["score"]["detected"] for x in c)
+                    lines.append(f"  detection at the {s} strength: {n}/{len(c)} = {n / len(c):.0%}")
+        ctl = [r for r in rs if r["case"]["group"] == "control"]
+        if ctl:
+            n = sum(r["score"]["false_positive"] for r in ctl)
+            lines.append(f"  false positives on controls: {n}/{len(ctl)} = {n / len(ctl):.0%}"
+                         + "".join(f"; {r['case']['name']}: {', '.join(r['score']['significant'])}"
+                                   for r in ctl if r["score"]["false_positive"]))
+        out = [r for r in rs if r["case"]["group"] == "outside"]
+        if out:
+            n = sum(r["score"]["outside_ok"] for r in out)
+            lines.append(f"  outside the library, none significant and the unexplained line within 5 %: "
+                         f"{n}/{len(out)} = {n / len(out):.0%}")
+            for r in out:
+                s = r["score"]
+                lines.append(f"    {r['case']['name']:<28} significant: {', '.join(s['significant']) or 'none':<30} "
+                             f"matching unexplained: {', '.join(f'{x:.3g}' for x in s['unexplained_match']) or 'none'}")
+        t = [r["timing_s"]["calibrate_and_diagnose"] for r in rs]
+        lines.append(f"  calibrate + diagnose: median {np.median(t) / 60:.1f} min per dataset")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cache", default=str(HERE / ".power_cache"), help="results and work files (resumable)")
+    ap.add_argument("--levels", nargs="+", type=float, default=(0.1, 0.25), help="nuisance levels (±, relative)")
+    ap.add_argument("--replicates", type=int, default=1, help="datasets per effect and strength")
+    ap.add_argument("--all-strengths", action="store_true",
+                    help="every strength at every level (default: above ±10 %% only the middle one)")
+    ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
+    ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
+    ap.add_argument("--list", action="store_true", help="list the datasets and exit")
+    ap.add_argument("--table", action="store_true", help="print the table of the cached results and exit")
+    ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
+    ap.add_argument("--scheduler", help="a Dask scheduler address for the simulations")
+    ap.add_argument("--keep-runs", action="store_true", help="keep each dataset's acquired runs")
+    args = ap.parse_args()
+    cache = Path(args.cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    if args.table:
+        print(table([json.loads(p.read_text()) for p in sorted((cache / "results").glob("*.json"))]))
+        return
+    print(f"load {os.getloadavg()[0]:.1f}; cache {cache}", flush=True)
+    todo = cases(strengths(cache, args.workers), tuple(args.levels), args.replicates,
+                 all_strengths_above=max(args.levels) if args.all_strengths else 0.1)
+    if args.only:
+        todo = [c for c in todo if c.name in set(args.only)]
+    elif args.subset:
+        groups = [[c for c in todo if c.group == g] for g in ("effect", "control", "outside")]
+        picked = []
+        while len(picked) < args.subset and any(groups):
+            for g in groups:
+                if g and len(picked) < args.subset:
+                    picked.append(g.pop(len(g) // 2))
+        todo = picked
+    if args.list:
+        for c in todo:
+            print(f"{c.name:<40} {c.effect or '-':<36} {c.params}")
+        return
+    from drillrig.progress import progress
+
+    records = []
+    for case in progress(todo, desc="datasets", unit="dataset"):
+        t = time.perf_counter()
+        rec = run_case(case, cache, args)
+        records.append(rec)
+        print(f"{case.name}: {rec['score']} ({time.perf_counter() - t:.0f} s, load {os.getloadavg()[0]:.1f})",
+              flush=True)
+    print(table(records))
+
+
+if __name__ == "__main__":
+    main()
