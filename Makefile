@@ -17,7 +17,7 @@ install: $(STAMP)
 sample-data: $(STAMP)
 	$(BIN)/python -m drillrig.sample_data --out sample_data --if-missing
 
-demo: sample-data
+demo: $(STAMP)
 	$(BIN)/drillrig demo --out demo_output
 
 test: sample-data

@@ -44,3 +44,33 @@ def test_the_table_says_on_how_many_runs_the_error_fell():
     text = demo.error_table(cols)
     assert "4.00 dB" in text and "2.00 dB" in text
     assert "the error fell on 1 of 2 runs" in text
+
+
+def _diagnosis(selected, ranked=("residue_clumps", "stone_impacts")):
+    return {"selected": [{"effect": n, "params": {"clumps_per_m": v}, "main_parameter": "clumps_per_m",
+                          "uncertainty": u} for n, v, u in selected],
+            "ranking": [{"effect": n} for n in ranked]}
+
+
+TRUTH = {"effect": "residue_clumps", "params": {"clumps_per_m": 0.8},
+         "nuisance": {"masses.boom_kg": {"relative": 0.08}}}
+
+
+def test_the_verdict_says_found_with_the_strength_against_the_hidden_one():
+    text = demo.verdict(TRUTH, _diagnosis([("residue_clumps", 0.5, 0.014)]))
+    assert "masses.boom_kg +8%" in text
+    assert "FOUND: the hidden effect, ranked first and significant" in text
+    assert "fitted clumps_per_m = 0.5, hidden 0.8 (-38%, outside twice its stated uncertainty)" in text
+    assert "within twice" in demo.verdict(TRUTH, _diagnosis([("residue_clumps", 0.75, 0.03)]))
+
+
+def test_the_verdict_says_not_found_or_a_false_positive_as_it_is():
+    missed = demo.verdict(TRUTH, _diagnosis([]))
+    assert "drillrig found: no significant effect — NOT FOUND (the hidden effect ranked 1 of 2)" in missed
+    other = demo.verdict(TRUTH, _diagnosis([("stone_impacts", 0.1, None)]))
+    assert "NOT FOUND (the hidden effect ranked 1 of 2)" in other and "FOUND:" not in other
+    second = demo.verdict(TRUTH, _diagnosis([("stone_impacts", 0.1, None), ("residue_clumps", 0.7, 0.1)]))
+    assert "found, but not first (first: stone_impacts)" in second
+    control = {"effect": None, "params": {}}
+    assert "a FALSE POSITIVE" in demo.verdict(control, _diagnosis([("stone_impacts", 0.1, None)]))
+    assert "correct: nothing to add" in demo.verdict(control, _diagnosis([]))

@@ -13,11 +13,12 @@ would type:
 3. **compare** each with the baseline model at its conditions: where the model fails;
 4. **calibrate** the baseline's uncertain parameters to the four runs;
 5. **diagnose** which effect is missing, on the calibrated baseline;
-6. **compare again** with the calibrated parameters and the effect found: the error falls — on
-   the same acquired runs, with terrain seeds the fits never saw;
+6. **compare again** with diagnose's final model (the baseline refitted with the effect found,
+   ``diagnose --out``): the error falls — on the same acquired runs, with terrain seeds the fits
+   never saw;
 7. the thesis-style report over the runs.
 
-Long steps show a progress bar with an ETA; the whole takes about 6–9 minutes on two cores.
+Long steps show a progress bar with an ETA (on a terminal); the whole takes about 6 minutes on two cores.
 It runs from an installed package in any directory (packaged DAQ config and calibrations).
 """
 from __future__ import annotations
@@ -40,7 +41,7 @@ CHECK_SEEDS = (100, 101, 102)
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="run the whole story on one acquired dataset (about 6-9 minutes)",
+    p = sub.add_parser("demo", help="run the whole story on one acquired dataset (about 6 minutes)",
                        description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="demo_output", metavar="DIR", help="output directory (default demo_output)")
     p.add_argument("--steady", type=float, default=24.0, metavar="S", help="steady-state length of each run (s)")
@@ -151,25 +152,25 @@ def run(args) -> int:
                                   workers=args.workers)
 
     _step(5, total, "diagnose which effect the calibrated model lacks")
-    diag_json = out / "diagnosis.json"
+    diag_json, final_yaml = out / "diagnosis.json", out / "final_model.yaml"
     _cli(["diagnose", *runs, "--calibration", str(calibrated), "--seeds", str(args.seeds), "--bootstrap",
-          str(args.bootstrap), "--json", str(diag_json), "--report", str(out / "diagnosis"), *workers])
+          str(args.bootstrap), "--json", str(diag_json), "--report", str(out / "diagnosis"),
+          "--out", str(final_yaml), *workers])
     diagnosis = json.loads(diag_json.read_text())
-    found = [c for c in diagnosis["ranking"] if c["effect"] in (diagnosis.get("selected") or [])] or \
-        [c for c in diagnosis["ranking"][:1] if c["significant"]]
     from drillrig.simulation.effects import EffectSpec
 
-    effects = [EffectSpec(c["effect"], c["params"]) for c in found]
-    what = ", ".join(f"{e.name} (" + ", ".join(f"{k} = {v:.3g}" for k, v in e.params.items()) + ")" for e in effects)
+    # diagnose's final model: the baseline refitted with every selected effect at its jointly fitted value
+    effects = [EffectSpec(e["effect"], e["params"]) for e in diagnosis.get("selected") or []]
+    what = found_text(diagnosis)
 
     columns = {"baseline model": baseline, "calibrated": recalibrated}
     if effects:
-        _step(6, total, f"compare again, calibrated and with {what}: the error falls")
+        _step(6, total, f"compare again with diagnose's final model (recalibrated with {what}): the error falls")
         columns["calibrated + effect"] = summary_errors(acquired, out / "simulations" / "with_effect",
-                                                        parameter_set=calibrated, effects=effects,
+                                                        parameter_set=final_yaml, effects=effects,
                                                         workers=args.workers)
         _cli(["compare", runs[1], "--sim", "--seeds", "3", "--first-seed", str(CHECK_SEEDS[0]),
-              "--parameter-set", str(calibrated), *[a for e in effects for a in ("--effect", _spec(e))],
+              "--parameter-set", str(final_yaml), *[a for e in effects for a in ("--effect", _spec(e))],
               "--sim-dir", str(out / "simulations" / "compare_with_effect"),
               "--json", str(out / "compare_with_effect.json"), "--report", str(out / "compare_with_effect"), *workers])
     else:
@@ -180,11 +181,7 @@ def run(args) -> int:
     _step(7, total, "thesis-style report over the runs")
     _cli(["report", *runs, "--out", str(out / "report")])
 
-    truth = read_truth(field_dir)
-    hidden = ", ".join(f"{k} = {v:g}" for k, v in truth["params"].items())
-    off = ", ".join(f"{k} {v['relative']:+.0%}" for k, v in truth["nuisance"].items())
-    print(f"\nThe field hid {truth['effect']} ({hidden}) on a machine off by {off}; "
-          f"drillrig found: {what or 'no significant effect'}.")
+    print("\n" + verdict(read_truth(field_dir), diagnosis))
     print("\nError per run, model vs acquired run (mean log-spectral distance of the key signals, fresh seeds):")
     print(error_table(columns))
     print(f"\nDone in {(time.perf_counter() - t_start) / 60:.1f} min. Everything is under {out}:\n"
@@ -193,9 +190,59 @@ def run(args) -> int:
           f"  model vs measurement, before: {out / 'compare_baseline' / 'index.html'}\n"
           f"  calibration:                  {calibrated}\n"
           f"  diagnosis:                    {out / 'diagnosis' / 'index.html'}\n"
+          + (f"  the final model:              {out / 'final_model.yaml'} {_spec_list(effects)}\n" if effects else "")
           + (f"  model vs measurement, after:  {out / 'compare_with_effect' / 'index.html'}\n" if effects else "")
           + f"  thesis-style report:          {out / 'report' / 'index.html'}")
     return 0
+
+
+def found_text(diagnosis: dict) -> str:
+    """The effects diagnose selected, with their fitted main parameter ± its uncertainty."""
+    parts = []
+    for e in diagnosis.get("selected") or []:
+        k = e.get("main_parameter")
+        if not k:
+            parts.append(e["effect"])
+            continue
+        unc = f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else ""
+        parts.append(f"{e['effect']} ({k} = {e['params'][k]:.3g}{unc})")
+    return ", ".join(parts)
+
+
+def verdict(truth: dict, diagnosis: dict) -> str:
+    """What the field hid against what diagnose found: found (the hidden effect selected first), found
+    among others, or not found — said as it is, with the fitted strength beside the hidden one."""
+    hidden = truth.get("effect")
+    params = ", ".join(f"{k} = {v:g}" for k, v in truth.get("params", {}).items())
+    off = ", ".join(f"{k} {v['relative']:+.0%}" for k, v in truth.get("nuisance", {}).items())
+    head = (f"The field hid {hidden} ({params})" if hidden else "The field hid no effect") + \
+        (f" on a machine off by {off}." if off else ".")
+    selected = [e["effect"] for e in diagnosis.get("selected") or []]
+    found = found_text(diagnosis) or "no significant effect"
+    if hidden is None:
+        result = "correct: nothing to add" if not selected else "a FALSE POSITIVE"
+    elif selected[:1] == [hidden]:
+        result = "FOUND: the hidden effect, ranked first and significant"
+    elif hidden in selected:
+        result = f"found, but not first (first: {selected[0]})"
+    else:
+        ranked = [c["effect"] for c in diagnosis.get("ranking") or []]
+        rank = f"ranked {ranked.index(hidden) + 1} of {len(ranked)}" if hidden in ranked else "not a candidate"
+        result = f"NOT FOUND (the hidden effect {rank})"
+    lines = [head, f"drillrig found: {found} — {result}."]
+    e = next((e for e in diagnosis.get("selected") or [] if e["effect"] == hidden), None)
+    k = e and e.get("main_parameter")
+    if k and k in truth.get("params", {}):
+        fitted, true, unc = e["params"][k], truth["params"][k], e.get("uncertainty")
+        n_sd = abs(fitted - true) / unc if unc else float("inf")
+        covered = "within" if n_sd <= 2 else "outside"
+        lines.append(f"Its strength: fitted {k} = {fitted:.3g}, hidden {true:.3g} ({fitted / true - 1:+.0%}, "
+                     f"{covered} twice its stated uncertainty).")
+    return "\n".join(lines)
+
+
+def _spec_list(effects) -> str:
+    return " ".join(f"--effect {_spec(e)}" for e in effects)
 
 
 def _spec(e) -> str:

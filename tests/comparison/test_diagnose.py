@@ -22,7 +22,7 @@ from drillrig.comparison.targets import SpectralTarget, load_run, with_seed
 from drillrig.errors import DrillrigError
 from drillrig.fieldlike import write_fieldlike_run
 from drillrig.hidden_data import HiddenDataset, draw_nuisance, write_hidden_dataset
-from drillrig.simulation import Conditions, simulate
+from drillrig.simulation import Conditions, Parameters, simulate
 
 STEADY_S = 16.0
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
@@ -157,11 +157,11 @@ def test_an_input_outside_the_library_is_not_claimed_and_is_reported_unexplained
 @pytest.mark.slow
 def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_report(made, tmp_path, capsys):
     runs = [str(p) for p in made(CLUMPS)]
-    out_json, report = tmp_path / "d.json", tmp_path / "report"
+    out_json, report, final = tmp_path / "d.json", tmp_path / "report", tmp_path / "final.yaml"
     assert main(["diagnose", *runs, "--effects", "residue_clumps,diagnose_plugins:PackerLift",
                  "--params", "masses.row_unit_kg", "--seeds", "1", "--grid", "3", "--bootstrap", "19",
                  "--max-duration", "12", "--max-effects", "1", "--workers", "2", "--no-progress",
-                 "--json", str(out_json), "--report", str(report)]) == 0
+                 "--json", str(out_json), "--report", str(report), "--out", str(final)]) == 0
     text = capsys.readouterr().out
     assert "residue_clumps" in text and "before → after" in text and "diagnosis:" in text
     assert "failed model runs:" in text and "PackerLift at lift_n = 6.67e+03 N" in text and "left its range" in text
@@ -183,6 +183,11 @@ def test_the_command_prints_the_ranking_and_failures_and_writes_json_and_a_repor
     assert "left its range" in page and "lift_n = 6.67e+03 N" in page
     assert (report / "diagnose_ru_accel_z.png").stat().st_size > 1000
     assert "drillrig compare" in text and "--effect residue_clumps:clumps_per_m=" in text
+    # the final model (baseline refitted with the winner) as a parameter set the next command uses
+    assert f"--parameter-set {final}" in text
+    fitted = Parameters.load(final)["masses.row_unit_kg"]
+    assert fitted == pytest.approx(d["final_calibration"]["params"]["masses.row_unit_kg"], rel=1e-5)
+    assert fitted != pytest.approx(Parameters.load(None)["masses.row_unit_kg"])
 
 
 def test_the_command_names_a_bad_option_without_a_traceback(capsys):

@@ -46,10 +46,13 @@ def run_diagnose(args) -> int:
         print(f"\nJSON: {d.write_json(args.json)}")
     if args.report:
         print(f"report: {d.write_report(args.report)}")
+    if args.out:
+        print(f"the final model's parameter set: {d.final.write(args.out)}")
     if d.selected_effects:
         spec = " ".join(f"--effect {e['effect']}" + (f":{e['main_parameter']}={e['params'][e['main_parameter']]:.4g}"
                                                      if e["main_parameter"] else "") for e in d.selected_effects)
-        print(f"\nnext: drillrig compare {args.runs[0]} --sim {spec}")
+        model = f" --parameter-set {args.out}" if args.out else ""
+        print(f"\nnext: drillrig compare {args.runs[0]} --sim{model} {spec}")
     return 0
 
 
@@ -82,4 +85,6 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")
+    p.add_argument("--out", metavar="YAML", help="write the final model's parameter set: the baseline calibrated "
+                   "with the effects found (use it with compare --parameter-set and the --effect options printed)")
     p.set_defaults(func=run_diagnose)
