@@ -36,7 +36,7 @@ processes or a Dask cluster (``--scheduler ADDR``).  The full set takes hours; `
 picks a few datasets to try the chain.
 
     .venv/bin/python benchmarks/bench_diagnose_power.py [--cache DIR] [--levels 0.1 0.25] [--subset N]
-        [--only NAME …] [--workers N] [--scheduler ADDR] [--table]
+        [--only NAME … | --reduced] [--workers N] [--bootstrap N] [--scheduler ADDR] [--table]
 """
 from __future__ import annotations
 
@@ -229,7 +229,8 @@ def diagnose_runs(runs: list[Path], args) -> dict:
     """Calibrate and diagnose through diagnose's public API; the JSON a user would get."""
     from drillrig.comparison import diagnose
 
-    d = diagnose([str(r) for r in runs], workers=args.workers, scheduler=args.scheduler, progress=False)
+    d = diagnose([str(r) for r in runs], workers=args.workers, scheduler=args.scheduler, progress=False,
+                 bootstrap=args.bootstrap)
     return d.to_json()
 
 
@@ -270,6 +271,7 @@ def run_case(case: Case, cache: Path, args) -> dict:
     diagnosis = diagnose_runs(runs, args)
     t2 = time.perf_counter()
     rec = {"case": asdict(case), "nuisance": case.spec().nuisance, "score": score(case, diagnosis),
+           "bootstrap": args.bootstrap, "load": os.getloadavg()[0],
            "timing_s": {"make_and_acquire": t1 - t0, "calibrate_and_diagnose": t2 - t1},
            "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "unexplained", "calibration",
                                                         "ground_speed_factor", "diagnosis", "timing")}}
@@ -326,6 +328,39 @@ def table(records: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def reduced(todo: list[Case]) -> list[Case]:
+    """The set a working session can afford (~19 datasets), every category in it, interleaved so a
+    run stopped early still has each: at the lowest nuisance level every effect at its middle
+    strength, 3 controls, the 1.5 m undulation and the boom vibration (one line moving with speed,
+    one at a fixed frequency); at each higher level a control, the first two effects (by name) at
+    their middle strength and the undulation."""
+    lo = min(c.level for c in todo)
+    low, high = [c for c in todo if c.level == lo], [c for c in todo if c.level > lo]
+    eff = [c for c in low if c.group == "effect" and c.strength == "middle"]
+    ctl = [c for c in low if c.group == "control"][:3]
+    out = [c for c in low if c.group == "outside" and c.name.split("_outside_")[1] in ("undulation", "boom_vibration")]
+    hi = []
+    for level in sorted({c.level for c in high}):
+        at = [c for c in high if c.level == level]
+        hi += [next(c for c in at if c.group == "control"),
+               *[c for c in at if c.group == "effect" and c.strength == "middle"][:2],
+               next(c for c in at if c.name.endswith("_outside_undulation"))]
+    # interleaved: a control, effects, an outside input, a higher level ... then the remaining effects
+    order = [ctl[0], eff[0], out[0], eff[1], hi[0] if hi else None, eff[2], out[1], ctl[1], eff[3],
+             hi[1] if len(hi) > 1 else None, eff[4], ctl[2], eff[5], hi[3] if len(hi) > 3 else None]
+    picked = [c for c in order if c is not None]
+    return picked + [c for c in eff + hi if c not in picked]
+
+
+def full_run_estimate(records: list[dict], n_total: int) -> str:
+    """Wall time of the whole set at the median time per dataset measured so far."""
+    t = [r["timing_s"]["make_and_acquire"] + r["timing_s"]["calibrate_and_diagnose"] for r in records]
+    med = float(np.median(t))
+    boot = sorted({r.get("bootstrap", 100) for r in records})
+    return (f"full set: {n_total} datasets; at the median {med / 60:.1f} min per dataset measured here "
+            f"(bootstrap {', '.join(map(str, boot))}) about {n_total * med / 3600:.1f} h on this machine")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cache", default=str(HERE / ".power_cache"), help="results and work files (resumable)")
@@ -335,22 +370,34 @@ def main() -> None:
                     help="every strength at every level (default: above ±10 %% only the middle one)")
     ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
     ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
+    ap.add_argument("--reduced", action="store_true",
+                    help="the ~19 datasets a session can afford, every category represented (see reduced())")
     ap.add_argument("--list", action="store_true", help="list the datasets and exit")
     ap.add_argument("--table", action="store_true", help="print the table of the cached results and exit")
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
+    ap.add_argument("--bootstrap", type=int, default=100,
+                    help="null replicates of each dataset's own threshold (default 100, diagnose's; 19 is the "
+                         "smallest exact 5 %% Monte-Carlo test: the threshold is the largest of 19 null gains)")
     ap.add_argument("--scheduler", help="a Dask scheduler address for the simulations")
     ap.add_argument("--keep-runs", action="store_true", help="keep each dataset's acquired runs")
     args = ap.parse_args()
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
-    if args.table:
-        print(table([json.loads(p.read_text()) for p in sorted((cache / "results").glob("*.json"))]))
-        return
-    print(f"load {os.getloadavg()[0]:.1f}; cache {cache}", flush=True)
+    if not args.table:
+        print(f"load {os.getloadavg()[0]:.1f}; cache {cache}", flush=True)
     todo = cases(strengths(cache, args.workers), tuple(args.levels), args.replicates,
                  all_strengths_above=max(args.levels) if args.all_strengths else 0.1)
+    if args.table:
+        done = [json.loads(p.read_text()) for p in sorted((cache / "results").glob("*.json"))]
+        print(table(done))
+        if done:
+            print("\n" + full_run_estimate(done, len(todo)))
+        return
+    n_total = len(todo)
     if args.only:
         todo = [c for c in todo if c.name in set(args.only)]
+    elif args.reduced:
+        todo = reduced(todo)
     elif args.subset:
         groups = [[c for c in todo if c.group == g] for g in ("effect", "control", "outside")]
         picked = []
@@ -373,6 +420,7 @@ def main() -> None:
         print(f"{case.name}: {rec['score']} ({time.perf_counter() - t:.0f} s, load {os.getloadavg()[0]:.1f})",
               flush=True)
     print(table(records))
+    print("\n" + full_run_estimate(records, n_total))
 
 
 if __name__ == "__main__":
