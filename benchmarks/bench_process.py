@@ -1,7 +1,8 @@
 """End-to-end `drillrig process` of a 10-minute run of 20 channels at 2 kS/s (24 M samples).
 
 Side by side with the plain scipy script a user would write (issue 11): median of 5 of each, in
-fresh processes, and their ratio; plus peak memory against the raw data size.
+fresh processes, and their ratio (wall time; the CPU time is printed beside it, less sensitive to
+other load); plus peak memory against the raw data size.
 Goals: faster than the plain script (issue 11), under 5 s and 3x the raw data size (issue 2).
 
     .venv/bin/python benchmarks/bench_process.py [--minutes 10] [--repeat 5] [--keep DIR]
@@ -54,6 +55,8 @@ import h5py
 from scipy import signal
 with h5py.File(sys.argv[1], "r") as f:
     for name, ds in f["raw"].items():
+        if sys.argv[2:] and name not in sys.argv[2:]:
+            continue
         x = ds[()]
         y = signal.decimate(signal.decimate(x, 5, ftype="fir", zero_phase=True), 4, ftype="fir", zero_phase=True)
         signal.welch(y, fs=100.0, nperseg=400, noverlap=200, detrend="constant")
@@ -64,13 +67,23 @@ def _load() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
-def timed(cmd: list[str], repeat: int) -> list[float]:
-    out = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        out.append(time.perf_counter() - t)
-    return out
+def timed(cmd: list[str]) -> tuple[float, float]:
+    """Wall time and (POSIX) the CPU time (user + system) of one run of ``cmd``, s."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN) if resource else None
+    t = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - t
+    if r0 is None:
+        return wall, float("nan")
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+
+
+def _report(label: str, runs: list[tuple[float, float]]) -> float:
+    wall = [w for w, _ in runs]
+    print(f"{label}: median {statistics.median(wall):.2f} s of {len(runs)} ({', '.join(f'{t:.2f}' for t in wall)}); "
+          f"CPU {statistics.median(c for _, c in runs):.2f} s")
+    return statistics.median(wall)
 
 
 def main() -> None:
@@ -94,17 +107,23 @@ def main() -> None:
     print(f"raw data: {n / 1e6:.1f} M samples, {raw_f32 / 2**20:.0f} MiB as stored (float32), "
           f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB; "
           f"load average {_load():.2f}")
+    # The channels drillrig processes: one per canonical signal (the spare channels share a signal and the
+    # config's last one is used), so the plain script is also timed on just those, the like-for-like figure.
+    from drillrig.daqconfig import DaqConfig
+
+    used = list({c.signal: c.name for c in DaqConfig.from_text(r.daq_config_text, "run").channels}.values())
     # Side by side, alternating, each in a fresh process (imports included), median of --repeat.
-    drillrig_s, plain_s = [], []
+    drillrig_s, plain_s, plain_used_s = [], [], []
     for _ in range(args.repeat):
-        drillrig_s += timed([sys.executable, "-m", "drillrig.cli", "process", str(run)], 1)
-        plain_s += timed([sys.executable, "-c", PLAIN_SCRIPT, str(run)], 1)
-    med_d, med_p = statistics.median(drillrig_s), statistics.median(plain_s)
-    print(f"`drillrig process` (calibrate, decimate, gravity, linkage, trim, PSD, variance, coherence, write): "
-          f"median {med_d:.2f} s of {args.repeat} ({', '.join(f'{t:.2f}' for t in drillrig_s)})")
-    print(f"plain scipy script (read, decimate 5 then 4, welch): "
-          f"median {med_p:.2f} s of {args.repeat} ({', '.join(f'{t:.2f}' for t in plain_s)})")
-    print(f"ratio drillrig / plain script: {med_d / med_p:.2f} (below 1: drillrig is faster)")
+        drillrig_s.append(timed([sys.executable, "-m", "drillrig.cli", "process", str(run)]))
+        plain_s.append(timed([sys.executable, "-c", PLAIN_SCRIPT, str(run)]))
+        plain_used_s.append(timed([sys.executable, "-c", PLAIN_SCRIPT, str(run), *used]))
+    med_d = _report("`drillrig process` (calibrate, decimate, gravity, linkage, trim, PSD, variance, coherence, "
+                    f"write; {len(used)} channels)", drillrig_s)
+    med_p = _report(f"plain scipy script (read, decimate 5 then 4, welch; all {len(r.raw_channels)} channels)", plain_s)
+    med_u = _report(f"plain scipy script on the {len(used)} channels drillrig processes", plain_used_s)
+    print(f"ratio drillrig / plain script: {med_d / med_p:.2f} (below 1: drillrig is faster); "
+          f"on the same {len(used)} channels: {med_d / med_u:.2f}")
     if resource is not None:   # peak RSS of the children (POSIX only)
         rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
         print(f"peak RSS of the largest child: {rss / 2**20:.0f} MiB = {rss / raw_f32:.2f} x raw as stored")

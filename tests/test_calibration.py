@@ -83,6 +83,28 @@ def test_out_of_range_raw_is_flagged_never_extrapolated():
     assert out[0] == 2.0 and np.isnan(out[1])
 
 
+@pytest.mark.parametrize("form", ["form: linear\ngain: 1.7\noffset: -0.3\n",
+                                  "form: polynomial\ncoefficients: [0.1, 2.0, 0.05]\n",
+                                  "form: table\nraw: [0.0, 1.0, 4.0]\neng: [1.0, 3.0, 10.0]\n"])
+def test_float32_raw_data_calibrate_exactly_as_their_float64_values(form):
+    """Raw data are stored as float32: calibrating them as stored equals calibrating their exact float64 values."""
+    c = Calibration.from_text(BASE + form, "x")
+    raw = np.random.default_rng(3).uniform(0.0, 4.0, 1000).astype(np.float32)
+    out = c.apply(raw)
+    assert out.dtype == np.float64
+    np.testing.assert_array_equal(out, c.apply(raw.astype(np.float64)))
+    np.testing.assert_array_equal(c.apply(np.array([0, 2, 4])), c.apply(np.array([0.0, 2.0, 4.0])))  # integers too
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf, 4.5, -0.1])
+def test_a_single_bad_sample_among_a_million_is_found(bad):
+    c = Calibration.from_text(BASE + "form: linear\ngain: 1.0\noffset: 0.0\n", "x")
+    raw = np.full(1_000_000, 2.0, dtype=np.float32)
+    raw[765_432] = bad
+    with pytest.raises(CalibrationError, match=r"1 of 1000000 raw samples .* first at sample 765432"):
+        c.apply(raw, channel="ru")
+
+
 def test_unknown_table_lists_known_names(data):
     cal = CalibrationSet.from_directory(data / "calibrations")
     with pytest.raises(LookupNameError, match="known: .*cxl25gp1_ru"):

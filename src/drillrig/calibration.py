@@ -144,18 +144,22 @@ class Calibration:
         return (raw < lo) | (raw > hi) | ~np.isfinite(raw)
 
     def apply(self, raw: np.ndarray, *, channel: str = "", on_out_of_range: str = "error") -> np.ndarray:
-        """Engineering values of ``raw``.
+        """Engineering values (float64) of ``raw`` (any float or integer array, e.g. float32 as stored).
 
         Samples outside ``valid_raw_range``: ``"error"`` raises :class:`CalibrationError`;
         ``"warn"`` warns (:class:`CalibrationRangeWarning`) and, for tables, returns NaN there
         rather than extrapolating; ``"ignore"`` does the same silently.
         """
         check_choice(on_out_of_range, OUT_OF_RANGE_POLICIES, "on_out_of_range")
-        raw = np.asarray(raw, dtype=np.float64)
-        bad = self.out_of_range(raw)
-        n_bad = int(np.count_nonzero(bad))
-        if n_bad:
-            lo, hi = self.valid_raw_range
+        raw = np.asarray(raw)
+        if raw.dtype.kind != "f":
+            raw = raw.astype(np.float64)
+        lo, hi = self.valid_raw_range
+        # two reductions decide the common case (NaN propagates into min and max and fails the test)
+        in_range = raw.size == 0 or bool(raw.min() >= lo and raw.max() <= hi)
+        if not in_range:
+            bad = self.out_of_range(raw)
+            n_bad = int(np.count_nonzero(bad))
             first = int(np.argmax(bad))
             msg = (f"channel {channel or '?'} (calibration {self.name!r}): {n_bad} of {raw.size} raw samples "
                    f"outside the valid range [{lo}, {hi}] {self.raw_units}; first at sample {first} "
@@ -165,8 +169,11 @@ class Calibration:
                                              "samples flagged (on_out_of_range='warn').")
             if on_out_of_range == "warn":
                 warnings.warn(msg, CalibrationRangeWarning, stacklevel=2)
-        if self.form == "linear":
-            return self.gain * raw + self.offset
+        if self.form == "linear":    # float64 out, float32 raw data converted on the fly (exactly)
+            eng = np.multiply(raw, self.gain, dtype=np.float64)
+            eng += self.offset
+            return eng
+        raw = raw.astype(np.float64, copy=False)
         if self.form == "polynomial":
             return np.polynomial.polynomial.polyval(raw, self.coefficients)
         return np.interp(raw, self.table_raw, self.table_eng, left=np.nan, right=np.nan)

@@ -168,6 +168,15 @@ def test_the_written_coherence_is_scipys_on_the_processed_signals(processed):
         np.testing.assert_allclose(cxy, ref, rtol=1e-10, atol=1e-15)
 
 
+def test_processing_a_run_loads_neither_pandas_nor_matplotlib(run_copy):
+    """`drillrig process` pays only for what it uses (issue 11: faster than a plain scipy script)."""
+    code = ("import sys\nfrom drillrig.cli import main\nassert main(['process', sys.argv[1]]) == 0\n"
+            "print(sorted(m for m in ('pandas', 'matplotlib', 'numba', 'dask', 'xarray') if m in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code, str(run_copy)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "ru_accel_z" in proc.stdout and proc.stdout.strip().splitlines()[-1] == "[]"
+
+
 def test_cli_process_prints_summary_and_writes_figures(run_copy, tmp_path, capsys):
     assert cli_main(["process", str(run_copy), "--plot", str(tmp_path / "figs")]) == 0
     out = capsys.readouterr().out

@@ -188,14 +188,20 @@ def test_coherence_from_psds_already_computed_equals_scipys():
     assert thr == coherence(x, y, FS, resolution_hz=0.5)[2]          # the threshold does not depend on the path
 
 
-def test_variance_of_many_signals_at_once_equals_one_at_a_time():
-    rng = np.random.default_rng(34)
-    X = np.vstack([ar1(rng, 3000), resonance(rng, 3000), rng.standard_normal(3000)])
-    both = variance_ci(X, FS)
-    for i, x in enumerate(X):
-        one = variance_ci(x, FS)
-        assert (both.variance[i], both.ci_low[i], both.ci_high[i], both.effective_dof[i]) == pytest.approx(
-            (one.variance, one.ci_low, one.ci_high, one.effective_dof), rel=1e-12)
+@pytest.mark.parametrize("n", [3001, 4000])
+def test_variance_dof_uses_the_linear_autocorrelation(n):
+    """The effective dof from the FFT autocovariance equals the direct sum over lags (no wrap-around),
+    for odd and even record lengths."""
+    rng = np.random.default_rng(35)
+    x = ar1(rng, n, phi=0.8)
+    est = variance_ci(x, FS, max_lag_s=4.0)
+    y = x - x.mean()
+    m = min(400, n // 4)
+    acov = np.array([y[: n - k] @ y[k:] for k in range(m + 1)]) / n
+    rho = acov / acov[0]
+    dof = n / max((1 + 2 * np.sum(rho[1:] ** 2)) / (1 + 2 * m / n), 1.0)
+    assert est.variance == pytest.approx(acov[0], rel=1e-12)
+    assert est.effective_dof == pytest.approx(dof, rel=1e-10)
 
 
 # ---------------------------------------------------------------- band power, peaks, Fig. 4.7

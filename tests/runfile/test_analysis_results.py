@@ -48,6 +48,19 @@ def test_every_result_round_trips_through_a_run_file(small_run):
         _same(a, b)
 
 
+def test_a_variance_table_from_records_or_a_dataframe_is_the_same_table():
+    records = {"ru_accel_z": {"units": "(m/s^2)^2", "variance": 2.0, "ci_low": 1.5, "ci_high": 2.7,
+                              "effective_dof": 40.0}}
+    a = VarianceTable(records, 0.9, "t1", "Bartlett")
+    b = _analysis().variance                                 # built from a DataFrame
+    assert a == b and a.signals == ["ru_accel_z"]
+    pd.testing.assert_frame_equal(a.rows, b.rows, check_like=True)
+    assert list(a.rows.columns) == list(VarianceTable.COLUMNS) and a.rows.index.name == "signal"
+    assert a["ru_accel_z"]["ci_high"] == 2.7
+    with pytest.raises(LookupNameError, match=r"no variance for signal 'p_ru'; known: \['ru_accel_z'\]"):
+        a["p_ru"]
+
+
 def test_the_groups_have_the_documented_layout(small_run):
     """Read with h5py alone: the paths and attrs that files written before these objects carry."""
     write_results(small_run, analysis=_analysis())

@@ -87,9 +87,8 @@ def print_summary(result) -> None:
     print(f"{result.path}  run {result.run_id}: steady window {t0:.2f}-{t1:.2f} s")
     for t, kind, msg in result.events:
         print(f"  event {t:8.2f} s  {kind}: {msg}")
-    table = result.summary_table()
     print(f"  {'signal':<15}{'units':<7}{'RMS':>11}{'variance':>12}{'95% CI':>25}  main PSD peaks (Hz)")
-    for sig, r in table.iterrows():
+    for r in result.summary_rows():
         ci = f"[{r['ci_low']:.3g}, {r['ci_high']:.3g}]"
-        print(f"  {sig:<15}{r['units']:<7}{r['rms']:>11.4g}{r['variance']:>12.4g}{ci:>25}  "
+        print(f"  {r['signal']:<15}{r['units']:<7}{r['rms']:>11.4g}{r['variance']:>12.4g}{ci:>25}  "
               f"{r['peaks_hz']}")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -28,6 +29,8 @@ from drillrig.simulation.parameters import machine_lengths_m
 from drillrig.validate import check_equal_lengths
 
 log = logging.getLogger(__name__)
+
+DECIMATE_THREADS = 2   # channels decimated at once (more gains little on the field laptop and costs memory)
 
 DEFAULT_COHERENCE_PAIRS = (("boom_accel_z", "ru_accel_z"), ("sf_accel_z", "ru_accel_z"),
                            ("pw_force", "ru_accel_z"))
@@ -93,11 +96,11 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
     conversion itself runs channel by channel in :func:`_decimate`, so memory holds one full-rate
     channel at a time.  Returns the raw sample rate (Hz)."""
     run.require_raw([c.name for c in cfg.channels])
-    check_equal_lengths({c.name: run.raw_stats(c.name).n_samples for c in cfg.channels}, str(run.path),
-                        exc=RunFileError)
+    channel_stats = {c.name: run.raw_stats(c.name) for c in cfg.channels}
+    check_equal_lengths({k: s.n_samples for k, s in channel_stats.items()}, str(run.path), exc=RunFileError)
     rate_hz = None
     for c in cfg.channels:
-        stats = run.raw_stats(c.name)
+        stats = channel_stats[c.name]
         table = calibrations[tables[c.name]]
         if stats.units.replace(" ", "") != table.raw_units.replace(" ", ""):
             raise RunFileError(f"{run.path}: /raw/{c.name} is in {stats.units!r} but calibration "
@@ -107,8 +110,8 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
         elif stats.sample_rate_hz != rate_hz:
             raise RunFileError(f"{run.path}: /raw/{c.name} is sampled at {stats.sample_rate_hz} Hz, "
                                f"other channels at {rate_hz} Hz; one task clock is expected")
-        chain.calibrated[c.signal] = (lambda c=c, table=table: table.apply(run.raw(c.name).data, channel=c.name,
-                                                                         on_out_of_range=on_out_of_range))
+        chain.calibrated[c.signal] = (lambda c=c, table=table: table.apply(  # float32 as stored -> float64
+            run.raw(c.name, dtype=None).data, channel=c.name, on_out_of_range=on_out_of_range))
         chain.attrs[c.signal] = {"units": table.units, "raw_channel": c.name, "sensor": c.sensor,
                                  "calibration_status": table.status}
     return rate_hz
@@ -116,10 +119,19 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
 
 @processing_step("decimate")
 def _decimate(chain: _Chain, *, sample_rate_hz: float, output_rate_hz: float = PROCESSED_RATE_HZ, design: str):
-    """FIR low-pass and decimate every calibrated channel (:func:`filters.decimate`); equal lengths."""
+    """FIR low-pass and decimate every calibrated channel (:func:`filters.decimate`); equal lengths.
+
+    Channels are read, calibrated and decimated on up to :data:`DECIMATE_THREADS` threads (the
+    FIR and numpy release the GIL; h5py reads one at a time), so a few full-rate channels are in
+    memory at once, not all of them.  The result does not depend on the thread count."""
     plan = filters.design_decimation(sample_rate_hz, output_rate_hz, design=design)
-    for signal, calibrated in chain.calibrated.items():
-        chain.signals[signal], _ = filters.decimate(calibrated(), sample_rate_hz, output_rate_hz, design=plan)
+
+    def one(calibrated):
+        return filters.decimate(calibrated(), sample_rate_hz, output_rate_hz, design=plan)[0]
+
+    threads = max(1, min(DECIMATE_THREADS, os.cpu_count() or 1, len(chain.calibrated)))
+    with ThreadPoolExecutor(threads, thread_name_prefix="decimate") as pool:
+        chain.signals.update(zip(chain.calibrated, pool.map(one, chain.calibrated.values())))
     chain.calibrated.clear()
     n = min(len(v) for v in chain.signals.values())
     for k in chain.signals:
@@ -282,19 +294,16 @@ def _analysis(chain: _Chain, *, speed_mps: float | None, run_id: str, resolution
     psd = dict(zip(names, P))
     spectrum = Spectrum(f, psd, {k: units[k] for k in names}, resolution_hz, overlap, psd_window, n_seg, run_id)
     v = spectra.variance_ci(X, fs, confidence=confidence)      # all signals in one vectorised call
-    rows = [{"signal": k, "units": f"({units[k]})^2", "variance": float(v.variance[i]), "ci_low": float(v.ci_low[i]),
-             "ci_high": float(v.ci_high[i]), "effective_dof": float(v.effective_dof[i])} for i, k in enumerate(names)]
-    import pandas as pd
-
-    variance = VarianceTable(pd.DataFrame(rows).set_index("signal"), confidence, run_id, spectra.VARIANCE_CI_METHOD)
+    records = {k: {"units": f"({units[k]})^2", "variance": v.variance[i], "ci_low": v.ci_low[i],
+                   "ci_high": v.ci_high[i], "effective_dof": v.effective_dof[i]} for i, k in enumerate(names)}
+    variance = VarianceTable(records, confidence, run_id, spectra.VARIANCE_CI_METHOD)
     pairs = [(a, b) for a, b in coherence_pairs if a in signals and b in signals]
     coherence = None
     if pairs:
-        coh = {}
-        for a, b in pairs:
-            fc, coh[(a, b)], thr = spectra.coherence(signals[a], signals[b], fs, resolution_hz=resolution_hz,
-                                                     overlap=overlap, window=psd_window, psd_x=psd[a], psd_y=psd[b])
-        coherence = Coherence(fc, coh, float(thr), run_id, resolution_hz, overlap)
+        ia, ib = ([names.index(p[i]) for p in pairs] for i in (0, 1))
+        fc, cxy, thr = spectra.coherence(X[ia], X[ib], fs, resolution_hz=resolution_hz, overlap=overlap,
+                                         window=psd_window, psd_x=P[ia], psd_y=P[ib])    # all pairs in one call
+        coherence = Coherence(fc, dict(zip(pairs, cxy)), float(thr), run_id, resolution_hz, overlap)
     bands = np.asarray(bands_hz, dtype=float)
     band_power = BandPower(bands, {k: spectra.band_power(f, p, bands) for k, p in psd.items()},
                            {k: f"({units[k]})^2" for k in psd}, run_id)

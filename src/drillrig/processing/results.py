@@ -10,11 +10,14 @@ returns.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from drillrig.runfile.analysis import Analysis, BandPower, Coherence, PeakContribution, Spectrum, VarianceTable
+
+if TYPE_CHECKING:   # pandas loads for the table only: processing a run does not need it
+    import pandas as pd
 
 __all__ = ["Analysis", "BandPower", "Coherence", "PeakContribution", "ProcessingResult", "Spectrum",
            "VarianceTable"]
@@ -44,12 +47,20 @@ class ProcessingResult:
                    provenance=list(provenance), rms=dict(analysis.rms), band_power=analysis.band_power,
                    peak_contribution=analysis.peak_contribution)
 
-    def summary_table(self, n_peaks: int = 3, fmax_hz: float = 25.0) -> pd.DataFrame:
-        """Signal, units, RMS, variance ± CI, main PSD peaks: the table ``drillrig process`` prints."""
+    def summary_rows(self, n_peaks: int = 3, fmax_hz: float = 25.0) -> list[dict]:
+        """One dict per signal — signal, units, rms, variance, ci_low, ci_high (units², the variance's
+        CI) and peaks_hz (the main PSD peaks below ``fmax_hz``, comma-separated) — the rows
+        ``drillrig process`` prints."""
         rows = []
-        for sig, r in self.variance.rows.iterrows():
+        for sig, r in self.variance.records.items():
             peaks = self.spectrum.peaks(sig, n=n_peaks, fmax_hz=fmax_hz) if sig in self.spectrum.psd else []
             rows.append({"signal": sig, "units": self.spectrum.units.get(sig, ""), "rms": self.rms.get(sig, np.nan),
                          "variance": r["variance"], "ci_low": r["ci_low"], "ci_high": r["ci_high"],
                          "peaks_hz": ", ".join(f"{p.frequency_hz:.2f}" for p in peaks)})
-        return pd.DataFrame(rows).set_index("signal")
+        return rows
+
+    def summary_table(self, n_peaks: int = 3, fmax_hz: float = 25.0) -> pd.DataFrame:
+        """:meth:`summary_rows` as a DataFrame indexed by signal."""
+        import pandas as pd
+
+        return pd.DataFrame(self.summary_rows(n_peaks, fmax_hz)).set_index("signal")

@@ -124,8 +124,10 @@ def variance_ci(x, sample_rate_hz: float, confidence: float = 0.95, max_lag_s: f
         raise SpectrumError(f"variance_ci: need at least 8 samples, got {n}.")
     m = min(int(round(max_lag_s * sample_rate_hz)), n // 4)
     y = x - x.mean(axis=-1, keepdims=True)
-    spectrum = fft.rfft(y, n=fft.next_fast_len(2 * n), axis=-1)
-    acov = fft.irfft(np.abs(spectrum) ** 2, axis=-1)[..., : m + 1] / n
+    # zero-padded to n + m samples: the circular autocovariance is the linear one up to lag m
+    n_fft = fft.next_fast_len(n + m + 1, real=True)
+    spectrum = fft.rfft(y, n=n_fft, axis=-1)
+    acov = fft.irfft(np.abs(spectrum) ** 2, n=n_fft, axis=-1)[..., : m + 1] / n
     variance = acov[..., 0]
     rho = np.divide(acov, variance[..., None], out=np.zeros_like(acov), where=variance[..., None] > 0)
     sum_rho2 = (1 + 2 * np.sum(rho[..., 1:] ** 2, axis=-1)) / (1 + 2 * m / n)
@@ -143,7 +145,8 @@ def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap:
               confidence: float = 0.95, *, psd_x=None, psd_y=None) -> tuple[np.ndarray, np.ndarray, float]:
     """Magnitude-squared coherence γ²_xy = |G_xy|² / (G_xx G_yy) (§4.3.2) and its spurious threshold.
 
-    Returns ``(f_hz, cxy, threshold)``.  For two independent Gaussian signals the Welch
+    ``x`` and ``y`` may be 2-D (pairs × samples): row i of ``cxy`` is the coherence of row i of
+    each.  Returns ``(f_hz, cxy, threshold)``.  For two independent Gaussian signals the Welch
     estimate of γ² from n_d independent segments is Beta(1, n_d − 1) distributed, so
     P(γ² > c) = (1 − c)^(n_d − 1) and the threshold exceeded by chance at a fraction
     1 − confidence of frequencies is 1 − (1 − confidence)^(1/(n_d − 1)) (Bendat & Piersol

@@ -11,6 +11,8 @@ its computation used, so what the file says and what the code did cannot drift a
 """
 from __future__ import annotations
 
+import functools
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
@@ -108,37 +110,57 @@ class Spectrum:
 
 @dataclass(frozen=True)
 class VarianceTable:
-    """Variance of each signal with its confidence interval (honest for autocorrelated data)."""
+    """Variance of each signal with its confidence interval (honest for autocorrelated data).
+
+    ``records`` maps each signal to ``{"units", "variance", "ci_low", "ci_high", "effective_dof"}``
+    (units of the variance, e.g. ``(m/s^2)^2``); a DataFrame indexed by signal with those columns
+    is accepted in its place.  :attr:`rows` is the pandas view, built on first use, so making,
+    writing and reading the table does not load pandas.
+    """
 
     KIND: ClassVar[str] = "variance"
     COLUMNS: ClassVar[tuple[str, ...]] = ("units", "variance", "ci_low", "ci_high", "effective_dof")
 
-    rows: pd.DataFrame  # index: signal; columns units (of the variance), variance, ci_low, ci_high, effective_dof
+    records: Mapping[str, Mapping[str, str | float]]
     confidence: float = 0.95
     run_id: str = ""
     method: str = ""    # how the interval was made (processing.spectra.VARIANCE_CI_METHOD)
 
+    def __post_init__(self):
+        rows = self.records
+        if hasattr(rows, "iterrows"):       # a DataFrame indexed by signal
+            rows = {str(sig): dict(r) for sig, r in rows.iterrows()}
+        records = {str(sig): {"units": str(r.get("units", "")),
+                              **{c: float(r.get(c, np.nan)) for c in self.COLUMNS[1:]}} for sig, r in rows.items()}
+        object.__setattr__(self, "records", records)
+
+    @property
+    def signals(self) -> list[str]:
+        return list(self.records)
+
+    @functools.cached_property
+    def rows(self) -> pd.DataFrame:
+        """The table as a DataFrame: index ``signal``, columns :attr:`COLUMNS`."""
+        import pandas as pd
+
+        return pd.DataFrame.from_dict(dict(self.records), orient="index", columns=list(self.COLUMNS)).rename_axis(
+            "signal")
+
     def __getitem__(self, signal: str) -> pd.Series:
-        if signal not in self.rows.index:
-            raise LookupNameError(f"no variance for signal {signal!r}; known: {list(self.rows.index)}")
+        if signal not in self.records:
+            raise LookupNameError(f"no variance for signal {signal!r}; known: {self.signals}")
         return self.rows.loc[signal]
 
     def to_hdf5(self) -> Form:
-        datasets = {str(signal): (np.float64(r["variance"]),
-                                  {"units": r["units"], "ci_low": float(r["ci_low"]), "ci_high": float(r["ci_high"]),
-                                   "effective_dof": float(r["effective_dof"])})
-                    for signal, r in self.rows.iterrows()}
+        datasets = {signal: (np.float64(r["variance"]), {"units": r["units"], "ci_low": r["ci_low"],
+                                                         "ci_high": r["ci_high"], "effective_dof": r["effective_dof"]})
+                    for signal, r in self.records.items()}
         return datasets, {"confidence": self.confidence, "method": self.method}
 
     @classmethod
     def from_hdf5(cls, datasets: dict, dataset_attrs: dict, attrs: dict, run_id: str = "") -> VarianceTable:
-        import pandas as pd
-
-        rows = [{"signal": k, "units": a.get("units", ""), "variance": float(datasets[k]), "ci_low": a["ci_low"],
-                 "ci_high": a["ci_high"], "effective_dof": a.get("effective_dof", np.nan)}
-                for k, a in dataset_attrs.items()]
-        table = pd.DataFrame(rows, columns=["signal", *cls.COLUMNS]).set_index("signal")
-        return cls(table, float(attrs.get("confidence", 0.95)), run_id, str(attrs.get("method", "")))
+        records = {k: {**a, "variance": float(datasets[k])} for k, a in dataset_attrs.items()}
+        return cls(records, float(attrs.get("confidence", 0.95)), run_id, str(attrs.get("method", "")))
 
     @classmethod
     def from_run(cls, run) -> VarianceTable:

@@ -602,6 +602,7 @@ class Run:
     def __init__(self, path: str | os.PathLike):
         self.path = Path(path)
         self.writer: dict | None = None      # who is writing the file now ({pid, host, what, since}), if anyone
+        self._stats_cache: dict[str, ChannelStats] = {}
         with self._h5() as h:
             _check_schema(self.path, h)
             self.attrs = _attrs_dict(h)
@@ -641,8 +642,15 @@ class Run:
         return None if self.daq_config_text is None else yaml.safe_load(self.daq_config_text)
 
     def raw_stats(self, name: str) -> ChannelStats:
+        """The metadata of ``/raw/<name>``.  A finished recording's raw data never change, so its
+        stats are read once; a recording in progress is read anew each time (it grows)."""
+        if name in self._stats_cache:
+            return self._stats_cache[name]
         with self._h5() as h:
-            return self._stats(h, name)
+            stats = self._stats(h, name)
+        if self.writer is None:
+            self._stats_cache[name] = stats
+        return stats
 
     def _stats(self, h, name: str) -> ChannelStats:
         if _RAW not in h or name not in h[_RAW]:
@@ -669,11 +677,12 @@ class Run:
                             extra={k: v for k, v in a.items() if k not in known})
 
     def raw(self, name: str, dtype=np.float64) -> RawChannel:
+        """``/raw/<name>`` read-only, as ``dtype`` (``None``: as stored, e.g. float32), with its stats."""
         with self._h5() as h:
             stats = self._stats(h, name)
             ds = h[_RAW][name]
             try:
-                data = ds[()].astype(dtype, copy=False)
+                data = ds[()] if dtype is None else ds[()].astype(dtype, copy=False)
             except (OSError, RuntimeError) as e:
                 raise RunFileError(f"{self.path}: /raw/{name}: {_damage(ds, e)}; the raw data are damaged there "
                                    f"(disk or copy error) and are not read as samples. Restore the file from a "
