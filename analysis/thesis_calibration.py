@@ -38,7 +38,13 @@ import numpy as np
 import yaml
 
 from drillrig.comparison.calibrate import calibrate
-from drillrig.reference.diagnose import Candidate, ReferenceDiagnosis, confirm_candidates, diagnose_reference
+from drillrig.reference.diagnose import (
+    Candidate,
+    ReferenceDiagnosis,
+    confirm_candidates,
+    diagnose_reference,
+    select_confirmed,
+)
 from drillrig.reference.evaluate import RunSpread
 from drillrig.reference.target import ReferenceTarget, estimate_spread
 from drillrig.resources import data_dir
@@ -170,7 +176,7 @@ def confirm_existing(record: dict, calibrated: Parameters, a) -> ReferenceDiagno
             J, _ = problem.jacobian(z, r0.normalised, 0.2, kept, desc="baseline Jacobian")
             confirm_candidates(rnd, thr, problem, z, kept, r0.normalised, J)
             done.append(rnd)
-            best = next((c for c in rnd if c.significant and c.confirmed), None)
+            best = select_confirmed(rnd)
             if best is None:
                 break
             kept.append(best.effect_spec)

@@ -159,7 +159,7 @@ class _ToyProblem:
 
 def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate():
     from drillrig.comparison.engine import Failure
-    from drillrig.reference.diagnose import Candidate, confirm_candidates
+    from drillrig.reference.diagnose import Candidate, confirm_candidates, select_confirmed
 
     z = np.array([0.5])
     r0 = np.array([3.0, 4.0])                       # simulated start: |r0|² + |z|² = 25.25
@@ -168,6 +168,8 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     def truth(zs, effects):
         if effects == ("real",):
             return np.array([0.5, 0.5])             # really removes the misfit
+        if effects == ("later",):
+            return np.array([0.1, 0.1])             # ranked lower by the linear fit, better when simulated
         if effects == ("mirage",):
             return np.array([9.0, 9.0])             # predicted to, but the simulated model is worse
         if effects == ("broken",):
@@ -177,12 +179,12 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     def cand(name, significant=True, value=1.0):
         return Candidate(name, "p", "", [1.0], value, {}, [0.1], 20.0, 2.0, 18.0, significant=significant)
 
-    rnd = [cand("real"), cand("mirage"), cand("broken"), cand("weak", significant=False)]
+    rnd = [cand("real"), cand("mirage"), cand("broken"), cand("later"), cand("weak", significant=False)]
     problem = _ToyProblem(truth)
     confirm_candidates(rnd, 5.0, problem, z, [], r0, J)
     # the best simulated model without an effect: the off-refit, delta = -(r0_0 + z) / 2 = -1.75
     q_off = (3.0 - 1.75) ** 2 + 16.0 + (0.5 - 1.75) ** 2
-    real, mirage, broken, weak = rnd
+    real, mirage, broken, later, weak = rnd
     assert real.chi2_simulated_before == pytest.approx(q_off)
     assert real.chi2_simulated_after == pytest.approx(0.5 + 0.6 ** 2) and real.confirmed is True
     assert real.gain_simulated == pytest.approx(q_off - 0.86)
@@ -190,3 +192,5 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     assert broken.confirmed is False and "unstable" in broken.failed[-1]
     assert weak.confirmed is None and np.isnan(weak.chi2_simulated_after)        # not significant: not simulated
     assert all(p[1] != ("weak",) for p in problem.asked)
+    assert select_confirmed(rnd) is later                       # the simulated gain decides among the confirmed
+    assert select_confirmed([mirage, broken, weak]) is None

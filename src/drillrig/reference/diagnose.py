@@ -36,9 +36,9 @@ statements held out (so the verdict on them stays untuned).
    the best simulated model without it (the round's start, or the baseline refitted with the
    effect off, ``δ_off``) by more than the threshold, or the candidate is *not confirmed* and is
    not selected.
-6. **Two effects.**  Forward selection: the best significant, confirmed candidate is kept on (at
-   its fitted value, its baseline refit applied) and the others are tested again on top of it,
-   until none is or ``max_effects`` are in.
+6. **Two effects.**  Forward selection: of the significant, confirmed candidates the one with the
+   largest simulated gain is kept on (at its fitted value, its baseline refit applied) and the
+   others are tested again on top of it, until none is left or ``max_effects`` are in.
 """
 from __future__ import annotations
 
@@ -299,7 +299,7 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
                 _held_out(rnd, val_problem, zk, kept)
             rounds.append(rnd)
             thresholds.append(thr)
-            best = next((c for c in rnd if c.significant and c.confirmed), None)
+            best = select_confirmed(rnd)
             if best is None:
                 break
             kept.append(best.effect_spec)
@@ -404,6 +404,13 @@ def confirm_candidates(rnd, threshold: float, problem, z, kept, r0: np.ndarray, 
         c.chi2_simulated_after = _objective(r.normalised, z + np.asarray(c.baseline_shift_z))
         c.gain_simulated = q_without - c.chi2_simulated_after
         c.confirmed = bool(c.gain_simulated > threshold)
+
+
+def select_confirmed(rnd) -> Candidate | None:
+    """The round's winner: of the significant candidates the simulation confirms, the one whose
+    simulated gain is largest (the linearised gain ranks them; the simulated one decides)."""
+    ok = [c for c in rnd if c.significant and c.confirmed]
+    return max(ok, key=lambda c: c.gain_simulated) if ok else None
 
 
 def _objective(normalised: np.ndarray, z: np.ndarray) -> float:
