@@ -117,13 +117,14 @@ def test_a_models_file_is_judged_side_by_side(tmp_path, capsys):
     ref = tmp_path / "small.yaml"
     ref.write_text(yaml.safe_dump({**SMALL, "statements": SMALL["statements"][1:2]}))
     models = tmp_path / "models.yaml"
-    models.write_text(yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1, "models": [
+    models.write_text(yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1,
+                                      "description": "More link damping lowers the level.", "models": [
         {"label": "baseline", "parameter_set": "sim/plotdrill.yaml"},
         {"label": "damped", "overrides": {"row_unit.link_viscous_nms_per_rad": 140.0},
          "effects": [{"name": "opener_soil_damping", "params": {"side_viscosity_ns_per_m3": 1.0e5}}]}]}))
     out = tmp_path / "both.json"
     code = main(["compare", "--reference", str(ref), "--models", str(models), "--seeds", "2", "--max-duration", "6",
-                 "--workers", "0", "--json", str(out)])
+                 "--workers", "0", "--json", str(out), "--report", str(tmp_path / "rep")])
     printed = capsys.readouterr().out
     assert code == 0 and "baseline" in printed and "damped" in printed and "variance_level" in printed
     data = json.loads(out.read_text())
@@ -132,5 +133,8 @@ def test_a_models_file_is_judged_side_by_side(tmp_path, capsys):
     assert both["damped"]["model"]["effects"] == [["opener_soil_damping", {"side_viscosity_ns_per_m3": 1.0e5}]]
     lo, hi = (both[k]["statements"][0]["model"] for k in ("baseline", "damped"))
     assert hi < lo                                   # more damping, less row-unit variance
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "What the models show" in page and "More link damping lowers the level." in page
+    assert "The gain from each step" in page and "baseline → damped" in page
     assert main(["compare", "--reference", str(ref), "--models", str(models), "--model", "dampd"]) == 2
     assert "did you mean 'damped'" in capsys.readouterr().err

@@ -54,7 +54,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     from drillrig.reference.compare import compare_reference, side_by_side
-    from drillrig.reference.models import compare_models, load_models, packaged_diagnosis, packaged_models
+    from drillrig.reference.models import (
+        compare_models,
+        load_models,
+        models_description,
+        packaged_diagnosis,
+        packaged_models,
+    )
     from drillrig.reference.report import write_report
     from drillrig.reference.schema import load_reference
     from drillrig.simulation.effects import parse_effect_spec
@@ -105,7 +111,8 @@ def run(args) -> int:
         print(f"\nJSON: {args.json}")
     if args.report:
         diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None
-        print(f"report: {write_report(args.report, comparisons, diagnosis)}")
+        description = models_description(models_file) if models_file is not None else ""
+        print(f"report: {write_report(args.report, comparisons, diagnosis, description)}")
     if len(comparisons) > 1:
         print(f"wall time {sum(c.wall_time_s for c in comparisons.values()):.0f} s")
     return 0

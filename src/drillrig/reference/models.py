@@ -5,6 +5,7 @@ A models file (YAML, ``schema: drillrig.reference_models``)::
     schema: drillrig.reference_models
     version: 1
     reference: thesis
+    description: "what the models show (printed at the top of the report)"
     models:
       - label: baseline
         parameter_set: sim/plotdrill.yaml          # a path (relative to this file) or a packaged name
@@ -103,6 +104,16 @@ def load_models(path: str | os.PathLike) -> list[ModelEntry]:
         out.append(ModelEntry(label, pset, dict(overrides), tuple(_effects(m.get("effects") or [], w)),
                               str(m.get("note", ""))))
     return out
+
+
+def models_description(path: str | os.PathLike) -> str:
+    """A models file's ``description`` (what the models show; the report prints it), or ""."""
+    path = Path(path)
+    tree = parse_yaml(read_text(path, "models file"), str(path))
+    text = tree.get("description", "") if isinstance(tree, Mapping) else ""
+    if not isinstance(text, str):
+        raise ConfigError(f"{path}: description: expected text, got {text!r}")
+    return text.strip()
 
 
 def _effects(raw: Any, w: str) -> list[tuple[str, dict]]:

@@ -270,9 +270,11 @@ def _steps_html(comparisons: Mapping) -> list[str]:
     return h
 
 
-def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: Mapping | None = None) -> Path:
-    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison), and the
-    reference diagnosis (``ReferenceDiagnosis.to_json()``) when given."""
+def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: Mapping | None = None,
+                 description: str = "") -> Path:
+    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison), the
+    reference diagnosis (``ReferenceDiagnosis.to_json()``) and what the models show (a models
+    file's ``description``) when given."""
     if not comparisons:
         raise DrillrigError("report: no comparison to report")
     _check_same_reference(comparisons)
@@ -301,6 +303,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
          f"<h1>{html.escape(ref.title or ref.name)}</h1>",
          f"<p>Reference <code>{html.escape(ref.path)}</code>: {len(ref)} statements; "
          f"source: {html.escape(ref.source)}.</p>",
+         *([f"<h2>What the models show</h2><p>{html.escape(description)}</p>"] if description else []),
          "<h2>Summary</h2><table><tr><th>model</th><th>parameter set</th><th>effects</th><th>calibration set</th>"
          "<th>validation set</th><th>all</th><th>wall time</th></tr>"]
     for label, c in comparisons.items():
