@@ -11,7 +11,7 @@ import yaml
 
 from drillrig.errors import ConfigError
 from drillrig.reference import load_reference
-from drillrig.reference.models import load_models
+from drillrig.reference.models import load_models, models_description
 from drillrig.resources import resolve
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "reference.md"
@@ -50,6 +50,7 @@ def test_the_example_models_file_loads(tmp_path):
     path = tmp_path / "my_models.yaml"
     path.write_text(_blocks("yaml")[1])
     models = load_models(path)
+    assert models_description(path).startswith("What the models show")
     assert [m.label for m in models] == ["baseline", "calibrated", "calibrated + loose_soil_depth"]
     assert models[2].spec().effect_list == [("loose_soil_depth", {"softening_exponent": 1.0})]
     assert models[1].parameter_set == tmp_path / "my_rig_calibrated.yaml"      # beside the models file
