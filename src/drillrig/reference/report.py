@@ -38,6 +38,20 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "model"
 
 
+def shown_path(path) -> str:
+    """A file as a reader should see it: a packaged one as ``drillrig/data/…`` (not this machine's
+    install path), any other normalised."""
+    from drillrig.resources import data_dir
+
+    if path is None:
+        return "—"
+    p = Path(os.path.normpath(str(path)))
+    try:
+        return "drillrig/data/" + p.resolve().relative_to(data_dir().resolve()).as_posix()
+    except (ValueError, OSError):
+        return str(p)
+
+
 def signed_deviation(r) -> float:
     """(x − nearest edge of the region) / sigma; 0 inside; ±inf for a zero sigma outside; NaN without a value."""
     if not math.isfinite(r.model):
@@ -301,7 +315,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
          "td.bad{background:#f8dede}td.q{max-width:420px;color:#333}img{max-width:100%}small{color:#555}",
          "</style></head><body>",
          f"<h1>{html.escape(ref.title or ref.name)}</h1>",
-         f"<p>Reference <code>{html.escape(ref.path)}</code>: {len(ref)} statements; "
+         f"<p>Reference <code>{html.escape(shown_path(ref.path))}</code>: {len(ref)} statements; "
          f"source: {html.escape(ref.source)}.</p>",
          *([f"<h2>What the models show</h2><p>{html.escape(description)}</p>"] if description else []),
          "<h2>Summary</h2><table><tr><th>model</th><th>parameter set</th><th>effects</th><th>calibration set</th>"
@@ -312,7 +326,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
         over = c.model.get("overrides") or {}
         over_txt = f"<br><small>with {html.escape(', '.join(f'{k} = {v:.4g}' for k, v in over.items()))}</small>" \
             if over else ""
-        h.append(f"<tr><td>{html.escape(label)}{note}</td><td><code>{html.escape(str(c.model.get('parameter_set')))}"
+        h.append(f"<tr><td>{html.escape(label)}{note}</td><td><code>{html.escape(shown_path(c.model.get('parameter_set')))}"
                  f"</code>{over_txt}</td><td>{html.escape(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
                  + "".join(f"<td>{s[x]['agree']}/{s[x]['total']}</td>" for x in ("calibration", "validation", "all"))
                  + f"<td>{c.wall_time_s:.0f} s</td></tr>")
