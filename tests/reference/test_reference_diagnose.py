@@ -194,3 +194,46 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     assert all(p[1] != ("weak",) for p in problem.asked)
     assert select_confirmed(rnd) is later                       # the simulated gain decides among the confirmed
     assert select_confirmed([mirage, broken, weak]) is None
+
+
+def test_the_cli_diagnoses_a_reference_and_writes_json_and_a_page(tmp_path, capsys):
+    import json
+
+    import yaml
+
+    from drillrig.cli import main
+
+    at = {"speed_mps": 3.3, "pressure_kpa": 5500, "depth_mm": 25}
+    q = {"measure": "variance", "signal": "ru_accel_z"}
+    ref = tmp_path / "mine.yaml"
+    ref.write_text(yaml.safe_dump({
+        "schema": "drillrig.reference", "version": 1, "name": "mine",
+        "runs": [{"match": {"speed_mps": 3.3}, "duration_s": 20}],
+        "statements": [
+            {"id": "depth", "group": "g", "section": "t", "quote": "q", "set": "calibration", "kind": "ratio",
+             "quantity": q, "from": at, "to": {"depth_mm": 50}, "value": -30.0, "tolerance": 0.5, "units": "%"},
+            {"id": "deep", "group": "g", "section": "t", "quote": "q", "kind": "bound", "term": "level",
+             "quantity": q, "at": {**at, "depth_mm": 50}, "upper": 120, "units": "m^2/s^4"}]}))
+    code = main(["diagnose", "--reference", str(ref), "--params", "row_unit.link_viscous_nms_per_rad",
+                 "--effects", "opener_soil_damping", "--seeds", "1", "--max-duration", "5", "--grid", "2",
+                 "--bootstrap", "200", "--max-effects", "1", "--workers", "0", "--no-progress",
+                 "--json", str(tmp_path / "d.json"), "--report", str(tmp_path / "rep")])
+    printed = capsys.readouterr().out
+    assert code == 0 and "opener_soil_damping" in printed and "round 1" in printed
+    data = json.loads((tmp_path / "d.json").read_text())
+    assert data["schema"] == "drillrig.reference_diagnosis" and data["n_replicates"] == 200
+    assert data["ranking"][0]["effect"] == "opener_soil_damping" and data["ranking"][0]["validation_total"] == 1
+    assert "opener_soil_damping" in (tmp_path / "rep" / "index.html").read_text()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["diagnose", "run.h5", "--reference", "thesis"], "one of them"),
+    (["diagnose"], "one of them"),
+    (["diagnose", "--reference", "thesis", "--with", "residue_clumps"], "apply to run files, not to --reference"),
+])
+def test_reference_diagnose_mistakes_are_one_line_errors(argv, message, capsys):
+    from drillrig.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err

@@ -7,6 +7,12 @@ likelihood gain, and calls it significant only beyond the threshold measured on 
 from the calibrated baseline (the false-positive rate is ``--alpha`` over all candidates
 together).  Forward selection then adds the winner and tests the rest on top of it.  Peaks
 across speeds and broadband excess are described too.  Raw runs are processed first.
+
+``drillrig diagnose --reference thesis|FILE --calibration calibrated.yaml`` does the same against a
+measured reference's calibration statements instead of runs (``drillrig.reference.diagnose``):
+each candidate fitted with a refit of the calibrated baseline, its significance measured on
+replicates of the calibrated baseline, confirmed by simulating its fitted model, and judged on the
+held-out validation statements.
 """
 from __future__ import annotations
 
@@ -27,18 +33,23 @@ def run_diagnose(args) -> int:
         args.workers = args.jobs
     if args.calibration and args.no_calibrate:
         raise DrillrigError("give --calibration FILE or --no-calibrate, not both")
+    if bool(args.runs) == bool(args.reference):
+        raise DrillrigError("give the run files to diagnose or --reference NAME|FILE (one of them)")
     candidates = [e for item in args.effects for e in item.split(",") if e] if args.effects else None
     from drillrig.simulation import get_effect
 
     for name in candidates or ():   # a misspelt effect is an error before any run is processed
         get_effect(name)
-    model = [(s.name, s.params) for s in map(parse_effect_spec, args.with_effect)]
     kw = model_kwargs(args)
     names = [n for item in args.params for n in item.split(",") if n] if args.params else None
+    if args.reference:
+        return _diagnose_reference(args, candidates, names, kw)
+    model = [(s.name, s.params) for s in map(parse_effect_spec, args.with_effect)]
     calibration = args.calibration or (False if args.no_calibrate else None)
     d = diagnose(args.runs, candidates, model_effects=model, calibration=calibration,
                  parameter_set=args.parameter_set, scheduler=kw.pop("scheduler"), progress=kw.pop("progress"),
-                 grid_points=args.grid, bootstrap=args.bootstrap, alpha=args.alpha, max_effects=args.max_effects,
+                 grid_points=args.grid, bootstrap=args.bootstrap or 100, alpha=args.alpha,
+                 max_effects=args.max_effects,
                  estimate_inputs=args.input_sizes,
                  calibrate_params=None if names is None else tuple(names), **kw)
     print(d.table())
@@ -56,10 +67,41 @@ def run_diagnose(args) -> int:
     return 0
 
 
+def _diagnose_reference(args, candidates, names, kw) -> int:
+    """``--reference``: the calibrated set's misfit to a reference's calibration statements."""
+    from drillrig.errors import DrillrigError
+    from drillrig.reference.diagnose import diagnose_reference
+    from drillrig.reference.report import write_diagnosis_report
+
+    if args.with_effect or args.signals or args.no_calibrate:
+        raise DrillrigError("--with, --signals and --no-calibrate apply to run files, not to --reference (the "
+                            "reference's statements say what is compared; give the calibrated set with --calibration)")
+    d = diagnose_reference(args.reference, parameter_set=args.calibration or args.parameter_set, params=names,
+                           candidates=candidates, seeds=kw["seeds"], max_duration_s=args.max_duration,
+                           alpha=args.alpha, n_replicates=args.bootstrap or 2000, max_effects=args.max_effects,
+                           grid_points=args.grid, workers=kw["workers"], scheduler=kw["scheduler"],
+                           progress=kw["progress"])
+    print(d.table())
+    if args.json:
+        print(f"\nJSON: {d.write_json(args.json)}")
+    if args.report:
+        print(f"report: {write_diagnosis_report(args.report, d.to_json())}")
+    if d.selected:
+        spec = " ".join(f"--effect {n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items()) for n, p in d.selected)
+        print(f"\nnext: drillrig compare --reference {args.reference} --parameter-set "
+              f"{args.calibration or args.parameter_set or 'sim/plotdrill.yaml'} {spec}  (the effects alone; a "
+              f"models file also carries the baseline refit, the JSON's baseline_values)")
+    return 0
+
+
 def register(subparsers) -> None:
     p = subparsers.add_parser("diagnose", help="rank the effects the model lacks, from runs at several speeds",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("runs", nargs="+", help="measured run files (processed or raw)")
+    p.add_argument("runs", nargs="*", help="measured run files (processed or raw)")
+    p.add_argument("--reference", metavar="NAME|FILE",
+                   help="diagnose against a measured reference's calibration statements instead of runs: 'thesis' "
+                        "or a reference YAML (see drillrig compare --reference); give the calibrated set with "
+                        "--calibration")
     p.add_argument("--effects", action="append", default=[], metavar="A,B,…",
                    help="candidate effects (registered names or module:Class; default: every registered "
                         "effect that is not a baseline switch)")
@@ -73,9 +115,9 @@ def register(subparsers) -> None:
     add_model_options(p, seeds=2)
     p.add_argument("--grid", type=arg_number(lo=1, integer=True), default=4,
                    help="grid points per candidate besides 'off' (default 4)")
-    p.add_argument("--bootstrap", type=arg_number(lo=19, integer=True), default=100,
-                   help="null data sets simulated from the calibrated "
-                   "baseline (default 100)")
+    p.add_argument("--bootstrap", type=arg_number(lo=19, integer=True),
+                   help="null data sets simulated from the calibrated baseline (default 100; with --reference, "
+                        "replicates of its statements, which need no simulation: default 2000)")
     p.add_argument("--alpha", type=arg_number(lo=0.001, hi=0.5), default=0.05,
                    help="false-positive rate over all candidates (default 0.05)")
     p.add_argument("--max-effects", type=arg_number(lo=1, integer=True), default=2,

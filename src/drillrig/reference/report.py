@@ -222,8 +222,8 @@ def _cell(r, k) -> str:
 def _diagnosis_html(d: Mapping) -> list[str]:
     """The reference diagnosis' rounds (``ReferenceDiagnosis.to_json()``) as tables."""
     h = [f"<h2>Which effect explains what the calibrated baseline misses</h2><p>Diagnosis of "
-         f"<code>{html.escape(str(d.get('parameter_set')))}</code>: each candidate's main parameter fitted to the "
-         f"calibration statements jointly with a refit of the calibrated parameters; its gain (Δχ²) against the "
+         f"<code>{html.escape(shown_path(d.get('parameter_set')))}</code>: each candidate's main parameter fitted to "
+         f"the calibration statements jointly with a refit of the calibrated parameters; its gain (Δχ²) against the "
          f"family-wise threshold measured on {d.get('n_replicates')} replicates drawn from the calibrated baseline "
          f"(alpha {d.get('alpha')}); a significant candidate's fitted model simulated on the calibration "
          f"conditions, to confirm that the gain the linearised fit predicts is there in the simulated model "
@@ -259,6 +259,23 @@ def _diagnosis_html(d: Mapping) -> list[str]:
     if d.get("note"):
         h.append(f"<p>{html.escape(str(d['note']))}</p>")
     return h
+
+
+def write_diagnosis_report(directory: str | os.PathLike, diagnosis: Mapping) -> Path:
+    """``index.html`` of a reference diagnosis alone (``ReferenceDiagnosis.to_json()``), for
+    ``drillrig diagnose --reference … --report DIR``; ``compare --reference --report`` shows it beside the models."""
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    h = ["<!doctype html><html><head><meta charset='utf-8'>",
+         f"<title>{html.escape(str(diagnosis.get('reference')))}: reference diagnosis</title><style>",
+         "body{font-family:sans-serif;max-width:1300px;margin:1em auto;line-height:1.35}",
+         "table{border-collapse:collapse;font-size:0.82em}td,th{border:1px solid #ccc;padding:3px 5px}"
+         "th{background:#f0f0f0}td.ok{background:#e3f4e3}td.bad{background:#f8dede}", "</style></head><body>",
+         f"<h1>Reference {html.escape(str(diagnosis.get('reference')))}: which effect the model lacks</h1>",
+         *_diagnosis_html(diagnosis), "</body></html>"]
+    index = out / "index.html"
+    index.write_text("\n".join(h), encoding="utf-8")
+    return index
 
 
 def _steps_html(comparisons: Mapping) -> list[str]:
