@@ -46,6 +46,7 @@ from drillrig.reference.diagnose import (
     select_confirmed,
 )
 from drillrig.reference.evaluate import RunSpread
+from drillrig.reference.models import models_description
 from drillrig.reference.target import ReferenceTarget, estimate_spread
 from drillrig.resources import data_dir
 from drillrig.simulation.parameters import Parameters
@@ -138,8 +139,11 @@ def main() -> None:
     header = ("# The models `drillrig compare --reference thesis` judges side by side: the gain from each step.\n"
               "# Written by analysis/thesis_calibration.py.\n")
     models_file = data / "references" / "thesis_models.yaml"
+    description = models_description(models_file) if models_file.exists() else ""   # written by a person: kept
     models_file.write_text(header + yaml.safe_dump({"schema": "drillrig.reference_models", "version": 1,
-                                                    "reference": "thesis", "models": models}, sort_keys=False))
+                                                    "reference": "thesis",
+                                                    **({"description": description} if description else {}),
+                                                    "models": models}, sort_keys=False, width=100))
     print(f"models: {models_file}")
 
 

@@ -73,9 +73,10 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
     from drillrig.reference.diagnose import diagnose_reference
     from drillrig.reference.report import write_diagnosis_report
 
-    if args.with_effect or args.signals or args.no_calibrate:
-        raise DrillrigError("--with, --signals and --no-calibrate apply to run files, not to --reference (the "
-                            "reference's statements say what is compared; give the calibrated set with --calibration)")
+    if args.with_effect or args.signals or args.no_calibrate or args.out:
+        raise DrillrigError("--with, --signals, --no-calibrate and --out apply to run files, not to --reference (the "
+                            "reference's statements say what is compared; give the calibrated set with --calibration; "
+                            "the JSON has the fitted model)")
     d = diagnose_reference(args.reference, parameter_set=args.calibration or args.parameter_set, params=names,
                            candidates=candidates, seeds=kw["seeds"], max_duration_s=args.max_duration,
                            alpha=args.alpha, n_replicates=args.bootstrap or 2000, max_effects=args.max_effects,

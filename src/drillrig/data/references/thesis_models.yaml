@@ -3,6 +3,26 @@
 schema: drillrig.reference_models
 version: 1
 reference: thesis
+description: >-
+  The baseline is right in its features and wrong in its levels and trends.  Its opener-to-packer
+  peak frequencies agree (7 of 8 statements; the furrow-pass peaks only 1 of 5, 0.25-1.3 Hz off
+  elsewhere), but its row-unit variance (0.2-6.5
+  (m/s^2)^2) lies far below the 100 (m/s^2)^2 that Fig. 4.5's axis implies was measured, its depth
+  trend has the wrong sign (variance +4 to +16 % from 25 to 50 mm where the field shows -22 to -31 %),
+  and the Fig. 4.9 force changes are +801 N and -239 N against about +1200 N and -800 N.  Calibrating
+  the seven row-unit parameters with a prior (the calibrated set) raises the force change with
+  pressure to +1058 N and the variance level four- to nine-fold, but cannot reverse the depth trend:
+  in the model the depth setting acts only through the opener's lift and draft, and no parameter of
+  the baseline makes deeper work calmer.  It agrees with 2 of the 8 calibration statements (3
+  before) and 70 of the 103 validation statements (66 before).  Its objective is dominated by the
+  force changes (tolerance +-50 N against a model mean force that varies by less than 1 N between
+  seeds), so the fit trades the variance's pressure trend for them.  The reference diagnosis finds
+  the thesis' looser-soil-at-depth hypothesis (loose_soil_depth) significant and confirmed by
+  simulation, and Coulomb friction in the row-unit links on top of it (at its bound): together they
+  reproduce the -800 N depth change (-793 N) but overshoot the depth trend of the variance (-63 to
+  -66 %), lower its level further (0.2-3.8 (m/s^2)^2) and agree with only 59 validation statements.
+  The effect the data point to is a depth effect of the right sign; none in the library, fitted to
+  these eight statements, has the right size, and the validation set is the evidence against them.
 models:
 - label: baseline
   parameter_set: ../sim/plotdrill.yaml
