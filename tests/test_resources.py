@@ -81,7 +81,7 @@ def test_a_file_named_by_another_is_found_beside_it_first(tmp_path):
 def test_init_copies_the_packaged_files_for_editing_and_keeps_edits(empty_cwd, capsys):
     assert main(["init", "my rig"]) == 0
     dest = empty_cwd / "my rig"
-    assert sorted(p.relative_to(dest).as_posix() for p in dest.rglob("*.yaml")) == resources.packaged_names()
+    assert sorted(p.relative_to(dest).as_posix() for p in dest.rglob("*") if p.is_file()) == resources.packaged_names()
     cfg = dest / "daq_configs" / "plotdrill.yaml"
     cfg.write_text(cfg.read_text() + "\n# edited\n")
     assert main(["init", "my rig"]) == 0
