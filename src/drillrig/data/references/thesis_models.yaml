@@ -5,7 +5,7 @@ version: 1
 reference: thesis
 description: >-
   The baseline is right in its features and wrong in its levels and trends.  Its opener-to-packer
-  peak frequencies agree (7 of 8 statements; the furrow-pass peaks only 1 of 5, 0.25-1.3 Hz off
+  peak frequencies agree (7 of 8 statements; the furrow-pass peaks only 1 of 5, 0.2-1.3 Hz off
   elsewhere), but its row-unit variance (0.2-6.5
   (m/s^2)^2) lies far below the 100 (m/s^2)^2 that Fig. 4.5's axis implies was measured, its depth
   trend has the wrong sign (variance +4 to +16 % from 25 to 50 mm where the field shows -22 to -31 %),
