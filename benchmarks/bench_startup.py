@@ -1,4 +1,4 @@
-"""Start-up time of the `drillrig` command: `drillrig --help` and `drillrig CMD --help`, median of 5 runs each,
+"""Start-up time of the `drillrig` command: `drillrig --help` and every `drillrig CMD --help`, median of 5 runs each,
 and what `python -X importtime` says is left in `drillrig --help` (goal, issue 11: under 0.5 s).
 
     .venv/bin/python benchmarks/bench_startup.py [--repeat 5]
@@ -14,8 +14,11 @@ import time
 from pathlib import Path
 
 EXE = Path(sys.executable).with_name("drillrig.exe" if os.name == "nt" else "drillrig")
-COMMANDS = (["--help"], ["process", "--help"], ["simulate", "--help"], ["compare", "--help"],
-            ["diagnose", "--help"], ["export", "--help"])
+
+def _commands() -> list[list[str]]:
+    from drillrig.cli import COMMANDS
+
+    return [["--help"], *([name, "--help"] for name in COMMANDS)]
 
 
 def wall_s(argv: list[str], repeat: int) -> list[float]:
@@ -44,7 +47,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f}; {EXE}")
-    for argv in COMMANDS:
+    for argv in _commands():
         t = wall_s(argv, args.repeat)
         print(f"  drillrig {' '.join(argv):<18} median {statistics.median(t):.3f} s  (min {min(t):.3f}, n={len(t)})")
     print("  drillrig --help, largest cumulative imports (python -X importtime):")

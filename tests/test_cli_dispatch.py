@@ -36,6 +36,33 @@ def test_a_command_imports_only_its_own_module():
     assert not modules & ({m for m, _ in COMMANDS.values()} - {"drillrig.interop.cli"})
 
 
+# what `drillrig CMD --help` may not load: each costs 0.3 - 3 s of start-up (issue 11: every --help < 0.5 s)
+HEAVY_FOR_HELP = ("scipy", "pandas", "matplotlib", "numba", "h5py", "dask", "distributed", "grpc", "nidaqmx",
+                  "nptdms", "xarray", "pyarrow", "importlib.metadata")
+
+
+@pytest.mark.parametrize("name", sorted(COMMANDS))
+def test_every_command_help_loads_nothing_heavy(name):
+    """Measured as what is imported, not as wall time (which depends on the machine's load)."""
+    out, modules = _modules_after([name, "--help"])
+    assert f"usage: drillrig {name}" in out
+    assert COMMANDS[name][0] in modules
+    assert not modules & set(HEAVY_FOR_HELP), sorted(modules & set(HEAVY_FOR_HELP))
+
+
+def test_the_function_named_like_its_module_stays_the_function():
+    """`compare`, `diagnose`, `calibrate` are functions exported lazily by drillrig.comparison from
+    submodules of the same name: importing a submodule first does not turn the name into the module."""
+    code = ("import drillrig.comparison.diagnose, drillrig.comparison.compare\n"
+            "from drillrig.comparison import calibrate, compare, diagnose, Diagnosis\n"
+            "import drillrig.comparison as c\n"
+            "print(all(callable(f) and not isinstance(f, type(c)) for f in (compare, diagnose, calibrate, c.compare)),"
+            " Diagnosis.__module__)")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True", "drillrig.comparison.diagnose"]
+
+
 @pytest.mark.parametrize("name", sorted(COMMANDS))
 def test_each_module_registers_the_help_that_the_command_list_shows(name):
     module, text = COMMANDS[name]

@@ -25,7 +25,7 @@ COMMANDS = {
     "compare": ("drillrig.comparison.cli", "compare a measured run with simulations of it"),
     "calibrate": ("drillrig.comparison.cli_calibrate", "fit the baseline's uncertain parameters to measured runs"),
     "diagnose": ("drillrig.comparison.cli_diagnose", "rank the effects the model lacks, from runs at several speeds"),
-    "demo": ("drillrig.demo", "run the whole story on the embedded default"),
+    "demo": ("drillrig.demo", "run the whole story on one acquired dataset (about 6 minutes)"),
     "sweep": ("drillrig.studies.cli", "run a study of simulations on Dask (resumable)"),
     "report": ("drillrig.studies.cli_report", "thesis-style figures (Figs. 4.5-4.12) for a set of processed runs"),
     "init": ("drillrig.resources", "copy the packaged configs, calibrations and parameter sets into DIR for editing"),

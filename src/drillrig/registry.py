@@ -7,7 +7,6 @@ A lookup that fails lists the names it knows.
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import entry_points
 from typing import Any
 
 from drillrig.errors import LookupNameError
@@ -27,6 +26,9 @@ class Registry:
         return deco(obj) if obj is not None else deco
 
     def _entry_points(self) -> dict:
+        # slow to load: only when a name is looked up
+        from importlib.metadata import entry_points
+
         return {ep.name: ep for ep in entry_points(group=self.group)}
 
     def names(self) -> list[str]:

@@ -6,10 +6,14 @@ and the diagnosis of what it lacks.
 ``calibrate(runs or target, …) -> Calibration``: fit the baseline's uncertain parameters.
 ``diagnose(runs) -> Diagnosis``: which missing effect explains the misfit, over runs at several speeds.
 """
-from drillrig.comparison.calibrate import Calibration, CalibrationTarget, Residuals, calibrate
-from drillrig.comparison.compare import Comparison, Settings, compare
-from drillrig.comparison.diagnose import Diagnosis, diagnose
-from drillrig.comparison.targets import MeasuredRun, SpectralTarget
+from drillrig._lazy import lazy_exports
 
+_EXPORTS = {
+    "Calibration": "calibrate", "CalibrationTarget": "calibrate", "Residuals": "calibrate", "calibrate": "calibrate",
+    "Comparison": "compare", "Settings": "compare", "compare": "compare",
+    "Diagnosis": "diagnose", "diagnose": "diagnose",
+    "MeasuredRun": "targets", "SpectralTarget": "targets",
+}
 __all__ = ["Comparison", "Settings", "compare", "Diagnosis", "diagnose", "Calibration", "CalibrationTarget",
            "Residuals", "calibrate", "MeasuredRun", "SpectralTarget"]
+__getattr__ = lazy_exports(__name__, _EXPORTS)   # nothing heavy loads until used: `drillrig compare --help` is quick

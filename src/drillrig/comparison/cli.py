@@ -15,7 +15,6 @@ from pathlib import Path
 
 from drillrig.deprecation import AliasedDict
 from drillrig.errors import DrillrigError
-from drillrig.runfile import Run
 from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
 from drillrig.validate import arg_number
 
@@ -29,6 +28,8 @@ def conditions_from_run(run) -> dict:
     (a raw run processed in memory).  ``speed_mps``, ``pressure_kpa`` (attr ``hydraulic_pressure_kpa``),
     ``depth_mm`` from ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
     """
+    from drillrig.runfile import Run
+
     if isinstance(run, Run):
         path, run_id, meta = run.path, run.run_id, run.meta
         p = run.processed

@@ -14,15 +14,16 @@ Each typed object gives its group's form (``to_hdf5()``) and is built from it (`
 ``from_run``), so the group's contents live beside the type that carries them; :mod:`.core` does
 the writing and reading.
 """
+from drillrig._lazy import lazy_exports
 from drillrig.constants import PROCESSED_RATE_HZ
-from drillrig.runfile.analysis import (RESULT_TYPES, Analysis, BandPower, Coherence, PeakContribution, Spectrum,
-                                       VarianceTable)
-from drillrig.runfile.core import (REQUIRED_META, SCHEMA, SCHEMA_VERSION, SOURCES, ChannelStats, ProcessedSignals,
-                                   RawChannel, Recovery, Run, RunWriter, check_new_run_path, open_run, partial_path,
-                                   recover_run, write_results)
-from drillrig.runfile.truth import SimulationTruth
 
-__all__ = ["PROCESSED_RATE_HZ", "REQUIRED_META", "RESULT_TYPES", "SCHEMA", "SCHEMA_VERSION", "SOURCES", "Analysis",
-           "BandPower", "ChannelStats", "Coherence", "PeakContribution", "ProcessedSignals", "RawChannel", "Recovery",
-           "Run", "RunWriter", "SimulationTruth", "Spectrum", "VarianceTable", "check_new_run_path", "open_run",
-           "partial_path", "recover_run", "write_results"]
+_EXPORTS = {
+    "RESULT_TYPES": "analysis", "Analysis": "analysis", "BandPower": "analysis", "Coherence": "analysis",
+    "PeakContribution": "analysis", "Spectrum": "analysis", "VarianceTable": "analysis", "REQUIRED_META": "core",
+    "SCHEMA": "core", "SCHEMA_VERSION": "core", "SOURCES": "core", "ChannelStats": "core",
+    "ProcessedSignals": "core", "RawChannel": "core", "Recovery": "core", "Run": "core", "RunWriter": "core",
+    "check_new_run_path": "core", "open_run": "core", "partial_path": "core", "recover_run": "core",
+    "write_results": "core", "SimulationTruth": "truth",
+}
+__all__ = ["PROCESSED_RATE_HZ", *sorted(_EXPORTS)]
+__getattr__ = lazy_exports(__name__, _EXPORTS)   # h5py loads on first use: `drillrig recover --help` is quick
