@@ -4,9 +4,10 @@ import json
 import shutil
 
 import pytest
-from importblock import import_all_blocked, run_blocked
 
 from drillrig.optional import EXTRAS, MissingDependencyError, missing_extra, optional_import
+
+from importblock import import_all_blocked, run_blocked
 
 EXTRA_MODULES = sorted({m for mods in EXTRAS.values() for m in mods})
 

@@ -7,7 +7,6 @@ compared with closed-form attitude kinematics and finite differences of scipy ro
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,8 +20,15 @@ from drillrig.processing import linkage
 from drillrig.resources import data_dir
 from drillrig.runfile import open_run
 from drillrig.simulation.parameters import machine_lengths_m
-from drillrig.synthetic import (EVENT_LOWERED, EVENT_RAISED, G_MPS2, SyntheticScenario, noise_psd,
-                                truth_path, write_raw_run)
+from drillrig.synthetic import (
+    EVENT_LOWERED,
+    EVENT_RAISED,
+    G_MPS2,
+    SyntheticScenario,
+    noise_psd,
+    truth_path,
+    write_raw_run,
+)
 
 DATA = data_dir()
 

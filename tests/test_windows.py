@@ -10,9 +10,10 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from importblock import import_all_blocked
 
 import drillrig
+
+from importblock import import_all_blocked
 
 # stdlib modules that exist only on POSIX systems
 POSIX_ONLY = ["termios", "tty", "pty", "fcntl", "pwd", "grp", "resource", "posix", "syslog", "crypt", "nis",

@@ -25,7 +25,6 @@ from drillrig.daqconfig import DaqConfig
 from drillrig.synthetic import SyntheticScenario, truth_path, write_raw_run
 
 
-
 @dataclass(frozen=True)
 class SampleRun:
     stem: str

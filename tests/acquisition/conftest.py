@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import pytest
-from acqhelpers import CALIBRATIONS, CONFIG
 
 from drillrig.acquisition.hardware import load_hardware_config
 from drillrig.acquisition.simdaq import SimChassis, SimulatedCDAQ, ToneScenario
 from drillrig.calibration import CalibrationSet
+
+from acqhelpers import CALIBRATIONS, CONFIG
 
 
 @pytest.fixture(scope="session")

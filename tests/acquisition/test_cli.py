@@ -9,12 +9,13 @@ import sys
 import time
 
 import pytest
-from acqhelpers import CONFIG
 
 from drillrig.acquisition.cli import collect_metadata, keyboard_markers
 from drillrig.cli import main
 from drillrig.errors import DrillrigError
 from drillrig.runfile import open_run
+
+from acqhelpers import CONFIG
 
 META_FLAGS = ["--speed", "2.2", "--pressure", "5500", "--depth", "25"]
 

@@ -13,6 +13,7 @@ import time
 import h5py
 import numpy as np
 import pytest
+
 from acqhelpers import CONFIG, expected_raw, resting_signals
 
 resource = pytest.importorskip("resource")

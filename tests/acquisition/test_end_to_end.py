@@ -4,10 +4,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from acqhelpers import META, TEST_TONE, expected_raw, resting_signals
 from drillrig.acquisition.backend import DaqmxBackend
 from drillrig.acquisition.recorder import Recorder
 from drillrig.runfile import Spectrum, open_run
+
+from acqhelpers import META, TEST_TONE, expected_raw, resting_signals
 
 
 def _tone_power_db(f_hz, psd, f0_hz, half_band_hz=1.0):

@@ -4,11 +4,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from acqhelpers import META, expected_raw, resting_signals
 from drillrig.acquisition.backend import DaqmxBackend
 from drillrig.acquisition.recorder import Recorder, RecordingError
 from drillrig.acquisition.simdaq import Fault
 from drillrig.runfile import open_run
+
+from acqhelpers import META, expected_raw, resting_signals
 
 FS = 2000.0
 

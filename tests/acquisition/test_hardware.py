@@ -5,11 +5,12 @@ import copy
 
 import pytest
 import yaml
-from acqhelpers import CONFIG
 
 from drillrig.acquisition.hardware import MODULES, validate_hardware
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import ConfigError
+
+from acqhelpers import CONFIG
 
 
 def _cfg(mutate) -> DaqConfig:

@@ -15,10 +15,11 @@ import time
 import h5py
 import numpy as np
 import pytest
-from acqhelpers import CONFIG, resting_signals
 
 from drillrig.h5superblock import read_superblock
 from drillrig.processing import process_run
+
+from acqhelpers import CONFIG, resting_signals
 
 FS = 2000.0
 N_KILLS = 10

@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import numpy as np
-from acqhelpers import META
 
 from drillrig.acquisition.simdaq import ChannelSignal, RunFileScenario, Tone, ToneScenario
 from drillrig.runfile import RunWriter, write_results
+
+from acqhelpers import META
 
 
 def test_tone_scenario_reads_continue_seamlessly_and_hold_the_planted_content():

@@ -8,7 +8,6 @@ import nidaqmx
 import nidaqmx.system
 import numpy as np
 import pytest
-from acqhelpers import hw_with, resting_signals
 from nidaqmx.constants import AcquisitionType, CurrentShuntResistorLocation, TerminalConfiguration
 from nidaqmx.errors import DaqError
 
@@ -16,6 +15,8 @@ from drillrig.acquisition.backend import AcquisitionError, DaqmxBackend, grpc_se
 from drillrig.acquisition.simdaq import ChannelSignal
 from drillrig.acquisition.simdaq.faults import Fault
 from drillrig.errors import ConfigError
+
+from acqhelpers import hw_with, resting_signals
 
 
 def _task(sim, name="t"):
@@ -180,10 +181,10 @@ def test_a_killed_client_releases_its_task_and_the_next_client_records(hw, cals,
     import subprocess
     import sys
 
-    from acqhelpers import CONFIG, META
-
     from drillrig.acquisition.recorder import Recorder
     from drillrig.runfile import open_run
+
+    from acqhelpers import CONFIG, META
 
     sim = start_sim(hw, resting_signals(hw, cals), realtime=True)
     client = subprocess.Popen([sys.executable, "-m", "drillrig.cli", "acquire", "--config", str(CONFIG),

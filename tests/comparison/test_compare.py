@@ -4,10 +4,11 @@ import re
 
 import numpy as np
 import pytest
-from compare_synth import SIG, realisation, spectrum, welch
 
 from drillrig.comparison import Comparison, compare
 from drillrig.errors import DrillrigError
+
+from compare_synth import SIG, realisation, spectrum, welch
 
 SIX_DB = 20 * np.log10(2.0)
 

@@ -4,11 +4,12 @@ import json
 import numpy as np
 import pytest
 
-from compare_synth import N_SEGMENTS, SIG, realisation, welch
 from drillrig.cli import main
 from drillrig.comparison.cli import EffectSpec, conditions_from_run, parse_effect_spec
 from drillrig.errors import ConfigError
 from drillrig.runfile import RunWriter, Spectrum, open_run, write_results
+
+from compare_synth import N_SEGMENTS, SIG, realisation, welch
 
 
 def write_run(path, x, run_id, source="acquired"):

@@ -12,7 +12,6 @@ import shutil
 
 import numpy as np
 import pytest
-from compare_synth import N_SEGMENTS, realisation, welch
 
 from drillrig.cli import main
 from drillrig.comparison import compare, metrics
@@ -22,6 +21,8 @@ from drillrig.processing import process_run
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import RunWriter, Spectrum, open_run, write_results
 from drillrig.simulation import Conditions, simulate
+
+from compare_synth import N_SEGMENTS, realisation, welch
 
 
 def _sha(path):

@@ -1,10 +1,10 @@
 """Figures and the HTML report of a comparison (issue 5 §1)."""
 import re
 
-from compare_synth import realisation, spectrum
-
 from drillrig.comparison import compare
 from drillrig.processing.results import Spectrum
+
+from compare_synth import realisation, spectrum
 
 
 def two_signal(x, y, run_id):

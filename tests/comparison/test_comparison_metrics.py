@@ -1,10 +1,11 @@
 """Comparison kernels (issue 5 §1): Welch statistics, bands, distances, peak matching."""
 import numpy as np
 import pytest
-from compare_synth import FS_HZ, N_SEGMENTS, N, welch
 from scipy import signal
 
 from drillrig.comparison import metrics
+
+from compare_synth import FS_HZ, N_SEGMENTS, N, welch
 
 
 def white_welch(rng, n_real):

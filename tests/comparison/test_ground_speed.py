@@ -7,7 +7,6 @@ the set speeds on other terrain seeds.
 """
 import numpy as np
 import pytest
-from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
 from scipy import signal
 
 from drillrig.comparison import metrics
@@ -18,6 +17,8 @@ from drillrig.processing.results import Spectrum
 from drillrig.runfile import open_run
 from drillrig.simulation import Conditions, simulate_many
 from drillrig.simulation.parameters import machine_lengths_m
+
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra, spectrum_of
 
 LENGTHS = machine_lengths_m()
 SLOW = 0.92

@@ -7,13 +7,14 @@ outside_library.py, registered nowhere): a 1.5 m field undulation and an engine 
 """
 import numpy as np
 import pytest
-from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra
 from scipy import signal
 
 from drillrig.comparison import metrics
 from drillrig.comparison.residual import Unexplained, describe_residual, estimate_input_size
 from drillrig.simulation import Conditions
 from drillrig.simulation.parameters import machine_lengths_m
+
+from evidence_runs import SIGNALS, SPEEDS_MPS, model_levels, simulate_spectra
 
 LENGTHS = machine_lengths_m()
 FS = 100.0

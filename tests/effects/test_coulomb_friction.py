@@ -1,5 +1,6 @@
 """coulomb_friction: dry friction in the row-unit links and cylinder seal."""
 import pytest
+
 from effect_runs import RU_LINK, RU_LINK_RATE, run, steady
 
 LINK_T_NM = 15.0

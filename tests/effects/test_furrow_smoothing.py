@@ -1,10 +1,11 @@
 """furrow_smoothing: soil thrown from the openers fills the old furrows, more at speed."""
 import numpy as np
 import pytest
-from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, run, steady
 
 from drillrig.effects.furrow_smoothing import filled_fraction
 from drillrig.simulation.effects import get_effect
+
+from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, run, steady
 
 
 def test_opener_track_furrows_scaled_by_the_ballistic_fill(long_inputs):

@@ -2,9 +2,10 @@
 row-unit response at the furrow pass frequency v / 0.359 m."""
 import numpy as np
 import pytest
-from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, run, steady
 
 from drillrig.simulation.effects import get_effect
+
+from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, run, steady
 
 
 def test_multipliers_follow_the_opener_track_furrows():

@@ -1,10 +1,11 @@
 """hydraulic_compliance: a Maxwell-type hydraulic spring at the row-unit cylinders."""
 import numpy as np
 import pytest
-from effect_runs import RU_LINK, run, steady
 
 from drillrig.simulation import integrator as K
 from drillrig.simulation.model import generalized_forces
+
+from effect_runs import RU_LINK, run, steady
 
 K_HYD = 1.0e5
 

@@ -1,11 +1,12 @@
 """loose_soil_depth: softer soil under the packer the deeper the opener loosened it (thesis 4.3.1)."""
 import numpy as np
 import pytest
-from effect_runs import steady
 
 from drillrig.effects.loose_soil_depth import strength_factor
 from drillrig.simulation import Conditions, simulate
 from drillrig.simulation import integrator as K
+
+from effect_runs import steady
 
 PACKER = 3            # contact index of packer 1
 

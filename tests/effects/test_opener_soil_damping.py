@@ -3,11 +3,12 @@ import math
 
 import numpy as np
 import pytest
-from effect_runs import RU_LINK_RATE, steady
 
 from drillrig.effects.opener_soil_damping import link_damping_nms_per_rad
 from drillrig.simulation import Conditions, Parameters, simulate
 from drillrig.simulation import integrator as K
+
+from effect_runs import RU_LINK_RATE, steady
 
 P = Parameters.load()
 

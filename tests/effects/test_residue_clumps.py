@@ -2,12 +2,13 @@
 at higher speed, by the amount the added packer-track height predicts."""
 import numpy as np
 import pytest
-from effect_runs import FS_HZ, RU_ACCEL_Z, run, steady
 from scipy.signal import welch
 
 from drillrig.effects.residue_clumps import GAMMA_SHAPE
 from drillrig.simulation import integrator as K
 from drillrig.simulation.effects import get_effect
+
+from effect_runs import FS_HZ, RU_ACCEL_Z, run, steady
 
 
 def test_added_height_obeys_campbells_theorem(long_inputs):

@@ -1,12 +1,13 @@
 """stone_impacts: Poisson half-sine draft/lift pulses at the openers."""
 import numpy as np
 import pytest
-from effect_runs import RU_ACCEL_Z, run, steady
 from scipy.stats import kurtosis
 
 from drillrig.effects.stone_impacts import RESTITUTION, half_sine_pulse
 from drillrig.simulation.effects import get_effect
 from drillrig.simulation.inputs import EXTERNAL_FORCES
+
+from effect_runs import RU_ACCEL_Z, run, steady
 
 
 def test_half_sine_pulse_carries_the_impulse():

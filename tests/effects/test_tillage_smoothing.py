@@ -2,11 +2,12 @@
 greater depth and speed (thesis 4.3.1)."""
 import numpy as np
 import pytest
-from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, steady
 
 from drillrig.effects.tillage_smoothing import tilled_fraction
 from drillrig.simulation import Conditions, simulate
 from drillrig.simulation.effects import get_effect
+
+from effect_runs import FURROW_WAVELENGTH_M, RU_LINK, band_power, steady
 
 
 def _cond(v, d):

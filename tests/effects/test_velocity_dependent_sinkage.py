@@ -1,11 +1,12 @@
 """velocity_dependent_sinkage: faster loading -> stiffer soil -> less sinkage, more so at speed."""
 import numpy as np
 import pytest
-from effect_runs import run, steady
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from drillrig.simulation import integrator as K
+
+from effect_runs import run, steady
 
 M_RATE, W_REF = 0.1, 0.1
 WA_FRONT = 0          # contact index of the front walking-axle wheel

@@ -13,7 +13,7 @@ from scipy import signal as sps
 
 from drillrig.cli import main as cli_main
 from drillrig.errors import CalibrationError, RunFileError
-from drillrig.processing import ProcessingOptions, Spectrum, process_run
+from drillrig.processing import Spectrum, process_run
 from drillrig.runfile import BandPower, Coherence, PeakContribution, VarianceTable, open_run
 
 SAMPLE = "synthetic_2p2mps"

@@ -3,11 +3,12 @@ import math
 
 import numpy as np
 import pytest
-from refhelpers import F_HZ, LENGTHS, cond, ensemble, gaussian_psd, reference_tree, statement, summary
 
 from drillrig.processing.spectra import band_power, peak_contribution_difference
 from drillrig.reference.measures import local_peak, measure, spread_over_runs, to_db
 from drillrig.reference.schema import Quantity, load_reference
+
+from refhelpers import F_HZ, LENGTHS, cond, ensemble, gaussian_psd, reference_tree, statement, summary
 
 A, B = cond(2.2, 5500, 25), cond(2.2, 8275, 25)
 

@@ -5,10 +5,11 @@ from pathlib import Path
 
 import pytest
 import yaml
-from refhelpers import reference_tree, statement
 
 from drillrig.errors import ConfigError, LookupNameError
 from drillrig.reference.schema import Condition, load_reference, packaged_references
+
+from refhelpers import reference_tree, statement
 
 THESIS_TEXT = Path("/work/shared/seed/000_21ee3d865dfee100.txt")
 MATRIX = {Condition(v, p, d) for v in (1.1, 2.2, 3.3, 4.4) for p in (5500.0, 8275.0) for d in (25.0, 50.0)}

@@ -4,12 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from refhelpers import gaussian_psd, reference_tree, statement, summary
 
 from drillrig.comparison.calibrate import CalibrationTarget, calibrate
 from drillrig.reference.schema import load_reference
 from drillrig.reference.target import MISSING_SIGMAS, ReferenceTarget
 from drillrig.simulation import Conditions, simulate
+
+from refhelpers import gaussian_psd, reference_tree, statement, summary
 
 AT = {"speed_mps": 2.2, "pressure_kpa": 5500, "depth_mm": 25}
 

@@ -5,8 +5,17 @@ import pandas as pd
 import pytest
 
 from drillrig.errors import LookupNameError, RunFileError
-from drillrig.runfile import (RESULT_TYPES, Analysis, BandPower, Coherence, PeakContribution, Spectrum, VarianceTable,
-                              open_run, write_results)
+from drillrig.runfile import (
+    RESULT_TYPES,
+    Analysis,
+    BandPower,
+    Coherence,
+    PeakContribution,
+    Spectrum,
+    VarianceTable,
+    open_run,
+    write_results,
+)
 
 F = np.arange(0.0, 2.25, 0.25)
 

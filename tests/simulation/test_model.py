@@ -4,11 +4,12 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 from scipy.signal import butter, sosfiltfilt
-from simhelpers import psd, ru_accel
 
 from drillrig.simulation import Conditions, simulate
 from drillrig.simulation import integrator as K
 from drillrig.simulation.model import build_machine, linearise, static_equilibrium
+
+from simhelpers import psd, ru_accel
 
 G = 9.81
 TIRES = ("walking_axle", "walking_axle", "tail_wheel", "packer", "packer", "packer")

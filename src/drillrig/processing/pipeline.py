@@ -21,8 +21,15 @@ from drillrig.daqconfig import DaqConfig
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing import filters, gravity, linkage, spectra, steady
 from drillrig.processing.provenance import processing_step
-from drillrig.processing.results import (Analysis, BandPower, Coherence, PeakContribution, ProcessingResult, Spectrum,
-                                        VarianceTable)
+from drillrig.processing.results import (
+    Analysis,
+    BandPower,
+    Coherence,
+    PeakContribution,
+    ProcessingResult,
+    Spectrum,
+    VarianceTable,
+)
 from drillrig.runfile import ProcessedSignals, open_run, write_results
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m

@@ -13,7 +13,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-
 TERRAIN, SOIL, DEEPEST = "terrain", "soil", "_deepest_sinkage"
 
 

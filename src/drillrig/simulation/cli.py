@@ -1,7 +1,6 @@
 """``drillrig simulate``: simulate one run and write it in the run-file schema."""
 from __future__ import annotations
 
-import argparse
 import logging
 
 from drillrig.errors import ConfigError

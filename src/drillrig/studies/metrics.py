@@ -7,8 +7,8 @@ a report's agree.  Each metric group is a pure function of a :class:`RunData`.
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
@@ -33,7 +33,7 @@ class RunData:
     lengths_m: dict[str, float] = field(default_factory=machine_lengths_m)
 
     @classmethod
-    def from_result(cls, res, resolution_hz: float = 0.25) -> "RunData":
+    def from_result(cls, res, resolution_hz: float = 0.25) -> RunData:
         """From a :class:`~drillrig.simulation.SimulationResult` (in memory, nothing written)."""
         truth = res.truth()
         keep = truth.in_window(*res.window_s)
@@ -41,7 +41,7 @@ class RunData:
                    truth.opener_depth_m[:, keep], resolution_hz, machine_lengths_m(res.params))
 
     @classmethod
-    def from_run(cls, run, resolution_hz: float = 0.25) -> "RunData":
+    def from_run(cls, run, resolution_hz: float = 0.25) -> RunData:
         """From a processed run file (:class:`drillrig.runfile.Run`); opener depth and the machine
         lengths of the run's own parameter set if it has ``/truth``."""
         p = run.processed

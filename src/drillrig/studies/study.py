@@ -117,7 +117,7 @@ class Study:
 
     # -- loading ------------------------------------------------------------------------------
     @classmethod
-    def load(cls, path: str | os.PathLike) -> "Study":
+    def load(cls, path: str | os.PathLike) -> Study:
         path = resolve(path, what="study")
         try:
             tree = yaml.safe_load(path.read_text())
@@ -128,7 +128,7 @@ class Study:
         return cls.from_dict(tree, origin=str(path), base_dir=path.parent)
 
     @classmethod
-    def from_dict(cls, tree: Any, origin: str = "<memory>", base_dir: str | os.PathLike = ".") -> "Study":
+    def from_dict(cls, tree: Any, origin: str = "<memory>", base_dir: str | os.PathLike = ".") -> Study:
         base_dir = Path(base_dir)
         w = origin
         require_keys(tree, [], w)
@@ -236,7 +236,7 @@ class Study:
             out.append(RunSpec(index, key, dname, v, p, d, self.duration_s, seed, r, params))
         return out
 
-    def task(self, spec: RunSpec, write_dir: str | None = None) -> "RunTask":
+    def task(self, spec: RunSpec, write_dir: str | None = None) -> RunTask:
         design = self.designs[spec.design]
         return RunTask(spec, design.params, {**self.overrides, **spec.parameters}, self.switches,
                        design.effects + self.effects, self.metrics, self.resolution_hz, write_dir)
