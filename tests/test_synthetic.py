@@ -226,7 +226,8 @@ def test_timeline_is_ordered_and_visible_in_the_pressures_and_link_angle(run60, 
     tl, b = sc.truth.timeline, sc.truth.baselines
     assert 0 < tl.stationary_end_s <= tl.lowering_start_s < tl.lowering_end_s < tl.steady_start_s \
         < tl.steady_end_s == tl.raising_start_s < tl.raising_end_s < tl.duration_s
-    assert tl.steady_start_s < sc.truth.trip.start_s < sc.truth.trip.start_s + sc.truth.trip.duration_s < tl.steady_end_s
+    trip = sc.truth.trip
+    assert tl.steady_start_s < trip.start_s < trip.start_s + trip.duration_s < tl.steady_end_s
     p_ru = eng["p_ru"]
     assert p_ru[_window(sc, 0, tl.lowering_start_s)].mean() < 0.2e6
     assert p_ru[_steady(sc)].mean() == pytest.approx(5500e3, rel=0.01)

@@ -42,13 +42,14 @@ SAMPLE_RUNS = (
 
 
 def write_sample_runs(out_dir: str | Path, *, if_missing: bool = False,
-                      daq_config: str | Path = resources.packaged(resources.DAQ_CONFIG),
-                      calibrations: str | Path = resources.packaged(resources.CALIBRATIONS)) -> list[Path]:
-    """Write the sample runs into ``out_dir``; returns the run files written."""
+                      daq_config: str | Path | None = None, calibrations: str | Path | None = None) -> list[Path]:
+    """Write the sample runs into ``out_dir``; returns the run files written.
+
+    ``daq_config`` and ``calibrations`` default to the packaged plot-drill config and tables."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    cfg = DaqConfig.from_file(daq_config)
-    cal = CalibrationSet.from_directory(calibrations)
+    cfg = DaqConfig.from_file(daq_config or resources.packaged(resources.DAQ_CONFIG))
+    cal = CalibrationSet.from_directory(calibrations or resources.packaged(resources.CALIBRATIONS))
     written = []
     for s in SAMPLE_RUNS:
         path = out / f"{s.stem}.h5"

@@ -191,7 +191,8 @@ class _Linkages:
         """String-pot reading (m): the pin-to-pin length the link angle implies, plus any trip departure,
         from the pot's zero length."""
         ru = self.geometry.row_unit
-        return linkage_mod.cylinder_length_from_link_angle(link_angle_rad, ru) + departure_m - ru.stringpot_zero_length_m
+        return (linkage_mod.cylinder_length_from_link_angle(link_angle_rad, ru) + departure_m
+                - ru.stringpot_zero_length_m)
 
 
 # ---------------------------------------------------------------------------------------
@@ -251,7 +252,8 @@ class SyntheticScenario:
         ]
         # The link follows the row unit's vertical motion: z = -a/ω² for a tone a sin(ωt+φ),
         # and angle = z / link length (positive up).
-        tones += [Tone("angle_ru_link", t.frequency_hz, t.amplitude / ((2 * np.pi * t.frequency_hz) ** 2 * link_length_m),
+        tones += [Tone("angle_ru_link", t.frequency_hz,
+                       t.amplitude / ((2 * np.pi * t.frequency_hz) ** 2 * link_length_m),
                        "rad", t.phase_rad + np.pi, "ground", f"row-unit motion of the {t.origin} tone")
                   for t in tones[:2]]
         # gyro rates of the pitch/roll tones (small-angle: rate amplitude = ω A, phase + π/2)
@@ -288,7 +290,8 @@ class SyntheticScenario:
                             steady_end_s=raising_start, raising_start_s=raising_start,
                             raising_end_s=raising_start + 1.5, duration_s=duration_s, motion_ramp_s=motion_ramp_s)
         steady = timeline.steady_end_s - timeline.steady_start_s
-        trip = Trip(start_s=round(float(timeline.steady_start_s + 0.6 * steady), 3), duration_s=0.3, peak_departure_m=-0.02)
+        trip = Trip(start_s=round(float(timeline.steady_start_s + 0.6 * steady), 3), duration_s=0.3,
+                    peak_departure_m=-0.02)
         baselines = {
             "boom_rest_pitch_rad": 0.026, "boom_rest_roll_rad": -0.014,
             "angle_ru_link_raised_rad": raised_rad, "angle_ru_link_working_rad": working_rad,

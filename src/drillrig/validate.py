@@ -33,7 +33,8 @@ def closest(name: Any, known: Iterable[Any]) -> str | None:
 
 
 def did_you_mean(names: Iterable[Any], known: Iterable[Any]) -> str:
-    """`` (did you mean 'x'?)`` for one name, `` (did you mean 'x' for 'y', ...?)`` for several; ``""`` if none is close."""
+    """`` (did you mean 'x'?)`` for one name, `` (did you mean 'x' for 'y', ...?)`` for several;
+    ``""`` if none is close."""
     names, known = list(names), list(known)
     hits = [(n, c) for n in names if (c := closest(n, known)) is not None]
     if not hits:

@@ -28,7 +28,9 @@ def _coloured(rng, n, std, corner_hz=1.5):
 def _run(t_lower, t_raise, duration_s, tau, noise_rad, seed=0, lift_while_pressed=None):
     rng = np.random.default_rng(seed)
     t = np.arange(int(duration_s * FS)) / FS
-    ramp = lambda t0: np.clip((t - t0) / 0.3 + 0.5, 0, 1)            # 0 -> 1 centred on t0
+    def ramp(t0):                                                    # 0 -> 1 centred on t0
+        return np.clip((t - t0) / 0.3 + 0.5, 0, 1)
+
     p = 5.5e6 * (ramp(t_lower) - ramp(t_raise)) + 0.3e6 + 30e3 * rng.standard_normal(t.size)
     t1 = t_lower + DELAY_S
     angle = WORKING_RAD + (RAISED_RAD - WORKING_RAD) * np.exp(-np.clip(t - t1, 0, None) / tau)

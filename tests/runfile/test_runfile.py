@@ -153,7 +153,7 @@ def test_overwrite_keeps_the_old_file_until_the_new_one_holds_data(tmp_path, met
     new = p.read_bytes()
     with pytest.raises(ZeroDivisionError), RunWriter(p, source="acquired", meta=meta, overwrite=True) as w:
         w.write_raw("a", np.arange(9.0), units="V", sample_rate_hz=10.0)
-        1 / 0
+        raise ZeroDivisionError("the writer's caller fails before the run is complete")
     assert p.read_bytes() == new and not (tmp_path / "r.h5.partial").exists()
 
 

@@ -47,7 +47,7 @@ def test_static_equilibrium(params, pressure, depth):
     assert np.all(st.loads_n > 0)
     for ci in range(6):
         R, b, n, k = soil_k(params, ci)
-        u = brentq(lambda u: bekker_force(u, R, b, n, k) - st.loads_n[ci], 1e-6, 0.2)
+        u = brentq(lambda u, load, *soil: bekker_force(u, *soil) - load, 1e-6, 0.2, args=(st.loads_n[ci], R, b, n, k))
         assert st.sinkage_m[ci] == pytest.approx(u, rel=0.01), ci
 
 

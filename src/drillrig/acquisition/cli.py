@@ -32,15 +32,18 @@ def register(subparsers) -> None:
 
     p = subparsers.add_parser("acquire", help="record a run from the cDAQ (or a simulated one) to a run file",
                               description=(__doc__ or "").partition("\n")[0])
-    p.add_argument("--config", required=True, help="DAQ config: a path or a packaged name, e.g. daq_configs/plotdrill.yaml")
-    p.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's directory, "
-                   "else ./calibrations, else the packaged tables)")
+    p.add_argument("--config", required=True,
+                   help="DAQ config: a path or a packaged name, e.g. daq_configs/plotdrill.yaml")
+    p.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's "
+                   "directory, else ./calibrations, else the packaged tables)")
     p.add_argument("--out", required=True, help="run file to create (.h5)")
     p.add_argument("--overwrite", action="store_true", help="replace --out if it exists")
-    p.add_argument("--duration", type=arg_number(lo=0.1, units="s"), metavar="S", help="stop after S seconds (default: until Ctrl-C / q)")
+    p.add_argument("--duration", type=arg_number(lo=0.1, units="s"), metavar="S",
+                   help="stop after S seconds (default: until Ctrl-C / q)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--simulate", action="store_true", help="start a simulated cDAQ in-process and record from it")
-    src.add_argument("--simdaq", metavar="HOST:PORT", help="record from a DAQmx gRPC server (e.g. drillrig simdaq serve)")
+    src.add_argument("--simdaq", metavar="HOST:PORT",
+                     help="record from a DAQmx gRPC server (e.g. drillrig simdaq serve)")
     for flag, _key, what, units in METADATA:
         p.add_argument(f"--{flag}", type=float, metavar=units.upper().replace("/", "P"), help=f"{what} ({units})")
     p.add_argument("--notes", default="", help="free-text notes stored in /meta")

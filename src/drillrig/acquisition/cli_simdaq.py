@@ -31,7 +31,8 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
                         "or a simulated run file played back through the inverse calibrations")
     p.add_argument("--fault", action="append", default=[], metavar="KIND[:CHANNEL]@S",
                    help=f"inject a fault (repeatable); kinds: {', '.join(FAULT_KINDS)}; e.g. loop_break:p_frame@5")
-    p.add_argument("--fast", action="store_true", help="deliver samples as fast as the reader asks (no real-time clock)")
+    p.add_argument("--fast", action="store_true",
+                   help="deliver samples as fast as the reader asks (no real-time clock)")
     p.add_argument("--seed", type=int, default=0, help="scenario random seed")
 
 
@@ -54,10 +55,11 @@ def register(subparsers) -> None:
     sub = p.add_subparsers(dest="simdaq_command", metavar="ACTION")
     sub.required = True
     s = sub.add_parser("serve", help="serve the simulated cDAQ until interrupted")
-    s.add_argument("--config", default="daq_configs/plotdrill.yaml", help="DAQ config: chassis, modules, channels (a path or a packaged name; "
+    s.add_argument("--config", default="daq_configs/plotdrill.yaml",
+                   help="DAQ config: chassis, modules, channels (a path or a packaged name; "
                    "default daq_configs/plotdrill.yaml)")
-    s.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's directory, "
-                   "else ./calibrations, else the packaged tables)")
+    s.add_argument("--calibrations", help="calibration directory (default: calibrations/ beside the config's "
+                   "directory, else ./calibrations, else the packaged tables)")
     s.add_argument("--host", default="127.0.0.1", help="address to listen on (default loopback only)")
     s.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; 0 picks a free one)")
     add_simulation_arguments(s)

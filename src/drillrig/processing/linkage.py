@@ -131,9 +131,10 @@ def detect_opener_trips(cyl_length_m, link_angle_rad, sample_rate_hz: float, geo
 
     ``cyl_length_m`` is the pin-to-pin length (:func:`cylinder_length_from_string_pot`).  The
     median departure over the record is taken as an installation offset (the dimensions are
-    estimates; passing the string-pot extension itself only adds a constant) and removed; a trip is a run of at least ``min_duration_s`` whose remaining
-    departure exceeds ``tolerance_m``.  The default 10 mm covers the pot's 3 % linearity
-    (about 2 deg, i.e. ~10 mm of cylinder travel near mid-stroke).
+    estimates; passing the string-pot extension itself only adds a constant) and removed; a trip
+    is a run of at least ``min_duration_s`` whose remaining departure exceeds ``tolerance_m``.
+    The default 10 mm covers the pot's 3 % linearity (about 2 deg, i.e. ~10 mm of cylinder
+    travel near mid-stroke).
 
     Returns a list of ``(t_start_s, t_end_s, max_excess_m)``, times from the first sample,
     ``max_excess_m`` the signed departure of largest magnitude (negative: cylinder shorter,

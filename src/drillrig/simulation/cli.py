@@ -26,7 +26,8 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=float, default=None, help="steady-window length (s); default 60")
     p.add_argument("--seed", type=int, default=0, help="terrain and sensor-noise seed")
     p.add_argument("--like", metavar="RUN.h5", help="take speed, pressure, depth and window length from a run")
-    p.add_argument("--params", metavar="YAML", help="parameter set: a path or a packaged name (default sim/plotdrill.yaml)")
+    p.add_argument("--params", metavar="YAML",
+                   help="parameter set: a path or a packaged name (default sim/plotdrill.yaml)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override a parameter, e.g. terrain.furrow_rms_m=0.002 (repeatable)")
     p.add_argument("--switch", dest="switches", action="append", default=[], metavar="NAME=on|off",

@@ -1,6 +1,7 @@
 """A study: ``STUDY.yaml`` → a validated list of runs → one tidy row per run.
 
-Schema (paths are relative to the study file, else packaged names such as ``sim/plotdrill.yaml``; every key but ``name`` and ``conditions`` is optional)::
+Schema (paths are relative to the study file, else packaged names such as ``sim/plotdrill.yaml``;
+every key but ``name`` and ``conditions`` is optional)::
 
     name: packer_tire                     # names the output directory and the table
     description: packer tire stiffness x damping x speed
