@@ -455,7 +455,39 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     parameters to fit (default: every parameter with a prior).  ``parameter_set``: a path or
     :class:`~drillrig.simulation.Parameters` (default: the packaged set).  ``effects``: effects kept on
     in every simulation.  ``workers``/``scheduler``/``progress``: as :class:`~.engine.ModelPool`
-    (or pass a ``pool`` to share its workers)."""
+    (or pass a ``pool`` to share its workers).
+
+    Parameters
+    ----------
+    target : sequence of run files or MeasuredRun, or CalibrationTarget
+        What the fit matches.
+    params : sequence of str, optional
+        Parameter names or patterns (``"masses.*"``) to fit.
+    parameter_set : str, os.PathLike or Parameters, optional
+        The starting parameter set.
+    seeds : sequence of int
+        Terrain seeds each model evaluation averages over.
+    workers : int, optional
+        Local worker processes.
+    scheduler : str or distributed.Client, optional
+        A Dask cluster instead.
+    progress : bool, optional
+        A progress bar with an ETA (None: on a terminal).
+    effects : sequence of (str, dict)
+        Effects kept on in every simulation.
+    options : FitOptions, optional
+        The least-squares fit's options.
+    pool : ModelPool, optional
+        Share the workers of an existing pool.
+    **target_options
+        Passed to :class:`~.targets.SpectralTarget` when ``target`` is a list of runs.
+
+    Returns
+    -------
+    Calibration
+        ``params`` (fitted values in their units), ``uncertainty``, ``correlation``, ``warnings``;
+        ``parameter_set()`` and ``write(path)`` give a parameter set with the fitted values.
+    """
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
 

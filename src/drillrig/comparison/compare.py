@@ -353,6 +353,29 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     whole-multiple edges, :func:`metrics.band_edges`) or explicit ``(lo_hz, hi_hz)`` pairs.
     Further keyword arguments set fields of :class:`Settings` (``threshold_db``, ``z``,
     ``run_to_run_db``, ``tolerance_hz``, ``speed_factor`` …).
+
+    Parameters
+    ----------
+    measured : str, os.PathLike, Run, Spectrum or LoadedSpectrum
+        The measured run.
+    model : one of those, or a sequence of them
+        The model ensemble (e.g. simulations of the measured conditions over several seeds).
+    signals : sequence of str, "all" or None
+        The signals compared; None: those the model produces when a side is simulated.
+    bands : float or sequence of (float, float)
+        A band width (Hz) or explicit ``(lo_hz, hi_hz)`` bands.
+    band_of_interest : (float, float)
+        The frequency range judged (Hz).
+    write_processed : bool
+        Write ``/processed`` and ``/analysis`` into a raw run file given as ``measured`` or ``model``.
+    **settings
+        Fields of :class:`Settings`.
+
+    Returns
+    -------
+    Comparison
+        Per-signal log-spectral distance (dB) with its uncertainty, per-band errors (dB), peak
+        matches (Hz), the findings as sentences, warnings; ``table()``, ``to_json()``, ``report()``.
     """
     models = [model] if isinstance(model, (Spectrum, LoadedSpectrum, Run, str, os.PathLike)) else list(model)
     if not models:

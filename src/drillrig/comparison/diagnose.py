@@ -795,7 +795,38 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     parameter-set path is used as given; ``False`` keeps the parameter set's values (no baseline refit).
     ``parameter_set``: the base parameter set (path or Parameters) to calibrate.
     ``scheduler``: a Dask scheduler address or client; ``progress``: bars (``None``: on a terminal).
-    ``overrides`` set :class:`Settings` fields (``workers``, ``seeds``, ``bootstrap``, ``alpha`` …)."""
+    ``overrides`` set :class:`Settings` fields (``workers``, ``seeds``, ``bootstrap``, ``alpha`` …).
+
+    Parameters
+    ----------
+    runs : sequence of str, os.PathLike or MeasuredRun
+        Measured runs, best at several speeds (what moves with speed is told from what does not).
+    candidates : sequence of str, optional
+        Effects to test: registered names or ``module:Class``.
+    model_effects : sequence of (str, dict)
+        Effects already in the model, with their parameters.
+    settings : Settings, optional
+        The diagnosis' knobs (default ``Settings()``; ``overrides`` replace fields).
+    calibration : Calibration, str, os.PathLike, bool or None
+        How the baseline is calibrated first (above).
+    parameter_set : str, os.PathLike or Parameters, optional
+        The base parameter set (default the packaged one).
+    scheduler : str or distributed.Client, optional
+        Run the simulations on a Dask cluster.
+    progress : bool, optional
+        Progress bars with an ETA (None: on a terminal).
+    pool : ModelPool, optional
+        Share the workers of an existing pool.
+    **overrides
+        Fields of :class:`Settings`.
+
+    Returns
+    -------
+    Diagnosis
+        The candidates ranked by their deviance drop with significance against the calibrated
+        baseline's null, the effects selected, what remains unexplained and the ground-speed
+        factor; ``to_json()`` and ``report()``.
+    """
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
 

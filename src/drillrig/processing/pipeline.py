@@ -242,8 +242,33 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
                 **overrides) -> ProcessingResult:
     """Process a raw run in place: write ``/processed`` and ``/analysis`` beside ``/raw``.
 
-    ``write=False`` processes in memory only and leaves the file as it was (the result carries the
-    spectrum and the steady window).  ``overrides`` replace fields of ``options`` (e.g. ``window_s=(10, 50)``).
+    Calibrate → FIR low-pass and decimate to 100 Hz → linkage geometry → steady-state window →
+    gravity correction → trim → analysis; each step is recorded with its parameters in the
+    run's provenance.  ``/raw`` is never modified.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A run file with ``/raw`` channels (acquired or imported).
+    options : ProcessingOptions, optional
+        The chain's parameters (default: ``ProcessingOptions()``).
+    write : bool
+        ``False`` processes in memory only and leaves the file as it was.
+    **overrides
+        Replace fields of ``options``, e.g. ``window_s=(10, 50)`` (s) or ``resolution_hz=0.5``.
+
+    Returns
+    -------
+    ProcessingResult
+        The steady window (s), spectrum, variance table (units²), coherence, band power, peak
+        contribution, RMS per signal, events found and the provenance.
+
+    Raises
+    ------
+    drillrig.errors.RunFileError
+        The file is not a run, has no raw channels, or is being recorded.
+    drillrig.errors.CalibrationError
+        Raw samples outside a calibration's valid range (unless ``on_out_of_range="warn"``).
     """
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
@@ -280,8 +305,27 @@ def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts:
                     speed_mps: float | None = None, run_id: str = "") -> Analysis:
     """Welch PSD, variance with CI, coherence, band power of 100 Hz signals, and (when the
     towing speed is known) the Fig. 4.7 power contribution of the furrow and opener-to-packer
-    pass frequencies, as result objects (:class:`~drillrig.runfile.analysis.Analysis`) that
-    :func:`~drillrig.runfile.write_results` stores."""
+    pass frequencies, as result objects that :func:`~drillrig.runfile.write_results` stores.
+
+    Parameters
+    ----------
+    signals : dict of str to ndarray
+        Signal name → samples at 100 Hz (SI units), all the same length.
+    units : dict of str to str
+        Signal name → its units (e.g. ``"m/s^2"``).
+    opts : ProcessingOptions, optional
+        Resolution (Hz), overlap, window, confidence, coherence pairs, bands (Hz), machine lengths (m).
+    speed_mps : float, optional
+        Towing speed (m/s); without it there is no peak contribution.
+    run_id : str
+        Carried by the result objects.
+
+    Returns
+    -------
+    drillrig.runfile.Analysis
+        Spectrum, variance table, coherence (None without a configured pair), band power, peak
+        contribution (None without ``speed_mps``) and the RMS of each signal.
+    """
     chain = _Chain(dict(signals), {k: {"units": u} for k, u in units.items()})
     return _analysis(chain, speed_mps=speed_mps, run_id=run_id, **(opts or ProcessingOptions()).analysis_params())
 
@@ -325,7 +369,20 @@ def _analysis(chain: _Chain, *, speed_mps: float | None, run_id: str, resolution
 
 
 def analyse_run(path: str | os.PathLike, options: ProcessingOptions | None = None) -> ProcessingResult:
-    """(Re)compute ``/analysis`` from a run's ``/processed`` (used for simulated runs, which have no raw data)."""
+    """(Re)compute ``/analysis`` from a run's ``/processed`` (used for simulated runs, which have no raw data).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A run file with ``/processed``.
+    options : ProcessingOptions, optional
+        Only its analysis fields are used (resolution, overlap, window, confidence, pairs, bands).
+
+    Returns
+    -------
+    ProcessingResult
+        The new analysis, the run's steady window (s) and its provenance.
+    """
     opts = options or ProcessingOptions()
     run = open_run(path)
     p = run.processed

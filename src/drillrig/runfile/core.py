@@ -155,6 +155,23 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
 
     The directory must exist; ``path`` must not be a symbolic link (drillrig never writes
     through one, dangling or not) nor a directory, and may exist only with ``overwrite``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Where the run file is to be created.
+    overwrite : bool
+        An existing file may be replaced.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` as a Path.
+
+    Raises
+    ------
+    drillrig.errors.RunFileError
+        Naming the path and what to do.
     """
     path = Path(path)
     parent = path.parent if str(path.parent) else Path(".")
@@ -428,7 +445,18 @@ class RunWriter:
 
 
 def partial_path(path: Path) -> Path:
-    """Where a run file is built before it is renamed into place."""
+    """Where a run file is built before it is renamed into place.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The run file's final path.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path`` with ``.partial`` appended.
+    """
     return path.with_name(path.name + ".partial")
 
 
@@ -789,7 +817,25 @@ class Run:
 
 
 def open_run(path: str | os.PathLike) -> Run:
-    """Open a run file for reading; raises :class:`RunFileError` naming the file if it is not a valid run."""
+    """Open a run file for reading: metadata eagerly, data on demand.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file (HDF5, schema ``drillrig.run``).  A file a killed writer left open is repaired
+        first (:func:`recover_run`); one being recorded is read as far as its writer has flushed.
+
+    Returns
+    -------
+    Run
+        ``meta``, ``source``, ``raw_channels``, ``raw(name)``, ``events``, ``processed``,
+        ``read_analysis(...)``, ``truth()``, ``provenance``.
+
+    Raises
+    ------
+    drillrig.errors.RunFileError
+        Naming the file, when it is missing or not a valid run.
+    """
     return Run(path)
 
 
@@ -819,6 +865,27 @@ def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Data
     ``t_start`` and ``t_end``; ``provenance`` (a list of ``{"step", "params", ...}``) is
     recorded with them.  ``events`` (t_s, kind, message) found by processing replace those
     the previous results added to ``/events``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An existing run file.
+    processed : ProcessedSignals or mapping, optional
+        ``/processed``: the 100 Hz signals (SI units) and their attrs; None leaves it as it is.
+    processed_attrs : mapping, optional
+        The group attrs (``t_start``, ``t_end``, ``t0_s`` in s) with a datasets mapping.
+    analysis : Analysis or iterable of result objects, optional
+        ``/analysis``; None leaves it as it is.
+    provenance : list of dict, optional
+        The processing steps that made the results, each ``{"step", "params", ...}``.
+    events : iterable of (float, str, str)
+        ``(t_s, kind, message)`` found by processing.
+
+    Raises
+    ------
+    drillrig.errors.RunFileError
+        The file is missing or not a run, an attr is missing, or the write failed (the file is
+        then unchanged).
     """
     path = Path(path)
     if isinstance(processed, ProcessedSignals):
@@ -1008,6 +1075,25 @@ def recover_run(path: str | os.PathLike, *, wait_s: float = 0.0, holding_lock: b
 
     The writer must be gone: the file's :class:`WriterLock` is taken first (waiting up to
     ``wait_s``), unless the caller holds it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file.
+    wait_s : float
+        How long to wait for a writer that still holds the file (s).
+    holding_lock : bool
+        The caller holds the file's writer lock already.
+    event : (str, str), optional
+        ``(kind, message)`` of what stopped the writer, recorded too.
+    quiet : bool
+        Do not log the repair.
+
+    Returns
+    -------
+    Recovery or None
+        What was found and done (samples and events kept, results repaired), or None if the file
+        needed nothing.
     """
     path = Path(path)
     if not path.exists():

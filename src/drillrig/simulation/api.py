@@ -293,11 +293,44 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
              depth_mm: float | None = None, duration_s: float = 60.0, seed: int = 0,
              params: Parameters | str | os.PathLike | None = None, overrides: Mapping[str, Any] | None = None,
              switches: Mapping[str, bool] | None = None, effects=None, inputs_hook=None) -> SimulationResult:
-    """Simulate one run.
+    """Simulate one run of the 2-D plot-drill model (thesis Chapter 3).
 
-    ``switches`` overrides the parameter set's ``switches.*`` (e.g. ``{"furrow_input": False}``);
-    ``effects`` is a list of effect names or ``(name, {param: value})`` (or a dict name -> params);
-    ``inputs_hook(inputs, machine, static)`` may edit the prepared inputs last (tests, studies)."""
+    Parameters
+    ----------
+    conditions : Conditions, optional
+        Speed, pressure, depth, duration and seed; or give them one by one below.
+    speed_mps : float, optional
+        Towing speed (m/s).
+    pressure_kpa : float, optional
+        Hydraulic pressure (kPa).
+    depth_mm : float, optional
+        Seeding depth (mm).
+    duration_s : float
+        Simulated time (s).
+    seed : int
+        Terrain and sensor-noise seed.
+    params : Parameters, str or os.PathLike, optional
+        The parameter set, or a path or packaged name (default ``sim/plotdrill.yaml``).
+    overrides : mapping, optional
+        Parameter values by dotted name, e.g. ``{"masses.row_unit_kg": 40.0}``.
+    switches : mapping of str to bool, optional
+        Overrides of the parameter set's ``switches.*``, e.g. ``{"furrow_input": False}``.
+    effects : list or dict, optional
+        Effect names, ``(name, {param: value})`` pairs, or a dict name → params.
+    inputs_hook : callable, optional
+        ``inputs_hook(inputs, machine, static)`` may edit the prepared inputs last (tests, studies).
+
+    Returns
+    -------
+    SimulationResult
+        The simulated signals (``processed()``: 100 Hz, SI units), the truth (terrain, opener depth,
+        sinkage, contact state), the parameter set and the effects; ``write(path)`` stores a run file.
+
+    Raises
+    ------
+    drillrig.simulation.SimulationError
+        The integration failed (names the time and the body).
+    """
     if conditions is None:
         if None in (speed_mps, pressure_kpa, depth_mm):
             raise ConfigError("simulate: give Conditions or speed_mps, pressure_kpa and depth_mm")
@@ -477,6 +510,19 @@ def _run_dask(jobs, scheduler, finish) -> None:
 
 
 def test_matrix(duration_s: float = 60.0, seed: int = 0) -> list[Conditions]:
-    """The thesis' 16-condition field matrix (4.2): 4 speeds x 2 pressures x 2 depths."""
+    """The thesis' 16-condition field matrix (4.2): 4 speeds x 2 pressures x 2 depths.
+
+    Parameters
+    ----------
+    duration_s : float
+        Simulated time of each run (s).
+    seed : int
+        The seed of every run.
+
+    Returns
+    -------
+    list of Conditions
+        1.1, 2.2, 3.3, 4.4 m/s × 5500, 8270 kPa × 25, 50 mm.
+    """
     return [Conditions(v, p_, d, duration_s, seed) for v in (1.1, 2.2, 3.3, 4.4) for p_ in (5500.0, 8270.0)
             for d in (25.0, 50.0)]

@@ -69,7 +69,23 @@ class Effect:
 
 
 def get_effect(name: str) -> Effect:
-    """The effect registered as ``name`` (an instance); unknown names raise LookupNameError."""
+    """The effect registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A built-in or plug-in effect (entry-point group ``drillrig.effects``).
+
+    Returns
+    -------
+    Effect
+        An instance, its parameters at their defaults.
+
+    Raises
+    ------
+    drillrig.errors.LookupNameError
+        Listing the registered names.
+    """
     obj = EFFECTS.get(name)
     return obj() if isinstance(obj, type) else obj
 
