@@ -76,7 +76,46 @@ class ConditionsWarning(UserWarning):
 @dataclass(frozen=True)
 class Settings(AnalysisSettings):
     """The knobs of a comparison (all recorded in its JSON); ``band_of_interest_hz`` and
-    ``run_to_run_db`` are the :class:`~.settings.AnalysisSettings` diagnose shares."""
+    ``run_to_run_db`` are the :class:`~.settings.AnalysisSettings` diagnose shares.
+
+    Parameters
+    ----------
+    band_of_interest_hz : (float, float)
+        The frequency band compared (Hz).
+    run_to_run_db : float
+        Variability between repeated runs of one condition (dB), part of every band's tolerance.
+    bands_hz : tuple of (float, float)
+        Explicit bands (Hz); empty: 1 Hz bands over the band of interest.
+    threshold_db : float
+        A band is a finding if its error exceeds this (dB) …
+    z : float
+        … and ``z`` times its combined uncertainty.
+    confidence : float
+        Confidence level of the measured variance's interval.
+    ensemble_percentiles : (float, float)
+        The model ensemble's band drawn in the overlays (percent).
+    prominence_db : float
+        A PSD peak stands out at least this much (dB) …
+    prominence_sigmas : float
+        … or this many standard deviations of the estimate, whichever is more.
+    counterpart_prominence_db : float
+        A weaker peak that counts as the other side's counterpart (dB).
+    tolerance_hz : float
+        Peaks match within this (Hz) …
+    tolerance_rel : float
+        … or this fraction of their frequency, whichever is more.
+    speed_tolerance : float
+        Relative speed difference of the two sides that is warned about.
+    pressure_tolerance : float
+        Relative pressure difference that is warned about.
+    depth_tolerance_mm : float
+        Depth difference that is warned about (mm).
+    speed_factor : float
+        The model runs at this factor × the measured speed (the ground-speed factor).
+    white_flatness : float
+        A simulated signal whose spectral flatness is at least this in every member is sensor
+        noise only and left out.
+    """
 
     bands_hz: tuple[tuple[float, float], ...] = ()
     threshold_db: float = 3.0

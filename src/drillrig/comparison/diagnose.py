@@ -217,6 +217,9 @@ def calibration_json(c: Calibration) -> dict:
 
 @dataclass
 class Diagnosis:
+    """What :func:`diagnose` found: the candidates ranked round by round (``ranking``,
+    ``selected``), what remains unexplained, the ground-speed factor; ``to_json()``, ``report()``."""
+
     runs: list[dict]
     settings: Settings
     rounds: list[Round]

@@ -18,10 +18,19 @@ from drillrig.errors import DrillrigError
 
 @dataclass
 class Residuals:
-    """What a target returns for one model: ``values`` (model − target, in the target's units),
-    their standard uncertainties ``sigma`` (measurement and the model ensemble's spread combined),
-    optional ``labels`` (one per entry, for reports) and ``correlation`` (``None`` for independent
-    entries, or a dense/sparse matrix: the correlation of ``values / sigma``)."""
+    """What a target returns for one model.
+
+    Parameters
+    ----------
+    values : array_like
+        Model − target, in the target's units.
+    sigma : array_like
+        Their standard uncertainties (measurement and the model ensemble's spread combined), > 0.
+    labels : sequence of str, optional
+        One per entry, for reports.
+    correlation : array or sparse matrix, optional
+        The correlation of ``values / sigma``; None for independent entries.
+    """
 
     values: np.ndarray
     sigma: np.ndarray

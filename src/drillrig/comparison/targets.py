@@ -28,7 +28,25 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class MeasuredRun:
-    """A measured run's conditions, steady window and spectrum."""
+    """A measured run's conditions, steady window and spectrum.
+
+    Parameters
+    ----------
+    path : str
+        The run file.
+    run_id : str
+        Its run id.
+    speed_mps : float
+        Towing speed (m/s).
+    pressure_kpa : float
+        Hydraulic pressure (kPa).
+    depth_mm : float
+        Seeding depth (mm).
+    window_s : (float, float)
+        The steady-state window (s).
+    spectrum : Spectrum
+        Its PSDs.
+    """
 
     path: str
     run_id: str
@@ -80,9 +98,19 @@ class WelchSummary:
 class SpectralTarget:
     """Measured runs (paths or :class:`MeasuredRun`) as a calibration target.
 
-    ``signals``: the summary signals; ``band_of_interest_hz``: the bins fitted;
-    ``max_duration_s``: cap on each simulation's steady duration; ``speed_factor``: the ground-speed
-    factor the model runs use (true ground speed / set speed)."""
+    Parameters
+    ----------
+    runs : sequence of str, os.PathLike or MeasuredRun
+        The measured runs (processed, or raw: processed in memory).
+    signals : sequence of str
+        The signals whose spectra are fitted.
+    band_of_interest_hz : (float, float)
+        The bins fitted (Hz).
+    max_duration_s : float
+        Cap on each simulation's steady duration (s).
+    speed_factor : float
+        The ground-speed factor the model runs use (true ground speed / set speed).
+    """
 
     def __init__(self, runs: Sequence[str | os.PathLike | MeasuredRun], *, signals: Sequence[str] = SUMMARY_SIGNALS,
                  band_of_interest_hz: tuple[float, float] = (0.5, 15.0), max_duration_s: float = 20.0,

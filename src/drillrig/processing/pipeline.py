@@ -54,7 +54,39 @@ FRAME_ATTR = {
 @dataclass(frozen=True)
 class ProcessingOptions:
     """Parameters of the processing chain.  Each step records the values it was given in the run's
-    provenance (:mod:`drillrig.processing.provenance`)."""
+    provenance (:mod:`drillrig.processing.provenance`).
+
+    Parameters
+    ----------
+    filter_design : {"default", "thesis30"}
+        The anti-alias FIR (:func:`drillrig.processing.filters.design_decimation`).
+    window_s : (float, float), optional
+        A manual steady-state window (s); default: detected.
+    stationary_s : (float, float), optional
+        The stationary period for the initial attitude (s); default: before the lowering.
+    resolution_hz : float
+        Welch frequency resolution (Hz).
+    overlap : float
+        Welch segment overlap fraction.
+    psd_window : str
+        Welch window.
+    confidence : float
+        Confidence level of the variance intervals.
+    coherence_pairs : tuple of (str, str)
+        Signal pairs whose coherence is computed.
+    bands_hz : tuple of (float, float)
+        Bands of the band power (Hz).
+    on_out_of_range : {"error", "warn"}
+        Raw samples outside a calibration's valid range: stop, or flag them (NaN for tables).
+    furrow_spacing_along_travel_m : float
+        Furrow spacing along the direction of travel (m), from the parameter set.
+    opener_packer_distance_m : float
+        Opener-to-packer distance (m), from the parameter set.
+    peak_bandwidth_hz : float
+        Fig. 4.7's band around each pass frequency (Hz).
+    stationary_margin_s : float
+        The stationary period ends this long before the lowering (s).
+    """
 
     filter_design: str = "default"            # or "thesis30": the thesis' 30th-order FIR
     window_s: tuple[float, float] | None = None      # manual steady window override (s)

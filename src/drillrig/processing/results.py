@@ -25,7 +25,33 @@ __all__ = ["Analysis", "BandPower", "Coherence", "PeakContribution", "Processing
 
 @dataclass(frozen=True)
 class ProcessingResult:
-    """What ``process_run`` produced: the processed run, its analysis, and what it noticed."""
+    """What ``process_run`` produced: the processed run, its analysis, and what it noticed.
+
+    Parameters
+    ----------
+    path : str
+        The run file.
+    run_id : str
+        Its run id.
+    window_s : (float, float)
+        The steady-state window kept (s).
+    spectrum : Spectrum
+        The PSDs.
+    variance : VarianceTable
+        Variance with its interval per signal.
+    coherence : Coherence or None
+        The configured pairs' coherence.
+    events : list of (float, str, str)
+        ``(t_s, kind, message)`` processing found (opener trips).
+    provenance : list of dict
+        The steps and their parameters.
+    rms : dict of str to float
+        Signal → RMS over the window (signal units).
+    band_power : BandPower, optional
+        Power per band.
+    peak_contribution : PeakContribution, optional
+        Fig. 4.7's shares.
+    """
 
     path: str
     run_id: str

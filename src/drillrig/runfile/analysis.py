@@ -42,7 +42,31 @@ def _signals(datasets: dict, skip: str) -> dict:
 
 @dataclass(frozen=True)
 class Spectrum:
-    """One-sided Welch PSDs (units²/Hz) of a run's processed signals on one frequency axis."""
+    """One-sided Welch PSDs (units²/Hz) of a run's processed signals on one frequency axis.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray
+        The frequency axis, 0 to Nyquist (Hz).
+    psd : dict of str to ndarray
+        Signal → its PSD on ``frequency_hz`` ((units)²/Hz).
+    units : dict of str to str
+        Signal → the signal's units (the PSD is in their square per Hz).
+    resolution_hz : float
+        Welch frequency resolution (Hz).
+    overlap : float
+        Segment overlap fraction.
+    window : str
+        The segments' window (``"hann"``).
+    n_segments : int
+        Welch segments averaged.
+    run_id : str
+        The run it belongs to.
+    detrend : str
+        What was removed from each segment.
+    scaling : str
+        ``"one-sided density"``.
+    """
 
     KIND: ClassVar[str] = "psd"
     AXIS: ClassVar[str] = FREQUENCY      # the dataset the PSDs are on (an HDF5 dimension scale in the file)
@@ -112,10 +136,21 @@ class Spectrum:
 class VarianceTable:
     """Variance of each signal with its confidence interval (honest for autocorrelated data).
 
-    ``records`` maps each signal to ``{"units", "variance", "ci_low", "ci_high", "effective_dof"}``
-    (units of the variance, e.g. ``(m/s^2)^2``); a DataFrame indexed by signal with those columns
-    is accepted in its place.  :attr:`rows` is the pandas view, built on first use, so making,
-    writing and reading the table does not load pandas.
+    :attr:`rows` is the pandas view, built on first use, so making, writing and reading the
+    table does not load pandas.
+
+    Parameters
+    ----------
+    records : mapping of str to mapping, or pandas.DataFrame
+        Signal → ``{"units", "variance", "ci_low", "ci_high", "effective_dof"}`` (the variance and
+        its interval in the signal's units squared, e.g. ``(m/s^2)^2``); or a DataFrame indexed by
+        signal with those columns.
+    confidence : float
+        The interval's confidence level.
+    run_id : str
+        The run it belongs to.
+    method : str
+        How the interval was made (:data:`drillrig.processing.spectra.VARIANCE_CI_METHOD`).
     """
 
     KIND: ClassVar[str] = "variance"
@@ -169,7 +204,23 @@ class VarianceTable:
 
 @dataclass(frozen=True)
 class Coherence:
-    """Magnitude-squared coherence of signal pairs with the 95 % spurious-coherence threshold."""
+    """Magnitude-squared coherence of signal pairs with the 95 % spurious-coherence threshold.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray
+        The frequency axis (Hz).
+    pairs : dict of (str, str) to ndarray
+        ``(signal_a, signal_b)`` → their coherence γ² (0 – 1) on ``frequency_hz``.
+    threshold : float
+        The coherence independent signals exceed at 5 % of frequencies.
+    run_id : str
+        The run it belongs to.
+    resolution_hz : float, optional
+        Welch frequency resolution (Hz).
+    overlap : float, optional
+        Segment overlap fraction.
+    """
 
     KIND: ClassVar[str] = "coherence"
     AXIS: ClassVar[str] = FREQUENCY
@@ -209,7 +260,19 @@ class Coherence:
 
 @dataclass(frozen=True)
 class BandPower:
-    """Power (units²) of each signal in each frequency band [lo, hi) (Hz)."""
+    """Power (units²) of each signal in each frequency band [lo, hi) (Hz).
+
+    Parameters
+    ----------
+    bands_hz : ndarray
+        ``(n_bands, 2)``: each band's lower and upper edge (Hz).
+    power : dict of str to ndarray
+        Signal → its power in each band (units²).
+    units : dict of str to str
+        Signal → the units of its power (e.g. ``(m/s^2)^2``).
+    run_id : str
+        The run it belongs to.
+    """
 
     KIND: ClassVar[str] = "band_power"
     BANDS: ClassVar[str] = "bands_hz"
@@ -246,7 +309,22 @@ class BandPower:
 @dataclass(frozen=True)
 class PeakContribution:
     """Thesis Fig. 4.7: percent of each signal's total power in a ``bandwidth_hz`` band centred on
-    each speed-proportional pass frequency (v / furrow spacing, v / opener-to-packer distance)."""
+    each speed-proportional pass frequency (v / furrow spacing, v / opener-to-packer distance).
+
+    Parameters
+    ----------
+    centres_hz : ndarray
+        The pass frequencies (Hz), one per name of ``centre_names``.
+    shares_pct : dict of str to ndarray
+        Signal → percent of its power in the band around each centre.
+    bandwidth_hz : float
+        Width of each band (Hz).
+    speed_mps : float
+        The towing speed the centres follow from (m/s).
+    centre_names : tuple of str
+        What each centre is.
+    run_id : str
+        The run it belongs to."""
 
     KIND: ClassVar[str] = "peak_contribution"
     CENTRES: ClassVar[str] = "centres_hz"
@@ -297,7 +375,23 @@ RESULT_TYPES = {t.KIND: t for t in (Spectrum, VarianceTable, Coherence, BandPowe
 
 @dataclass(frozen=True)
 class Analysis:
-    """All of a run's ``/analysis``: what :func:`~drillrig.processing.analyse_signals` computes."""
+    """All of a run's ``/analysis``: what :func:`~drillrig.processing.analyse_signals` computes.
+
+    Parameters
+    ----------
+    spectrum : Spectrum
+        The PSDs.
+    variance : VarianceTable
+        Variance with its interval per signal.
+    coherence : Coherence, optional
+        The configured signal pairs' coherence.
+    band_power : BandPower, optional
+        Power per band.
+    peak_contribution : PeakContribution, optional
+        Fig. 4.7's shares (runs with a known speed).
+    rms : dict of str to float
+        Signal → its RMS over the steady window (signal units).
+    """
 
     spectrum: Spectrum
     variance: VarianceTable

@@ -202,6 +202,28 @@ class RunWriter:
     :func:`recover_run`).  Raw channels carry Fletcher-32 checksums; a write that fails
     (a full disk) stops the writer cleanly with :class:`RunFileError` and keeps what was
     flushed, with an ``io_error`` event.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file to create.
+    source : {"acquired", "simulated", "imported"}
+        Where the data come from.
+    meta : mapping
+        ``/meta``: at least ``run_id``, ``speed_mps`` (m/s), ``hydraulic_pressure_kpa`` (kPa) and
+        ``depth_mm`` (mm).
+    daq_config_text : str, optional
+        The DAQ config, stored verbatim.
+    daq_config_name : str
+        Where the config came from.
+    calibrations : mapping of str to str, optional
+        Calibration table name → its YAML text, stored verbatim.
+    overwrite : bool
+        Replace an existing file (once the new one is complete).
+    streaming : bool
+        Acquisition: SWMR appends flushed together (above).
+    reserve_bytes : int
+        A write that would leave less free disk space (bytes) stops the writer cleanly first.
     """
 
     def __init__(self, path: str | os.PathLike, *, source: str, meta: Mapping[str, Any],
@@ -476,7 +498,27 @@ def _create_h5(fileobj) -> h5py.File:
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class ChannelStats:
-    """Metadata that travels with a raw channel (as ObsPy's ``Trace.stats``)."""
+    """Metadata that travels with a raw channel (as ObsPy's ``Trace.stats``).
+
+    Parameters
+    ----------
+    channel : str
+        The channel's name in ``/raw``.
+    units : str
+        Raw units (``V``, ``A``, ``V/V``).
+    sample_rate_hz : float
+        Sample rate (Hz).
+    n_samples : int
+        Samples recorded.
+    physical_channel : str
+        DAQmx physical channel (``cDAQ1Mod1/ai0``).
+    sensor : str
+        The sensor's calibration table name.
+    t0_s : float
+        Time of the first sample (s).
+    extra : dict
+        Any other attributes of the channel.
+    """
 
     channel: str
     units: str
@@ -494,6 +536,16 @@ class ChannelStats:
 
 @dataclass(frozen=True)
 class RawChannel:
+    """A raw channel's samples and metadata.
+
+    Parameters
+    ----------
+    data : ndarray
+        The samples (read-only), in ``stats.units``.
+    stats : ChannelStats
+        Its metadata.
+    """
+
     data: np.ndarray
     stats: ChannelStats
 
@@ -503,7 +555,17 @@ class RawChannel:
 
 @dataclass(frozen=True)
 class ProcessedSignals:
-    """The ``/processed`` group: 100 Hz signals in SI units on a common time base."""
+    """The ``/processed`` group: 100 Hz signals in SI units on a common time base.
+
+    Parameters
+    ----------
+    signals : dict of str to ndarray
+        Canonical signal → samples over the steady window (SI units).
+    signal_attrs : dict of str to dict
+        Signal → its attributes (``units``, ``frame``, ``raw_channel`` …).
+    attrs : dict
+        The group's attributes: ``t_start``, ``t_end``, ``t0_s`` (s), ``sample_rate_hz`` (Hz) …
+    """
 
     signals: dict[str, np.ndarray]
     signal_attrs: dict[str, dict]
@@ -625,6 +687,11 @@ class Run:
     ``run.events`` (DataFrame), ``run.processed`` (:class:`ProcessedSignals` or None),
     ``run.read_analysis(Spectrum)`` (or ``Spectrum.from_run(run)``, …), ``run.truth()``
     (:class:`~drillrig.runfile.truth.SimulationTruth`), ``run.provenance``, ``run.daq_config``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file (see :func:`open_run`).
     """
 
     def __init__(self, path: str | os.PathLike):
@@ -1044,7 +1111,27 @@ def _shares_objects(h, name: str) -> bool:
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Recovery:
-    """What :func:`recover_run` found and did."""
+    """What :func:`recover_run` found and did.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The run file.
+    flags : int
+        The superblock's open-for-write flags as found.
+    samples_found : (int, int)
+        Shortest and longest raw channel as found (samples).
+    samples_kept : int
+        Samples every raw channel has now.
+    events_found : (int, int)
+        Shortest and longest event field as found.
+    events_kept : int
+        Events kept.
+    results : tuple of str
+        What was done to results an interrupted write left.
+    message : str
+        The whole story, as recorded in the ``recovered`` event.
+    """
 
     path: Path
     flags: int                               # the superblock's open-for-write flags as found

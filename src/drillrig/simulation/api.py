@@ -57,7 +57,34 @@ EffectLike = EffectSpec | tuple[str, Mapping[str, float]] | str
 
 @dataclass
 class SimulationResult:
-    """One simulated run: the kernel's record at the simulation rate plus what made it."""
+    """One simulated run: the kernel's record at the simulation rate plus what made it.
+
+    ``processed()`` gives the canonical signals at 100 Hz, ``truth()`` the simulated truth and
+    ``write(path)`` a run file (``source = "simulated"``).
+
+    Parameters
+    ----------
+    conditions : Conditions
+        What was simulated.
+    params : Parameters
+        The parameter set used.
+    machine : Machine
+        The machine built from it at these conditions.
+    static : StaticState
+        The static equilibrium the run started from.
+    inputs : SimulationInputs
+        The terrain tracks, forces and coefficients after the effects edited them.
+    out : ndarray
+        ``(n_steps, N_OUT)``: the kernel's record at the simulation rate.
+    surfaces : ndarray
+        Terrain per track as used (m).
+    soil_memory : ndarray
+        Deepest sinkage per node, per tire track (m).
+    effects : list of dict
+        The effects switched on, with their parameters.
+    wall_time_s : float
+        The integration's wall time (s).
+    """
 
     conditions: Conditions
     params: Parameters

@@ -35,7 +35,23 @@ class SimulationError(DrillrigError):
 
 @dataclass(frozen=True)
 class Conditions:
-    """One run's operating conditions (the thesis' test matrix, section 4.2)."""
+    """One run's operating conditions (the thesis' test matrix, section 4.2).
+
+    Parameters
+    ----------
+    speed_mps : float
+        Towing speed (m/s).
+    pressure_kpa : float
+        Hydraulic pressure of the row-unit cylinders (kPa).
+    depth_mm : float
+        Set seeding depth (mm).
+    duration_s : float
+        Simulated time (s).
+    seed : int
+        Terrain and sensor-noise seed.
+    run_id : str, optional
+        The run's id (default from the conditions, :meth:`label`).
+    """
 
     speed_mps: float
     pressure_kpa: float

@@ -87,7 +87,15 @@ def _is_leaf(node: Any) -> bool:
 
 
 class Parameters:
-    """A validated parameter set.  ``p["a.b.c"]`` is the value; ``p.leaf("a.b.c")`` the full leaf."""
+    """A validated parameter set.  ``p["a.b.c"]`` is the value; ``p.leaf("a.b.c")`` the full leaf.
+
+    Parameters
+    ----------
+    tree : dict
+        The parameter set's tree: leaves ``{value, units, source}`` with an optional ``prior``.
+    origin : str
+        Where it came from (a path, or ``<memory>``), recorded in simulated runs.
+    """
 
     def __init__(self, tree: dict, origin: str = "<memory>"):
         self.origin = str(origin)

@@ -1,0 +1,63 @@
+"""The public API has numpydoc docstrings: a summary line, every parameter documented (and none that does not
+exist), a Returns section where something is returned — checked with numpydoc's own validator."""
+import importlib
+import inspect
+
+import pytest
+
+validate = pytest.importorskip("numpydoc.validate", reason="numpydoc is in the [test] extra").validate
+
+PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.simulation", "drillrig.runfile")
+# GL08 no docstring, SS01 no summary, PR01 a parameter not documented, PR02 one documented that does not exist,
+# RT01 no Returns section
+CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
+# result objects drillrig builds (compare, diagnose, calibrate, simulate) and a protocol: nobody constructs them
+# from their fields, so their docstrings say what they hold instead of a Parameters section
+BUILT_NOT_CONSTRUCTED = {"drillrig.comparison.compare.Comparison", "drillrig.comparison.diagnose.Diagnosis",
+                         "drillrig.comparison.calibrate.Calibration", "drillrig.comparison.protocol.CalibrationTarget",
+                         "drillrig.simulation.inputs.SimulationInputs", "drillrig.runfile.truth.SimulationTruth"}
+
+
+def _public():
+    names = {}
+    for package in PACKAGES:
+        module = importlib.import_module(package)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                names[f"{obj.__module__}.{obj.__qualname__}"] = f"{package}.{name}"
+    return names
+
+
+PUBLIC = _public()
+
+
+def test_the_public_api_is_what_is_checked():
+    assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.comparison.diagnose",
+            "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum"} <= set(
+        PUBLIC.values())
+    assert BUILT_NOT_CONSTRUCTED <= set(PUBLIC)
+
+
+@pytest.mark.parametrize("qualname", sorted(PUBLIC), ids=lambda q: PUBLIC[q])
+def test_numpydoc_sections(qualname):
+    checks = set(CHECKS) - ({"PR01"} if qualname in BUILT_NOT_CONSTRUCTED else set())
+    errors = [f"{code}: {message}" for code, message in validate(qualname)["errors"] if code in checks]
+    assert not errors, errors
+
+
+def _half_documented(speed_mps, depth_mm):
+    """A function that documents one of its two parameters and not what it returns.
+
+    Parameters
+    ----------
+    speed_mps : float
+        Towing speed (m/s).
+    """
+    return speed_mps * depth_mm
+
+
+def test_the_validator_finds_an_undocumented_parameter():
+    """The check can fail: numpydoc flags the parameter the docstring does not name, and the missing Returns."""
+    errors = dict(validate(f"{__name__}._half_documented")["errors"])
+    assert "depth_mm" in errors["PR01"] and "RT01" in errors
