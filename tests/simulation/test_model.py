@@ -124,3 +124,20 @@ def test_halving_dt_changes_row_unit_psd_little():
     band = (fa >= 1.0) & (fa <= 10.0)
     diff_db = 10 * np.log10(np.interp(fa[band], fb, pb) / pa[band])
     assert np.max(np.abs(diff_db)) < 0.5
+
+
+def test_opener_lifted_out_of_the_soil_leaves_its_packer_track_untilled():
+    # Eq. 3.3 feeds a fraction of the opener's rise into its packer's track; once the tip is above
+    # the surface the opener no longer tills, so the track can rise no further (flat ground: the
+    # bound is feedback x the tip's static depth).  Unbounded, a bouncing row unit built itself a
+    # ramp and was thrown out of its travel.
+    off = {s: False for s in ("terrain_walking_axle", "terrain_tail_wheel", "terrain_row_units", "furrow_input")}
+
+    def lift_opener_1(inputs, machine, static):     # 4 kN up at the tip for 80 ms, well after the start
+        inputs.add_external_force("opener_1_z", np.where((inputs.t_s > 3.0) & (inputs.t_s < 3.08), 4000.0, 0.0))
+
+    res = simulate(Conditions(2.2, 5500, 25, 1, 1), switches=off, inputs_hook=lift_opener_1)
+    assert res.out[:, K.O_DEPTH].min() < -0.01                       # the tip was a centimetre above the soil
+    fb = res.params["terrain.feedback_fraction"]
+    bound = fb * (0.0 - res.static.tip_z[0])
+    assert res.surfaces[K.TRACK_PW0].max() == pytest.approx(bound, abs=1e-9)

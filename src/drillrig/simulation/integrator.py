@@ -599,10 +599,13 @@ def run_kernel(st, drive, geo, con, ter, win, laws, wk, out):
             zh[2, ci] = zh[1, ci]
             zh[1, ci] = zh[0, ci]
             zh[0, ci] = wk.tire_z_m[ci]
-        # packer terrain made online from the opener's (Eq. 3.3): nodes the opener tip has passed
+        # packer terrain made online from the opener's (Eq. 3.3): nodes the opener tip has passed.
+        # An opener lifted out of the soil leaves it untilled: its feedback saturates where the tip
+        # reaches the surface (unbounded, a bouncing row unit raised its own packer track by tens of
+        # cm and was thrown out of its travel)
         for k in range(N_RU):
             j_tip = int(math.floor((xb + wk.R[P_RU0 + 8 * k + RU_T, 0] - ter.x0_m) / ter.dx_m))
-            d_op = wk.opener_tip_z_m[k] - drive.tip_static_z_m[k]
+            d_op = min(wk.opener_tip_z_m[k], wk.opener_surface_m[k]) - drive.tip_static_z_m[k]
             while next_node[k] <= j_tip and next_node[k] < drive.packer_base_m.shape[1]:
                 ter.nodes[TRACK_PW0 + k, next_node[k]].surface_m = drive.packer_base_m[k, next_node[k]] + fb * d_op
                 next_node[k] += 1
