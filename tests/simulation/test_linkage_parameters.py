@@ -49,3 +49,21 @@ def test_unknown_effect_and_switch_list_known_names():
         get_effect("no_such_effect")
     with pytest.raises(LookupNameError, match="opener_packer_feedback"):
         simulate(speed_mps=2.2, pressure_kpa=5500, depth_mm=25, duration_s=1, switches={"furrows": False})
+
+
+def test_the_table_is_the_pointwise_solution_on_the_design_branch(params):
+    """The tabulated rotations (solved for all angles at once) equal the one-angle Newton solution with
+    continuation from the design pose, at every tabulated angle, and so do their derivatives."""
+    lk = _linkage(params)
+    theta, psi, dpsi, d2psi = lk.table()
+    i0 = int(np.argmin(np.abs(theta)))
+    np.testing.assert_allclose(psi[:, i0], 0.0, atol=1e-12)               # the design pose
+    psi_ref = np.zeros_like(psi)
+    for order in (range(i0, theta.size), range(i0 - 1, -1, -1)):         # continuation, one angle at a time
+        guess = np.zeros(4) if order.start == i0 else psi_ref[:, i0]
+        for i in order:
+            psi_ref[:, i] = guess = lk.solve(theta[i], guess)
+    np.testing.assert_allclose(psi, psi_ref, rtol=0, atol=1e-12)
+    for i in (0, i0 + 7, theta.size - 1):
+        np.testing.assert_allclose(dpsi[:, i], lk.derivative(theta[i], psi[:, i]), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(d2psi, np.gradient(dpsi, theta, axis=1))
