@@ -8,6 +8,8 @@ import pytest
 validate = pytest.importorskip("numpydoc.validate", reason="numpydoc is in the [test] extra").validate
 
 PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.simulation", "drillrig.runfile")
+# the array kernels (arrays and a sample rate in, arrays out) the README names: every public function
+KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra")
 # GL08 no docstring, SS01 no summary, PR01 a parameter not documented, PR02 one documented that does not exist,
 # RT01 no Returns section
 CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
@@ -26,6 +28,10 @@ def _public():
             obj = getattr(module, name)
             if inspect.isfunction(obj) or inspect.isclass(obj):
                 names[f"{obj.__module__}.{obj.__qualname__}"] = f"{package}.{name}"
+    for kernel in KERNELS:
+        for name, obj in vars(importlib.import_module(kernel)).items():
+            if inspect.isfunction(obj) and obj.__module__ == kernel and not name.startswith("_"):
+                names[f"{kernel}.{name}"] = f"{kernel}.{name}"
     return names
 
 
@@ -34,8 +40,8 @@ PUBLIC = _public()
 
 def test_the_public_api_is_what_is_checked():
     assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.comparison.diagnose",
-            "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum"} <= set(
-        PUBLIC.values())
+            "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum",
+            "drillrig.processing.filters.decimate", "drillrig.processing.spectra.welch_psd"} <= set(PUBLIC.values())
     assert BUILT_NOT_CONSTRUCTED <= set(PUBLIC)
 
 

@@ -256,6 +256,21 @@ def design_decimation(sample_rate_hz: float, output_rate_hz: float = PROCESSED_R
     aliasing into it) or ``"thesis30"`` (the thesis' single 31-tap Hamming FIR); see the
     module docstring for the measured figures.  ``sample_rate_hz / output_rate_hz`` must be a whole
     number, otherwise :class:`DecimationError` is raised.  Designs are cached.
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        Input sample rate (Hz).
+    output_rate_hz : float
+        Output sample rate (Hz).
+    design : {"default", "thesis30"}
+        The filter.
+
+    Returns
+    -------
+    DecimationDesign
+        Its stages (rate, factor, taps) and their measured passband deviation and stopband
+        attenuation (dB).
     """
     check_choice(design, DESIGNS, "decimate: design", exc=DecimationError)
     return _design(float(sample_rate_hz), float(output_rate_hz), design)
@@ -283,6 +298,24 @@ def decimate(x, sample_rate_hz: float, output_rate_hz: float = PROCESSED_RATE_HZ
     it is a :class:`DecimationDesign` for these rates; see the module docstring for the
     stages and measured response.  About half a filter length at each end is an
     edge transient (odd-reflection extension), ≈ 0.13 s for the default at 2 kHz → 100 Hz.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, 1-D or 2-D (channels × samples), any float or integer type.
+    sample_rate_hz : float
+        Input sample rate (Hz).
+    output_rate_hz : float
+        Output sample rate (Hz); the ratio must be a whole number.
+    design : {"default", "thesis30"} or DecimationDesign
+        The filter, or a design made for these rates.
+
+    Returns
+    -------
+    y : ndarray
+        float64, the last axis ceil(n · output rate / input rate) long.
+    output_rate_hz : float
+        The output sample rate (Hz).
     """
     if isinstance(design, DecimationDesign):
         plan = design

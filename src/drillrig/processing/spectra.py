@@ -54,7 +54,24 @@ def _check_length(n_samples: int, sample_rate_hz: float, nperseg: int, resolutio
 
 @renamed_parameters(fs_hz="sample_rate_hz")
 def n_welch_segments(n_samples: int, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5) -> int:
-    """Number K of Welch segments that :func:`welch_psd` averages for a record of ``n_samples``."""
+    """Number K of Welch segments that :func:`welch_psd` averages for a record of ``n_samples``.
+
+    Parameters
+    ----------
+    n_samples : int
+        Record length (samples).
+    sample_rate_hz : float
+        Sample rate (Hz).
+    resolution_hz : float
+        Frequency resolution (Hz): segments of ``sample_rate_hz / resolution_hz`` samples.
+    overlap : float
+        Segment overlap fraction.
+
+    Returns
+    -------
+    int
+        The number of segments.
+    """
     nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
     _check_length(n_samples, sample_rate_hz, nperseg, resolution_hz)
     return 1 + (n_samples - nperseg) // (nperseg - noverlap)
@@ -63,7 +80,26 @@ def n_welch_segments(n_samples: int, sample_rate_hz: float, resolution_hz: float
 @renamed_parameters(fs_hz="sample_rate_hz")
 def equivalent_segments(n_samples: int, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: float = 0.5,
                         window: str = "hann") -> float:
-    """Effective number of independent segments n_eff of a Welch estimate (module docstring)."""
+    """Effective number of independent segments n_eff of a Welch estimate (module docstring).
+
+    Parameters
+    ----------
+    n_samples : int
+        Record length (samples).
+    sample_rate_hz : float
+        Sample rate (Hz).
+    resolution_hz : float
+        Frequency resolution (Hz).
+    overlap : float
+        Segment overlap fraction.
+    window : str
+        The segments' window.
+
+    Returns
+    -------
+    float
+        n_eff (the PSD has 2·n_eff degrees of freedom).
+    """
     nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
     k = n_welch_segments(n_samples, sample_rate_hz, resolution_hz, overlap)
     w = signal.get_window(window, nperseg)
@@ -78,9 +114,29 @@ def welch_psd(x, sample_rate_hz: float, resolution_hz: float = 0.25, overlap: fl
               window: str = "hann") -> tuple[np.ndarray, np.ndarray]:
     """One-sided Welch PSD (units²/Hz), segment mean removed, segments of fs/resolution samples.
 
-    Returns ``(f_hz, psd)``; ``psd`` has the shape of ``x`` with the last axis replaced by
-    frequency.  Parseval: ``psd.sum(-1) * (f_hz[1] - f_hz[0])`` is the mean-square of the
+    ``psd`` has the shape of ``x`` with the last axis replaced by frequency.
+    Parseval: ``psd.sum(-1) * (f_hz[1] - f_hz[0])`` is the mean-square of the
     (windowed, mean-removed) segments, ≈ the variance for a stationary record.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, 1-D or 2-D (signals × samples).
+    sample_rate_hz : float
+        Sample rate (Hz).
+    resolution_hz : float
+        Frequency resolution (Hz).
+    overlap : float
+        Segment overlap fraction.
+    window : str
+        The segments' window.
+
+    Returns
+    -------
+    f_hz : ndarray
+        Frequencies, 0 to ``sample_rate_hz / 2`` (Hz).
+    psd : ndarray
+        One-sided PSD ((units)²/Hz).
     """
     x = np.asarray(x, dtype=np.float64)
     nperseg, noverlap = _segments(sample_rate_hz, resolution_hz, overlap)
@@ -114,6 +170,23 @@ def variance_ci(x, sample_rate_hz: float, confidence: float = 0.95, max_lag_s: f
     longer than ``max_lag_s`` are not seen and make the interval too narrow.
     Monte Carlo (tests): 95 % intervals cover the true variance in ≈ 93 – 95 % of
     records for white, AR(1) φ = 0.9 and Q = 10 resonant noise (60 s at 100 Hz).
+
+    Parameters
+    ----------
+    x : array_like
+        Samples, 1-D or 2-D (signals × samples); at least 8.
+    sample_rate_hz : float
+        Sample rate (Hz).
+    confidence : float
+        Confidence level of the interval.
+    max_lag_s : float
+        Longest autocorrelation lag counted (s).
+
+    Returns
+    -------
+    VarianceEstimate
+        ``variance``, ``ci_low``, ``ci_high`` (units²) and ``effective_dof``: floats for 1-D ``x``,
+        arrays (one per signal) for 2-D.
     """
     x = np.asarray(x, dtype=np.float64)
     confidence = check_number(confidence, "variance_ci: confidence", lo=0.5, hi=0.9999, exc=SpectrumError)
@@ -146,7 +219,7 @@ def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap:
     """Magnitude-squared coherence γ²_xy = |G_xy|² / (G_xx G_yy) (§4.3.2) and its spurious threshold.
 
     ``x`` and ``y`` may be 2-D (pairs × samples): row i of ``cxy`` is the coherence of row i of
-    each.  Returns ``(f_hz, cxy, threshold)``.  For two independent Gaussian signals the Welch
+    each.  For two independent Gaussian signals the Welch
     estimate of γ² from n_d independent segments is Beta(1, n_d − 1) distributed, so
     P(γ² > c) = (1 − c)^(n_d − 1) and the threshold exceeded by chance at a fraction
     1 − confidence of frequencies is 1 − (1 − confidence)^(1/(n_d − 1)) (Bendat & Piersol
@@ -154,8 +227,33 @@ def coherence(x, y, sample_rate_hz: float, resolution_hz: float = 0.25, overlap:
     overlapping segments n_d is :func:`equivalent_segments`, not the segment count (which
     would make the threshold too low: ≈ 5.7 % exceedance instead of 5 % for Hann at 50 %).
     The threshold holds for 0 < f < fs/2 (the DC and Nyquist bins are real-valued).
-    ``psd_x``, ``psd_y``: the two signals' :func:`welch_psd` with the same settings, when the
-    caller has them already (then only the cross-spectrum is computed).
+
+    Parameters
+    ----------
+    x, y : array_like
+        The two signals (1-D), or pairs of them (2-D, pairs × samples), of equal shape.
+    sample_rate_hz : float
+        Sample rate (Hz).
+    resolution_hz : float
+        Frequency resolution (Hz).
+    overlap : float
+        Segment overlap fraction.
+    window : str
+        The segments' window.
+    confidence : float
+        The threshold is exceeded by chance at a fraction ``1 - confidence`` of frequencies.
+    psd_x, psd_y : array_like, optional
+        The two signals' :func:`welch_psd` with the same settings, when the caller has them
+        already (then only the cross-spectrum is computed).
+
+    Returns
+    -------
+    f_hz : ndarray
+        Frequencies (Hz).
+    cxy : ndarray
+        Magnitude-squared coherence (0 – 1), the shape of ``x`` with frequency last.
+    threshold : float
+        The spurious-coherence threshold.
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
@@ -183,8 +281,21 @@ def band_power(f_hz, psd, bands) -> np.ndarray:
     Σ psd Δf, the Parseval total of :func:`welch_psd`, and bands that tile the axis sum to
     it).  Use ``-inf``/``inf`` as outer edges to include the half cells below 0 and above
     fs/2.  A band centred on a bin and ``2Δf`` wide weighs it and its neighbours
-    (½, 1, ½) — the trapezoid rule.  ``bands`` is (n_bands, 2); the result has shape
-    ``psd.shape[:-1] + (n_bands,)``.
+    (½, 1, ½) — the trapezoid rule.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        A uniform frequency grid (Hz).
+    psd : array_like
+        PSD on it ((units)²/Hz), frequency last.
+    bands : array_like
+        ``(n_bands, 2)``: each band's lower and upper edge (Hz).
+
+    Returns
+    -------
+    ndarray
+        Power in each band (units²), shape ``psd.shape[:-1] + (n_bands,)``.
     """
     f_hz = np.asarray(f_hz, dtype=np.float64)
     psd = np.asarray(psd, dtype=np.float64)
@@ -214,6 +325,24 @@ def psd_peaks(f_hz, psd, n: int = 3, min_prominence_db: float = 3.0, fmin_hz: fl
 
     Uses :func:`scipy.signal.find_peaks` on 10·log10(psd) restricted to
     [fmin_hz, fmax_hz]; peaks are returned highest PSD first, at bin frequencies.
+
+    Parameters
+    ----------
+    f_hz : array_like
+        Frequencies (Hz), 1-D.
+    psd : array_like
+        PSD on them ((units)²/Hz), 1-D.
+    n : int
+        At most this many peaks.
+    min_prominence_db : float
+        How far a peak stands above its surroundings (dB).
+    fmin_hz, fmax_hz : float
+        The range searched (Hz); ``fmax_hz=None``: to the end.
+
+    Returns
+    -------
+    list of Peak
+        Highest PSD first.
     """
     f_hz = np.asarray(f_hz, dtype=np.float64)
     psd = np.asarray(psd, dtype=np.float64)
@@ -236,7 +365,23 @@ def peak_contribution(f_hz, psd, centres_hz, bandwidth_hz: float = 0.5) -> np.nd
     [c − bw/2, c + bw/2) divided by the whole-axis band power; at 0.25 Hz resolution a
     0.5 Hz band is the trapezoid over the peak bin and its two neighbours.  ``centres_hz``
     are the peak frequencies (measured peaks, or the furrow and opener-to-packer pass
-    frequencies v/0.36 m and v/0.66 m).  Result shape ``psd.shape[:-1] + (n_centres,)``.
+    frequencies v/0.36 m and v/0.66 m).
+
+    Parameters
+    ----------
+    f_hz : array_like
+        A uniform frequency grid (Hz).
+    psd : array_like
+        PSD on it ((units)²/Hz), frequency last.
+    centres_hz : float or array_like
+        Band centres (Hz).
+    bandwidth_hz : float
+        Band width (Hz).
+
+    Returns
+    -------
+    ndarray
+        Percent of the total power in each band, shape ``psd.shape[:-1] + (n_centres,)``.
     """
     centres = np.atleast_1d(np.asarray(centres_hz, dtype=np.float64))
     bands = np.column_stack([centres - bandwidth_hz / 2, centres + bandwidth_hz / 2])
@@ -248,8 +393,24 @@ def peak_contribution_difference(f_hz, psd, furrow_hz: float, opener_packer_hz: 
                                  bandwidth_hz: float = 0.5):
     """Fig. 4.7's measure: furrow-peak minus opener-to-packer-peak percentage contribution.
 
-    Percentage points; positive when the furrow pass frequency peak holds the larger share
-    of the total power (see :func:`peak_contribution`).
+    Parameters
+    ----------
+    f_hz : array_like
+        A uniform frequency grid (Hz).
+    psd : array_like
+        PSD on it ((units)²/Hz), frequency last.
+    furrow_hz : float
+        The furrow pass frequency (Hz).
+    opener_packer_hz : float
+        The opener-to-packer pass frequency (Hz).
+    bandwidth_hz : float
+        Band width (Hz).
+
+    Returns
+    -------
+    ndarray or float
+        Percentage points; positive when the furrow pass frequency peak holds the larger share
+        of the total power (see :func:`peak_contribution`).
     """
     shares = peak_contribution(f_hz, psd, [furrow_hz, opener_packer_hz], bandwidth_hz)
     return shares[..., 0] - shares[..., 1]
