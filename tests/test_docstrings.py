@@ -9,7 +9,8 @@ validate = pytest.importorskip("numpydoc.validate", reason="numpydoc is in the [
 
 PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.simulation", "drillrig.runfile")
 # the array kernels (arrays and a sample rate in, arrays out) the README names: every public function
-KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra")
+KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra", "drillrig.processing.steady",
+           "drillrig.processing.gravity", "drillrig.processing.linkage")
 # GL08 no docstring, SS01 no summary, PR01 a parameter not documented, PR02 one documented that does not exist,
 # RT01 no Returns section
 CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")

@@ -33,10 +33,22 @@ def _xyz(a, name: str) -> np.ndarray:
 def stationary_attitude(accel_xyz) -> tuple[float, float]:
     """Roll and pitch (rad) of the IMU from its specific force during the stationary period.
 
-    ``accel_xyz`` (3, n) in m/s^2, the samples of the stationary period only.  Eqs. B.5-B.6
+    Eqs. B.5-B.6
     in atan2 form: exact for any tilt and independent of the value of g (the mean specific
     force is ``g * (-sin(pitch), cos(pitch) sin(roll), cos(pitch) cos(roll))``; the sign of
     the pitch follows the right-handed frame above).
+
+    Parameters
+    ----------
+    accel_xyz : array_like
+        (3, n) specific force (m/s^2), the samples of the stationary period only.
+
+    Returns
+    -------
+    roll_rad : float
+        Roll (rad).
+    pitch_rad : float
+        Pitch (rad).
     """
     fx, fy, fz = _xyz(accel_xyz, "accel_xyz").mean(axis=1)
     pitch = np.arctan2(-fx, np.hypot(fy, fz))  # B.5
@@ -45,7 +57,18 @@ def stationary_attitude(accel_xyz) -> tuple[float, float]:
 
 
 def gyro_bias(gyro_xyz) -> np.ndarray:
-    """Gyro bias (3,) in rad/s: the mean rate while the machine is stationary."""
+    """Gyro bias (3,) in rad/s: the mean rate while the machine is stationary.
+
+    Parameters
+    ----------
+    gyro_xyz : array_like
+        (3, n) body rates (rad/s) of the stationary period.
+
+    Returns
+    -------
+    ndarray
+        (3,) the bias (rad/s).
+    """
     return _xyz(gyro_xyz, "gyro_xyz").mean(axis=1)
 
 
@@ -60,7 +83,21 @@ def propagate_orientation(gyro_xyz, sample_rate_hz: float, roll0: float, pitch0:
     The running product is a vectorised prefix scan over quaternion arrays (scipy has no
     cumulative composition): ~20 ms for the 60 k samples of 10 min at 100 Hz.
 
-    Returns a Rotation of length n (same length as ``gyro_xyz``).
+    Parameters
+    ----------
+    gyro_xyz : array_like
+        (3, n) body rates (rad/s).
+    sample_rate_hz : float
+        Sample rate (Hz).
+    roll0, pitch0 : float
+        Initial roll and pitch (rad), :func:`stationary_attitude`.
+    bias : array_like
+        (3,) gyro bias (rad/s), :func:`gyro_bias`.
+
+    Returns
+    -------
+    scipy.spatial.transform.Rotation
+        n orientations (body to earth).
     """
     w = _xyz(gyro_xyz, "gyro_xyz") - np.asarray(bias, dtype=float).reshape(3, 1)
     r0 = Rotation.from_euler("ZYX", [0.0, pitch0, roll0])
@@ -95,7 +132,22 @@ def _compose_body_steps(q0, steps):
 
 
 def boom_linear_acceleration(accel_xyz, rotation: Rotation, g_mps2: float = G_MPS2) -> np.ndarray:
-    """Earth-frame acceleration (3, n) in m/s^2 with gravity removed: ``R f - g k`` (B.9)."""
+    """Earth-frame acceleration (3, n) in m/s^2 with gravity removed: ``R f - g k`` (B.9).
+
+    Parameters
+    ----------
+    accel_xyz : array_like
+        (3, n) specific force in the body frame (m/s^2).
+    rotation : scipy.spatial.transform.Rotation
+        n orientations, :func:`propagate_orientation`.
+    g_mps2 : float
+        Gravity (m/s^2).
+
+    Returns
+    -------
+    ndarray
+        (3, n) acceleration in the earth frame (m/s^2).
+    """
     f = _xyz(accel_xyz, "accel_xyz")
     a = rotation.apply(f.T).T
     a[2] -= g_mps2
@@ -107,6 +159,18 @@ def subframe_rotation(boom_rotation: Rotation, angle_boom_sf_rad) -> Rotation:
 
     The subframe shares the boom's yaw and roll and pitches about the hinge, an axis fixed in
     the boom, so the extra rotation is applied in the boom frame (on the right).
+
+    Parameters
+    ----------
+    boom_rotation : scipy.spatial.transform.Rotation
+        The boom's n orientations.
+    angle_boom_sf_rad : array_like
+        (n,) the boom–subframe hinge angle (rad).
+
+    Returns
+    -------
+    scipy.spatial.transform.Rotation
+        The subframe's n orientations.
     """
     theta = np.atleast_1d(np.asarray(angle_boom_sf_rad, dtype=float))
     return boom_rotation * Rotation.from_rotvec(np.outer(theta, [0.0, 1.0, 0.0]))
@@ -122,9 +186,25 @@ def axis_linear_acceleration(specific_force_along_axis, rotation: Rotation, axis
     orientation, so its sensor (vertical on level ground) is along subframe z too and takes the
     subframe rotation (as in B.2 step 7).
 
-    Returns ``u . R^T a``: the component along the (moving) sensor axis, not earth-vertical -
+    The result is ``u . R^T a``: the component along the (moving) sensor axis, not earth-vertical -
     one axis cannot give the other components.  For tilts of a few degrees the two differ by
     the horizontal acceleration times sin(tilt).
+
+    Parameters
+    ----------
+    specific_force_along_axis : array_like
+        (n,) what the accelerometer measures (m/s^2).
+    rotation : scipy.spatial.transform.Rotation
+        n orientations of the body the sensor is fixed to.
+    axis : (float, float, float)
+        The sensing direction in that body's frame.
+    g_mps2 : float
+        Gravity (m/s^2).
+
+    Returns
+    -------
+    ndarray
+        (n,) acceleration along the sensor axis (m/s^2).
     """
     s = np.asarray(specific_force_along_axis, dtype=float)
     u = np.asarray(axis, dtype=float)

@@ -89,7 +89,20 @@ class FourBar:
 
 
 def true_angle_from_pot(pot_angle_rad, fourbar: FourBar):
-    """The relative angle of interest from a calibrated pot shaft angle (Fig. 4.1)."""
+    """The relative angle of interest from a calibrated pot shaft angle (Fig. 4.1).
+
+    Parameters
+    ----------
+    pot_angle_rad : array_like
+        The pot's shaft angle (rad).
+    fourbar : FourBar
+        The pot's mounting linkage.
+
+    Returns
+    -------
+    ndarray
+        The angle the linkage transmits (rad).
+    """
     return fourbar.output_angle(pot_angle_rad)
 
 
@@ -110,7 +123,20 @@ class RowUnitGeometry:
 
 
 def cylinder_length_from_link_angle(link_angle_rad, geom: RowUnitGeometry):
-    """Pin-to-pin cylinder length (m) the link angle implies when the opener has not tripped."""
+    """Pin-to-pin cylinder length (m) the link angle implies when the opener has not tripped.
+
+    Parameters
+    ----------
+    link_angle_rad : array_like
+        Row-unit link angle (rad).
+    geom : RowUnitGeometry
+        The row unit's cylinder geometry.
+
+    Returns
+    -------
+    ndarray
+        Cylinder length (m).
+    """
     alpha = np.asarray(link_angle_rad, float) + geom.link_angle_offset_rad
     along, normal = geom.cyl_rod_on_link_m
     # link direction (-cos, sin) points rearward; its upward normal is (sin, cos)
@@ -120,7 +146,20 @@ def cylinder_length_from_link_angle(link_angle_rad, geom: RowUnitGeometry):
 
 
 def cylinder_length_from_string_pot(extension_m, geom: RowUnitGeometry):
-    """Pin-to-pin cylinder length (m) from the calibrated string-pot extension (m)."""
+    """Pin-to-pin cylinder length (m) from the calibrated string-pot extension (m).
+
+    Parameters
+    ----------
+    extension_m : array_like
+        String-pot extension from its zero (m).
+    geom : RowUnitGeometry
+        The row unit's geometry (the pot's zero length).
+
+    Returns
+    -------
+    ndarray
+        Cylinder length (m).
+    """
     return geom.stringpot_zero_length_m + np.asarray(extension_m, float)
 
 
@@ -136,9 +175,27 @@ def detect_opener_trips(cyl_length_m, link_angle_rad, sample_rate_hz: float, geo
     The default 10 mm covers the pot's 3 % linearity (about 2 deg, i.e. ~10 mm of cylinder
     travel near mid-stroke).
 
-    Returns a list of ``(t_start_s, t_end_s, max_excess_m)``, times from the first sample,
-    ``max_excess_m`` the signed departure of largest magnitude (negative: cylinder shorter,
-    as when the opener arm pushes the rod in).
+    Parameters
+    ----------
+    cyl_length_m : array_like
+        Measured pin-to-pin cylinder length (m).
+    link_angle_rad : array_like
+        Row-unit link angle (rad), same length.
+    sample_rate_hz : float
+        Sample rate (Hz).
+    geom : RowUnitGeometry
+        The row unit's cylinder geometry.
+    tolerance_m : float
+        Departure that counts as a trip (m).
+    min_duration_s : float
+        Shortest trip (s).
+
+    Returns
+    -------
+    list of (float, float, float)
+        ``(t_start_s, t_end_s, max_excess_m)``, times from the first sample, ``max_excess_m`` the
+        signed departure of largest magnitude (negative: cylinder shorter, as when the opener
+        arm pushes the rod in).
     """
     departure = np.asarray(cyl_length_m, float) - cylinder_length_from_link_angle(link_angle_rad, geom)
     departure -= np.median(departure)
@@ -200,7 +257,25 @@ def _fourbar(d, where: str) -> FourBar:
 
 
 def load_geometry(section: dict, where: str) -> Geometry:
-    """Validate the ``geometry:`` section (``linkages: {name: 4-bar}``, ``row_unit: {...}``)."""
+    """Validate the ``geometry:`` section (``linkages: {name: 4-bar}``, ``row_unit: {...}``).
+
+    Parameters
+    ----------
+    section : dict
+        The DAQ config's ``geometry:`` section.
+    where : str
+        Where it came from, for error messages.
+
+    Returns
+    -------
+    Geometry
+        The pot linkages by name and the row-unit geometry.
+
+    Raises
+    ------
+    drillrig.errors.ConfigError
+        Naming the key, what was allowed and what came.
+    """
     require_keys(section, ("linkages", "row_unit"), where)
     reject_unknown_keys(section, ("linkages", "row_unit"), where)
     links = section["linkages"]

@@ -72,8 +72,42 @@ def detect_steady_window(p_ru_pa, angle_ru_link_rad, sample_rate_hz: float, *, m
                          end_margin_s: float = 0.5) -> SteadyWindow:
     """Detect the steady-state window (see the module docstring for the method).
 
-    Raises :class:`~drillrig.errors.DrillrigError` when no lowering is found (pressure never
-    rises by ``min_pressure_rise_pa``, or is already high at the start) or the window is empty.
+    Parameters
+    ----------
+    p_ru_pa : array_like
+        Row-unit hydraulic pressure (Pa).
+    angle_ru_link_rad : array_like
+        Row-unit link angle (rad), same length.
+    sample_rate_hz : float
+        Sample rate (Hz).
+    min_pressure_rise_pa : float
+        A lowering raises the pressure by at least this (Pa).
+    min_duration_s : float
+        Pressure runs and gaps shorter than this are ignored (s).
+    smooth_s : float
+        Smoothing of pressure and angle (s).
+    n_tau : float
+        Settled after this many time constants of the fitted step.
+    max_settle_s : float
+        The settling fit looks this far after the lowering at most (s).
+    hold_s : float
+        The angle must stay at its level this long to count as settled (s).
+    fallback_settle_s : float
+        Start this long after the lowering when the step is not visible (s).
+    end_margin_s : float
+        The window ends this long before the raising (s).
+
+    Returns
+    -------
+    SteadyWindow
+        ``t_start_s``, ``t_end_s``, ``t_lowered_s``, ``t_raised_s`` (s from the first sample) and
+        the method that found the start.
+
+    Raises
+    ------
+    drillrig.errors.DrillrigError
+        No lowering found (pressure never rises by ``min_pressure_rise_pa``, or is already high at
+        the start) or the window is empty.
     """
     p = np.asarray(p_ru_pa, dtype=float)
     ang = np.asarray(angle_ru_link_rad, dtype=float)
