@@ -1,4 +1,6 @@
 """Static equilibrium, settling, the opener-to-packer delay, natural frequencies, dt convergence."""
+import re
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -7,7 +9,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from drillrig.simulation import Conditions, simulate
 from drillrig.simulation import integrator as K
-from drillrig.simulation.model import build_machine, linearise, static_equilibrium
+from drillrig.simulation.model import SimulationError, build_machine, linearise, static_equilibrium
 
 from simhelpers import psd, ru_accel
 
@@ -126,18 +128,36 @@ def test_halving_dt_changes_row_unit_psd_little():
     assert np.max(np.abs(diff_db)) < 0.5
 
 
+def lift_opener_1(force_n, duration_s, start_s=3.0):
+    """An inputs hook: a vertical force on opener 1's tip, well after the start transient."""
+    def hook(inputs, machine, static):
+        t = inputs.t_s
+        inputs.add_external_force("opener_1_z", np.where((t > start_s) & (t < start_s + duration_s), force_n, 0.0))
+    return hook
+
+
+FLAT = {s: False for s in ("terrain_walking_axle", "terrain_tail_wheel", "terrain_row_units", "furrow_input")}
+
+
 def test_opener_lifted_out_of_the_soil_leaves_its_packer_track_untilled():
     # Eq. 3.3 feeds a fraction of the opener's rise into its packer's track; once the tip is above
     # the surface the opener no longer tills, so the track can rise no further (flat ground: the
     # bound is feedback x the tip's static depth).  Unbounded, a bouncing row unit built itself a
     # ramp and was thrown out of its travel.
-    off = {s: False for s in ("terrain_walking_axle", "terrain_tail_wheel", "terrain_row_units", "furrow_input")}
-
-    def lift_opener_1(inputs, machine, static):     # 4 kN up at the tip for 80 ms, well after the start
-        inputs.add_external_force("opener_1_z", np.where((inputs.t_s > 3.0) & (inputs.t_s < 3.08), 4000.0, 0.0))
-
-    res = simulate(Conditions(2.2, 5500, 25, 1, 1), switches=off, inputs_hook=lift_opener_1)
+    res = simulate(Conditions(2.2, 5500, 25, 1, 1), switches=FLAT, inputs_hook=lift_opener_1(4000.0, 0.08))
     assert res.out[:, K.O_DEPTH].min() < -0.01                       # the tip was a centimetre above the soil
     fb = res.params["terrain.feedback_fraction"]
     bound = fb * (0.0 - res.static.tip_z[0])
     assert res.surfaces[K.TRACK_PW0].max() == pytest.approx(bound, abs=1e-9)
+
+
+def test_a_row_unit_thrown_out_of_its_travel_is_reported_as_such():
+    # 8 kN up at the opener for 0.1 s throws the row unit over its links' range: the message says
+    # which coordinate left its range and what the row unit was doing (a physical end, not a
+    # numerical one), so diagnose's "failed model runs" can be read
+    with pytest.raises(SimulationError) as err:
+        simulate(Conditions(2.2, 5500, 25, 1, 1), switches=FLAT, inputs_hook=lift_opener_1(8000.0, 0.1))
+    text = str(err.value)
+    assert "ru_link_1 left its range" in text and "(body: row unit 1)" in text
+    lifted = float(re.search(r"opener out of the soil (\d+) %", text).group(1))
+    assert lifted > 0 and "bounced out of its travel" in text

@@ -25,6 +25,15 @@ Default from Fig. 4.8: converting P1/P2's sinkage ratio at 125 kPa (9.4 / 6.8 mm
 packer soil's n = 0.8 gives a strength ratio of (9.4 / 6.8)^0.8 = 1.30, i.e. +-13 % about the
 mean; for a furrow of sinusoidal shape (peak = sqrt(2) rms) a = 0.13 / sqrt(2) ~ 0.09.
 
+Range
+-----
+-0.9 to 0.9 under the packers and the field wheels, on the packaged, the thesis-calibrated and
+the priors' corner baselines (tests/effects/test_effect_ranges.py).  At |a| near 0.9 the soil in
+half the grooves is at the 0.1 floor, and on a baseline with the opener-packer feedback at its
+prior's top (0.75) the row units bounce hard, the openers now and then leaving the soil; the
+kernel's Eq. 3.3 feedback stops at the surface there (an opener in the air tills nothing), so
+they stay in their travel.  Before it did, such a run was thrown out after ~30 s (issue 9).
+
 References: thesis §4.3.1 and Fig. 4.8 (Eq. 2.8); Bekker (1969), Introduction to
 terrain-vehicle systems.
 """

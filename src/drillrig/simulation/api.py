@@ -376,11 +376,30 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
                 K.ERR_UNSTABLE: f"unstable: {COORDINATES[idx]} left its range (|q| > {Q_LIMITS[idx]})",
                 K.ERR_NONFINITE: "non-finite acceleration"}[status]
         body = CONTACT_NAMES[idx] if status == K.ERR_CONTACT else BODY_OF_COORDINATE[idx]
-        raise SimulationError(f"{c.label()}: {what} at t = {t_fail:.4f} s (body: {body})")
+        raise SimulationError(f"{c.label()}: {what} at t = {t_fail:.4f} s (body: {body})"
+                              + _how_it_left(status, idx, out[:step], drive.dt_s))
     return SimulationResult(conditions=c, params=run.params, machine=m, static=run.static, inputs=run.inputs, out=out,
                             surfaces=ter.nodes["surface_m"].copy(),
                             soil_memory=ter.nodes["deepest_sinkage_m"][:K.TRACK_OP0].copy(), effects=run.effects,
                             wall_time_s=wall)
+
+
+def _how_it_left(status: int, idx: int, out: np.ndarray, dt_s: float) -> str:
+    """What a row unit that left its range did in the second before, from the kernel's record:
+    a packer wheel off the ground and an opener out of the soil much of the time mean the
+    machine was thrown out of its travel (the input is too large for it: a physical end, which
+    halving the step does not change), not a numerical failure."""
+    k = idx - 3
+    if status != K.ERR_UNSTABLE or k < 0 or out.shape[0] == 0:
+        return ""
+    last = out[-max(1, int(round(1.0 / dt_s))):]       # the last second (or all there is)
+    airborne = float(np.mean(last[:, K.O_FZ + K.CONTACT_PW0 + k] <= 0.0))
+    lifted = float(np.mean(last[:, K.O_DEPTH + k] < 0.0))
+    if airborne < 0.05 and lifted < 0.05:
+        return ""
+    return (f"; in the {last.shape[0] * dt_s:.2g} s before, its packer wheel was off the ground"
+            f" {100 * airborne:.0f} % of the time and its opener out of the soil {100 * lifted:.0f} %:"
+            " the row unit bounced out of its travel")
 
 
 def _contact_x(m: Machine, st: StaticState) -> np.ndarray:
