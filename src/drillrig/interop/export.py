@@ -100,6 +100,11 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
         Include the raw channels as recorded.
     overwrite : bool
         Replace files that exist.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (CSV: the signals, the spectra and, with ``raw``, the raw channels).
     """
     if to not in EXPORT_FORMATS:
         raise DrillrigError(f"--to: {to!r} is not an export format; formats: {list(EXPORT_FORMATS)}")
