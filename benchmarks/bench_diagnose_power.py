@@ -345,10 +345,10 @@ def reduced(todo: list[Case]) -> list[Case]:
         hi += [next(c for c in at if c.group == "control"),
                *[c for c in at if c.group == "effect" and c.strength == "middle"][:2],
                next(c for c in at if c.name.endswith("_outside_undulation"))]
-    # interleaved: a control, effects, an outside input, a higher level ... then the remaining effects
-    order = [ctl[0], eff[0], out[0], eff[1], hi[0] if hi else None, eff[2], out[1], ctl[1], eff[3],
-             hi[1] if len(hi) > 1 else None, eff[4], ctl[2], eff[5], hi[3] if len(hi) > 3 else None]
-    picked = [c for c in order if c is not None]
+    # interleaved so a run stopped early has every category: the three controls and both outside
+    # inputs within the first nine, a higher nuisance level's control by the eleventh
+    picked = [ctl[0], eff[0], out[0], eff[1], ctl[1], eff[2], out[1], eff[3], ctl[2], eff[4], *hi[:1], eff[5],
+              eff[6], *hi[1:2]]
     return picked + [c for c in eff + hi if c not in picked]
 
 
