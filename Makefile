@@ -24,7 +24,9 @@ test: sample-data
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
-	for b in benchmarks/bench_*.py; do $(BIN)/python $$b || exit 1; done
+	for b in benchmarks/bench_*.py; do \
+	  case $$b in *bench_diagnose_power.py) echo "$$b: hours; run it by hand (--reduced, --table)"; continue;; esac; \
+	  $(BIN)/python $$b || exit 1; done
 
 clean:
 	rm -rf $(VENV) demo_output

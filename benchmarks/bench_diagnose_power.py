@@ -30,6 +30,13 @@ alternating 25 and 50 mm); an effect whose visibility stays below 4 dB over its 
 default's side; one whose effect grows as it falls (a hydraulic stiffness) from its upper bound down.  The
 scan is cached (``strengths.json``).
 
+**Cost.**  Every dataset is calibrated and diagnosed on its own, with its own null distribution
+(the threshold is never shared between datasets).  ``--bootstrap 19`` (instead of diagnose's 100)
+is the smallest exact Monte-Carlo test at 5 %: a candidate is significant only when its gain
+exceeds all 19 null gains, so the false-positive rate stays at its nominal level — what the
+controls measure — at some loss of power near the threshold.  One dataset then takes 2–10 min on
+two cores, depending on the load and on whether a second round of forward selection runs.
+
 Resumable and parallel: each dataset's result is cached on disk (``CACHE/results/<name>.json``)
 and skipped when present; the simulations of calibrate and diagnose run on ``--workers`` local
 processes or a Dask cluster (``--scheduler ADDR``).  The full set takes hours; ``--subset``
