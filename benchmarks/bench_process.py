@@ -1,11 +1,11 @@
-"""End-to-end `drillrig process` of a 10-minute run of 20 channels at 2 kS/s (24 M samples).
+"""End-to-end `drillrig process` of a 24 M-sample run: the plot drill's 17 channels at 2 kS/s for 706 s.
 
 Side by side with the plain scipy script a user would write (issue 11): median of 5 of each, in
 fresh processes, and their ratio (wall time; the CPU time is printed beside it, less sensitive to
 other load); plus peak memory against the raw data size.
 Goals: faster than the plain script (issue 11), under 5 s and 3x the raw data size (issue 2).
 
-    .venv/bin/python benchmarks/bench_process.py [--minutes 10] [--repeat 5] [--keep DIR]
+    .venv/bin/python benchmarks/bench_process.py [--minutes 11.77] [--repeat 5] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -25,25 +25,17 @@ except ImportError:   # Windows
 
 
 def make_run(path: Path, minutes: float) -> int:
-    """The plot-drill config plus three spare NI-9220 channels (20 in all), synthetic scenario."""
-    import yaml
-
+    """The plot-drill config (one channel per signal, as processing needs), synthetic scenario."""
     from drillrig.calibration import CalibrationSet
     from drillrig.daqconfig import DaqConfig
     from drillrig.resources import packaged
     from drillrig.synthetic import SyntheticScenario, write_raw_run
 
-    data = yaml.safe_load(packaged("daq_configs/plotdrill.yaml").read_text())
-    base = next(c for c in data["channels"] if c["name"] == "ru_accel_z")
-    for i in range(3):  # spare accelerometers so the run has 20 channels, as in the issue's figure
-        data["channels"].append({**base, "name": f"spare_accel_{i}", "signal": "ru_accel_z",
-                                 "physical_channel": f"cDAQ1Mod1/ai{13 + i}"})
-    cfg_text = yaml.safe_dump(data, sort_keys=False)
-    cfg = DaqConfig.from_text(cfg_text, "bench config")
+    cfg = DaqConfig.from_file(packaged("daq_configs/plotdrill.yaml"))
     cal = CalibrationSet.from_directory(packaged("calibrations"))
     scenario = SyntheticScenario(cfg, cal, speed_mps=2.2, pressure_kpa=5500, depth_mm=25,
                                  duration_s=60 * minutes, seed=7)
-    write_raw_run(path, scenario, run_id="bench_10min", truth_json=False, compression=None)
+    write_raw_run(path, scenario, run_id="bench_24M", truth_json=False, compression=None)
     return len(cfg.channels) * int(cfg.sample_rate_hz * 60 * minutes)
 
 
@@ -55,8 +47,6 @@ import h5py
 from scipy import signal
 with h5py.File(sys.argv[1], "r") as f:
     for name, ds in f["raw"].items():
-        if sys.argv[2:] and name not in sys.argv[2:]:
-            continue
         x = ds[()]
         y = signal.decimate(signal.decimate(x, 5, ftype="fir", zero_phase=True), 4, ftype="fir", zero_phase=True)
         signal.welch(y, fs=100.0, nperseg=400, noverlap=200, detrend="constant")
@@ -88,7 +78,7 @@ def _report(label: str, runs: list[tuple[float, float]]) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--minutes", type=float, default=11.77, help="run length (default: 24 M samples)")
     ap.add_argument("--repeat", type=int, default=5, help="runs of each side (median reported)")
     ap.add_argument("--keep", metavar="DIR")
     args = ap.parse_args()
@@ -107,23 +97,15 @@ def main() -> None:
     print(f"raw data: {n / 1e6:.1f} M samples, {raw_f32 / 2**20:.0f} MiB as stored (float32), "
           f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB; "
           f"load average {_load():.2f}")
-    # The channels drillrig processes: one per canonical signal (the spare channels share a signal and the
-    # config's last one is used), so the plain script is also timed on just those, the like-for-like figure.
-    from drillrig.daqconfig import DaqConfig
-
-    used = list({c.signal: c.name for c in DaqConfig.from_text(r.daq_config_text, "run").channels}.values())
     # Side by side, alternating, each in a fresh process (imports included), median of --repeat.
-    drillrig_s, plain_s, plain_used_s = [], [], []
+    drillrig_s, plain_s = [], []
     for _ in range(args.repeat):
         drillrig_s.append(timed([sys.executable, "-m", "drillrig.cli", "process", str(run)]))
         plain_s.append(timed([sys.executable, "-c", PLAIN_SCRIPT, str(run)]))
-        plain_used_s.append(timed([sys.executable, "-c", PLAIN_SCRIPT, str(run), *used]))
     med_d = _report("`drillrig process` (calibrate, decimate, gravity, linkage, trim, PSD, variance, coherence, "
-                    f"write; {len(used)} channels)", drillrig_s)
-    med_p = _report(f"plain scipy script (read, decimate 5 then 4, welch; all {len(r.raw_channels)} channels)", plain_s)
-    med_u = _report(f"plain scipy script on the {len(used)} channels drillrig processes", plain_used_s)
-    print(f"ratio drillrig / plain script: {med_d / med_p:.2f} (below 1: drillrig is faster); "
-          f"on the same {len(used)} channels: {med_d / med_u:.2f}")
+                    f"write; {len(r.raw_channels)} channels)", drillrig_s)
+    med_p = _report(f"plain scipy script (read, decimate 5 then 4, welch; {len(r.raw_channels)} channels)", plain_s)
+    print(f"ratio drillrig / plain script: {med_d / med_p:.2f} (below 1: drillrig is faster)")
     if resource is not None:   # peak RSS of the children (POSIX only)
         rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
         print(f"peak RSS of the largest child: {rss / 2**20:.0f} MiB = {rss / raw_f32:.2f} x raw as stored")
