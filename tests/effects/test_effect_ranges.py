@@ -100,7 +100,7 @@ def test_effect_runs_stably_at_the_ends_of_its_range(baseline, effect):
             except SimulationError as e:
                 # beyond the field, the run may stop, but only as a row unit thrown out of its
                 # travel, said so (never a treadband solve or a non-finite acceleration)
-                if not (jointly and effect in NOT_JOINTLY and "bounced out of its travel" in str(e)):
+                if not (jointly and effect in NOT_JOINTLY and "thrown out of its travel" in str(e)):
                     failures.append(f"{case}: {e}")
                 continue
             if not np.all(np.isfinite(res.out)):

@@ -153,11 +153,11 @@ def test_opener_lifted_out_of_the_soil_leaves_its_packer_track_untilled():
 
 def test_a_row_unit_thrown_out_of_its_travel_is_reported_as_such():
     # 8 kN up at the opener for 0.1 s throws the row unit over its links' range: the message says
-    # which coordinate left its range and what the row unit was doing (a physical end, not a
-    # numerical one), so diagnose's "failed model runs" can be read
+    # which coordinate left its range, what the row unit was doing and the kick it had (a physical
+    # end, not a numerical one), so diagnose's "failed model runs" can be read
     with pytest.raises(SimulationError) as err:
         simulate(Conditions(2.2, 5500, 25, 1, 1), switches=FLAT, inputs_hook=lift_opener_1(8000.0, 0.1))
     text = str(err.value)
     assert "ru_link_1 left its range" in text and "(body: row unit 1)" in text
     lifted = float(re.search(r"opener out of the soil (\d+) %", text).group(1))
-    assert lifted > 0 and "bounced out of its travel" in text
+    assert lifted > 0 and "an effect's force on it reached 8 kN" in text and "thrown out of its travel" in text

@@ -30,7 +30,10 @@ Not all upper bounds at once: 5 clumps per metre, 1.5 m long, overlap 7.5-fold i
 0.3 m deep, which is no longer clumps; on it the row units rise beyond their travel and the run
 stops ("ru_link_1 left its range", at the same moment with half the time step: the machine's
 end, not a numerical instability).  Keep ``clumps_per_m * mean_length_m`` (the share of the
-track covered) below about 1.
+track covered) below about 1.  At the top of ``mean_height_m`` (8 cm; the gamma tail holds clumps
+of 25 cm) and 4.4 m/s a row unit on the thesis diagnosis' second-round baseline (packer tires
+stiff and lightly damped) was thrown out of its travel after 10 s, at the same moment with half
+the step; the run stops saying what the row unit did.
 
 References: thesis §4.3.3 and §5.2; Figs. 4.14-4.18.
 """

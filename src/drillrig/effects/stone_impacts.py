@@ -28,7 +28,11 @@ Not all upper bounds at once at high speed: stones of 20 kg mean mass every half
 4.4 m/s with twice the impulse upward (~260 N s on a row unit, about 2.3 kN on average), throw
 the row units beyond their travel and the run stops ("left its range", at the same moment with
 half the time step: the machine's end, not a numerical instability).  A real opener trips or
-breaks there; the model has no trip mechanism.
+breaks there; the model has no trip mechanism.  The same holds for single stones: at a mean of
+20 kg the exponential tail holds stones of 100 kg and more (one in 150), and over a run of tens
+of seconds at 4.4 m/s one such hit (a pulse above 100 kN) can throw a row unit out of its travel;
+the run stops saying so ("an effect's force on it reached ... kN").  With a 10-kg mean none of
+twelve 40-s runs at 3.3-4.4 m/s on the packaged baseline did.
 
 References: the thesis lists stone impacts among the candidate missing effects (DESIGN.md §7);
 impact mechanics: Goldsmith (1960), Impact: the theory and physical behaviour of colliding

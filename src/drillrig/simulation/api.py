@@ -377,29 +377,38 @@ def simulate(conditions: Conditions | None = None, *, speed_mps: float | None = 
                 K.ERR_NONFINITE: "non-finite acceleration"}[status]
         body = CONTACT_NAMES[idx] if status == K.ERR_CONTACT else BODY_OF_COORDINATE[idx]
         raise SimulationError(f"{c.label()}: {what} at t = {t_fail:.4f} s (body: {body})"
-                              + _how_it_left(status, idx, out[:step], drive.dt_s))
+                              + _how_it_left(status, idx, out[:step], drive, run.laws.ru_cylinder_force_n))
     return SimulationResult(conditions=c, params=run.params, machine=m, static=run.static, inputs=run.inputs, out=out,
                             surfaces=ter.nodes["surface_m"].copy(),
                             soil_memory=ter.nodes["deepest_sinkage_m"][:K.TRACK_OP0].copy(), effects=run.effects,
                             wall_time_s=wall)
 
 
-def _how_it_left(status: int, idx: int, out: np.ndarray, dt_s: float) -> str:
-    """What a row unit that left its range did in the second before, from the kernel's record:
-    a packer wheel off the ground and an opener out of the soil much of the time mean the
-    machine was thrown out of its travel (the input is too large for it: a physical end, which
-    halving the step does not change), not a numerical failure."""
+def _how_it_left(status: int, idx: int, out: np.ndarray, drive: K.Drive, down_force_n: float) -> str:
+    """What a row unit that left its range went through just before, from the kernel's record:
+    its packer wheel off the ground or its opener out of the soil much of the last second (a
+    bounce that grew), or an effect's force on it beyond its cylinder's down-force in the last
+    0.25 s (a kick).  Either means the input threw the machine out of its travel (a physical
+    end: halving the step does not change it); "" when neither (or not a row unit)."""
     k = idx - 3
-    if status != K.ERR_UNSTABLE or k < 0 or out.shape[0] == 0:
+    n = out.shape[0]
+    if status != K.ERR_UNSTABLE or k < 0 or n == 0:
         return ""
-    last = out[-max(1, int(round(1.0 / dt_s))):]       # the last second (or all there is)
+    dt = drive.dt_s
+    last = out[-max(1, int(round(1.0 / dt))):]          # the last second (or all there is)
     airborne = float(np.mean(last[:, K.O_FZ + K.CONTACT_PW0 + k] <= 0.0))
     lifted = float(np.mean(last[:, K.O_DEPTH + k] < 0.0))
-    if airborne < 0.05 and lifted < 0.05:
-        return ""
-    return (f"; in the {last.shape[0] * dt_s:.2g} s before, its packer wheel was off the ground"
-            f" {100 * airborne:.0f} % of the time and its opener out of the soil {100 * lifted:.0f} %:"
-            " the row unit bounced out of its travel")
+    ext = drive.external_force_n[max(0, n - int(round(0.25 / dt))):n + 1]
+    kick_n = max(float(np.max(np.hypot(ext[:, K.E_OPENER_X0 + k], ext[:, K.E_OPENER_Z0 + k]), initial=0.0)),
+                 float(np.max(np.hypot(ext[:, K.E_PACKER_X0 + k], ext[:, K.E_PACKER_Z0 + k]), initial=0.0)))
+    parts = []
+    if airborne >= 0.05 or lifted >= 0.05:
+        parts.append(f"in the {last.shape[0] * dt:.2g} s before, its packer wheel was off the ground"
+                     f" {100 * airborne:.0f} % of the time and its opener out of the soil {100 * lifted:.0f} %")
+    if kick_n > abs(down_force_n):
+        parts.append(f"in the 0.25 s before, an effect's force on it reached {kick_n / 1e3:.3g} kN"
+                     f" ({abs(down_force_n) / 1e3:.2g} kN down-force)")
+    return "; " + "; ".join(parts) + ": the row unit was thrown out of its travel" if parts else ""
 
 
 def _contact_x(m: Machine, st: StaticState) -> np.ndarray:
