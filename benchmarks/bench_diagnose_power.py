@@ -267,6 +267,20 @@ def score(case: Case, diagnosis: dict) -> dict:
     return out
 
 
+def code_version() -> str:
+    """The drillrig version and, in a git checkout, the commit the dataset was made and diagnosed with."""
+    import subprocess
+
+    import drillrig
+
+    try:
+        commit = subprocess.run(["git", "-C", str(HERE), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                text=True, timeout=10).stdout.strip()
+    except OSError:
+        commit = ""
+    return f"{drillrig.__version__}" + (f" ({commit})" if commit else "")
+
+
 def run_case(case: Case, cache: Path, args) -> dict:
     path = cache / "results" / f"{case.name}.json"
     if path.exists():
@@ -278,7 +292,7 @@ def run_case(case: Case, cache: Path, args) -> dict:
     diagnosis = diagnose_runs(runs, args)
     t2 = time.perf_counter()
     rec = {"case": asdict(case), "nuisance": case.spec().nuisance, "score": score(case, diagnosis),
-           "bootstrap": args.bootstrap, "load": os.getloadavg()[0],
+           "bootstrap": args.bootstrap, "load": os.getloadavg()[0], "code": code_version(),
            "timing_s": {"make_and_acquire": t1 - t0, "calibrate_and_diagnose": t2 - t1},
            "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "unexplained", "calibration",
                                                         "ground_speed_factor", "diagnosis", "timing")}}
