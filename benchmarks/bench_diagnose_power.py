@@ -13,10 +13,12 @@ gRPC), then calibrated and diagnosed with diagnose's public API:
 * inputs outside the library (``benchmarks/power_plugins.py``, registered nowhere): a 1.5 m field
   undulation, packer-wheel run-out, an engine shaking the boom at 9.5 Hz, soil stripes at 2.4 m.
 
-It prints, per effect and strength, the detection rate (the hidden effect ranked first and
-significant), the false-positive rate on the controls (any effect significant), and for the
-outside inputs how often no library effect was significant *and* an unexplained line of the
-right kind lay within 5 % of the input's wavelength (or frequency).
+It prints, per effect and strength, the detection rate (the hidden effect is the one diagnose
+takes: the best-ranked candidate that is significant, not suspect and lowers the held-out error),
+the false-positive rate on the controls (an effect taken; beside it, how many controls had a
+significant likelihood gain at all), and for the outside inputs how often no library effect was
+taken *and* an unexplained line of the right kind lay within 5 % of the input's wavelength (or
+frequency).  ``--table`` re-scores cached results by that rule.
 
 **Strengths.** For each effect its main parameter (the first of its table) is scanned over its
 declared range (log-spaced from hi/100 when one-sided): the model with the effect is compared
@@ -241,17 +243,30 @@ def diagnose_runs(runs: list[Path], args) -> dict:
     return d.to_json()
 
 
+def taken(ranking: list[dict]) -> str | None:
+    """The effect diagnose takes as the missing one in its first round: the best-ranked candidate that
+    is significant, not suspect and lowers the held-out summary error (diagnose's ``Round.best``).
+    Recomputed from the ranking, so a result cached before that rule scores as diagnose decides now."""
+    ok = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")
+          and c["error_after_db"] < c["error_before_db"]]
+    return ok[0] if ok else None
+
+
 def score(case: Case, diagnosis: dict) -> dict:
-    """What the case asks of the diagnosis: detection, a false positive, an unexplained line found."""
+    """What the case asks of the diagnosis: detection (the hidden effect is the one diagnose takes),
+    a false positive (a control where it takes one), an outside input for which it takes none and
+    reports an unexplained line within 5 %; ``significant`` lists every significant, not suspect
+    candidate (the likelihood test alone, before the error check)."""
     ranking = diagnosis.get("ranking") or []
     significant = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")]
-    first = ranking[0] if ranking else {}
-    out = {"first": first.get("effect"), "first_significant": bool(first.get("significant")),
-           "significant": significant, "selected": diagnosis.get("selected")}
+    winner = taken(ranking)
+    out = {"taken": winner, "first": ranking[0]["effect"] if ranking else None, "significant": significant,
+           "selected": diagnosis.get("selected")}
     if case.group == "effect":
-        out["detected"] = bool(first.get("effect") == case.effect and first.get("significant"))
+        out["detected"] = winner == case.effect
     elif case.group == "control":
-        out["false_positive"] = bool(significant)
+        out["false_positive"] = winner is not None
+        out["any_significant"] = bool(significant)
     else:
         e = case.expect
         hits = []
@@ -263,7 +278,7 @@ def score(case: Case, diagnosis: dict) -> dict:
             if got is not None and abs(got / want - 1) <= 0.05:
                 hits.append(got)
         out["unexplained_match"] = hits
-        out["outside_ok"] = bool(not significant and hits)
+        out["outside_ok"] = bool(winner is None and hits)
     return out
 
 
@@ -309,6 +324,9 @@ def run_case(case: Case, cache: Path, args) -> dict:
 # the table
 # ------------------------------------------------------------------------------------------
 def table(records: list[dict]) -> str:
+    for r in records:      # scored as diagnose decides now (see taken())
+        case = dict(r["case"], depths_mm=tuple(r["case"]["depths_mm"]) if r["case"].get("depths_mm") else None)
+        r["score"] = score(Case(**case), r["diagnosis"])
     lines = []
     for level in sorted({r["case"]["level"] for r in records}):
         rs = [r for r in records if r["case"]["level"] == level]
@@ -329,12 +347,24 @@ def table(records: list[dict]) -> str:
                 if c:
                     n = sum(x["score"]["detected"] for x in c)
                     lines.append(f"  detection at the {s} strength: {n}/{len(c)} = {n / len(c):.0%}")
+            for r in eff:
+                if not r["score"]["detected"]:
+                    first = (r["diagnosis"].get("ranking") or [{}])[0]
+                    worse = first.get("error_after_db", 0) >= first.get("error_before_db", 0)
+                    flags = [w for w, on in (("significant", first.get("significant")),
+                                             ("suspect", first.get("suspect")), ("error not lower", worse)) if on]
+                    lines.append(f"    missed {r['case']['name']}: taken {r['score']['taken'] or 'none'}; ranked first "
+                                 f"{first.get('effect')} ({', '.join(flags) or 'not significant'})")
         ctl = [r for r in rs if r["case"]["group"] == "control"]
         if ctl:
             n = sum(r["score"]["false_positive"] for r in ctl)
-            lines.append(f"  false positives on controls: {n}/{len(ctl)} = {n / len(ctl):.0%}"
-                         + "".join(f"; {r['case']['name']}: {', '.join(r['score']['significant'])}"
+            lines.append(f"  false positives on controls (an effect taken): {n}/{len(ctl)} = {n / len(ctl):.0%}"
+                         + "".join(f"; {r['case']['name']}: {r['score']['taken']}"
                                    for r in ctl if r["score"]["false_positive"]))
+            n = sum(r["score"]["any_significant"] for r in ctl)
+            lines.append(f"  controls with a significant likelihood gain (the test alone, before the error check): "
+                         f"{n}/{len(ctl)}" + "".join(f"; {r['case']['name']}: {', '.join(r['score']['significant'])}"
+                                                     for r in ctl if r["score"]["any_significant"]))
         out = [r for r in rs if r["case"]["group"] == "outside"]
         if out:
             n = sum(r["score"]["outside_ok"] for r in out)
@@ -342,7 +372,7 @@ def table(records: list[dict]) -> str:
                          f"{n}/{len(out)} = {n / len(out):.0%}")
             for r in out:
                 s = r["score"]
-                lines.append(f"    {r['case']['name']:<28} significant: {', '.join(s['significant']) or 'none':<30} "
+                lines.append(f"    {r['case']['name']:<28} taken: {s['taken'] or 'none':<22} "
                              f"matching unexplained: {', '.join(f'{x:.3g}' for x in s['unexplained_match']) or 'none'}")
         t = [r["timing_s"]["calibrate_and_diagnose"] for r in rs]
         lines.append(f"  calibrate + diagnose: median {np.median(t) / 60:.1f} min per dataset")
