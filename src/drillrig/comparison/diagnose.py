@@ -157,11 +157,6 @@ class CandidateResult:
         return self.error_before_db - self.error_after_db
 
     @property
-    def lowers_error(self) -> bool:
-        """The held-out summary error (dB) is lower with the effect than without it."""
-        return self.improvement_db > 0
-
-    @property
     def failed(self) -> str:
         return "; ".join(f"{f['value_text']}: {f['message']}" for f in self.failures)
 
@@ -194,11 +189,7 @@ class Round:
 
     @property
     def best(self) -> CandidateResult | None:
-        """The best candidate that explains something: significant, not suspect, and lowering the
-        held-out summary error.  A likelihood gain that leaves the error a user reads higher is a
-        flexible effect absorbing what the calibrated baseline still misfits, not the missing physics
-        (on nuisance baselines every such winner was wrong, every true effect lowered the error)."""
-        ok = [c for c in self.ranking if c.significant and not c.suspect and c.lowers_error]
+        ok = [c for c in self.ranking if c.significant and not c.suspect]
         return ok[0] if ok else None
 
     def to_json(self) -> dict:
@@ -332,10 +323,6 @@ class Diagnosis:
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
-            elif c.significant and not c.lowers_error:
-                out.append(f"{c.effect} raises the likelihood (gain {c.gain:.1f}) but not the fit a user reads: the "
-                           f"held-out summary error goes {c.error_before_db:.2f} → {c.error_after_db:.2f} dB, so it "
-                           f"is not taken as the missing effect (it may be absorbing a baseline misfit).")
         return out
 
     def table(self) -> str:
@@ -360,8 +347,7 @@ class Diagnosis:
                       f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'explains':>8} "
                       f"{'before → after dB':>18}  verdict"]
             for i, c in enumerate(r.ranking, 1):
-                verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "") \
-                    + (", error not lower" if c.significant and not c.lowers_error else "")
+                verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
                 gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
                 lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.p_value:7.3g} "
                              f"{100 * c.explained:7.0f}% {c.error_before_db:7.2f} → {c.error_after_db:6.2f}   "

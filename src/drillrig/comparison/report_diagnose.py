@@ -69,8 +69,7 @@ def write_report(d, directory: str | os.PathLike) -> Path:
         rows = "".join(
             f"<tr><td>{i}</td><td>{html.escape(c.effect)}</td><td>{html.escape(_fmt_params(c))}</td>"
             f"<td>{c.gain:.1f}</td><td>{c.p_value:.3g}</td><td>{c.error_before_db:.2f} → {c.error_after_db:.2f}</td>"
-            f"<td>{('yes' if c.lowers_error else 'yes, error not lower') if c.significant else 'no'}</td>"
-            f"<td>{html.escape(c.suspect_reason) or 'no'}</td>"
+            f"<td>{'yes' if c.significant else 'no'}</td><td>{html.escape(c.suspect_reason) or 'no'}</td>"
             f"<td>{'<br>'.join(html.escape(f['value_text'] + ': ' + f['message']) for f in c.failures) or '-'}</td>"
             f"</tr>"
             for i, c in enumerate(r.ranking, 1))
