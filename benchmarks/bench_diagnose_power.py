@@ -14,9 +14,9 @@ gRPC), then calibrated and diagnosed with diagnose's public API:
   undulation, packer-wheel run-out, an engine shaking the boom at 9.5 Hz, soil stripes at 2.4 m.
 
 It prints, per effect and strength, the detection rate (the hidden effect is the one diagnose
-takes: the best-ranked candidate that is significant, not suspect and lowers the held-out error),
+takes: the best-ranked candidate that is significant and not suspect, diagnose's ``Round.best``),
 the false-positive rate on the controls (an effect taken; beside it, how many controls had a
-significant likelihood gain at all), and for the outside inputs how often no library effect was
+significant likelihood gain at all, suspect or not), and for the outside inputs how often no library effect was
 taken *and* an unexplained line of the right kind lay within 5 % of the input's wavelength (or
 frequency).  ``--table`` re-scores cached results by that rule.
 
@@ -245,10 +245,11 @@ def diagnose_runs(runs: list[Path], args) -> dict:
 
 def taken(ranking: list[dict]) -> str | None:
     """The effect diagnose takes as the missing one in its first round: the best-ranked candidate that
-    is significant, not suspect and lowers the held-out summary error (diagnose's ``Round.best``).
-    Recomputed from the ranking, so a result cached before that rule scores as diagnose decides now."""
-    ok = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")
-          and c["error_after_db"] < c["error_before_db"]]
+    is significant and not suspect (diagnose's ``Round.best``), recomputed from the ranking.
+
+    A rule that also asked for a lower held-out summary error was tried and dropped: the error
+    before is in-sample and the one after held out, so it rejected real effects too."""
+    ok = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")]
     return ok[0] if ok else None
 
 
@@ -256,7 +257,7 @@ def score(case: Case, diagnosis: dict) -> dict:
     """What the case asks of the diagnosis: detection (the hidden effect is the one diagnose takes),
     a false positive (a control where it takes one), an outside input for which it takes none and
     reports an unexplained line within 5 %; ``significant`` lists every significant, not suspect
-    candidate (the likelihood test alone, before the error check)."""
+    candidate."""
     ranking = diagnosis.get("ranking") or []
     significant = [c["effect"] for c in ranking if c.get("significant") and not c.get("suspect")]
     winner = taken(ranking)
@@ -351,8 +352,9 @@ def table(records: list[dict]) -> str:
                 if not r["score"]["detected"]:
                     first = (r["diagnosis"].get("ranking") or [{}])[0]
                     worse = first.get("error_after_db", 0) >= first.get("error_before_db", 0)
-                    flags = [w for w, on in (("significant", first.get("significant")),
-                                             ("suspect", first.get("suspect")), ("error not lower", worse)) if on]
+                    marks = (("significant", first.get("significant")), ("suspect", first.get("suspect")),
+                             ("held-out error not lower", worse))
+                    flags = [w for w, on in marks if on]
                     lines.append(f"    missed {r['case']['name']}: taken {r['score']['taken'] or 'none'}; ranked first "
                                  f"{first.get('effect')} ({', '.join(flags) or 'not significant'})")
         ctl = [r for r in rs if r["case"]["group"] == "control"]
@@ -361,10 +363,6 @@ def table(records: list[dict]) -> str:
             lines.append(f"  false positives on controls (an effect taken): {n}/{len(ctl)} = {n / len(ctl):.0%}"
                          + "".join(f"; {r['case']['name']}: {r['score']['taken']}"
                                    for r in ctl if r["score"]["false_positive"]))
-            n = sum(r["score"]["any_significant"] for r in ctl)
-            lines.append(f"  controls with a significant likelihood gain (the test alone, before the error check): "
-                         f"{n}/{len(ctl)}" + "".join(f"; {r['case']['name']}: {', '.join(r['score']['significant'])}"
-                                                     for r in ctl if r["score"]["any_significant"]))
         out = [r for r in rs if r["case"]["group"] == "outside"]
         if out:
             n = sum(r["score"]["outside_ok"] for r in out)
