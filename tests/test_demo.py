@@ -49,7 +49,8 @@ def test_the_table_says_on_how_many_runs_the_error_fell():
 def _diagnosis(selected, ranked=("residue_clumps", "stone_impacts")):
     return {"selected": [{"effect": n, "params": {"clumps_per_m": v}, "main_parameter": "clumps_per_m",
                           "uncertainty": u} for n, v, u in selected],
-            "ranking": [{"effect": n} for n in ranked]}
+            "ranking": [{"effect": n, "significant": n == "residue_clumps", "suspect": False,
+                         "error_before_db": 2.5, "error_after_db": 2.6} for n in ranked]}
 
 
 TRUTH = {"effect": "residue_clumps", "params": {"clumps_per_m": 0.8},
@@ -66,9 +67,10 @@ def test_the_verdict_says_found_with_the_strength_against_the_hidden_one():
 
 def test_the_verdict_says_not_found_or_a_false_positive_as_it_is():
     missed = demo.verdict(TRUTH, _diagnosis([]))
-    assert "drillrig found: no significant effect — NOT FOUND (the hidden effect ranked 1 of 2)" in missed
+    assert ("drillrig found: no effect taken — NOT FOUND (the hidden effect ranked 1 of 2: significant, held-out "
+            "error not lower)") in missed
     other = demo.verdict(TRUTH, _diagnosis([("stone_impacts", 0.1, None)]))
-    assert "NOT FOUND (the hidden effect ranked 1 of 2)" in other and "FOUND:" not in other
+    assert "NOT FOUND (the hidden effect ranked 1 of 2" in other and "FOUND:" not in other
     second = demo.verdict(TRUTH, _diagnosis([("stone_impacts", 0.1, None), ("residue_clumps", 0.7, 0.1)]))
     assert "found, but not first (first: stone_impacts)" in second
     control = {"effect": None, "params": {}}

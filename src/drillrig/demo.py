@@ -18,7 +18,8 @@ would type:
    never saw;
 7. the thesis-style report over the runs.
 
-Long steps show a progress bar with an ETA (on a terminal); the whole takes about 6 minutes on two cores.
+Long steps show a progress bar with an ETA (on a terminal); the whole takes 4–9 minutes on two
+cores, depending on the load.
 It runs from an installed package in any directory (packaged DAQ config and calibrations).
 """
 from __future__ import annotations
@@ -174,7 +175,8 @@ def run(args) -> int:
               "--sim-dir", str(out / "simulations" / "compare_with_effect"),
               "--json", str(out / "compare_with_effect.json"), "--report", str(out / "compare_with_effect"), *workers])
     else:
-        _step(6, total, "no effect was significant: nothing to add; the calibrated baseline is the model")
+        _step(6, total, "diagnose took no effect (none significant, not suspect and lowering the held-out error): "
+                        "nothing to add; the calibrated baseline is the model")
     print(error_table(columns))
     (out / "errors.json").write_text(json.dumps(columns, indent=1) + "\n")
 
@@ -218,7 +220,7 @@ def verdict(truth: dict, diagnosis: dict) -> str:
     head = (f"The field hid {hidden} ({params})" if hidden else "The field hid no effect") + \
         (f" on a machine off by {off}." if off else ".")
     selected = [e["effect"] for e in diagnosis.get("selected") or []]
-    found = found_text(diagnosis) or "no significant effect"
+    found = found_text(diagnosis) or "no effect taken"
     if hidden is None:
         result = "correct: nothing to add" if not selected else "a FALSE POSITIVE"
     elif selected[:1] == [hidden]:
@@ -226,8 +228,16 @@ def verdict(truth: dict, diagnosis: dict) -> str:
     elif hidden in selected:
         result = f"found, but not first (first: {selected[0]})"
     else:
-        ranked = [c["effect"] for c in diagnosis.get("ranking") or []]
-        rank = f"ranked {ranked.index(hidden) + 1} of {len(ranked)}" if hidden in ranked else "not a candidate"
+        ranking = diagnosis.get("ranking") or []
+        ranked = [c["effect"] for c in ranking]
+        if hidden in ranked:
+            c = ranking[ranked.index(hidden)]
+            worse = c.get("error_after_db", 0) >= c.get("error_before_db", 0)
+            why = [w for w, on in (("significant", c.get("significant")), ("suspect", c.get("suspect")),
+                                   ("held-out error not lower", worse)) if on]
+            rank = f"ranked {ranked.index(hidden) + 1} of {len(ranked)}: {', '.join(why) or 'not significant'}"
+        else:
+            rank = "not a candidate"
         result = f"NOT FOUND (the hidden effect {rank})"
     lines = [head, f"drillrig found: {found} — {result}."]
     e = next((e for e in diagnosis.get("selected") or [] if e["effect"] == hidden), None)
