@@ -175,7 +175,7 @@ def run(args) -> int:
               "--sim-dir", str(out / "simulations" / "compare_with_effect"),
               "--json", str(out / "compare_with_effect.json"), "--report", str(out / "compare_with_effect"), *workers])
     else:
-        _step(6, total, "diagnose took no effect (none significant, not suspect and lowering the held-out error): "
+        _step(6, total, "diagnose took no effect (none both significant and not suspect): "
                         "nothing to add; the calibrated baseline is the model")
     print(error_table(columns))
     (out / "errors.json").write_text(json.dumps(columns, indent=1) + "\n")
