@@ -419,15 +419,14 @@ class RunWriter:
             why = self._gf.failure.strerror or self._gf.failure
             failed, self.failure = True, f"{self.path}: closing failed: {why}; the file keeps what was flushed before"
         if failed and self._work != self.path:    # the first data never reached the disk: keep the old file
-            self._abandon()
+            self._release(remove=True)
             return
         if failed:
             self.recovery = recover_run(self._work, holding_lock=True, quiet=True,
                                         event=(EVENT_IO_ERROR, self.failure or "writing failed"))
         elif self._work != self.path:
             os.replace(self._work, self.path)
-        guardian.unwatch(self._work)
-        self._lock.release()
+        self._release(remove=False)
 
     def _discard(self) -> None:
         """Close and remove what was made (a failed start, or an exception before a built file was complete)."""
@@ -439,16 +438,12 @@ class RunWriter:
             self._h = None
         if getattr(self, "_gf", None) is not None:
             self._gf.close()
-        try:
-            os.unlink(self._work)
-        except OSError:
-            pass
-        guardian.unwatch(self._work)
-        self._lock.release()
+        self._release(remove=True)
 
-    def _abandon(self) -> None:
-        """Nothing usable was written: remove the partial file, keep any old one."""
-        if self._work != self.path:
+    def _release(self, *, remove: bool) -> None:
+        """Let go of the work file (the run itself, or its ``.partial`` twin): delete it if ``remove``,
+        stop the guardian watching it, free the writer's lock."""
+        if remove:
             try:
                 os.unlink(self._work)
             except OSError:
