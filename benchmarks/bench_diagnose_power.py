@@ -224,13 +224,19 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
 # one dataset: generate, play back, calibrate + diagnose, score
 # ------------------------------------------------------------------------------------------
 def acquire(case: Case, work: Path, workers) -> list[Path]:
-    """The dataset's field-like runs, recorded through the simulated cDAQ into ``work/acquired``."""
+    """The dataset's field-like runs, recorded through the simulated cDAQ into ``work/acquired``
+    (reused when a complete recording of the same case is there: ``--acquire-only`` made it)."""
     from drillrig.hidden_data import play_back, write_hidden_dataset
 
+    done = work / "acquired" / "complete.json"
+    this = json.loads(json.dumps(asdict(case), default=str))
+    if done.exists() and json.loads(done.read_text()).get("case") == this:
+        return [work / "acquired" / name for name in json.loads(done.read_text())["runs"]]
     field_runs = write_hidden_dataset(work / "field", case.spec(), steady_s=STEADY_S, workers=workers)
     (work / "acquired").mkdir(parents=True, exist_ok=True)
     acquired = [play_back(f, work / "acquired" / f.name) for f in field_runs]
     shutil.rmtree(work / "field")
+    done.write_text(json.dumps({"case": this, "runs": [a.name for a in acquired]}))
     return acquired
 
 
@@ -378,27 +384,27 @@ def table(records: list[dict]) -> str:
 
 
 def reduced(todo: list[Case]) -> list[Case]:
-    """The set a working session can afford (~19 datasets), every category in it, interleaved so a
-    run stopped early still has each: at the lowest nuisance level every effect at its middle
-    strength, 3 controls, the 1.5 m undulation and the boom vibration (one line moving with speed,
-    one at a fixed frequency); at each higher level a control, the first two effects (by name) at
-    their middle strength and the undulation."""
+    """The set a working session can afford (32 datasets, about 1.5 h), every category in it,
+    interleaved so a run stopped early still has each: at the lowest nuisance level every effect at
+    its middle strength, the 6 controls and the 4 outside inputs; at each higher level 4 controls,
+    the 4 outside inputs and the first 4 effects (by name) at their middle strength.  The weak and
+    strong strengths are left to the full set."""
     lo = min(c.level for c in todo)
-    low, high = [c for c in todo if c.level == lo], [c for c in todo if c.level > lo]
-    eff = [c for c in low if c.group == "effect" and c.strength == "middle"]
-    ctl = [c for c in low if c.group == "control"][:3]
-    out = [c for c in low if c.group == "outside" and c.name.split("_outside_")[1] in ("undulation", "boom_vibration")]
-    hi = []
-    for level in sorted({c.level for c in high}):
-        at = [c for c in high if c.level == level]
-        hi += [next(c for c in at if c.group == "control"),
-               *[c for c in at if c.group == "effect" and c.strength == "middle"][:2],
-               next(c for c in at if c.name.endswith("_outside_undulation"))]
-    # interleaved so a run stopped early has every category: the three controls and both outside
-    # inputs within the first nine, a higher nuisance level's control by the eleventh
-    picked = [ctl[0], eff[0], out[0], eff[1], ctl[1], eff[2], out[1], eff[3], ctl[2], eff[4], *hi[:1], eff[5],
-              eff[6], *hi[1:2]]
-    return picked + [c for c in eff + hi if c not in picked]
+    picked = []
+    for level in sorted({c.level for c in todo}):
+        at = [c for c in todo if c.level == level]
+        eff = [c for c in at if c.group == "effect" and c.strength == "middle"]
+        ctl = [c for c in at if c.group == "control"]
+        out = [c for c in at if c.group == "outside"]
+        if level > lo:
+            eff, ctl = eff[:4], ctl[:4]
+        # round robin over the groups: controls, effects and outside inputs from the start
+        groups = [ctl, eff, out]
+        while any(groups):
+            for g in groups:
+                if g:
+                    picked.append(g.pop(0))
+    return picked
 
 
 def full_run_estimate(records: list[dict], n_total: int) -> str:
@@ -420,7 +426,7 @@ def main() -> None:
     ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
     ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
     ap.add_argument("--reduced", action="store_true",
-                    help="the ~19 datasets a session can afford, every category represented (see reduced())")
+                    help="the 32 datasets a session can afford, every category represented (see reduced())")
     ap.add_argument("--list", action="store_true", help="list the datasets and exit")
     ap.add_argument("--table", action="store_true", help="print the table of the cached results and exit")
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
@@ -429,6 +435,8 @@ def main() -> None:
                          "smallest exact 5 %% Monte-Carlo test: the threshold is the largest of 19 null gains)")
     ap.add_argument("--scheduler", help="a Dask scheduler address for the simulations")
     ap.add_argument("--keep-runs", action="store_true", help="keep each dataset's acquired runs")
+    ap.add_argument("--acquire-only", action="store_true",
+                    help="only make and record the datasets (a later run diagnoses them without recording again)")
     args = ap.parse_args()
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
@@ -461,6 +469,11 @@ def main() -> None:
         return
     from drillrig.progress import progress
 
+    if args.acquire_only:
+        for case in progress(todo, desc="recording", unit="dataset"):
+            if not (cache / "results" / f"{case.name}.json").exists():
+                acquire(case, cache / "work" / case.name, args.workers)
+        return
     records = []
     for case in progress(todo, desc="datasets", unit="dataset"):
         t = time.perf_counter()

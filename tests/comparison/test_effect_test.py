@@ -67,10 +67,9 @@ def analyse(log_y, rng, n_boot=100, alpha=0.05):
     # the null: data from the calibrated baseline at fresh "seeds"
     s_cal = spectrum(z_cal)
     reps = np.log(s_cal[None] * rng.chisquare(NU, (n_boot,) + log_y.shape) / NU)
-    gains, objective = effect_test.null_gains(reps, base, grids, model(z_cal))
-    thr = effect_test.threshold(gains, alpha, objective)
+    thr = effect_test.threshold(effect_test.null_gains(reps, base, grids, model(z_cal)), alpha)
     bf = effect_test.baseline_fit(log_y[None], base, model(z_cal))
-    gains = np.array([effect_test.fit_candidate(log_y[None], base, g, bf).gain[0] for g in grids])
+    gains = np.array([thr.statistic(effect_test.fit_candidate(log_y[None], base, g, bf))[0] for g in grids])
     return gains, thr, grids
 
 
@@ -142,3 +141,40 @@ def test_the_grid_interpolates_between_its_points_and_holds_effect_off():
     vals, out = g.interpolate(np.array([0.0, 0.5, 1.5, 2.0, 9.0]))
     assert vals == pytest.approx([0.0, 0.5, 2.0, 3.0, 3.0])
     assert out[:, 0, 0, 0] == pytest.approx([0.0, 0.5, 1.5, 2.0, 2.0])
+
+
+def _with_unmodelled_lines(rng, z_true, amplitude, effect=None, value=0.0):
+    """Data whose truth has narrow fixed-frequency lines no baseline parameter and no candidate makes
+    (a model-form misfit): the calibrated baseline leaves excess deviance a null from it lacks."""
+    lines = np.zeros(F.size)
+    lines[[3, 9, 15, 19]] = amplitude
+    s = spectrum(z_true, effect, value) * (1.0 + lines)
+    return np.log(s * rng.chisquare(NU, (4, 2, F.size)) / NU)
+
+
+def test_the_dispersion_discounts_a_candidate_that_only_trades_part_of_an_unmodelled_misfit(monkeypatch):
+    """Quasi-likelihood: the gain ÷ the dispersion φ the fit leaves.  On data with an unmodelled misfit
+    the broadband and tilt candidates soak up a little of it and pass the raw threshold often; with
+    the dispersion they pass it markedly less often, while a planted line on the same misfit (which
+    leaves φ as it was) is still found."""
+    def significant_share(scaled: bool, effect=None, value=0.0, n=30):
+        if not scaled:
+            monkeypatch.setattr(effect_test, "dispersion", lambda held, ref: np.ones_like(np.asarray(held, float)))
+        rng = np.random.default_rng(1)
+        hits = 0
+        for _ in range(n):
+            gains, thr, _ = analyse(_with_unmodelled_lines(rng, rng.uniform(-1.0, 1.0, 2), 3.0, effect, value), rng,
+                                    n_boot=40)
+            hits += (gains.max() > thr.value) if effect is None else (np.argmax(gains) == 0 and gains[0] > thr.value)
+        monkeypatch.undo()
+        return hits / n
+
+    with_dispersion, without = significant_share(True), significant_share(False)
+    assert without > 0.4                         # the raw gain is fooled by the misfit
+    assert with_dispersion < without - 0.15      # the dispersion removes a good part of that
+    assert significant_share(True, "line", 0.4, n=10) >= 0.9
+
+
+def test_the_dispersion_is_one_for_a_right_model_and_the_ratio_above():
+    assert effect_test.dispersion([90.0, 100.0, 130.0], 100.0).tolist() == [1.0, 1.0, 1.3]
+    assert effect_test.dispersion([50.0], 0.0).tolist() == [1.0]     # no reference: no scaling

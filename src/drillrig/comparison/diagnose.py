@@ -140,7 +140,7 @@ class CandidateResult:
     before_per_run_db: list[float]
     after_per_run_db: list[float]
     held_out_params: list[float]
-    gain: float                     # held-out log-likelihood gain × 2 (deviance units)
+    gain: float                     # the test statistic: held-out gain / dispersion (deviance units)
     in_sample_gain: float
     p_value: float                  # family-wise, from the bootstrap null
     significant: bool
@@ -151,6 +151,8 @@ class CandidateResult:
     evaluations: list[dict] = field(default_factory=list)
     failures: list[dict] = field(default_factory=list)
     verified: dict | None = None
+    raw_gain: float = float("nan")   # held-out log-likelihood gain × 2, before the dispersion
+    dispersion: float = 1.0          # φ ≥ 1 the fit leaves (effect_test: overdispersion)
 
     @property
     def improvement_db(self) -> float:
@@ -340,18 +342,19 @@ class Diagnosis:
             added = r.model_effects[len(self.rounds[0].model_effects):]
             head = "candidates on the calibrated baseline" if k == 0 else \
                 f"round {k + 1}: on top of {', '.join(e[0] for e in added)}"
-            lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out) against the threshold "
+            lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out, ÷ the dispersion φ the "
+                          f"fit leaves) against the threshold "
                           f"{r.threshold:.1f} ({100 * r.alpha:g} % false-positive rate over the family, from "
                           f"{r.n_null} null replicates ± {100 * _mc_error(r.alpha, r.n_null):.1f} %)",
                       f"baseline deviance {r.objective:.0f}; a right model leaves about {r.null_objective:.0f}",
-                      f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'p':>7} {'explains':>8} "
-                      f"{'before → after dB':>18}  verdict"]
+                      f"{'rank':>4}  {'effect':<28} {'fitted':<36} {'gain':>8} {'φ':>5} {'p':>7} {'explains':>8} "
+                      f"{'before → after dB (held out)':>28}  verdict"]
             for i, c in enumerate(r.ranking, 1):
                 verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
                 gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
-                lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.p_value:7.3g} "
-                             f"{100 * c.explained:7.0f}% {c.error_before_db:7.2f} → {c.error_after_db:6.2f}   "
-                             f"{verdict}")
+                lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.dispersion:5.2f} "
+                             f"{c.p_value:7.3g} {100 * c.explained:7.0f}% {c.error_before_db:7.2f} → "
+                             f"{c.error_after_db:6.2f}   {verdict}")
             fails = [(c, f) for c in r.ranking for f in c.failures]
             if fails:
                 lines += ["", "failed model runs:"] + [f"  {c.effect} at {f['value_text']}: {f['message']}"
@@ -503,6 +506,19 @@ def _lsd_per_run(log_x: np.ndarray, log_y: np.ndarray) -> np.ndarray:
     return np.sqrt(np.mean((DB * (log_x - log_y)) ** 2, axis=-1)).mean(axis=-1)
 
 
+def _held_out_baseline_db(log_y: np.ndarray, base: effect_test.Baseline, log_x0: np.ndarray) -> np.ndarray:
+    """Summary error per run (dB) of the baseline refitted without that run: the "before" that a
+    candidate's held-out "after" is compared with (an in-sample before would favour the baseline)."""
+    n_runs = log_y.shape[0]
+    out = np.empty(n_runs)
+    for k in range(n_runs):
+        fit = np.arange(n_runs) != k
+        _, delta, _ = effect_test.refit(log_y, log_x0, base, fit if fit.any() else ~fit)
+        lx = log_x0 + np.einsum("rsbp,p->rsb", base.jacobian, delta) if base.n_params else log_x0
+        out[k] = _lsd_per_run(lx[k:k + 1], log_y[k:k + 1])[0]
+    return out
+
+
 class _Engine:
     """One diagnosis' simulations: the target, the pool and the cached model evaluations."""
 
@@ -630,10 +646,10 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
     # the null
     reps = engine.null_replicates(z, s.bootstrap, s.null_first_seed + 10_000 * round_index)
     t_null_sim = time.perf_counter()
-    null, null_objective = effect_test.null_gains(reps, base, grids, x0)
-    thr = effect_test.threshold(null, s.alpha, null_objective)
+    null = effect_test.null_gains(reps, base, grids, x0)
+    thr = effect_test.threshold(null, s.alpha)
     base_objective = float(bf[0][0])
-    before = _lsd_per_run(x0, engine.log_y)
+    before = _held_out_baseline_db(engine.log_y, base, x0)
     ranking = []
     for g in grids:
         eff, main, units, bounds, values, failures, (lo_i, hi_i) = info[g.name]
@@ -667,7 +683,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
         pushed = [k for k, zk in zip(cal.keys, zfit) if abs(zk) >= 1.98 and abs(z[cal.keys.index(k)]) < 1.98]
         if pushed:
             reasons.append(f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range")
-        gain = float(f.gain[0])
+        gain = float(thr.statistic(f)[0])
         significant = bool(gain > thr.value and f.u[0] != g.off)
         ev = [{"value": float(v), "objective": float(o)} for v, o in
               zip(g.interpolate(f.u_grid)[0], f.profile[0])]
@@ -679,10 +695,11 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             in_sample_gain=float(f.in_sample_gain[0]), p_value=thr.p_value(gain), significant=significant,
             suspect=bool(reasons), suspect_reason="; ".join(reasons),
             baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
-            explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures))
+            explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures,
+            raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0])))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
-                s.alpha, base_objective, float(np.median(null_objective)))
+                s.alpha, base_objective, float(np.median(null.baseline_objective)))
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_sim - t_grid}
     return rnd, {"x0": x0, "J": J, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}

@@ -19,6 +19,17 @@ compared; the gain is the sum over runs of baseline − candidate deviance (= 2 
 log-likelihood ratio).  A flexible effect that fits each run's noise gains nothing on the runs it
 did not see.
 
+**Overdispersion.** A calibrated baseline never fits field data as well as it fits its own
+simulations: masses, tires and soil enter through a linearised refit, and what no parameter can
+make stays as excess deviance.  A flexible candidate then gains by trading that misfit for a
+smaller one, and a null drawn from the baseline has no such misfit to trade.  So the statistic is
+the quasi-likelihood one (McCullagh & Nelder 1989, §9.2; the F-test with estimated dispersion):
+the gain divided by the dispersion ``φ = max(1, D₁ / D_null)`` that the candidate leaves, ``D₁``
+its held-out deviance and ``D_null`` the baseline's median held-out deviance on the null data (what
+a right model leaves).  The missing effect leaves ``φ ≈ 1`` and keeps its gain; an effect that only
+absorbs part of a misfit leaves ``φ > 1`` and is discounted by it.  The null replicates go through
+the same statistic, so its false-positive rate stays the measured one.
+
 **Null distribution.** The threshold is measured, not assumed: data are simulated from the
 calibrated baseline at fresh seeds, processed the same way, and put through the same test
 (:func:`null_gains`, which needs no further simulation: the grids and ``J`` do not depend on the
@@ -151,6 +162,11 @@ class CandidateFit:
     profile: np.ndarray = field(default=None, repr=False)   # (sets, n_u) objective over the u grid
     u_grid: np.ndarray = field(default=None, repr=False)
 
+    @property
+    def held_out_total(self) -> np.ndarray:
+        """(sets,) the candidate's held-out deviance summed over runs (``D₁`` of the dispersion)."""
+        return self.held_out_deviance.sum(axis=1)
+
 
 def subgrid(n_values: int, per_segment: int = 8) -> np.ndarray:
     """The grid coordinates ``u`` at which a candidate is evaluated (every grid point and between)."""
@@ -194,31 +210,72 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
                         held_dev, base_held, profile=obj, u_grid=u)
 
 
+def dispersion(held_out_deviance, reference: float) -> np.ndarray:
+    """Quasi-likelihood dispersion ``φ = max(1, D₁ / D_null)`` of a fit whose held-out deviance is
+    ``held_out_deviance``, against ``reference`` = what a right model leaves (module docstring)."""
+    return np.maximum(np.asarray(held_out_deviance, dtype=float) / reference, 1.0) if reference > 0 else \
+        np.ones_like(np.asarray(held_out_deviance, dtype=float))
+
+
+@dataclass(frozen=True)
+class Null:
+    """The test on ``B`` null data sets: each candidate's raw held-out ``gain`` and held-out deviance
+    ``held_out`` (B, n_candidates), the baseline's objective (deviance + prior, all runs) and held-out
+    deviance (B,)."""
+
+    gain: np.ndarray
+    held_out: np.ndarray
+    baseline_objective: np.ndarray
+    baseline_held_out: np.ndarray
+
+    @property
+    def reference(self) -> float:
+        """``D_null``: the baseline's median held-out deviance when it is right."""
+        return float(np.median(self.baseline_held_out)) if self.baseline_held_out.size else 0.0
+
+    @property
+    def statistic(self) -> np.ndarray:
+        """(B, n_candidates) the dispersion-adjusted gains the threshold is taken from."""
+        return self.gain / dispersion(self.held_out, self.reference)
+
+
 def null_gains(replicates: np.ndarray, base: Baseline, grids: list[Grid], log_x0: np.ndarray,
-               per_segment: int = 4, chunk: int = 25) -> tuple[np.ndarray, np.ndarray]:
-    """Held-out gain of each candidate on each null data set ``(n_replicates, n_candidates)``, and the
-    baseline's own objective (deviance + prior) on each ``(n_replicates,)``: what a model that is
-    right leaves.
+               per_segment: int = 4, chunk: int = 25) -> Null:
+    """The test on each null data set (:class:`Null`): what a model that is right leaves.
 
     ``replicates`` (B, runs, signals, bins) are ``ln Y`` of data simulated from the calibrated
     baseline (fresh seeds), processed as the measurement was."""
-    out = np.empty((replicates.shape[0], len(grids)))
-    base_obj = np.empty(replicates.shape[0])
-    for s in range(0, replicates.shape[0], chunk):
+    n = replicates.shape[0]
+    gain, held = np.empty((n, len(grids))), np.empty((n, len(grids)))
+    base_obj, base_held = np.empty(n), np.empty(n)
+    for s in range(0, n, chunk):
         ys = replicates[s:s + chunk]
         bf = baseline_fit(ys, base, log_x0)
-        base_obj[s:s + chunk] = bf[0]
+        base_obj[s:s + chunk], base_held[s:s + chunk] = bf[0], bf[1].sum(axis=1)
         for c, g in enumerate(grids):
-            out[s:s + chunk, c] = fit_candidate(ys, base, g, bf, per_segment).gain
-    return out, base_obj
+            f = fit_candidate(ys, base, g, bf, per_segment)
+            gain[s:s + chunk, c], held[s:s + chunk, c] = f.gain, f.held_out_total
+    return Null(gain, held, base_obj, base_held)
+
+
 @dataclass(frozen=True)
 class Threshold:
-    """The significance threshold of the largest held-out gain over the candidates, from its null."""
+    """The significance threshold of the largest dispersion-adjusted held-out gain over the candidates,
+    from its null."""
 
     alpha: float
     value: float
-    null_max: np.ndarray            # (B,) the largest gain of each null replicate
+    null_max: np.ndarray            # (B,) the largest statistic of each null replicate
     null_objective: np.ndarray = field(default_factory=lambda: np.zeros(0))   # (B,) baseline objective
+    reference: float = 0.0          # D_null of the dispersion
+
+    def statistic(self, fit: CandidateFit) -> np.ndarray:
+        """The dispersion-adjusted held-out gain of ``fit`` (sets,), as the null's were computed."""
+        return fit.gain / self.dispersion(fit)
+
+    def dispersion(self, fit: CandidateFit) -> np.ndarray:
+        """``φ`` (sets,) the candidate's fit leaves."""
+        return dispersion(fit.held_out_total, self.reference)
 
     def explained(self, objective_before: float, objective_after: float) -> float:
         """The share of the baseline's excess over a right model (its objective minus the null's
@@ -227,10 +284,10 @@ class Threshold:
         excess = objective_before - (float(np.median(self.null_objective)) if self.null_objective.size else 0.0)
         return float((objective_before - objective_after) / excess) if excess > 0 else 0.0
 
-    def p_value(self, gain: float) -> float:
-        """Family-wise p-value of a gain: the share of null replicates whose largest gain reaches it
+    def p_value(self, statistic: float) -> float:
+        """Family-wise p-value of a statistic: the share of null replicates whose largest one reaches it
         (with the observed one counted, so never 0)."""
-        return float((1 + np.sum(self.null_max >= gain)) / (1 + self.null_max.size))
+        return float((1 + np.sum(self.null_max >= statistic)) / (1 + self.null_max.size))
 
     @property
     def monte_carlo_error(self) -> float:
@@ -238,9 +295,10 @@ class Threshold:
         return float(np.sqrt(self.alpha * (1 - self.alpha) / max(self.null_max.size, 1)))
 
 
-def threshold(null: np.ndarray, alpha: float, null_objective: np.ndarray | None = None) -> Threshold:
-    """The (1 − alpha) quantile of the largest gain over candidates (``null``: (B, n_candidates)),
-    floored at 0 (a candidate must at least improve the held-out likelihood)."""
-    mx = null.max(axis=1) if null.size else np.zeros(0)
+def threshold(null: Null, alpha: float) -> Threshold:
+    """The (1 − alpha) quantile of the largest dispersion-adjusted gain over candidates, floored at 0
+    (a candidate must at least improve the held-out likelihood)."""
+    stat = null.statistic
+    mx = stat.max(axis=1) if stat.size else np.zeros(0)
     value = float(np.quantile(mx, 1.0 - alpha, method="higher")) if mx.size else np.inf
-    return Threshold(alpha, max(value, 0.0), mx, np.zeros(0) if null_objective is None else null_objective)
+    return Threshold(alpha, max(value, 0.0), mx, null.baseline_objective, null.reference)
