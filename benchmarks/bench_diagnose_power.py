@@ -244,8 +244,9 @@ def diagnose_runs(runs: list[Path], args) -> dict:
     """Calibrate and diagnose through diagnose's public API; the JSON a user would get."""
     from drillrig.comparison import diagnose
 
+    # one round: the benchmark scores the first round's choice (forward selection has its own test)
     d = diagnose([str(r) for r in runs], workers=args.workers, scheduler=args.scheduler, progress=False,
-                 bootstrap=args.bootstrap)
+                 bootstrap=args.bootstrap, max_effects=1)
     return d.to_json()
 
 
@@ -384,10 +385,10 @@ def table(records: list[dict]) -> str:
 
 
 def reduced(todo: list[Case]) -> list[Case]:
-    """The set a working session can afford (32 datasets, about 1.5 h), every category in it,
+    """The set a working session can afford (30 datasets, about 2 h), every category in it,
     interleaved so a run stopped early still has each: at the lowest nuisance level every effect at
-    its middle strength, the 6 controls and the 4 outside inputs; at each higher level 4 controls,
-    the 4 outside inputs and the first 4 effects (by name) at their middle strength.  The weak and
+    its middle strength, the 6 controls and the 4 outside inputs; at each higher level 3 controls,
+    the 4 outside inputs and the first 3 effects (by name) at their middle strength.  The weak and
     strong strengths are left to the full set."""
     lo = min(c.level for c in todo)
     picked = []
@@ -397,7 +398,7 @@ def reduced(todo: list[Case]) -> list[Case]:
         ctl = [c for c in at if c.group == "control"]
         out = [c for c in at if c.group == "outside"]
         if level > lo:
-            eff, ctl = eff[:4], ctl[:4]
+            eff, ctl = eff[:3], ctl[:3]
         # round robin over the groups: controls, effects and outside inputs from the start
         groups = [ctl, eff, out]
         while any(groups):
@@ -426,7 +427,7 @@ def main() -> None:
     ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
     ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
     ap.add_argument("--reduced", action="store_true",
-                    help="the 32 datasets a session can afford, every category represented (see reduced())")
+                    help="the 30 datasets a session can afford, every category represented (see reduced())")
     ap.add_argument("--list", action="store_true", help="list the datasets and exit")
     ap.add_argument("--table", action="store_true", help="print the table of the cached results and exit")
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
