@@ -121,3 +121,18 @@ def test_unknown_table_lists_known_names(data):
 def test_unknown_or_misplaced_table_keys_are_errors_with_the_closest_spelling(extra, match):
     with pytest.raises(CalibrationError, match=match):
         Calibration.from_text(BASE + extra, "t", where="t.yaml")
+
+
+def test_a_linear_table_applied_after_a_linear_filter_equals_filtering_the_calibrated_samples():
+    """What lets processing calibrate the 100 Hz samples: the gain scales, the offset passes with the DC gain."""
+    from drillrig.processing.filters import decimate, design_decimation
+
+    linear = Calibration.from_text(BASE + "form: linear\ngain: -3.5\noffset: 1234.5\n", "x")
+    raw = np.random.default_rng(4).uniform(0.5, 3.5, 20_013).astype(np.float32)
+    plan = design_decimation(2000.0, 100.0)
+    expected = decimate(linear.apply(raw), 2000.0, design=plan)[0]
+    got = linear.apply_filtered(decimate(raw, 2000.0, design=plan)[0], plan.dc_gain)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
+    table = Calibration.from_text(BASE + "form: table\nraw: [0.0, 1.0, 4.0]\neng: [1.0, 3.0, 10.0]\n", "t")
+    with pytest.raises(CalibrationError, match="does not commute"):
+        table.apply_filtered(raw, 1.0)

@@ -143,6 +143,28 @@ class Calibration:
         raw = np.asarray(raw)
         return (raw < lo) | (raw > hi) | ~np.isfinite(raw)
 
+    def check(self, raw: np.ndarray, *, channel: str = "", on_out_of_range: str = "error") -> None:
+        """Flag samples of ``raw`` outside ``valid_raw_range`` (or not finite): ``"error"`` raises
+        :class:`CalibrationError`, ``"warn"`` warns (:class:`CalibrationRangeWarning`), ``"ignore"``
+        lets them pass.  :meth:`apply` checks first; this checks without converting."""
+        check_choice(on_out_of_range, OUT_OF_RANGE_POLICIES, "on_out_of_range")
+        raw = np.asarray(raw)
+        lo, hi = self.valid_raw_range
+        # two reductions decide the common case (NaN propagates into min and max and fails the test)
+        if raw.size == 0 or bool(raw.min() >= lo and raw.max() <= hi):
+            return
+        bad = self.out_of_range(raw)
+        n_bad = int(np.count_nonzero(bad))
+        first = int(np.argmax(bad))
+        msg = (f"channel {channel or '?'} (calibration {self.name!r}): {n_bad} of {raw.size} raw samples "
+               f"outside the valid range [{lo}, {hi}] {self.raw_units}; first at sample {first} "
+               f"(value {raw[first]!r})")
+        if on_out_of_range == "error":
+            raise CalibrationError(msg + ". Check the sensor and wiring, or process with out-of-range "
+                                         "samples flagged (on_out_of_range='warn').")
+        if on_out_of_range == "warn":
+            warnings.warn(msg, CalibrationRangeWarning, stacklevel=3)
+
     def apply(self, raw: np.ndarray, *, channel: str = "", on_out_of_range: str = "error") -> np.ndarray:
         """Engineering values (float64) of ``raw`` (any float or integer array, e.g. float32 as stored).
 
@@ -150,25 +172,10 @@ class Calibration:
         ``"warn"`` warns (:class:`CalibrationRangeWarning`) and, for tables, returns NaN there
         rather than extrapolating; ``"ignore"`` does the same silently.
         """
-        check_choice(on_out_of_range, OUT_OF_RANGE_POLICIES, "on_out_of_range")
         raw = np.asarray(raw)
         if raw.dtype.kind != "f":
             raw = raw.astype(np.float64)
-        lo, hi = self.valid_raw_range
-        # two reductions decide the common case (NaN propagates into min and max and fails the test)
-        in_range = raw.size == 0 or bool(raw.min() >= lo and raw.max() <= hi)
-        if not in_range:
-            bad = self.out_of_range(raw)
-            n_bad = int(np.count_nonzero(bad))
-            first = int(np.argmax(bad))
-            msg = (f"channel {channel or '?'} (calibration {self.name!r}): {n_bad} of {raw.size} raw samples "
-                   f"outside the valid range [{lo}, {hi}] {self.raw_units}; first at sample {first} "
-                   f"(value {raw[first]!r})")
-            if on_out_of_range == "error":
-                raise CalibrationError(msg + ". Check the sensor and wiring, or process with out-of-range "
-                                             "samples flagged (on_out_of_range='warn').")
-            if on_out_of_range == "warn":
-                warnings.warn(msg, CalibrationRangeWarning, stacklevel=2)
+        self.check(raw, channel=channel, on_out_of_range=on_out_of_range)
         if self.form == "linear":    # float64 out, float32 raw data converted on the fly (exactly)
             eng = np.multiply(raw, self.gain, dtype=np.float64)
             eng += self.offset
@@ -177,6 +184,18 @@ class Calibration:
         if self.form == "polynomial":
             return np.polynomial.polynomial.polyval(raw, self.coefficients)
         return np.interp(raw, self.table_raw, self.table_eng, left=np.nan, right=np.nan)
+
+    def apply_filtered(self, filtered_raw: np.ndarray, dc_gain: float) -> np.ndarray:
+        """A linear table applied to raw samples already passed through a linear filter of DC gain
+        ``dc_gain``: ``gain * y + offset * dc_gain``, equal (up to rounding) to filtering the
+        calibrated samples, as filtering ``gain * raw + offset`` scales the signal by the gain and
+        passes the offset scaled by the DC gain.  Check the raw samples with :meth:`check` first."""
+        if self.form != "linear":
+            raise CalibrationError(f"calibration {self.name!r} is a {self.form}, which does not commute with "
+                                   f"filtering; apply it to the raw samples (Calibration.apply)")
+        eng = np.multiply(filtered_raw, self.gain, dtype=np.float64)
+        eng += self.offset * dc_gain
+        return eng
 
     def inverse(self, eng: np.ndarray) -> np.ndarray:
         """Raw values that give ``eng`` (used to play engineering-unit scenarios back as raw signals)."""

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy import signal as sps
 from scipy import special
 
 from drillrig.errors import DrillrigError
@@ -108,6 +109,21 @@ def test_channels_are_filtered_independently_and_length_is_ceil_n_over_ratio():
     assert y.shape == (3, 1001) and y.dtype == np.float64
     for row_in, row_out in zip(x, y):
         np.testing.assert_allclose(decimate(row_in, FS_IN)[0], row_out, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("design", ["default", "thesis30"])
+def test_record_ends_are_extended_by_odd_reflection_whatever_the_length(design):
+    """Against each stage applied to an explicitly padded record (np.pad, odd reflection), from 1 sample on."""
+    plan = design_decimation(FS_IN, FS_OUT, design)
+    rng = np.random.default_rng(2)
+    for n in (*range(1, 45), 1000, 20_013):
+        x = expected = rng.standard_normal((2, n))
+        for s in plan.stages:
+            q, n_out = s.delay_samples // s.factor, -(-expected.shape[-1] // s.factor)
+            padded = np.pad(expected, [(0, 0), (s.delay_samples, s.delay_samples)], mode="reflect",
+                            reflect_type="odd")
+            expected = sps.upfirdn(s.taps, padded, down=s.factor, axis=-1)[:, 2 * q: 2 * q + n_out]
+        np.testing.assert_allclose(decimate(x, FS_IN, design=plan)[0], expected, rtol=0, atol=1e-12)
 
 
 def test_other_integer_ratios_and_identity():

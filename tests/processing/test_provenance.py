@@ -50,3 +50,13 @@ def test_arrays_are_summarised_not_stored():
         _cache: dict = field(default_factory=dict)
 
     assert summarise(Geometry(0.3)) == {"length_m": 0.3}
+
+
+def test_a_step_that_states_its_method_records_it_beside_its_arguments():
+    @processing_step("convert", method="applied after decimation")
+    def convert(chain, *, gain):
+        return gain
+
+    chain = Chain()
+    convert(chain, gain=2.0)
+    assert chain.provenance == [{"step": "convert", "params": {"gain": 2.0}, "method": "applied after decimation"}]

@@ -130,6 +130,11 @@ class DecimationDesign:
         return float(sum(s.ripple_db for s in self.stages))
 
     @property
+    def dc_gain(self) -> float:
+        """Gain of the cascade at 0 Hz (the product of the stages' tap sums; 1 within the passband deviation)."""
+        return float(np.prod([s.taps.sum() for s in self.stages]))
+
+    @property
     def alias_attenuation_db(self) -> float:
         """Lower bound on rejection of content that would fold into the passband."""
         return float(min((s.attenuation_db for s in self.stages), default=math.inf))
@@ -280,10 +285,12 @@ def _apply_stage(x: np.ndarray, stage: DecimationStage) -> np.ndarray:
     d, delay = stage.factor, stage.delay_samples
     q = delay // d
     n_out = -(-x.shape[-1] // d)
-    padded = np.pad(x, [(0, 0)] * (x.ndim - 1) + [(delay, delay)], mode="reflect", reflect_type="odd")
-    # y[m] is centred on padded[m d - delay] = x[(m - 2 q) d]
-    y = signal.upfirdn(stage.taps, padded, up=1, down=d, axis=-1)
-    return y[..., 2 * q: 2 * q + n_out]
+    # upfirdn extends the record by odd reflection ("antireflect", np.pad's reflect_type="odd") as it
+    # filters, so no padded copy of the full-rate record is made; y[m] is centred on x[m d - delay].
+    # One sample reflects to a constant, which "edge" gives: scipy 1.17 dies of SIGFPE reflecting it.
+    mode = "antireflect" if x.shape[-1] > 1 else "edge"
+    y = signal.upfirdn(stage.taps, x, up=1, down=d, axis=-1, mode=mode)
+    return y[..., q: q + n_out]
 
 
 @renamed_parameters(fs_in_hz="sample_rate_hz", fs_out_hz="output_rate_hz")

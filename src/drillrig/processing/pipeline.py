@@ -8,6 +8,7 @@ parameters in the run's provenance.  Raw data are read, never written.
 """
 from __future__ import annotations
 
+import functools
 import logging
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -15,7 +16,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from drillrig.calibration import CalibrationSet
+from drillrig.calibration import Calibration, CalibrationSet
 from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.daqconfig import DaqConfig
 from drillrig.errors import DrillrigError, RunFileError
@@ -120,7 +121,7 @@ class _Chain:
     attrs: dict[str, dict] = field(default_factory=dict)
     provenance: list[dict] = field(default_factory=list)
     events: list[tuple[float, str, str]] = field(default_factory=list)
-    calibrated: dict = field(default_factory=dict)      # signal -> () -> engineering units, full rate
+    calibrated: dict = field(default_factory=dict)      # signal -> (decimation design) -> engineering units
 
     @property
     def duration_s(self) -> float:
@@ -128,12 +129,20 @@ class _Chain:
 
 
 # -- the steps (each records its name and arguments, drillrig.processing.provenance) -------------
-@processing_step("calibrate", skip=("run", "cfg", "calibrations"))
+#: How the calibrate step's tables are applied (recorded with the step): a linear table commutes with the
+#: FIR decimation, so it is applied to the decimated samples (20 times fewer from 2 kHz), not the raw ones.
+CALIBRATE_METHOD = ("raw samples range-checked at the raw rate; a linear table (gain, offset) applied after "
+                    "decimation, as gain * y + offset * (the FIR cascade's DC gain), equal up to rounding to "
+                    "decimating the calibrated samples (FIR decimation is linear); polynomial and table forms "
+                    "applied to the raw samples, before decimation")
+
+
+@processing_step("calibrate", skip=("run", "cfg", "calibrations"), method=CALIBRATE_METHOD)
 def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet, *, tables: dict[str, str],
                on_out_of_range: str) -> float:
     """Check every raw channel against its calibration table (``tables``: channel -> table); the
-    conversion itself runs channel by channel in :func:`_decimate`, so memory holds one full-rate
-    channel at a time.  Returns the raw sample rate (Hz)."""
+    conversion itself runs channel by channel in :func:`_decimate` (:func:`_calibrated_channel`), so
+    memory holds one full-rate channel at a time.  Returns the raw sample rate (Hz)."""
     run.require_raw([c.name for c in cfg.channels])
     channel_stats = {c.name: run.raw_stats(c.name) for c in cfg.channels}
     check_equal_lengths({k: s.n_samples for k, s in channel_stats.items()}, str(run.path), exc=RunFileError)
@@ -149,28 +158,37 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
         elif stats.sample_rate_hz != rate_hz:
             raise RunFileError(f"{run.path}: /raw/{c.name} is sampled at {stats.sample_rate_hz} Hz, "
                                f"other channels at {rate_hz} Hz; one task clock is expected")
-        chain.calibrated[c.signal] = (lambda c=c, table=table: table.apply(  # float32 as stored -> float64
-            run.raw(c.name, dtype=None).data, channel=c.name, on_out_of_range=on_out_of_range))
+        chain.calibrated[c.signal] = functools.partial(_calibrated_channel, run, c.name, table, on_out_of_range)
         chain.attrs[c.signal] = {"units": table.units, "raw_channel": c.name, "sensor": c.sensor,
                                  "calibration_status": table.status}
     return rate_hz
 
 
+def _calibrated_channel(run, channel: str, table: Calibration, on_out_of_range: str,
+                        plan: filters.DecimationDesign) -> np.ndarray:
+    """``/raw/<channel>`` in engineering units at the output rate of ``plan`` (as :data:`CALIBRATE_METHOD`)."""
+    raw = run.raw(channel, dtype=None).data          # float32 as stored; decimate converts it to float64 (exactly)
+    if table.form != "linear":
+        return filters.decimate(table.apply(raw, channel=channel, on_out_of_range=on_out_of_range),
+                                plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
+    table.check(raw, channel=channel, on_out_of_range=on_out_of_range)
+    y = filters.decimate(raw, plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
+    return table.apply_filtered(y, plan.dc_gain)
+
+
 @processing_step("decimate")
 def _decimate(chain: _Chain, *, sample_rate_hz: float, output_rate_hz: float = PROCESSED_RATE_HZ, design: str):
-    """FIR low-pass and decimate every calibrated channel (:func:`filters.decimate`); equal lengths.
+    """FIR low-pass and decimate every channel (:func:`filters.decimate`), calibrated as the calibrate
+    step records (:data:`CALIBRATE_METHOD`); equal lengths.
 
     Channels are read, calibrated and decimated on up to :data:`DECIMATE_THREADS` threads (the
     FIR and numpy release the GIL; h5py reads one at a time), so a few full-rate channels are in
     memory at once, not all of them.  The result does not depend on the thread count."""
     plan = filters.design_decimation(sample_rate_hz, output_rate_hz, design=design)
-
-    def one(calibrated):
-        return filters.decimate(calibrated(), sample_rate_hz, output_rate_hz, design=plan)[0]
-
     threads = max(1, min(DECIMATE_THREADS, os.cpu_count() or 1, len(chain.calibrated)))
     with ThreadPoolExecutor(threads, thread_name_prefix="decimate") as pool:
-        chain.signals.update(zip(chain.calibrated, pool.map(one, chain.calibrated.values())))
+        chain.signals.update(zip(chain.calibrated, pool.map(lambda channel: channel(plan),
+                                                            chain.calibrated.values())))
     chain.calibrated.clear()
     n = min(len(v) for v in chain.signals.values())
     for k in chain.signals:

@@ -1,9 +1,10 @@
 """Provenance by decoration: each processing step records itself and the arguments it was called with.
 
 As ObsPy's ``_add_processing_info``: :func:`processing_step` wraps a step ``func(chain, ...)`` so
-that every call appends ``{"step": name, "params": {...}}`` to ``chain.provenance`` — the
-arguments bound to the step's signature with its defaults applied (read at call time, so what
-is recorded is what ran), arrays summarised rather than stored.  The run file keeps the list
+that every call appends ``{"step": name, "params": {...}}`` (and the step's ``"method"``, if it
+states one) to ``chain.provenance`` — the arguments bound to the step's signature with its
+defaults applied (read at call time, so what is recorded is what ran), arrays summarised
+rather than stored.  The run file keeps the list
 (``/processed@provenance``), so nothing is recorded by hand and nothing can drift from the call.
 """
 from __future__ import annotations
@@ -60,11 +61,12 @@ def bound_arguments(func, args: tuple, kwargs: dict, skip: tuple[str, ...] = ())
     return params
 
 
-def processing_step(name: str, *, skip: tuple[str, ...] = ()):
+def processing_step(name: str, *, skip: tuple[str, ...] = (), method: str | None = None):
     """Decorator: record each call of the step ``func(chain, ...)`` in ``chain.provenance``.
 
     ``skip`` names arguments that are the data worked on (a run, the calibration set) rather than
-    parameters; the chain itself is never recorded.
+    parameters; the chain itself is never recorded.  ``method``, when given, says how the step does
+    what it does where that is not plain from its name and parameters; it is recorded with them.
     """
     def decorate(func):
         first = next(iter(inspect.signature(func).parameters))
@@ -72,7 +74,7 @@ def processing_step(name: str, *, skip: tuple[str, ...] = ()):
         @functools.wraps(func)
         def step(chain, *args, **kwargs):
             params = bound_arguments(func, (chain, *args), kwargs, skip=(first, *skip))
-            chain.provenance.append({"step": name, "params": params})
+            chain.provenance.append({"step": name, "params": params} | ({"method": method} if method else {}))
             return func(chain, *args, **kwargs)
 
         step.step_name = name

@@ -769,7 +769,7 @@ class Run:
     def raw(self, name: str, dtype=np.float64) -> RawChannel:
         """``/raw/<name>`` read-only, as ``dtype`` (``None``: as stored, e.g. float32), with its stats."""
         with self._h5() as h:
-            stats = self._stats(h, name)
+            stats = self._stats_cache.get(name) or self._stats(h, name)   # as raw_stats: read once when finished
             ds = h[_RAW][name]
             try:
                 data = ds[()] if dtype is None else ds[()].astype(dtype, copy=False)
