@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 from drillrig.errors import DrillrigError
 from drillrig.validate import arg_number
@@ -39,6 +40,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    # Processing multiplies no large matrices, so OpenBLAS's worker threads would only spin: numpy's and
+    # scipy's each start one per core that busy-waits for work at load (~0.1 s CPU, beside the decimation
+    # threads).  Set before they load (a user's own setting wins; no effect once numpy is imported).
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from drillrig.processing import ProcessingOptions, process_run
 
     opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
