@@ -129,3 +129,14 @@ def test_subframe_and_row_unit_single_axis_sensors():
     moving = t > T_STILL
     err, naive = _rms((got - truth)[moving]), _rms((s - G - truth)[moving])
     assert err < 0.01 and err < 0.2 * naive, (err, naive)
+
+
+def test_subframe_axis_with_the_boom_rotation_is_the_subframe_rotation_of_the_axis():
+    """What processing uses instead of composing the rotations: the same acceleration along the axis."""
+    t, f, gyro, acc, rot_true = _synthesise(bias=(0.01, -0.015, 0.008), gyro_noise=0.003, accel_noise=0.02)
+    theta_sf = 4 * DEG * np.sin(2 * np.pi * 4.0 * t) * _ramp(t) - 1 * DEG
+    s = 9.81 + np.sin(2 * np.pi * 3.0 * t)
+    for axis in ((0.0, 0.0, 1.0), (0.3, -0.2, 2.0)):
+        expected = gravity.axis_linear_acceleration(s, gravity.subframe_rotation(rot_true, theta_sf), axis=axis)
+        got = gravity.axis_linear_acceleration(s, rot_true, axis=gravity.subframe_axis(theta_sf, axis))
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)

@@ -176,6 +176,29 @@ def subframe_rotation(boom_rotation: Rotation, angle_boom_sf_rad) -> Rotation:
     return boom_rotation * Rotation.from_rotvec(np.outer(theta, [0.0, 1.0, 0.0]))
 
 
+def subframe_axis(angle_boom_sf_rad, axis=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """A direction fixed in the subframe, in the boom frame: ``axis`` pitched by the hinge angle (B.10).
+
+    With the boom's orientation, :func:`axis_linear_acceleration` ``(f, boom_rotation, axis=this)``
+    is the same as with :func:`subframe_rotation` and the subframe axis, without composing the n
+    rotations (scipy 1.17 composes 70 k rotations, 10 min at 100 Hz, in about 45 ms; this takes 5).
+
+    Parameters
+    ----------
+    angle_boom_sf_rad : array_like
+        (n,) the boom–subframe hinge angle (rad).
+    axis : (float, float, float)
+        The direction in the subframe's frame (default z, the CXL25GP1's sensing axis).
+
+    Returns
+    -------
+    ndarray
+        (n, 3) the direction in the boom's frame at each sample.
+    """
+    theta = np.atleast_1d(np.asarray(angle_boom_sf_rad, dtype=float))
+    return Rotation.from_rotvec(np.outer(theta, [0.0, 1.0, 0.0])).apply(np.asarray(axis, dtype=float))
+
+
 def axis_linear_acceleration(specific_force_along_axis, rotation: Rotation, axis=(0.0, 0.0, 1.0),
                              g_mps2: float = G_MPS2) -> np.ndarray:
     """Acceleration (m/s^2) along a single-axis accelerometer's axis, gravity's projection removed.
@@ -196,8 +219,9 @@ def axis_linear_acceleration(specific_force_along_axis, rotation: Rotation, axis
         (n,) what the accelerometer measures (m/s^2).
     rotation : scipy.spatial.transform.Rotation
         n orientations of the body the sensor is fixed to.
-    axis : (float, float, float)
-        The sensing direction in that body's frame.
+    axis : (float, float, float) or array_like
+        The sensing direction in that body's frame, or (n, 3) one per sample (as from
+        :func:`subframe_axis` for a subframe sensor with the boom's ``rotation``).
     g_mps2 : float
         Gravity (m/s^2).
 
@@ -208,5 +232,5 @@ def axis_linear_acceleration(specific_force_along_axis, rotation: Rotation, axis
     """
     s = np.asarray(specific_force_along_axis, dtype=float)
     u = np.asarray(axis, dtype=float)
-    u_earth_z = rotation.apply(u / np.linalg.norm(u))[..., 2]
+    u_earth_z = rotation.apply(u / np.linalg.norm(u, axis=-1, keepdims=True))[..., 2]
     return s - g_mps2 * u_earth_z

@@ -243,10 +243,10 @@ def _gravity_correction(chain: _Chain, *, stationary_s: tuple[float, float], rol
         s[k] = s[k] - b
         chain.attrs[k]["bias_removed"] = float(b)
     if "angle_boom_sf" in s:
-        sf_rot = gravity.subframe_rotation(rot, s["angle_boom_sf"])
+        sf_axis = gravity.subframe_axis(s["angle_boom_sf"])    # their sensing axis, subframe z, in the boom frame
         for k in ("sf_accel_z", "ru_accel_z"):  # the row unit rides on parallel links: subframe attitude
             if k in s:
-                s[k] = gravity.axis_linear_acceleration(s[k], sf_rot, g_mps2=g_mps2)
+                s[k] = gravity.axis_linear_acceleration(s[k], rot, axis=sf_axis, g_mps2=g_mps2)
                 chain.attrs[k]["frame"] = FRAME_ATTR["axis"]
 
 
