@@ -167,7 +167,8 @@ class GuardedFile:
         if self.failure is not None:
             raise self.failure
         size = self._size_set if self._size_set is not None else self._size()
-        body = b"".join(_RECORD.pack(off, len(data)) + data for off, data in self._memory)
+        # header and data joined once (header + data per record would copy every write twice)
+        body = b"".join(part for off, data in self._memory for part in (_RECORD.pack(off, len(data)), data))
         growth = max(size - os.fstat(self._f.fileno()).st_size, 0) + len(body)
         if self.reserve_bytes and free_bytes(self.path) - growth < self.reserve_bytes:
             raise OSError(errno.ENOSPC, f"{free_bytes(self.path) / 1e6:.1f} MB left, not enough to write "
