@@ -204,3 +204,13 @@ def test_the_command_names_a_bad_option_without_a_traceback(capsys):
 def test_user_plugins_are_candidates_by_import_path_only():
     assert "diagnose_plugins:PackerLift" not in default_candidates()
     assert "residue_clumps" in default_candidates() and "furrow_input" not in default_candidates()
+
+
+def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibration_allows():
+    from drillrig.comparison.diagnose import pushed_to_bound
+
+    keys = ["near_bound_small_shift", "pushed_up", "already_at_bound", "pushed_down", "big_shift_inside"]
+    z = [1.95, 0.5, 1.99, -0.2, 0.0]
+    delta = [0.05, 1.5, 0.5, -1.9, 1.5]
+    sd = [0.3, 0.3, 0.3, 0.3, 0.3]
+    assert pushed_to_bound(z, delta, sd, keys) == ["pushed_up", "pushed_down"]

@@ -614,6 +614,17 @@ def _candidate_points(engine: _Engine, z, name: str, s: Settings):
     return eff, main, units, (float(lo), float(hi)), values, off, points
 
 
+def pushed_to_bound(z, delta, sd_z, keys) -> list[str]:
+    """The baseline parameters a candidate's refit ``delta`` pushes to the bound of their prior range
+    (standardised ``z``): at the bound after the refit, not before, and moved there by more than the
+    calibration's own uncertainty ``sd_z`` — a shift the data allowed without the effect is no push,
+    even when it crosses the bound from just inside it."""
+    z, delta, sd_z = (np.asarray(a, dtype=float) for a in (z, delta, sd_z))
+    moved = np.abs(delta) > np.nan_to_num(sd_z, nan=0.0)
+    hit = (np.abs(z + delta) >= effect_test.Z_BOUND - 0.02) & (np.abs(z) < effect_test.Z_BOUND - 0.02)
+    return [k for k, m in zip(keys, moved & hit) if m]
+
+
 def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str], s: Settings,
                     round_index: int) -> tuple[Round, dict]:
     """Grids, fits, null, ranking of one forward-selection round."""
@@ -679,8 +690,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             else:
                 reasons.append(f"{main} fitted at the bound of its range ({_value_text(main, value, units)}; "
                                f"range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
-        zfit = z + f.delta[0]
-        pushed = [k for k, zk in zip(cal.keys, zfit) if abs(zk) >= 1.98 and abs(z[cal.keys.index(k)]) < 1.98]
+        pushed = pushed_to_bound(z, f.delta[0], cal.sd_z, cal.keys)
         if pushed:
             reasons.append(f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range")
         gain = float(thr.statistic(f)[0])
