@@ -11,7 +11,8 @@ gRPC), then calibrated and diagnosed with diagnose's public API:
   at its middle strength at ±25 % (``--all-strengths``: all three there too);
 * controls: no effect, only the nuisance;
 * inputs outside the library (``benchmarks/power_plugins.py``, registered nowhere): a 1.5 m field
-  undulation, packer-wheel run-out, an engine shaking the boom at 9.5 Hz, soil stripes at 2.4 m.
+  undulation, packer-wheel run-out (1.5 mm, at the edge of what four runs show, and 4 mm), an
+  engine shaking the boom at 9.5 Hz, soil stripes at 2.4 m.
 
 It prints, per effect and strength, the detection rate (the hidden effect is the one diagnose
 takes: the best-ranked candidate that is significant and not suspect, diagnose's ``Round.best``),
@@ -77,6 +78,9 @@ OUTSIDE = {
                        {"kind": "fixed_frequency", "frequency_hz": 9.5}),
     "soil_stripes": ("power_plugins:SoilStripes", {"spacing_m": 2.4, "amplitude": 0.4},
                      {"kind": "speed_proportional", "wavelength_m": 2.4}),
+    # 1.5 mm raises its line only 2-4 dB in ru_accel_z, under the residual's 3-sd line floor; 4 mm: 8-11 dB
+    "packer_runout_4mm": ("power_plugins:PackerRunout", {"runout_m": 0.004, "radius_m": 0.23},
+                          {"kind": "speed_proportional", "wavelength_m": 2 * np.pi * 0.23}),
 }
 N_CONTROLS = 6
 MIXED_DEPTHS_MM = (25.0, 50.0, 25.0, 50.0)
@@ -385,10 +389,10 @@ def table(records: list[dict]) -> str:
 
 
 def reduced(todo: list[Case]) -> list[Case]:
-    """The set a working session can afford (30 datasets, about 2 h), every category in it,
+    """The set a working session can afford (32 datasets, about 1 h), every category in it,
     interleaved so a run stopped early still has each: at the lowest nuisance level every effect at
-    its middle strength, the 6 controls and the 4 outside inputs; at each higher level 3 controls,
-    the 4 outside inputs and the first 3 effects (by name) at their middle strength.  The weak and
+    its middle strength, the 6 controls and the 5 outside inputs; at each higher level 3 controls,
+    the 5 outside inputs and the first 3 effects (by name) at their middle strength.  The weak and
     strong strengths are left to the full set."""
     lo = min(c.level for c in todo)
     picked = []
@@ -427,7 +431,7 @@ def main() -> None:
     ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
     ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
     ap.add_argument("--reduced", action="store_true",
-                    help="the 30 datasets a session can afford, every category represented (see reduced())")
+                    help="the 32 datasets a session can afford, every category represented (see reduced())")
     ap.add_argument("--list", action="store_true", help="list the datasets and exit")
     ap.add_argument("--table", action="store_true", help="print the table of the cached results and exit")
     ap.add_argument("--workers", type=int, default=2, help="simulation processes (default 2)")
