@@ -276,6 +276,8 @@ def score(case: Case, diagnosis: dict) -> dict:
            "selected": diagnosis.get("selected")}
     if case.group == "effect":
         out["detected"] = winner == case.effect
+        # diagnose's own caveat: candidates the runs do not tell apart from the winner (recorded since d735e3b+)
+        out["detected_or_not_told_apart"] = out["detected"] or case.effect in (diagnosis.get("not_told_apart") or [])
     elif case.group == "control":
         out["false_positive"] = winner is not None
         out["any_significant"] = bool(significant)
@@ -321,8 +323,8 @@ def run_case(case: Case, cache: Path, args) -> dict:
     rec = {"case": asdict(case), "nuisance": case.spec().nuisance, "score": score(case, diagnosis),
            "bootstrap": args.bootstrap, "load": os.getloadavg()[0], "code": code_version(),
            "timing_s": {"make_and_acquire": t1 - t0, "calibrate_and_diagnose": t2 - t1},
-           "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "unexplained", "calibration",
-                                                        "ground_speed_factor", "diagnosis", "timing")}}
+           "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "not_told_apart", "unexplained",
+                                                        "calibration", "ground_speed_factor", "diagnosis", "timing")}}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(rec, indent=1, default=str) + "\n")
@@ -358,7 +360,9 @@ def table(records: list[dict]) -> str:
                 c = [r for r in eff if r["case"]["strength"] == s]
                 if c:
                     n = sum(x["score"]["detected"] for x in c)
-                    lines.append(f"  detection at the {s} strength: {n}/{len(c)} = {n / len(c):.0%}")
+                    g = sum(x["score"]["detected_or_not_told_apart"] for x in c)
+                    lines.append(f"  detection at the {s} strength: {n}/{len(c)} = {n / len(c):.0%}; taken or "
+                                 f"named by diagnose as not told apart from the one taken: {g}/{len(c)}")
             for r in eff:
                 if not r["score"]["detected"]:
                     first = (r["diagnosis"].get("ranking") or [{}])[0]

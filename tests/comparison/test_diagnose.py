@@ -214,3 +214,21 @@ def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibrati
     delta = [0.05, 1.5, 0.5, -1.9, 1.5]
     sd = [0.3, 0.3, 0.3, 0.3, 0.3]
     assert pushed_to_bound(z, delta, sd, keys) == ["pushed_up", "pushed_down"]
+
+
+def test_candidates_within_the_threshold_of_the_winner_are_named_as_not_told_apart():
+    from drillrig.comparison.diagnose import CandidateResult, Round
+
+    def cand(name, gain, significant=True, suspect=False):
+        return CandidateResult(effect=name, params={}, main_parameter="x", units="", bounds=(0.0, 1.0), grid=[],
+                               error_before_db=2.0, error_after_db=1.9, before_per_run_db=[], after_per_run_db=[],
+                               held_out_params=[], gain=gain, in_sample_gain=gain, p_value=0.05,
+                               significant=significant, suspect=suspect, suspect_reason="", baseline_shift={})
+
+    ranking = [cand("furrow", 167.0), cand("suspect_one", 160.0, suspect=True), cand("tillage", 159.0),
+               cand("far_below", 60.0), cand("not_significant", 150.0, significant=False)]
+    r = Round([], None, ranking, threshold=66.0, null_max=[], n_null=19, alpha=0.05)
+    assert r.best.effect == "furrow"
+    assert r.not_told_apart == ["tillage"]          # 8 short of the winner, under the threshold of 66
+    assert Round([], None, ranking, threshold=5.0, null_max=[], n_null=19, alpha=0.05).not_told_apart == []
+    assert Round([], None, [cand("a", 10.0, significant=False)], 5.0, [], 19, 0.05).not_told_apart == []

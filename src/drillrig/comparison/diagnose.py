@@ -194,6 +194,17 @@ class Round:
         ok = [c for c in self.ranking if c.significant and not c.suspect]
         return ok[0] if ok else None
 
+    @property
+    def not_told_apart(self) -> list[str]:
+        """The other candidates the data do not tell apart from :attr:`best`: significant, not
+        suspect, and short of its statistic by less than the threshold — less than chance alone
+        gives one candidate on data the baseline made, so their order is not evidence."""
+        b = self.best
+        if b is None:
+            return []
+        return [c.effect for c in self.ranking if c is not b and c.significant and not c.suspect
+                and b.gain - c.gain < self.threshold]
+
     def to_json(self) -> dict:
         return {"model_effects": [list(e) for e in self.model_effects],
                 "calibration": calibration_json(self.calibration),
@@ -202,7 +213,7 @@ class Round:
                 "null": {"replicates": self.n_null, "alpha": self.alpha, "max_gain": self.null_max,
                          "median_objective": self.null_objective,
                          "false_positive_rate": self.alpha, "monte_carlo_error": _mc_error(self.alpha, self.n_null)},
-                "best": None if self.best is None else self.best.effect}
+                "best": None if self.best is None else self.best.effect, "not_told_apart": self.not_told_apart}
 
 
 def _mc_error(alpha: float, n: int) -> float:
@@ -322,6 +333,11 @@ class Diagnosis:
                        f"{c.error_after_db:.2f} dB (held out), lower on "
                        f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of "
                        f"{len(self.runs)} runs.")
+            if r.not_told_apart:
+                out.append(f"These runs do not tell {c.effect} apart from {', '.join(r.not_told_apart)}: "
+                           f"{'its gain falls' if len(r.not_told_apart) == 1 else 'their gains fall'} short of "
+                           f"{c.effect}'s by less than the threshold, which chance alone reaches; runs at "
+                           f"other depths, pressures or speeds, or other signals, would separate them.")
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
@@ -382,6 +398,7 @@ class Diagnosis:
             "baseline": self.baseline,
             "ranking": [c.to_json() for c in self.ranking],
             "best": None if self.best is None else self.best.effect,
+            "not_told_apart": self.rounds[0].not_told_apart if self.rounds else [],
             "selected": self.selected_effects,
             "final_calibration": None if self.final is None else calibration_json(self.final),
             "rounds": [r.to_json() for r in self.rounds],
