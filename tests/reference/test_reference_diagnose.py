@@ -11,9 +11,13 @@ def test_the_joint_baseline_refit_is_the_regularised_least_squares_solution():
     rng = np.random.default_rng(1)
     J, z, a = rng.normal(size=(9, 3)), np.array([0.3, -0.2, 0.1]), rng.normal(size=9)
     q, delta = refit_objective(a, J, z)
+    # the stacked linear system solved directly (least_squares with its finite-difference Jacobian
+    # stops ~1e-8 from this optimum, too coarse to compare with)
+    exact = np.linalg.lstsq(np.vstack([J, np.eye(3)]), -np.concatenate([a, z]), rcond=None)[0]
+    assert delta == pytest.approx(exact, abs=1e-12)
+    assert q == pytest.approx(np.sum((a + J @ exact) ** 2) + np.sum((z + exact) ** 2), rel=1e-12)
     sol = least_squares(lambda d: np.concatenate([a + J @ d, z + d]), np.zeros(3))
-    assert delta == pytest.approx(sol.x, abs=1e-8)
-    assert q == pytest.approx(2 * sol.cost, rel=1e-10)
+    assert q == pytest.approx(2 * sol.cost, rel=1e-10)         # and an iterative solver agrees on the minimum
     # broadcast over leading axes (replicates x grid points)
     qs, _ = refit_objective(np.stack([a, 2 * a])[:, None, :], J, z)
     assert qs.shape == (2, 1) and qs[0, 0] == pytest.approx(q)
