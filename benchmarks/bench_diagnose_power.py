@@ -234,8 +234,9 @@ def acquire(case: Case, work: Path, workers) -> list[Path]:
 
     done = work / "acquired" / "complete.json"
     this = json.loads(json.dumps(asdict(case), default=str))
-    if done.exists() and json.loads(done.read_text()).get("case") == this:
-        return [work / "acquired" / name for name in json.loads(done.read_text())["runs"]]
+    made = json.loads(done.read_text()) if done.exists() else {}
+    if made.get("case") == this:
+        return [work / "acquired" / name for name in made["runs"]]
     field_runs = write_hidden_dataset(work / "field", case.spec(), steady_s=STEADY_S, workers=workers)
     (work / "acquired").mkdir(parents=True, exist_ok=True)
     acquired = [play_back(f, work / "acquired" / f.name) for f in field_runs]
@@ -276,7 +277,7 @@ def score(case: Case, diagnosis: dict) -> dict:
            "selected": diagnosis.get("selected")}
     if case.group == "effect":
         out["detected"] = winner == case.effect
-        # diagnose's own caveat: candidates the runs do not tell apart from the winner (recorded since d735e3b+)
+        # diagnose's own caveat: candidates the runs do not tell apart from the winner (recorded since 020bd7d)
         out["detected_or_not_told_apart"] = out["detected"] or case.effect in (diagnosis.get("not_told_apart") or [])
     elif case.group == "control":
         out["false_positive"] = winner is not None

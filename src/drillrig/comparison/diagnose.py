@@ -526,11 +526,9 @@ def _lsd_per_run(log_x: np.ndarray, log_y: np.ndarray) -> np.ndarray:
 def _held_out_baseline_db(log_y: np.ndarray, base: effect_test.Baseline, log_x0: np.ndarray) -> np.ndarray:
     """Summary error per run (dB) of the baseline refitted without that run: the "before" that a
     candidate's held-out "after" is compared with (an in-sample before would favour the baseline)."""
-    n_runs = log_y.shape[0]
-    out = np.empty(n_runs)
-    for k in range(n_runs):
-        fit = np.arange(n_runs) != k
-        _, delta, _ = effect_test.refit(log_y, log_x0, base, fit if fit.any() else ~fit)
+    out = np.empty(log_y.shape[0])
+    for k, fitted_runs in effect_test.leave_one_out(log_y.shape[0]):
+        _, delta, _ = effect_test.refit(log_y, log_x0, base, fitted_runs)
         lx = log_x0 + np.einsum("rsbp,p->rsb", base.jacobian, delta) if base.n_params else log_x0
         out[k] = _lsd_per_run(lx[k:k + 1], log_y[k:k + 1])[0]
     return out

@@ -173,15 +173,21 @@ def subgrid(n_values: int, per_segment: int = 8) -> np.ndarray:
     return np.linspace(0.0, n_values - 1, (n_values - 1) * per_segment + 1) if n_values > 1 else np.zeros(1)
 
 
+def leave_one_out(n_runs: int):
+    """``(k, runs fitted)`` for each run ``k`` left out; with a single run it is fitted on itself."""
+    for k in range(n_runs):
+        fit = np.arange(n_runs) != k
+        yield k, fit if fit.any() else ~fit
+
+
 def baseline_fit(log_y: np.ndarray, base: Baseline, log_x0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The baseline alone on data sets ``log_y`` (sets, runs, …): (objective on all runs, per-run held-out
     deviance (sets, runs))."""
     n_runs = log_y.shape[-3]
     obj, _, _ = refit(log_y, log_x0, base, np.ones(n_runs, bool))
     held = np.empty(log_y.shape[:-3] + (n_runs,))
-    for k in range(n_runs):
-        fit = np.arange(n_runs) != k
-        _, _, per_run = refit(log_y, log_x0, base, fit if fit.any() else ~fit)
+    for k, fit in leave_one_out(n_runs):
+        _, _, per_run = refit(log_y, log_x0, base, fit)
         held[..., k] = per_run[..., k]
     return obj, held
 
@@ -199,9 +205,8 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
     base_obj, base_held = base_fit if base_fit is not None else baseline_fit(log_y, base, grid.log_x[grid.off])
     held_dev, held_val, held_u = (np.empty((n_sets, n_runs)) for _ in range(3))
     held_delta = np.empty((n_sets, n_runs, base.n_params))
-    for k in range(n_runs):
-        fit = np.arange(n_runs) != k
-        o, d, per_run = refit(ys, lx[None], base, fit if fit.any() else ~fit)
+    for k, fit in leave_one_out(n_runs):
+        o, d, per_run = refit(ys, lx[None], base, fit)
         i = np.argmin(o, axis=1)
         held_dev[:, k], held_val[:, k], held_u[:, k] = per_run[rows, i, k], values[i], u[i]
         held_delta[:, k] = d[rows, i]
