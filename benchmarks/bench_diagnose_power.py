@@ -199,9 +199,12 @@ def strengths(cache: Path, workers) -> dict:
 # ------------------------------------------------------------------------------------------
 # cases
 # ------------------------------------------------------------------------------------------
-def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_above: float = 0.1) -> list[Case]:
+def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_above: float = 0.1,
+          n_controls: int = N_CONTROLS) -> list[Case]:
     """Every effect at every strength, the controls and the outside inputs at each nuisance level;
-    above ``all_strengths_above`` only the middle strength (what ±25 % does to it is the question)."""
+    above ``all_strengths_above`` only the middle strength (what ±25 % does to it is the question).
+    Controls beyond the first :data:`N_CONTROLS` come last, on seeds after every other case's, so
+    asking for more of them leaves the other cases (and their cached results) as they were."""
     out = []
     for li, level in enumerate(levels):
         tag = f"n{round(level * 100):02d}"
@@ -221,6 +224,9 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
         for name, (plugin, params, expect) in OUTSIDE.items():
             seed += 10
             out.append(Case(f"{tag}_outside_{name}", "outside", plugin, params, level, seed, expect=expect))
+        for k in range(N_CONTROLS, n_controls):
+            seed += 10
+            out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
     return out
 
 
@@ -433,6 +439,9 @@ def main() -> None:
     ap.add_argument("--replicates", type=int, default=1, help="datasets per effect and strength")
     ap.add_argument("--all-strengths", action="store_true",
                     help="every strength at every level (default: above ±10 %% only the middle one)")
+    ap.add_argument("--controls", type=int, default=N_CONTROLS,
+                    help=f"controls per nuisance level (default {N_CONTROLS}; more narrow the false-positive "
+                         "rate's interval, the others' cases stay as they are)")
     ap.add_argument("--subset", type=int, help="only this many datasets, spread over the groups (a trial run)")
     ap.add_argument("--only", nargs="+", help="only these datasets (names as listed by --list)")
     ap.add_argument("--reduced", action="store_true",
@@ -453,7 +462,7 @@ def main() -> None:
     if not args.table:
         print(f"load {os.getloadavg()[0]:.1f}; cache {cache}", flush=True)
     todo = cases(strengths(cache, args.workers), tuple(args.levels), args.replicates,
-                 all_strengths_above=max(args.levels) if args.all_strengths else 0.1)
+                 all_strengths_above=max(args.levels) if args.all_strengths else 0.1, n_controls=args.controls)
     if args.table:
         done = [json.loads(p.read_text()) for p in sorted((cache / "results").glob("*.json"))]
         print(table(done))
