@@ -378,7 +378,8 @@ def table(records: list[dict]) -> str:
                              ("held-out error not lower", worse))
                     flags = [w for w, on in marks if on]
                     lines.append(f"    missed {r['case']['name']}: taken {r['score']['taken'] or 'none'}; ranked first "
-                                 f"{first.get('effect')} ({', '.join(flags) or 'not significant'})")
+                                 f"{first.get('effect')} ({', '.join(flags) or 'not significant'})"
+                                 + _power_text(r))
         ctl = [r for r in rs if r["case"]["group"] == "control"]
         if ctl:
             n = sum(r["score"]["false_positive"] for r in ctl)
@@ -421,6 +422,17 @@ def reduced(todo: list[Case]) -> list[Case]:
                 if g:
                     picked.append(g.pop(0))
     return picked
+
+
+def _power_text(record: dict) -> str:
+    """What diagnose says these runs can detect of the hidden effect (recorded since the power was added)."""
+    case = record["case"]
+    own = next((c for c in record["diagnosis"].get("ranking") or [] if c["effect"] == case["effect"]), None)
+    if not own or not own.get("power"):
+        return ""
+    p, hidden = own["power"], case["params"].get(own["main_parameter"])
+    half = " or ".join(f"{v:.3g}" for v in p["half"]) or "nowhere in its range"
+    return f"; these runs find it half the time from {half} (hidden {hidden:.3g} {own['units']})".rstrip()
 
 
 def full_run_estimate(records: list[dict], n_total: int) -> str:

@@ -124,6 +124,10 @@ def test_forward_selection_finds_two_planted_effects(two_effects):
     assert "stone_impacts" not in {c.effect for c in d.selected}
     for r in d.rounds:
         assert np.isfinite(r.threshold) and r.n_null >= 19
+    # the runs' power: the planted strength lies above the one found half the time
+    clumps = next(c for c in first.ranking if c.effect == "residue_clumps")
+    assert len(clumps.power["rates"]) == len(clumps.power["values"]) and clumps.power["replicates"] == 20
+    assert clumps.detectable and clumps.power["half"][0] < 0.6, clumps.power
 
 
 @pytest.mark.slow
@@ -149,6 +153,9 @@ def test_an_input_outside_the_library_is_not_claimed_and_is_reported_unexplained
     lines = [u for u in d.unexplained if u["kind"] == "speed_proportional"]
     assert lines, d.table()
     assert any(abs(u["wavelength_m"] / 1.5 - 1.0) < 0.05 for u in lines), d.table()
+    # "none significant" comes with what these runs could have found
+    assert all(c.power is not None for c in d.ranking)
+    assert any("half of the time" in x or "cannot show" in x for x in d.sentences()), d.sentences()
 
 
 # ------------------------------------------------------------------------------------------
@@ -216,14 +223,36 @@ def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibrati
     assert pushed_to_bound(z, delta, sd, keys) == ["pushed_up", "pushed_down"]
 
 
-def test_candidates_within_the_threshold_of_the_winner_are_named_as_not_told_apart():
-    from drillrig.comparison.diagnose import CandidateResult, Round
+def _candidate(name, gain, significant=True, suspect=False, power=None):
+    from drillrig.comparison.diagnose import CandidateResult
 
-    def cand(name, gain, significant=True, suspect=False):
-        return CandidateResult(effect=name, params={}, main_parameter="x", units="", bounds=(0.0, 1.0), grid=[],
-                               error_before_db=2.0, error_after_db=1.9, before_per_run_db=[], after_per_run_db=[],
-                               held_out_params=[], gain=gain, in_sample_gain=gain, p_value=0.05,
-                               significant=significant, suspect=suspect, suspect_reason="", baseline_shift={})
+    return CandidateResult(effect=name, params={}, main_parameter="x", units="mm", bounds=(0.0, 1.0), grid=[],
+                           error_before_db=2.0, error_after_db=1.9, before_per_run_db=[], after_per_run_db=[],
+                           held_out_params=[], gain=gain, in_sample_gain=gain, p_value=0.05,
+                           significant=significant, suspect=suspect, suspect_reason="", baseline_shift={}, power=power)
+
+
+def test_none_significant_says_what_the_runs_could_have_found_and_what_they_cannot_show():
+    from drillrig.comparison.diagnose import Round, _power_sentences
+
+    def power(rates, half):
+        return {"values": [0.0, 0.3, 1.0], "rates": rates, "replicates": 25, "half": half, "nine_tenths": []}
+
+    ranking = [_candidate("strong_one", 10.0, False, power=power([0.04, 0.6, 1.0], [0.25])),
+               _candidate("absorbed", 5.0, False, power=power([0.04, 0.1, 0.3], []))]
+    text = " ".join(_power_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), []))
+    assert "strong_one from x = 0.25 mm" in text and "25 null data sets" in text
+    assert "cannot show absorbed at any strength" in text and "strong_one" not in text.split("cannot show")[1]
+    assert ranking[1].detectable is False and ranking[0].detectable is True
+    assert _candidate("unmeasured", 1.0).detectable is None
+    # the effect selected is not repeated
+    assert "strong_one" not in " ".join(_power_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), [ranking[0]]))
+
+
+def test_candidates_within_the_threshold_of_the_winner_are_named_as_not_told_apart():
+    from drillrig.comparison.diagnose import Round
+
+    cand = _candidate
 
     ranking = [cand("furrow", 167.0), cand("suspect_one", 160.0, suspect=True), cand("tillage", 159.0),
                cand("far_below", 60.0), cand("not_significant", 150.0, significant=False)]

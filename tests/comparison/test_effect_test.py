@@ -178,3 +178,68 @@ def test_the_dispersion_discounts_a_candidate_that_only_trades_part_of_an_unmode
 def test_the_dispersion_is_one_for_a_right_model_and_the_ratio_above():
     assert effect_test.dispersion([90.0, 100.0, 130.0], 100.0).tolist() == [1.0, 1.0, 1.3]
     assert effect_test.dispersion([50.0], 0.0).tolist() == [1.0]     # no reference: no scaling
+
+
+def _fixed_point_test(rng, z, n_boot=60):
+    """The baseline linearised at the truth ``z``, the candidates' grids (and a "level" candidate that is
+    the baseline's own level parameter), the null data and the threshold."""
+    e_model = np.log(rng.chisquare(MU, (4, 2, F.size)) / MU)
+
+    def model(zz, effect=None, value=0.0):
+        return np.log(spectrum(zz, effect, value)) + e_model
+
+    h = 1e-4
+    J = np.stack([(model(z + h * e) - model(z)) / h for e in np.eye(2)], axis=-1)
+    base = effect_test.Baseline(z, J, np.full(4, MU), np.full(4, NU))
+    grids = {}
+    for name, (lo, hi) in {**CANDIDATES, "level": (0.0, 2.0)}.items():
+        v = grid_values(lo, hi)
+        lx = np.array([model(z + np.array([0.0, x])) if name == "level" else model(z, name, x) for x in v])
+        grids[name] = effect_test.Grid(name, v, lx, int(np.flatnonzero(v == 0.0)[0]))
+    reps = np.log(spectrum(z)[None] * rng.chisquare(NU, (n_boot, 4, 2, F.size)) / NU)
+    tested = [grids[k] for k in CANDIDATES]
+    thr = effect_test.threshold(effect_test.null_gains(reps, base, tested, model(z)), 0.05)
+    return base, grids, reps, thr, model
+
+
+def test_the_power_from_the_null_data_predicts_the_detection_rate_on_fresh_data():
+    """The null data sets plus the effect's signature give the test's power; on fresh data made with
+    the effect (an independent draw) a planted line at the strength found half the time is found
+    about half the time, and at the strength found nine times in ten nearly always."""
+    rng = np.random.default_rng(7)
+    z = np.array([0.3, -0.3])
+    base, grids, reps, thr, model = _fixed_point_test(rng, z)
+    line = grids["line"]
+    rates = effect_test.detection_rates(reps, base, line, thr)
+    assert rates[0] <= 0.1 and rates[-1] == 1.0 and np.all(np.diff(rates) >= 0)
+    rate = effect_test.power_curve(reps, base, line, thr)
+    assert rate(np.arange(5.0)).tolist() == rates.tolist()
+    (v50,) = effect_test.detectable_values(line, rate, 0.5)
+    (v90,) = effect_test.detectable_values(line, rate, 0.9)
+    assert line.values[line.off] < v50 < v90 < line.values[-1]
+    assert effect_test.detectable_values(line, rates, 0.5) != [v50]     # the grid points alone: a coarser answer
+
+    def found(value, n=60):
+        hits = 0
+        for _ in range(n):
+            log_y = np.log(spectrum(z, "line", value) * rng.chisquare(NU, (4, 2, F.size)) / NU)[None]
+            bf = effect_test.baseline_fit(log_y, base, model(z))
+            hits += thr.statistic(effect_test.fit_candidate(log_y, base, line, bf))[0] > thr.value
+        return hits / n
+
+    # binomial sd at 60 sets is 0.065 at 0.5 (0.04 at 0.9); the bisection's resolution adds some
+    assert 0.3 <= found(v50) <= 0.7
+    assert found(v90) >= 0.75
+
+
+def test_an_effect_the_baseline_absorbs_is_not_detectable_at_any_strength():
+    """A "level" candidate is the baseline's own level parameter: the refit takes all of it."""
+    rng = np.random.default_rng(3)
+    base, grids, reps, thr, _ = _fixed_point_test(rng, np.zeros(2), n_boot=40)
+    level = grids["level"]
+    rates = effect_test.detection_rates(reps, base, level, thr)
+    assert rates.max() <= 0.15
+    assert effect_test.detectable_values(level, rates) == []
+    tilt = grids["tilt"]                               # signed: a strength on each side of "off"
+    lo, hi = effect_test.detectable_values(tilt, effect_test.detection_rates(reps, base, tilt, thr))
+    assert tilt.values[0] <= lo < 0.0 < hi <= tilt.values[-1]

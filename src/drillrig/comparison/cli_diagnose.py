@@ -50,7 +50,7 @@ def run_diagnose(args) -> int:
                  parameter_set=args.parameter_set, scheduler=kw.pop("scheduler"), progress=kw.pop("progress"),
                  grid_points=args.grid, bootstrap=args.bootstrap or 100, alpha=args.alpha,
                  max_effects=args.max_effects,
-                 estimate_inputs=args.input_sizes,
+                 estimate_inputs=args.input_sizes, power_replicates=args.power,
                  calibrate_params=None if names is None else tuple(names), **kw)
     print(d.table())
     if args.json:
@@ -125,6 +125,9 @@ def register(subparsers) -> None:
                    help="forward selection stops after this many (default 2)")
     p.add_argument("--input-sizes", type=arg_number(lo=0, integer=True), default=2, metavar="N",
                    help="size the N largest unexplained lines through the model's response (default 2; 0: none)")
+    p.add_argument("--power", type=arg_number(lo=0, integer=True), default=25, metavar="N",
+                   help="null data sets (of --bootstrap) with each candidate added, for the strength these runs "
+                        "find it from (default 25; 0: none)")
     p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")

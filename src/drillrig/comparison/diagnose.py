@@ -73,6 +73,7 @@ class Settings(AnalysisSettings):
     grid_points: int = 4                  # per candidate, besides "effect off"
     alpha: float = 0.05                   # family-wise false-positive rate
     bootstrap: int = 100                  # null replicates
+    power_replicates: int = 25            # of them, used for each candidate's power (0: none)
     null_first_seed: int = 100_000        # terrain seeds of the null data (never the model's)
     max_effects: int = 2                  # forward selection stops here
     calibrate_params: tuple[str, ...] | None = None   # None: every parameter with a prior
@@ -153,6 +154,12 @@ class CandidateResult:
     verified: dict | None = None
     raw_gain: float = float("nan")   # held-out log-likelihood gain × 2, before the dispersion
     dispersion: float = 1.0          # φ ≥ 1 the fit leaves (effect_test: overdispersion)
+    power: dict | None = None        # detection rate at each grid value on these runs (effect_test.detection_rates)
+
+    @property
+    def detectable(self) -> bool | None:
+        """Whether these runs find the effect at least half the time somewhere in its range (None: not measured)."""
+        return None if self.power is None else bool(self.power["half"])
 
     @property
     def improvement_db(self) -> float:
@@ -166,6 +173,29 @@ class CandidateResult:
         d = asdict(self)
         d["improvement_db"] = self.improvement_db
         return d
+
+
+def _power_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
+    """What "not significant" means on these runs: the strength each candidate is found from half the
+    time, and the candidates these runs cannot show at any strength of their range."""
+    measured = [c for c in r0.ranking if c.power is not None and all(c is not x for x in selected)]
+    if not measured:
+        return []
+    n = measured[0].power["replicates"]
+    found = [f"{c.effect} from {' or '.join(_value_text(c.main_parameter, v, c.units) for v in c.power['half'])}"
+             for c in measured if c.detectable and c.main_parameter]
+    never = [c.effect for c in measured if not c.detectable]
+    out = []
+    if found:
+        out.append(f"On these runs the test finds, half of the time (power from {n} null data sets with the "
+                   f"effect added): {'; '.join(found)}.")
+    if never:
+        one = len(never) == 1
+        out.append(f"These runs cannot show {', '.join(never)} at any strength of {'its' if one else 'their'} range "
+                   f"(found less than half the time even at its end): the baseline refit absorbs "
+                   f"{'it' if one else 'them'} or the signature is too weak here; runs at other depths, pressures "
+                   f"or speeds, or longer runs, would.")
+    return out
 
 
 def _value_text(main: str, v: float, units: str) -> str:
@@ -341,6 +371,7 @@ class Diagnosis:
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
+        out += _power_sentences(r0, self.selected)
         return out
 
     def table(self) -> str:
@@ -710,6 +741,13 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             reasons.append(f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range")
         gain = float(thr.statistic(f)[0])
         significant = bool(gain > thr.value and f.u[0] != g.off)
+        power = None
+        if s.power_replicates > 0:
+            rate = effect_test.power_curve(reps[:s.power_replicates], base, g, thr)
+            power = {"values": g.values.tolist(), "rates": rate(np.arange(g.values.size)).tolist(),
+                     "replicates": min(s.power_replicates, len(reps)),
+                     "half": effect_test.detectable_values(g, rate, 0.5),
+                     "nine_tenths": effect_test.detectable_values(g, rate, 0.9)}
         ev = [{"value": float(v), "objective": float(o)} for v, o in
               zip(g.interpolate(f.u_grid)[0], f.profile[0])]
         ranking.append(CandidateResult(
@@ -721,7 +759,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             suspect=bool(reasons), suspect_reason="; ".join(reasons),
             baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
             explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures,
-            raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0])))
+            raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0]), power=power))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
                 s.alpha, base_objective, float(np.median(null.baseline_objective)))

@@ -30,6 +30,13 @@ a right model leaves).  The missing effect leaves ``φ ≈ 1`` and keeps its gai
 absorbs part of a misfit leaves ``φ > 1`` and is discounted by it.  The null replicates go through
 the same statistic, so its false-positive rate stays the measured one.
 
+**What the runs can detect.** The null data sets with a candidate's log-signature added are data
+sets with the effect (the effect and the noise both multiply the PSD), so the share on which the
+test passes is its power at that strength (:func:`detection_rates`), and :func:`detectable_values`
+turns it into the strength these runs find half (or nine tenths) of the time.  An effect the
+baseline refit absorbs over its whole range is not detectable on these runs at any strength —
+which is what "none significant" then means for it.
+
 **Null distribution.** The threshold is measured, not assumed: data are simulated from the
 calibrated baseline at fresh seeds, processed the same way, and put through the same test
 (:func:`null_gains`, which needs no further simulation: the grids and ``J`` do not depend on the
@@ -213,6 +220,66 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
     return CandidateFit(grid.name, u[b], values[b], delta[rows, b], obj[rows, b],
                         np.sum(base_held - held_dev, axis=1), base_obj - obj[rows, b], held_val, held_u, held_delta,
                         held_dev, base_held, profile=obj, u_grid=u)
+
+
+def detection_rates(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, u=None,
+                    per_segment: int = 4) -> np.ndarray:
+    """The test's power for one candidate at grid coordinates ``u`` (default: the grid points): the
+    share of the null data sets with the effect's log-signature ``ln X(u) − ln X(off)`` added on
+    which the candidate's statistic passes the threshold.
+
+    The signature multiplies the PSD as the effect does and the data's χ² noise is multiplicative,
+    so a null data set plus the signature is a data set with the effect, with the noise the
+    simulator really makes; the baseline is refitted to it as to the measurement.  Between grid
+    points the signature is the emulator's (:meth:`Grid.interpolate`)."""
+    u = np.arange(grid.values.size, dtype=float) if u is None else np.atleast_1d(np.asarray(u, dtype=float))
+    _, lx = grid.interpolate(u)
+    rates = np.zeros(u.size)
+    for i in range(u.size):
+        ys = replicates + (lx[i] - grid.log_x[grid.off])
+        rates[i] = np.mean(thr.statistic(fit_candidate(ys, base, grid, per_segment=per_segment)) > thr.value)
+    return rates
+
+
+def power_curve(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, per_segment: int = 4):
+    """``rate(u)``: :func:`detection_rates` at grid coordinates ``u``, each coordinate computed once."""
+    known: dict[float, float] = {}
+
+    def rate(u) -> np.ndarray:
+        u = [float(x) for x in np.atleast_1d(u)]
+        todo = sorted(set(u) - set(known))
+        if todo:
+            known.update(zip(todo, detection_rates(replicates, base, grid, thr, np.array(todo), per_segment)))
+        return np.array([known[x] for x in u])
+
+    return rate
+
+
+def detectable_values(grid: Grid, rate, level: float = 0.5, bisections: int = 2) -> list[float]:
+    """The main parameter's values, one for each side of "off" that gets there, from which the
+    detection rate reaches ``level``.  ``rate`` is the grid points' rates (an array, interpolated
+    linearly between them) or a function of grid coordinates ``u`` (:func:`detection_rates` bound to
+    its data, :func:`power_curve`); a function is also asked, ``bisections`` times, inside the segment
+    where ``level`` is crossed.  Empty when it is reached on neither side: the runs cannot show the effect anywhere in
+    its range (the baseline refit absorbs it, or it is too weak)."""
+    at = rate if callable(rate) else None
+    r = np.asarray(at(np.arange(grid.values.size, dtype=float)) if at else rate, dtype=float)
+    out = []
+    for step in (-1, 1):
+        i = grid.off
+        while 0 <= i + step < grid.values.size:
+            j = i + step
+            if r[j] >= level:
+                (ua, ra), (ub, rb) = (float(i), r[i]), (float(j), r[j])
+                for _ in range(bisections if at else 0):
+                    um = 0.5 * (ua + ub)
+                    rm = float(at(um)[0])
+                    (ua, ra), (ub, rb) = ((um, rm), (ub, rb)) if rm < level else ((ua, ra), (um, rm))
+                w = float(np.clip((level - ra) / (rb - ra), 0.0, 1.0)) if rb > ra else 1.0
+                out.append(float(grid.interpolate(np.array([ua + w * (ub - ua)]))[0][0]))
+                break
+            i = j
+    return out
 
 
 def dispersion(held_out_deviance, reference: float) -> np.ndarray:
