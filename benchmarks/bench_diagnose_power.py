@@ -432,7 +432,8 @@ def _power_text(record: dict) -> str:
         return ""
     p, hidden = own["power"], case["params"].get(own["main_parameter"])
     half = " or ".join(f"{v:.3g}" for v in p["half"]) or "nowhere in its range"
-    return f"; these runs find it half the time from {half} (hidden {hidden:.3g} {own['units']})".rstrip()
+    hidden_text = f"{hidden:.3g} {own['units']}".strip()
+    return f"; these runs find it half the time from {half} (hidden {hidden_text})"
 
 
 def full_run_estimate(records: list[dict], n_total: int) -> str:

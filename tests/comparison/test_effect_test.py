@@ -217,7 +217,7 @@ def test_the_power_from_the_null_data_predicts_the_detection_rate_on_fresh_data(
     (v50,) = effect_test.detectable_values(line, rate, 0.5)
     (v90,) = effect_test.detectable_values(line, rate, 0.9)
     assert line.values[line.off] < v50 < v90 < line.values[-1]
-    assert effect_test.detectable_values(line, rates, 0.5) != [v50]     # the grid points alone: a coarser answer
+    assert effect_test.detectable_values(line, rate, 0.5, bisections=0) != [v50]   # the grid points alone: coarser
 
     def found(value, n=60):
         hits = 0
@@ -239,7 +239,7 @@ def test_an_effect_the_baseline_absorbs_is_not_detectable_at_any_strength():
     level = grids["level"]
     rates = effect_test.detection_rates(reps, base, level, thr)
     assert rates.max() <= 0.15
-    assert effect_test.detectable_values(level, rates) == []
+    assert effect_test.detectable_values(level, effect_test.power_curve(reps, base, level, thr)) == []
     tilt = grids["tilt"]                               # signed: a strength on each side of "off"
-    lo, hi = effect_test.detectable_values(tilt, effect_test.detection_rates(reps, base, tilt, thr))
+    lo, hi = effect_test.detectable_values(tilt, effect_test.power_curve(reps, base, tilt, thr))
     assert tilt.values[0] <= lo < 0.0 < hi <= tilt.values[-1]

@@ -257,13 +257,12 @@ def power_curve(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Thresho
 
 def detectable_values(grid: Grid, rate, level: float = 0.5, bisections: int = 2) -> list[float]:
     """The main parameter's values, one for each side of "off" that gets there, from which the
-    detection rate reaches ``level``.  ``rate`` is the grid points' rates (an array, interpolated
-    linearly between them) or a function of grid coordinates ``u`` (:func:`detection_rates` bound to
-    its data, :func:`power_curve`); a function is also asked, ``bisections`` times, inside the segment
-    where ``level`` is crossed.  Empty when it is reached on neither side: the runs cannot show the effect anywhere in
-    its range (the baseline refit absorbs it, or it is too weak)."""
-    at = rate if callable(rate) else None
-    r = np.asarray(at(np.arange(grid.values.size, dtype=float)) if at else rate, dtype=float)
+    detection rate reaches ``level``.  ``rate(u)`` gives the rate at grid coordinates ``u``
+    (:func:`power_curve`); it is asked at the grid points, then ``bisections`` times inside the
+    segment where ``level`` is crossed, and interpolated linearly in the last bracket.  Empty when
+    ``level`` is reached on neither side: the runs cannot show the effect anywhere in its range (the
+    baseline refit absorbs it, or it is too weak)."""
+    r = np.asarray(rate(np.arange(grid.values.size, dtype=float)), dtype=float)
     out = []
     for step in (-1, 1):
         i = grid.off
@@ -271,9 +270,9 @@ def detectable_values(grid: Grid, rate, level: float = 0.5, bisections: int = 2)
             j = i + step
             if r[j] >= level:
                 (ua, ra), (ub, rb) = (float(i), r[i]), (float(j), r[j])
-                for _ in range(bisections if at else 0):
+                for _ in range(bisections):
                     um = 0.5 * (ua + ub)
-                    rm = float(at(um)[0])
+                    rm = float(rate(um)[0])
                     (ua, ra), (ub, rb) = ((um, rm), (ub, rb)) if rm < level else ((ua, ra), (um, rm))
                 w = float(np.clip((level - ra) / (rb - ra), 0.0, 1.0)) if rb > ra else 1.0
                 out.append(float(grid.interpolate(np.array([ua + w * (ub - ua)]))[0][0]))
