@@ -386,6 +386,7 @@ def table(records: list[dict]) -> str:
             lines.append(f"  false positives on controls (an effect taken): {n}/{len(ctl)} = {n / len(ctl):.0%}"
                          + "".join(f"; {r['case']['name']}: {r['score']['taken']}"
                                    for r in ctl if r["score"]["false_positive"]))
+            lines.append("    " + _null_calibration_text(ctl))
         out = [r for r in rs if r["case"]["group"] == "outside"]
         if out:
             n = sum(r["score"]["outside_ok"] for r in out)
@@ -422,6 +423,19 @@ def reduced(todo: list[Case]) -> list[Case]:
                 if g:
                     picked.append(g.pop(0))
     return picked
+
+
+def _null_calibration_text(controls: list[dict], alpha: float = 0.05) -> str:
+    """Whether the controls' false positives are more than chance at the nominal ``alpha``: the
+    binomial probability of as many or more, and the controls' family-wise p-values (the first-ranked
+    candidate's), whose share at or below each level should be that level when the null is right."""
+    from scipy import stats
+
+    n, k = len(controls), sum(r["score"]["false_positive"] for r in controls)
+    p = np.array([min((c["p_value"] for c in r["diagnosis"].get("ranking") or []), default=1.0) for r in controls])
+    shares = ", ".join(f"≤ {a:g}: {np.sum(p <= a + 1e-9)}/{n} (nominal {a * n:.3g})" for a in (0.05, 0.25, 0.5))
+    return (f"P(≥ {k} of {n} at the nominal {alpha:g}) = {stats.binom.sf(k - 1, n, alpha):.2f}; "
+            f"controls' p-values {shares}")
 
 
 def _power_text(record: dict) -> str:

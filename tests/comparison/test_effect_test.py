@@ -46,9 +46,19 @@ def grid_values(lo, hi):
 
 def analyse(log_y, rng, n_boot=100, alpha=0.05):
     """The whole procedure on one data set: returns (gains, threshold, grids)."""
+    t = analyse_all(log_y, rng, n_boot, alpha)
+    return t["gains"], t["thr"], t["grids"]
+
+
+def analyse_all(log_y, rng, n_boot=100, alpha=0.05, candidates=CANDIDATES):
+    """The whole procedure on one data set, and what it was made of: the calibrated point ``z_cal``,
+    the linearised baseline, the null data, the grids, the threshold and the candidates' statistics.
+    A "level" candidate is the baseline's own level parameter moved by its value."""
     e_model = np.log(rng.chisquare(MU, log_y.shape) / MU)        # the model ensemble's own spread (common seeds)
 
     def model(z, effect=None, value=0.0):
+        if effect == "level":
+            return np.log(spectrum(z + np.array([0.0, value]))) + e_model
         return np.log(spectrum(z, effect, value)) + e_model
 
     def resid(z):
@@ -56,11 +66,11 @@ def analyse(log_y, rng, n_boot=100, alpha=0.05):
         return np.concatenate([likelihood.deviance_residuals(t, NU, MU).ravel(), z])
 
     z_cal = optimize.least_squares(resid, np.array([0.3, -0.3]), bounds=(-2, 2)).x
-    h = 1e-4
-    J = np.stack([(model(z_cal + h * e) - model(z_cal)) / h for e in np.eye(2)], axis=-1)
+    h = np.where(z_cal > 1.9, -1e-4, 1e-4)                       # inside the prior range
+    J = np.stack([(model(z_cal + hi * e) - model(z_cal)) / hi for hi, e in zip(h, np.eye(2))], axis=-1)
     base = effect_test.Baseline(z_cal, J, np.full(4, MU), np.full(4, NU))
     grids = []
-    for name, (lo, hi) in CANDIDATES.items():
+    for name, (lo, hi) in candidates.items():
         v = grid_values(lo, hi)
         grids.append(effect_test.Grid(name, v, np.array([model(z_cal, name, x) for x in v]),
                                       int(np.flatnonzero(v == 0.0)[0])))
@@ -70,7 +80,7 @@ def analyse(log_y, rng, n_boot=100, alpha=0.05):
     thr = effect_test.threshold(effect_test.null_gains(reps, base, grids, model(z_cal)), alpha)
     bf = effect_test.baseline_fit(log_y[None], base, model(z_cal))
     gains = np.array([thr.statistic(effect_test.fit_candidate(log_y[None], base, g, bf))[0] for g in grids])
-    return gains, thr, grids
+    return {"gains": gains, "thr": thr, "grids": grids, "base": base, "reps": reps, "z_cal": z_cal}
 
 
 def data(rng, z_true, effect=None, value=0.0):
@@ -243,3 +253,39 @@ def test_an_effect_the_baseline_absorbs_is_not_detectable_at_any_strength():
     tilt = grids["tilt"]                               # signed: a strength on each side of "off"
     lo, hi = effect_test.detectable_values(tilt, effect_test.power_curve(reps, base, tilt, thr))
     assert tilt.values[0] <= lo < 0.0 < hi <= tilt.values[-1]
+
+
+@pytest.mark.slow
+def test_the_power_allows_for_what_the_calibration_absorbed_of_the_effect():
+    """An effect the baseline can stand in for, up to a prior bound: the truth is the baseline at its
+    prior mean with a level effect of 2.4 prior sd, so the calibration takes the level to its bound
+    (2 sd) and leaves the rest.  Null data simulated at that calibration plus the effect's signature
+    would carry the effect on top of the absorbed part, which the bound keeps the baseline from
+    taking again: such a power says "always found".  With the baseline the runs ask for at that
+    strength (``observed``), the power is the detection rate that fresh data sets, each calibrated
+    and tested, really have."""
+    rng = np.random.default_rng(1)
+    candidates = {**CANDIDATES, "level": (0.0, 3.0)}
+    truth = 2.4
+    levels = grid_values(*candidates["level"])
+    u_truth = float(np.interp(truth, levels, np.arange(levels.size)))
+
+    def fresh():
+        return np.log(spectrum(np.array([0.0, truth])) * rng.chisquare(NU, (4, 2, F.size)) / NU)
+
+    found, naive, allowed, calibrated_level = [], [], [], []
+    for i in range(30):
+        log_y = fresh()
+        t = analyse_all(log_y, rng, n_boot=40, candidates=candidates)
+        calibrated_level.append(t["z_cal"][1])
+        found.append(np.argmax(t["gains"]) == 3 and t["gains"][3] > t["thr"].value)
+        if i < 12:
+            level = t["grids"][3]
+            naive.append(effect_test.detection_rates(t["reps"], t["base"], level, t["thr"], [u_truth])[0])
+            allowed.append(effect_test.detection_rates(t["reps"], t["base"], level, t["thr"], [u_truth],
+                                                       observed=log_y)[0])
+    assert np.mean(calibrated_level) > 1.9                        # the calibration absorbed up to the bound
+    actual = np.mean(found)                                       # binomial sd ≈ 0.09 at 30 data sets
+    assert 0.1 < actual < 0.6
+    assert np.mean(naive) > 0.9
+    assert abs(np.mean(allowed) - actual) < 0.2

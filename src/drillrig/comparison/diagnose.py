@@ -743,7 +743,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
         significant = bool(gain > thr.value and f.u[0] != g.off)
         power = None
         if s.power_replicates > 0:
-            rate = effect_test.power_curve(reps[:s.power_replicates], base, g, thr)
+            rate = effect_test.power_curve(reps[:s.power_replicates], base, g, thr, observed=engine.log_y)
             power = {"values": g.values.tolist(), "rates": rate(np.arange(g.values.size)).tolist(),
                      "replicates": min(s.power_replicates, len(reps)),
                      "half": effect_test.detectable_values(g, rate, 0.5),

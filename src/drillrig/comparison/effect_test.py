@@ -33,9 +33,12 @@ the same statistic, so its false-positive rate stays the measured one.
 **What the runs can detect.** The null data sets with a candidate's log-signature added are data
 sets with the effect (the effect and the noise both multiply the PSD), so the share on which the
 test passes is its power at that strength (:func:`detection_rates`), and :func:`detectable_values`
-turns it into the strength these runs find half (or nine tenths) of the time.  An effect the
-baseline refit absorbs over its whole range is not detectable on these runs at any strength —
-which is what "none significant" then means for it.
+turns it into the strength these runs find half (or nine tenths) of the time.  The baseline that
+goes with the effect is the one the runs ask for at that strength (the calibration was made on the
+runs as they are and has taken what it can make of an effect: the null data carry that, and the
+signature is added with the baseline moved back).  An effect the baseline refit absorbs over its
+whole range is not detectable on these runs at any strength — which is what "none significant"
+then means for it.
 
 **Null distribution.** The threshold is measured, not assumed: data are simulated from the
 calibrated baseline at fresh seeds, processed the same way, and put through the same test
@@ -223,7 +226,7 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
 
 
 def detection_rates(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, u=None,
-                    per_segment: int = 4) -> np.ndarray:
+                    per_segment: int = 4, observed: np.ndarray | None = None) -> np.ndarray:
     """The test's power for one candidate at grid coordinates ``u`` (default: the grid points): the
     share of the null data sets with the effect's log-signature ``ln X(u) − ln X(off)`` added on
     which the candidate's statistic passes the threshold.
@@ -231,17 +234,32 @@ def detection_rates(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Thr
     The signature multiplies the PSD as the effect does and the data's χ² noise is multiplicative,
     so a null data set plus the signature is a data set with the effect, with the noise the
     simulator really makes; the baseline is refitted to it as to the measurement.  Between grid
-    points the signature is the emulator's (:meth:`Grid.interpolate`)."""
+    points the signature is the emulator's (:meth:`Grid.interpolate`).
+
+    With ``observed`` (the measured ``ln Y``, runs × signals × bins) the baseline that goes with the
+    effect at ``u`` is the one these runs ask for at that strength: ``J (δ(u) − δ(off))`` is added
+    too, ``δ`` the runs' refit with the effect at ``u``.  The calibration was made on the runs as they
+    are, so whatever of an effect the baseline can make it has already taken, and the null data
+    (simulated at the calibration) carry it; without the shift their baseline would have to absorb
+    the effect a second time, from further out in its prior (at a bound it cannot), and the power
+    would be overstated for an effect the baseline partly stands in for."""
     u = np.arange(grid.values.size, dtype=float) if u is None else np.atleast_1d(np.asarray(u, dtype=float))
     _, lx = grid.interpolate(u)
+    signature = lx - grid.log_x[grid.off]
+    if observed is not None and base.n_params:
+        every_run = np.ones(observed.shape[0], bool)
+        _, delta_u, _ = refit(observed, lx, base, every_run)
+        _, delta_off, _ = refit(observed, grid.log_x[grid.off], base, every_run)
+        signature = signature + np.einsum("rsbp,np->nrsb", base.jacobian, delta_u - delta_off)
     rates = np.zeros(u.size)
     for i in range(u.size):
-        ys = replicates + (lx[i] - grid.log_x[grid.off])
+        ys = replicates + signature[i]
         rates[i] = np.mean(thr.statistic(fit_candidate(ys, base, grid, per_segment=per_segment)) > thr.value)
     return rates
 
 
-def power_curve(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, per_segment: int = 4):
+def power_curve(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, per_segment: int = 4,
+                observed: np.ndarray | None = None):
     """``rate(u)``: :func:`detection_rates` at grid coordinates ``u``, each coordinate computed once."""
     known: dict[float, float] = {}
 
@@ -249,7 +267,8 @@ def power_curve(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Thresho
         u = [float(x) for x in np.atleast_1d(u)]
         todo = sorted(set(u) - set(known))
         if todo:
-            known.update(zip(todo, detection_rates(replicates, base, grid, thr, np.array(todo), per_segment)))
+            known.update(zip(todo, detection_rates(replicates, base, grid, thr, np.array(todo), per_segment,
+                                                   observed)))
         return np.array([known[x] for x in u])
 
     return rate
