@@ -203,21 +203,32 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
           n_controls: int = N_CONTROLS) -> list[Case]:
     """Every effect at every strength, the controls and the outside inputs at each nuisance level;
     above ``all_strengths_above`` only the middle strength (what ±25 % does to it is the question).
-    Controls beyond the first :data:`N_CONTROLS` come last, on seeds after every other case's, so
-    asking for more of them leaves the other cases (and their cached results) as they were."""
+    Controls beyond the first :data:`N_CONTROLS` and effect replicates beyond the first come last,
+    on seeds of their own, so asking for more of them leaves the other cases (and their cached
+    results) as they were."""
     out = []
     for li, level in enumerate(levels):
         tag = f"n{round(level * 100):02d}"
         seed = 7000 + 1000 * li
-        for effect, scan in sorted(scans.items()):
-            for strength, value in scan["strengths"].items():
-                if level > all_strengths_above and strength != "middle":
-                    continue
-                for r in range(replicates):
-                    seed += 10
+        replicate_seed = 50_000 + 10_000 * li
+
+        def effect_cases(first: bool):
+            nonlocal seed, replicate_seed
+            for effect, scan in sorted(scans.items()):
+                for strength, value in scan["strengths"].items():
+                    if level > all_strengths_above and strength != "middle":
+                        continue
                     depths = tuple(scan["depths_mm"]) if scan.get("depths_mm") else None
-                    out.append(Case(f"{tag}_{effect}_{strength}" + (f"_{r}" if replicates > 1 else ""), "effect",
-                                    effect, {scan["parameter"]: value}, level, seed, strength, depths_mm=depths))
+                    for r in (range(1) if first else range(1, replicates)):
+                        if first:
+                            seed += 10
+                        else:
+                            replicate_seed += 10
+                        out.append(Case(f"{tag}_{effect}_{strength}" + (f"_r{r}" if r else ""), "effect", effect,
+                                        {scan["parameter"]: value}, level, seed if first else replicate_seed,
+                                        strength, depths_mm=depths))
+
+        effect_cases(first=True)
         for k in range(N_CONTROLS):
             seed += 10
             out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
@@ -227,6 +238,7 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
         for k in range(N_CONTROLS, n_controls):
             seed += 10
             out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
+        effect_cases(first=False)
     return out
 
 
