@@ -51,6 +51,7 @@ picks a few datasets to try the chain.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import shutil
@@ -199,6 +200,22 @@ def strengths(cache: Path, workers) -> dict:
 # ------------------------------------------------------------------------------------------
 # cases
 # ------------------------------------------------------------------------------------------
+def _effect_cases(scans: dict, tag: str, level: float, all_strengths_above: float, replicate_numbers,
+                  seeds) -> list[Case]:
+    """Each effect at its strengths (above ``all_strengths_above`` the middle one only), one case per
+    replicate number, seeds drawn from the iterator ``seeds``."""
+    out = []
+    for effect, scan in sorted(scans.items()):
+        for strength, value in scan["strengths"].items():
+            if level > all_strengths_above and strength != "middle":
+                continue
+            depths = tuple(scan["depths_mm"]) if scan.get("depths_mm") else None
+            for r in replicate_numbers:
+                out.append(Case(f"{tag}_{effect}_{strength}" + (f"_r{r}" if r else ""), "effect", effect,
+                                {scan["parameter"]: value}, level, next(seeds), strength, depths_mm=depths))
+    return out
+
+
 def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_above: float = 0.1,
           n_controls: int = N_CONTROLS) -> list[Case]:
     """Every effect at every strength, the controls and the outside inputs at each nuisance level;
@@ -209,36 +226,15 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
     out = []
     for li, level in enumerate(levels):
         tag = f"n{round(level * 100):02d}"
-        seed = 7000 + 1000 * li
-        replicate_seed = 50_000 + 10_000 * li
-
-        def effect_cases(first: bool):
-            nonlocal seed, replicate_seed
-            for effect, scan in sorted(scans.items()):
-                for strength, value in scan["strengths"].items():
-                    if level > all_strengths_above and strength != "middle":
-                        continue
-                    depths = tuple(scan["depths_mm"]) if scan.get("depths_mm") else None
-                    for r in (range(1) if first else range(1, replicates)):
-                        if first:
-                            seed += 10
-                        else:
-                            replicate_seed += 10
-                        out.append(Case(f"{tag}_{effect}_{strength}" + (f"_r{r}" if r else ""), "effect", effect,
-                                        {scan["parameter"]: value}, level, seed if first else replicate_seed,
-                                        strength, depths_mm=depths))
-
-        effect_cases(first=True)
-        for k in range(N_CONTROLS):
-            seed += 10
-            out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
-        for name, (plugin, params, expect) in OUTSIDE.items():
-            seed += 10
-            out.append(Case(f"{tag}_outside_{name}", "outside", plugin, params, level, seed, expect=expect))
-        for k in range(N_CONTROLS, n_controls):
-            seed += 10
-            out.append(Case(f"{tag}_control_{k}", "control", None, {}, level, seed))
-        effect_cases(first=False)
+        seeds = itertools.count(7010 + 1000 * li, 10)
+        out += _effect_cases(scans, tag, level, all_strengths_above, [0], seeds)
+        out += [Case(f"{tag}_control_{k}", "control", None, {}, level, next(seeds)) for k in range(N_CONTROLS)]
+        out += [Case(f"{tag}_outside_{name}", "outside", plugin, params, level, next(seeds), expect=expect)
+                for name, (plugin, params, expect) in OUTSIDE.items()]
+        out += [Case(f"{tag}_control_{k}", "control", None, {}, level, next(seeds))
+                for k in range(N_CONTROLS, n_controls)]
+        out += _effect_cases(scans, tag, level, all_strengths_above, range(1, replicates),
+                             itertools.count(50_010 + 10_000 * li, 10))
     return out
 
 

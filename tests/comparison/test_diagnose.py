@@ -223,6 +223,35 @@ def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibrati
     assert pushed_to_bound(z, delta, sd, keys) == ["pushed_up", "pushed_down"]
 
 
+def test_a_candidate_takes_a_parameter_back_from_its_bound_only_by_more_than_the_calibration_allows():
+    from drillrig.comparison.diagnose import relieved_from_bound
+
+    keys = ["taken_back", "nudged", "inside_already", "moved_further_out", "taken_back_down", "swung_across"]
+    z = [1.99, 2.0, 1.2, -2.0, -1.99, 2.0]
+    delta = [-1.3, -0.1, -1.0, -0.5, 0.9, -4.0]
+    sd = [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]
+    assert relieved_from_bound(z, delta, sd, keys) == ["taken_back", "taken_back_down"]
+
+
+def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
+    from drillrig.comparison.diagnose import Round, _relief_sentences
+
+    damping, friction, other = (_candidate(n, g, False) for n, g in (("side_damping", 19.0), ("friction", 65.0),
+                                                                       ("unrelated", 3.0)))
+    damping.relieves = friction.relieves = ["row_unit.link_damping"]
+    for c in (damping, friction, other):
+        c.params = {"x": 0.5}
+    ranking = [friction, damping, other]
+    (text,) = _relief_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), [])
+    assert text.startswith("The calibration put row_unit.link_damping at the bound")
+    assert text.index("friction (") < text.index("side_damping (") and "unrelated" not in text
+    assert "statistic 19.0, p = 0.05" in text and "take it back inside" in text
+    # a selected effect is reported as found, not as a lead
+    (text,) = _relief_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), [friction])
+    assert "friction (" not in text.replace("side_damping (", "") and "takes it back inside" in text
+    assert _relief_sentences(Round([], None, [other], 30.0, [], 25, 0.05), []) == []
+
+
 def _candidate(name, gain, significant=True, suspect=False, power=None):
     from drillrig.comparison.diagnose import CandidateResult
 

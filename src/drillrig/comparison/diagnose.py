@@ -47,7 +47,7 @@ import numpy as np
 from scipy import stats
 
 from drillrig.comparison import effect_test, metrics, peaks_tracking
-from drillrig.comparison.calibrate import Calibration, FitOptions, FitProblem, effect_prior, fit
+from drillrig.comparison.calibrate import AT_BOUND_Z, Calibration, FitOptions, FitProblem, effect_prior, fit
 from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
@@ -155,6 +155,7 @@ class CandidateResult:
     raw_gain: float = float("nan")   # held-out log-likelihood gain × 2, before the dispersion
     dispersion: float = 1.0          # φ ≥ 1 the fit leaves (effect_test: overdispersion)
     power: dict | None = None        # detection rate at each grid value on these runs (effect_test.detection_rates)
+    relieves: list[str] = field(default_factory=list)   # calibrated at a prior bound, back inside with this effect
 
     @property
     def detectable(self) -> bool | None:
@@ -196,6 +197,32 @@ def _power_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
                    f"{'it' if one else 'them'} or the signature is too weak here; runs at other depths, pressures "
                    f"or speeds, or longer runs, would.")
     return out
+
+
+def _relief_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
+    """For each baseline parameter the calibration left at a bound of its prior range, the candidates
+    whose fit takes it back inside (best first): the effect it may stand in for.  A lead to test, not
+    a finding — the baseline can make much of such an effect itself, which is why it is not found."""
+    out = []
+    shown = [c for c in r0.ranking if c.relieves and all(c is not x for x in selected)]
+    for key in dict.fromkeys(k for c in shown for k in c.relieves):
+        who = [f"{c.effect} ({_params_text(c)}; statistic {c.gain:.1f}, p = {c.p_value:.2g})"
+               for c in shown if key in c.relieves]
+        out.append(f"The calibration put {key} at the bound of its prior range, and {'; '.join(who)} "
+                   f"{'takes' if len(who) == 1 else 'take'} it back inside: {key} may be standing in for "
+                   f"{'that effect' if len(who) == 1 else 'one of them'}. Runs that move the two apart (other "
+                   f"depths, pressures or speeds) would tell.")
+    return out
+
+
+def relieved_from_bound(z, delta, sd_z, keys) -> list[str]:
+    """The baseline parameters the calibration left at a bound of their prior range (standardised
+    ``z``, as its warnings say) that a candidate's refit ``delta`` takes back inside by more than the
+    calibration's own uncertainty ``sd_z``."""
+    z, delta, sd_z = (np.asarray(a, dtype=float) for a in (z, delta, sd_z))
+    at_bound = np.abs(z) >= AT_BOUND_Z
+    inward = (np.sign(delta) == -np.sign(z)) & (np.abs(delta) > np.nan_to_num(sd_z, nan=0.0))
+    return [k for k, m in zip(keys, at_bound & inward & (np.abs(z + delta) < AT_BOUND_Z)) if m]
 
 
 def _value_text(main: str, v: float, units: str) -> str:
@@ -371,6 +398,7 @@ class Diagnosis:
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
+        out += _relief_sentences(r0, self.selected)
         out += _power_sentences(r0, self.selected)
         return out
 
@@ -759,7 +787,8 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             suspect=bool(reasons), suspect_reason="; ".join(reasons),
             baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
             explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures,
-            raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0]), power=power))
+            raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0]), power=power,
+            relieves=relieved_from_bound(z, f.delta[0], cal.sd_z, cal.keys)))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
                 s.alpha, base_objective, float(np.median(null.baseline_objective)))
