@@ -34,10 +34,11 @@ def _true_psd(f):
     return 2 * np.abs(h) ** 2 / FS          # one-sided PSD of the filtered unit white noise
 
 
-def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None):
-    """Welch PSD (dB) of filtered noise plus sinusoids at ``lines_hz`` (one per run); the model is the exact PSD."""
-    t = np.arange(N) / FS
-    x = signal.lfilter(B, A, rng.standard_normal(N + 1000))[1000:]
+def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None, n=N, shaped=True):
+    """Welch PSD (dB) of filtered (``shaped``) or white noise of ``n`` samples plus sinusoids at ``lines_hz``
+    (one per run); the model is the exact PSD."""
+    t = np.arange(n) / FS
+    x = signal.lfilter(B, A, rng.standard_normal(n + 1000))[1000:] if shaped else rng.standard_normal(n)
     for fr in lines_hz:
         x = x + amplitude * np.sin(2 * np.pi * fr * t + rng.uniform(0, 2 * np.pi))
     f, p = signal.welch(x, fs=FS, nperseg=400, noverlap=200)
@@ -46,14 +47,16 @@ def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None):
     return f, metrics.to_db(p)
 
 
-def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, **kw):
-    meas, model = [], []
-    for lines in per_run_lines:
-        f, db = _measured(rng, lines, amplitude, band_gain)
-        meas.append(db)
-        model.append(metrics.to_db(_true_psd(f)))
-    m = {"a": np.array(meas)}
-    return describe_residual(f, m, {"a": np.array(model)}, SIGMA_DB, SPEEDS_MPS, LENGTHS, **kw)
+def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=True, n_signals=1, **kw):
+    """The residual of ``n_signals`` signals (the lines in the first only) against the exact PSD."""
+    meas, model = {}, {}
+    for k in range(n_signals):
+        rows = [_measured(rng, lines if k == 0 else (), amplitude, band_gain, n, shaped) for lines in per_run_lines]
+        f = rows[0][0]
+        meas[f"s{k}"] = np.array([db for _, db in rows])
+        model[f"s{k}"] = np.array([metrics.to_db(_true_psd(f) if shaped else np.full(f.size, 2 / FS))] * len(rows))
+    sigma = metrics.db_std(metrics.welch_dof((n - 400) // 200 + 1, FS))
+    return describe_residual(f, meas, model, sigma, SPEEDS_MPS, LENGTHS, **kw)
 
 
 def test_a_line_moving_with_speed_is_found_and_its_stated_wavelength_uncertainty_covers_the_truth(rng):
@@ -77,6 +80,35 @@ def test_pure_noise_leaves_nothing_unexplained_in_at_least_95_percent_of_dataset
     trials = 60
     false = sum(bool(_describe(rng, [[] for _ in SPEEDS_MPS])) for _ in range(trials))
     assert false <= 0.05 * trials
+
+
+def test_a_weak_line_below_the_single_run_floor_is_found_on_the_runs_together(rng):
+    """Runs of 120 s (0.6 dB scatter per bin) with a 1.5 m line about 2.4 dB over a flat continuum:
+    below the single-run floor of 3 dB, so the runs one by one show it rarely; read at one
+    wavelength over the four runs it stands out, marked ``stacked``, its wavelength within 5 % and
+    its stated uncertainty covering the truth."""
+    def found(alpha_stacked, trials=30):
+        out = []
+        for _ in range(trials):
+            items = _describe(rng, [[v / 1.5] for v in SPEEDS_MPS], amplitude=0.11, n=12000, shaped=False,
+                              alpha_stacked=alpha_stacked)
+            out += [u for u in items if u.kind == "speed_proportional" and abs(u.wavelength_m / 1.5 - 1) < 0.05][:1]
+        return out
+
+    together, alone = found(0.05), found(0.0)
+    assert len(together) >= 24 and len(alone) <= 6
+    assert sum(u.stacked for u in together) >= 0.6 * len(together)     # most only on the runs together
+    assert np.mean([abs(u.wavelength_m - 1.5) < 3 * u.wavelength_uncertainty_m for u in together]) >= 0.8
+
+
+def test_the_search_on_the_runs_together_keeps_its_false_alarm_rate_over_every_wavelength_and_signal(rng):
+    """White noise in four signals over four runs: the stacked search looks at every wavelength the
+    band allows in each signal; its threshold allows for that, so a line is reported in about 5 % of
+    the data sets (binomial 95 % bound at 60), not in most."""
+    trials = 60
+    false = sum(bool(_describe(rng, [[] for _ in SPEEDS_MPS], n=12000, shaped=False, n_signals=4))
+                for _ in range(trials))
+    assert false <= 7
 
 
 def test_a_line_at_a_fixed_frequency_is_fixed_frequency_with_its_frequency():
@@ -137,9 +169,11 @@ def _conditions():
 
 def test_a_field_undulation_outside_the_library_is_unexplained_with_its_wavelength_and_amplitude():
     f, meas, items = _residual_of(UNDULATION, 7500)
-    lines = [u for u in items if u.kind != "broadband"]
+    lines = [u for u in items if u.kind != "broadband" and not u.stacked]
     assert len(lines) == 1, [u.sentence() for u in items]
     u = lines[0]
+    # what the runs show only together is weaker (the undulation also moves the opener-packer lines)
+    assert all(w.excess_db < u.excess_db for w in items if w.stacked)
     assert u.kind == "speed_proportional"
     assert abs(u.wavelength_m / 1.5 - 1) < 0.05
     assert abs(u.wavelength_m - 1.5) < 3 * u.wavelength_uncertainty_m

@@ -18,6 +18,15 @@ over runs at several speeds and describes what is left:
   undulation, an engine) that over-states the frequency uncertainty by up to 2×.  Peaks within 4
   resolution bins of 0 Hz, skewed by the Welch segments' mean removal, locate a line only when
   it has no others.
+* **weak lines, on the runs together** — a speed-proportional line below the single-run floor in
+  every run (a 1.5 mm packer run-out: 2–4 dB per run) still stands out when the runs are read at
+  one wavelength: :func:`stacked_line_statistic` sums each run's excess at ``k v / λ`` (over the
+  higher of the median residuals either side of it, in sd units, at most 3) over the runs,
+  ``Z(λ) = Σ z_i / √n``, for every ``λ`` the band allows and every signal.  The threshold is the
+  ``1 − alpha_stacked`` quantile of the largest ``Z`` over the whole search on Gaussian noise of
+  the same per-bin sd and bin correlation (Monte Carlo), so the look-elsewhere effect is in it;
+  the dB scatter of a χ² estimate has a lighter upper tail than the Gaussian, which makes the
+  threshold a little conservative.  Such a line is marked ``stacked``.
 * **broadband excess** — 1 Hz bands (line bins left out) whose mean residual exceeds
   ``min_broadband_db`` and ``z_broadband`` times its standard error (bin correlation included)
   in at least ``min_runs`` runs, merged into frequency ranges; with three or more speeds the
@@ -92,6 +101,7 @@ class Unexplained:
     slope_db_per_mps: float = float("nan")
     hint: str = ""
     input_estimate: dict | None = None
+    stacked: bool = False       # found on the runs together, below the single-run floor in each
 
     def sentence(self) -> str:
         sig = ", ".join(self.signals)
@@ -106,6 +116,8 @@ class Unexplained:
             if np.isfinite(self.slope_db_per_mps):
                 what += f" ({self.slope_db_per_mps:+.1f} dB per m/s)"
         out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above the model in {sig}"
+        if self.stacked:
+            out += " (weak: seen on the runs together, not in any run alone)"
         if self.input_estimate:
             e = self.input_estimate
             out += (f"; as {e['quantity']} about {e['value']:.3g} {e['units']} (within a factor "
@@ -176,13 +188,16 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                       z_line: float = 3.0, min_line_db: float = 3.0, z_broadband: float = 3.0,
                       min_broadband_db: float = 2.0, min_runs: int = 2, wavelength_tolerance: float = 0.08,
                       frequency_tolerance_hz: float = 0.3, line_half_width_hz: float = 1.0,
-                      ground_speed_factor=None, hint_tolerance: float = 0.02) -> list[Unexplained]:
+                      ground_speed_factor=None, hint_tolerance: float = 0.02, alpha_stacked: float = 0.05,
+                      min_stacked_db: float = 1.0) -> list[Unexplained]:
     """Describe the residual ``measured_db − model_db`` over runs at several speeds (module docstring).
 
     ``measured_db``, ``model_db``: ``{signal: (n_runs, n_bins)}`` levels (dB) on ``frequency_hz``;
     ``sigma_db``: per-bin standard uncertainty of their difference (scalar, per run, per bin, or
     ``{signal: …}``); ``speeds_mps``: each run's set speed; ``known_lengths_m``: name → length for
-    the hints (:func:`drillrig.simulation.parameters.machine_lengths_m`);
+    the hints (:func:`drillrig.simulation.parameters.machine_lengths_m`); ``alpha_stacked``: the chance
+    that noise alone makes a weak line found on the runs together (``0``: no such search), whose
+    excess must also reach ``min_stacked_db`` in the mean over its runs;
     ``ground_speed_factor``: a :class:`~drillrig.comparison.ground_speed.GroundSpeedFactor` or a
     number (true / set speed) for the wavelengths.  A length within ``max(hint_tolerance, 2 σ)``
     (relative) of a line's wavelength, or of one of its first three subharmonics, makes its hint.
@@ -233,6 +248,27 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                 peaks[s][i].append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, float(d[j]), float(d[j] / sd[j]), j))
     groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
                           frequency_tolerance_hz, min_runs)
+    stacked_groups = []
+    if alpha_stacked > 0 and len(set(speeds.tolist())) >= 2:
+        known = [float(np.median([k * speeds[p.run] / p.frequency_hz for p in m])) for kind, m in groups
+                 if kind == "speed_proportional"]
+        d_all = {s: meas[s] - model[s] for s in sigs}
+        sd_all = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
+        excluded = {s: np.zeros(shape, bool) for s in sigs}
+        for _, m in groups:
+            for p in m:
+                excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
+        for s, members in _stacked_lines(f, d_all, sd_all, speeds, k, band_hz, r, known, excluded,
+                                              wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db):
+            p_meas, p_model = metrics.from_db(meas[s]), metrics.from_db(model[s])
+            located = []
+            for i, j, e, z in members:
+                excess = np.maximum(p_meas[i] - p_model[i], p_meas[i] * 1e-3)
+                pk = peak_frequency(f, metrics.to_db(excess), j, sd_all[s][i], r, background=p_model[i])
+                located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
+            stacked_groups.append(("speed_proportional", located))
+    stacked_ids = {id(m) for _, m in stacked_groups}
+    groups = groups + stacked_groups
     resonances = None
     out = []
     for kind, members in groups:
@@ -253,7 +289,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         excess = max(float(np.nanmedian(v["excess_db"])) for v in per_signal.values())
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
                            frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
-                           per_signal=per_signal)
+                           per_signal=per_signal, stacked=id(members) in stacked_ids)
         # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards:
         # such members locate the line only when there are no others
         located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)] or members
@@ -338,6 +374,95 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
 
     lines = sorted(out, key=lambda u: (u.kind != "speed_proportional", -u.excess_db))
     return lines + sorted(broadband, key=lambda u: -u.excess_db)
+
+
+def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_bins: int, cap: float = 3.0,
+                           excluded=None):
+    """``Z`` of a line at ``run_frequencies_hz`` (n_λ, runs; NaN where a run has none) in residuals ``d``
+    (..., runs, bins; dB) of per-bin sd ``sd`` (runs, bins): each run's largest of the three bins
+    nearest its frequency, less the higher of the median residuals over ``background_bins`` bins on
+    either side (the nearest two left out), in sd units and at most ``cap`` (one strong run — a line of another
+    kind crossing — does not make a weak line of all of them), summed over the runs with a
+    frequency and divided by √n.  ``excluded`` (runs, bins): bins no run's line may sit on (the
+    lines already found).  Returns ``(Z (..., n_λ), z (..., n_λ, runs), excess_db (..., n_λ, runs),
+    bin (..., n_λ, runs), n (n_λ,))``."""
+    f = np.asarray(frequency_hz, dtype=float)
+    df = float(f[1] - f[0])
+    fr = np.asarray(run_frequencies_hz, dtype=float)
+    n_bins, w = f.size, int(background_bins)
+    valid = np.isfinite(fr)
+    j = np.where(valid, np.rint((np.nan_to_num(fr) - f[0]) / df), 0).astype(int)
+    valid &= (j - w >= 0) & (j + w < n_bins)
+    j = np.where(valid, j, w)
+    if excluded is not None:
+        valid &= ~np.asarray(excluded, bool)[np.arange(fr.shape[1])[None, :], j]
+    near = np.array([-1, 0, 1])
+    left, right = np.arange(-w, -2), np.arange(3, w + 1)
+    runs = np.arange(fr.shape[1])[None, :, None]
+    d = np.asarray(d, dtype=float)
+    top = d[..., runs, j[..., None] + near]                           # (..., n_λ, runs, 3)
+    best = np.argmax(top, axis=-1)
+    peak = np.take_along_axis(top, best[..., None], axis=-1)[..., 0]
+    # over the higher side's median: a line stands out of both sides, the edge of a step out of one
+    excess = peak - np.maximum(np.median(d[..., runs, j[..., None] + left], axis=-1),
+                               np.median(d[..., runs, j[..., None] + right], axis=-1))
+    z = np.where(valid, np.minimum(excess / np.asarray(sd, dtype=float)[np.arange(fr.shape[1])[None, :], j], cap), 0.0)
+    n = valid.sum(axis=1)
+    Z = z.sum(axis=-1) / np.sqrt(np.maximum(n, 1))
+    return Z, z, np.where(valid, excess, np.nan), j + near[best], n
+
+
+def _stacked_lines(f, d, sd, speeds, k, band_hz, r, known_wavelengths, excluded, tolerance, alpha, min_runs,
+                   min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
+    """Weak speed-proportional lines found on the runs together (module docstring): a list of
+    ``(signal, [(run, bin, excess_db, z), …])``, largest ``Z`` first, none within
+    ``tolerance`` of ``known_wavelengths`` (the lines the single runs found) or of each other, nor on
+    the ``excluded`` bins ({signal: (runs, bins)}, the single runs' lines)."""
+    df = float(f[1] - f[0])
+    lo_hz = max(band_hz[0], 4 * df)
+    fastest = float(np.max(speeds))
+    f_fast = np.arange(lo_hz, band_hz[1], df / 2)
+    lam = k * fastest / f_fast                                        # the search grid
+    fr = k * speeds[None, :] / lam[:, None]
+    fr = np.where((fr >= lo_hz) & (fr < band_hz[1]), fr, np.nan)
+    w = 2 * max(int(round(1.0 / df)), 3)                              # ±2 Hz of background at 0.25 Hz
+    sigs = list(d)
+    n_runs, n_bins = next(iter(d.values())).shape
+    # the threshold: the largest Z over every λ and signal on noise of the same sd and bin correlation
+    L = np.linalg.cholesky(metrics._correlation_matrix(n_bins, r) + 1e-9 * np.eye(n_bins))
+    rng = np.random.default_rng(seed)
+    null_max = np.full(n_null, -np.inf)
+    for s in sigs:
+        noise = (rng.standard_normal((n_null, n_runs, n_bins)) @ L.T) * sd[s]
+        Z0, *_ = stacked_line_statistic(noise, sd[s], f, fr, w)
+        null_max = np.maximum(null_max, np.where(_ok(fr, min_runs), Z0, -np.inf).max(axis=-1))
+    threshold = float(np.quantile(null_max, 1 - alpha))
+    found = []
+    stats_by_signal = {s: stacked_line_statistic(d[s], sd[s], f, fr, w, excluded=excluded[s]) for s in sigs}
+    taken = list(known_wavelengths)
+    options = []
+    for s, (Z, _, excess, _, n) in stats_by_signal.items():
+        for i in np.flatnonzero((n >= min_runs) & (Z > threshold)):
+            if np.nanmean(excess[i]) >= min_db:
+                options.append((float(Z[i]), s, i))
+    for _, s, i in sorted(options, reverse=True):
+        if len(found) >= max_lines:
+            break
+        if any(abs(lam[i] / t - 1) <= tolerance for t in taken):
+            continue
+        _, z, excess, j, _ = stats_by_signal[s]
+        members = [(run, int(j[i, run]), float(excess[i, run]), float(z[i, run]))
+                   for run in range(n_runs) if np.isfinite(fr[i, run]) and excess[i, run] > 0]
+        if len({m[0] for m in members}) < min_runs:
+            continue
+        found.append((s, members))
+        taken.append(float(lam[i]))
+    return found
+
+
+def _ok(run_frequencies_hz, min_runs: int) -> np.ndarray:
+    """The wavelengths at which at least ``min_runs`` runs have their line in the band."""
+    return np.isfinite(run_frequencies_hz).sum(axis=1) >= min_runs
 
 
 def _group_lines(peaks: list[_Peak], speeds, k: float, wavelength_tolerance: float, frequency_tolerance_hz: float,
