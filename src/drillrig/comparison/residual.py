@@ -250,23 +250,9 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                           frequency_tolerance_hz, min_runs)
     stacked_groups = []
     if alpha_stacked > 0 and len(set(speeds.tolist())) >= 2:
-        known = [float(np.median([k * speeds[p.run] / p.frequency_hz for p in m])) for kind, m in groups
-                 if kind == "speed_proportional"]
-        d_all = {s: meas[s] - model[s] for s in sigs}
-        sd_all = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
-        excluded = {s: np.zeros(shape, bool) for s in sigs}
-        for _, m in groups:
-            for p in m:
-                excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
-        for s, members in _stacked_lines(f, d_all, sd_all, speeds, k, band_hz, r, known, excluded,
-                                              wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db):
-            p_meas, p_model = metrics.from_db(meas[s]), metrics.from_db(model[s])
-            located = []
-            for i, j, e, z in members:
-                excess = np.maximum(p_meas[i] - p_model[i], p_meas[i] * 1e-3)
-                pk = peak_frequency(f, metrics.to_db(excess), j, sd_all[s][i], r, background=p_model[i])
-                located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
-            stacked_groups.append(("speed_proportional", located))
+        sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
+        stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
+                                           wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db)
     stacked_ids = {id(m) for _, m in stacked_groups}
     groups = groups + stacked_groups
     resonances = None
@@ -374,6 +360,28 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
 
     lines = sorted(out, key=lambda u: (u.kind != "speed_proportional", -u.excess_db))
     return lines + sorted(broadband, key=lambda u: -u.excess_db)
+
+
+def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, tolerance, alpha, min_runs, min_db):
+    """The weak lines of :func:`_stacked_lines` as groups of :class:`_Peak` (located as the single-run
+    lines are), away from the lines ``groups`` the single runs found."""
+    known = [float(np.median([k * speeds[p.run] / p.frequency_hz for p in m])) for kind, m in groups
+             if kind == "speed_proportional"]
+    excluded = {s: np.zeros(v.shape, bool) for s, v in meas.items()}
+    for _, m in groups:
+        for p in m:
+            excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
+    out = []
+    for s, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, speeds, k, band_hz, r, known,
+                                     excluded, tolerance, alpha, min_runs, min_db):
+        p_meas, p_model = metrics.from_db(meas[s]), metrics.from_db(model[s])
+        located = []
+        for i, j, e, z in members:
+            excess = np.maximum(p_meas[i] - p_model[i], p_meas[i] * 1e-3)
+            pk = peak_frequency(f, metrics.to_db(excess), j, sd[s][i], r, background=p_model[i])
+            located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
+        out.append(("speed_proportional", located))
+    return out
 
 
 def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_bins: int, cap: float = 3.0,
