@@ -12,6 +12,7 @@ from drillrig.hidden_data import (
     HIDDEN_DATASETS,
     NUISANCE_PARAMETERS,
     HiddenDataset,
+    check_recorded_whole,
     dataset_runs,
     draw_nuisance,
     model_fingerprint,
@@ -89,3 +90,15 @@ def test_playback_through_the_simulated_cdaq_records_the_runs_raw_signals(datase
         assert b.stats.sample_rate_hz == a.stats.sample_rate_hz
         lsb = hw.module_of(ch).spec.lsb(*ch.range)
         assert np.max(np.abs(np.asarray(b.data, float) - np.asarray(a.data, float))) <= 0.5 * lsb * (1 + 1e-6) + 1e-7
+
+
+def test_a_playback_stopped_early_is_an_error_naming_both_lengths(dataset, tmp_path):
+    """Ctrl-C or SIGTERM stops ``acquire`` cleanly with exit 0; a playback must still hold the whole run."""
+    from drillrig.errors import DrillrigError
+
+    (path,) = dataset_runs(dataset)
+    out = play_back(path, tmp_path / "whole.h5")
+    src = open_run(path).raw_stats(open_run(path).raw_channels[0])
+    check_recorded_whole(out, path, src.n_samples, src.sample_rate_hz)          # the whole run: no error
+    with pytest.raises(DrillrigError, match=r"holds \d+\.\d\d s of the \d+\.\d\d s .*interrupted"):
+        check_recorded_whole(out, path, src.n_samples + 2000, src.sample_rate_hz)

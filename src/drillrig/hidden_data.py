@@ -211,4 +211,19 @@ def play_back(run_file: str | os.PathLike, out: str | os.PathLike, *,
             "--quiet", "--out", str(out)] + (["--overwrite"] if overwrite else [])
     if main(argv) != 0:
         raise DrillrigError(f"play_back: `drillrig {' '.join(argv)}` failed")
+    check_recorded_whole(out, run_file, first.data.shape[0], first.stats.sample_rate_hz)
     return Path(out)
+
+
+def check_recorded_whole(out, run_file, n_samples: int, sample_rate_hz: float) -> None:
+    """A recording stopped early (Ctrl-C or SIGTERM: ``acquire`` then closes a readable file and
+    exits 0, as an operator who stops a run means to) is not the playback of the whole run."""
+    from drillrig.errors import DrillrigError
+    from drillrig.runfile import open_run
+
+    run = open_run(out)
+    got = min(run.raw_stats(c).n_samples for c in run.raw_channels)
+    if got < n_samples:
+        raise DrillrigError(f"play_back: {out} holds {got / sample_rate_hz:.2f} s of the "
+                            f"{n_samples / sample_rate_hz:.2f} s of {run_file}: the recording was interrupted (the "
+                            f"file is readable; record it again)")
