@@ -528,15 +528,24 @@ def main() -> None:
             if not (cache / "results" / f"{case.name}.json").exists():
                 acquire(case, cache / "work" / case.name, args.workers)
         return
-    records = []
+    from drillrig.errors import DrillrigError
+
+    records, failed = [], []
     for case in progress(todo, desc="datasets", unit="dataset"):
         t = time.perf_counter()
-        rec = run_case(case, cache, args)
+        try:
+            rec = run_case(case, cache, args)
+        except DrillrigError as e:      # one bad dataset does not end an unattended run (it is retried next time)
+            failed.append(case.name)
+            print(f"{case.name}: failed: {e}", flush=True)
+            continue
         records.append(rec)
         print(f"{case.name}: {rec['score']} ({time.perf_counter() - t:.0f} s, load {os.getloadavg()[0]:.1f})",
               flush=True)
     print(table(records))
     print("\n" + full_run_estimate(records, n_total))
+    if failed:
+        print(f"failed (not cached, rerun to retry): {', '.join(failed)}")
 
 
 if __name__ == "__main__":
