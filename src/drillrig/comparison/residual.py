@@ -253,11 +253,9 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
         stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
                                            wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db)
-    stacked_ids = {id(m) for _, m in stacked_groups}
-    groups = groups + stacked_groups
     resonances = None
     out = []
-    for kind, members in groups:
+    for (kind, members), stacked in [(g, False) for g in groups] + [(g, True) for g in stacked_groups]:
         runs = sorted({p.run for p in members})
         run_f = []
         for i in range(speeds.size):
@@ -275,7 +273,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         excess = max(float(np.nanmedian(v["excess_db"])) for v in per_signal.values())
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
                            frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
-                           per_signal=per_signal, stacked=id(members) in stacked_ids)
+                           per_signal=per_signal, stacked=stacked)
         # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards:
         # such members locate the line only when there are no others
         located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)] or members
