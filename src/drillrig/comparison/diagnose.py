@@ -695,7 +695,7 @@ def pushed_to_bound(z, delta, sd_z, keys) -> list[str]:
     even when it crosses the bound from just inside it."""
     z, delta, sd_z = (np.asarray(a, dtype=float) for a in (z, delta, sd_z))
     moved = np.abs(delta) > np.nan_to_num(sd_z, nan=0.0)
-    hit = (np.abs(z + delta) >= effect_test.Z_BOUND - 0.02) & (np.abs(z) < effect_test.Z_BOUND - 0.02)
+    hit = (np.abs(z + delta) >= AT_BOUND_Z) & (np.abs(z) < AT_BOUND_Z)
     return [k for k, m in zip(keys, moved & hit) if m]
 
 
