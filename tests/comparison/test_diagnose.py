@@ -239,8 +239,6 @@ def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
     damping, friction, other = (_candidate(n, g, False) for n, g in (("side_damping", 19.0), ("friction", 65.0),
                                                                        ("unrelated", 3.0)))
     damping.relieves = friction.relieves = ["row_unit.link_damping"]
-    for c in (damping, friction, other):
-        c.params = {"x": 0.5}
     ranking = [friction, damping, other]
     (text,) = _relief_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), [])
     assert text.startswith("The calibration put row_unit.link_damping at the bound")
@@ -255,7 +253,7 @@ def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
 def _candidate(name, gain, significant=True, suspect=False, power=None):
     from drillrig.comparison.diagnose import CandidateResult
 
-    return CandidateResult(effect=name, params={}, main_parameter="x", units="mm", bounds=(0.0, 1.0), grid=[],
+    return CandidateResult(effect=name, params={"x": 0.5}, main_parameter="x", units="mm", bounds=(0.0, 1.0), grid=[],
                            error_before_db=2.0, error_after_db=1.9, before_per_run_db=[], after_per_run_db=[],
                            held_out_params=[], gain=gain, in_sample_gain=gain, p_value=0.05,
                            significant=significant, suspect=suspect, suspect_reason="", baseline_shift={}, power=power)
