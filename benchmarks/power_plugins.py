@@ -1,9 +1,14 @@
-"""Inputs outside the effect library, for the diagnosis power benchmark (bench_diagnose_power.py).
+"""Inputs outside the effect library, for the diagnosis power benchmark (bench_diagnose_power.py)
+and the residual and diagnose tests (pytest puts this folder on ``sys.path``).
 
 Registered nowhere (no entry point, not in drillrig.effects): diagnose never tries them as
-candidates; the benchmark switches them on by import path (``power_plugins:FieldUndulation``)
-when it makes a dataset.  Each is something a field or a machine does that no library effect
-produces, with the signature a diagnosis should report as unexplained:
+candidates; the benchmark and the tests switch them on by import path
+(``power_plugins:FieldUndulation``) when they make a dataset.  Written on their own, not through
+the residual module's probes, and a little less tidy than a probe: the undulation's amplitude
+wanders by ±20 % over 37 m, the engine's phase by ±0.3 rad.
+
+Each is something a field or a machine does that no library effect produces, with the signature
+a diagnosis should report as unexplained:
 
 ==========================  ==============================================  ===========================
 input                       what it does                                    signature

@@ -33,7 +33,7 @@ TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, firs
                     more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
 CLUMPS = HiddenDataset("clumps", "residue_clumps", {"clumps_per_m": 0.8}, first_seed=9650,
                        nuisance={"masses.row_unit_kg": -0.1})
-OUTSIDE = HiddenDataset("outside", "outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
+OUTSIDE = HiddenDataset("outside", "power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
 

@@ -2,8 +2,8 @@
 
 First on spectra whose truth is known exactly (Welch estimates of a process with an analytic
 PSD plus planted lines: Monte-Carlo checks of detection, false alarms and the stated wavelength
-uncertainty), then on the simulator with inputs outside the effect library (tests/comparison/
-outside_library.py, registered nowhere): a 1.5 m field undulation and an engine shaking the boom.
+uncertainty), then on the simulator with inputs outside the effect library (benchmarks/power_plugins.py,
+registered nowhere): a 1.5 m field undulation and an engine shaking the boom.
 """
 import numpy as np
 import pytest
@@ -150,8 +150,8 @@ def test_levels_of_the_wrong_shape_are_named():
 # ------------------------------------------------------------------------------------------
 # the simulator with inputs outside the library
 # ------------------------------------------------------------------------------------------
-UNDULATION = ("outside_library:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.003})
-BOOM = ("outside_library:BoomVibration", {"frequency_hz": 7.3, "force_n": 800.0})
+UNDULATION = ("power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.003})
+BOOM = ("power_plugins:BoomVibration", {"frequency_hz": 7.3, "force_n": 800.0})
 AMPLITUDE_FACTOR = 1.5        # the input estimate is within this factor of the truth
 
 
