@@ -223,6 +223,76 @@ def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibrati
     assert pushed_to_bound(z, delta, sd, keys) == ["pushed_up", "pushed_down"]
 
 
+def _pushed(name, gain, pushed, extra_reason=""):
+    from drillrig.comparison.diagnose import _pushed_reason
+
+    c = _candidate(name, gain, suspect=True)
+    c.pushed = pushed
+    c.suspect_reason = "; ".join(filter(None, [extra_reason, _pushed_reason(pushed)]))
+    return c
+
+
+def _joint_calibration(**z):
+    """What take_winner reads of the joint calibration: its parameters' standardised values."""
+    from types import SimpleNamespace
+
+    return None, SimpleNamespace(keys=list(z), z=list(z.values()))
+
+
+def test_a_leader_suspect_only_for_its_linear_push_is_taken_when_the_joint_calibration_keeps_the_parameter_inside():
+    from drillrig.comparison.diagnose import Round, take_winner
+
+    def round_of(*ranking):
+        return Round([], None, list(ranking), 100.0, [], 19, 0.05)
+
+    asked = []
+
+    def inside(c):
+        asked.append(c.effect)
+        return _joint_calibration(**{"soil.kphi": 1.4, "masses.boom": 2.0})
+
+    lead = _pushed("friction", 976.0, ["soil.kphi"])
+    best, recal = take_winner(round_of(lead, _pushed("clumps", 128.0, ["soil.kphi"])), inside)
+    assert best is lead and asked == ["friction"] and recal[1].z == [1.4, 2.0]
+    assert not lead.suspect and lead.push_check == {"calibrated_z": {"soil.kphi": 1.4}, "inside": True}
+    assert "keeps it inside (soil.kphi at z = +1.40" in _push_check_text(lead)
+    # the model agrees with the refit: the parameter ends at its bound, the candidate stays suspect
+    stays = _pushed("friction", 976.0, ["soil.kphi"])
+    assert take_winner(round_of(stays), lambda c: _joint_calibration(**{"soil.kphi": -2.0})) == (None, None)
+    assert stays.suspect and stays.push_check["inside"] is False and "stays suspect" in _push_check_text(stays)
+
+
+def test_only_a_significant_first_ranked_candidate_suspect_for_nothing_but_a_push_is_checked():
+    from drillrig.comparison.diagnose import Round, take_winner
+
+    def never(c):
+        raise AssertionError(f"{c.effect} should not be recalibrated")
+
+    for ranking in ([_pushed("at_range_bound_too", 900.0, ["soil.kphi"], "x fitted at the bound of its range")],
+                    [_candidate("first_not_significant", 500.0, significant=False),
+                     _pushed("second", 300.0, ["soil.kphi"])]):
+        assert take_winner(Round([], None, ranking, 100.0, [], 19, 0.05), never) == (None, None)
+    pushed_low = _pushed("pushed_low", 150.0, ["soil.kphi"])
+    pushed_low.significant = False
+    assert take_winner(Round([], None, [pushed_low], 100.0, [], 19, 0.05), never) == (None, None)
+    # a pushed leader the model does not clear gives way to the best clean candidate, which carries no check
+    asked = []
+
+    def outside(c):
+        asked.append(c.effect)
+        return _joint_calibration(k=3.0)
+
+    leader, clean = _pushed("pushed", 900.0, ["k"]), _candidate("clean", 400.0)
+    best, _ = take_winner(Round([], None, [leader, clean], 100.0, [], 19, 0.05), outside)
+    assert best is clean and asked == ["pushed", "clean"] and leader.suspect and clean.push_check is None
+
+
+def _push_check_text(c):
+    from drillrig.comparison.diagnose import _push_check_sentence
+
+    return _push_check_sentence(c)
+
+
 def test_a_candidate_takes_a_parameter_back_from_its_bound_only_by_more_than_the_calibration_allows():
     from drillrig.comparison.diagnose import relieved_from_bound
 

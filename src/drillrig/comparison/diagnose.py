@@ -11,7 +11,9 @@ Over measured runs (any mix of speeds, pressures and depths):
    interpolated, and at every point the baseline parameters are re-fitted jointly through the
    calibration's Jacobian (:mod:`.effect_test`).  A fit at a bound of the range, next to a
    value where the model failed, or that pushes a baseline parameter to its prior's bound is
-   marked suspect.
+   marked suspect.  The push is the linear refit's word only: when the first-ranked significant
+   candidate is suspect for that alone, the baseline is recalibrated jointly with it (the model,
+   as forward selection does for a winner), and it is taken if the pushed parameters stay inside.
 3. **A statistic whose false-positive rate is measured**: the held-out (leave-one-run-out) gain in
    Whittle/F log-likelihood (:mod:`.likelihood`) over the calibrated baseline.  Its threshold is the
    (1 − alpha) quantile of the largest gain over all candidates on data simulated from the
@@ -34,6 +36,7 @@ to the Welch PSDs of the summary signals with the measured spectrum's settings.
 """
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
@@ -156,6 +159,8 @@ class CandidateResult:
     dispersion: float = 1.0          # φ ≥ 1 the fit leaves (effect_test: overdispersion)
     power: dict | None = None        # detection rate at each grid value on these runs (effect_test.detection_rates)
     relieves: list[str] = field(default_factory=list)   # calibrated at a prior bound, back inside with this effect
+    pushed: list[str] = field(default_factory=list)     # baseline parameters its linear refit takes to a prior bound
+    push_check: dict | None = None   # the joint calibration with this effect: where the pushed parameters land
 
     @property
     def detectable(self) -> bool | None:
@@ -197,6 +202,17 @@ def _power_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
                    f"{'it' if one else 'them'} or the signature is too weak here; runs at other depths, pressures "
                    f"or speeds, or longer runs, would.")
     return out
+
+
+def _push_check_sentence(c: CandidateResult) -> str:
+    """What the joint calibration said of a candidate whose linear refit reached a prior bound."""
+    where = ", ".join(f"{k} at z = {z:+.2f}" for k, z in c.push_check["calibrated_z"].items())
+    if c.push_check["inside"]:
+        return (f"{c.effect}'s linear baseline refit reached the bound of a prior range; recalibrated jointly "
+                f"with {c.effect}, the model keeps it inside ({where}; the bound is ±2), so the push was the "
+                f"refit's first-order approximation and {c.effect} is taken.")
+    return (f"{c.effect} was recalibrated jointly with the baseline to check its push: {where} (the bound is ±2), "
+            f"so it stays suspect.")
 
 
 def _relief_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
@@ -250,6 +266,15 @@ class Round:
     def best(self) -> CandidateResult | None:
         ok = [c for c in self.ranking if c.significant and not c.suspect]
         return ok[0] if ok else None
+
+    @property
+    def push_suspect_lead(self) -> CandidateResult | None:
+        """The first-ranked candidate when it is significant and suspect only because its linear
+        baseline refit reaches a prior bound: the refit is first order about a calibration made
+        without the effect, so the model itself (:func:`diagnose`'s joint calibration) decides."""
+        c = self.ranking[0] if self.ranking else None
+        only_pushed = c is not None and c.pushed and c.suspect_reason == _pushed_reason(c.pushed)
+        return c if only_pushed and c.significant and c.push_check is None else None
 
     @property
     def not_told_apart(self) -> list[str]:
@@ -398,6 +423,7 @@ class Diagnosis:
         for c in r0.ranking:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
+        out += [_push_check_sentence(c) for r in self.rounds for c in r.ranking if c.push_check]
         out += _relief_sentences(r0, self.selected)
         out += _power_sentences(r0, self.selected)
         return out
@@ -688,6 +714,18 @@ def _candidate_points(engine: _Engine, z, name: str, s: Settings):
     return eff, main, units, (float(lo), float(hi)), values, off, points
 
 
+def _pushed_reason(pushed: list[str]) -> str:
+    return f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range"
+
+
+def cleared_of_push(pushed: list[str], calibration: Calibration) -> bool:
+    """Whether a joint ``calibration`` with the candidate (the model, not the linear refit) keeps
+    every parameter the refit ``pushed`` inside its prior range: then the push was the refit's
+    linearisation, not what the data ask of the baseline together with the effect."""
+    z = dict(zip(calibration.keys, np.asarray(calibration.z, dtype=float)))
+    return all(abs(z[k]) < AT_BOUND_Z for k in pushed if k in z)
+
+
 def pushed_to_bound(z, delta, sd_z, keys) -> list[str]:
     """The baseline parameters a candidate's refit ``delta`` pushes to the bound of their prior range
     (standardised ``z``): at the bound after the refit, not before, and moved there by more than the
@@ -766,7 +804,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
                                f"range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
         pushed = pushed_to_bound(z, f.delta[0], cal.sd_z, cal.keys)
         if pushed:
-            reasons.append(f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range")
+            reasons.append(_pushed_reason(pushed))
         gain = float(thr.statistic(f)[0])
         significant = bool(gain > thr.value and f.u[0] != g.off)
         power = None
@@ -788,13 +826,49 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
             explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures,
             raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0]), power=power,
-            relieves=relieved_from_bound(z, f.delta[0], cal.sd_z, cal.keys)))
+            relieves=relieved_from_bound(z, f.delta[0], cal.sd_z, cal.keys), pushed=pushed))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
                 s.alpha, base_objective, float(np.median(null.baseline_objective)))
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_sim - t_grid}
     return rnd, {"x0": x0, "J": J, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}
+
+
+def take_winner(rnd: Round, recalibrate):
+    """The effect round ``rnd`` adds to the model, and ``recalibrate(effect)`` (the model with it on,
+    recalibrated) for it; ``(None, None)`` ends the selection.  A first-ranked candidate suspect only
+    for its linear refit's push (:attr:`Round.push_suspect_lead`) is taken if the joint calibration
+    keeps the pushed parameters inside their prior range (recorded in its ``push_check``); else, and
+    without one, the winner is :attr:`Round.best`."""
+    lead = rnd.push_suspect_lead
+    if lead is not None:
+        recalibrated = recalibrate(lead)
+        cal_with = recalibrated[1]
+        lead.push_check = {"calibrated_z": {k: float(z) for k, z in zip(cal_with.keys, cal_with.z) if k in lead.pushed},
+                           "inside": cleared_of_push(lead.pushed, cal_with)}
+        if lead.push_check["inside"]:
+            lead.suspect, lead.suspect_reason = False, ""
+            return lead, recalibrated
+    best = rnd.best
+    return (None, None) if best is None else (best, recalibrate(best))
+
+
+def _recalibrated_with(engine: _Engine, cal: Calibration, c: CandidateResult, s: Settings,
+                       progress) -> tuple[_Engine, Calibration]:
+    """The model with ``c`` on and the baseline recalibrated with it, ``c``'s main parameter fitted jointly,
+    started from the candidate's fit (its linear baseline refit included)."""
+    winner = (c.effect, {c.main_parameter: c.params[c.main_parameter]} if c.main_parameter else {})
+    z_start = np.clip(np.asarray(cal.z) + np.array([c.baseline_shift[k] for k in cal.keys]), -2, 2)
+    fit_priors = dict(engine.problem.priors)
+    if c.main_parameter:
+        ep = effect_prior(c.effect, c.main_parameter, c.params[c.main_parameter])
+        fit_priors[ep.key] = ep
+        z_start = np.append(z_start, ep.to_z(c.params[c.main_parameter]))
+    engine = engine.with_effects(list(engine.problem.effects) + [winner], fit_priors)
+    cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
+        _calibration_from_set(engine)
+    return engine, cal
 
 
 def _verify(engine: _Engine, cal: Calibration, c: CandidateResult, detail: dict) -> tuple[dict, np.ndarray | None]:
@@ -992,26 +1066,17 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
                 timing[k] += v
             rounds.append(rnd)
             details.append(det)
-            best = rnd.best
+            t1 = time.perf_counter()
+            # forward selection: the winner joins the model and the baseline is recalibrated with it, the
+            # winner's main parameter fitted jointly (and refitted with every later candidate)
+            best, recalibrated = take_winner(rnd, functools.partial(_recalibrated_with, engine, cal, s=s,
+                                                                    progress=progress))
+            timing["calibration_s"] += time.perf_counter() - t1
             if best is None:
                 break
             best.verified, _ = _verify(engine, cal, best, det)
-            # forward selection: the winner joins the model and the baseline is recalibrated with it, the
-            # winner's main parameter fitted jointly (and refitted with every later candidate)
-            winner = (best.effect, {best.main_parameter: best.params[best.main_parameter]} if best.main_parameter
-                      else {})
-            z_start = np.clip(np.asarray(cal.z) + np.array([best.baseline_shift[k] for k in cal.keys]), -2, 2)
-            fit_priors = dict(engine.problem.priors)
-            if best.main_parameter:
-                ep = effect_prior(best.effect, best.main_parameter, best.params[best.main_parameter])
-                fit_priors[ep.key] = ep
-                z_start = np.append(z_start, ep.to_z(best.params[best.main_parameter]))
-            engine = engine.with_effects(list(engine.problem.effects) + [winner], fit_priors)
+            engine, cal = recalibrated
             remaining = [c for c in remaining if c != best.effect]
-            t1 = time.perf_counter()
-            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
-                _calibration_from_set(engine)
-            timing["calibration_s"] += time.perf_counter() - t1
             if len(rounds) >= s.max_effects or not remaining:
                 break
         # the final model: the last calibration, every selected effect on at its jointly fitted value
