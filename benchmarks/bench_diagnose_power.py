@@ -271,7 +271,8 @@ def diagnose_runs(runs: list[Path], args) -> dict:
 
 def taken(ranking: list[dict]) -> str | None:
     """The effect diagnose takes as the missing one in its first round: the best-ranked candidate that
-    is significant and not suspect (diagnose's ``Round.best``), recomputed from the ranking.
+    is significant and not suspect (diagnose's ``Round.best``), recomputed from the ranking.  (A
+    leader whose push diagnose's joint calibration cleared is in the ranking as not suspect.)
 
     A rule that also asked for a lower held-out summary error was tried and dropped: the error
     before is in-sample and the one after held out, so it rejected real effects too."""
