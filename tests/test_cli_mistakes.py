@@ -97,6 +97,10 @@ def _cases(f, repo):
         "process rate '2k'": (["process", str(f["rate_2k"])], "attr sample_rate_hz: expected a number in Hz, got '2k'"),
         "process unequal channels": (["process", str(f["unequal"])], "raw channels have unequal lengths"),
         "process window outside": (["process", str(f["good"]), "--window", "500:600"], "lies outside the record"),
+        "process stationary outside": (["process", str(f["good"]), "--stationary", "500:600"],
+                                       "stationary period 500:600 s lies outside the record.*--stationary T0:T1"),
+        "process stationary too short": (["process", str(f["good"]), "--stationary", "1:1.5"],
+                                         "0.5 s long, shorter than 1 s"),
         "process resolution 0": (["process", str(f["good"]), "--resolution", "0"], "resolution_hz"),
         "process workers -1": (["process", str(f["good"]), str(f["good"]), "--workers", "-1"], "--workers"),
         # simulate

@@ -2,7 +2,7 @@
 import pytest
 
 from drillrig.errors import ConfigError
-from drillrig.validate import did_you_mean, reject_unknown_keys
+from drillrig.validate import check_span, did_you_mean, reject_unknown_keys
 
 
 def test_did_you_mean_picks_the_closest_known_spelling_or_says_nothing():
@@ -17,3 +17,23 @@ def test_reject_unknown_keys_lists_the_allowed_ones():
                                           r"allowed: \['depth', 'speed'\]"):
         reject_unknown_keys({"spead": 1, "depth": 2}, ["speed", "depth"], "f.yaml")
     reject_unknown_keys({"speed": 1}, ["speed", "depth"], "f.yaml")
+
+
+def test_a_span_inside_the_record_and_long_enough_is_returned_as_floats():
+    assert check_span((2, 5), "r.h5: window", end_s=20.0, min_s=1.0) == (2.0, 5.0)
+    assert check_span((0, 20), "r.h5: window", end_s=20.0) == (0.0, 20.0)
+
+
+@pytest.mark.parametrize("span, words", [
+    ((10, 5), r"r\.h5: window 10:5 s is reversed or empty: it must start before it ends \(T0 < T1\)\. Use -w\."),
+    ((5, 5), "is reversed or empty"),
+    ((30, 40), r"window 30:40 s lies outside the record \(0 to 20\.00 s\)\. Use -w\."),
+    ((-1, 4), "lies outside the record"),
+    ((15, 25), "lies outside the record"),
+    ((3, 3.5), r"window 3:3\.5 s is 0\.5 s long, shorter than 1 s\. Use -w\."),
+    ((float("nan"), 4), "start: expected a finite number, got nan"),
+    ((1, 2, 3), r"expected \(T0, T1\) in s, got \(1, 2, 3\)"),
+])
+def test_a_bad_span_says_what_is_wrong_with_it_and_what_to_do(span, words):
+    with pytest.raises(ConfigError, match=words):
+        check_span(span, "r.h5: window", end_s=20.0, min_s=1.0, todo="Use -w.")

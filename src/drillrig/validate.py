@@ -103,6 +103,27 @@ def check_run_conditions(meta: Mapping, where: str, exc=ConfigError) -> dict[str
     return out
 
 
+def check_span(span: Any, where: str, *, end_s: float, min_s: float = 0.0, todo: str = "",
+               exc=ConfigError) -> tuple[float, float]:
+    """A time span ``(t0, t1)`` in s inside a record of ``end_s`` s: finite numbers, ``t0 < t1``,
+    ``0 <= t0`` and ``t1 <= end_s``, at least ``min_s`` long.  ``todo`` says how to give another one
+    (e.g. the CLI option and the Python argument).  Returns the span as floats."""
+    try:
+        t0, t1 = span
+    except (TypeError, ValueError):
+        _fail(where, "(T0, T1) in s", span, todo, exc)
+    t0 = check_number(t0, f"{where}: start", units="s", exc=exc)
+    t1 = check_number(t1, f"{where}: end", units="s", exc=exc)
+    text = f"{where} {t0:g}:{t1:g} s"
+    if t0 >= t1:
+        raise exc(f"{text} is reversed or empty: it must start before it ends (T0 < T1). {todo}".rstrip())
+    if t0 < 0 or t1 > end_s:
+        raise exc(f"{text} lies outside the record (0 to {end_s:.2f} s). {todo}".rstrip())
+    if t1 - t0 < min_s:
+        raise exc(f"{text} is {t1 - t0:g} s long, shorter than {min_s:g} s. {todo}".rstrip())
+    return t0, t1
+
+
 def check_equal_lengths(lengths: Mapping[str, int], where: str, exc=ConfigError) -> int:
     """All channels of one hardware-timed task hold the same number of samples; returns it."""
     counts = sorted(set(lengths.values()))

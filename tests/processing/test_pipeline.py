@@ -12,7 +12,7 @@ import pytest
 from scipy import signal as sps
 
 from drillrig.cli import main as cli_main
-from drillrig.errors import CalibrationError, RunFileError
+from drillrig.errors import CalibrationError, DrillrigError, RunFileError
 from drillrig.processing import Spectrum, process_run
 from drillrig.runfile import BandPower, Coherence, PeakContribution, VarianceTable, open_run
 
@@ -199,6 +199,22 @@ def _unchanged_after(path, exc, match, **kw):
     with pytest.raises(exc, match=match):
         process_run(path, **kw)
     assert path.read_bytes() == before
+
+
+def test_a_stationary_period_is_validated_like_the_window(run_copy, capsys):
+    stats = open_run(run_copy).raw_stats("p_ru")
+    duration = stats.n_samples / stats.sample_rate_hz
+    assert cli_main(["process", str(run_copy), "--stationary", f"{duration + 10:g}:{duration + 20:g}"]) == 2
+    err = capsys.readouterr().err
+    assert "stationary period" in err and "lies outside the record" in err and "--stationary T0:T1" in err
+    assert "internal error" not in err and "warning" not in err          # no numpy noise from an empty slice
+    _unchanged_after(run_copy, DrillrigError, r"stationary period 2:2\.5 s is 0\.5 s long, shorter than 1 s.*"
+                                              r"stationary_s=\(t0, t1\) in Python", stationary_s=(2, 2.5))
+
+
+def test_a_reversed_window_from_python_is_called_reversed_not_outside(run_copy):
+    _unchanged_after(run_copy, DrillrigError, r"steady window 10:5 s is reversed or empty.*window_s=\(t0, t1\)",
+                     window_s=(10, 5))
 
 
 def test_corrupt_file(tmp_path):

@@ -34,7 +34,7 @@ from drillrig.processing.results import (
 from drillrig.runfile import ProcessedSignals, open_run, write_results
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
-from drillrig.validate import check_equal_lengths
+from drillrig.validate import check_equal_lengths, check_span
 
 log = logging.getLogger(__name__)
 
@@ -220,9 +220,8 @@ def _opener_trip_detection(chain: _Chain, *, row_unit: linkage.RowUnitGeometry):
 
 @processing_step("steady_window")
 def _steady_window(chain: _Chain, *, t_start_s: float, t_end_s: float, method: str) -> tuple[int, int]:
-    """The steady-state window kept (s; ``method``: how it was found); returns its sample indices."""
-    if not 0 <= t_start_s < t_end_s <= chain.duration_s:
-        raise DrillrigError(f"window {t_start_s}:{t_end_s} s lies outside the record (0 to {chain.duration_s:.2f} s)")
+    """The steady-state window kept (s; ``method``: how it was found, a manual one checked by
+    :func:`_find_steady_window`); returns its sample indices."""
     return int(round(t_start_s * PROCESSED_RATE_HZ)), int(round(t_end_s * PROCESSED_RATE_HZ))
 
 
@@ -251,8 +250,19 @@ def _gravity_correction(chain: _Chain, *, stationary_s: tuple[float, float], rol
 
 
 # -- what the steps are given ---------------------------------------------------------------------
-def _find_steady_window(chain: _Chain, opts: ProcessingOptions):
-    """``(t_start_s, t_end_s, method, detected)``: the manual window, else the detected one."""
+MIN_STATIONARY_S = 1.0      # the attitude and gyro bias are means over the stationary period: 100 samples at least
+# how to give another span, from the CLI and from Python (process_run raises for both)
+WINDOW_TODO = "Give a window inside the record with --window T0:T1 (window_s=(t0, t1) in Python)."
+STATIONARY_TODO = (f"The initial attitude needs a still period of at least {MIN_STATIONARY_S:g} s inside the record: "
+                   f"give one with --stationary T0:T1 (stationary_s=(t0, t1) in Python).")
+
+
+def _find_steady_window(chain: _Chain, opts: ProcessingOptions, where: str):
+    """``(t_start_s, t_end_s, method, detected)``: the manual window (checked to lie inside the
+    record), else the detected one; ``where`` (the run file) starts a message."""
+    if opts.window_s is not None:
+        window = check_span(opts.window_s, f"{where}: steady window", end_s=chain.duration_s, todo=WINDOW_TODO,
+                            exc=DrillrigError)
     s = chain.signals
     detected = None
     if "p_ru" in s and "angle_ru_link" in s:
@@ -262,24 +272,27 @@ def _find_steady_window(chain: _Chain, opts: ProcessingOptions):
             if opts.window_s is None:
                 raise
     if opts.window_s is not None:
-        return (*opts.window_s, "manual", detected)
+        return (*window, "manual", detected)
     if detected is not None:
         return detected.t_start_s, detected.t_end_s, detected.method, detected
-    raise DrillrigError("cannot detect the steady window without p_ru and angle_ru_link; give it with --window T0:T1")
+    raise DrillrigError(f"{where}: cannot detect the steady window without p_ru and angle_ru_link; give it with "
+                        f"--window T0:T1 (window_s=(t0, t1) in Python)")
 
 
-def _stationary_attitude(chain: _Chain, opts: ProcessingOptions, detected) -> dict:
-    """The gravity correction's inputs from the stationary period before the lowering (Eqs. B.5-B.6)."""
+def _stationary_attitude(chain: _Chain, opts: ProcessingOptions, detected, where: str) -> dict:
+    """The gravity correction's inputs from the stationary period before the lowering (Eqs. B.5-B.6);
+    the period, given or detected, must lie inside the record and last :data:`MIN_STATIONARY_S`."""
     if opts.stationary_s is not None:
-        st0, st1 = opts.stationary_s
+        span, what = opts.stationary_s, "stationary period"
     elif detected is not None:
-        st0, st1 = 0.0, detected.t_lowered_s - opts.stationary_margin_s
+        span = (0.0, detected.t_lowered_s - opts.stationary_margin_s)
+        what = (f"stationary period (up to {opts.stationary_margin_s:g} s before the lowering detected at "
+                f"{detected.t_lowered_s:.2f} s)")
     else:
-        raise DrillrigError("no stationary period known for the initial attitude; give --stationary T0:T1")
+        raise DrillrigError(f"{where}: no stationary period known for the initial attitude. {STATIONARY_TODO}")
+    st0, st1 = check_span(span, f"{where}: {what}", end_s=chain.duration_s, min_s=MIN_STATIONARY_S,
+                          todo=STATIONARY_TODO, exc=DrillrigError)
     i0, i1 = int(st0 * PROCESSED_RATE_HZ), int(st1 * PROCESSED_RATE_HZ)
-    if i1 - i0 < PROCESSED_RATE_HZ:
-        raise DrillrigError(f"stationary period {st0:.2f}-{st1:.2f} s is shorter than 1 s; "
-                            "give a longer one with --stationary T0:T1")
     accel = np.vstack([chain.signals[k][i0:i1] for k in BOOM_ACCEL])
     roll0, pitch0 = gravity.stationary_attitude(accel)
     bias = gravity.gyro_bias(np.vstack([chain.signals[k][i0:i1] for k in BOOM_GYRO]))
@@ -335,10 +348,10 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
              geometry=geometry)
     if "ru_cyl_length" in chain.signals and "angle_ru_link" in chain.signals:
         _opener_trip_detection(chain, row_unit=geometry.row_unit)
-    t0, t1, method, detected = _find_steady_window(chain, opts)
+    t0, t1, method, detected = _find_steady_window(chain, opts, str(run.path))
     i0, i1 = _steady_window(chain, t_start_s=t0, t_end_s=t1, method=method)
     if all(k in chain.signals for k in BOOM_ACCEL + BOOM_GYRO):
-        _gravity_correction(chain, **_stationary_attitude(chain, opts, detected))
+        _gravity_correction(chain, **_stationary_attitude(chain, opts, detected, str(run.path)))
     processed = ProcessedSignals({k: v[i0:i1] for k, v in chain.signals.items()}, chain.attrs,
                                  {"t_start": i0 / PROCESSED_RATE_HZ, "t_end": i1 / PROCESSED_RATE_HZ,
                                   "t0_s": i0 / PROCESSED_RATE_HZ, "sample_rate_hz": PROCESSED_RATE_HZ})
