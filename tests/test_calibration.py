@@ -105,6 +105,26 @@ def test_a_single_bad_sample_among_a_million_is_found(bad):
         c.apply(raw, channel="ru")
 
 
+def test_nan_gaps_are_counted_apart_from_out_of_range_samples_and_values_print_plainly():
+    c = Calibration.from_text(BASE + "form: linear\ngain: 1.0\noffset: 0.0\n", "x")
+    raw = np.full(100, 2.0, dtype=np.float32)
+    raw[[10, 11, 12]] = np.nan
+    raw[40] = 4.9
+    with pytest.raises(CalibrationError) as e:
+        c.apply(raw, channel="ru")
+    msg = str(e.value)
+    assert "1 of 100 raw samples outside the valid range [0.0, 4.0] V, first at sample 40 (value 4.9)" in msg
+    assert "3 of 100 raw samples are NaN (gaps), first at sample 10" in msg
+    assert "np.float" not in msg
+    # the fix names the CLI option and the Python argument
+    assert "--allow-out-of-range" in msg and "on_out_of_range='warn' in Python" in msg
+    gaps_only = np.where(np.arange(100) == 7, np.nan, 2.0)
+    with pytest.raises(CalibrationError, match=r"\(calibration 'x'\): 1 of 100 raw samples are NaN \(gaps\), "
+                                               r"first at sample 7\. Check") as e:
+        c.apply(gaps_only, channel="ru")
+    assert "outside the valid range" not in str(e.value)
+
+
 def test_unknown_table_lists_known_names(data):
     cal = CalibrationSet.from_directory(data / "calibrations")
     with pytest.raises(LookupNameError, match="known: .*cxl25gp1_ru"):

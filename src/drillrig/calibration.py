@@ -144,7 +144,7 @@ class Calibration:
         return (raw < lo) | (raw > hi) | ~np.isfinite(raw)
 
     def check(self, raw: np.ndarray, *, channel: str = "", on_out_of_range: str = "error") -> None:
-        """Flag samples of ``raw`` outside ``valid_raw_range`` (or not finite): ``"error"`` raises
+        """Flag samples of ``raw`` outside ``valid_raw_range`` or NaN (counted apart, as gaps): ``"error"`` raises
         :class:`CalibrationError`, ``"warn"`` warns (:class:`CalibrationRangeWarning`), ``"ignore"``
         lets them pass.  :meth:`apply` checks first; this checks without converting."""
         check_choice(on_out_of_range, OUT_OF_RANGE_POLICIES, "on_out_of_range")
@@ -153,15 +153,21 @@ class Calibration:
         # two reductions decide the common case (NaN propagates into min and max and fails the test)
         if raw.size == 0 or bool(raw.min() >= lo and raw.max() <= hi):
             return
-        bad = self.out_of_range(raw)
-        n_bad = int(np.count_nonzero(bad))
-        first = int(np.argmax(bad))
-        msg = (f"channel {channel or '?'} (calibration {self.name!r}): {n_bad} of {raw.size} raw samples "
-               f"outside the valid range [{lo}, {hi}] {self.raw_units}; first at sample {first} "
-               f"(value {raw[first]!r})")
+        gap = np.isnan(raw)                  # a gap in the recording, not a reading beyond the sensor's range
+        beyond = self.out_of_range(raw) & ~gap
+        found = []
+        if beyond.any():
+            first = int(np.argmax(beyond))
+            found.append(f"{np.count_nonzero(beyond)} of {raw.size} raw samples outside the valid range "
+                         f"[{lo}, {hi}] {self.raw_units}, first at sample {first} (value {float(raw[first]):.6g})")
+        if gap.any():
+            found.append(f"{np.count_nonzero(gap)} of {raw.size} raw samples are NaN (gaps), first at sample "
+                         f"{int(np.argmax(gap))}")
+        msg = f"channel {channel or '?'} (calibration {self.name!r}): " + "; ".join(found)
         if on_out_of_range == "error":
-            raise CalibrationError(msg + ". Check the sensor and wiring, or process with out-of-range "
-                                         "samples flagged (on_out_of_range='warn').")
+            raise CalibrationError(msg + ". Check the sensor, wiring and recording, or process with these samples "
+                                         "flagged: drillrig process --allow-out-of-range (on_out_of_range='warn' "
+                                         "in Python).")
         if on_out_of_range == "warn":
             warnings.warn(msg, CalibrationRangeWarning, stacklevel=3)
 
