@@ -20,6 +20,7 @@ import pytest
 
 from drillrig.cli import EXIT_INTERNAL, main
 from drillrig.resources import packaged
+from drillrig.runfile import RunWriter
 
 SAMPLE = "synthetic_1p1mps.h5"
 META = ["--speed", "2.2", "--pressure", "5500", "--depth", "25"]
@@ -67,6 +68,10 @@ def files(repo, tmp_path_factory):
         "bad_study": d / "bad_study.yaml",
         "dir": d,
     }
+    out["simulated"] = d / "simulated.h5"          # a simulated run holds no /raw
+    with RunWriter(out["simulated"], source="simulated",
+                   meta={"run_id": "sim", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}):
+        pass
     out["text"].write_text("not an HDF5 file")
     with h5py.File(out["other_hdf5"], "w") as f:
         f["x"] = [1, 2]
@@ -106,6 +111,9 @@ def _cases(f, repo):
                                          "0.5 s long, shorter than 1 s"),
         "process resolution 0": (["process", str(f["good"]), "--resolution", "0"], "resolution_hz"),
         "process workers -1": (["process", str(f["good"]), str(f["good"]), "--workers", "-1"], "--workers"),
+        # export
+        "export --raw of a simulated run": (["export", str(f["simulated"]), "--to", "netcdf", "--raw"],
+                                            "has no /raw channels to export.*without --raw"),
         # simulate
         "simulate no conditions": (["simulate", "--out", new], "give --speed, --pressure, --depth"),
         "simulate speed -1": (["simulate", *META[2:], "--speed", "-1", "--out", new], "speed_mps"),

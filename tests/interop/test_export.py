@@ -100,3 +100,20 @@ def test_export_refuses_to_overwrite_and_a_raw_run_needs_processing_or_raw(repo,
     (path,) = export_run(raw_only, "csv", raw=True)
     assert path == tmp_path / "raw.csv"
     assert pd.read_csv(path).shape == (60000, 18)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "netcdf", "mat", "tdms"])
+def test_raw_export_of_a_run_without_raw_channels_says_to_drop_raw(run_path, tmp_path, fmt, capsys):
+    from drillrig.runfile import RunWriter, write_results
+
+    sim = tmp_path / "sim.h5"
+    with RunWriter(sim, source="simulated", meta={"run_id": "sim", "speed_mps": 1.1, "hydraulic_pressure_kpa": 5500.0,
+                                                   "depth_mm": 25.0}):
+        pass
+    write_results(sim, processed=open_run(run_path).processed)
+    with pytest.raises(DrillrigError, match=r"sim\.h5: has no /raw channels to export \(source 'simulated'\); "
+                                            r"export it without --raw \(raw=False in Python\)"):
+        export_run(sim, fmt, raw=True)
+    assert main(["export", str(sim), "--to", fmt, "--raw"]) == 2
+    assert "without --raw" in capsys.readouterr().err and sorted(p.name for p in tmp_path.iterdir()) == ["sim.h5"]
+    assert export_run(sim, fmt)                                         # without --raw it exports

@@ -70,6 +70,9 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
         s = Spectrum.from_run(run)
         psd = Table("frequency_hz", s.frequency_hz, "Hz", s.psd, {n: s.psd_units(n) for n in s.psd})
     if raw:
+        if not run.raw_channels:
+            raise DrillrigError(f"{run.path}: has no /raw channels to export (source {run.source!r}); export it "
+                                f"without --raw (raw=False in Python)")
         stats = [run.raw_stats(n) for n in run.raw_channels]
         if len({(s.sample_rate_hz, s.n_samples, s.t0_s) for s in stats}) > 1:
             raise DrillrigError(f"{run.path}: the raw channels differ in rate, length or start; export them "
