@@ -73,6 +73,9 @@ def files(repo, tmp_path_factory):
                    meta={"run_id": "sim", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}):
         pass
     out["text"].write_text("not an HDF5 file")
+    out["empty_tdms"], out["text_tdms"] = d / "empty.tdms", d / "text.tdms"
+    out["empty_tdms"].write_bytes(b"")
+    out["text_tdms"].write_text("not tdms\n")
     with h5py.File(out["other_hdf5"], "w") as f:
         f["x"] = [1, 2]
     os.symlink(d / "nowhere.h5", out["dangling"])
@@ -87,6 +90,7 @@ def _cases(f, repo):
     cfg = str(packaged("daq_configs/plotdrill.yaml"))
     acq = ["acquire", "--config", cfg, "--simulate", "--fast", "--duration", "1"]
     new = str(f["dir"] / "new.h5")
+    imp = ["--config", cfg]
     return {
         # process: files that are not runs, and runs with malformed content
         "process missing file": (["process", str(f["dir"] / "missing.h5")], "missing.h5: no such file"),
@@ -114,6 +118,12 @@ def _cases(f, repo):
         # export
         "export --raw of a simulated run": (["export", str(f["simulated"]), "--to", "netcdf", "--raw"],
                                             "has no /raw channels to export.*without --raw"),
+        # import
+        "import speed -3": (["import", str(f["empty_tdms"]), *imp, "--speed", "-3", *META[2:], "--out", new],
+                            r"--speed: expected a number in \[0.05"),
+        "import empty file": (["import", str(f["empty_tdms"]), *imp, *META, "--out", new], "the file is empty"),
+        "import text file": (["import", str(f["text_tdms"]), *imp, *META, "--out", new],
+                             "not a readable TDMS file"),
         # simulate
         "simulate no conditions": (["simulate", "--out", new], "give --speed, --pressure, --depth"),
         "simulate speed -1": (["simulate", *META[2:], "--speed", "-1", "--out", new], "speed_mps"),

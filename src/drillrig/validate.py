@@ -86,6 +86,13 @@ CONDITION_RANGES = {"speed_mps": (0.05, 10.0, "m/s"), "pressure_kpa": (0.0, 2500
 CONDITION_META_ATTRS = {"speed_mps": "speed_mps", "pressure_kpa": "hydraulic_pressure_kpa", "depth_mm": "depth_mm"}
 
 
+def check_condition(name: str, value: Any, where: str, exc=ConfigError) -> float:
+    """One test condition (``speed_mps``, ``pressure_kpa`` or ``depth_mm``): a finite number in
+    :data:`CONDITION_RANGES`; ``where`` names it as the user gave it (``"--speed"``, a file's attribute)."""
+    lo, hi, units = CONDITION_RANGES[name]
+    return check_number(value, where, lo=lo, hi=hi, units=units, exc=exc)
+
+
 def check_run_conditions(meta: Mapping, where: str, exc=ConfigError) -> dict[str, float]:
     """Speed, pressure and depth of a run's ``/meta``: finite numbers in :data:`CONDITION_RANGES`.
 
@@ -93,10 +100,8 @@ def check_run_conditions(meta: Mapping, where: str, exc=ConfigError) -> dict[str
     """
     out = {}
     for name, attr in CONDITION_META_ATTRS.items():
-        lo, hi, units = CONDITION_RANGES[name]
-        v = meta.get(attr)
         try:
-            out[name] = check_number(v, f"{where}: /meta attr {attr}", lo=lo, hi=hi, units=units, exc=exc)
+            out[name] = check_condition(name, meta.get(attr), f"{where}: /meta attr {attr}", exc=exc)
         except exc as e:
             raise exc(f"{e} Record the run's real {name.split('_')[0]} there (h5py: "
                       f"f['meta'].attrs['{attr}'] = ...).") from None
@@ -124,17 +129,22 @@ def check_span(span: Any, where: str, *, end_s: float, min_s: float = 0.0, todo:
     return t0, t1
 
 
-def check_equal_lengths(lengths: Mapping[str, int], where: str, exc=ConfigError) -> int:
-    """All channels of one hardware-timed task hold the same number of samples; returns it."""
-    counts = sorted(set(lengths.values()))
+def check_equal_lengths(lengths: Mapping[str, int], where: str, exc=ConfigError, *,
+                        cause: str = "the file is damaged or was not written by drillrig acquire",
+                        todo: str = "fix or re-import it before processing") -> int:
+    """All channels of one hardware-timed task hold the same number of samples; returns it.
+
+    The message names the channels whose count differs from the most common one, and their counts."""
+    from collections import Counter
+
+    counts = Counter(lengths.values())
     if len(counts) > 1:
-        short = min(lengths, key=lengths.get)
-        long = max(lengths, key=lengths.get)
-        raise exc(f"{where}: raw channels have unequal lengths ({short}: {lengths[short]}, {long}: "
-                  f"{lengths[long]} samples; {len(counts)} different counts). One task clock samples every "
-                  f"channel alike, so the file is damaged or was not written by drillrig acquire; "
-                  f"fix or re-import it before processing.")
-    return counts[0] if counts else 0
+        common = counts.most_common(1)[0][0]
+        odd = [f"{k}: {n}" for k, n in lengths.items() if n != common]
+        shown = ", ".join(odd[:5]) + (f" and {len(odd) - 5} more" if len(odd) > 5 else "")
+        raise exc(f"{where}: raw channels have unequal lengths: {counts[common]} hold {common} samples, but "
+                  f"{shown}. One task clock samples every channel alike, so {cause}; {todo}.")
+    return next(iter(counts), 0)
 
 
 def arg_number(*, lo: float | None = None, hi: float | None = None, integer: bool = False, units: str = ""):

@@ -26,10 +26,12 @@ def acquired(repo, tmp_path_factory):
     return path
 
 
-def write_flexlogger_tdms(path, run, *, rename=None, ni_names=None, units=None, drop=(), rate_of=None):
+def write_flexlogger_tdms(path, run, *, rename=None, ni_names=None, units=None, drop=(), rate_of=None,
+                         length_of=None):
     """The acquired run's raw channels as FlexLogger logs them: one group per C Series module, channels named
     by the module-relative physical channel ("Mod1/ai0") with the engineer's name in NI_ChannelName."""
     rename, ni_names, units, rate_of = rename or {}, ni_names or {}, units or {}, rate_of or {}
+    length_of = length_of or {}
     objects = [RootObject({"name": "plot drill run", "author": "test engineer", "Project": "drillrig.flxproj"})]
     groups = {}
     for name in run.raw_channels:
@@ -43,8 +45,9 @@ def write_flexlogger_tdms(path, run, *, rename=None, ni_names=None, units=None, 
             objects.append(groups[group])
         shown, factor = units.get(name, DISPLAY_UNITS[ch.stats.units])
         rate = rate_of.get(name, ch.stats.sample_rate_hz)
-        objects.append(ChannelObject(group, rename.get(name, f"{group}/{local}"), ch.data * factor, properties={
-            "wf_increment": 1.0 / rate, "wf_start_offset": 0.0, "wf_samples": ch.data.size,
+        data = ch.data[:length_of.get(name, ch.data.size)] * factor
+        objects.append(ChannelObject(group, rename.get(name, f"{group}/{local}"), data, properties={
+            "wf_increment": 1.0 / rate, "wf_start_offset": 0.0, "wf_samples": data.size,
             "wf_start_time": np.datetime64("2015-08-24T10:31:07.250"), "unit_string": shown,
             "NI_ChannelName": ni_names.get(name, name), "NI_UnitDescription": shown}))
     with TdmsWriter(str(path)) as w:
@@ -115,6 +118,40 @@ def test_channels_are_found_by_name_or_map_and_mistakes_name_the_channel(acquire
                  "--depth", "1", "--out", str(tmp_path / "e.h5")]) == 2
 
 
+def test_channels_of_unequal_length_are_refused_at_import_naming_them_and_their_lengths(acquired, tmp_path):
+    run = open_run(acquired)
+    n = run.raw_stats("ru_accel_z").n_samples
+    half = write_flexlogger_tdms(tmp_path / "half.tdms", run, length_of={"ru_accel_z": n // 2})
+    with pytest.raises(DrillrigError, match=rf"half\.tdms: raw channels have unequal lengths: 16 hold {n} samples, "
+                                            rf"but ru_accel_z \(Mod1/Mod1/ai6\): {n // 2}\..*different tasks"):
+        import_recording(half, tmp_path / "half.h5", config="daq_configs/plotdrill.yaml", meta=META)
+    assert not (tmp_path / "half.h5").exists()
+
+
+@pytest.mark.parametrize("content, words", [
+    (b"", r"the file is empty \(0 bytes\), not a TDMS recording"),
+    (b"not tdms\n", r"not a readable TDMS file \(it does not start with b'TDSm', but with b'not '\)"),
+    (b"\x89HDF\r\n\x1a\n" + bytes(100), r"not a readable TDMS file .*b'\\x89HDF'"),
+])
+def test_an_empty_or_foreign_file_named_tdms_is_said_to_be_no_tdms_file(tmp_path, content, words):
+    bad = tmp_path / "log.tdms"
+    bad.write_bytes(content)
+    with pytest.raises(DrillrigError, match=r"log\.tdms: " + words):
+        import_recording(bad, tmp_path / "x.h5", config="daq_configs/plotdrill.yaml", meta=META)
+
+
+def test_run_conditions_are_checked_before_reading_by_their_option_or_meta_key(acquired, tmp_path, capsys):
+    tdms = write_flexlogger_tdms(tmp_path / "r.tdms", open_run(acquired))
+    args = ["import", str(tdms), "--config", "daq_configs/plotdrill.yaml", "--pressure", "5500", "--depth", "25",
+            "--out", str(tmp_path / "x.h5")]
+    assert main([*args, "--speed", "-3"]) == 2
+    err = capsys.readouterr().err
+    assert r"--speed: expected a number in [0.05, 10.0] m/s, got -3.0" in err and "h5py" not in err
+    with pytest.raises(ConfigError, match=r"meta\['depth_mm'\]: expected a number in \[0.0, 120.0\] mm, got 250"):
+        import_recording(tdms, tmp_path / "x.h5", config="daq_configs/plotdrill.yaml", meta={**META, "depth_mm": 250})
+    assert not (tmp_path / "x.h5").exists()
+
+
 def test_the_tdms_reader_is_registered_as_a_plugin():
     assert "tdms" in READERS.names() and READERS.get("tdms") is TdmsReader
     with pytest.raises(DrillrigError, match=r"unknown reader 'csvx'; known readers: \[.*'tdms'"):
@@ -137,6 +174,11 @@ def test_an_exported_tdms_file_imports_back_from_its_raw_group(acquired, tmp_pat
     (tdms,) = export_run(processed, "tdms", raw=True)
     with pytest.raises(ConfigError, match=r"--group 'rw' not in the recording; groups: \['processed', 'raw', 'psd'\]"):
         import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="rw")
+    # the same channels in three groups: the fix is to pick the group, not to map 17 channels
+    with pytest.raises(ConfigError, match=r"found in more than one group.*groups: \['processed', 'raw', 'psd'\]\. "
+                                          r"Read one group with --group NAME \(group='NAME' in Python\); every "
+                                          r"channel is in 'raw'\.$"):
+        import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META)
     back = open_run(import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META,
                                      group="raw"))
     run = open_run(acquired)

@@ -83,11 +83,10 @@ def collect_metadata(args, stdin=None) -> dict:
 
 
 def _check_condition(flag: str, key: str, value: float) -> float:
-    from drillrig.validate import CONDITION_META_ATTRS, CONDITION_RANGES, check_number
+    from drillrig.validate import CONDITION_META_ATTRS, check_condition
 
     name = next(n for n, a in CONDITION_META_ATTRS.items() if a == key)
-    lo, hi, units = CONDITION_RANGES[name]
-    return check_number(value, f"--{flag}", lo=lo, hi=hi, units=units)
+    return check_condition(name, value, f"--{flag}")
 
 
 @contextmanager

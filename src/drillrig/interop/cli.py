@@ -56,6 +56,7 @@ def export(args) -> int:
 
 def import_(args) -> int:
     from drillrig.interop.recording import import_recording
+    from drillrig.validate import check_condition
 
     mapping = {}
     for item in args.map:
@@ -63,7 +64,10 @@ def import_(args) -> int:
         if not sep or not recorded or not channel:
             raise DrillrigError(f"--map: expected RECORDED=CHANNEL, got {item!r}")
         mapping[recorded] = channel
-    meta = {"speed_mps": args.speed, "hydraulic_pressure_kpa": args.pressure, "depth_mm": args.depth,
+    # named by their options, as acquire names them (import_recording would name its meta keys)
+    meta = {"speed_mps": check_condition("speed_mps", args.speed, "--speed"),
+            "hydraulic_pressure_kpa": check_condition("pressure_kpa", args.pressure, "--pressure"),
+            "depth_mm": check_condition("depth_mm", args.depth, "--depth"),
             "notes": args.notes, **({"run_id": args.run_id} if args.run_id else {})}
     out = import_recording(args.recording, args.out, config=args.config, meta=meta, calibrations=args.calibrations,
                            reader=args.reader, channel_map=mapping, group=args.group, overwrite=args.overwrite)

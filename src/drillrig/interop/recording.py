@@ -21,6 +21,7 @@ import numpy as np
 
 from drillrig.errors import ConfigError, DrillrigError
 from drillrig.registry import Registry
+from drillrig.validate import CONDITION_META_ATTRS, check_condition, check_equal_lengths
 
 log = logging.getLogger(__name__)
 
@@ -105,13 +106,24 @@ def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[st
             by_config[target].append(rc)
     missing = [n for n, found in by_config.items() if not found]
     twice = {n: [r.label for r in found] for n, found in by_config.items() if len(found) > 1}
+    groups = list(dict.fromkeys(r.group for found in by_config.values() for r in found))
+    if twice and len(groups) > 1:
+        # the same channels in several groups (e.g. the processed, raw and psd groups of `drillrig export`
+        # --to tdms --raw): one group is meant, and mapping each channel by hand is not the fix
+        whole = [g for g in groups if all(any(r.group == g for r in found) for found in by_config.values())]
+        examples = "; ".join(f"{n} in {labels}" for n, labels in list(twice.items())[:2])
+        raise ConfigError(f"{cfg.source}: {len(twice)} channel(s) are found in more than one group of the "
+                          f"recording (e.g. {examples}); groups: {groups}. Read one group with --group NAME "
+                          f"(group='NAME' in Python)"
+                          + (f"; every channel is in {' and '.join(map(repr, whole))}." if whole else "."))
     if missing or twice:
         labels = [r.label for r in recorded]
-        raise ConfigError((f"{cfg.source}: channel(s) {missing} not found in the recording" if missing else "")
+        raise ConfigError(f"{cfg.source}: "
+                          + (f"channel(s) {missing} not found in the recording" if missing else "")
                           + ("; " if missing and twice else "")
                           + (f"matched more than once: {twice}" if twice else "")
                           + f". Recorded channels: {labels}. Name them as the config does, or map them with "
-                            f"--map RECORDED=CONFIG_CHANNEL.")
+                            f"--map RECORDED=CONFIG_CHANNEL (channel_map={{RECORDED: CONFIG_CHANNEL}} in Python).")
     return {n: found[0] for n, found in by_config.items()}
 
 
@@ -157,6 +169,8 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
         calibrations = default_calibrations_dir(cfg.source)
     cals = calibrations if isinstance(calibrations, CalibrationSet) else CalibrationSet.from_directory(calibrations)
     cals = cals.subset(sorted({c.sensor for c in cfg.channels}))
+    for name, attr in CONDITION_META_ATTRS.items():
+        check_condition(name, meta.get(attr), f"meta[{attr!r}]")
     src = Path(path)
     if not src.is_file():
         raise DrillrigError(f"{src}: no such recording")
@@ -165,12 +179,18 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
         raise DrillrigError(f"{out}: exists already; choose another --out or pass --overwrite")
     with reader_for(src, reader).open(src) as rec:
         recorded = rec.channels
+        if not recorded:
+            raise DrillrigError(f"{src}: the recording holds no channel with samples; check that it is the "
+                                f"file that was recorded")
         if group is not None:
             groups = list(dict.fromkeys(rc.group for rc in recorded))
             if group not in groups:
                 raise ConfigError(f"{src}: --group {group!r} not in the recording; groups: {groups}")
             recorded = [rc for rc in recorded if rc.group == group]
         found = match_channels(recorded, cfg, channel_map)
+        check_equal_lengths({f"{n} ({rc.label})": rc.n_samples for n, rc in found.items()}, str(src), DrillrigError,
+                            cause="the recording is cut short or its channels come from different tasks",
+                            todo="import a recording of one task, whole")
         no_clock = [rc.label for rc in found.values() if not rc.sample_rate_hz > 0]
         if no_clock:
             raise DrillrigError(f"{src}: {no_clock} carry no sample clock (wf_increment); drillrig imports "

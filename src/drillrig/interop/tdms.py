@@ -20,6 +20,25 @@ def nptdms():
     return optional_import("nptdms", "tdms", "reading and writing TDMS files")
 
 
+SEGMENT_TAG = b"TDSm"    # every TDMS file starts with a segment's lead-in tag
+
+
+def _check_lead_in(path) -> None:
+    """An empty file or one that is not TDMS is said to be so: npTDMS reads either as a file without
+    channels (a file shorter than a lead-in is taken as a segment cut short)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(SEGMENT_TAG))
+    except OSError as e:
+        raise DrillrigError(f"{path}: cannot read the recording: {e}") from None
+    if not head:
+        raise DrillrigError(f"{path}: the file is empty (0 bytes), not a TDMS recording; check that it was "
+                            f"written completely")
+    if head != SEGMENT_TAG:
+        raise DrillrigError(f"{path}: not a readable TDMS file (it does not start with {SEGMENT_TAG!r}, but "
+                            f"with {head!r})")
+
+
 class TdmsReader:
     """The ``tdms`` reader of the ``drillrig.readers`` group."""
 
@@ -35,6 +54,7 @@ class TdmsReader:
     @contextmanager
     def open(cls, path: str | os.PathLike):
         lib = nptdms()
+        _check_lead_in(path)
         try:
             f = lib.TdmsFile.open(str(path))
         except (OSError, ValueError, KeyError) as e:
