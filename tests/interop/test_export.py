@@ -45,6 +45,9 @@ def test_csv_has_named_columns_with_units_on_the_time_and_frequency_axes(run_pat
     np.testing.assert_allclose(psd["frequency_hz [Hz]"], expected["f"], rtol=1e-9)
     n = "ru_accel_z"
     np.testing.assert_allclose(psd[f"{n} [{expected['psd_units'][n]}]"], expected["psd"][n], rtol=1e-8)
+    meta = pd.read_csv(tmp_path / "out_meta.csv", index_col="key")["value"]
+    assert meta["run_id"] == "synthetic_1p1mps" and float(meta["speed_mps"]) == 1.1
+    assert set(meta.index) >= {"source", "hydraulic_pressure_kpa", "depth_mm"}
 
 
 def test_netcdf_opens_in_xarray_with_labelled_axes_and_units(run_path, expected, tmp_path):
@@ -57,7 +60,8 @@ def test_netcdf_opens_in_xarray_with_labelled_axes_and_units(run_path, expected,
         assert ds[n].attrs["units"] == u
         np.testing.assert_array_equal(ds[n].values, expected["signals"][n])
     np.testing.assert_array_equal(ds["psd_sf_accel_z"].values, expected["psd"]["sf_accel_z"])
-    assert ds.attrs["run_id"] == "synthetic_1p1mps" and ds.attrs["speed_mps"] == 1.1
+    assert ds.attrs["run_id"] == "synthetic_1p1mps"
+    assert ds.attrs["speed_mps"].dtype == np.float64 and float(ds.attrs["speed_mps"]) == 1.1   # not float32's 1.1
     ds.close()
 
 
@@ -97,8 +101,8 @@ def test_export_refuses_to_overwrite_and_a_raw_run_needs_processing_or_raw(repo,
     shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", raw_only)
     with pytest.raises(DrillrigError, match="no /processed yet.*drillrig process"):
         export_run(raw_only, "csv")
-    (path,) = export_run(raw_only, "csv", raw=True)
-    assert path == tmp_path / "raw.csv"
+    path, meta = export_run(raw_only, "csv", raw=True)
+    assert (path, meta) == (tmp_path / "raw.csv", tmp_path / "raw_meta.csv")
     assert pd.read_csv(path).shape == (60000, 18)
 
 

@@ -8,11 +8,12 @@ axis ``time_s``); the PSD of ``/analysis/psd`` on its ``frequency_hz`` axis; and
 format        layout
 ============  =============================================================================
 ``csv``       ``STEM.csv``: ``time_s`` and one column per signal, headed ``name [units]``;
-              ``STEM_psd.csv`` likewise on ``frequency_hz``; ``STEM_raw.csv`` with ``raw``
+              ``STEM_psd.csv`` likewise on ``frequency_hz``; ``STEM_raw.csv`` with ``raw``;
+              ``STEM_meta.csv``: the metadata, one ``key,value`` row each
 ``netcdf``    ``STEM.nc`` (netCDF-3, 64-bit offset; ``scipy.io.netcdf_file``): dimensions
               ``time_s``, ``frequency_hz`` (and ``raw_time_s``), each a coordinate variable;
               signals ``<name>``, spectra ``psd_<name>``, raw channels ``raw_<name>``, each
-              with a ``units`` attribute; the metadata as global attributes
+              with a ``units`` attribute; the metadata as global attributes (numbers as doubles)
 ``mat``       ``STEM.mat`` (``scipy.io.savemat``): structs ``meta``, ``processed``, ``psd``
               (``raw``), ``units`` (per struct, per field)
 ``tdms``      ``STEM.tdms`` (npTDMS): groups ``processed`` and ``raw`` of waveform channels
@@ -98,7 +99,8 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
         The format.
     out : path-like, optional
         The output file (default: the run's name with the format's suffix, beside it).  CSV
-        writes the spectra and raw channels beside it, as ``STEM_psd.csv`` and ``STEM_raw.csv``.
+        writes the spectra, raw channels and metadata beside it, as ``STEM_psd.csv``,
+        ``STEM_raw.csv`` and ``STEM_meta.csv``.
     raw : bool
         Include the raw channels as recorded.
     overwrite : bool
@@ -107,7 +109,7 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     Returns
     -------
     list of pathlib.Path
-        The files written (CSV: the signals, the spectra and, with ``raw``, the raw channels).
+        The files written (CSV: the signals, the spectra, with ``raw`` the raw channels, and the metadata).
     """
     if to not in EXPORT_FORMATS:
         raise DrillrigError(f"--to: {to!r} is not an export format; formats: {list(EXPORT_FORMATS)}")
@@ -133,13 +135,18 @@ def _csv_targets(out: Path, ex: Exported) -> dict[str, Path]:
         t["psd"] = stem.with_name(stem.name + "_psd.csv")
     if ex.raw is not None:
         t["raw"] = stem.with_name(stem.name + "_raw.csv") if ex.processed is not None else out
+    t["meta"] = stem.with_name(stem.name + "_meta.csv")
     return t
 
 
 def _write_csv(ex: Exported, targets: dict[str, Path]) -> None:
     import pandas as pd
 
+    # a sidecar, not a commented header, so that every data file stays plain CSV for any reader
+    pd.DataFrame({"key": list(ex.meta), "value": list(ex.meta.values())}).to_csv(targets["meta"], index=False)
     for kind, path in targets.items():
+        if kind == "meta":
+            continue
         table: Table = getattr(ex, kind)
         cols = {f"{table.axis} [{table.axis_units}]": table.axis_values}
         cols.update({f"{n} [{table.units[n]}]": v for n, v in table.columns.items()})
@@ -151,7 +158,7 @@ def _write_netcdf(ex: Exported, targets: dict[str, Path]) -> None:
 
     with netcdf_file(targets["all"], "w", version=2) as nc:
         for k, v in ex.meta.items():
-            setattr(nc, k, v if isinstance(v, str) else float(v))
+            setattr(nc, k, v if isinstance(v, str) else np.float64(v))   # a Python float would be stored as float32
         for table, dim, prefix in ((ex.processed, "time_s", ""), (ex.psd, "frequency_hz", "psd_"),
                                    (ex.raw, "raw_time_s", "raw_")):
             if table is None:
