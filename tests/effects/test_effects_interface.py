@@ -102,3 +102,10 @@ def test_example_plugin_runs_by_module_class_and_adds_the_runout_input(monkeypat
 def test_module_class_that_does_not_exist_says_so():
     with pytest.raises(LookupNameError, match="could not be loaded"):
         get_effect("no_such_module_xyz:Thing")
+
+
+@pytest.mark.parametrize("name", ["os:path", "math:pi", "drillrig.simulation.effects:EffectSpec"])
+def test_an_import_path_to_something_that_is_not_an_effect_says_what_it_named(name):
+    with pytest.raises(LookupNameError, match=rf"effect '{name}' names .*, not an effect: expected a subclass of "
+                                              r"drillrig\.simulation\.Effect.*known effects: \["):
+        get_effect(name)

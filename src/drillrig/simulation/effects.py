@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from drillrig.errors import ConfigError
+from drillrig.errors import ConfigError, LookupNameError
 from drillrig.registry import Registry
 from drillrig.validate import check_number
 
@@ -84,10 +84,16 @@ def get_effect(name: str) -> Effect:
     Raises
     ------
     drillrig.errors.LookupNameError
-        Listing the registered names.
+        Listing the registered names; or naming what ``name`` loaded when that is not an
+        :class:`Effect` subclass or instance (``module:attr`` can name anything importable).
     """
     obj = EFFECTS.get(name)
-    return obj() if isinstance(obj, type) else obj
+    effect = obj() if isinstance(obj, type) and issubclass(obj, Effect) else obj
+    if not isinstance(effect, Effect):
+        raise LookupNameError(f"effect {name!r} names {obj!r}, not an effect: expected a subclass of "
+                              f"drillrig.simulation.Effect (module:Class) or a registered effect name; "
+                              f"known effects: {EFFECTS.names()}")
+    return effect
 
 
 @dataclass(frozen=True)
