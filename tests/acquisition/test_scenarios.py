@@ -49,3 +49,26 @@ def test_run_file_scenario_prefers_raw_channels(hw, cals, tmp_path):
         w.write_raw("pot_wa_1", x, units="V", sample_rate_hz=1000.0)
     raw = RunFileScenario(path, hw.daq, cals, 2000.0).read(1999)
     np.testing.assert_allclose(raw["pot_wa_1"][::2], x[:1000], atol=1e-12)   # every other sample is an original
+
+
+def test_playing_back_processed_signals_only_warns_that_it_will_not_process_like_a_measurement(hw, cals, tmp_path,
+                                                                                                caplog):
+    from drillrig.acquisition.simdaq.scenarios import scenario_factory_from_spec
+
+    processed = tmp_path / "sim.h5"
+    with RunWriter(processed, source="simulated", meta=META):
+        pass
+    write_results(processed, processed={"p_ru": (np.full(400, 5.5e6), {"units": "Pa"})},
+                  processed_attrs={"t_start": 0.0, "t_end": 4.0})
+    raw = tmp_path / "raw.h5"
+    with RunWriter(raw, source="acquired", meta=META) as w:
+        w.write_raw("pot_wa_1", np.linspace(0.0, 1.0, 1000), units="V", sample_rate_hz=1000.0)
+    with caplog.at_level("WARNING", logger="drillrig.acquisition.simdaq.scenarios"):
+        scenario_factory_from_spec(str(raw), hw.daq, cals)
+        assert not caplog.records                          # a raw run plays back as recorded
+        factory = scenario_factory_from_spec(str(processed), hw.daq, cals)
+    assert "p_ru" in factory(2000.0).read(10)               # it still plays back
+    (record,) = caplog.records
+    for words in ("sim.h5: has no /raw channels", "lack gravity", "string pot's zero length", "stationary part",
+                  "markers", "will not process like a measurement", "drillrig simulate ... --fieldlike"):
+        assert words in record.getMessage()

@@ -28,7 +28,8 @@ def add_simulation_arguments(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--scenario", default="synthetic",
                    help="what the sensors see: 'synthetic' (a machine-like run, default), 'tones', "
-                        "or a simulated run file played back through the inverse calibrations")
+                        "or a run file played back: its /raw channels (a measurement, or drillrig simulate "
+                        "--fieldlike), else its /processed signals through the inverse calibrations")
     p.add_argument("--fault", action="append", default=[], metavar="KIND[:CHANNEL]@S",
                    help=f"inject a fault (repeatable); kinds: {', '.join(FAULT_KINDS)}; e.g. loop_break:p_frame@5")
     p.add_argument("--fast", action="store_true",

@@ -8,12 +8,15 @@ through a factory ``(sample_rate_hz) -> scenario``.
 * :class:`ToneScenario` — constant offsets, planted tones and white noise per channel;
   the content is known exactly, so tests can check what comes out.
 * :class:`RunFileScenario` — a (simulated) run file played back as raw signals: its /raw
-  channels if it has them, else its /processed signals through the inverse calibrations.
+  channels if it has them (a measurement, or ``drillrig simulate --fieldlike``), else its
+  /processed signals through the inverse calibrations (with a warning: that playback does not
+  process like a measurement).
 * :func:`default_scenario_factory` — ``drillrig.synthetic.SyntheticScenario`` (a machine-like
   run: stationary period, lowering, steady operation with planted tones, raising).
 """
 from __future__ import annotations
 
+import logging
 import zlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -22,6 +25,8 @@ from typing import Protocol
 import numpy as np
 
 from drillrig.errors import ConfigError
+
+log = logging.getLogger(__name__)
 
 
 class Scenario(Protocol):
@@ -93,7 +98,8 @@ class RunFileScenario:
     ``/processed`` signal each channel gives (``channel.signal``), turned into raw units by
     the inverse of the channel's calibration.  Resampling is linear interpolation: enough
     to drive the acquisition chain, not a reconstruction of content above the file's Nyquist.
-    Processed accelerations are gravity-corrected, so played back they lack gravity.
+    Processed accelerations are gravity-corrected, so played back they lack gravity;
+    ``processed_only`` says that no channel came from ``/raw`` (see :data:`PROCESSED_ONLY_WARNING`).
     """
 
     def __init__(self, path, cfg, calibrations, sample_rate_hz: float):
@@ -113,6 +119,7 @@ class RunFileScenario:
         if not self._signals:
             raise ConfigError(f"{path}: holds neither /raw channels nor /processed signals for any channel of "
                               f"{cfg.source}; nothing to play back")
+        self.processed_only = not any(ch.name in run.raw_channels for ch in cfg.channels)
         self._k = 0
 
     def read(self, n_samples: int) -> dict[str, np.ndarray]:
@@ -149,6 +156,12 @@ def _with_rate(cfg, sample_rate_hz: float):
 
 
 SCENARIO_NAMES = ("synthetic", "tones")
+# a run with /processed signals only (drillrig simulate without --fieldlike) played back
+PROCESSED_ONLY_WARNING = (
+    "{path}: has no /raw channels, so its /processed signals are played back through the inverse calibrations; "
+    "they lack gravity, the string pot's zero length, the stationary part and the lowering/raising markers, so "
+    "the recording will not process like a measurement. `drillrig simulate ... --fieldlike` writes a run that "
+    "does (what the cDAQ would have recorded)")
 
 
 def scenario_factory_from_spec(spec: str, cfg, calibrations, *, seed: int = 0, duration_s: float = 3600.0,
@@ -163,5 +176,6 @@ def scenario_factory_from_spec(spec: str, cfg, calibrations, *, seed: int = 0, d
 
     if not Path(spec).is_file():
         raise ConfigError(f"scenario {spec!r}: expected one of {list(SCENARIO_NAMES)} or an existing run file")
-    RunFileScenario(spec, cfg, calibrations, cfg.sample_rate_hz)   # fail now, not when the task starts
+    if RunFileScenario(spec, cfg, calibrations, cfg.sample_rate_hz).processed_only:   # fail now, not at task start
+        log.warning(PROCESSED_ONLY_WARNING.format(path=spec))
     return lambda fs: RunFileScenario(spec, cfg, calibrations, fs)
