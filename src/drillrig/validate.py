@@ -62,8 +62,9 @@ def check_choice(value: Any, allowed: Iterable[Any], where: str, exc=ConfigError
 
 
 def check_number(value: Any, where: str, *, lo: float | None = None, hi: float | None = None,
-                 units: str = "", exc=ConfigError, integer: bool = False) -> float:
-    """Check that ``value`` is a finite number in [lo, hi] and return it as float (or int)."""
+                 units: str = "", exc=ConfigError, integer: bool = False, lo_open: bool = False) -> float:
+    """Check that ``value`` is a finite number in [lo, hi] (``lo_open``: in (lo, hi], e.g. a mass
+    that must be > 0) and return it as float (or int)."""
     import math
 
     kind = "an integer" if integer else "a number"
@@ -72,8 +73,8 @@ def check_number(value: Any, where: str, *, lo: float | None = None, hi: float |
     if not math.isfinite(value):
         _fail(where, "a finite number", value, "Give a finite value.", exc)
     u = f" {units}" if units else ""
-    if lo is not None and value < lo or hi is not None and value > hi:
-        rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]{u}"
+    if lo is not None and (value <= lo if lo_open else value < lo) or hi is not None and value > hi:
+        rng = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]{u}"
         _fail(where, f"{kind} in {rng}", value, "Bring it inside the range.", exc)
     return int(value) if integer else float(value)
 
@@ -82,6 +83,14 @@ def check_number(value: Any, where: str, *, lo: float | None = None, hi: float |
 # 25-50 mm); outside these a value is a mistake, not a condition.
 CONDITION_RANGES = {"speed_mps": (0.05, 10.0, "m/s"), "pressure_kpa": (0.0, 25000.0, "kPa"),
                     "depth_mm": (0.0, 120.0, "mm")}
+# What ``simulate(...)`` takes: the test conditions and a steady window of 0.5 s to an hour.  The
+# pressures the model holds are fewer than CONDITION_RANGES allows and depend on the depth:
+# simulation.api.max_static_pressure_kpa finds them, and a run beyond says so.
+SIMULATION_RANGES = {**CONDITION_RANGES, "duration_s": (0.5, 3600.0, "s")}
+# ``drillrig simulate`` writes /analysis (or a raw run for `process`, which writes it): its window is
+# at least one Welch segment at the analysis' default 0.25 Hz resolution
+# (processing.ProcessingOptions.resolution_hz), else the spectra cannot be made.
+MIN_ANALYSED_DURATION_S = 4.0
 # the run file's /meta attribute of each condition (the file format keeps its names)
 CONDITION_META_ATTRS = {"speed_mps": "speed_mps", "pressure_kpa": "hydraulic_pressure_kpa", "depth_mm": "depth_mm"}
 

@@ -46,3 +46,17 @@ def test_an_override_of_a_misspelt_parameter_suggests_the_known_one():
     with pytest.raises(ConfigError,
                        match=r"no parameter 'tires\.packer\.raduis_m'.*did you mean 'tires\.packer\.radius_m'"):
         Parameters.load(None).with_overrides({"tires.packer.raduis_m": 0.25})
+
+
+def test_every_mass_and_inertia_must_be_positive():
+    """A body of zero mass or inertia runs to plausible-looking but meaningless output, so no
+    masses.* key (the walking-axle count aside) accepts 0; the message gives the open range."""
+    from drillrig.simulation.parameters import SCHEMA
+
+    p = Parameters.load(None)
+    keys = [k for k in SCHEMA if k.startswith("masses.") and k != "masses.walking_axle_count"]
+    assert {"masses.boom_kg", "masses.row_unit_kg", "masses.row_unit_inertia_kgm2"} <= set(keys)
+    for key in keys:
+        with pytest.raises(ConfigError, match=rf"{key}: expected a number in \(0\.0, 100000\.0\] kg.*, got 0\b"):
+            p.with_overrides({key: 0})
+    assert p.with_overrides({"masses.row_unit_kg": 1e-3})["masses.row_unit_kg"] == 1e-3

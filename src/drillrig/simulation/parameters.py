@@ -29,8 +29,12 @@ from drillrig.validate import (
 
 DEFAULT_PARAMETER_FILE = resources.packaged(resources.PARAMETER_SET)
 
-# dotted key -> (lo, hi) for numbers; "bool", "point", "points3", "class" for others.
+# dotted key -> (lo, hi) for numbers, (lo, hi, True) for (lo, hi]; "bool", "point", "points3",
+# "class" for others.
 _P, _B = "point", "bool"
+# a mass or inertia of 0 leaves a body without dynamics: the model still runs (a plausible-looking
+# but meaningless run), so every mass and inertia must be > 0
+_MASS = (0.0, 1e5, True)
 SCHEMA: dict[str, Any] = {
     **{f"switches.{k}": _B for k in ("furrow_input", "opener_packer_feedback", "soil_tool_forces",
                                      "terrain_walking_axle", "terrain_tail_wheel", "terrain_row_units")},
@@ -45,7 +49,7 @@ SCHEMA: dict[str, Any] = {
     "geometry.walking_wheel_offset_m": (0.05, 2.0), "geometry.ru_link_pivot_z": (0.0, 3.0),
     "geometry.ru_link_length_m": (0.05, 2.0), "geometry.ru_link_angle_rad": (-1.2, 1.2),
     "geometry.ru_packer_offset_x_m": (-2.0, 2.0), "geometry.opener_packer_separation_m": (0.1, 2.0),
-    **{f"masses.{k}": (0.0, 1e5) for k in (
+    **{f"masses.{k}": _MASS for k in (
         "boom_kg", "walking_axle_kg", "walking_axle_inertia_kgm2", "subframe_kg", "subframe_inertia_kgm2",
         "cart_hitch_kg", "cart_hitch_inertia_kgm2", "support_link_kg", "support_link_inertia_kgm2",
         "tail_link_kg", "tail_link_inertia_kgm2", "tail_support_kg", "tail_support_inertia_kgm2",
@@ -221,8 +225,8 @@ class Parameters:
                 if v is not None:
                     check_number(v, where, lo=0.0, hi=5e4, units="kPa")
             else:
-                lo, hi = rule
-                check_number(v, where, lo=lo, hi=hi, units=node.get("units", ""))
+                lo, hi, *lo_open = rule
+                check_number(v, where, lo=lo, hi=hi, units=node.get("units", ""), lo_open=bool(lo_open))
         self.priors()   # a prior is checked with its leaf: range, scale, reason, value inside
 
     def __repr__(self):
