@@ -1,5 +1,6 @@
 """The simulated run file: schema, /processed, /truth, /analysis by the processing code; the CLI."""
 import numpy as np
+import pytest
 
 from drillrig.cli import main
 from drillrig.runfile import open_run
@@ -43,8 +44,74 @@ def test_cli_effect_given_by_import_path_with_parameters(tmp_path):
     from drillrig.runfile import open_run
 
     out = tmp_path / "fx.h5"
-    assert main(["simulate", "--speed", "2.2", "--pressure", "5500", "--depth", "25", "--duration", "3",
+    assert main(["simulate", "--speed", "2.2", "--pressure", "5500", "--depth", "25", "--duration", "4",
                  "--no-analysis", "--effect", "drillrig.effects.residue_clumps:ResidueClumps:clumps_per_m=0.7",
                  "--out", str(out)]) == 0
     applied = [e for e in open_run(out).truth().effects if e["kind"] == "effect"]
     assert applied[0]["params"]["clumps_per_m"] == 0.7
+
+
+COND = ["--speed", "2.2", "--pressure", "5500", "--depth", "25", "--seed", "1"]
+
+
+def test_a_fieldlike_simulation_played_back_through_the_simulated_cdaq_processes_like_the_simulation(tmp_path):
+    """`simulate --fieldlike` writes what the cDAQ would record; played back (acquire --simulate
+    --fast --scenario) and processed, it gives the simulation's own processed signals.
+
+    Tolerances: the string-pot length within 1 mm (the playback of /processed signals only was
+    off by the pot's 0.23 m zero length; sensor noise of 0.1 mm averages far below 1 mm), the
+    row-unit pressure within 0.5 % (a transducer's accuracy class; noise 5 kPa per sample), the
+    row-unit acceleration's mean within 0.1 m/s² (gravity, 9.81 m/s², removed as from a
+    measurement).  Means are over the simulation's samples at the processed window's times:
+    field time = simulation time - settle + the field timeline's steady start."""
+    from drillrig.fieldlike import FieldTimeline
+    from drillrig.hidden_data import play_back
+    from drillrig.simulation import Conditions, simulate
+
+    fieldlike = tmp_path / "fieldlike.h5"
+    assert main(["simulate", *COND, "--duration", "10", "--fieldlike", "--out", str(fieldlike)]) == 0
+    run = open_run(fieldlike)
+    assert run.source == "acquired" and run.raw_channels and run.processed is None
+    assert [e for e in run.events["kind"]] == ["row_units_lowered", "row_units_raised"]
+    acquired = play_back(fieldlike, tmp_path / "acquired.h5")
+    assert main(["process", str(acquired)]) == 0
+    got = open_run(acquired).processed
+    res = simulate(Conditions(2.2, 5500, 25, 10, 1))
+    sim, (settle, t_end) = res.processed(), res.window_s
+    shift = FieldTimeline().steady_start_s - settle
+    assert got.t_start >= shift + settle - 0.5 and got.t_end <= shift + t_end + 0.5   # found the steady part
+    k0, k1 = (int(round((t - shift - settle) * 100)) for t in (max(got.t_start, shift + settle),
+                                                                min(got.t_end, shift + t_end)))
+    assert k1 - k0 > 800
+    mean = {s: float(np.mean(sim[s][k0:k1])) for s in ("ru_cyl_length", "p_ru", "ru_accel_z")}
+    assert abs(np.mean(got.signals["ru_cyl_length"]) - mean["ru_cyl_length"]) < 1e-3
+    assert abs(np.mean(got.signals["p_ru"]) / mean["p_ru"] - 1.0) < 0.005
+    assert abs(np.mean(got.signals["ru_accel_z"]) - mean["ru_accel_z"]) < 0.1
+
+
+def test_like_a_raw_run_takes_the_steady_window_its_processing_finds(tmp_path, repo):
+    """A raw run is processed in memory (as compare does) and left as it was."""
+    import hashlib
+    import shutil
+
+    from drillrig.processing import process_run
+
+    raw = tmp_path / "raw.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", raw)
+    before = hashlib.sha256(raw.read_bytes()).hexdigest()
+    t0, t1 = process_run(raw, write=False).window_s
+    out = tmp_path / "like.h5"
+    assert main(["simulate", "--like", str(raw), "--no-analysis", "--out", str(out)]) == 0
+    p = open_run(out).processed
+    assert p.t_end - p.t_start == pytest.approx(t1 - t0, abs=0.01) and abs((t1 - t0) - 60.0) > 1.0
+    assert hashlib.sha256(raw.read_bytes()).hexdigest() == before
+
+
+def test_a_run_simulated_without_analysis_says_so_to_compare_and_process(tmp_path, capsys):
+    out = tmp_path / "bare.h5"
+    assert main(["simulate", *COND, "--duration", "4", "--no-analysis", "--out", str(out)]) == 0
+    assert open_run(out).simulated_without_analysis
+    for argv in (["process", str(out)], ["compare", str(out), str(out)]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "simulated with --no-analysis" in err and "simulate it again without --no-analysis" in err, argv

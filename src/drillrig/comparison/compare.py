@@ -60,7 +60,7 @@ from drillrig.comparison import metrics, words
 from drillrig.comparison.settings import AnalysisSettings
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing.results import Spectrum
-from drillrig.runfile import Run, open_run
+from drillrig.runfile import NO_ANALYSIS_ADVICE, Run, open_run
 
 JSON_SCHEMA = "drillrig.comparison"
 JSON_VERSION = 1
@@ -186,6 +186,8 @@ def load_spectrum(x: SpectrumSource, *, write_processed: bool = False) -> Loaded
         window = (processed.t_start, processed.t_end) if processed is not None else None
         return LoadedSpectrum(Spectrum.from_run(run), str(run.path), dict(run.meta), run.source, window)
     if not run.raw_channels:
+        if run.simulated_without_analysis:
+            raise RunFileError(f"{run.path}: nothing to compare: {NO_ANALYSIS_ADVICE}")
         raise RunFileError(f"{run.path}: neither /analysis/psd nor /raw channels: nothing to compare")
     from drillrig.processing import process_run
 

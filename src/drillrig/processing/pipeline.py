@@ -31,7 +31,7 @@ from drillrig.processing.results import (
     Spectrum,
     VarianceTable,
 )
-from drillrig.runfile import ProcessedSignals, open_run, write_results
+from drillrig.runfile import NO_ANALYSIS_ADVICE, ProcessedSignals, open_run, write_results
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
 from drillrig.validate import check_equal_lengths
@@ -324,6 +324,8 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     run = open_run(path)
     run.require_not_being_written()
     if not run.raw_channels:
+        if run.simulated_without_analysis:
+            raise RunFileError(f"{run.path}: nothing to process: {NO_ANALYSIS_ADVICE}")
         raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r})")
     cfg = DaqConfig.from_run(run)
     chain = _Chain()

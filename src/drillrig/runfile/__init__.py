@@ -20,6 +20,7 @@ from drillrig.constants import PROCESSED_RATE_HZ
 _EXPORTS = {
     "RESULT_TYPES": "analysis", "Analysis": "analysis", "BandPower": "analysis", "Coherence": "analysis",
     "PeakContribution": "analysis", "Spectrum": "analysis", "VarianceTable": "analysis", "REQUIRED_META": "core",
+    "NO_ANALYSIS_ADVICE": "core",
     "SCHEMA": "core", "SCHEMA_VERSION": "core", "SOURCES": "core", "ChannelStats": "core",
     "ProcessedSignals": "core", "RawChannel": "core", "Recovery": "core", "Run": "core", "RunWriter": "core",
     "check_new_run_path": "core", "open_run": "core", "partial_path": "core", "recover_run": "core",

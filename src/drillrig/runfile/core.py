@@ -57,6 +57,9 @@ log = logging.getLogger(__name__)
 SCHEMA = "drillrig.run"
 SCHEMA_VERSION = 1
 SOURCES = ("acquired", "simulated", "imported")
+# what compare and process say of a run simulate wrote without /analysis (Run.simulated_without_analysis)
+NO_ANALYSIS_ADVICE = ("it was simulated with --no-analysis, so it has no /analysis, and a simulated run has no /raw "
+                      "channels to process; simulate it again without --no-analysis")
 REQUIRED_META = ("run_id", "speed_mps", "hydraulic_pressure_kpa", "depth_mm")
 
 _META, _RAW, _EVENTS, _PROCESSED, _ANALYSIS, _TRUTH = "meta", "raw", "events", "processed", "analysis", "truth"
@@ -872,6 +875,13 @@ class Run:
                     # results written together share one provenance list: keep each step once
                     steps.extend(s for s in json.loads(_read_attr(h[grp].attrs["provenance"])) if s not in steps)
         return steps
+
+    @property
+    def simulated_without_analysis(self) -> bool:
+        """A simulated run written without /analysis (``drillrig simulate --no-analysis``,
+        ``SimulationResult.write(path, analyse=False)``), as its ``simulate`` step records."""
+        return self.source == "simulated" and any(
+            s.get("step") == "simulate" and s.get("params", {}).get("analysis") is False for s in self.provenance)
 
     def __repr__(self):
         return (f"<Run {self.run_id!r} {self.source} {self.path.name}: {len(self.raw_channels)} raw channels, "

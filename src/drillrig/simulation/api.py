@@ -46,6 +46,7 @@ from drillrig.simulation.model import (
 )
 from drillrig.simulation.parameters import Parameters
 from drillrig.simulation.terrain import random_profiles
+from drillrig.validate import SIMULATION_RANGES, check_number
 
 log = logging.getLogger(__name__)
 
@@ -59,8 +60,9 @@ EffectLike = EffectSpec | tuple[str, Mapping[str, float]] | str
 class SimulationResult:
     """One simulated run: the kernel's record at the simulation rate plus what made it.
 
-    ``processed()`` gives the canonical signals at 100 Hz, ``truth()`` the simulated truth and
-    ``write(path)`` a run file (``source = "simulated"``).
+    ``processed()`` gives the canonical signals at 100 Hz, ``truth()`` the simulated truth,
+    ``write(path)`` a run file (``source = "simulated"``) and ``write_fieldlike(path)`` the raw run
+    the cDAQ would have recorded (``source = "acquired"``).
 
     Parameters
     ----------
@@ -164,6 +166,20 @@ class SimulationResult:
             contacts=CONTACT_NAMES, coordinate_names=COORDINATES, tracks=TRACKS,
             static_state={k: np.asarray(v).tolist() for k, v in asdict(self.static).items()})
 
+    def write_fieldlike(self, path: str | os.PathLike, *, overwrite: bool = False, **kwargs) -> Path:
+        """Write the run as what the cDAQ would have recorded (``drillrig simulate --fieldlike``):
+        a raw, ``acquired``-style run file that ``drillrig process`` and the simulated cDAQ's
+        playback (``acquire --scenario``) treat like a measurement
+        (:func:`drillrig.fieldlike.write_fieldlike_run`; its sensor noise seeded by the
+        conditions' seed).  ``kwargs`` go to it (``daq_config``, ``calibrations``, ``timeline``,
+        ``errors``, free-form ``/meta`` attrs)."""
+        from drillrig.fieldlike import write_fieldlike_run
+
+        c = self.conditions
+        kwargs.setdefault("notes", "drillrig simulate --fieldlike: a 2-D plot-drill simulation as the cDAQ "
+                                   "would have recorded it")
+        return write_fieldlike_run(path, self, run_id=c.label(), seed=int(c.seed), overwrite=overwrite, **kwargs)
+
     def write(self, path: str | os.PathLike, *, overwrite: bool = False, analyse: bool = True) -> Path:
         """Write the run file (schema v1, source = simulated), then /analysis by the processing code."""
         from drillrig.runfile import RunWriter, write_results
@@ -187,7 +203,8 @@ class SimulationResult:
                                        "frame": "earth-fixed (x forward, z up), gravity removed"},
                       provenance=[{"step": "simulate", "params": {
                           "conditions": asdict(c), "parameter_set": self.params.origin, "effects": self.effects,
-                          "dt_s": self.dt_s, "sensor_noise": True, "decimation": "resample_poly kaiser(8) to 100 Hz"}}])
+                          "dt_s": self.dt_s, "sensor_noise": True, "decimation": "resample_poly kaiser(8) to 100 Hz",
+                          "analysis": bool(analyse)}}])
         if analyse:
             from drillrig.processing import analyse_run
 
@@ -263,10 +280,60 @@ class PreparedRun:
 
 
 def _check_conditions(c: Conditions) -> None:
-    for name, v, lo, hi in (("speed_mps", c.speed_mps, 0.05, 10.0), ("pressure_kpa", c.pressure_kpa, 0.0, 25000.0),
-                            ("depth_mm", c.depth_mm, 0.0, 120.0), ("duration_s", c.duration_s, 0.5, 3600.0)):
-        if not (lo <= v <= hi):
-            raise ConfigError(f"simulate: {name} = {v} outside [{lo}, {hi}]")
+    """The conditions in :data:`drillrig.validate.SIMULATION_RANGES` and a non-negative integer seed
+    (numpy's generators take no negative seed)."""
+    where = f"simulate {c.label()}"
+    for name, (lo, hi, units) in SIMULATION_RANGES.items():
+        check_number(getattr(c, name), f"{where}: {name}", lo=lo, hi=hi, units=units)
+    check_number(c.seed, f"{where}: seed", lo=0, integer=True)
+
+
+def _rest_within_travel(m: Machine, c: Conditions, laws=None) -> StaticState:
+    """The static equilibrium, which must exist and keep every coordinate inside :data:`Q_LIMITS`
+    (the kernel would stop at its first step); when it does not, the message says whether the
+    pressure is beyond what the model holds at this depth (:func:`max_static_pressure_kpa`)."""
+    try:
+        st = static_equilibrium(m, laws=laws)
+        beyond = np.flatnonzero(np.abs(st.q) > Q_LIMITS)
+        if not beyond.size:
+            return st
+        i = beyond[0]
+        why = (f"{BODY_OF_COORDINATE[i]} would rest past its travel ({COORDINATES[i]} = {st.q[i]:.3f}, "
+               f"|q| > {Q_LIMITS[i]})")
+    except SimulationError as e:
+        why = str(e)
+    limit = max_static_pressure_kpa(m.params, c.depth_mm)
+    hint = ""
+    if c.pressure_kpa > limit:
+        hint = (f": {c.pressure_kpa:g} kPa is beyond what the model holds at {c.depth_mm:g} mm depth (the row-unit "
+                f"cylinders press the row units past their link travel). With this parameter set it holds up to "
+                f"about {limit:.0f} kPa at this depth (the limit rises with depth); the thesis ran 5500-8275 kPa. "
+                f"Lower the pressure (--pressure).")
+    raise SimulationError(f"{c.label()}: {why}{hint}")
+
+
+def max_static_pressure_kpa(params: Parameters, depth_mm: float, *, resolution_kpa: float = 50.0) -> float:
+    """The highest hydraulic pressure (kPa, rounded down to ``resolution_kpa``) at which ``params``' machine
+    at ``depth_mm`` has a static equilibrium inside :data:`Q_LIMITS` (0 when none); bisected.
+
+    The default parameter set holds about 11800 kPa at 0 mm, 14500 kPa at 25 mm and 17600 kPa
+    at 50 mm and deeper: beyond, the row-unit cylinders press the row units past their link travel."""
+    def holds(pressure_kpa):
+        try:
+            st = static_equilibrium(build_machine(params, pressure_kpa, depth_mm))
+        except SimulationError:
+            return False
+        return bool(np.all(np.abs(st.q) <= Q_LIMITS))
+
+    lo, hi = 0.0, SIMULATION_RANGES["pressure_kpa"][1]
+    if not holds(lo):
+        return 0.0
+    if holds(hi):
+        return hi
+    while hi - lo > resolution_kpa:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    return resolution_kpa * np.floor(lo / resolution_kpa)
 
 
 def prepare_run(conditions: Conditions, *, params: Parameters | str | os.PathLike | None = None,
@@ -285,7 +352,7 @@ def prepare_run(conditions: Conditions, *, params: Parameters | str | os.PathLik
         over[f"switches.{name}"] = bool(on)
     p = params.with_overrides(over) if over else params
     m = build_machine(p, c.pressure_kpa, c.depth_mm)
-    st0 = static_equilibrium(m)
+    st0 = _rest_within_travel(m, c)
     inputs = _build_inputs(p, m, st0, c)
     rng = np.random.default_rng([c.seed, 2])
     record = []
@@ -299,7 +366,7 @@ def prepare_run(conditions: Conditions, *, params: Parameters | str | os.PathLik
         eff.apply(inputs, resolved, c, rng)
         record.append({"name": eff.name or name, "kind": "effect", "params": resolved})
     laws = inputs.force_laws(m.laws)
-    st = static_equilibrium(m, laws=laws) if inputs.coefficients else st0
+    st = _rest_within_travel(m, c, laws) if inputs.coefficients else st0
     if inputs_hook is not None:
         inputs_hook(inputs, m, st)
         laws = inputs.force_laws(m.laws)

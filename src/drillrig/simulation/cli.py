@@ -1,10 +1,17 @@
-"""``drillrig simulate``: simulate one run and write it in the run-file schema."""
+"""``drillrig simulate``: simulate one run and write it in the run-file schema.
+
+By default the run holds the simulated signals as processed (``/processed``, ``/analysis``:
+compare and diagnose read it as it is).  ``--fieldlike`` writes instead what the cDAQ would
+have recorded (:mod:`drillrig.fieldlike`): raw channels with a stationary part and the
+operator's markers, which ``drillrig process`` and ``acquire --scenario`` treat like a measurement.
+"""
 from __future__ import annotations
 
 import logging
 
 from drillrig.errors import ConfigError
 from drillrig.simulation.effects import SWITCHES, parse_effect_spec
+from drillrig.validate import MIN_ANALYSED_DURATION_S, SIMULATION_RANGES, arg_number, check_number
 
 log = logging.getLogger(__name__)
 
@@ -23,9 +30,13 @@ def register(subparsers) -> None:
     p.add_argument("--speed", type=float, help="towing speed (m/s)")
     p.add_argument("--pressure", type=float, help="row-unit hydraulic pressure (kPa)")
     p.add_argument("--depth", type=float, help="geometric depth setting (mm)")
-    p.add_argument("--duration", type=float, default=None, help="steady-window length (s); default 60")
-    p.add_argument("--seed", type=int, default=0, help="terrain and sensor-noise seed")
-    p.add_argument("--like", metavar="RUN.h5", help="take speed, pressure, depth and window length from a run")
+    p.add_argument("--duration", type=float, default=None,
+                   help=f"steady-window length (s), at least {MIN_ANALYSED_DURATION_S:g}; default 60")
+    p.add_argument("--seed", type=arg_number(lo=0, integer=True), default=0,
+                   help="terrain and sensor-noise seed (an integer >= 0)")
+    p.add_argument("--like", metavar="RUN.h5",
+                   help="take speed, pressure, depth and window length from a run (a raw run is processed in "
+                        "memory to find its steady window)")
     p.add_argument("--params", metavar="YAML",
                    help="parameter set: a path or a packaged name (default sim/plotdrill.yaml)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
@@ -37,7 +48,13 @@ def register(subparsers) -> None:
     p.add_argument("--run-id", help="run id (default from the conditions)")
     p.add_argument("--out", required=True, metavar="RUN.h5", help="output run file")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
-    p.add_argument("--no-analysis", action="store_true", help="skip /analysis")
+    kind = p.add_mutually_exclusive_group()
+    kind.add_argument("--no-analysis", action="store_true",
+                      help="skip /analysis (the run can then be neither compared nor diagnosed)")
+    kind.add_argument("--fieldlike", action="store_true",
+                      help="write what the cDAQ would have recorded: raw channels (V, A, V/V) with a stationary "
+                           "part, lowering and raising markers and sensor noise seeded by --seed, to be played "
+                           "back (acquire --scenario) or processed (drillrig process) like a measurement")
     p.set_defaults(func=run)
 
 
@@ -53,12 +70,32 @@ def conditions_from_args(args):
         speed = speed if speed is not None else float(run.meta["speed_mps"])
         pressure = pressure if pressure is not None else float(run.meta["hydraulic_pressure_kpa"])
         depth = depth if depth is not None else float(run.meta["depth_mm"])
-        if duration is None and run.processed is not None:
-            duration = run.processed.t_end - run.processed.t_start
+        if duration is None:
+            duration = _steady_duration_s(run)
     missing = [n for n, v in (("--speed", speed), ("--pressure", pressure), ("--depth", depth)) if v is None]
     if missing:
         raise ConfigError(f"drillrig simulate: give {', '.join(missing)} (or --like RUN.h5)")
-    return Conditions(speed, pressure, depth, 60.0 if duration is None else duration, args.seed, args.run_id)
+    duration = 60.0 if duration is None else duration
+    try:
+        check_number(duration, "--duration", lo=MIN_ANALYSED_DURATION_S,
+                     hi=SIMULATION_RANGES["duration_s"][1], units="s")
+    except ConfigError as e:
+        raise ConfigError(f"{e} A shorter window holds no Welch segment of the analysis' 0.25 Hz resolution, "
+                          f"so its spectra cannot be made.") from None
+    return Conditions(speed, pressure, depth, duration, args.seed, args.run_id)
+
+
+def _steady_duration_s(run) -> float | None:
+    """The length of ``run``'s steady window: its /processed one, or for a raw run the one
+    ``drillrig process`` finds (processed in memory, the file left as it was, as compare does)."""
+    if run.processed is not None:
+        return run.processed.t_end - run.processed.t_start
+    if run.raw_channels:
+        from drillrig.processing import process_run
+
+        t0, t1 = process_run(run.path, write=False).window_s
+        return t1 - t0
+    return None
 
 
 def run(args) -> int:
@@ -71,7 +108,12 @@ def run(args) -> int:
     switches = dict(_switch(s) for s in args.switches)
     res = simulate(cond, params=params, overrides=overrides, switches=switches,
                    effects=[(spec.name, spec.params) for spec in map(parse_effect_spec, args.effects)])
-    path = res.write(args.out, overwrite=args.overwrite, analyse=not args.no_analysis)
+    if args.fieldlike:
+        path = res.write_fieldlike(args.out, overwrite=args.overwrite)
+        what = "as a field-like raw run (process it with `drillrig process`)"
+    else:
+        path = res.write(args.out, overwrite=args.overwrite, analyse=not args.no_analysis)
+        what = f"steady window {res.window_s[0]:g}-{res.window_s[1]:g} s"
     print(f"{path}: {cond.label()} simulated {res.t_s.size * res.dt_s:.1f} s in {res.wall_time_s:.2f} s "
-          f"({res.realtime_factor:.0f}x real time), steady window {res.window_s[0]:g}-{res.window_s[1]:g} s")
+          f"({res.realtime_factor:.0f}x real time), {what}")
     return 0
