@@ -66,6 +66,9 @@ def files(repo, tmp_path_factory):
         "bad_study": d / "bad_study.yaml",
         "dir": d,
     }
+    from drillrig.simulation import Conditions, simulate
+
+    out["no_analysis"] = simulate(Conditions(2.2, 5500, 25, 1.0, 1)).write(d / "no_analysis.h5", analyse=False)
     out["text"].write_text("not an HDF5 file")
     with h5py.File(out["other_hdf5"], "w") as f:
         f["x"] = [1, 2]
@@ -110,6 +113,25 @@ def _cases(f, repo):
         "simulate out in no dir": (["simulate", *META, "--out", str(f["dir"] / "nodir" / "x.h5")], "does not exist"),
         "simulate out dangling link": (["simulate", *META, "--out", str(f["dangling"])], "is a symbolic link"),
         "simulate out exists": (["simulate", *META, "--out", str(f["good"])], "exists already"),
+        "simulate seed -1": (["simulate", *META, "--seed", "-1", "--out", new], r"--seed: expected an integer in \[0"),
+        "simulate effect not an Effect": (["simulate", *META, "--effect", "os:path", "--out", new],
+                                          "'os:path' names .*, not an effect"),
+        "simulate row unit mass 0": (["simulate", *META, "--set", "masses.row_unit_kg=0", "--out", new],
+                                     r"masses.row_unit_kg: expected a number in \(0.0"),
+        "simulate inertia 0": (["simulate", *META, "--set", "masses.row_unit_inertia_kgm2=0", "--out", new],
+                               r"masses.row_unit_inertia_kgm2: expected a number in \(0.0"),
+        "simulate boom mass 0": (["simulate", *META, "--set", "masses.boom_kg=0", "--out", new], "masses.boom_kg"),
+        "simulate pressure 15000": (["simulate", *META[:2], "--pressure", "15000", *META[4:], "--out", new],
+                                    "15000 kPa is beyond what the model holds at 25 mm depth.*holds up to about"),
+        "simulate pressure 25000": (["simulate", *META[:2], "--pressure", "25000", *META[4:], "--out", new],
+                                    "25000 kPa is beyond what the model holds.*Lower the pressure"),
+        "simulate duration 0.5": (["simulate", *META, "--duration", "0.5", "--out", new],
+                                  r"--duration: expected a number in \[4.0, 3600.0\] s.*Welch segment"),
+        "simulate fieldlike no analysis": (["simulate", *META, "--fieldlike", "--no-analysis", "--out", new],
+                                           "not allowed with argument"),
+        "process no-analysis run": (["process", str(f["no_analysis"])], "simulated with --no-analysis.*again without"),
+        "compare no-analysis run": (["compare", str(f["no_analysis"]), str(f["no_analysis"])],
+                                    "simulated with --no-analysis.*again without"),
         # acquire
         "acquire config typo": ([*acq[:2], str(f["bad_config"]), *acq[3:], *META, "--out", new],
                                 "did you mean 'sample_rate_hz'"),
