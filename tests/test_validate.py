@@ -17,3 +17,12 @@ def test_reject_unknown_keys_lists_the_allowed_ones():
                                           r"allowed: \['depth', 'speed'\]"):
         reject_unknown_keys({"spead": 1, "depth": 2}, ["speed", "depth"], "f.yaml")
     reject_unknown_keys({"speed": 1}, ["speed", "depth"], "f.yaml")
+
+
+def test_numpy_scalars_are_numbers_and_integers():
+    import numpy as np
+
+    from drillrig.validate import check_number
+
+    assert check_number(np.int64(6), "seed", lo=0, integer=True) == 6
+    assert check_number(np.float32(2.5), "speed", lo=0.0) == 2.5

@@ -66,9 +66,11 @@ def check_number(value: Any, where: str, *, lo: float | None = None, hi: float |
     """Check that ``value`` is a finite number in [lo, hi] (``lo_open``: in (lo, hi], e.g. a mass
     that must be > 0) and return it as float (or int)."""
     import math
+    import numbers
 
     kind = "an integer" if integer else "a number"
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not float(value).is_integer()):
+    # numbers.Real: numpy's scalars too (a seed or condition from an array or a table)
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or (integer and not float(value).is_integer()):
         _fail(where, kind + (f" in {units}" if units else ""), value, "Give a plain number.", exc)
     if not math.isfinite(value):
         _fail(where, "a finite number", value, "Give a finite value.", exc)

@@ -30,3 +30,20 @@ def test_a_pressure_beyond_what_the_model_holds_says_so_and_what_works():
         with pytest.raises(SimulationError, match=rf"{pressure:g} kPa is beyond what the model holds at 25 mm depth"
                                                   rf".*holds up to about {limit:.0f} kPa at this depth.*--pressure"):
             simulate(Conditions(2.2, pressure, 25, 1.0, 1))
+
+
+def test_a_machine_without_a_static_equilibrium_at_any_pressure_is_not_blamed_on_the_pressure():
+    soft = {"tires.walking_axle.stiffness_n_per_m": 1000}     # the walking axle sinks through at any pressure
+    assert max_static_pressure_kpa(Parameters.load(None).with_overrides(soft), 25.0) is None
+    with pytest.raises(SimulationError, match="static equilibrium not found") as e:
+        simulate(Conditions(2.2, 5500, 25, 1.0, 1), overrides=soft)
+    assert "beyond what the model holds" not in str(e.value)
+
+
+def test_the_limit_named_is_that_of_the_parameter_set_simulated():
+    soft = {"tires.packer.stiffness_n_per_m": 1000}           # the packer holds the row units up to 1400 kPa only
+    limit = max_static_pressure_kpa(Parameters.load(None).with_overrides(soft), 25.0)
+    assert 0 < limit < 5500
+    with pytest.raises(SimulationError, match=rf"^static equilibrium not found.*5500 kPa is beyond what the model "
+                                              rf"holds.*up to about {limit:.0f} kPa"):
+        simulate(Conditions(2.2, 5500, 25, 1.0, 1), overrides=soft)

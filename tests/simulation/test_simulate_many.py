@@ -39,7 +39,7 @@ def test_a_dask_cluster_by_address_returns_the_same_runs(serial):
 
 def test_a_failed_run_raises_or_takes_its_place():
     bad = [CONDS[0], Conditions(20.0, 5500, 25, 0.5, 1)]          # 20 m/s is outside the simulator's range
-    with pytest.raises(ConfigError, match="speed_mps = 20"):
+    with pytest.raises(ConfigError, match=r"speed_mps: expected a number in \[0\.05, 10\.0\] m/s, got 20\.0"):
         simulate_many(bad, workers=2, overrides=QUICK)
     res = simulate_many(bad, workers=2, errors="return", overrides=QUICK)
     assert isinstance(res[0], SimulationResult) and isinstance(res[1], ConfigError)

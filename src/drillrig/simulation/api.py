@@ -298,23 +298,23 @@ def _rest_within_travel(m: Machine, c: Conditions, laws=None) -> StaticState:
         if not beyond.size:
             return st
         i = beyond[0]
-        why = (f"{BODY_OF_COORDINATE[i]} would rest past its travel ({COORDINATES[i]} = {st.q[i]:.3f}, "
-               f"|q| > {Q_LIMITS[i]})")
+        why = (f"{c.label()}: {BODY_OF_COORDINATE[i]} would rest past its travel ({COORDINATES[i]} = "
+               f"{st.q[i]:.3f}, |q| > {Q_LIMITS[i]})")
     except SimulationError as e:
         why = str(e)
     limit = max_static_pressure_kpa(m.params, c.depth_mm)
     hint = ""
-    if c.pressure_kpa > limit:
+    if limit is not None and c.pressure_kpa > limit:      # else the machine holds at no pressure: not the cause
         hint = (f": {c.pressure_kpa:g} kPa is beyond what the model holds at {c.depth_mm:g} mm depth (the row-unit "
                 f"cylinders press the row units past their link travel). With this parameter set it holds up to "
                 f"about {limit:.0f} kPa at this depth (the limit rises with depth); the thesis ran 5500-8275 kPa. "
                 f"Lower the pressure (--pressure).")
-    raise SimulationError(f"{c.label()}: {why}{hint}")
+    raise SimulationError(f"{why}{hint}")
 
 
-def max_static_pressure_kpa(params: Parameters, depth_mm: float, *, resolution_kpa: float = 50.0) -> float:
+def max_static_pressure_kpa(params: Parameters, depth_mm: float, *, resolution_kpa: float = 50.0) -> float | None:
     """The highest hydraulic pressure (kPa, rounded down to ``resolution_kpa``) at which ``params``' machine
-    at ``depth_mm`` has a static equilibrium inside :data:`Q_LIMITS` (0 when none); bisected.
+    at ``depth_mm`` has a static equilibrium inside :data:`Q_LIMITS` (None when it has none at 0 kPa); bisected.
 
     The default parameter set holds about 11800 kPa at 0 mm, 14500 kPa at 25 mm and 17600 kPa
     at 50 mm and deeper: beyond, the row-unit cylinders press the row units past their link travel."""
@@ -327,7 +327,7 @@ def max_static_pressure_kpa(params: Parameters, depth_mm: float, *, resolution_k
 
     lo, hi = 0.0, SIMULATION_RANGES["pressure_kpa"][1]
     if not holds(lo):
-        return 0.0
+        return None
     if holds(hi):
         return hi
     while hi - lo > resolution_kpa:
