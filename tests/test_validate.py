@@ -37,3 +37,12 @@ def test_a_span_inside_the_record_and_long_enough_is_returned_as_floats():
 def test_a_bad_span_says_what_is_wrong_with_it_and_what_to_do(span, words):
     with pytest.raises(ConfigError, match=words):
         check_span(span, "r.h5: window", end_s=20.0, min_s=1.0, todo="Use -w.")
+
+
+def test_numpy_scalars_are_numbers_and_integers():
+    import numpy as np
+
+    from drillrig.validate import check_number
+
+    assert check_number(np.int64(6), "seed", lo=0, integer=True) == 6
+    assert check_number(np.float32(2.5), "speed", lo=0.0) == 2.5
