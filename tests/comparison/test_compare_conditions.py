@@ -154,6 +154,9 @@ def test_by_default_the_signals_the_model_leaves_at_its_sensor_noise_are_not_com
     # with hydraulic compliance the row-unit pressure moves in the model, and is compared
     base, hyd = simulated_pair
     assert "p_ru" in compare(raw, [hyd]).signals and "p_ru" in compare(raw, [base]).signals_left_out
+    # a short model run (6 s: two Welch segments) leaves out the same signals: its noise is judged at its dof
+    short = simulate(Conditions(2.2, 5500.0, 25.0, 6.0, seed=46, run_id="short")).write(raw.parent / "short.h5")
+    assert set(compare(raw, [short]).signals_left_out) == constant
 
 
 def test_two_measured_runs_compare_every_common_signal(raw_and_sim, tmp_path):

@@ -29,6 +29,19 @@ def test_db_std_and_dof_match_the_scatter_of_welch_bins_of_white_noise(rng):
     assert 2 * np.mean(P) ** 2 / np.var(P) == pytest.approx(nu, rel=0.08)
 
 
+# a short record's estimate of white noise is far from flat, a long one's nearly
+@pytest.mark.parametrize("seconds, lo, hi", [(6.0, 0.7, 0.85), (12.0, 0.85, 0.95), (60.0, 0.95, 1.0)])
+def test_white_noise_flatness_is_what_welch_estimates_of_white_noise_give_short_or_long(rng, seconds, lo, hi):
+    n = int(seconds * FS_HZ)
+    k = (n - 400) // 200 + 1                 # segments of 4 s at half overlap (0.25 Hz at FS_HZ)
+    band = (0.5, 25.0)
+    got = [metrics.spectral_flatness(*signal.welch(rng.standard_normal(n), fs=FS_HZ, nperseg=400, noverlap=200),
+                                     band) for _ in range(200)]
+    want = metrics.white_noise_flatness(metrics.welch_dof(k, FS_HZ))
+    assert np.mean(got) == pytest.approx(want, rel=0.03) and lo < want < hi
+    assert metrics.white_noise_flatness(float("nan")) == 1.0
+
+
 def test_chi2_interval_covers_the_true_psd_95_percent_of_the_time(rng):
     P = white_welch(rng, 30)[:, 1:-1]
     lo, hi = metrics.chi2_interval(P, metrics.welch_dof(N_SEGMENTS, FS_HZ), 0.95)

@@ -29,7 +29,8 @@ pipeline as ``drillrig process``; the file is not written unless ``write_process
 :class:`Spectrum`, or a :class:`LoadedSpectrum`.  Signals: by default those both sides have and,
 when a side is simulated, only those the model produces: a simulated signal whose spectrum is
 white over the band of interest (spectral flatness, :func:`metrics.spectral_flatness`, of at
-least ``white_flatness`` in every simulated member) is the simulator's sensor noise and nothing
+least ``white_flatness`` of what white noise gives at the member's dof,
+:func:`metrics.white_noise_flatness`, in every simulated member) is the simulator's sensor noise and nothing
 else — the 2-D model has no boom pitch, roll or yaw (``boom_accel_x/y``, the gyros) and holds the
 frame and return pressures constant, and the row-unit pressure too unless an effect makes it
 move; ``signals="all"`` compares every common signal.  Conditions: when the
@@ -113,8 +114,8 @@ class Settings(AnalysisSettings):
     speed_factor : float
         The model runs at this factor × the measured speed (the ground-speed factor).
     white_flatness : float
-        A simulated signal whose spectral flatness is at least this in every member is sensor
-        noise only and left out.
+        A simulated signal whose spectral flatness is at least this share of white noise's at the
+        member's dof in every member is sensor noise only and left out.
     """
 
     bands_hz: tuple[tuple[float, float], ...] = ()
@@ -221,8 +222,10 @@ def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | 
         if signals is not None or not simulated:
             return common, []
         band = settings.band_of_interest_hz
-        noise_only = [sig for sig in common if all(metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band)
-                                                   >= settings.white_flatness for sp in simulated)]
+        # against what white noise gives at the member's dof: a short record's estimate is far from flat
+        noise_only = [sig for sig in common if all(
+            metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band) / metrics.white_noise_flatness(
+                _spectrum_dof(sp)) >= settings.white_flatness for sp in simulated)]
         chosen = [sig for sig in common if sig not in noise_only]
         if not chosen:
             raise DrillrigError(f"every signal in both spectra ({common}) is white sensor noise in the model; pass "

@@ -196,11 +196,20 @@ def lsd_uncertainty(diff_db, sigma_db, r: np.ndarray) -> tuple[float, float]:
 def spectral_flatness(frequency_hz, psd, band: tuple[float, float]) -> float:
     """Geometric over arithmetic mean of the PSD over ``band`` (Wiener entropy): 1 for a flat (white)
     spectrum, near 0 for one with lines or a steep roll-off.  A Welch estimate of white noise with
-    ν degrees of freedom gives about ``exp(ψ(ν/2)) / (ν/2)`` (≈ 1 − 1/ν), e.g. 0.96 for ν = 22."""
+    ν degrees of freedom gives about :func:`white_noise_flatness` ``(ν)``, not 1."""
     p = np.asarray(psd, dtype=float)
     m = band_masks(np.asarray(frequency_hz, dtype=float)[: p.size], [band])[0]
     p = np.maximum(p[: m.size][m], _TINY)
     return float(np.exp(np.mean(np.log(p))) / np.mean(p)) if p.size else float("nan")
+
+
+def white_noise_flatness(dof) -> float:
+    """The :func:`spectral_flatness` a Welch estimate of white noise with ``dof`` (ν) degrees of freedom
+    has: each bin is ``S χ²_ν/ν``, whose log has mean ``ln S + ψ(ν/2) − ln(ν/2)``, so the geometric over
+    the arithmetic mean is ``exp(ψ(ν/2)) / (ν/2)`` (≈ 1 − 1/ν): 0.96 for ν = 22, 0.76 for ν = 4 (a
+    short record).  1 for an unknown (NaN) ν."""
+    nu = float(dof)
+    return float(np.exp(special.digamma(nu / 2.0)) / (nu / 2.0)) if np.isfinite(nu) and nu > 0 else 1.0
 
 
 # --------------------------------------------------------------------------------------
