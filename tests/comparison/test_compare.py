@@ -123,3 +123,19 @@ def test_signals_not_in_every_spectrum_and_mismatched_axes_are_refused(rng):
     f, p = welch(realisation(rng))
     with pytest.raises(DrillrigError, match="frequency axis"):
         compare(m, [spectrum(p[::2], "coarse", f=f[::2])])
+
+
+def test_bands_off_the_spectra_axis_are_refused_naming_the_axis(rng):
+    m = spectrum(realisation(rng), "meas")
+    top = m.frequency_hz[-1]
+    for band in [(60.0, 100.0), (0.5, 100.0)]:
+        with pytest.raises(DrillrigError, match=f"band of interest {band[0]:g}–{band[1]:g} Hz .* 0–{top:g} Hz"):
+            compare(m, [m], band_of_interest=band)
+    with pytest.raises(DrillrigError, match=f"error band 40–60 Hz .* 0–{top:g} Hz"):
+        compare(m, [m], bands=[(1.0, 2.0), (40.0, 60.0)])
+    assert compare(m, [m], band_of_interest=(0.5, top)).per_signal.loc[SIG, "lsd_db"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_one_signal_named_as_a_string_is_that_signal(rng):
+    m = spectrum(realisation(rng), "meas")
+    assert compare(m, [m], signals=SIG).signals == compare(m, [m], signals=[SIG]).signals == [SIG]

@@ -210,6 +210,15 @@ def _common_axis(sources: list[LoadedSpectrum]) -> np.ndarray:
     return ref
 
 
+def _check_bands(opts: Settings, top_hz: float) -> None:
+    """The band of interest and the error bands lie on the spectra's axis (0 to ``top_hz``, Nyquist)."""
+    for what, (lo, hi), fix in [("band of interest", opts.band_of_interest_hz, "band_of_interest (--band)"),
+                                *(("error band", b, "bands") for b in opts.bands_hz)]:
+        if not 0.0 <= lo < hi <= top_hz * (1 + 1e-9):
+            raise DrillrigError(f"compare: the {what} {lo:g}–{hi:g} Hz is not within the spectra's axis, 0–{top_hz:g} "
+                                f"Hz (up to the Nyquist frequency of the processed rate); choose {fix} inside it")
+
+
 def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | None,
                   settings: Settings) -> tuple[list[str], list[str]]:
     """(signals compared, signals both sides have but left out because the model does not produce them)."""
@@ -431,7 +440,9 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
 
     sources = [load_spectrum(x, write_processed=write_processed) for x in [measured, *models]]
     f = _common_axis(sources)
-    names, left_out = _pick_signals(sources, signals, opts)
+    _check_bands(opts, float(f[-1]))
+    names, left_out = _pick_signals(sources, [signals] if isinstance(signals, str) and signals != "all" else signals,
+                                    opts)
     notes = condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)
