@@ -164,3 +164,11 @@ def test_two_measured_runs_compare_every_common_signal(raw_and_sim, tmp_path):
     other = shutil.copyfile(raw, tmp_path / "other.h5")
     c = compare(raw, [other])
     assert not c.signals_left_out and "boom_gyro_y" in c.signals
+
+
+def test_a_simulated_run_compared_against_a_measured_model_side_is_warned_as_swapped(raw_and_sim):
+    raw, sim = raw_and_sim
+    with pytest.warns(ConditionsWarning, match="is simulated and field on the model side is measured"):
+        c = compare(sim, [raw])
+    assert any("measured run goes first" in w for w in c.warnings)
+    assert not any("goes first" in w for w in compare(raw, [sim]).warnings)

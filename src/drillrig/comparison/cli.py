@@ -84,8 +84,6 @@ def run_compare(args) -> int:
         return run_reference(args)
     if not args.run:
         raise DrillrigError("give a measured run file (drillrig compare RUN.h5 …) or --reference NAME|FILE")
-    if args.seeds is None:
-        args.seeds = 5
     if args.jobs is not None:
         if args.workers is not None:
             raise DrillrigError("give --workers only (--jobs is its old name)")
@@ -94,9 +92,13 @@ def run_compare(args) -> int:
         raise DrillrigError("give either simulated run files (drillrig compare RUN.h5 SIM.h5 …) or --sim, not "
                             + ("both" if args.sim else "neither"))
     for flag, given in (("--effect", args.effect), ("--parameter-set", args.parameter_set),
-                        ("--speed-factor", args.speed_factor != 1.0)):
+                        ("--speed-factor", args.speed_factor != 1.0), ("--seeds", args.seeds is not None),
+                        ("--first-seed", args.first_seed is not None), ("--workers", args.workers is not None),
+                        ("--sim-dir", args.sim_dir)):
         if given and not args.sim:
-            raise DrillrigError(f"{flag} only applies with --sim")
+            raise DrillrigError(f"{flag} only applies with --sim (the model runs given are compared as they are)")
+    args.seeds = 5 if args.seeds is None else args.seeds
+    args.first_seed = args.first_seed or 0
     if args.sim and args.seeds < 1:
         raise DrillrigError(f"--seeds must be at least 1 (got {args.seeds})")
     measured = load_spectrum(args.run, write_processed=args.write_processed)
@@ -139,7 +141,7 @@ def register(subparsers) -> None:
                    help="with --sim: switch on an effect (repeatable); NAME may be module:Class")
     p.add_argument("--seeds", type=int, help="with --sim: terrain seeds in the ensemble (default 5; "
                                               "with --reference 4)")
-    p.add_argument("--first-seed", type=int, default=0, help="with --sim: first terrain seed (default 0)")
+    p.add_argument("--first-seed", type=int, help="with --sim: first terrain seed (default 0)")
     p.add_argument("--workers", type=arg_number(lo=0, integer=True),
                    help="with --sim: simulation processes (default: all cores; 0 = serial)")
     p.add_argument("--jobs", type=arg_number(lo=0, integer=True), help=argparse.SUPPRESS)   # old name of --workers

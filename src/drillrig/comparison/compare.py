@@ -246,6 +246,16 @@ def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | 
     return list(signals), []
 
 
+def _side_warnings(sources: list[LoadedSpectrum]) -> list[str]:
+    """A simulated run in the measured place with a measured one among the models: the arguments swapped?"""
+    measured = [s for s in sources[1:] if s.source in ("acquired", "imported")]
+    if sources[0].source != "simulated" or not measured:
+        return []
+    return [f"the run compared ({sources[0].spectrum.run_id or sources[0].path}) is simulated and "
+            f"{', '.join(s.spectrum.run_id or s.path for s in measured)} on the model side is measured: the "
+            f"measured run goes first (compare MEASURED MODEL …)"]
+
+
 def condition_warnings(measured: LoadedSpectrum, models: Sequence[LoadedSpectrum], settings: Settings) -> list[str]:
     """One sentence per condition (speed, pressure, depth) on which model runs differ from the measured run."""
     out = []
@@ -443,7 +453,7 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     _check_bands(opts, float(f[-1]))
     names, left_out = _pick_signals(sources, [signals] if isinstance(signals, str) and signals != "all" else signals,
                                     opts)
-    notes = condition_warnings(sources[0], sources[1:], opts)
+    notes = _side_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)
     meas = sources[0].spectrum

@@ -77,7 +77,7 @@ def run(args) -> int:
         ref = ref.subset(set=args.statement_set)
     effects = [parse_effect_spec(e) for e in args.effect]
     workers = getattr(args, "workers", None)
-    kw = dict(seeds=seeds, first_seed=args.first_seed, max_duration_s=args.max_duration, workers=workers,
+    kw = dict(seeds=seeds, first_seed=args.first_seed or 0, max_duration_s=args.max_duration, workers=workers,
               scheduler=args.scheduler, progress=True, cache_dir=args.cache, k=args.k)
     single = bool(args.parameter_set or effects)
     models_file = args.models or (None if single else packaged_models(ref.name))
