@@ -61,6 +61,29 @@ def check_choice(value: Any, allowed: Iterable[Any], where: str, exc=ConfigError
     return value
 
 
+def as_names(value: Any, where: str, exc=ConfigError) -> list[str] | None:
+    """One name or a sequence of names as a list (a string is one name, not its letters); None stays None."""
+    if value is None or isinstance(value, str):
+        return None if value is None else [value]
+    names = list(value) if isinstance(value, Iterable) else [value]
+    if not all(isinstance(n, str) for n in names):
+        _fail(where, "a name or a list of names", value, "Give the names as strings.", exc)
+    return names
+
+
+def as_seeds(value: Any, where: str, exc=ConfigError) -> tuple[int, ...]:
+    """Terrain seeds: non-negative integers, or a count ``n`` for seeds 0 … n − 1 (as ``--seeds N``)."""
+    seeds = range(int(value)) if isinstance(value, (int, float)) and float(value).is_integer() else value
+    try:
+        out = tuple(int(x) for x in seeds)
+    except (TypeError, ValueError):
+        out = ()
+    if not out or any(x < 0 or x != y for x, y in zip(out, seeds)):
+        _fail(where, "a count of seeds (at least 1) or a list of non-negative integer seeds", value,
+              "E.g. 2 (seeds 0 and 1) or [0, 1].", exc)
+    return out
+
+
 def check_number(value: Any, where: str, *, lo: float | None = None, hi: float | None = None,
                  units: str = "", exc=ConfigError, integer: bool = False) -> float:
     """Check that ``value`` is a finite number in [lo, hi] and return it as float (or int)."""

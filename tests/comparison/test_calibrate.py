@@ -226,6 +226,16 @@ def test_a_summary_target_that_sees_one_combination_warns_that_the_pair_trades_o
     assert any("masses.boom_kg and tires.walking_axle.stiffness_n_per_m trade off" in w for w in c.warnings), c.table()
 
 
+def test_the_api_takes_one_parameter_name_and_a_seed_count_as_the_command_line_does():
+    target = BounceTarget([3.0, 3.0, 3.0])
+    with pytest.raises(DrillrigError, match="calibrate: params .*'nosuch' names no parameter"):
+        calibrate(target, "nosuch", workers=1, progress=False)
+    with pytest.raises(DrillrigError, match="calibrate: seeds: expected a count of seeds"):
+        calibrate(target, "masses.boom_kg", seeds=0, workers=1, progress=False)
+    c = calibrate(target, "masses.boom_kg", seeds=2, workers=1, progress=False, options=FitOptions(step=0.3))
+    assert c.keys == ["masses.boom_kg"] and tuple(c.seeds) == (0, 1)
+
+
 def test_options_for_runs_are_refused_for_a_protocol_target():
     with pytest.raises(DrillrigError, match="max_duration_s"):
         calibrate(BounceTarget([3.0, 3.0, 3.0]), ["masses.boom_kg"], max_duration_s=5.0, workers=1, progress=False)

@@ -358,3 +358,10 @@ def test_candidates_within_the_threshold_of_the_winner_are_named_as_not_told_apa
     assert r.not_told_apart == ["tillage"]          # 8 short of the winner, under the threshold of 66
     assert Round([], None, ranking, threshold=5.0, null_max=[], n_null=19, alpha=0.05).not_told_apart == []
     assert Round([], None, [cand("a", 10.0, significant=False)], 5.0, [], 19, 0.05).not_told_apart == []
+
+
+def test_settings_take_one_name_and_a_seed_count_as_the_command_line_does():
+    s = make_settings(seeds=3, calibrate_params="masses.boom_kg", signals="ru_accel_z")
+    assert s.seeds == (0, 1, 2) and s.calibrate_params == ("masses.boom_kg",) and s.signals == ("ru_accel_z",)
+    with pytest.raises(DrillrigError, match="diagnose: seeds: expected a count of seeds"):
+        make_settings(seeds=[-1])

@@ -55,6 +55,7 @@ from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.protocol import CalibrationTarget, Residuals  # noqa: F401 (the protocol; re-exported)
 from drillrig.errors import DrillrigError
 from drillrig.simulation.priors import Prior
+from drillrig.validate import as_names, as_seeds
 
 log = logging.getLogger(__name__)
 
@@ -465,8 +466,8 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
         Parameter names or patterns (``"masses.*"``) to fit.
     parameter_set : str, os.PathLike or Parameters, optional
         The starting parameter set.
-    seeds : sequence of int
-        Terrain seeds each model evaluation averages over.
+    seeds : int or sequence of int
+        Terrain seeds each model evaluation averages over (a count ``n``: seeds 0 … n − 1, as ``--seeds``).
     workers : int, optional
         Local worker processes.
     scheduler : str or distributed.Client, optional
@@ -492,7 +493,9 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     from drillrig.simulation.priors import select_priors
 
     base = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
-    priors = select_priors(base.priors(), params)
+    priors = select_priors(base.priors(), as_names(params, "calibrate: params", DrillrigError),
+                           "calibrate: params (--params)")
+    seeds = as_seeds(seeds, "calibrate: seeds", DrillrigError)
     tgt = as_target(target, **target_options)
     own = pool is None
     pool = pool or ModelPool(workers=workers, scheduler=scheduler, progress=progress)

@@ -62,6 +62,7 @@ from drillrig.comparison.settings import AnalysisSettings
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import Run, open_run
+from drillrig.validate import as_names
 
 JSON_SCHEMA = "drillrig.comparison"
 JSON_VERSION = 1
@@ -451,8 +452,8 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     sources = [load_spectrum(x, write_processed=write_processed) for x in [measured, *models]]
     f = _common_axis(sources)
     _check_bands(opts, float(f[-1]))
-    names, left_out = _pick_signals(sources, [signals] if isinstance(signals, str) and signals != "all" else signals,
-                                    opts)
+    names, left_out = _pick_signals(sources, signals if signals == "all" else as_names(signals, "compare: signals",
+                                                                                       DrillrigError), opts)
     notes = _side_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)

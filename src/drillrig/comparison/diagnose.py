@@ -55,6 +55,7 @@ from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
 from drillrig.errors import DrillrigError
+from drillrig.validate import as_names, as_seeds
 
 log = logging.getLogger(__name__)
 
@@ -101,8 +102,10 @@ def make_settings(settings: Settings | None = None, **overrides) -> Settings:
     if unknown:
         raise DrillrigError(f"diagnose: unknown setting(s) {unknown}; known: {sorted(known)}")
     s = replace(settings or Settings(), **overrides)
-    cp = None if s.calibrate_params is None else tuple(s.calibrate_params)
-    return replace(s, seeds=tuple(int(x) for x in s.seeds), signals=tuple(s.signals), calibrate_params=cp,
+    cp = as_names(s.calibrate_params, "diagnose: calibrate_params", DrillrigError)
+    return replace(s, seeds=as_seeds(s.seeds, "diagnose: seeds", DrillrigError),
+                   signals=tuple(as_names(s.signals, "diagnose: signals", DrillrigError)),
+                   calibrate_params=None if cp is None else tuple(cp),
                    band_of_interest_hz=tuple(map(float, s.band_of_interest_hz)))
 
 
@@ -1023,7 +1026,8 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     t_loaded = time.perf_counter()
     model_effects = [(n, dict(p)) for n, p in model_effects]
     in_model = {n for n, _ in model_effects}
-    cands = [c for c in (list(candidates) if candidates is not None else default_candidates(model_effects))
+    candidates = as_names(candidates, "diagnose: candidates", DrillrigError)
+    cands = [c for c in (candidates if candidates is not None else default_candidates(model_effects))
              if c not in in_model]
     if isinstance(calibration, Calibration):
         base = calibration.parameter_set()
@@ -1031,7 +1035,8 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         base = Parameters.load(calibration)
     else:
         base = parameter_set if isinstance(parameter_set, Parameters) else Parameters.load(parameter_set)
-    priors = {} if calibration is False else select_priors(base.priors(), s.calibrate_params, "calibrate_params")
+    priors = {} if calibration is False else select_priors(base.priors(), s.calibrate_params,
+                                                                "diagnose: calibrate_params (--params)")
     if isinstance(calibration, Calibration):
         priors = {k: priors[k] for k in calibration.keys if k in priors}
     own = pool is None
