@@ -365,3 +365,22 @@ def test_settings_take_one_name_and_a_seed_count_as_the_command_line_does():
     assert s.seeds == (0, 1, 2) and s.calibrate_params == ("masses.boom_kg",) and s.signals == ("ru_accel_z",)
     with pytest.raises(DrillrigError, match="diagnose: seeds: expected a count of seeds"):
         make_settings(seeds=[-1])
+
+
+def test_one_run_or_one_speed_is_said_and_a_peak_there_is_not_called_moving_with_speed():
+    from drillrig.comparison.diagnose import Diagnosis, Round
+
+    peak = {"signal": "ru_accel_z", "kind": "speed_proportional", "wavelength_m": 0.66, "matches": None,
+            "runs": [{"run_id": "a", "speed_mps": 2.2, "f_hz": 3.33}, {"run_id": "b", "speed_mps": 2.2, "f_hz": 3.34}]}
+
+    def diagnosis(speeds):
+        runs = [{"run_id": f"r{i}", "speed_mps": v} for i, v in enumerate(speeds)]
+        return Diagnosis(runs, make_settings(), [Round([], None, [_candidate("x", 1.0, False)], 30.0, [], 19, 0.05)],
+                         [peak], [], {})
+
+    text = " ".join(diagnosis([2.2, 2.2]).sentences())
+    assert "Every run is at 2.2 m/s" in text and "peak (fixed or moving with speed)" in text
+    assert "One run" not in text
+    assert "One run: the gain is in-sample" in " ".join(diagnosis([2.2]).sentences())
+    several = " ".join(diagnosis([1.1, 2.2]).sentences())
+    assert "peak moving with speed" in several and "Every run is at" not in several

@@ -47,7 +47,8 @@ def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None, n=N, shaped=True)
     return f, metrics.to_db(p)
 
 
-def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=True, n_signals=1, **kw):
+def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=True, n_signals=1, speeds=SPEEDS_MPS,
+              **kw):
     """The residual of ``n_signals`` signals (the lines in the first only) against the exact PSD."""
     meas, model = {}, {}
     for k in range(n_signals):
@@ -56,7 +57,7 @@ def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=Tru
         meas[f"s{k}"] = np.array([db for _, db in rows])
         model[f"s{k}"] = np.array([metrics.to_db(_true_psd(f) if shaped else np.full(f.size, 2 / FS))] * len(rows))
     sigma = metrics.db_std(metrics.welch_dof((n - 400) // 200 + 1, FS))
-    return describe_residual(f, meas, model, sigma, SPEEDS_MPS, LENGTHS, **kw)
+    return describe_residual(f, meas, model, sigma, speeds, LENGTHS, **kw)
 
 
 def test_a_line_moving_with_speed_is_found_and_its_stated_wavelength_uncertainty_covers_the_truth(rng):
@@ -117,7 +118,20 @@ def test_a_line_at_a_fixed_frequency_is_fixed_frequency_with_its_frequency():
     assert [u.kind for u in items] == ["fixed_frequency"]
     assert items[0].frequency_hz == pytest.approx(7.3, abs=max(0.03, 3 * items[0].frequency_uncertainty_hz))
     assert items[0].runs == (0, 1, 2, 3)
-    assert "fixed frequency" in items[0].hint
+    assert "fixed frequency" in items[0].hint and not items[0].one_speed
+
+
+def test_at_one_speed_a_line_is_not_called_fixed_and_its_wavelength_there_gets_the_length_hint():
+    """Runs all at 2.2 m/s cannot tell a line moving with speed from a fixed one: a line at the
+    opener-to-packer pass (2.2 / 0.66 m) is reported as either, with that wavelength and its hint."""
+    rng = np.random.default_rng(8)
+    length = LENGTHS["opener_packer_distance"]
+    items = _describe(rng, [[2.2 / length]] * 3, amplitude=0.25, speeds=[2.2] * 3)
+    (line,) = [u for u in items if u.kind != "broadband"]
+    assert line.kind == "fixed_frequency" and line.one_speed
+    assert line.wavelength_m == pytest.approx(length, abs=max(0.01, 3 * line.wavelength_uncertainty_m))
+    assert "opener" in line.hint and "fixed frequency" not in line.hint
+    assert "fixed or moving with speed cannot be told" in line.sentence()
 
 
 def test_a_broadband_excess_is_a_range_with_its_size_in_db():

@@ -379,6 +379,14 @@ class Diagnosis:
     # ---------------------------------------------------------------- words
     def sentences(self) -> list[str]:
         out = []
+        speeds = sorted({r["speed_mps"] for r in self.runs})
+        if len(self.runs) == 1:
+            out.append("One run: the gain is in-sample (there is no other run to hold out); the threshold comes from "
+                       "the same statistic on the null data, so its false-positive rate holds, but a flexible effect "
+                       "is not discounted for fitting this run's noise. Diagnose runs at several speeds.")
+        if len(speeds) == 1:
+            out.append(f"Every run is at {speeds[0]:g} m/s: a line that moves with speed cannot be told from one at a "
+                       f"fixed frequency; runs at other speeds would tell.")
         for p in self.peaks:
             fs = ", ".join(f"{m['f_hz']:.2f} Hz at {m['speed_mps']:g} m/s" for m in p["runs"])
             if p["kind"] == "speed_proportional":
@@ -387,8 +395,8 @@ class Diagnosis:
                         f"as long as the {hit['length']} ({hit['length_m']:.2f} m" +
                         (f", harmonic {hit['harmonic']})" if hit["harmonic"] > 1 else ")")
                         + " — a hint, not an explanation")
-                out.append(f"{p['signal']}: peak moving with speed ({fs}): wavelength {p['wavelength_m']:.2f} m, "
-                           f"{what}")
+                moving = "peak moving with speed" if len(speeds) > 1 else "peak (fixed or moving with speed)"
+                out.append(f"{p['signal']}: {moving} ({fs}): wavelength {p['wavelength_m']:.2f} m, {what}")
             elif p["kind"] == "fixed":
                 m, mo = p["measured"], p.get("model")
                 model = (f"model {mo['fn_hz']:.2f} Hz, ζ = {mo['zeta']:.2f}" if mo else "no model peak")
@@ -446,7 +454,8 @@ class Diagnosis:
             added = r.model_effects[len(self.rounds[0].model_effects):]
             head = "candidates on the calibrated baseline" if k == 0 else \
                 f"round {k + 1}: on top of {', '.join(e[0] for e in added)}"
-            lines += ["", f"{head}: held-out gain (2 × log-likelihood, leave-one-run-out, ÷ the dispersion φ the "
+            held = "leave-one-run-out" if len(self.runs) > 1 else "in-sample: one run, nothing to hold out"
+            lines += ["", f"{head}: held-out gain (2 × log-likelihood, {held}, ÷ the dispersion φ the "
                           f"fit leaves) against the threshold "
                           f"{r.threshold:.1f} ({100 * r.alpha:g} % false-positive rate over the family, from "
                           f"{r.n_null} null replicates ± {100 * _mc_error(r.alpha, r.n_null):.1f} %)",

@@ -9,7 +9,9 @@ over runs at several speeds and describes what is left:
   on ``d``, with its uncertainty) and followed across runs
   (:func:`drillrig.comparison.peaks_tracking.track_peaks`): a line whose wavelength ``λ = k v / f``
   stays put is ``speed_proportional`` (``k`` the ground-speed factor, 1 unless given), one whose
-  frequency stays put is ``fixed_frequency``.  A line must be seen in ``min_runs`` runs.  The
+  frequency stays put is ``fixed_frequency``; with every run at one speed the two cannot be told
+  apart, and such a line is ``fixed_frequency`` marked ``one_speed``, with the wavelength it would
+  have there and a machine length it matches as its hint.  A line must be seen in ``min_runs`` runs.  The
   signals of one run see the same input, so their estimates are averaged per run without a
   √n gain (:func:`~drillrig.comparison.ground_speed.combine_correlated`); the runs are combined
   by inverse variance, the uncertainty scaled up by the Birge ratio when the runs scatter more
@@ -102,6 +104,7 @@ class Unexplained:
     hint: str = ""
     input_estimate: dict | None = None
     stacked: bool = False       # found on the runs together, below the single-run floor in each
+    one_speed: bool = False     # every run at one speed: fixed or moving with speed cannot be told
 
     def sentence(self) -> str:
         sig = ", ".join(self.signals)
@@ -109,6 +112,10 @@ class Unexplained:
             what = (f"a line moving with speed, wavelength {self.wavelength_m:.3f} ± "
                     f"{self.wavelength_uncertainty_m:.3f} m "
                     f"({', '.join(f'{f:.2f}' for f in self.run_frequencies_hz if np.isfinite(f))} Hz)")
+        elif self.kind == "fixed_frequency" and self.one_speed:
+            what = (f"a line at {self.frequency_hz:.2f} ± {self.frequency_uncertainty_hz:.2f} Hz (every run at one "
+                    f"speed, so fixed or moving with speed cannot be told; moving with speed it would be a "
+                    f"wavelength of {self.wavelength_m:.3f} m; runs at other speeds tell)")
         elif self.kind == "fixed_frequency":
             what = f"a line at a fixed {self.frequency_hz:.2f} ± {self.frequency_uncertainty_hz:.2f} Hz"
         else:
@@ -249,7 +256,8 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
                           frequency_tolerance_hz, min_runs)
     stacked_groups = []
-    if alpha_stacked > 0 and len(set(speeds.tolist())) >= 2:
+    one_speed = len(set(speeds.tolist())) < 2
+    if alpha_stacked > 0 and not one_speed:
         sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
         stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
                                            wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db)
@@ -288,9 +296,17 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
             value, unc = _combine([p.frequency_hz for p in located], [p.uncertainty_hz for p in located],
                                   [p.run for p in located])
             item.frequency_hz, item.frequency_uncertainty_hz = value, unc
-            if resonances is None:
-                resonances = _model_resonances(f, model, speeds, sigs, band_hz)
-            item.hint = _fixed_hint(value, resonances, meas, model, f, members, min_line_db)
+            if one_speed:   # either kind: its wavelength there, and a machine length it matches as the hint
+                item.one_speed = True
+                item.wavelength_m = k * float(speeds[0]) / value
+                item.wavelength_uncertainty_m = float(np.hypot(item.wavelength_m * unc / value,
+                                                               item.wavelength_m * k_unc / k))
+                item.hint = _length_hint(item.wavelength_m, item.wavelength_uncertainty_m, known_lengths_m,
+                                         hint_tolerance)
+            else:
+                if resonances is None:
+                    resonances = _model_resonances(f, model, speeds, sigs, band_hz)
+                item.hint = _fixed_hint(value, resonances, meas, model, f, members, min_line_db)
         out.append(item)
 
     # -- broadband --------------------------------------------------------------------------
