@@ -115,6 +115,9 @@ def test_identifiability_warnings_name_the_unpinned_parameter_the_pair_and_the_b
     assert any("b and c trade off" in x and "+0.95" in x for x in w)
     assert any("b is at the upper bound" in x for x in w)
     assert not any("pin down b" in x or "pin down c" in x for x in w)
+    # pinned at a bound and unidentified: the bound holds it, it does not stay near its prior
+    (at_bound,) = [x for x in identifiability_warnings(["d"], np.array([-2.0]), np.array([[2.9]])) if "pin down" in x]
+    assert "the bound holds it" in at_bound and "near its prior" not in at_bound
 
 
 def test_residuals_must_come_with_positive_uncertainties():

@@ -432,8 +432,8 @@ def identifiability_warnings(keys, z, cov, options: FitOptions = FitOptions()) -
             out.append(f"{k} is at the {'upper' if zk > 0 else 'lower'} bound of its prior range: the data want "
                        f"it beyond the range, or the model misses something it stands in for")
         if s > options.unidentified_ratio:
-            out.append(f"the data cannot pin down {k}: its posterior sd is {100 * s:.0f} % of the prior's "
-                       f"(it stays near its prior)")
+            held = "the bound holds it, not the data" if abs(zk) >= AT_BOUND_Z else "it stays near its prior"
+            out.append(f"the data cannot pin down {k}: its posterior sd is {100 * s:.0f} % of the prior's ({held})")
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = cov / np.outer(sd, sd)
     for i in range(len(keys)):
