@@ -128,6 +128,8 @@ def _cases(f, repo):
                                   "expected LO < HI"),
         "compare seeds 0": (["compare", str(f["good"]), "--sim", "--seeds", "0"], "--seeds"),
         "compare malformed run": (["compare", str(f["speed_fast"]), str(f["good"])], "speed_mps"),
+        "compare signals all and more": (["compare", str(f["good"]), str(f["good"]), "--signals", "ru_accel_z", "all"],
+                                         "'all' stands alone"),
         "compare seeds without sim": (["compare", str(f["good"]), str(f["good"]), "--seeds", "3"],
                                       "--seeds only applies with --sim"),
         "compare band above nyquist": (["compare", str(f["good"]), str(f["good"]), "--band", "60", "100"],

@@ -115,6 +115,9 @@ def run_compare(args) -> int:
     else:
         sims = args.sims
     signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
+    if signals and "all" in signals and signals != ["all"]:
+        raise DrillrigError(f"--signals: 'all' stands alone (every common signal); got {signals}: give 'all' or "
+                            f"signal names")
     with warnings.catch_warnings():   # the table prints them
         warnings.simplefilter("ignore", ConditionsWarning)
         c = compare(measured, sims, signals="all" if signals == ["all"] else signals, bands=args.band_width,
