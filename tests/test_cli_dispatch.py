@@ -48,6 +48,7 @@ def test_every_command_help_loads_nothing_heavy(name):
     assert f"usage: drillrig {name}" in out
     assert COMMANDS[name][0] in modules
     assert not modules & set(HEAVY_FOR_HELP), sorted(modules & set(HEAVY_FOR_HELP))
+    assert not any(mark in out for mark in ("``", ":mod:`", ":func:`", ":class:`")), out   # plain text, not reST
 
 
 def test_the_function_named_like_its_module_stays_the_function():

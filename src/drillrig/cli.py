@@ -9,6 +9,7 @@ import argparse
 import importlib
 import logging
 import os
+import re
 import sys
 import warnings
 
@@ -76,7 +77,14 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     else:
         for module in dict.fromkeys(m for m, _ in COMMANDS.values()):
             importlib.import_module(module).register(sub)
+    for p in sub.choices.values():   # the commands' descriptions are their module docstrings
+        p.description = plain_text(p.description)
     return parser
+
+
+def plain_text(text: str | None) -> str | None:
+    """reST markup of a docstring as a terminal shows it: ``x`` and :role:`x` as x."""
+    return None if text is None else re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text).replace("``", "")
 
 
 def _show_warnings_as_lines(command: str) -> None:
