@@ -115,6 +115,9 @@ def test_identifiability_warnings_name_the_unpinned_parameter_the_pair_and_the_b
     assert any("b and c trade off" in x and "+0.95" in x for x in w)
     assert any("b is at the upper bound" in x for x in w)
     assert not any("pin down b" in x or "pin down c" in x for x in w)
+    # pinned at a bound and unidentified: the bound holds it, it does not stay near its prior
+    (at_bound,) = [x for x in identifiability_warnings(["d"], np.array([-2.0]), np.array([[2.9]])) if "pin down" in x]
+    assert "the bound holds it" in at_bound and "near its prior" not in at_bound
 
 
 def test_residuals_must_come_with_positive_uncertainties():
@@ -224,6 +227,16 @@ def test_a_summary_target_that_sees_one_combination_warns_that_the_pair_trades_o
     c = calibrate(target, keys, seeds=(0, 1), workers=2, progress=False, options=FitOptions(step=0.3))
     assert c.correlation.loc[keys[0], keys[1]] > 0.9, c.table()
     assert any("masses.boom_kg and tires.walking_axle.stiffness_n_per_m trade off" in w for w in c.warnings), c.table()
+
+
+def test_the_api_takes_one_parameter_name_and_a_seed_count_as_the_command_line_does():
+    target = BounceTarget([3.0, 3.0, 3.0])
+    with pytest.raises(DrillrigError, match="calibrate: params .*'nosuch' names no parameter"):
+        calibrate(target, "nosuch", workers=1, progress=False)
+    with pytest.raises(DrillrigError, match="calibrate: seeds: expected a count of seeds"):
+        calibrate(target, "masses.boom_kg", seeds=0, workers=1, progress=False)
+    c = calibrate(target, "masses.boom_kg", seeds=2, workers=1, progress=False, options=FitOptions(step=0.3))
+    assert c.keys == ["masses.boom_kg"] and tuple(c.seeds) == (0, 1)
 
 
 def test_options_for_runs_are_refused_for_a_protocol_target():

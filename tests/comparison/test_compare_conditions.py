@@ -154,6 +154,9 @@ def test_by_default_the_signals_the_model_leaves_at_its_sensor_noise_are_not_com
     # with hydraulic compliance the row-unit pressure moves in the model, and is compared
     base, hyd = simulated_pair
     assert "p_ru" in compare(raw, [hyd]).signals and "p_ru" in compare(raw, [base]).signals_left_out
+    # a short model run (6 s: two Welch segments) leaves out the same signals: its noise is judged at its dof
+    short = simulate(Conditions(2.2, 5500.0, 25.0, 6.0, seed=46, run_id="short")).write(raw.parent / "short.h5")
+    assert set(compare(raw, [short]).signals_left_out) == constant
 
 
 def test_two_measured_runs_compare_every_common_signal(raw_and_sim, tmp_path):
@@ -161,3 +164,11 @@ def test_two_measured_runs_compare_every_common_signal(raw_and_sim, tmp_path):
     other = shutil.copyfile(raw, tmp_path / "other.h5")
     c = compare(raw, [other])
     assert not c.signals_left_out and "boom_gyro_y" in c.signals
+
+
+def test_a_simulated_run_compared_against_a_measured_model_side_is_warned_as_swapped(raw_and_sim):
+    raw, sim = raw_and_sim
+    with pytest.warns(ConditionsWarning, match="is simulated and field on the model side is measured"):
+        c = compare(sim, [raw])
+    assert any("measured run goes first" in w for w in c.warnings)
+    assert not any("goes first" in w for w in compare(raw, [sim]).warnings)

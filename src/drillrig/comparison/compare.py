@@ -29,7 +29,8 @@ pipeline as ``drillrig process``; the file is not written unless ``write_process
 :class:`Spectrum`, or a :class:`LoadedSpectrum`.  Signals: by default those both sides have and,
 when a side is simulated, only those the model produces: a simulated signal whose spectrum is
 white over the band of interest (spectral flatness, :func:`metrics.spectral_flatness`, of at
-least ``white_flatness`` in every simulated member) is the simulator's sensor noise and nothing
+least ``white_flatness`` of what white noise gives at the member's dof,
+:func:`metrics.white_noise_flatness`, in every simulated member) is the simulator's sensor noise and nothing
 else — the 2-D model has no boom pitch, roll or yaw (``boom_accel_x/y``, the gyros) and holds the
 frame and return pressures constant, and the row-unit pressure too unless an effect makes it
 move; ``signals="all"`` compares every common signal.  Conditions: when the
@@ -61,6 +62,7 @@ from drillrig.comparison.settings import AnalysisSettings
 from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing.results import Spectrum
 from drillrig.runfile import NO_ANALYSIS_ADVICE, Run, open_run
+from drillrig.validate import as_names
 
 JSON_SCHEMA = "drillrig.comparison"
 JSON_VERSION = 1
@@ -113,8 +115,8 @@ class Settings(AnalysisSettings):
     speed_factor : float
         The model runs at this factor × the measured speed (the ground-speed factor).
     white_flatness : float
-        A simulated signal whose spectral flatness is at least this in every member is sensor
-        noise only and left out.
+        A simulated signal whose spectral flatness is at least this share of white noise's at the
+        member's dof in every member is sensor noise only and left out.
     """
 
     bands_hz: tuple[tuple[float, float], ...] = ()
@@ -211,6 +213,15 @@ def _common_axis(sources: list[LoadedSpectrum]) -> np.ndarray:
     return ref
 
 
+def _check_bands(opts: Settings, top_hz: float) -> None:
+    """The band of interest and the error bands lie on the spectra's axis (0 to ``top_hz``, Nyquist)."""
+    for what, (lo, hi), fix in [("band of interest", opts.band_of_interest_hz, "band_of_interest (--band)"),
+                                *(("error band", b, "bands") for b in opts.bands_hz)]:
+        if not 0.0 <= lo < hi <= top_hz * (1 + 1e-9):
+            raise DrillrigError(f"compare: the {what} {lo:g}–{hi:g} Hz is not within the spectra's axis, 0–{top_hz:g} "
+                                f"Hz (up to the Nyquist frequency of the processed rate); choose {fix} inside it")
+
+
 def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | None,
                   settings: Settings) -> tuple[list[str], list[str]]:
     """(signals compared, signals both sides have but left out because the model does not produce them)."""
@@ -223,8 +234,10 @@ def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | 
         if signals is not None or not simulated:
             return common, []
         band = settings.band_of_interest_hz
-        noise_only = [sig for sig in common if all(metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band)
-                                                   >= settings.white_flatness for sp in simulated)]
+        # against what white noise gives at the member's dof: a short record's estimate is far from flat
+        noise_only = [sig for sig in common if all(
+            metrics.spectral_flatness(sp.frequency_hz, sp.psd[sig], band) / metrics.white_noise_flatness(
+                _spectrum_dof(sp)) >= settings.white_flatness for sp in simulated)]
         chosen = [sig for sig in common if sig not in noise_only]
         if not chosen:
             raise DrillrigError(f"every signal in both spectra ({common}) is white sensor noise in the model; pass "
@@ -234,6 +247,16 @@ def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | 
     if missing:
         raise DrillrigError(f"signal(s) {missing} not in every spectrum compared; signals common to all: {common}")
     return list(signals), []
+
+
+def _side_warnings(sources: list[LoadedSpectrum]) -> list[str]:
+    """A simulated run in the measured place with a measured one among the models: the arguments swapped?"""
+    measured = [s for s in sources[1:] if s.source in ("acquired", "imported")]
+    if sources[0].source != "simulated" or not measured:
+        return []
+    return [f"the run compared ({sources[0].spectrum.run_id or sources[0].path}) is simulated and "
+            f"{', '.join(s.spectrum.run_id or s.path for s in measured)} on the model side is measured: the "
+            f"measured run goes first (compare MEASURED MODEL …)"]
 
 
 def condition_warnings(measured: LoadedSpectrum, models: Sequence[LoadedSpectrum], settings: Settings) -> list[str]:
@@ -430,8 +453,10 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
 
     sources = [load_spectrum(x, write_processed=write_processed) for x in [measured, *models]]
     f = _common_axis(sources)
-    names, left_out = _pick_signals(sources, signals, opts)
-    notes = condition_warnings(sources[0], sources[1:], opts)
+    _check_bands(opts, float(f[-1]))
+    names, left_out = _pick_signals(sources, signals if signals == "all" else as_names(signals, "compare: signals",
+                                                                                       DrillrigError), opts)
+    notes = _side_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)
     meas = sources[0].spectrum
