@@ -182,3 +182,33 @@ def test_a_damaged_raw_chunk_is_reported_by_channel_and_sample_range(fresh_run, 
     with pytest.raises(RunFileError, match=rf"/raw/p_ru: samples {3 * chunk}\.\.{4 * chunk - 1} .*checksum"):
         process_run(path)
     assert hashlib.sha256(path.read_bytes()).hexdigest() == before      # nothing written
+
+
+@pytest.mark.skipif(os.name == "nt", reason="polls the guardian's pid with os.kill(pid, 0) (POSIX)")
+def test_a_writer_that_ends_normally_takes_its_guardian_with_it_and_warns_of_nothing(tmp_path):
+    """The guardian (drillrig.guardian) is told at the writer's exit, ends with it, and leaves no
+    'subprocess is still running' or unclosed-pipe ResourceWarning behind."""
+    code = textwrap.dedent(f"""
+        import warnings
+        warnings.simplefilter("always", ResourceWarning)
+        from drillrig import guardian
+        from drillrig.runfile import RunWriter
+        with RunWriter({str(tmp_path / "w.h5")!r}, source="simulated",
+                       meta={{"run_id": "w", "speed_mps": 2.2, "hydraulic_pressure_kpa": 5500.0, "depth_mm": 25.0}}):
+            pass
+        print(guardian._proc.pid)
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "DRILLRIG_GUARDIAN": "on"})
+    assert proc.returncode == 0, proc.stderr
+    assert "ResourceWarning" not in proc.stderr, proc.stderr
+    pid = int(proc.stdout.split()[-1])
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except OSError:
+            break
+        time.sleep(0.05)
+    else:
+        pytest.fail(f"the guardian {pid} outlived its writer by 10 s")

@@ -16,6 +16,7 @@ own module: the writer's side here is imported by the run file, the guardian's s
 """
 from __future__ import annotations
 
+import atexit
 import logging
 import os
 import subprocess
@@ -79,5 +80,21 @@ def _forget_in_child() -> None:
     _proc = None
 
 
+def _end_at_exit() -> None:
+    """This process is ending: close the pipe, so the guardian knows at once, and give it a moment to
+    finish (nothing watched: it ends straight away).  One that must still wait for a file this
+    process leaves open for writing carries on after it, as it would after a crash."""
+    proc = _proc
+    if proc is None or _owner_pid != os.getpid():
+        return
+    try:
+        proc.stdin.close()
+        proc.wait(timeout=_EXIT_WAIT_S)
+    except (OSError, subprocess.TimeoutExpired):
+        pass
+
+
+_EXIT_WAIT_S = 0.5
+atexit.register(_end_at_exit)
 if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_forget_in_child)
