@@ -384,3 +384,45 @@ def test_one_run_or_one_speed_is_said_and_a_peak_there_is_not_called_moving_with
     assert "One run: the gain is in-sample" in " ".join(diagnosis([2.2]).sentences())
     several = " ".join(diagnosis([1.1, 2.2]).sentences())
     assert "peak moving with speed" in several and "Every run is at" not in several
+
+
+def test_the_ground_speed_factor_is_used_only_when_the_model_at_it_fits_the_runs_better():
+    from types import SimpleNamespace
+
+    from drillrig.comparison.diagnose import check_ground_speed
+    from drillrig.comparison.engine import Failure
+
+    better = check_ground_speed(SimpleNamespace(chi2=1842.0), SimpleNamespace(chi2=1500.0))
+    assert better["used"] and better["chi2_ground_speed"] == 1500.0 and "rejected" not in better
+    worse = check_ground_speed(SimpleNamespace(chi2=1098.0), SimpleNamespace(chi2=1842.0))
+    assert not worse["used"] and "fits the runs worse (χ² 1842 against 1098" in worse["rejected"]
+    failed = check_ground_speed(SimpleNamespace(chi2=1098.0), Failure("run_2p2", "unstable"))
+    assert not failed["used"] and "failed" in failed["rejected"]
+
+
+def test_the_next_command_carries_the_set_the_factor_and_the_effects_quoted_for_the_shell():
+    import shlex
+    from types import SimpleNamespace
+
+    from drillrig.comparison.cli_diagnose import next_compare_command
+
+    d = SimpleNamespace(ground_speed_factor={"value": 0.9213, "uncertainty": 0.01, "used": True},
+                        selected_effects=[{"effect": "residue_clumps", "main_parameter": "clumps_per_m",
+                                           "params": {"clumps_per_m": 0.61234}}])
+    line = next_compare_command(d, "acq 1.1.h5", "final set.yaml")
+    assert shlex.split(line) == ["drillrig", "compare", "acq 1.1.h5", "--sim", "--parameter-set", "final set.yaml",
+                                 "--speed-factor", "0.9213", "--effect", "residue_clumps:clumps_per_m=0.6123"]
+    d.ground_speed_factor["used"] = False
+    assert "--speed-factor" not in next_compare_command(d, "run.h5")
+
+
+def test_the_winner_sentence_gives_the_model_s_own_per_run_errors_beside_the_linear_prediction():
+    from drillrig.comparison.diagnose import Diagnosis, Round
+
+    winner = _candidate("clumps", 300.0)
+    winner.before_per_run_db, winner.after_per_run_db = [3.4, 4.6], [3.0, 3.5]       # the linear refit: both lower
+    winner.verified = {"error_db": 3.5, "error_per_run_db": [3.49, 3.52]}               # the model: one lower
+    runs = [{"run_id": "a", "speed_mps": 1.1}, {"run_id": "b", "speed_mps": 2.2}]
+    text = " ".join(Diagnosis(runs, make_settings(), [Round([], None, [winner], 100.0, [], 19, 0.05)], [], [],
+                              {}).sentences())
+    assert "(held out), lower on 2 of 2 runs; simulated at the fit" in text and "3.50 dB, lower on 1 of 2" in text

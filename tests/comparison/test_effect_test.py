@@ -289,3 +289,11 @@ def test_the_power_allows_for_what_the_calibration_absorbed_of_the_effect():
     assert 0.1 < actual < 0.6
     assert np.mean(naive) > 0.9
     assert abs(np.mean(allowed) - actual) < 0.2
+
+
+def test_the_share_explained_is_of_the_excess_over_a_right_model_and_none_when_there_is_no_excess():
+    null_objective = np.array([98.0, 99.0, 100.0, 101.0, 102.0])     # median 100, sd 1.4
+    thr = effect_test.Threshold(0.05, 10.0, np.zeros(5), null_objective)
+    assert thr.explained(150.0, 100.0) == pytest.approx(1.0)          # removes the whole excess of 50
+    assert thr.explained(150.0, 125.0) == pytest.approx(0.5)
+    assert np.isnan(thr.explained(101.0, 80.0))                       # 1 over the median: within the null's spread

@@ -50,7 +50,7 @@ def run_diagnose(args) -> int:
                  parameter_set=args.parameter_set, scheduler=kw.pop("scheduler"), progress=kw.pop("progress"),
                  grid_points=args.grid, bootstrap=args.bootstrap or 100, alpha=args.alpha,
                  max_effects=args.max_effects,
-                 estimate_inputs=args.input_sizes, power_replicates=args.power,
+                 estimate_inputs=args.input_sizes, power_replicates=args.power, ground_speed=not args.no_ground_speed,
                  calibrate_params=None if names is None else tuple(names), **kw)
     print(d.table())
     if args.json:
@@ -60,11 +60,27 @@ def run_diagnose(args) -> int:
     if args.out:
         print(f"the final model's parameter set: {d.final.write(args.out)}")
     if d.selected_effects:
-        spec = " ".join(f"--effect {e['effect']}" + (f":{e['main_parameter']}={e['params'][e['main_parameter']]:.4g}"
-                                                     if e["main_parameter"] else "") for e in d.selected_effects)
-        model = f" --parameter-set {args.out}" if args.out else ""
-        print(f"\nnext: drillrig compare {args.runs[0]} --sim{model} {spec}")
+        print(f"\nnext: {next_compare_command(d, args.runs[0], args.out)}"
+              + ("" if args.out else "  (with --out, diagnose writes the calibrated set this compares against)"))
     return 0
+
+
+def next_compare_command(d, run, parameter_set=None) -> str:
+    """The ``drillrig compare`` that checks the model ``d`` found on ``run``: the selected effects at their
+    fitted values, the final parameter set, the ground-speed factor when diagnose used it; paths quoted
+    for the shell the user is in."""
+    from drillrig.cli import shell_command
+
+    argv = ["drillrig", "compare", str(run), "--sim"]
+    if parameter_set:
+        argv += ["--parameter-set", str(parameter_set)]
+    g = d.ground_speed_factor or {}
+    if g.get("used"):
+        argv += ["--speed-factor", f"{g['value']:.4g}"]
+    for e in d.selected_effects:
+        main = e["main_parameter"]
+        argv += ["--effect", e["effect"] + (f":{main}={e['params'][main]:.4g}" if main else "")]
+    return shell_command(argv)
 
 
 def _diagnose_reference(args, candidates, names, kw) -> int:
@@ -111,6 +127,8 @@ def register(subparsers) -> None:
     p.add_argument("--calibration", metavar="YAML", help="a calibrated parameter set (drillrig calibrate --out): "
                    "used as it is instead of calibrating here")
     p.add_argument("--no-calibrate", action="store_true", help="keep the parameter set's values (no baseline fit)")
+    p.add_argument("--no-ground-speed", action="store_true",
+                   help="run the model at the set speeds: no ground-speed factor from the known-length lines")
     p.add_argument("--params", action="append", default=[], metavar="A,B,…",
                    help="baseline parameters to calibrate and refit (default: all with a prior)")
     add_model_options(p, seeds=2)

@@ -421,11 +421,15 @@ class Diagnosis:
                 _value_text(c.main_parameter, e["params"][c.main_parameter], c.units)
                 + (f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else "")
                 + ", fitted with the baseline")
+            v = c.verified or {}
+            simulated = "" if "error_per_run_db" not in v else (
+                f"; simulated at the fit (the model, not the linear refit) {v['error_db']:.2f} dB, lower on "
+                f"{sum(a < b for a, b in zip(v['error_per_run_db'], c.before_per_run_db))} of {len(self.runs)}")
             out.append(f"{lead} {c.effect} ({fitted}): held-out gain {c.gain:.1f} (threshold "
                        f"{r.threshold:.1f}, p = {c.p_value:.3g}); summary error {c.error_before_db:.2f} → "
                        f"{c.error_after_db:.2f} dB (held out), lower on "
                        f"{sum(a < b for a, b in zip(c.after_per_run_db, c.before_per_run_db))} of "
-                       f"{len(self.runs)} runs.")
+                       f"{len(self.runs)} runs{simulated}.")
             if r.not_told_apart:
                 out.append(f"These runs do not tell {c.effect} apart from {', '.join(r.not_told_apart)}: "
                            f"{'its gain falls' if len(r.not_told_apart) == 1 else 'their gains fall'} short of "
@@ -449,7 +453,8 @@ class Diagnosis:
         if self.ground_speed_factor:
             g = self.ground_speed_factor
             lines.append(f"ground-speed factor {g['value']:.3f} ± {g['uncertainty']:.3f}"
-                         + (" (used in the model runs)" if g.get("used") else ""))
+                         + (" (used in the model runs)" if g.get("used") else "")
+                         + (f": not used, {g['rejected']}" if g.get("rejected") else ""))
         for k, r in enumerate(self.rounds):
             added = r.model_effects[len(self.rounds[0].model_effects):]
             head = "candidates on the calibrated baseline" if k == 0 else \
@@ -466,7 +471,7 @@ class Diagnosis:
                 verdict = ("significant" if c.significant else "not significant") + (", SUSPECT" if c.suspect else "")
                 gain = f"{c.gain:8.1f}" if np.isfinite(c.gain) else f"{'-':>8}"
                 lines.append(f"{i:>4}  {c.effect:<28} {_params_text(c):<36} {gain} {c.dispersion:5.2f} "
-                             f"{c.p_value:7.3g} {100 * c.explained:7.0f}% {c.error_before_db:7.2f} → "
+                             f"{c.p_value:7.3g} {_share_text(c.explained)} {c.error_before_db:7.2f} → "
                              f"{c.error_after_db:6.2f}   {verdict}")
             fails = [(c, f) for c in r.ranking for f in c.failures]
             if fails:
@@ -515,6 +520,11 @@ class Diagnosis:
         from drillrig.comparison.report_diagnose import write_report
 
         return write_report(self, directory)
+
+
+def _share_text(share: float) -> str:
+    """``explains`` as the table shows it: a percentage, or "—" when there was no excess to explain."""
+    return f"{100 * share:7.0f}%" if np.isfinite(share) else f"{'—':>8}"
 
 
 def _params_text(c: CandidateResult) -> str:
@@ -952,6 +962,22 @@ def estimate_ground_speed(target: SpectralTarget, model_psd_full: np.ndarray, mu
             "n_lines": int(sum(line.used for line in g.lines))}
 
 
+def check_ground_speed(set_fit, scaled_fit) -> dict:
+    """Whether the model run at the ground-speed factor fits the runs better than at the set speeds
+    (χ² of the baseline's residuals, :class:`Residuals` or :class:`Failure` each): the factor from the
+    known-length lines is used only then, so a line pulled by a resonance the model places
+    differently does not move every model run."""
+    if isinstance(set_fit, Failure) or isinstance(scaled_fit, Failure):
+        return {"used": False, "chi2_set_speeds": None, "chi2_ground_speed": None,
+                "rejected": "the model failed at one of the two speeds"}
+    a, b = float(set_fit.chi2), float(scaled_fit.chi2)
+    out = {"chi2_set_speeds": a, "chi2_ground_speed": b, "used": b < a}
+    if b >= a:
+        out["rejected"] = (f"the model at that speed fits the runs worse (χ² {b:.0f} against {a:.0f} at the set "
+                           f"speeds), so the set speeds are kept")
+    return out
+
+
 def describe_unexplained(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
                          s: Settings, gsf: dict | None, params, effects, workers) -> list[dict]:
     """What the final model (calibrated, selected effects on) leaves unexplained (:mod:`.residual`), and
@@ -1062,9 +1088,16 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
             if not isinstance(start, Failure):
                 gsf = estimate_ground_speed(target, target.ensemble_mean(start, band=False), engine.mu, lengths, s)
             if gsf is not None and gsf["used"]:
-                target = SpectralTarget(target.runs, signals=s.signals, band_of_interest_hz=s.band_of_interest_hz,
+                scaled = SpectralTarget(target.runs, signals=s.signals, band_of_interest_hz=s.band_of_interest_hz,
                                         max_duration_s=s.max_duration_s, speed_factor=gsf["value"])
-                engine = _Engine(target, base, priors, s, pool, model_effects)
+                engine_scaled = _Engine(scaled, base, priors, s, pool, model_effects)
+                # the lines say the runs went at another speed; the model at that speed must also fit them better
+                (set_fit,) = engine.problem.residuals([engine.problem.point(z_set)], desc="model at the set speeds")
+                (scaled_fit,) = engine_scaled.problem.residuals([engine_scaled.problem.point(z_set)],
+                                                                desc="model at the ground speed")
+                gsf.update(check_ground_speed(set_fit, scaled_fit))
+                if gsf["used"]:
+                    target, engine = scaled, engine_scaled
         t0 = time.perf_counter()
         if calibration is None:
             cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress)

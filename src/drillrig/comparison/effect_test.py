@@ -370,9 +370,12 @@ class Threshold:
     def explained(self, objective_before: float, objective_after: float) -> float:
         """The share of the baseline's excess over a right model (its objective minus the null's
         median) that a candidate removes: about 1 for the missing effect, well below for an effect
-        that only trades a misfit it cannot make for one it can."""
-        excess = objective_before - (float(np.median(self.null_objective)) if self.null_objective.size else 0.0)
-        return float((objective_before - objective_after) / excess) if excess > 0 else 0.0
+        that only trades a misfit it cannot make for one it can.  NaN when the excess is within the
+        null objectives' own spread (a right model leaves that much): then there is no excess to share."""
+        null = self.null_objective
+        excess = objective_before - (float(np.median(null)) if null.size else 0.0)
+        spread = float(np.std(null)) if null.size > 1 else 0.0
+        return float((objective_before - objective_after) / excess) if excess > spread else float("nan")
 
     def p_value(self, statistic: float) -> float:
         """Family-wise p-value of a statistic: the share of null replicates whose largest one reaches it
