@@ -62,7 +62,8 @@ def test_playing_back_processed_signals_only_warns_that_it_will_not_process_like
                   processed_attrs={"t_start": 0.0, "t_end": 4.0})
     raw = tmp_path / "raw.h5"
     with RunWriter(raw, source="acquired", meta=META) as w:
-        w.write_raw("pot_wa_1", np.linspace(0.0, 1.0, 1000), units="V", sample_rate_hz=1000.0)
+        for ch in hw.daq.channels:
+            w.write_raw(ch.name, np.linspace(0.0, 1.0, 1000), units="V", sample_rate_hz=1000.0)
     with caplog.at_level("WARNING", logger="drillrig.acquisition.simdaq.scenarios"):
         scenario_factory_from_spec(str(raw), hw.daq, cals)
         assert not caplog.records                          # a raw run plays back as recorded
@@ -72,3 +73,31 @@ def test_playing_back_processed_signals_only_warns_that_it_will_not_process_like
     for words in ("sim.h5: has no /raw channels", "lack gravity", "string pot's zero length", "stationary part",
                   "markers", "will not process like a measurement", "drillrig simulate ... --fieldlike"):
         assert words in record.getMessage()
+
+
+def test_a_raw_run_without_some_of_the_configs_channels_warns_naming_them_and_what_it_has(hw, cals, tmp_path, caplog):
+    from drillrig.acquisition.simdaq.scenarios import scenario_factory_from_spec
+
+    raw = tmp_path / "renamed.h5"
+    with RunWriter(raw, source="acquired", meta=META) as w:
+        w.write_raw("pot_wa_1", np.linspace(0.0, 1.0, 1000), units="V", sample_rate_hz=1000.0)
+    with caplog.at_level("WARNING", logger="drillrig.acquisition.simdaq.scenarios"):
+        scenario_factory_from_spec(str(raw), hw.daq, cals)
+    (record,) = caplog.records
+    missing = [c.name for c in hw.daq.channels if c.name != "pot_wa_1"]
+    assert f"has nothing for channel(s) {missing}" in record.getMessage()
+    assert "the file's raw channels are ['pot_wa_1']" in record.getMessage()
+
+
+def test_recording_past_the_end_of_the_run_played_back_warns_once_that_it_starts_again(hw, cals, tmp_path, caplog):
+    raw = tmp_path / "short.h5"
+    with RunWriter(raw, source="acquired", meta=META) as w:
+        w.write_raw("pot_wa_1", np.linspace(0.0, 1.0, 1000), units="V", sample_rate_hz=1000.0)   # 1 s
+    sc = RunFileScenario(raw, hw.daq, cals, 2000.0)
+    with caplog.at_level("WARNING", logger="drillrig.acquisition.simdaq.scenarios"):
+        sc.read(1500)
+        assert not caplog.records
+        sc.read(1000)                                      # crosses 1 s
+        sc.read(3000)
+    (record,) = caplog.records
+    assert "ends at 1.00 s" in record.getMessage() and "--duration at most 1.00 s" in record.getMessage()

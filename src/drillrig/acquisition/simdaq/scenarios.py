@@ -120,10 +120,18 @@ class RunFileScenario:
             raise ConfigError(f"{path}: holds neither /raw channels nor /processed signals for any channel of "
                               f"{cfg.source}; nothing to play back")
         self.processed_only = not any(ch.name in run.raw_channels for ch in cfg.channels)
+        self.unwired = [ch.name for ch in cfg.channels if ch.name not in self._signals]
+        self.file_channels = list(run.raw_channels)
+        self.path = str(path)
+        self.duration_s = min(x.size / fs for x, fs in self._signals.values())
         self._k = 0
 
     def read(self, n_samples: int) -> dict[str, np.ndarray]:
         t_s = (self._k + np.arange(n_samples)) / self.sample_rate_hz
+        if self._k / self.sample_rate_hz < self.duration_s <= t_s[-1]:
+            log.warning("%s: the run played back ends at %.2f s; the recording goes on with the run again from "
+                        "its start (give --duration at most %.2f s to record it once)", self.path, self.duration_s,
+                        self.duration_s)
         self._k += n_samples
         out = {}
         for name, (x, fs) in self._signals.items():
@@ -176,6 +184,11 @@ def scenario_factory_from_spec(spec: str, cfg, calibrations, *, seed: int = 0, d
 
     if not Path(spec).is_file():
         raise ConfigError(f"scenario {spec!r}: expected one of {list(SCENARIO_NAMES)} or an existing run file")
-    if RunFileScenario(spec, cfg, calibrations, cfg.sample_rate_hz).processed_only:   # fail now, not at task start
+    sc = RunFileScenario(spec, cfg, calibrations, cfg.sample_rate_hz)   # fail now, not at task start
+    if sc.processed_only:
         log.warning(PROCESSED_ONLY_WARNING.format(path=spec))
+    elif sc.unwired:
+        log.warning(f"{spec}: has nothing for channel(s) {sc.unwired} of {cfg.source}, which will read the simulated "
+                    f"cDAQ's idle noise; the file's raw channels are {sc.file_channels}. Play it back with the DAQ "
+                    f"config it was recorded with (its channel names), or rename them to match")
     return lambda fs: RunFileScenario(spec, cfg, calibrations, fs)
