@@ -82,18 +82,6 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     return parser
 
 
-def shell_command(argv: list[str]) -> str:
-    """``argv`` as a line to paste into the user's shell: POSIX quoting, or Windows' (a path with a
-    space stays one argument either way)."""
-    if os.name == "nt":
-        import subprocess
-
-        return subprocess.list2cmdline(argv)
-    import shlex
-
-    return shlex.join(argv)
-
-
 def plain_text(text: str | None) -> str | None:
     """reST markup of a docstring as a terminal shows it: ``x`` and :role:`x` as x."""
     return None if text is None else re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text).replace("``", "")

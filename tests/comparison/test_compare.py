@@ -139,3 +139,17 @@ def test_bands_off_the_spectra_axis_are_refused_naming_the_axis(rng):
 def test_one_signal_named_as_a_string_is_that_signal(rng):
     m = spectrum(realisation(rng), "meas")
     assert compare(m, [m], signals=SIG).signals == compare(m, [m], signals=[SIG]).signals == [SIG]
+
+
+def test_a_signal_the_models_have_and_the_measured_run_lacks_is_said_not_dropped_silently(rng):
+    from dataclasses import replace
+
+    m = spectrum(realisation(rng), "meas")
+    model = spectrum(realisation(rng), "sim")
+    model = replace(model, psd={**model.psd, "pw_force": model.psd[SIG]}, units={**model.units, "pw_force": "N"})
+    from drillrig.comparison.compare import ConditionsWarning
+
+    with pytest.warns(ConditionsWarning, match="pw_force is in the model runs but not in the measured run meas"):
+        c = compare(m, [model])
+    assert c.signals == [SIG] and any("(was the channel recorded?)" in w for w in c.warnings)
+    assert not any("not in the measured run" in w for w in compare(m, [m]).warnings)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from drillrig.deprecation import AliasedDict
 from drillrig.errors import DrillrigError
+from drillrig.shell import shell_command
 from drillrig.simulation.effects import EffectSpec, parse_effect_spec  # noqa: F401 (re-exported)
 from drillrig.validate import arg_number
 
@@ -35,7 +36,7 @@ def conditions_from_run(run) -> dict:
         p = run.processed
         if p is None:
             raise DrillrigError(f"{run.path}: no /processed group, so no steady window to simulate; "
-                                f"run `drillrig process {run.path}` first")
+                                f"run `{shell_command(['drillrig', 'process', str(run.path)])}` first")
         window = (p.t_start, p.t_end)
     else:
         path, run_id, meta, window = run.path, run.spectrum.run_id, run.meta, run.window_s

@@ -69,7 +69,7 @@ def next_compare_command(d, run, parameter_set=None) -> str:
     """The ``drillrig compare`` that checks the model ``d`` found on ``run``: the selected effects at their
     fitted values, the final parameter set, the ground-speed factor when diagnose used it; paths quoted
     for the shell the user is in."""
-    from drillrig.cli import shell_command
+    from drillrig.shell import shell_command
 
     argv = ["drillrig", "compare", str(run), "--sim"]
     if parameter_set:

@@ -259,6 +259,15 @@ def _side_warnings(sources: list[LoadedSpectrum]) -> list[str]:
             f"measured run goes first (compare MEASURED MODEL …)"]
 
 
+def _absent_warnings(sources: list[LoadedSpectrum]) -> list[str]:
+    """Signals every model run has and the measured run lacks (a channel not recorded): said, not dropped silently."""
+    measured = sources[0].spectrum
+    absent = [s for s in sources[1].spectrum.signals
+              if s not in measured.psd and all(s in o.spectrum.psd for o in sources[1:])]
+    return [f"{', '.join(absent)} {'is' if len(absent) == 1 else 'are'} in the model runs but not in the measured run "
+            f"{measured.run_id or sources[0].path}: not compared (was the channel recorded?)"] if absent else []
+
+
 def condition_warnings(measured: LoadedSpectrum, models: Sequence[LoadedSpectrum], settings: Settings) -> list[str]:
     """One sentence per condition (speed, pressure, depth) on which model runs differ from the measured run."""
     out = []
@@ -456,7 +465,7 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     _check_bands(opts, float(f[-1]))
     names, left_out = _pick_signals(sources, signals if signals == "all" else as_names(signals, "compare: signals",
                                                                                        DrillrigError), opts)
-    notes = _side_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
+    notes = _side_warnings(sources) + _absent_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)
     meas = sources[0].spectrum

@@ -125,8 +125,10 @@ class SpectralTarget:
         self.speed_factor = float(speed_factor)
         missing = [(r.run_id, s) for r in self.runs for s in self.signals if s not in r.spectrum.psd]
         if missing:
+            have = [s for s in self.signals if all(s in r.spectrum.psd for r in self.runs)]
             raise DrillrigError(f"signals missing from the measured spectra (run, signal): {missing}; "
-                                f"the runs have {self.runs[0].spectrum.signals}")
+                                f"the runs have {self.runs[0].spectrum.signals}. Leave them out: --signals "
+                                f"{' '.join(have)} (signals= in Python)")
         s0 = self.runs[0].spectrum
         for r in self.runs[1:]:
             s = r.spectrum

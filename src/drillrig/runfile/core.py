@@ -50,6 +50,7 @@ from drillrig.safeio import (
     lock_path,
     replay_journal,
 )
+from drillrig.shell import shell_command
 from drillrig.validate import check_number, check_run_conditions
 
 log = logging.getLogger(__name__)
@@ -819,7 +820,8 @@ class Run:
         """Pandas view of the processed signals (index: time in s)."""
         p = self.processed
         if p is None:
-            raise RunFileError(f"{self.path}: has no /processed group; run `drillrig process {self.path}` first")
+            command = shell_command(["drillrig", "process", str(self.path)])
+            raise RunFileError(f"{self.path}: has no /processed group; run `{command}` first")
         return p.to_dataframe()
 
     def _read_group(self, path: str, what: str) -> tuple[dict[str, np.ndarray], dict[str, dict], dict]:

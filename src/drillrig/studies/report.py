@@ -36,6 +36,7 @@ from drillrig.errors import RunFileError
 from drillrig.processing.plots import plot_psd
 from drillrig.processing.results import Analysis, Coherence, Spectrum, VarianceTable
 from drillrig.runfile import open_run
+from drillrig.shell import shell_command
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
 # sign of each force the report shows, as the sensor measures it
@@ -80,7 +81,7 @@ class ReportRun:
         run = open_run(path)
         if run.processed is None or Spectrum.KIND not in run.analysis_kinds:
             raise RunFileError(f"{run.path}: not processed (no /processed or /analysis/psd); "
-                               f"run `drillrig process {run.path}` first")
+                               f"run `{shell_command(['drillrig', 'process', str(run.path)])}` first")
         m = run.meta
         a = Analysis.from_run(run)
         pc = a.peak_contribution
