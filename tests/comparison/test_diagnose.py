@@ -314,9 +314,10 @@ def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
     assert text.startswith("The calibration put row_unit.link_damping at the bound")
     assert text.index("friction (") < text.index("side_damping (") and "unrelated" not in text
     assert "statistic 19.0, p = 0.05" in text and "take it back inside" in text
-    # a selected effect is reported as found, not as a lead
+    # a selected effect that takes it back inside explains it: the others are not offered as leads
     (text,) = _relief_sentences(Round([], None, ranking, 30.0, [], 25, 0.05), [friction])
-    assert "friction (" not in text.replace("side_damping (", "") and "takes it back inside" in text
+    assert "with friction in the model it comes back inside (side_damping (" in text
+    assert "would take it back too" in text and "standing in for" not in text
     assert _relief_sentences(Round([], None, [other], 30.0, [], 25, 0.05), []) == []
 
 

@@ -223,10 +223,18 @@ def _relief_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
     whose fit takes it back inside (best first): the effect it may stand in for.  A lead to test, not
     a finding — the baseline can make much of such an effect itself, which is why it is not found."""
     out = []
-    shown = [c for c in r0.ranking if c.relieves and all(c is not x for x in selected)]
-    for key in dict.fromkeys(k for c in shown for k in c.relieves):
+    chosen = {x.effect for x in selected}
+    shown = [c for c in r0.ranking if c.relieves and c.effect not in chosen]
+    taken = [c for c in r0.ranking if c.relieves and c.effect in chosen]
+    for key in dict.fromkeys(k for c in taken + shown for k in c.relieves):
         who = [f"{c.effect} ({_params_text(c)}; statistic {c.gain:.1f}, p = {c.p_value:.2g})"
                for c in shown if key in c.relieves]
+        by_selected = [c.effect for c in taken if key in c.relieves]
+        if by_selected:    # the effect found explains the parameter at its bound: not a lead to another
+            out.append(f"The calibration put {key} at the bound of its prior range; with {', '.join(by_selected)} "
+                       f"in the model it comes back inside" + (f" ({'; '.join(who)} would take it back too)"
+                                                              if who else "") + ".")
+            continue
         out.append(f"The calibration put {key} at the bound of its prior range, and {'; '.join(who)} "
                    f"{'takes' if len(who) == 1 else 'take'} it back inside: {key} may be standing in for "
                    f"{'that effect' if len(who) == 1 else 'one of them'}. Runs that move the two apart (other "
