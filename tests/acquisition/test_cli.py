@@ -127,3 +127,20 @@ def test_ctrl_c_finishes_the_file_cleanly(tmp_path):
     assert {run.raw_stats(c).n_samples for c in run.raw_channels} == {n}  # no channel a block short
     stop = run.events[run.events["kind"] == "daq_stop"]
     assert len(stop) == 1 and stop["message"].iloc[0] == f"interrupt: {n} samples/channel"
+
+
+def test_a_run_played_back_gives_its_own_conditions_and_length_to_what_the_flags_leave_out(tmp_path):
+    from drillrig.simulation import Conditions, simulate
+
+    scenario = simulate(Conditions(3.3, 6200.0, 40.0, 4.0, 5)).write_fieldlike(tmp_path / "field.h5")
+    out = tmp_path / "played.h5"
+    p = _drillrig("acquire", "--config", str(CONFIG), "--simulate", "--fast", "--scenario", str(scenario),
+                  "--depth", "30", "--quiet", "--out", str(out), timeout=120)
+    assert p.returncode == 0, p.stderr
+    (said,) = [line for line in p.stderr.splitlines() if line.startswith("acquire: from")]
+    assert f"from {scenario}: --speed 3.3 m/s, --pressure 6200 kPa, --duration" in said and "--depth" not in said
+    played, source = open_run(out), open_run(scenario)
+    assert (played.meta["speed_mps"], played.meta["hydraulic_pressure_kpa"], played.meta["depth_mm"]) == \
+        (3.3, 6200.0, 30.0)                                  # a flag given wins over the file
+    n = source.raw_stats(source.raw_channels[0]).n_samples
+    assert all(played.raw_stats(c).n_samples == n for c in played.raw_channels)    # the run once, whole

@@ -2,7 +2,9 @@
 
 Metadata (--speed, --pressure, --depth) are required by the run-file contract.  Missing
 ones are asked for when standard input is a terminal; otherwise drillrig stops with an
-error naming the flags to pass (it never waits for a prompt and never invents values).
+error naming the flags to pass (it never waits for a prompt and never invents values).  A run
+file played back through the simulated cDAQ (``--simulate --scenario RUN.h5``) gives its own
+speed, pressure, depth and length to the flags left out, and the command says so.
 On a terminal, keys mark events: ``l`` row units lowered, ``r`` raised, ``m`` a free-text
 marker (type it, Enter), ``q`` stop.
 """
@@ -80,6 +82,38 @@ def collect_metadata(args, stdin=None) -> dict:
                 value = None
         meta[key] = _check_condition(flag, key, value)
     return meta
+
+
+def _conditions_from_scenario(args) -> None:
+    """A run file played back (``--scenario RUN.h5``) records its own speed, pressure and depth, and
+    its length: what the flags leave out is taken from it (and said), so the recording is of that run."""
+    from drillrig.acquisition.simdaq.scenarios import SCENARIO_NAMES
+
+    if args.scenario in SCENARIO_NAMES or not Path(args.scenario).is_file():
+        return
+    from drillrig.runfile import open_run
+    from drillrig.validate import check_run_conditions
+
+    run = open_run(args.scenario)
+    taken = []
+    if any(getattr(args, flag) is None for flag, *_ in METADATA):
+        c = check_run_conditions(run.meta, args.scenario, exc=DrillrigError)
+        for (flag, _, _, units), value in zip(METADATA, (c["speed_mps"], c["pressure_kpa"], c["depth_mm"])):
+            if getattr(args, flag) is None:
+                setattr(args, flag, value)
+                taken.append(f"--{flag} {value:g} {units}")
+    if args.duration is None:
+        channels = run.raw_channels
+        stats = run.raw_stats(channels[0]) if channels else None
+        if stats is not None and stats.n_samples:
+            args.duration = stats.n_samples / stats.sample_rate_hz
+        elif run.processed is not None and run.processed.signals:
+            p = run.processed
+            args.duration = len(next(iter(p.signals.values()))) / p.sample_rate_hz
+        if args.duration:
+            taken.append(f"--duration {args.duration:.6g} s (the run once)")
+    if taken:
+        print(f"acquire: from {args.scenario}: {', '.join(taken)}", file=sys.stderr)
 
 
 def _check_condition(flag: str, key: str, value: float) -> float:
@@ -192,6 +226,8 @@ def acquire(args) -> int:
 
     cals = CalibrationSet.from_directory(args.calibrations or default_calibrations_dir(args.config))
     hw = load_hardware_config(args.config, cals)
+    if args.simulate:
+        _conditions_from_scenario(args)
     meta = collect_metadata(args)
     out = check_new_run_path(args.out, overwrite=args.overwrite)
     sim = None
