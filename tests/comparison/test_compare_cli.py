@@ -104,3 +104,15 @@ def test_sim_with_an_unknown_effect_names_the_known_ones(tmp_path, rng, capsys):
                  "--effect", "no_such_effect:rate_per_m=0.5"]) == 2
     err = capsys.readouterr().err
     assert "no_such_effect" in err and "furrow_input" in err
+
+
+def test_sim_without_a_sim_dir_leaves_no_simulations_behind(tmp_path, rng, capsys, monkeypatch):
+    import tempfile
+
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    meas = write_run(tmp_path / "meas.h5", realisation(rng), "meas")
+    assert main(["compare", str(meas), "--sim", "--seeds", "1", "--workers", "1", "--signals", "ru_accel_z"]) == 0
+    assert "(removed when done; --sim-dir DIR keeps them)" in capsys.readouterr().out
+    assert list(scratch.iterdir()) == []

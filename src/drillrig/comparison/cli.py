@@ -9,6 +9,7 @@ over ``--seeds`` terrain seeds, with each ``--effect NAME[:param=value,…]`` sw
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import tempfile
 from pathlib import Path
@@ -106,32 +107,33 @@ def run_compare(args) -> int:
     if measured.processed_in_memory:
         print(f"{args.run}: raw run, processed in memory (--write-processed writes /processed and /analysis into it)")
     effects = [parse_effect_spec(e) for e in args.effect]
-    if args.sim:
-        out = (Path(args.sim_dir) if args.sim_dir else
-               Path(tempfile.mkdtemp(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
-        sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)), out,
-                                   1 if args.workers == 0 else args.workers,   # 0: serial, as --reference
-                                   params=args.parameter_set, speed_factor=args.speed_factor)
-        print(f"simulated {len(sims)} seed(s) into {out}")
-    else:
-        sims = args.sims
     signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
     if signals and "all" in signals and signals != ["all"]:
         raise DrillrigError(f"--signals: 'all' stands alone (every common signal); got {signals}: give 'all' or "
                             f"signal names")
-    with warnings.catch_warnings():   # the table prints them
-        warnings.simplefilter("ignore", ConditionsWarning)
-        c = compare(measured, sims, signals="all" if signals == ["all"] else signals, bands=args.band_width,
-                    band_of_interest=tuple(args.band), threshold_db=args.threshold_db,
-                    speed_factor=args.speed_factor)
-    print(c.table())
-    if args.json:
-        print(f"\nJSON: {c.write_json(args.json)}")
-    if args.plot:
-        paths = c.write_figures(args.plot)
-        print(f"figures: {len(paths)} PNG in {args.plot}")
-    if args.report:
-        print(f"report: {c.write_report(args.report)}")
+    with contextlib.ExitStack() as scratch:    # simulations without --sim-dir go when the comparison is done
+        sims = args.sims
+        if args.sim:
+            out = Path(args.sim_dir) if args.sim_dir else Path(scratch.enter_context(
+                tempfile.TemporaryDirectory(prefix=f"drillrig_sim_{measured.spectrum.run_id}_")))
+            sims = simulate_conditions(measured, effects, list(range(args.first_seed, args.first_seed + args.seeds)),
+                                       out, 1 if args.workers == 0 else args.workers,   # 0: serial, as --reference
+                                       params=args.parameter_set, speed_factor=args.speed_factor)
+            print(f"simulated {len(sims)} seed(s) into {out}"
+                  + ("" if args.sim_dir else " (removed when done; --sim-dir DIR keeps them)"))
+        with warnings.catch_warnings():   # the table prints them
+            warnings.simplefilter("ignore", ConditionsWarning)
+            c = compare(measured, sims, signals="all" if signals == ["all"] else signals, bands=args.band_width,
+                        band_of_interest=tuple(args.band), threshold_db=args.threshold_db,
+                        speed_factor=args.speed_factor)
+        print(c.table())
+        if args.json:
+            print(f"\nJSON: {c.write_json(args.json)}")
+        if args.plot:
+            paths = c.write_figures(args.plot)
+            print(f"figures: {len(paths)} PNG in {args.plot}")
+        if args.report:
+            print(f"report: {c.write_report(args.report)}")
     return 0
 
 
@@ -149,7 +151,8 @@ def register(subparsers) -> None:
     p.add_argument("--workers", type=arg_number(lo=0, integer=True),
                    help="with --sim: simulation processes (default: all cores; 0 = serial)")
     p.add_argument("--jobs", type=arg_number(lo=0, integer=True), help=argparse.SUPPRESS)   # old name of --workers
-    p.add_argument("--sim-dir", help="with --sim: where the simulated runs go (default: a new temp directory)")
+    p.add_argument("--sim-dir", help="with --sim: keep the simulated runs there (default: a temporary directory, "
+                                     "removed when the comparison is done)")
     p.add_argument("--signals", nargs="+", help="signals to compare, or 'all' (default: those in both that the model "
                                                 "produces when a side is simulated)")
     p.add_argument("--write-processed", action="store_true",
