@@ -427,3 +427,15 @@ def test_the_winner_sentence_gives_the_model_s_own_per_run_errors_beside_the_lin
     text = " ".join(Diagnosis(runs, make_settings(), [Round([], None, [winner], 100.0, [], 19, 0.05)], [], [],
                               {}).sentences())
     assert "(held out), lower on 2 of 2 runs; simulated at the fit" in text and "3.50 dB, lower on 1 of 2" in text
+
+
+def test_the_strength_resimulated_at_the_fit_widens_the_uncertainty_and_names_a_bias_of_the_fit():
+    from drillrig.comparison.diagnose import _strength_sentence
+
+    c = _candidate("clumps", 300.0)
+    c.strength_spread = {"values": [], "sd": 0.12, "median": 1.25, "replicates": 19, "simulated_at": 1.03}
+    text = _strength_sentence(c)
+    assert "Re-simulated 19 times at the final model (x = 1.03" in text and "± 0.12 (sd)" in text
+    assert "about +21 % off" in text
+    c.strength_spread["median"] = 1.05                  # within 10 %: no bias to speak of
+    assert "off" not in _strength_sentence(c)

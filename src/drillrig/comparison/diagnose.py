@@ -78,6 +78,7 @@ class Settings(AnalysisSettings):
     alpha: float = 0.05                   # family-wise false-positive rate
     bootstrap: int = 100                  # null replicates
     power_replicates: int = 25            # of them, used for each candidate's power (0: none)
+    strength_replicates: int = 19         # data sets simulated at the final model for the winner's strength spread
     null_first_seed: int = 100_000        # terrain seeds of the null data (never the model's)
     max_effects: int = 2                  # forward selection stops here
     calibrate_params: tuple[str, ...] | None = None   # None: every parameter with a prior
@@ -164,6 +165,7 @@ class CandidateResult:
     relieves: list[str] = field(default_factory=list)   # calibrated at a prior bound, back inside with this effect
     pushed: list[str] = field(default_factory=list)     # baseline parameters its linear refit takes to a prior bound
     push_check: dict | None = None   # the joint calibration with this effect: where the pushed parameters land
+    strength_spread: dict | None = None   # the fitted strength's spread over data re-simulated at the final model
 
     @property
     def detectable(self) -> bool | None:
@@ -205,6 +207,19 @@ def _power_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
                    f"{'it' if one else 'them'} or the signature is too weak here; runs at other depths, pressures "
                    f"or speeds, or longer runs, would.")
     return out
+
+
+def _strength_sentence(c: CandidateResult) -> str:
+    """What re-simulating the runs at the winner's fit says of its strength: the spread the stated
+    uncertainty takes when larger, and a bias of the fit when the refits' median is off."""
+    sp, main = c.strength_spread, c.main_parameter or "its strength"
+    at = sp.get("simulated_at", float("nan"))
+    text = (f"Re-simulated {sp['replicates']} times at the final model ({main} = {at:.3g}; fresh terrain and a fresh "
+            f"realisation of {c.effect}), the first-round fit spreads by ± {sp['sd']:.2g} (sd)")
+    if np.isfinite(at) and at != 0 and abs(sp["median"] / at - 1) > 0.1:
+        text += (f" around a median of {sp['median']:.3g}: on runs like these the fit reads {c.effect} about "
+                 f"{100 * (sp['median'] / at - 1):+.0f} % off, so take its strength as an estimate to that factor")
+    return text + "."
 
 
 def _push_check_sentence(c: CandidateResult) -> str:
@@ -368,8 +383,11 @@ class Diagnosis:
         out = []
         for c in self.selected:
             key = f"effect:{c.effect}.{c.main_parameter}"
+            spread = (c.strength_spread or {}).get("sd")
+            stated = [u for u in (unc.get(key), spread) if u is not None and np.isfinite(u)]
             out.append({"effect": c.effect, "params": on.get(c.effect, c.params),
-                        "main_parameter": c.main_parameter, "uncertainty": unc.get(key)})
+                        "main_parameter": c.main_parameter, "uncertainty": max(stated) if stated else None,
+                        "uncertainty_calibration": unc.get(key), "uncertainty_resimulated": spread})
         return out
 
     @property
@@ -447,6 +465,7 @@ class Diagnosis:
             if c.significant and c.suspect:
                 out.append(f"{c.effect} improves the fit too but is suspect: {c.suspect_reason}.")
         out += [_push_check_sentence(c) for r in self.rounds for c in r.ranking if c.push_check]
+        out += [_strength_sentence(c) for c in self.selected if c.strength_spread]
         out += _relief_sentences(r0, self.selected)
         out += _power_sentences(r0, self.selected)
         return out
@@ -862,7 +881,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
                 s.alpha, base_objective, float(np.median(null.baseline_objective)))
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_sim - t_grid}
-    return rnd, {"x0": x0, "J": J, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}
+    return rnd, {"x0": x0, "J": J, "base": base, "grids": {g.name: g for g in grids}, "fits": fits, "timing": timing}
 
 
 def take_winner(rnd: Round, recalibrate):
@@ -882,6 +901,23 @@ def take_winner(rnd: Round, recalibrate):
             return lead, recalibrated
     best = rnd.best
     return (None, None) if best is None else (best, recalibrate(best))
+
+
+def strength_spread(engine: _Engine, z_final: np.ndarray, c: CandidateResult, detail: dict, n: int,
+                    first_seed: int) -> dict:
+    """How far the winner's fitted strength moves between data sets like these runs: ``n`` data sets
+    simulated at the final model (the effect on at its fit, fresh seeds: new terrain and a new
+    realisation of the effect itself — other clumps, other stones), each fitted as the runs were in
+    the first round (:func:`effect_test.fit_candidate`).  The calibration's uncertainty comes from
+    the curvature of a χ² likelihood and misses the realisation of a sparse effect: how many clumps
+    four short runs happen to meet and how large they are."""
+    reps = engine.null_replicates(z_final, n, first_seed)
+    base, grid = detail["base"], detail["grids"][c.effect]
+    fit = effect_test.fit_candidate(reps, base, grid, effect_test.baseline_fit(reps, base, detail["x0"]))
+    values = np.asarray(fit.value, dtype=float)
+    at = dict(engine.problem.point(z_final).effect_list()).get(c.effect, {}).get(c.main_parameter, float("nan"))
+    return {"values": values.tolist(), "sd": float(np.std(values, ddof=1)), "median": float(np.median(values)),
+            "replicates": int(values.size), "simulated_at": float(at)}
 
 
 def _recalibrated_with(engine: _Engine, cal: Calibration, c: CandidateResult, s: Settings,
@@ -1137,6 +1173,12 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         # the final model: the last calibration, every selected effect on at its jointly fitted value
         final_point = engine.problem.point(np.asarray(cal.z))
         (final,) = engine.problem.summaries([final_point], desc="model")
+        selected = [r.best for r in rounds if r.best is not None]
+        if len(selected) == 1 and s.strength_replicates > 1:
+            t1 = time.perf_counter()
+            selected[0].strength_spread = strength_spread(engine, np.asarray(cal.z), selected[0], details[0],
+                                                          s.strength_replicates, s.null_first_seed + 900_000)
+            timing["strength_s"] = time.perf_counter() - t1
         n_sim = pool.n_simulations
         workers = pool.n_workers
     finally:
