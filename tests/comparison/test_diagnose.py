@@ -436,6 +436,6 @@ def test_the_strength_resimulated_at_the_fit_widens_the_uncertainty_and_names_a_
     c.strength_spread = {"values": [], "sd": 0.12, "median": 1.25, "replicates": 19, "simulated_at": 1.03}
     text = _strength_sentence(c)
     assert "Re-simulated 19 times at the final model (x = 1.03" in text and "± 0.12 (sd)" in text
-    assert "about +21 % off" in text
+    assert "about +21 % off" in text and "(corrected for it, 0.849)" in text      # 1.03 ÷ (1.25 / 1.03)
     c.strength_spread["median"] = 1.05                  # within 10 %: no bias to speak of
     assert "off" not in _strength_sentence(c)

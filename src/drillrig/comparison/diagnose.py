@@ -217,8 +217,10 @@ def _strength_sentence(c: CandidateResult) -> str:
     text = (f"Re-simulated {sp['replicates']} times at the final model ({main} = {at:.3g}; fresh terrain and a fresh "
             f"realisation of {c.effect}), the first-round fit spreads by ± {sp['sd']:.2g} (sd)")
     if np.isfinite(at) and at != 0 and abs(sp["median"] / at - 1) > 0.1:
+        # the bootstrap's bias correction, for a bias proportional to the strength (Efron & Tibshirani 1993, ch. 10)
         text += (f" around a median of {sp['median']:.3g}: on runs like these the fit reads {c.effect} about "
-                 f"{100 * (sp['median'] / at - 1):+.0f} % off, so take its strength as an estimate to that factor")
+                 f"{100 * (sp['median'] / at - 1):+.0f} % off, so take its strength as an estimate to that factor "
+                 f"(corrected for it, {at * at / sp['median']:.3g})")
     return text + "."
 
 
