@@ -769,14 +769,6 @@ def _pushed_reason(pushed: list[str]) -> str:
     return f"the baseline refit pushes {', '.join(pushed)} to the bound of its prior range"
 
 
-def cleared_of_push(pushed: list[str], calibration: Calibration) -> bool:
-    """Whether a joint ``calibration`` with the candidate (the model, not the linear refit) keeps
-    every parameter the refit ``pushed`` inside its prior range: then the push was the refit's
-    linearisation, not what the data ask of the baseline together with the effect."""
-    z = dict(zip(calibration.keys, np.asarray(calibration.z, dtype=float)))
-    return all(abs(z[k]) < AT_BOUND_Z for k in pushed if k in z)
-
-
 def pushed_to_bound(z, delta, sd_z, keys) -> list[str]:
     """The baseline parameters a candidate's refit ``delta`` pushes to the bound of their prior range
     (standardised ``z``): at the bound after the refit, not before, and moved there by more than the
@@ -896,8 +888,10 @@ def take_winner(rnd: Round, recalibrate):
     if lead is not None:
         recalibrated = recalibrate(lead)
         cal_with = recalibrated[1]
-        lead.push_check = {"calibrated_z": {k: float(z) for k, z in zip(cal_with.keys, cal_with.z) if k in lead.pushed},
-                           "inside": cleared_of_push(lead.pushed, cal_with)}
+        # inside: the push was the refit's linearisation, not what the data ask of the baseline with the effect
+        calibrated_z = {k: float(z) for k, z in zip(cal_with.keys, cal_with.z) if k in lead.pushed}
+        lead.push_check = {"calibrated_z": calibrated_z,
+                           "inside": all(abs(z) < AT_BOUND_Z for z in calibrated_z.values())}
         if lead.push_check["inside"]:
             lead.suspect, lead.suspect_reason = False, ""
             return lead, recalibrated
@@ -1138,7 +1132,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
                                         max_duration_s=s.max_duration_s, speed_factor=gsf["value"])
                 engine_scaled = _Engine(scaled, base, priors, s, pool, model_effects)
                 # the lines say the runs went at another speed; the model at that speed must also fit them better
-                (set_fit,) = engine.problem.residuals([engine.problem.point(z_set)], desc="model at the set speeds")
+                set_fit = engine.problem.target.residuals(start)     # the model at the set speeds, run above
                 (scaled_fit,) = engine_scaled.problem.residuals([engine_scaled.problem.point(z_set)],
                                                                 desc="model at the ground speed")
                 gsf.update(check_ground_speed(set_fit, scaled_fit))
