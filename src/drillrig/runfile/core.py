@@ -183,7 +183,8 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
         raise RunFileError(f"{path}: is a symbolic link (to {os.readlink(path)}); drillrig does not write run "
                            f"files through links. Give the real path, or remove the link.")
     if not parent.is_dir():
-        raise RunFileError(f"{path}: directory {parent} does not exist; create it first (mkdir -p \"{parent}\")")
+        raise RunFileError(f"{path}: directory {parent} does not exist; create it first "
+                           f"({shell_command(['mkdir', '-p', str(parent)])})")
     if path.is_dir():
         raise RunFileError(f"{path}: is a directory; give a file name such as {path / 'run.h5'}")
     if path.exists() and not overwrite:
