@@ -76,7 +76,7 @@ def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_di
 def run_compare(args) -> int:
     import warnings
 
-    from drillrig.comparison.compare import ConditionsWarning, compare, load_spectrum
+    from drillrig.comparison.compare import ConditionsWarning, chosen_signals, compare, load_spectrum
 
     if not args.band[0] < args.band[1]:
         raise DrillrigError(f"--band LO_HZ HI_HZ: expected LO < HI, got {args.band[0]:g} {args.band[1]:g}")
@@ -107,10 +107,8 @@ def run_compare(args) -> int:
     if measured.processed_in_memory:
         print(f"{args.run}: raw run, processed in memory (--write-processed writes /processed and /analysis into it)")
     effects = [parse_effect_spec(e) for e in args.effect]
-    signals = [s for item in args.signals for s in item.split(",") if s] if args.signals else None
-    if signals and "all" in signals and signals != ["all"]:
-        raise DrillrigError(f"--signals: 'all' stands alone (every common signal); got {signals}: give 'all' or "
-                            f"signal names")
+    # checked before any simulation runs
+    signals = chosen_signals([s for item in args.signals for s in item.split(",") if s] if args.signals else None)
     with contextlib.ExitStack() as scratch:    # simulations without --sim-dir go when the comparison is done
         sims = args.sims
         if args.sim:
@@ -123,7 +121,7 @@ def run_compare(args) -> int:
                   + ("" if args.sim_dir else " (removed when done; --sim-dir DIR keeps them)"))
         with warnings.catch_warnings():   # the table prints them
             warnings.simplefilter("ignore", ConditionsWarning)
-            c = compare(measured, sims, signals="all" if signals == ["all"] else signals, bands=args.band_width,
+            c = compare(measured, sims, signals=signals, bands=args.band_width,
                         band_of_interest=tuple(args.band), threshold_db=args.threshold_db,
                         speed_factor=args.speed_factor)
         print(c.table())

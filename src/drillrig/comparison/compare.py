@@ -222,11 +222,23 @@ def _check_bands(opts: Settings, top_hz: float) -> None:
                                 f"Hz (up to the Nyquist frequency of the processed rate); choose {fix} inside it")
 
 
+def chosen_signals(signals) -> list[str] | str | None:
+    """The ``signals`` argument of :func:`compare` as it is meant: None (the default choice), ``"all"``
+    (also as ``["all"]``), or a list of names (one name alone is a list of one)."""
+    names = as_names(signals, "compare: signals", DrillrigError)
+    if names is None or names == ["all"]:
+        return None if names is None else "all"
+    if "all" in names:
+        raise DrillrigError(f"--signals: 'all' stands alone (every common signal); got {names}: give 'all' or "
+                            f"signal names (signals='all' in Python)")
+    return names
+
+
 def _pick_signals(sources: list[LoadedSpectrum], signals: Sequence[str] | str | None,
                   settings: Settings) -> tuple[list[str], list[str]]:
     """(signals compared, signals both sides have but left out because the model does not produce them)."""
     common = [s for s in sources[0].spectrum.signals if all(s in o.spectrum.psd for o in sources[1:])]
-    if signals is None or signals == "all" or list(signals) == ["all"]:
+    if signals is None or signals == "all":
         if not common:
             raise DrillrigError(f"no signal is in both the measured and every model spectrum; measured has "
                                 f"{sources[0].spectrum.signals}, model {sources[1].spectrum.signals}")
@@ -463,8 +475,7 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
     sources = [load_spectrum(x, write_processed=write_processed) for x in [measured, *models]]
     f = _common_axis(sources)
     _check_bands(opts, float(f[-1]))
-    names, left_out = _pick_signals(sources, signals if signals == "all" else as_names(signals, "compare: signals",
-                                                                                       DrillrigError), opts)
+    names, left_out = _pick_signals(sources, chosen_signals(signals), opts)
     notes = _side_warnings(sources) + _absent_warnings(sources) + condition_warnings(sources[0], sources[1:], opts)
     for text in notes:
         warnings.warn(text, ConditionsWarning, stacklevel=2)
