@@ -43,16 +43,35 @@ def test_report_values_are_the_runs_own(simulated_runs, processed_samples):
     assert sorted(table["speed_mps"]) == [1.1, 2.2, 2.2, 2.2, 3.3, 3.3]
 
 
-def test_report_refuses_an_unprocessed_run(tmp_path):
+def test_a_raw_run_is_reported_as_processing_it_would_give_and_its_file_is_left_as_it_was(tmp_path):
+    import hashlib
     import shutil
 
-    from drillrig.errors import RunFileError
+    from drillrig.processing import process_run
     from tests.studies.conftest import REPO
 
-    raw = tmp_path / "raw.h5"
+    raw, on_disk = tmp_path / "raw.h5", tmp_path / "processed.h5"
     shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", raw)
-    with pytest.raises(RunFileError, match="not processed.*drillrig process"):
-        write_report([raw], tmp_path / "r")
+    shutil.copy(raw, on_disk)
+    before = hashlib.sha256(raw.read_bytes()).hexdigest()
+    row = runs_table([ReportRun.load(raw)]).iloc[0]
+    assert hashlib.sha256(raw.read_bytes()).hexdigest() == before      # processed in memory only
+    process_run(on_disk)                                                  # the same run, processed to its file
+    with h5py.File(on_disk) as h:
+        assert row["pw_force_mean_n"] == pytest.approx(h["processed/pw_force"][()].mean(), rel=1e-12)
+        assert row["ru_accel_z_var"] == pytest.approx(np.var(h["processed/ru_accel_z"][()]), rel=1e-9)
+        share = h["analysis/peak_contribution/ru_accel_z"][()]
+        assert row["peak_contribution_difference_pct"] == pytest.approx(share[0] - share[1])
+
+
+def test_a_run_with_nothing_to_report_says_so(tmp_path):
+    from drillrig.errors import RunFileError
+    from drillrig.simulation import Conditions, simulate
+
+    path = tmp_path / "bare.h5"
+    simulate(Conditions(2.2, 5500.0, 25.0, 6.0, 0)).write(path, analyse=False)
+    with pytest.raises(RunFileError, match="nothing to report"):
+        write_report([path], tmp_path / "r")
 
 
 def test_the_sinkage_illustration_reproduces_the_thesis_numbers():

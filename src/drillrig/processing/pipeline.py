@@ -430,7 +430,8 @@ def _analysis(chain: _Chain, *, speed_mps: float | None, run_id: str, resolution
             centres, {k: spectra.peak_contribution(f, p, centres, peak_bandwidth_hz) for k, p in psd.items()},
             peak_bandwidth_hz, float(speed_mps), run_id=run_id)
     rms = {k: float(np.sqrt(np.mean(np.square(v)))) for k, v in signals.items()}
-    return Analysis(spectrum, variance, coherence, band_power, peak_contribution, rms)
+    mean = {k: float(np.mean(v)) for k, v in signals.items()}
+    return Analysis(spectrum, variance, coherence, band_power, peak_contribution, rms, mean)
 
 
 def analyse_run(path: str | os.PathLike, options: ProcessingOptions | None = None) -> ProcessingResult:

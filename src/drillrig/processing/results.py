@@ -47,6 +47,8 @@ class ProcessingResult:
         The steps and their parameters.
     rms : dict of str to float
         Signal → RMS over the window (signal units).
+    mean : dict of str to float
+        Signal → mean over the window (signal units).
     band_power : BandPower, optional
         Power per band.
     peak_contribution : PeakContribution, optional
@@ -62,6 +64,7 @@ class ProcessingResult:
     events: list[tuple[float, str, str]] = field(default_factory=list)
     provenance: list[dict] = field(default_factory=list)
     rms: dict[str, float] = field(default_factory=dict)
+    mean: dict[str, float] = field(default_factory=dict)
     band_power: BandPower | None = None
     peak_contribution: PeakContribution | None = None
 
@@ -70,8 +73,8 @@ class ProcessingResult:
                       events=(), provenance=()) -> ProcessingResult:
         return cls(path=path, run_id=run_id, window_s=window_s, spectrum=analysis.spectrum,
                    variance=analysis.variance, coherence=analysis.coherence, events=list(events),
-                   provenance=list(provenance), rms=dict(analysis.rms), band_power=analysis.band_power,
-                   peak_contribution=analysis.peak_contribution)
+                   provenance=list(provenance), rms=dict(analysis.rms), mean=dict(analysis.mean),
+                   band_power=analysis.band_power, peak_contribution=analysis.peak_contribution)
 
     def summary_rows(self, n_peaks: int = 3, fmax_hz: float = 25.0) -> list[dict]:
         """One dict per signal — signal, units, rms, variance, ci_low, ci_high (units², the variance's

@@ -391,6 +391,8 @@ class Analysis:
         Fig. 4.7's shares (runs with a known speed).
     rms : dict of str to float
         Signal → its RMS over the steady window (signal units).
+    mean : dict of str to float
+        Signal → its mean over the steady window (signal units; Fig. 4.9's mean packer force).
     """
 
     spectrum: Spectrum
@@ -399,6 +401,7 @@ class Analysis:
     band_power: BandPower | None = None
     peak_contribution: PeakContribution | None = None
     rms: dict[str, float] = field(default_factory=dict)   # not stored: the processing summary prints it
+    mean: dict[str, float] = field(default_factory=dict)  # not stored: /processed holds the signals
 
     def results(self) -> list:
         """The result objects present, in file order."""

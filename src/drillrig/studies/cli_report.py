@@ -3,10 +3,10 @@ from __future__ import annotations
 
 
 def register(sub) -> None:
-    p = sub.add_parser("report", help="thesis-style figures (Figs. 4.5-4.12) for a set of processed runs",
-                       description="PNG figures and one HTML page for processed run files, measured or "
-                                   "simulated: variance with CI, PSD grid, peak contribution, packer force, "
-                                   "coherence.")
+    p = sub.add_parser("report", help="thesis-style figures (Figs. 4.5-4.12) for a set of runs",
+                       description="PNG figures and one HTML page for run files, measured or simulated: "
+                                   "variance with CI, PSD grid, peak contribution, packer force, coherence. "
+                                   "A raw run is processed in memory, its file left as it was.")
     p.add_argument("runs", nargs="+", metavar="RUN.h5")
     p.add_argument("--out", metavar="DIR", default="report", help="output directory (default: report)")
     p.add_argument("--title", default="drillrig report")

@@ -16,7 +16,8 @@ simulated, as PNG files and one HTML page.
 In every figure measured runs (acquired or imported) and simulated runs are drawn apart:
 filled circles and solid lines are measured, open squares and dashed lines simulated.  Runs
 repeated at one condition are drawn side by side.  The inputs are read from each run's
-``/processed`` and ``/analysis`` only (``drillrig process`` or ``simulate`` wrote them); Fig. 4.11
+``/processed`` and ``/analysis`` (``drillrig process`` or ``simulate`` wrote them; a raw run is
+processed in memory, its file left as it was); Fig. 4.11
 simulates its four single-input runs (``single_inputs=False`` leaves it out).
 """
 from __future__ import annotations
@@ -35,8 +36,7 @@ from drillrig.constants import PROCESSED_RATE_HZ
 from drillrig.errors import RunFileError
 from drillrig.processing.plots import plot_psd
 from drillrig.processing.results import Analysis, Coherence, Spectrum, VarianceTable
-from drillrig.runfile import open_run
-from drillrig.shell import shell_command
+from drillrig.runfile import NO_ANALYSIS_ADVICE, open_run
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
 # sign of each force the report shows, as the sensor measures it
@@ -78,18 +78,29 @@ class ReportRun:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> ReportRun:
+        """A processed run's ``/analysis`` and ``/processed``; a raw run is processed in memory (as
+        ``compare`` does), leaving the file as it was."""
         run = open_run(path)
-        if run.processed is None or Spectrum.KIND not in run.analysis_kinds:
-            raise RunFileError(f"{run.path}: not processed (no /processed or /analysis/psd); "
-                               f"run `{shell_command(['drillrig', 'process', str(run.path)])}` first")
         m = run.meta
-        a = Analysis.from_run(run)
-        pc = a.peak_contribution
+        if run.processed is not None and Spectrum.KIND in run.analysis_kinds:
+            a = Analysis.from_run(run)
+            pw = run.processed.signals.get("pw_force")
+            spectrum, variance, coherence, pc = a.spectrum, a.variance, a.coherence, a.peak_contribution
+            pw_mean = float(np.mean(pw)) if pw is not None else np.nan
+        elif run.raw_channels:
+            from drillrig.processing import process_run
+
+            res = process_run(run.path, write=False)
+            spectrum, variance, coherence, pc = res.spectrum, res.variance, res.coherence, res.peak_contribution
+            pw_mean = res.mean.get("pw_force", np.nan)
+        elif run.simulated_without_analysis:
+            raise RunFileError(f"{run.path}: nothing to report: {NO_ANALYSIS_ADVICE}")
+        else:
+            raise RunFileError(f"{run.path}: neither /processed with /analysis/psd nor /raw channels: "
+                               f"nothing to report")
         diff = pc.difference_pct("ru_accel_z") if pc is not None and "ru_accel_z" in pc.shares_pct else np.nan
-        pw = run.processed.signals.get("pw_force")
         return cls(str(path), run.run_id, run.source, float(m["speed_mps"]), float(m["hydraulic_pressure_kpa"]),
-                   float(m["depth_mm"]), a.spectrum, a.variance, a.coherence, diff,
-                   float(np.mean(pw)) if pw is not None else np.nan)
+                   float(m["depth_mm"]), spectrum, variance, coherence, diff, pw_mean)
 
 
 def runs_table(runs: list[ReportRun]) -> pd.DataFrame:
