@@ -140,4 +140,5 @@ def test_a_models_file_is_judged_side_by_side(tmp_path, capsys):
 
     assert "<code>drillrig/data/sim/plotdrill.yaml</code>" in page and str(data_dir()) not in page   # no install path
     assert main(["compare", "--reference", str(ref), "--models", str(models), "--model", "dampd"]) == 2
-    assert "did you mean 'damped'" in capsys.readouterr().err
+    wrong = capsys.readouterr()
+    assert "did you mean 'damped'" in wrong.err and wrong.out == ""     # the error alone, no half header

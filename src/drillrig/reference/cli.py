@@ -55,6 +55,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     from drillrig.reference.compare import compare_reference, side_by_side
     from drillrig.reference.models import (
+        chosen_models,
         compare_models,
         load_models,
         models_description,
@@ -90,8 +91,7 @@ def run(args) -> int:
                                 f"(give --models FILE)")
         comparisons = {("model" if single else "baseline"): None}
     else:
-        entries = load_models(models_file)
-        comparisons = {m.label: None for m in entries if not args.model_labels or m.label in args.model_labels}
+        comparisons = {m.label: None for m in chosen_models(load_models(models_file), args.model_labels)}
     print(f"reference {ref.name!r}: {len(ref)} statements at {len(ref.conditions)} conditions, {seeds} seeds, "
           f"{len(comparisons)} model(s): {', '.join(comparisons)}")
     if models_file is None:

@@ -127,6 +127,18 @@ def _effects(raw: Any, w: str) -> list[tuple[str, dict]]:
     return out
 
 
+def chosen_models(entries: Sequence[ModelEntry], labels: Sequence[str] | None) -> list[ModelEntry]:
+    """The entries ``labels`` name (all for None), in file order; an unknown label is an error that lists
+    the known ones."""
+    from drillrig.validate import did_you_mean
+
+    known = [m.label for m in entries]
+    for lab in labels or ():
+        if lab not in known:
+            raise ConfigError(f"no model {lab!r}{did_you_mean([lab], known)}; the models are {known}")
+    return [m for m in entries if not labels or m.label in labels]
+
+
 def compare_models(reference="thesis", models: Sequence[ModelEntry] | str | os.PathLike | None = None, *,
                    labels: Sequence[str] | None = None, **compare_kw) -> dict:
     """``{label: ReferenceComparison}`` for each model (default: the reference's packaged models
@@ -134,7 +146,6 @@ def compare_models(reference="thesis", models: Sequence[ModelEntry] | str | os.P
     :func:`~drillrig.reference.compare.compare_reference` (seeds, workers, …)."""
     from drillrig.reference.compare import compare_reference
     from drillrig.reference.schema import Reference, load_reference
-    from drillrig.validate import did_you_mean
 
     ref = reference if isinstance(reference, Reference) else load_reference(reference)
     if models is None:
@@ -143,12 +154,8 @@ def compare_models(reference="thesis", models: Sequence[ModelEntry] | str | os.P
             raise ConfigError(f"reference {ref.name!r} has no packaged models file; give models (a models YAML)")
         models = path
     entries = load_models(models) if isinstance(models, (str, os.PathLike)) else list(models)
-    known = [m.label for m in entries]
-    for lab in labels or ():
-        if lab not in known:
-            raise ConfigError(f"no model {lab!r}{did_you_mean([lab], known)}; the models are {known}")
     out = {}
-    for m in (m for m in entries if labels is None or m.label in labels):
+    for m in chosen_models(entries, labels):
         c = compare_reference(ref, parameter_set=m.parameter_set, effects=list(m.effects), overrides=m.overrides,
                               label=m.label, **compare_kw)
         c.model.update(note=m.note, overrides=dict(m.overrides))
