@@ -96,6 +96,18 @@ def test_sim_simulates_the_runs_conditions_over_seeds_and_compares(tmp_path, cap
     for sig in ("ru_accel_z", "sf_accel_z"):
         row = d["per_signal"][sig]
         assert abs(row["band_error_db"]) < 3 * np.hypot(row["band_error_uncertainty_db"], 0.58)
+    assert "replacing" not in capsys.readouterr().out
+
+
+def test_a_sim_dir_used_again_says_which_earlier_simulations_it_replaces(tmp_path, capsys):
+    from drillrig.comparison.cli import simulate_conditions
+    from drillrig.simulation import Conditions, simulate
+
+    meas = simulate(Conditions(2.2, 5500.0, 25.0, 6.0, seed=99, run_id="field")).write(tmp_path / "field.h5")
+    simulate_conditions(meas, [], [0], tmp_path / "sims", workers=1)
+    assert "replacing" not in capsys.readouterr().out
+    simulate_conditions(meas, [], [0, 1], tmp_path / "sims", workers=1)
+    assert "replacing 1 simulated run(s) of an earlier comparison: field_sim_s0.h5" in capsys.readouterr().out
 
 
 def test_sim_with_an_unknown_effect_names_the_known_ones(tmp_path, rng, capsys):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import logging
+import os
 import tempfile
 from pathlib import Path
 
@@ -26,12 +27,16 @@ log = logging.getLogger(__name__)
 def conditions_from_run(run) -> dict:
     """The operating conditions a simulation of ``run`` must reproduce.
 
-    ``run``: a :class:`Run` with ``/processed``, or a :class:`~drillrig.comparison.compare.LoadedSpectrum`
-    (a raw run processed in memory).  ``speed_mps``, ``pressure_kpa`` (attr ``hydraulic_pressure_kpa``),
-    ``depth_mm`` from ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
+    ``run``: a :class:`Run` with ``/processed``, a :class:`~drillrig.comparison.compare.LoadedSpectrum`
+    (a raw run processed in memory), or a run file's path (as :func:`~drillrig.comparison.compare.load_spectrum`
+    loads it).  ``speed_mps``, ``pressure_kpa`` (attr ``hydraulic_pressure_kpa``), ``depth_mm`` from
+    ``/meta``; the steady window ``(t_start, t_end)`` (s) and its duration.
     """
+    from drillrig.comparison.compare import load_spectrum
     from drillrig.runfile import Run
 
+    if isinstance(run, (str, os.PathLike)):
+        run = load_spectrum(run)
     if isinstance(run, Run):
         path, run_id, meta = run.path, run.run_id, run.meta
         p = run.processed
@@ -68,6 +73,9 @@ def simulate_conditions(run, effects: list[EffectSpec], seeds: list[int], out_di
     out_dir.mkdir(parents=True, exist_ok=True)
     conds = [Conditions(c["speed_mps"] * speed_factor, c["pressure_kpa"], c["depth_mm"], c["duration_s"],
                         seed, run_id=f"{c['run_id']}_sim_s{seed}") for seed in seeds]
+    there = [f"{k.label()}.h5" for k in conds if (out_dir / f"{k.label()}.h5").exists()]
+    if there:     # an earlier comparison's model runs, perhaps of another model: say so before replacing them
+        print(f"{out_dir}: replacing {len(there)} simulated run(s) of an earlier comparison: {', '.join(there)}")
     log.info("simulating %s over seeds %s with effects %s into %s", c, seeds, effects, out_dir)
     return [Path(p) for p in simulate_many(conds, out_dir=out_dir, workers=workers, params=params,
                                            effects=[(e.name, e.params) for e in effects], progress=True)]
