@@ -84,10 +84,10 @@ def collect_metadata(args, stdin=None) -> dict:
     return meta
 
 
-def _conditions_from_scenario(args) -> None:
+def _conditions_from_scenario(args, cfg) -> None:
     """A run file played back (``--scenario RUN.h5``) records its own speed, pressure and depth, and
     its length: what the flags leave out is taken from it (and said), so the recording is of that run."""
-    from drillrig.acquisition.simdaq.scenarios import SCENARIO_NAMES
+    from drillrig.acquisition.simdaq.scenarios import SCENARIO_NAMES, played_length_s
 
     if args.scenario in SCENARIO_NAMES or not Path(args.scenario).is_file():
         return
@@ -103,13 +103,7 @@ def _conditions_from_scenario(args) -> None:
                 setattr(args, flag, value)
                 taken.append(f"--{flag} {value:g} {units}")
     if args.duration is None:
-        channels = run.raw_channels
-        stats = run.raw_stats(channels[0]) if channels else None
-        if stats is not None and stats.n_samples:
-            args.duration = stats.n_samples / stats.sample_rate_hz
-        elif run.processed is not None and run.processed.signals:
-            p = run.processed
-            args.duration = len(next(iter(p.signals.values()))) / p.sample_rate_hz
+        args.duration = played_length_s(run, cfg) or None
         if args.duration:
             taken.append(f"--duration {args.duration:.6g} s (the run once)")
     if taken:
@@ -227,7 +221,7 @@ def acquire(args) -> int:
     cals = CalibrationSet.from_directory(args.calibrations or default_calibrations_dir(args.config))
     hw = load_hardware_config(args.config, cals)
     if args.simulate:
-        _conditions_from_scenario(args)
+        _conditions_from_scenario(args, hw)
     meta = collect_metadata(args)
     out = check_new_run_path(args.out, overwrite=args.overwrite)
     sim = None

@@ -91,6 +91,20 @@ def tone_set_for_config(cfg, calibrations, *, base_frequency_hz: float = 1.5,
     return out
 
 
+def played_length_s(run, cfg) -> float:
+    """How long ``run`` plays back through ``cfg``'s channels (s): its shortest channel that plays, each
+    from ``/raw`` where present, else from ``/processed`` (as :class:`RunFileScenario` plays them); 0 for none."""
+    processed = run.processed
+    lengths = []
+    for ch in cfg.channels:
+        if ch.name in run.raw_channels:
+            stats = run.raw_stats(ch.name)
+            lengths.append(stats.n_samples / stats.sample_rate_hz)
+        elif processed is not None and ch.signal in processed.signals:
+            lengths.append(len(processed.signals[ch.signal]) / processed.sample_rate_hz)
+    return min(lengths, default=0.0)
+
+
 class RunFileScenario:
     """Play a run file back as raw signals at ``sample_rate_hz``, repeating it at its end.
 
@@ -123,7 +137,7 @@ class RunFileScenario:
         self.unwired = [ch.name for ch in cfg.channels if ch.name not in self._signals]
         self.file_channels = list(run.raw_channels)
         self.path = str(path)
-        self.duration_s = min(x.size / fs for x, fs in self._signals.values())
+        self.duration_s = played_length_s(run, cfg)
         self._k = 0
 
     def read(self, n_samples: int) -> dict[str, np.ndarray]:
