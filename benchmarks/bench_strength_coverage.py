@@ -1,0 +1,108 @@
+"""Is the fitted strength's stated uncertainty honest?  A Monte-Carlo coverage check of diagnose's
+``selected_effects[].uncertainty`` (issue 9).
+
+For each effect, ``--datasets`` model-made datasets (four field-like runs at 1.1–4.4 m/s, 32 s
+steady, :func:`drillrig.hidden_data.write_hidden_dataset`, seeds 7000 and up) carry it at a known
+strength on the default baseline.  Each is diagnosed with that effect as the only candidate and the
+baseline as given (``calibration=False``: the baseline is right here, so only the strength's own
+uncertainty is measured), at small settings (2 model seeds, 12-s model runs, 19 null replicates).
+For every dataset where the effect is selected, z = (fitted − hidden) / stated uncertainty, for
+the uncertainty diagnose states (the larger of the calibration's and the re-simulated spread) and
+for the calibration's alone.  An honest 1σ covers the truth in 68 % of the datasets and 2σ in
+95 %; the bootstrap-corrected estimate (û² / median of the refits) is scored beside the fit.
+
+Resumable: each dataset's result is cached in ``CACHE/<name>.json``.
+
+    .venv/bin/python benchmarks/bench_strength_coverage.py [--cache DIR] [--datasets 8] [--workers 2]
+        [--effects residue_clumps stone_impacts coulomb_friction]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+# the benchmark's middle strengths (bench_diagnose_power.py: where the visibility reaches 2 dB)
+HIDDEN = {"residue_clumps": ("clumps_per_m", 0.709), "stone_impacts": ("stones_per_m", 0.991),
+          "coulomb_friction": ("link_coulomb_nm", 27.8)}
+
+
+def one(effect: str, i: int, cache: Path, workers: int) -> dict:
+    from drillrig.comparison.diagnose import diagnose
+    from drillrig.hidden_data import HiddenDataset, write_hidden_dataset
+
+    out = cache / f"{effect}_{i}.json"
+    if out.exists():
+        return json.loads(out.read_text())
+    name, value = HIDDEN[effect]
+    spec = HiddenDataset(f"{effect}_{i}", effect, {name: value}, first_seed=7000 + 4 * i)
+    t = time.perf_counter()
+    with tempfile.TemporaryDirectory() as d:
+        runs = write_hidden_dataset(d, spec, workers=workers)
+        dg = diagnose(runs, [effect], calibration=False, seeds=(0, 1), max_duration_s=12.0, bootstrap=19,
+                      power_replicates=0, workers=workers, progress=False)
+    sel = dg.selected_effects
+    row = {"effect": effect, "dataset": i, "hidden": value, "selected": bool(sel), "wall_s": time.perf_counter() - t}
+    if sel:
+        c = dg.selected[0]
+        spread = c.strength_spread or {}
+        fitted = float(sel[0]["params"][name])
+        row.update(fitted=fitted, stated=sel[0]["uncertainty"], calibration=sel[0]["uncertainty_calibration"],
+                   resimulated=sel[0]["uncertainty_resimulated"], refit_median=spread.get("median"),
+                   simulated_at=spread.get("simulated_at"))
+    out.write_text(json.dumps(row) + "\n")
+    return row
+
+
+def summary(rows: list[dict]) -> None:
+    for effect in dict.fromkeys(r["effect"] for r in rows):
+        rs = [r for r in rows if r["effect"] == effect]
+        sel = [r for r in rs if r["selected"]]
+        print(f"{effect} at {rs[0]['hidden']:g}: selected in {len(sel)} of {len(rs)} datasets")
+        if not sel:
+            continue
+        fit = np.array([r["fitted"] for r in sel])
+        hidden = rs[0]["hidden"]
+        print(f"  fitted: mean {fit.mean():.3g}, sd over datasets {fit.std(ddof=1) if fit.size > 1 else np.nan:.3g} "
+              f"(hidden {hidden:g}; mean ratio {np.mean(fit / hidden):.2f})")
+        for label, key in (("stated", "stated"), ("calibration only", "calibration")):
+            sd = np.array([r[key] if r[key] is not None else np.nan for r in sel], dtype=float)
+            z = (fit - hidden) / sd
+            print(f"  {label:17s} median sd {np.nanmedian(sd):.3g}: |z| < 1 in {np.mean(np.abs(z) < 1):.0%} "
+                  f"(nominal 68 %), |z| < 2 in {np.mean(np.abs(z) < 2):.0%} (nominal 95 %); "
+                  f"z = {', '.join(f'{v:+.1f}' for v in z)}")
+        # the bootstrap's bias correction, û² / median of the refits at û (diagnose's sentence)
+        corr = np.array([r["fitted"] ** 2 / r["refit_median"] if r.get("refit_median") else np.nan for r in sel])
+        err_corr, err_fit = (np.nanmean(np.abs(x - hidden)) / hidden for x in (corr, fit))
+        print(f"  bias-corrected û²/median: mean ratio {np.nanmean(corr / hidden):.2f}, "
+              f"mean |error| {err_corr:.0%} against {err_fit:.0%} for the fit itself")
+    walls = [r["wall_s"] for r in rows]
+    print(f"median {np.median(walls) / 60:.1f} min per dataset")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "drillrig_strength_coverage"))
+    ap.add_argument("--datasets", type=int, default=8, help="datasets per effect")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--effects", nargs="+", default=list(HIDDEN), choices=list(HIDDEN))
+    args = ap.parse_args()
+    cache = Path(args.cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for i in range(args.datasets):          # effects interleaved, so a stopped run has some of each
+        for effect in args.effects:
+            rows.append(one(effect, i, cache, args.workers))
+            r = rows[-1]
+            print(f"  {effect} #{i}: " + (f"fitted {r['fitted']:.3g} ± {r['stated']:.2g} (calibration "
+                                          f"± {r['calibration']:.2g})" if r["selected"] else "not selected")
+                  + f", {r['wall_s']:.0f} s", flush=True)
+    summary(rows)
+
+
+if __name__ == "__main__":
+    main()
