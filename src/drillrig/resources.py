@@ -128,11 +128,13 @@ def copy_packaged(dest: str | os.PathLike, *, overwrite: bool = False) -> list[P
 
 
 def register(sub) -> None:
-    p = sub.add_parser("init", help="copy the packaged configs, calibrations and parameter sets into DIR for editing",
+    p = sub.add_parser("init",
+                       help="copy the packaged configs, calibrations, parameter sets and references into DIR "
+                            "for editing",
                        description="Copy the packaged DAQ configs (daq_configs/), calibration tables "
-                                   "(calibrations/) and simulator parameter sets, designs and studies (sim/) into "
-                                   "DIR.  Commands run in DIR then use the edited copies: a path that exists wins "
-                                   "over the packaged file of the same name.")
+                                   "(calibrations/), simulator parameter sets, designs and studies (sim/) and "
+                                   "measured references (references/) into DIR.  Commands run in DIR then use the "
+                                   "edited copies: a path that exists wins over the packaged file of the same name.")
     p.add_argument("dir", metavar="DIR", nargs="?", default=".", help="target directory (default: here)")
     p.add_argument("--overwrite", action="store_true", help="replace files that exist already")
     p.set_defaults(func=_init)
