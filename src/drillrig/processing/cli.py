@@ -28,7 +28,7 @@ def register(sub) -> None:
     p.add_argument("--stationary", type=parse_span, metavar="T0:T1",
                    help="stationary period for the initial attitude (s); default: before the lowering")
     p.add_argument("--filter", choices=("default", "thesis30"), default="default",
-                   help="anti-alias FIR: default (>= 80 dB alias rejection) or the thesis' 30th order")
+                   help="anti-alias FIR: default (>= 90 dB alias rejection) or the thesis' 30th order")
     p.add_argument("--resolution", type=float, default=0.25, metavar="HZ", help="PSD resolution (Hz)")
     p.add_argument("--allow-out-of-range", action="store_true",
                    help="flag raw values outside a calibration's valid range instead of stopping")
