@@ -25,7 +25,8 @@ test: sample-data
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do \
-	  case $$b in *bench_diagnose_power.py) echo "$$b: hours; run it by hand (--reduced, --table)"; continue;; esac; \
+	  case $$b in *bench_diagnose_power.py) echo "$$b: hours; run it by hand (--reduced, --table)"; continue;; \
+	    *bench_strength_coverage.py) echo "$$b: about an hour; run it by hand"; continue;; esac; \
 	  $(BIN)/python $$b || exit 1; done
 
 clean:

@@ -31,11 +31,11 @@ HIDDEN = {"residue_clumps": ("clumps_per_m", 0.709), "stone_impacts": ("stones_p
           "coulomb_friction": ("link_coulomb_nm", 27.8)}
 
 
-def one(effect: str, i: int, cache: Path, workers: int) -> dict:
+def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -> dict:
     from drillrig.comparison.diagnose import diagnose
     from drillrig.hidden_data import HiddenDataset, write_hidden_dataset
 
-    out = cache / f"{effect}_{i}.json"
+    out = cache / f"{effect}_{i}_{max_duration_s:g}s.json"
     if out.exists():
         return json.loads(out.read_text())
     name, value = HIDDEN[effect]
@@ -43,7 +43,7 @@ def one(effect: str, i: int, cache: Path, workers: int) -> dict:
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as d:
         runs = write_hidden_dataset(d, spec, workers=workers)
-        dg = diagnose(runs, [effect], calibration=False, seeds=(0, 1), max_duration_s=12.0, bootstrap=19,
+        dg = diagnose(runs, [effect], calibration=False, seeds=(0, 1), max_duration_s=max_duration_s, bootstrap=19,
                       power_replicates=0, workers=workers, progress=False)
     sel = dg.selected_effects
     row = {"effect": effect, "dataset": i, "hidden": value, "selected": bool(sel), "wall_s": time.perf_counter() - t}
@@ -56,6 +56,16 @@ def one(effect: str, i: int, cache: Path, workers: int) -> dict:
                    simulated_at=spread.get("simulated_at"))
     out.write_text(json.dumps(row) + "\n")
     return row
+
+
+def corrected(r: dict) -> tuple[float, float]:
+    """The bootstrap's bias-corrected estimate û²/m (m: the refits' median at û) and its sd: the refits'
+    spread scaled by û/m, and the median's own standard error (1.25 sd/√n) carried through."""
+    u, m, sd, n = r["fitted"], r.get("refit_median"), r.get("resimulated"), 19
+    if not m or sd is None:
+        return np.nan, np.nan
+    c = u * u / m
+    return c, float(np.hypot(sd * u / m, c * 1.25 * sd / (m * np.sqrt(n))))
 
 
 def summary(rows: list[dict]) -> None:
@@ -76,10 +86,13 @@ def summary(rows: list[dict]) -> None:
                   f"(nominal 68 %), |z| < 2 in {np.mean(np.abs(z) < 2):.0%} (nominal 95 %); "
                   f"z = {', '.join(f'{v:+.1f}' for v in z)}")
         # the bootstrap's bias correction, û² / median of the refits at û (diagnose's sentence)
-        corr = np.array([r["fitted"] ** 2 / r["refit_median"] if r.get("refit_median") else np.nan for r in sel])
+        corr, corr_sd = np.array([corrected(r) for r in sel]).T
         err_corr, err_fit = (np.nanmean(np.abs(x - hidden)) / hidden for x in (corr, fit))
+        z = (corr - hidden) / corr_sd
         print(f"  bias-corrected û²/median: mean ratio {np.nanmean(corr / hidden):.2f}, "
-              f"mean |error| {err_corr:.0%} against {err_fit:.0%} for the fit itself")
+              f"mean |error| {err_corr:.0%} against {err_fit:.0%} for the fit itself; with its sd (median "
+              f"{np.nanmedian(corr_sd):.3g}) |z| < 1 in {np.mean(np.abs(z) < 1):.0%}, |z| < 2 in "
+              f"{np.mean(np.abs(z) < 2):.0%}; z = {', '.join(f'{v:+.1f}' for v in z)}")
     walls = [r["wall_s"] for r in rows]
     print(f"median {np.median(walls) / 60:.1f} min per dataset")
 
@@ -89,6 +102,7 @@ def main() -> None:
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "drillrig_strength_coverage"))
     ap.add_argument("--datasets", type=int, default=8, help="datasets per effect")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--max-duration", type=float, default=20.0, help="model runs' length (s; diagnose's default)")
     ap.add_argument("--effects", nargs="+", default=list(HIDDEN), choices=list(HIDDEN))
     args = ap.parse_args()
     cache = Path(args.cache)
@@ -96,7 +110,7 @@ def main() -> None:
     rows = []
     for i in range(args.datasets):          # effects interleaved, so a stopped run has some of each
         for effect in args.effects:
-            rows.append(one(effect, i, cache, args.workers))
+            rows.append(one(effect, i, cache, args.workers, args.max_duration))
             r = rows[-1]
             print(f"  {effect} #{i}: " + (f"fitted {r['fitted']:.3g} ± {r['stated']:.2g} (calibration "
                                           f"± {r['calibration']:.2g})" if r["selected"] else "not selected")
