@@ -7,9 +7,10 @@ strength on the default baseline.  Each is diagnosed with that effect as the onl
 baseline as given (``calibration=False``: the baseline is right here, so only the strength's own
 uncertainty is measured), at small settings (2 model seeds, 12-s model runs, 19 null replicates).
 For every dataset where the effect is selected, z = (fitted − hidden) / stated uncertainty, for
-the uncertainty diagnose states (the larger of the calibration's and the re-simulated spread) and
-for the calibration's alone.  An honest 1σ covers the truth in 68 % of the datasets and 2σ in
-95 %; the bootstrap-corrected estimate (û² / median of the refits) is scored beside the fit.
+the fit with the uncertainty diagnose gives it (the larger of the calibration's and the re-simulated
+spread) and with the calibration's alone, and for the strength diagnose states: the fit corrected
+for its bias (û² / median of the refits) when the re-simulation finds one.  An honest 1σ covers the
+truth in 68 % of the datasets and 2σ in 95 %.
 
 Resumable: each dataset's result is cached in ``CACHE/<name>.json``.
 
@@ -58,14 +59,14 @@ def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -
     return row
 
 
-def corrected(r: dict) -> tuple[float, float]:
-    """The bootstrap's bias-corrected estimate û²/m (m: the refits' median at û) and its sd: the refits'
-    spread scaled by û/m, and the median's own standard error (1.25 sd/√n) carried through."""
-    u, m, sd, n = r["fitted"], r.get("refit_median"), r.get("resimulated"), 19
-    if not m or sd is None:
-        return np.nan, np.nan
-    c = u * u / m
-    return c, float(np.hypot(sd * u / m, c * 1.25 * sd / (m * np.sqrt(n))))
+def headline(r: dict) -> tuple[float, float]:
+    """The strength diagnose states and its sd: the fit corrected for its bias when the re-simulation
+    finds one (:func:`drillrig.comparison.diagnose.bias_corrected`), else the fit ± its uncertainty."""
+    from drillrig.comparison.diagnose import bias_corrected
+
+    bc = bias_corrected({"sd": r["resimulated"], "median": r["refit_median"], "replicates": 19,
+                         "simulated_at": r["simulated_at"]}) if r.get("refit_median") else None
+    return (bc["value"], bc["uncertainty"]) if bc else (r["fitted"], r["stated"])
 
 
 def summary(rows: list[dict]) -> None:
@@ -86,12 +87,12 @@ def summary(rows: list[dict]) -> None:
                   f"(nominal 68 %), |z| < 2 in {np.mean(np.abs(z) < 2):.0%} (nominal 95 %); "
                   f"z = {', '.join(f'{v:+.1f}' for v in z)}")
         # the bootstrap's bias correction, û² / median of the refits at û (diagnose's sentence)
-        corr, corr_sd = np.array([corrected(r) for r in sel]).T
-        err_corr, err_fit = (np.nanmean(np.abs(x - hidden)) / hidden for x in (corr, fit))
-        z = (corr - hidden) / corr_sd
-        print(f"  bias-corrected û²/median: mean ratio {np.nanmean(corr / hidden):.2f}, "
-              f"mean |error| {err_corr:.0%} against {err_fit:.0%} for the fit itself; with its sd (median "
-              f"{np.nanmedian(corr_sd):.3g}) |z| < 1 in {np.mean(np.abs(z) < 1):.0%}, |z| < 2 in "
+        said, said_sd = np.array([headline(r) for r in sel]).T
+        err_said, err_fit = (np.mean(np.abs(x - hidden)) / hidden for x in (said, fit))
+        z = (said - hidden) / said_sd
+        print(f"  the strength stated (bias-corrected in {sum(v != f for v, f in zip(said, fit))}): mean ratio "
+              f"{np.mean(said / hidden):.2f}, mean |error| {err_said:.0%} against {err_fit:.0%} for the fit; "
+              f"with its sd (median {np.median(said_sd):.3g}) |z| < 1 in {np.mean(np.abs(z) < 1):.0%}, |z| < 2 in "
               f"{np.mean(np.abs(z) < 2):.0%}; z = {', '.join(f'{v:+.1f}' for v in z)}")
     walls = [r["wall_s"] for r in rows]
     print(f"median {np.median(walls) / 60:.1f} min per dataset")

@@ -436,6 +436,28 @@ def test_the_strength_resimulated_at_the_fit_widens_the_uncertainty_and_names_a_
     c.strength_spread = {"values": [], "sd": 0.12, "median": 1.25, "replicates": 19, "simulated_at": 1.03}
     text = _strength_sentence(c)
     assert "Re-simulated 19 times at the final model (x = 1.03" in text and "± 0.12 (sd)" in text
-    assert "about +21 % off" in text and "(corrected for it, 0.849)" in text      # 1.03 ÷ (1.25 / 1.03)
+    assert "about +21 % off" in text and "(0.849 ± 0.085)" in text      # 1.03 ÷ (1.25 / 1.03)
     c.strength_spread["median"] = 1.05                  # within 10 %: no bias to speak of
     assert "off" not in _strength_sentence(c)
+    c.strength_spread.update(median=1.25, sd=0.5)       # 21 % off, but the median's own error is 0.14
+    assert "off" not in _strength_sentence(c)
+
+
+def test_the_bias_corrected_strength_covers_the_truth_as_often_as_its_uncertainty_says():
+    """Monte Carlo under the correction's own model: the fit reads the strength b times too high with
+    a relative scatter (as the runs' clump count does), on the runs and on each re-simulation at the fit."""
+    from drillrig.comparison.diagnose import bias_corrected
+
+    rng = np.random.default_rng(5)
+    truth, b, rel_sd, n = 0.7, 1.45, 0.08, 19
+    z = []
+    for _ in range(2000):
+        fitted = b * truth * (1 + rel_sd * rng.standard_normal())
+        refits = b * fitted * (1 + rel_sd * rng.standard_normal(n))
+        bc = bias_corrected({"values": refits.tolist(), "sd": float(np.std(refits, ddof=1)),
+                             "median": float(np.median(refits)), "replicates": n, "simulated_at": fitted})
+        z.append((bc["value"] - truth) / bc["uncertainty"])
+    z = np.abs(np.array(z))
+    assert 0.62 < np.mean(z < 1) < 0.76 and 0.92 < np.mean(z < 2) < 0.98      # nominal 68 % and 95 %
+    uncorrected = b * truth * (1 + rel_sd * rng.standard_normal(2000))
+    assert np.mean(np.abs(uncorrected - truth) < 2 * rel_sd * b * truth) < 0.05     # the fit itself: never

@@ -209,6 +209,25 @@ def _power_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
     return out
 
 
+def bias_corrected(spread: dict | None) -> dict | None:
+    """The bootstrap's bias-corrected strength when the refits of data re-simulated at the fit û read it
+    off: their median m differs from û by more than 10 % and by more than twice its own standard
+    error (1.25 sd/√n).  For a bias proportional to the strength (Efron & Tibshirani 1993, ch. 10),
+    the data's strength is û²/m; its sd is the refits' relative spread at that strength, sd·û²/m²,
+    with the median's error carried through.  ``None``: no bias to speak of (or no spread)."""
+    if not spread:
+        return None
+    u, m, sd, n = spread.get("simulated_at", np.nan), spread["median"], spread["sd"], spread["replicates"]
+    if not (np.isfinite(u) and u != 0 and m != 0 and n > 1):
+        return None
+    se_median = 1.2533 * sd / np.sqrt(n)
+    if abs(m / u - 1) <= 0.1 or abs(m - u) <= 2 * se_median:
+        return None
+    value = u * u / m
+    return {"value": float(value), "uncertainty": float(np.hypot(sd * value / m, value * se_median / m)),
+            "fitted": float(u), "refit_median": float(m), "reads_off_pct": float(100 * (m / u - 1))}
+
+
 def _strength_sentence(c: CandidateResult) -> str:
     """What re-simulating the runs at the winner's fit says of its strength: the spread the stated
     uncertainty takes when larger, and a bias of the fit when the refits' median is off."""
@@ -216,11 +235,12 @@ def _strength_sentence(c: CandidateResult) -> str:
     at = sp.get("simulated_at", float("nan"))
     text = (f"Re-simulated {sp['replicates']} times at the final model ({main} = {at:.3g}; fresh terrain and a fresh "
             f"realisation of {c.effect}), the first-round fit spreads by ± {sp['sd']:.2g} (sd)")
-    if np.isfinite(at) and at != 0 and abs(sp["median"] / at - 1) > 0.1:
-        # the bootstrap's bias correction, for a bias proportional to the strength (Efron & Tibshirani 1993, ch. 10)
+    bc = bias_corrected(sp)
+    if bc is not None:
         text += (f" around a median of {sp['median']:.3g}: on runs like these the fit reads {c.effect} about "
-                 f"{100 * (sp['median'] / at - 1):+.0f} % off, so take its strength as an estimate to that factor "
-                 f"(corrected for it, {at * at / sp['median']:.3g})")
+                 f"{bc['reads_off_pct']:+.0f} % off, so the strength stated is the fit corrected for that "
+                 f"({bc['value']:.3g} ± {bc['uncertainty']:.2g}); the model simulates the fit itself, which its "
+                 f"own seeds need")
     return text + "."
 
 
@@ -389,7 +409,8 @@ class Diagnosis:
             stated = [u for u in (unc.get(key), spread) if u is not None and np.isfinite(u)]
             out.append({"effect": c.effect, "params": on.get(c.effect, c.params),
                         "main_parameter": c.main_parameter, "uncertainty": max(stated) if stated else None,
-                        "uncertainty_calibration": unc.get(key), "uncertainty_resimulated": spread})
+                        "uncertainty_calibration": unc.get(key), "uncertainty_resimulated": spread,
+                        "bias_corrected": bias_corrected(c.strength_spread)})
         return out
 
     @property
@@ -445,10 +466,16 @@ class Diagnosis:
         for k, (r, c) in enumerate((r, r.best) for r in self.rounds if r.best is not None):
             lead = "The model most likely lacks" if k == 0 else "On top of that, it lacks"
             e = final.get(c.effect)
-            fitted = _params_text(c) if e is None or not c.main_parameter else (
-                _value_text(c.main_parameter, e["params"][c.main_parameter], c.units)
-                + (f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else "")
-                + ", fitted with the baseline")
+            bc = (e or {}).get("bias_corrected")
+            if e is None or not c.main_parameter:
+                fitted = _params_text(c)
+            elif bc is not None:    # the strength the runs have, not the one the model's seeds need
+                fitted = (f"{c.main_parameter} ≈ {bc['value']:.3g} ± {bc['uncertainty']:.2g} {c.units}".rstrip()
+                          + f", the fit with the baseline ({bc['fitted']:.3g}) corrected for its bias")
+            else:
+                fitted = (_value_text(c.main_parameter, e["params"][c.main_parameter], c.units)
+                          + (f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else "")
+                          + ", fitted with the baseline")
             v = c.verified or {}
             simulated = "" if "error_per_run_db" not in v else (
                 f"; simulated at the fit (the model, not the linear refit) {v['error_db']:.2f} dB, lower on "

@@ -93,7 +93,10 @@ def write_report(d, directory: str | os.PathLike) -> Path:
     sel = "".join(f"<li>{html.escape(e['effect'])}: "
                   + html.escape(", ".join(f"{k} = {v:.4g}" for k, v in e["params"].items()))
                   + (f" (± {e['uncertainty']:.2g} on {html.escape(e['main_parameter'])})"
-                     if e.get("uncertainty") is not None else "") + "</li>"
+                     if e.get("uncertainty") is not None else "")
+                  + (f"; corrected for the fit's bias, {html.escape(e['main_parameter'])} ≈ "
+                     f"{e['bias_corrected']['value']:.3g} ± {e['bias_corrected']['uncertainty']:.2g}"
+                     if e.get("bias_corrected") else "") + "</li>"
                   for e in d.selected_effects)
     imgs = "".join(f'<p><img src="{p.name}" alt="{p.stem}"></p>' for p in figs)
     lo, hi = d.settings.band_of_interest_hz
