@@ -461,3 +461,24 @@ def test_the_bias_corrected_strength_covers_the_truth_as_often_as_its_uncertaint
     assert 0.62 < np.mean(z < 1) < 0.76 and 0.92 < np.mean(z < 2) < 0.98      # nominal 68 % and 95 %
     uncorrected = b * truth * (1 + rel_sd * rng.standard_normal(2000))
     assert np.mean(np.abs(uncorrected - truth) < 2 * rel_sd * b * truth) < 0.05     # the fit itself: never
+
+
+def test_a_winner_whose_fit_the_resimulation_finds_biased_is_stated_at_the_corrected_strength():
+    from types import SimpleNamespace
+
+    from drillrig.comparison.diagnose import Diagnosis, Round
+
+    winner = _candidate("residue_clumps", 300.0)
+    winner.main_parameter, winner.units, winner.params = "clumps_per_m", "1/m", {"clumps_per_m": 1.03}
+    winner.strength_spread = {"values": [], "sd": 0.12, "median": 1.25, "replicates": 19, "simulated_at": 1.03}
+    final = SimpleNamespace(effects=[("residue_clumps", {"clumps_per_m": 1.03})],
+                            uncertainty={"effect:residue_clumps.clumps_per_m": 0.02})
+    d = Diagnosis([{"run_id": "a", "speed_mps": 1.1}], make_settings(),
+                  [Round([], None, [winner], 100.0, [], 19, 0.05)], [], [], {}, final=final)
+    (e,) = d.selected_effects
+    assert e["params"]["clumps_per_m"] == 1.03 and e["uncertainty"] == 0.12     # the model keeps its fit
+    assert e["bias_corrected"]["value"] == pytest.approx(1.03 ** 2 / 1.25)
+    text = " ".join(d.sentences())
+    assert "residue_clumps (clumps_per_m ≈ 0.849 ± 0.085 1/m, the fit with the baseline (1.03) corrected" in text
+    winner.strength_spread["median"] = 1.05                                     # no bias: the fit as it is
+    assert "clumps_per_m = 1.03 1/m ± 0.12, fitted with the baseline" in " ".join(d.sentences())
