@@ -2,6 +2,7 @@
 (sample_data/*.truth.json, written by an independent signal model), and on bad input."""
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -215,6 +216,23 @@ def test_a_stationary_period_is_validated_like_the_window(run_copy, capsys):
 def test_a_reversed_window_from_python_is_called_reversed_not_outside(run_copy):
     _unchanged_after(run_copy, DrillrigError, r"steady window 10:5 s is reversed or empty.*window_s=\(t0, t1\)",
                      window_s=(10, 5))
+
+
+def test_a_window_shorter_than_one_psd_segment_names_the_run_and_the_resolution_that_fits(run_copy):
+    _unchanged_after(run_copy, DrillrigError, r"synthetic_2p2mps\.h5: the window given \(10\.00-12\.50 s\) lasts "
+                                              r"2\.5 s, shorter than one PSD segment at the 0\.25 Hz resolution "
+                                              r"\(4 s\).*--window T0:T1.*--resolution 0\.5", window_s=(10, 12.5))
+    assert process_run(run_copy, window_s=(10, 12.5), resolution_hz=0.5).spectrum.resolution_hz == 0.5
+
+
+def test_a_run_without_a_lowering_names_the_file_and_its_length(run_copy):
+    with h5py.File(run_copy, "r+") as h:           # the row-unit pressure of a drill never lowered
+        p = h["raw/p_ru"]
+        p[...] = np.full(p.shape, p[0])
+    stats = open_run(run_copy).raw_stats("p_ru")
+    seconds = f"{stats.n_samples / stats.sample_rate_hz:.3g}"
+    _unchanged_after(run_copy, DrillrigError, re.escape(f"{run_copy} ({seconds} s recorded): no row-unit lowering "
+                                                        f"found") + ".*--window T0:T1")
 
 
 def test_corrupt_file(tmp_path):

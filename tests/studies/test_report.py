@@ -74,6 +74,25 @@ def test_a_run_with_nothing_to_report_says_so(tmp_path):
         write_report([path], tmp_path / "r")
 
 
+def test_a_raw_run_that_needs_options_to_process_names_them_and_drillrig_process(tmp_path, capsys):
+    import shutil
+
+    from drillrig.cli import main
+    from drillrig.shell import shell_command
+    from tests.studies.conftest import REPO
+
+    raw = tmp_path / "no lowering.h5"
+    shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", raw)
+    with h5py.File(raw, "r+") as h:        # the drill was never lowered: its window must be given by hand
+        h["raw/p_ru"][...] = h["raw/p_ru"][0]
+    before = raw.read_bytes()
+    assert main(["report", str(raw), "--out", str(tmp_path / "rep"), "--no-single-inputs", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"{raw} (" in err and "no row-unit lowering found" in err and "--window T0:T1" in err
+    assert f"process it first, `{shell_command(['drillrig', 'process', str(raw)])}`" in err and "Traceback" not in err
+    assert raw.read_bytes() == before
+
+
 def test_the_sinkage_illustration_reproduces_the_thesis_numbers():
     """Thesis §4.3.1: Δu = 0.0026 m at 125 kPa and 0.00325 m at 150 kPa between the two soils (Eq. 2.8)."""
     from drillrig.studies.report import SINKAGE_SOILS_KPA_M, sinkage_m

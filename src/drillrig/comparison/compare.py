@@ -191,9 +191,9 @@ def load_spectrum(x: SpectrumSource, *, write_processed: bool = False) -> Loaded
         if run.simulated_without_analysis:
             raise RunFileError(f"{run.path}: nothing to compare: {NO_ANALYSIS_ADVICE}")
         raise RunFileError(f"{run.path}: neither /analysis/psd nor /raw channels: nothing to compare")
-    from drillrig.processing import process_run
+    from drillrig.processing.pipeline import process_in_memory
 
-    res = process_run(run.path, write=write_processed)
+    res = process_in_memory(run.path, "compare", write=write_processed)
     return LoadedSpectrum(res.spectrum, str(run.path), dict(run.meta), run.source, tuple(res.window_s),
                           processed_in_memory=not write_processed)
 

@@ -268,15 +268,39 @@ def _find_steady_window(chain: _Chain, opts: ProcessingOptions, where: str):
     if "p_ru" in s and "angle_ru_link" in s:
         try:
             detected = steady.detect_steady_window(s["p_ru"], s["angle_ru_link"], PROCESSED_RATE_HZ)
-        except DrillrigError:
+        except DrillrigError as e:
             if opts.window_s is None:
-                raise
+                raise DrillrigError(f"{where} ({chain.duration_s:.3g} s recorded): {e}") from None
     if opts.window_s is not None:
         return (*window, "manual", detected)
     if detected is not None:
         return detected.t_start_s, detected.t_end_s, detected.method, detected
     raise DrillrigError(f"{where}: cannot detect the steady window without p_ru and angle_ru_link; give it with "
                         f"--window T0:T1 (window_s=(t0, t1) in Python)")
+
+
+#: PSD resolutions offered when a steady window is too short for the one asked (Hz)
+_COARSER_RESOLUTIONS_HZ = (0.25, 0.5, 1.0, 2.0, 5.0)
+
+
+def _check_window_holds_a_segment(where: str, window_s: tuple[float, float], n_samples: int,
+                                  opts: ProcessingOptions, *, manual: bool) -> None:
+    """The steady window must hold one Welch segment of the PSD resolution asked; said before the
+    analysis, naming the run, the window and what to change (the spectra kernel knows neither)."""
+    need = int(round(PROCESSED_RATE_HZ / opts.resolution_hz))
+    if n_samples >= need:
+        return
+    t0, t1 = window_s
+    have_s = n_samples / PROCESSED_RATE_HZ
+    fits = [r for r in _COARSER_RESOLUTIONS_HZ if r > opts.resolution_hz and round(PROCESSED_RATE_HZ / r) <= n_samples]
+    how = "the window given" if manual else "the steady window detected"
+    raise DrillrigError(
+        f"{where}: {how} ({t0:.2f}-{t1:.2f} s) lasts {have_s:.3g} s, shorter than one PSD segment at the "
+        f"{opts.resolution_hz:g} Hz resolution ({need / PROCESSED_RATE_HZ:g} s). "
+        + ("Record a longer run (the drill must run steady for that long after it settles), or " if not manual
+           else "Give a longer window with --window T0:T1 (window_s=(t0, t1) in Python), or ")
+        + (f"coarsen the resolution: --resolution {fits[0]:g} (resolution_hz={fits[0]:g} in Python)."
+           if fits else "coarsen the resolution with --resolution HZ (resolution_hz in Python)."))
 
 
 def _stationary_attitude(chain: _Chain, opts: ProcessingOptions, detected, where: str) -> dict:
@@ -352,6 +376,7 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
         _opener_trip_detection(chain, row_unit=geometry.row_unit)
     t0, t1, method, detected = _find_steady_window(chain, opts, str(run.path))
     i0, i1 = _steady_window(chain, t_start_s=t0, t_end_s=t1, method=method)
+    _check_window_holds_a_segment(str(run.path), (t0, t1), i1 - i0, opts, manual=opts.window_s is not None)
     if all(k in chain.signals for k in BOOM_ACCEL + BOOM_GYRO):
         _gravity_correction(chain, **_stationary_attitude(chain, opts, detected, str(run.path)))
     processed = ProcessedSignals({k: v[i0:i1] for k, v in chain.signals.items()}, chain.attrs,
@@ -364,6 +389,20 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
                       events=chain.events)
     return ProcessingResult.from_analysis(analysis, path=str(run.path), run_id=run.run_id, window_s=(t0, t1),
                                           events=chain.events, provenance=chain.provenance)
+
+
+def process_in_memory(path: str | os.PathLike, command: str, *, write: bool = False) -> ProcessingResult:
+    """:func:`process_run` with the default options for a command that reads a raw run (``report``,
+    ``compare``): a run they cannot process so is named with the way out, ``drillrig process`` with
+    the options the message names, whose results the command then reads instead."""
+    try:
+        return process_run(path, write=write)
+    except DrillrigError as e:
+        from drillrig.shell import shell_command
+
+        raise type(e)(f"{e} ({command} processes a raw run with the default settings: process it first, "
+                      f"`{shell_command(['drillrig', 'process', str(path)])}` with the options named, and "
+                      f"{command} reads its results)") from None
 
 
 def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts: ProcessingOptions | None = None,

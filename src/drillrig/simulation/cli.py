@@ -91,9 +91,9 @@ def _steady_duration_s(run) -> float | None:
     if run.processed is not None:
         return run.processed.t_end - run.processed.t_start
     if run.raw_channels:
-        from drillrig.processing import process_run
+        from drillrig.processing.pipeline import process_in_memory
 
-        t0, t1 = process_run(run.path, write=False).window_s
+        t0, t1 = process_in_memory(run.path, "simulate --like").window_s
         return t1 - t0
     return None
 

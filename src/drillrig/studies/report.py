@@ -88,9 +88,9 @@ class ReportRun:
             spectrum, variance, coherence, pc = a.spectrum, a.variance, a.coherence, a.peak_contribution
             pw_mean = float(np.mean(pw)) if pw is not None else np.nan
         elif run.raw_channels:
-            from drillrig.processing import process_run
+            from drillrig.processing.pipeline import process_in_memory
 
-            res = process_run(run.path, write=False)
+            res = process_in_memory(run.path, "report")
             spectrum, variance, coherence, pc = res.spectrum, res.variance, res.coherence, res.peak_contribution
             pw_mean = res.mean.get("pw_force", np.nan)
         elif run.simulated_without_analysis:
