@@ -10,6 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
+from drillrig.errors import RunFileError
 from drillrig.h5superblock import FLAG_SWMR_WRITE, FLAG_WRITE, clear_status_flags, lookup3, read_superblock
 from drillrig.safeio import GuardedFile, RunBusyError, WriterLock, journal_path, replay_journal
 
@@ -124,3 +125,18 @@ def test_the_writer_lock_tells_a_live_writer_from_a_dead_one(tmp_path):
     assert lock.found_stale                            # its lock file says a writer died
     lock.release()
     assert not os.path.exists(str(run) + ".lock")
+
+
+def test_a_lock_in_a_read_only_folder_names_the_folder_and_what_to_do(tmp_path, monkeypatch):
+    run = tmp_path / "r.h5"
+    real_open = os.open
+
+    def no_new_files_here(path, flags, *a, **kw):      # a read-only card or share (root may write anywhere)
+        if str(path).endswith(".lock"):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real_open(path, flags, *a, **kw)
+
+    monkeypatch.setattr(os, "open", no_new_files_here)
+    with pytest.raises(RunFileError, match=r"r\.h5: cannot be written in its folder .*r\.h5\.lock cannot be created "
+                                           r"there .*Copy the run to a folder you can write to"):
+        WriterLock(run).acquire()

@@ -309,7 +309,13 @@ class WriterLock:
         deadline = time.monotonic() + timeout_s
         while True:
             existed = self.path.exists()
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except PermissionError:
+                folder = self.path.parent.resolve()
+                raise RunFileError(f"{self.run_path}: cannot be written in its folder {folder}: the lock file "
+                                   f"{self.path.name} cannot be created there (a read-only folder, card or share). "
+                                   f"Copy the run to a folder you can write to and use the copy.") from None
             if _try_lock(fd):
                 if _same_file(fd, self.path):   # not unlinked by a releasing holder meanwhile
                     self.found_stale = existed and os.fstat(fd).st_size > 0   # its writer died holding it

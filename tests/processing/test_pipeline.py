@@ -235,6 +235,31 @@ def test_a_run_without_a_lowering_names_the_file_and_its_length(run_copy):
                                                         f"found") + ".*--window T0:T1")
 
 
+def test_a_read_only_run_is_refused_before_processing_but_processes_in_memory(run_copy, monkeypatch):
+    from tests.runfile.test_runfile import _as_if_read_only
+
+    _as_if_read_only(monkeypatch, run_copy)
+    _unchanged_after(run_copy, RunFileError, r"synthetic_2p2mps\.h5: is read-only.*process a copy of it")
+    assert process_run(run_copy, write=False).window_s[1] > 0         # what report and compare do
+
+
+def test_one_unreadable_file_does_not_stop_the_others(run_copy, tmp_path, capsys, monkeypatch):
+    import drillrig.processing.pipeline as pipeline
+
+    real = pipeline.open_run
+
+    def refused(path):                     # the machine says no (a permission, a device gone)
+        if "locked" in str(path):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path)
+
+    monkeypatch.setattr(pipeline, "open_run", refused)
+    locked = tmp_path / "locked.h5"
+    assert cli_main(["process", str(locked), str(run_copy)]) == 1
+    out = capsys.readouterr().out
+    assert f"{locked}: error: {locked}: Permission denied" in out and "steady window" in out
+
+
 def test_corrupt_file(tmp_path):
     bad = tmp_path / "corrupt.h5"
     bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)

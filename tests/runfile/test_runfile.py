@@ -63,6 +63,24 @@ def test_interrupted_result_write_leaves_earlier_results(small_run):
     np.testing.assert_array_equal(open_run(small_run).processed.signals["x"], np.ones(3))
 
 
+def _as_if_read_only(monkeypatch, path):
+    """os.access as for a user without write permission on ``path`` (root may write any file)."""
+    import os
+
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, *a, **kw:
+                        False if mode & os.W_OK and os.path.samefile(p, path) else real(p, mode, *a, **kw))
+
+
+def test_results_into_a_read_only_run_are_refused_saying_how_and_the_file_is_left(small_run, monkeypatch):
+    before = small_run.read_bytes()
+    _as_if_read_only(monkeypatch, small_run)
+    with pytest.raises(RunFileError, match=r"small\.h5: is read-only, .*Make the file writable, or process a copy"):
+        write_results(small_run, processed={"x": (np.ones(3), {"units": "m"})},
+                      processed_attrs={"t_start": 0.0, "t_end": 1.0})
+    assert small_run.read_bytes() == before and not small_run.with_name("small.h5.lock").exists()
+
+
 def test_not_hdf5_names_file(tmp_path):
     bad = tmp_path / "junk.h5"
     bad.write_bytes(b"not an hdf5 file at all")

@@ -55,10 +55,14 @@ def run(args) -> int:
     for path in args.runs:
         try:
             result = process_run(path, opts)
-        except DrillrigError as e:
+        except (DrillrigError, OSError) as e:
+            # one file's error does not stop the others (as with --workers); the machine's refusals too
             if len(args.runs) == 1:
                 raise
-            print(f"{path}: error: {e}")
+            why = e
+            if isinstance(e, OSError) and e.strerror:
+                why = f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+            print(f"{path}: error: {why}")
             failed += 1
             continue
         print_summary(result)

@@ -32,6 +32,7 @@ from drillrig.processing.results import (
     VarianceTable,
 )
 from drillrig.runfile import NO_ANALYSIS_ADVICE, ProcessedSignals, open_run, write_results
+from drillrig.runfile.core import require_writable
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
 from drillrig.validate import check_equal_lengths, check_span
@@ -360,6 +361,8 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
     run.require_not_being_written()
+    if write:
+        require_writable(run.path)
     if not run.raw_channels:
         if run.simulated_without_analysis:
             raise RunFileError(f"{run.path}: nothing to process: {NO_ANALYSIS_ADVICE}")

@@ -920,6 +920,14 @@ def open_run(path: str | os.PathLike) -> Run:
 Datasets = Mapping[str, tuple[np.ndarray, Mapping[str, Any]]]
 
 
+def require_writable(path: str | os.PathLike) -> None:
+    """Results go into the run file: a read-only one is refused before any work, naming the way out."""
+    path = Path(path)
+    if path.is_file() and not os.access(path, os.W_OK):
+        raise RunFileError(f"{path}: is read-only, and processing writes /processed and /analysis into it (beside "
+                           f"/raw, which it leaves as it is). Make the file writable, or process a copy of it.")
+
+
 def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Datasets | None = None,
                   processed_attrs: Mapping[str, Any] | None = None, analysis=None,
                   provenance: list[dict] | None = None, events: Iterable[tuple[float, str, str]] = ()) -> None:
@@ -980,6 +988,7 @@ def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Data
         analysis = {r.KIND: (*r.to_hdf5(), getattr(r, "AXIS", None)) for r in results}
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
+    require_writable(path)
     events = list(events)
     with WriterLock(path).acquire(timeout_s=RESULTS_LOCK_WAIT_S) as lock:
         if lock.found_stale or journal_path(path).exists() or read_superblock(path).marked_open:
