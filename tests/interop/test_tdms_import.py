@@ -1,6 +1,7 @@
 """`drillrig import`: a TDMS recording in the layout FlexLogger writes (a group per module, waveform channels with
 wf_increment, wf_start_time, unit_string, NI_ChannelName) becomes a raw run, sample for sample, that processes
 exactly like the acquired run it was made from."""
+import re
 import shutil
 
 import numpy as np
@@ -184,3 +185,20 @@ def test_an_exported_tdms_file_imports_back_from_its_raw_group(acquired, tmp_pat
     run = open_run(acquired)
     for name in run.raw_channels:
         np.testing.assert_array_equal(back.raw(name).data, run.raw(name).data)
+
+
+def test_an_export_without_raw_channels_is_refused_naming_the_file_and_the_export_that_imports(acquired, tmp_path):
+    from drillrig.interop.export import export_run
+
+    processed = tmp_path / "p.h5"
+    shutil.copy(acquired, processed)
+    process_run(processed)
+    (tdms,) = export_run(processed, "tdms")         # /processed and the PSD only: calibrated, in SI units
+    for group in (None, "processed"):
+        with pytest.raises(ConfigError, match=re.escape(f"{tdms} (DAQ config ") + r".*plotdrill\.yaml\): "
+                                              r"channel\(s\) .*not found: the recording holds only the groups of "
+                                              r"`drillrig export` without --raw .*Export the run again with --raw"):
+            import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group=group)
+    with pytest.raises(ConfigError, match=r"--group 'raw' not in the recording.*Export the run again with --raw"):
+        import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="raw")
+    assert not (tmp_path / "back.h5").exists()

@@ -82,15 +82,24 @@ def reader_for(path: str | os.PathLike, name: str | None = None):
                       f"(or name one with --reader)")
 
 
-def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[str, str] | None = None
-                   ) -> dict[str, RecordedChannel]:
+#: the groups of a file ``drillrig export`` wrote without ``--raw``: calibrated signals, no raw channel
+_EXPORTED_WITHOUT_RAW = {"processed", "psd"}
+_NO_RAW_GROUP = ("the recording holds only the groups of `drillrig export` without --raw (processed, psd): calibrated "
+                 "signals in SI units, and import takes the raw channels. Export the run again with --raw "
+                 "(raw=True in Python) and import its raw group (--group raw).")
+
+
+def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[str, str] | None = None, *,
+                   recording: str | os.PathLike | None = None) -> dict[str, RecordedChannel]:
     """Config channel name -> the recorded channel that holds it.
 
     A recorded channel matches a config channel by ``channel_map`` (recorded name or
     group/name -> config name), else by name (the channel or its ``NI_ChannelName``
     property equals the config's raw name or its physical channel, with or without the
-    chassis prefix).  Every config channel must be found exactly once.
+    chassis prefix).  Every config channel must be found exactly once.  A message names
+    ``recording`` (the file), else the config.
     """
+    where = f"{recording} (DAQ config {cfg.source})" if recording is not None else cfg.source
     channel_map = dict(channel_map or {})
     by_config: dict[str, list[RecordedChannel]] = {c.name: [] for c in cfg.channels}
     for given in channel_map.values():
@@ -107,18 +116,20 @@ def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[st
     missing = [n for n, found in by_config.items() if not found]
     twice = {n: [r.label for r in found] for n, found in by_config.items() if len(found) > 1}
     groups = list(dict.fromkeys(r.group for found in by_config.values() for r in found))
+    if missing and recorded and {r.group for r in recorded} <= _EXPORTED_WITHOUT_RAW:
+        raise ConfigError(f"{where}: channel(s) {missing} not found: {_NO_RAW_GROUP}")
     if twice and len(groups) > 1:
         # the same channels in several groups (e.g. the processed, raw and psd groups of `drillrig export`
         # --to tdms --raw): one group is meant, and mapping each channel by hand is not the fix
         whole = [g for g in groups if all(any(r.group == g for r in found) for found in by_config.values())]
         examples = "; ".join(f"{n} in {labels}" for n, labels in list(twice.items())[:2])
-        raise ConfigError(f"{cfg.source}: {len(twice)} channel(s) are found in more than one group of the "
+        raise ConfigError(f"{where}: {len(twice)} channel(s) are found in more than one group of the "
                           f"recording (e.g. {examples}); groups: {groups}. Read one group with --group NAME "
                           f"(group='NAME' in Python)"
                           + (f"; every channel is in {' and '.join(map(repr, whole))}." if whole else "."))
     if missing or twice:
         labels = [r.label for r in recorded]
-        raise ConfigError(f"{cfg.source}: "
+        raise ConfigError(f"{where}: "
                           + (f"channel(s) {missing} not found in the recording" if missing else "")
                           + ("; " if missing and twice else "")
                           + (f"matched more than once: {twice}" if twice else "")
@@ -185,9 +196,11 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
         if group is not None:
             groups = list(dict.fromkeys(rc.group for rc in recorded))
             if group not in groups:
-                raise ConfigError(f"{src}: --group {group!r} not in the recording; groups: {groups}")
+                raise ConfigError(f"{src}: --group {group!r} not in the recording; groups: {groups}"
+                                  + (f". {_NO_RAW_GROUP[0].upper()}{_NO_RAW_GROUP[1:]}"
+                                     if set(groups) <= _EXPORTED_WITHOUT_RAW else ""))
             recorded = [rc for rc in recorded if rc.group == group]
-        found = match_channels(recorded, cfg, channel_map)
+        found = match_channels(recorded, cfg, channel_map, recording=src)
         check_equal_lengths({f"{n} ({rc.label})": rc.n_samples for n, rc in found.items()}, str(src), DrillrigError,
                             cause="the recording is cut short or its channels come from different tasks",
                             todo="import a recording of one task, whole")
