@@ -225,6 +225,17 @@ def test_a_window_shorter_than_one_psd_segment_names_the_run_and_the_resolution_
     assert process_run(run_copy, window_s=(10, 12.5), resolution_hz=0.5).spectrum.resolution_hz == 0.5
 
 
+@pytest.mark.parametrize("n_samples, words", [
+    (0, r"the raw channels hold no samples \(the recording was stopped before its first read\): nothing to process"),
+    (200, r"the record lasts 0\.1 s \(200 samples/channel\), shorter than one PSD segment at the 0\.25 Hz "
+          r"resolution \(4 s\).*Record a longer run")])
+def test_a_run_stopped_at_its_start_is_said_to_be_too_short_to_process(run_copy, n_samples, words):
+    with h5py.File(run_copy, "r+") as h:          # as `acquire` leaves a run interrupted right after it began
+        for ds in h["raw"].values():
+            ds.resize((n_samples,))
+    _unchanged_after(run_copy, RunFileError, re.escape(f"{run_copy}: ") + words)
+
+
 def test_a_run_without_a_lowering_names_the_file_and_its_length(run_copy):
     with h5py.File(run_copy, "r+") as h:           # the row-unit pressure of a drill never lowered
         p = h["raw/p_ru"]

@@ -35,7 +35,7 @@ from drillrig.runfile import NO_ANALYSIS_ADVICE, ProcessedSignals, open_run, wri
 from drillrig.runfile.core import require_writable
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
-from drillrig.validate import check_equal_lengths, check_span
+from drillrig.validate import check_equal_lengths, check_number, check_span
 
 log = logging.getLogger(__name__)
 
@@ -284,6 +284,24 @@ def _find_steady_window(chain: _Chain, opts: ProcessingOptions, where: str):
 _COARSER_RESOLUTIONS_HZ = (0.25, 0.5, 1.0, 2.0, 5.0)
 
 
+def _check_record_holds_a_segment(run, opts: ProcessingOptions) -> None:
+    """A record shorter than one PSD segment (a run stopped at its start) has no window to find or give."""
+    resolution_hz = check_number(opts.resolution_hz, "spectra: resolution_hz (--resolution)", lo=1e-6,
+                                 hi=PROCESSED_RATE_HZ / 2, units="Hz", exc=spectra.SpectrumError)
+    stats = run.raw_stats(run.raw_channels[0])
+    need_s = 1.0 / resolution_hz
+    have_s = stats.n_samples / stats.sample_rate_hz
+    if have_s >= need_s:
+        return
+    if stats.n_samples == 0:
+        raise RunFileError(f"{run.path}: the raw channels hold no samples (the recording was stopped before its "
+                           f"first read): nothing to process. Record the run again.")
+    raise RunFileError(f"{run.path}: the record lasts {have_s:.3g} s ({stats.n_samples} samples/channel), shorter "
+                       f"than one PSD segment at the {opts.resolution_hz:g} Hz resolution ({need_s:g} s): nothing "
+                       f"in it can be analysed. Record a longer run (the drill lowered and running steady for "
+                       f"{need_s:g} s at least).")
+
+
 def _check_window_holds_a_segment(where: str, window_s: tuple[float, float], n_samples: int,
                                   opts: ProcessingOptions, *, manual: bool) -> None:
     """The steady window must hold one Welch segment of the PSD resolution asked; said before the
@@ -371,6 +389,7 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     chain = _Chain()
     rate_hz = _calibrate(chain, run, cfg, CalibrationSet.from_run(run),
                          tables={c.name: c.sensor for c in cfg.channels}, on_out_of_range=opts.on_out_of_range)
+    _check_record_holds_a_segment(run, opts)
     _decimate(chain, sample_rate_hz=rate_hz, design=opts.filter_design)
     geometry = linkage.load_geometry(cfg.section("geometry", {}), where=f"{cfg.source}: geometry")
     _linkage(chain, linkages={c.signal: c.options["linkage"] for c in cfg.channels if c.options.get("linkage")},
