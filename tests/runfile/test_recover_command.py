@@ -60,3 +60,23 @@ def test_a_missing_or_foreign_file_is_a_message_naming_it(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "absent.h5: no such run file" in err and "notes.h5: not an HDF5 run file" in err
     assert "Traceback" not in err
+
+
+def test_a_folder_and_a_read_only_file_are_told_apart_and_the_other_files_still_repaired(left_open, tmp_path,
+                                                                                         capsys, monkeypatch):
+    import os
+    import shutil
+
+    path, counts = left_open
+    read_only = tmp_path / "read only.h5"
+    shutil.copy(path, read_only)
+    real = os.access
+    monkeypatch.setattr(os, "access", lambda p, mode, *a, **kw:     # as for a user without write permission
+                        False if mode & os.W_OK and os.path.samefile(p, read_only) else real(p, mode, *a, **kw))
+    before = read_only.read_bytes()
+    assert main(["recover", str(tmp_path), str(read_only), str(path)]) == 1
+    out, err = capsys.readouterr()
+    assert f"drillrig recover: error: {tmp_path}: is a folder; name the run files in it" in err
+    assert f"drillrig recover: error: {read_only}: was left open" in err and "is read-only here" in err
+    assert read_only.read_bytes() == before
+    assert f"{path}: its writer stopped without closing it" in out and not read_superblock(path).marked_open

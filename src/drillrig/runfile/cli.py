@@ -30,16 +30,20 @@ def run(args) -> int:
 
     failed = 0
     for path in args.runs:
+        # each file's error is a line as main() would print it, and the other files are still repaired
         try:
+            if Path(path).is_dir():
+                raise DrillrigError(f"{path}: is a folder; name the run files in it (e.g. {Path(path) / '*.h5'})")
             if not Path(path).is_file():
                 raise DrillrigError(f"{path}: no such run file")
             recovery = recover_run(path, wait_s=args.wait, quiet=True)
         except SuperblockError as e:
-            print(f"error: {path}: not an HDF5 run file ({e})", file=sys.stderr)
+            print(f"drillrig recover: error: {path}: not an HDF5 run file ({e})", file=sys.stderr)
             failed += 1
             continue
-        except DrillrigError as e:
-            print(f"error: {e}", file=sys.stderr)
+        except (DrillrigError, OSError) as e:
+            why = f"{e.filename or path}: {e.strerror}" if isinstance(e, OSError) and e.strerror else e
+            print(f"drillrig recover: error: {why}", file=sys.stderr)
             failed += 1
             continue
         if recovery is None:

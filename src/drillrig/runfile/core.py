@@ -1208,6 +1208,9 @@ def recover_run(path: str | os.PathLike, *, wait_s: float = 0.0, holding_lock: b
         sb = read_superblock(path)
         if not sb.marked_open and event is None and journal is None and (lock is None or not lock.found_stale):
             return None
+        if sb.marked_open and not os.access(path, os.W_OK):
+            raise RunFileError(f"{path}: was left open by a writer that stopped (crash or kill) and needs "
+                               f"repairing, but is read-only here; make it writable, or repair a writable copy")
         if not sb.marked_open and event is None:      # a results writer died: the journal settled it
             note = ("results write interrupted: " + ("its journal was complete and is applied (new results)"
                     if journal else "before it touched the file (earlier results kept)" if journal is False
