@@ -93,6 +93,23 @@ def test_a_raw_run_that_needs_options_to_process_names_them_and_drillrig_process
     assert raw.read_bytes() == before
 
 
+def test_a_run_given_twice_is_reported_once_and_out_must_be_a_folder(tmp_path, processed_samples, capsys):
+    from drillrig.cli import main
+
+    run = str(processed_samples[0])
+    a_file = tmp_path / "report.html"
+    a_file.write_text("mine")
+    assert main(["report", run, "--out", str(a_file), "--no-single-inputs", "--no-progress"]) == 2
+    assert f"--out {a_file}: is a file, and a report is a folder" in capsys.readouterr().err
+    assert a_file.read_text() == "mine"
+    out = tmp_path / "rep"
+    assert main(["report", run, run, "--out", str(out), "--no-single-inputs", "--no-progress"]) == 0
+    assert f"{run}: given more than once; reported once" in capsys.readouterr().err
+    assert (out / "index.html").read_text().count("<tr") == 1 + 1
+    assert main(["report", str(tmp_path / "absent.h5"), "--out", str(tmp_path / "none"), "--no-progress"]) == 2
+    assert not (tmp_path / "none").exists()          # nothing made for a report that could not be made
+
+
 def test_the_sinkage_illustration_reproduces_the_thesis_numbers():
     """Thesis §4.3.1: Δu = 0.0026 m at 125 kPa and 0.00325 m at 150 kPa between the two soils (Eq. 2.8)."""
     from drillrig.studies.report import SINKAGE_SOILS_KPA_M, sinkage_m

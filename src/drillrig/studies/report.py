@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import html
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,7 +34,7 @@ import pandas as pd
 from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
 from drillrig.constants import PROCESSED_RATE_HZ
-from drillrig.errors import RunFileError
+from drillrig.errors import DrillrigError, RunFileError
 from drillrig.processing.plots import plot_psd
 from drillrig.processing.results import Analysis, Coherence, Spectrum, VarianceTable
 from drillrig.runfile import NO_ANALYSIS_ADVICE, open_run
@@ -291,10 +292,19 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
     ``single_inputs=False`` leaves out Fig. 4.11 (it simulates four runs of ``single_input_duration_s``).
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    runs = [ReportRun.load(p) for p in paths]
+    if out.exists() and not out.is_dir():
+        raise DrillrigError(f"--out {out}: is a file, and a report is a folder (index.html beside its PNG figures); "
+                            f"choose a folder, new or existing")
+    unique = {}
+    for p in paths:          # a run given twice would be drawn twice, as if two runs agreed
+        key = os.path.normcase(os.path.realpath(p))
+        if key in unique:
+            warnings.warn(f"{p}: given more than once; reported once", stacklevel=2)
+        unique.setdefault(key, p)
+    runs = [ReportRun.load(p) for p in unique.values()]
     if not runs:
         raise RunFileError("report: no run files given")
+    out.mkdir(parents=True, exist_ok=True)
     table = runs_table(runs)
     figs = {}
 
