@@ -144,3 +144,22 @@ def test_a_run_played_back_gives_its_own_conditions_and_length_to_what_the_flags
         (3.3, 6200.0, 30.0)                                  # a flag given wins over the file
     n = source.raw_stats(source.raw_channels[0]).n_samples
     assert all(played.raw_stats(c).n_samples == n for c in played.raw_channels)    # the run once, whole
+
+
+def test_a_synthetic_run_too_short_to_process_is_said_so_before_it_is_recorded(tmp_path):
+    from drillrig.processing import process_run
+
+    said = {}
+    for seconds in (10, 12):
+        out = tmp_path / f"r{seconds}.h5"
+        p = _drillrig("acquire", "--config", str(CONFIG), "--simulate", "--fast", "--duration", str(seconds),
+                      *META_FLAGS, "--quiet", "--out", str(out), stdin=subprocess.DEVNULL)
+        assert p.returncode == 0, p.stderr
+        said[seconds] = p.stderr
+    assert "warning: --duration 10 s: the simulated drill is lowered at 5 s" in said[10]
+    assert "too short to process; record --duration 12 or more" in said[10]
+    assert "warning" not in said[12]
+    with pytest.raises(DrillrigError, match="shorter than one PSD segment"):       # the warning was true
+        process_run(tmp_path / "r10.h5")
+    t0, t1 = process_run(tmp_path / "r12.h5").window_s
+    assert t1 - t0 >= 4.0

@@ -116,6 +116,31 @@ def _conditions_from_scenario(args) -> None:
         print(f"acquire: from {args.scenario}: {', '.join(taken)}", file=sys.stderr)
 
 
+def _warn_if_too_short_to_process(args, hw, cals, conditions) -> None:
+    """A synthetic run stopped by --duration before ``drillrig process`` can find a PSD segment of steady
+    running in it is said to be so before it is recorded, with the duration that is enough."""
+    if args.scenario != "synthetic" or args.duration is None or args.duration >= 20.0:
+        return       # the scenario settles within 8 s: 20 s always holds enough
+    import inspect
+    import math
+    import warnings
+
+    from drillrig.processing.pipeline import ProcessingOptions
+    from drillrig.processing.steady import detect_steady_window
+    from drillrig.synthetic import SyntheticScenario
+
+    steady_s = 1.0 / ProcessingOptions().resolution_hz
+    end_margin_s = inspect.signature(detect_steady_window).parameters["end_margin_s"].default
+    timeline = SyntheticScenario(hw.daq, cals, seed=args.seed, duration_s=20.0, **conditions).truth.timeline
+    enough_s = timeline.steady_start_s + steady_s + end_margin_s
+    if args.duration < enough_s:
+        warnings.warn(f"--duration {args.duration:g} s: the simulated drill is lowered at "
+                      f"{timeline.lowering_start_s:g} s and runs steady from {timeline.steady_start_s:.1f} s, and "
+                      f"`drillrig process` needs {steady_s:g} s of steady running (one PSD segment), so this run "
+                      f"will be too short to process; record --duration {math.ceil(enough_s):d} or more",
+                      stacklevel=2)
+
+
 def _check_condition(flag: str, key: str, value: float) -> float:
     from drillrig.validate import CONDITION_META_ATTRS, check_condition
 
@@ -235,6 +260,7 @@ def acquire(args) -> int:
     if args.simulate:
         conditions = dict(speed_mps=meta["speed_mps"], pressure_kpa=meta["hydraulic_pressure_kpa"],
                           depth_mm=meta["depth_mm"])
+        _warn_if_too_short_to_process(args, hw, cals, conditions)
         sim = build_simulator(args, hw, cals, duration_s=(args.duration or 3600.0) + 5.0, **conditions).start()
         address = sim.address
         meta["notes"] = (meta["notes"] + " " if meta["notes"] else "") + \
