@@ -121,3 +121,25 @@ def test_raw_export_of_a_run_without_raw_channels_says_to_drop_raw(run_path, tmp
     assert main(["export", str(sim), "--to", fmt, "--raw"]) == 2
     assert "without --raw" in capsys.readouterr().err and sorted(p.name for p in tmp_path.iterdir()) == ["sim.h5"]
     assert export_run(sim, fmt)                                         # without --raw it exports
+
+
+def test_a_run_being_recorded_exports_the_samples_all_channels_hold_so_far(tmp_path, meta):
+    from drillrig.runfile import RunWriter
+
+    live = tmp_path / "live.h5"
+    w = RunWriter(live, source="acquired", meta=meta, streaming=True)
+    try:
+        for name in ("a", "b"):
+            w.add_raw_channel(name, units="V", sample_rate_hz=10.0)
+        w.start_streaming()
+        w.append_raw_block({"a": np.arange(8.0), "b": np.arange(5.0)})   # read between two channels' appends
+        w.flush()
+        with pytest.warns(UserWarning, match=r"live\.h5: is being recorded; exported the 5 samples/channel "
+                                             r"\(0\.50 s\) it held so far"):
+            path, _ = export_run(live, "csv", raw=True)
+    finally:
+        w.close()
+    table = pd.read_csv(path)
+    assert list(table.columns) == ["time_s [s]", "a [V]", "b [V]"]
+    np.testing.assert_array_equal(table["a [V]"], np.arange(5.0))
+    np.testing.assert_allclose(table["time_s [s]"], np.arange(5) / 10.0)

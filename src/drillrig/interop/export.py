@@ -74,12 +74,20 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
         if not run.raw_channels:
             raise DrillrigError(f"{run.path}: has no /raw channels to export (source {run.source!r}); export it "
                                 f"without --raw (raw=False in Python)")
+        live = run.writer is not None        # a recording in progress: its channels grow while read
         stats = [run.raw_stats(n) for n in run.raw_channels]
-        if len({(s.sample_rate_hz, s.n_samples, s.t0_s) for s in stats}) > 1:
+        if len({(s.sample_rate_hz, s.t0_s) + (() if live else (s.n_samples,)) for s in stats}) > 1:
             raise DrillrigError(f"{run.path}: the raw channels differ in rate, length or start; export them "
                                 f"without --raw, or one by one from Python (drillrig.runfile.open_run)")
-        first = run.raw(stats[0].channel)
-        raw_table = Table("time_s", first.times(), "s", {s.channel: run.raw(s.channel).data for s in stats},
+        data = {s.channel: run.raw(s.channel).data for s in stats}
+        n = min(len(d) for d in data.values())
+        if live:
+            import warnings
+
+            warnings.warn(f"{run.path}: is being recorded; exported the {n} samples/channel "
+                          f"({n / stats[0].sample_rate_hz:.2f} s) it held so far", stacklevel=2)
+        times = stats[0].t0_s + np.arange(n) / stats[0].sample_rate_hz
+        raw_table = Table("time_s", times, "s", {k: d[:n] for k, d in data.items()},
                           {s.channel: s.units for s in stats})
     if processed is None and raw_table is None:
         raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run `drillrig process {run.path}` "

@@ -417,8 +417,12 @@ def process_in_memory(path: str | os.PathLike, command: str, *, write: bool = Fa
     """:func:`process_run` with the default options for a command that reads a raw run (``report``,
     ``compare``): a run they cannot process so is named with the way out, ``drillrig process`` with
     the options the message names, whose results the command then reads instead."""
+    from drillrig.safeio import RunBusyError
+
     try:
         return process_run(path, write=write)
+    except RunBusyError:
+        raise                 # being recorded: no option of drillrig process helps either
     except DrillrigError as e:
         from drillrig.shell import shell_command
 
