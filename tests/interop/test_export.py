@@ -143,3 +143,15 @@ def test_a_run_being_recorded_exports_the_samples_all_channels_hold_so_far(tmp_p
     assert list(table.columns) == ["time_s [s]", "a [V]", "b [V]"]
     np.testing.assert_array_equal(table["a [V]"], np.arange(5.0))
     np.testing.assert_allclose(table["time_s [s]"], np.arange(5) / 10.0)
+
+
+@pytest.mark.parametrize("fmt, names", [("csv", ["run 1.csv", "run 1_meta.csv", "run 1_psd.csv"]),
+                                        ("netcdf", ["run 1.nc"]), ("mat", ["run 1.mat"]), ("tdms", ["run 1.tdms"])])
+def test_out_naming_a_folder_writes_the_export_in_it_under_the_runs_name(run_path, tmp_path, fmt, names, capsys):
+    folder = tmp_path / "exports"
+    folder.mkdir()
+    assert main(["export", str(run_path), "--to", fmt, "--out", str(folder)]) == 0
+    assert sorted(p.name for p in folder.iterdir()) == names
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["exports"]        # nothing beside the folder
+    assert main(["export", str(run_path), "--to", fmt, "--out", str(folder)]) == 2
+    assert "exists already" in capsys.readouterr().err

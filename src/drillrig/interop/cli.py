@@ -17,7 +17,8 @@ def register(sub) -> None:
                                        "metadata and, with --raw, its raw channels, with their units.")
         p.add_argument("run", metavar="RUN.h5")
         p.add_argument("--to", required=True, choices=FORMATS, help="output format")
-        p.add_argument("--out", metavar="FILE", help="output file (default: RUN with the format's suffix)")
+        p.add_argument("--out", metavar="FILE",
+                       help="output file, or an existing folder to write it in (default: RUN with the format's suffix)")
         p.add_argument("--raw", action="store_true", help="include the raw channels as recorded")
         p.add_argument("--overwrite", action="store_true", help="replace files that exist")
         p.set_defaults(func=export)

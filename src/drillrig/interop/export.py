@@ -106,9 +106,9 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     to : {"csv", "netcdf", "mat", "tdms"}
         The format.
     out : path-like, optional
-        The output file (default: the run's name with the format's suffix, beside it).  CSV
-        writes the spectra, raw channels and metadata beside it, as ``STEM_psd.csv``,
-        ``STEM_raw.csv`` and ``STEM_meta.csv``.
+        The output file, or an existing folder to write it in (default: the run's name with the
+        format's suffix, beside it).  CSV writes the spectra, raw channels and metadata beside it,
+        as ``STEM_psd.csv``, ``STEM_raw.csv`` and ``STEM_meta.csv``.
     raw : bool
         Include the raw channels as recorded.
     overwrite : bool
@@ -121,7 +121,10 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     """
     if to not in EXPORT_FORMATS:
         raise DrillrigError(f"--to: {to!r} is not an export format; formats: {list(EXPORT_FORMATS)}")
+    default_name = Path(run_path).with_suffix(_SUFFIX[to]).name
     out = Path(out) if out is not None else Path(run_path).with_suffix(_SUFFIX[to])
+    if out.is_dir():                 # --out exports/: the file goes in it, under the run's name
+        out = out / default_name
     ex = collect(run_path, raw=raw)
     targets = _csv_targets(out, ex) if to == "csv" else {"all": out}
     for t in targets.values():
