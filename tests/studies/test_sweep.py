@@ -93,3 +93,24 @@ def test_cli_sweep_writes_run_files_whose_metrics_match_the_table(tmp_path):
         m = compute_metrics(RunData.from_run(run))
         for k in ("ru_accel_var", "opener_depth_sd_mm", "ru_peak1_hz", "pw_force_mean_n"):
             assert m[k] == row[k], k
+
+
+def test_ctrl_c_says_how_many_runs_are_kept_and_the_command_that_resumes(tmp_path, capsys, monkeypatch):
+    import drillrig.studies.study as study_module
+    from drillrig.cli import EXIT_INTERRUPTED, main
+    from drillrig.shell import shell_command
+
+    path = write_study(tmp_path, "stop", duration_s=4.0)
+    out = tmp_path / "out"
+    run_study(Study.load(path), out, workers=0, progress=False)
+    journal = out / "journal.jsonl"
+    journal.write_text(journal.read_text().splitlines(keepends=True)[0])     # one of the two runs finished
+
+    def ctrl_c(*args, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(study_module, "run_study", ctrl_c)
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "0", "--no-progress"]) == EXIT_INTERRUPTED
+    said = capsys.readouterr().out
+    assert f"interrupted: 1 of 2 runs are finished and journaled in {out}" in said
+    assert shell_command(["drillrig", "sweep", str(path), "--out", str(out)]) in said

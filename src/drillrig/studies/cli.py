@@ -35,8 +35,18 @@ def sweep(args) -> int:
     out = Path(args.out) if args.out else Path("sweeps") / study.name
     n = len(study.runs())
     print(f"study {study.name}: {n} runs ({len(study.designs)} design(s)) -> {out}")
-    res = run_study(study, out, workers=args.workers, scheduler=args.scheduler, write_runs=args.write_runs,
-                    progress=not args.no_progress)
+    try:
+        res = run_study(study, out, workers=args.workers, scheduler=args.scheduler, write_runs=args.write_runs,
+                        progress=not args.no_progress)
+    except KeyboardInterrupt:
+        from drillrig.shell import shell_command
+        from drillrig.studies.executor import Journal
+
+        keys = {r.key for r in study.runs()}
+        done = len(keys & set(Journal(out / "journal.jsonl").rows()))
+        print(f"interrupted: {done} of {n} runs are finished and journaled in {out}; resume with "
+              f"`{shell_command(['drillrig', 'sweep', args.study, '--out', str(out)])}`", flush=True)
+        raise
     print(f"{res.n_run} runs simulated now, {n - res.n_run} from the journal; {res.n_failed} failed")
     for _, row in res.table[res.table["status"] != "ok"].iterrows():
         print(f"  failed {row['run_id']}: {row['error'].splitlines()[0]}")
