@@ -46,6 +46,7 @@ def run(args) -> int:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     from drillrig.processing import ProcessingOptions, process_run
 
+    args.runs = _once_each(args.runs)
     opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
                              resolution_hz=args.resolution,
                              on_out_of_range="warn" if args.allow_out_of_range else "error")
@@ -72,6 +73,20 @@ def run(args) -> int:
             for p in write_run_figures(result, args.plot):
                 print(f"  figure: {p}")
     return 1 if failed else 0
+
+
+def _once_each(paths: list[str]) -> list[str]:
+    """Each file once (a shell glob and a name typed beside it): processing a file twice in parallel
+    would only make one of the two wait for the other's lock."""
+    import warnings
+
+    seen: dict[str, str] = {}
+    for p in paths:
+        key = os.path.normcase(os.path.realpath(p))
+        if key in seen:
+            warnings.warn(f"{p}: given more than once; processed once", stacklevel=2)
+        seen.setdefault(key, p)
+    return list(seen.values())
 
 
 def _run_batch(args, opts) -> int:
