@@ -155,3 +155,42 @@ def test_out_naming_a_folder_writes_the_export_in_it_under_the_runs_name(run_pat
     assert sorted(p.name for p in tmp_path.iterdir()) == ["exports"]        # nothing beside the folder
     assert main(["export", str(run_path), "--to", fmt, "--out", str(folder)]) == 2
     assert "exists already" in capsys.readouterr().err
+
+
+def _read_meta(fmt, path):
+    if fmt == "csv":
+        return dict(pd.read_csv(path.with_name(path.stem + "_meta.csv")).values)
+    if fmt == "netcdf":
+        return xr.open_dataset(path).attrs
+    if fmt == "mat":
+        return loadmat(path, simplify_cells=True)["meta"]
+    return dict(TdmsFile.read_metadata(path).properties)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "netcdf", "mat", "tdms"])
+def test_metadata_in_any_language_travels_in_every_format(run_path, tmp_path, fmt):
+    import h5py
+
+    run = tmp_path / "run.h5"
+    shutil.copy(run_path, run)
+    with h5py.File(run, "r+") as h:
+        h["meta"].attrs.update({"operator": "Zoë Müller", "field": "Saskatoon – plot 7", "notes": "wet, 5 °C"})
+    (path, *_) = export_run(run, fmt)
+    meta = _read_meta(fmt, path)
+    assert (meta["operator"], meta["field"], meta["notes"]) == ("Zoë Müller", "Saskatoon – plot 7", "wet, 5 °C")
+
+
+def test_a_failed_export_leaves_no_partial_file_and_keeps_the_one_it_would_replace(run_path, tmp_path, monkeypatch):
+    import drillrig.interop.export as export
+
+    (earlier,) = export_run(run_path, "mat", tmp_path / "x.mat")
+    before = earlier.read_bytes()
+
+    def fails_midway(ex, targets):
+        targets["all"].write_bytes(b"half a file")
+        raise RuntimeError("disk gone")
+
+    monkeypatch.setattr(export, "_write_mat", fails_midway)
+    with pytest.raises(RuntimeError, match="disk gone"):
+        export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
+    assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]

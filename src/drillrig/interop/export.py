@@ -133,7 +133,16 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
         if t.resolve() == Path(run_path).resolve():
             raise DrillrigError(f"{t}: is the run file itself; choose another --out")
     out.parent.mkdir(parents=True, exist_ok=True)
-    {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, targets)
+    # written under partial names and renamed when all are complete: a failed export leaves no
+    # half-written file, and an export it would have replaced (--overwrite) as it was
+    partial = {k: t.with_name(f"{t.stem}.partial{t.suffix}") for k, t in targets.items()}
+    try:
+        {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, partial)
+        for k, t in targets.items():
+            os.replace(partial[k], t)
+    finally:
+        for p in partial.values():
+            p.unlink(missing_ok=True)
     return list(targets.values())
 
 
@@ -169,7 +178,8 @@ def _write_netcdf(ex: Exported, targets: dict[str, Path]) -> None:
 
     with netcdf_file(targets["all"], "w", version=2) as nc:
         for k, v in ex.meta.items():
-            setattr(nc, k, v if isinstance(v, str) else np.float64(v))   # a Python float would be stored as float32
+            # a Python float would be stored as float32; text as UTF-8 (netCDF-3 text is bytes; xarray decodes it)
+            setattr(nc, k, v.encode("utf-8") if isinstance(v, str) else np.float64(v))
         for table, dim, prefix in ((ex.processed, "time_s", ""), (ex.psd, "frequency_hz", "psd_"),
                                    (ex.raw, "raw_time_s", "raw_")):
             if table is None:
