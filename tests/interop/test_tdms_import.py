@@ -202,3 +202,15 @@ def test_an_export_without_raw_channels_is_refused_naming_the_file_and_the_expor
     with pytest.raises(ConfigError, match=r"--group 'raw' not in the recording.*Export the run again with --raw"):
         import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="raw")
     assert not (tmp_path / "back.h5").exists()
+
+
+def test_out_naming_the_recording_itself_is_refused_even_with_overwrite(acquired, tmp_path, capsys):
+    recording = write_flexlogger_tdms(tmp_path / "field run.tdms", open_run(acquired))
+    before = recording.read_bytes()
+    with pytest.raises(DrillrigError, match=r"field run\.tdms: is the recording itself; choose another --out, "
+                                            r"e\.g\. .*field run\.h5"):
+        import_recording(recording, recording, config="daq_configs/plotdrill.yaml", meta=META, overwrite=True)
+    assert main(["import", str(recording), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
+                 "5500", "--depth", "25", "--out", str(recording), "--overwrite"]) == 2
+    assert "is the recording itself" in capsys.readouterr().err
+    assert recording.read_bytes() == before

@@ -186,6 +186,8 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
     if not src.is_file():
         raise DrillrigError(f"{src}: no such recording")
     out = Path(out)
+    if out.exists() and os.path.samefile(out, src):      # --overwrite would destroy the recording
+        raise DrillrigError(f"{out}: is the recording itself; choose another --out, e.g. {src.with_suffix('.h5')}")
     if out.exists() and not overwrite:
         raise DrillrigError(f"{out}: exists already; choose another --out or pass --overwrite")
     with reader_for(src, reader).open(src) as rec:
