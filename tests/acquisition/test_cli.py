@@ -163,3 +163,16 @@ def test_a_synthetic_run_too_short_to_process_is_said_so_before_it_is_recorded(t
         process_run(tmp_path / "r10.h5")
     t0, t1 = process_run(tmp_path / "r12.h5").window_s
     assert t1 - t0 >= 4.0
+
+
+def test_out_naming_the_scenario_played_back_is_refused_even_with_overwrite(tmp_path, repo):
+    import shutil
+
+    scenario = tmp_path / "field.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", scenario)
+    before = scenario.read_bytes()
+    p = _drillrig("acquire", "--config", str(CONFIG), "--simulate", "--fast", "--scenario", str(scenario),
+                  "--out", str(scenario), "--overwrite", "--quiet", stdin=subprocess.DEVNULL)
+    assert p.returncode == 2 and "Traceback" not in p.stderr and "internal error" not in p.stderr
+    assert f"{scenario}: is the run --scenario reads" in p.stderr
+    assert scenario.read_bytes() == before

@@ -115,3 +115,16 @@ def test_a_run_simulated_without_analysis_says_so_to_compare_and_process(tmp_pat
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert "simulated with --no-analysis" in err and "simulate it again without --no-analysis" in err, argv
+
+
+def test_out_naming_the_run_like_reads_is_refused_even_with_overwrite(tmp_path, repo, capsys):
+    import shutil
+
+    measured = tmp_path / "measured.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", measured)
+    before = measured.read_bytes()
+    for extra in ([], ["--overwrite"]):
+        assert main(["simulate", "--like", str(measured), "--out", str(measured), *extra]) == 2
+        assert (f"{measured}: is the run --like reads: writing the new run there would destroy it, --overwrite "
+                f"or not. Give another --out.") in capsys.readouterr().err
+    assert measured.read_bytes() == before                   # the measurement, raw data and all, as it was

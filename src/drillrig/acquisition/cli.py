@@ -254,7 +254,8 @@ def acquire(args) -> int:
     if args.simulate:
         _conditions_from_scenario(args)
     meta = collect_metadata(args)
-    out = check_new_run_path(args.out, overwrite=args.overwrite)
+    out = check_new_run_path(args.out, overwrite=args.overwrite,
+                             reads={"--scenario": args.scenario if args.simulate else None})
     sim = None
     address = args.simdaq
     if args.simulate:

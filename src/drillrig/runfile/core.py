@@ -154,11 +154,13 @@ def _check_meta(path, meta: Mapping[str, Any]) -> None:
     check_run_conditions(meta, str(path), exc=RunFileError)
 
 
-def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> Path:
+def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False,
+                       reads: Mapping[str, str | os.PathLike | None] | None = None) -> Path:
     """Check that a run file can be created at ``path`` before anything is recorded.
 
     The directory must exist; ``path`` must not be a symbolic link (drillrig never writes
-    through one, dangling or not) nor a directory, and may exist only with ``overwrite``.
+    through one, dangling or not) nor a directory, and may exist only with ``overwrite``, and
+    never be one of the files the command reads (``reads``).
 
     Parameters
     ----------
@@ -166,6 +168,8 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
         Where the run file is to be created.
     overwrite : bool
         An existing file may be replaced.
+    reads : mapping of str to path-like, optional
+        What the command reads (its option, e.g. ``"--like"``) -> the file, None where not given.
 
     Returns
     -------
@@ -187,6 +191,10 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
                            f"({shell_command(['mkdir', '-p', str(parent)])})")
     if path.is_dir():
         raise RunFileError(f"{path}: is a directory; give a file name such as {path / 'run.h5'}")
+    for option, source in (reads or {}).items():
+        if source is not None and path.exists() and Path(source).is_file() and os.path.samefile(path, source):
+            raise RunFileError(f"{path}: is the run {option} reads: writing the new run there would destroy it, "
+                               f"--overwrite or not. Give another --out.")
     if path.exists() and not overwrite:
         raise RunFileError(f"{path}: exists already; choose another name or pass overwrite (--overwrite)")
     if not os.access(parent, os.W_OK):

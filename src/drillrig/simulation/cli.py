@@ -99,9 +99,11 @@ def _steady_duration_s(run) -> float | None:
 
 
 def run(args) -> int:
+    from drillrig.runfile import check_new_run_path
     from drillrig.simulation.api import simulate
     from drillrig.simulation.parameters import Parameters, parse_override
 
+    check_new_run_path(args.out, overwrite=args.overwrite, reads={"--like": args.like})
     cond = conditions_from_args(args)
     params = Parameters.load(args.params)
     overrides = dict(parse_override(s) for s in args.sets)
