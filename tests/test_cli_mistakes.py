@@ -187,8 +187,21 @@ def _cases(f, repo):
         "sweep missing study": (["sweep", str(f["dir"] / "missing.yaml")], "missing.yaml"),
         "sweep study typo": (["sweep", str(f["bad_study"])], "did you mean 'pressure_kpa'"),
         "sweep workers -1": (["sweep", str(f["bad_study"]), "--workers", "-1"], "--workers"),
+        "compare json onto a run": (["compare", str(f["good"]), str(f["good"]), "--json", str(f["good"])],
+                                    r"--json .*good\.h5: is an HDF5 file \(a run file\?\).*e\.g\. .*good\.json"),
+        "calibrate out onto a run": (["calibrate", str(f["good"]), "--out", str(f["good"])],
+                                     r"--out .*good\.h5: is an HDF5 file.*e\.g\. .*good\.yaml"),
+        "diagnose json onto a run": (["diagnose", str(f["good"]), "--json", str(f["good"])],
+                                     r"--json .*good\.h5: is an HDF5 file"),
+        "compare json onto a folder": (["compare", str(f["good"]), str(f["good"]), "--json", str(f["dir"])],
+                                       r"--json .*: is a folder; give a file name such as .*out\.json"),
         "report missing run": (["report", str(f["dir"] / "missing.h5")], "no such file"),
-        "report out onto a file": (["report", str(f["good"]), "--out", str(f["a_file"])], "a_file"),
+        "report out onto a file": (["report", str(f["good"]), "--out", str(f["a_file"])],
+                                   "a_file: is a file, and a report is a folder"),
+        "process plot onto a file": (["process", str(f["good"]), "--plot", str(f["a_file"])],
+                                     r"--plot .*a_file: is a file, and --plot names a folder"),
+        "compare report onto a file": (["compare", str(f["good"]), str(f["good"]), "--report", str(f["a_file"])],
+                                       r"--report .*a_file: is a file"),
     }
 
 

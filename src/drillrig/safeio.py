@@ -446,3 +446,42 @@ def _unlock(fd: int) -> None:
     import fcntl
 
     fcntl.flock(fd, fcntl.LOCK_UN)
+
+
+def check_text_output(path: str | os.PathLike, option: str, suffix: str = ".json") -> Path:
+    """``path`` may take a text output (JSON, YAML) of ``option``: not a folder, and never an HDF5
+    file (a run given by mistake, e.g. ``--json run42.h5``: its raw data would be overwritten).
+    Called before the work, so that hours of fitting are not lost at the end."""
+    from drillrig.h5superblock import SIGNATURE
+
+    path = Path(path)
+    if path.is_dir():
+        raise RunFileError(f"{option} {path}: is a folder; give a file name such as {path / ('out' + suffix)}")
+    if path.is_file():
+        try:
+            with open(path, "rb") as fh:
+                head = fh.read(len(SIGNATURE))
+        except OSError:
+            head = b""
+        if head == SIGNATURE:
+            raise RunFileError(f"{option} {path}: is an HDF5 file (a run file?), which this text output would "
+                               f"replace, raw data and all; give another name, e.g. {path.with_suffix(suffix)}")
+    return path
+
+
+def write_text_output(path: str | os.PathLike, text: str, option: str, suffix: str = ".json") -> Path:
+    """Write ``text`` to ``path`` (its folder made) after :func:`check_text_output`."""
+    path = check_text_output(path, option, suffix)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def check_output_folder(path: str | os.PathLike, option: str) -> Path:
+    """``path`` may take a folder of outputs (figures, a report): a folder or nothing yet, not a file.
+    Called before the work, which would otherwise end in "File exists"."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise RunFileError(f"{option} {path}: is a file, and {option} names a folder to write figures in; give "
+                           f"a folder, new or existing (e.g. {path.with_suffix('')}_figures)")
+    return path

@@ -258,12 +258,11 @@ class Calibration:
 
     def write(self, path: str | os.PathLike) -> Path:
         """A parameter-set YAML with the fitted values and, as a comment header, the whole record."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        from drillrig.safeio import write_text_output
+
         header = ["drillrig calibrated parameter set (drillrig calibrate)", ""] + self.table().splitlines()
         text = "".join(f"# {line}".rstrip() + "\n" for line in header) + "\n" + self.parameter_set().to_yaml()
-        path.write_text(text)
-        return path
+        return write_text_output(path, text, "--out", ".yaml")
 
     def table(self) -> str:
         unc = self.uncertainty
@@ -301,10 +300,10 @@ class Calibration:
                        "n_iterations": self.n_iterations, "wall_s": self.wall_s, "failures": self.failures})
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_text_output
+
+        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
+                                 "--json")
 
 
 def _num(v: float) -> str:

@@ -80,6 +80,13 @@ def run_compare(args) -> int:
 
     if not args.band[0] < args.band[1]:
         raise DrillrigError(f"--band LO_HZ HI_HZ: expected LO < HI, got {args.band[0]:g} {args.band[1]:g}")
+    from drillrig.safeio import check_output_folder, check_text_output
+
+    if args.json:
+        check_text_output(args.json, "--json")
+    for option, folder in (("--plot", args.plot), ("--report", args.report)):
+        if folder:
+            check_output_folder(folder, option)
     if args.reference:
         from drillrig.reference.cli import run as run_reference
 

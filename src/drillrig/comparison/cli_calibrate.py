@@ -50,9 +50,13 @@ def model_kwargs(args) -> dict:
 def run_calibrate(args) -> int:
     from drillrig.comparison.calibrate import calibrate
     from drillrig.errors import DrillrigError
+    from drillrig.safeio import check_text_output
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
 
+    for option, value, suffix in (("--out", args.out, ".yaml"), ("--json", args.json, ".json")):
+        if value:
+            check_text_output(value, option, suffix)
     base = Parameters.load(args.parameter_set)
     names = [n for item in args.params for n in item.split(",") if n] if args.params else None
     if args.list_priors:

@@ -26,7 +26,12 @@ def run_diagnose(args) -> int:
     from drillrig.comparison.cli import parse_effect_spec
     from drillrig.comparison.diagnose import diagnose
     from drillrig.errors import DrillrigError
+    from drillrig.safeio import check_output_folder, check_text_output
 
+    if args.json:
+        check_text_output(args.json, "--json")
+    if args.report:
+        check_output_folder(args.report, "--report")
     if args.jobs is not None:
         if args.workers is not None:
             raise DrillrigError("give --workers only (--jobs is its old name)")

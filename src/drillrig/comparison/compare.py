@@ -650,10 +650,10 @@ class Comparison:
                    warnings=list(d.get("warnings", [])), signals_left_out=list(d.get("signals_left_out", [])))
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_text_output
+
+        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
+                                 "--json")
 
     @classmethod
     def read_json(cls, path: str | os.PathLike) -> Comparison:

@@ -540,10 +540,10 @@ class Diagnosis:
         })
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_text_output
+
+        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
+                                 "--json")
 
     def write_report(self, directory: str | os.PathLike) -> Path:
         from drillrig.comparison.report_diagnose import write_report

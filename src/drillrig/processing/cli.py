@@ -47,6 +47,10 @@ def run(args) -> int:
     from drillrig.processing import ProcessingOptions, process_run
 
     args.runs = _once_each(args.runs)
+    if args.plot:
+        from drillrig.safeio import check_output_folder
+
+        check_output_folder(args.plot, "--plot")
     opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
                              resolution_hz=args.resolution,
                              on_out_of_range="warn" if args.allow_out_of_range else "error")

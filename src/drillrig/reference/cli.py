@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-from pathlib import Path
 
 from drillrig.errors import DrillrigError
 
@@ -106,9 +105,10 @@ def run(args) -> int:
         data = first.to_json() if len(comparisons) == 1 else \
             {"schema": "drillrig.reference_comparisons", "version": 1,
              "models": {lab: c.to_json() for lab, c in comparisons.items()}}
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False))
-        print(f"\nJSON: {args.json}")
+        from drillrig.safeio import write_text_output
+
+        path = write_text_output(args.json, json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False), "--json")
+        print(f"\nJSON: {path}")
     if args.report:
         diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None
         description = models_description(models_file) if models_file is not None else ""
