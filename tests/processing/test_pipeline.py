@@ -286,7 +286,8 @@ def test_wrong_schema(run_copy):
 def test_missing_channel(run_copy):
     with h5py.File(run_copy, "r+") as h:
         del h["raw/pot_ru_link"]
-    _unchanged_after(run_copy, RunFileError, "pot_ru_link")
+    _unchanged_after(run_copy, RunFileError, r"required raw channel\(s\) \['pot_ru_link'\] missing.*DAQ config "
+                                             r"\(.*/meta/daq_config\) lists them.*Restore it from a copy")
 
 
 def test_calibration_out_of_range(run_copy):

@@ -144,7 +144,12 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
     """Check every raw channel against its calibration table (``tables``: channel -> table); the
     conversion itself runs channel by channel in :func:`_decimate` (:func:`_calibrated_channel`), so
     memory holds one full-rate channel at a time.  Returns the raw sample rate (Hz)."""
-    run.require_raw([c.name for c in cfg.channels])
+    try:
+        run.require_raw([c.name for c in cfg.channels])
+    except RunFileError as e:
+        raise RunFileError(f"{e}. The run's DAQ config ({cfg.source}) lists them and processing needs every one: "
+                           f"the file is incomplete (written by another tool, or edited since it was recorded). "
+                           f"Restore it from a copy, or import the recording again (drillrig import)") from None
     channel_stats = {c.name: run.raw_stats(c.name) for c in cfg.channels}
     check_equal_lengths({k: s.n_samples for k, s in channel_stats.items()}, str(run.path), exc=RunFileError)
     rate_hz = None
