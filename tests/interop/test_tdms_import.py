@@ -199,7 +199,8 @@ def test_an_export_without_raw_channels_is_refused_naming_the_file_and_the_expor
                                               r"channel\(s\) .*not found: the recording holds only the groups of "
                                               r"`drillrig export` without --raw .*Export the run again with --raw"):
             import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group=group)
-    with pytest.raises(ConfigError, match=r"--group 'raw' not in the recording.*Export the run again with --raw"):
+    with pytest.raises(ConfigError, match=r"--group 'raw' not in the recording.*Export the run again with --raw.*"
+                                          r"a simulated run has none: `drillrig simulate --fieldlike`"):
         import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="raw")
     assert not (tmp_path / "back.h5").exists()
 

@@ -271,6 +271,15 @@ def test_one_unreadable_file_does_not_stop_the_others(run_copy, tmp_path, capsys
     assert f"{locked}: error: {locked}: Permission denied" in out and "steady window" in out
 
 
+def test_a_simulated_run_is_said_to_be_processed_already_with_what_to_do_with_it(tmp_path):
+    from drillrig.simulation import Conditions, simulate
+
+    sim = simulate(Conditions(2.2, 5500.0, 25.0, 6.0, 1)).write(tmp_path / "sim.h5")
+    _unchanged_after(sim, RunFileError, r"sim\.h5: has no /raw channels to process \(source 'simulated'\)\. A "
+                                        r"simulated run holds its /processed and /analysis already: compare, report "
+                                        r"or export it as it is, or simulate it with --fieldlike")
+
+
 def test_corrupt_file(tmp_path):
     bad = tmp_path / "corrupt.h5"
     bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)

@@ -86,7 +86,8 @@ def reader_for(path: str | os.PathLike, name: str | None = None):
 _EXPORTED_WITHOUT_RAW = {"processed", "psd"}
 _NO_RAW_GROUP = ("the recording holds only the groups of `drillrig export` without --raw (processed, psd): calibrated "
                  "signals in SI units, and import takes the raw channels. Export the run again with --raw "
-                 "(raw=True in Python) and import its raw group (--group raw).")
+                 "(raw=True in Python) and import its raw group (--group raw); a simulated run has none: "
+                 "`drillrig simulate --fieldlike` writes one with raw channels.")
 
 
 def match_channels(recorded: list[RecordedChannel], cfg, channel_map: Mapping[str, str] | None = None, *,

@@ -389,7 +389,9 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     if not run.raw_channels:
         if run.simulated_without_analysis:
             raise RunFileError(f"{run.path}: nothing to process: {NO_ANALYSIS_ADVICE}")
-        raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r})")
+        done = (" A simulated run holds its /processed and /analysis already: compare, report or export it as it "
+                "is, or simulate it with --fieldlike for a raw run to process." if run.source == "simulated" else "")
+        raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r}).{done}")
     cfg = DaqConfig.from_run(run)
     chain = _Chain()
     rate_hz = _calibrate(chain, run, cfg, CalibrationSet.from_run(run),
