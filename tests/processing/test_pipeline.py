@@ -269,6 +269,7 @@ def test_one_unreadable_file_does_not_stop_the_others(run_copy, tmp_path, capsys
     assert cli_main(["process", str(locked), str(run_copy)]) == 1
     out = capsys.readouterr().out
     assert f"{locked}: error: {locked}: Permission denied" in out and "steady window" in out
+    assert out.rstrip().endswith("processed 1 of 2 files, 1 failed")          # as with --workers
 
 
 def test_a_simulated_run_is_said_to_be_processed_already_with_what_to_do_with_it(tmp_path):

@@ -76,7 +76,13 @@ def run(args) -> int:
 
             for p in write_run_figures(result, args.plot):
                 print(f"  figure: {p}")
+    if len(args.runs) > 1:         # as the batch ends (--workers): the count a long listing scrolls away
+        print(_count_line(len(args.runs), failed))
     return 1 if failed else 0
+
+
+def _count_line(n: int, failed: int) -> str:
+    return f"processed {n - failed} of {n} files" + (f", {failed} failed" if failed else "")
 
 
 def _once_each(paths: list[str]) -> list[str]:
@@ -106,7 +112,7 @@ def _run_batch(args, opts) -> int:
         else:
             print(f"{row['path']}: error: {row['error']}")
     failed = sum(r["status"] != "ok" for r in rows)
-    print(f"processed {len(rows) - failed} of {len(rows)} files" + (f", {failed} failed" if failed else ""))
+    print(_count_line(len(rows), failed))
     return 1 if failed else 0
 
 
