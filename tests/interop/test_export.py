@@ -14,6 +14,7 @@ from drillrig.errors import DrillrigError
 from drillrig.interop.export import export_run
 from drillrig.processing import process_run
 from drillrig.runfile import Spectrum, open_run
+from drillrig.shell import shell_command
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +102,11 @@ def test_export_refuses_to_overwrite_and_a_raw_run_needs_processing_or_raw(repo,
     shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", raw_only)
     with pytest.raises(DrillrigError, match="no /processed yet.*drillrig process"):
         export_run(raw_only, "csv")
+    spaced = tmp_path / "raw run.h5"
+    shutil.copy(raw_only, spaced)
+    with pytest.raises(DrillrigError) as refused:           # the command it names pastes into a shell
+        export_run(spaced, "csv")
+    assert f"`{shell_command(['drillrig', 'process', str(spaced)])}` first" in str(refused.value)
     path, meta = export_run(raw_only, "csv", raw=True)
     assert (path, meta) == (tmp_path / "raw.csv", tmp_path / "raw_meta.csv")
     assert pd.read_csv(path).shape == (60000, 18)

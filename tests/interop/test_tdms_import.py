@@ -215,3 +215,13 @@ def test_out_naming_the_recording_itself_is_refused_even_with_overwrite(acquired
                  "5500", "--depth", "25", "--out", str(recording), "--overwrite"]) == 2
     assert "is the recording itself" in capsys.readouterr().err
     assert recording.read_bytes() == before
+
+
+def test_the_next_command_after_import_pastes_into_a_shell_with_a_space_in_the_path(acquired, tmp_path, capsys):
+    from drillrig.shell import shell_command
+
+    recording = write_flexlogger_tdms(tmp_path / "rec.tdms", open_run(acquired))
+    out = tmp_path / "field run 7.h5"
+    assert main(["import", str(recording), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
+                 "5500", "--depth", "25", "--out", str(out)]) == 0
+    assert f"next: {shell_command(['drillrig', 'process', str(out)])}" in capsys.readouterr().err

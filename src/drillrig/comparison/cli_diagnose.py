@@ -109,10 +109,14 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
     if args.report:
         print(f"report: {write_diagnosis_report(args.report, d.to_json())}")
     if d.selected:
-        spec = " ".join(f"--effect {n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items()) for n, p in d.selected)
-        print(f"\nnext: drillrig compare --reference {args.reference} --parameter-set "
-              f"{args.calibration or args.parameter_set or 'sim/plotdrill.yaml'} {spec}  (the effects alone; a "
-              f"models file also carries the baseline refit, the JSON's baseline_values)")
+        from drillrig.shell import shell_command
+
+        argv = ["drillrig", "compare", "--reference", str(args.reference), "--parameter-set",
+                str(args.calibration or args.parameter_set or "sim/plotdrill.yaml")]
+        for n, p in d.selected:
+            argv += ["--effect", f"{n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items())]
+        print(f"\nnext: {shell_command(argv)}  (the effects alone; a models file also carries the baseline refit, "
+              f"the JSON's baseline_values)")
     return 0
 
 

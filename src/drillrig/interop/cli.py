@@ -72,5 +72,8 @@ def import_(args) -> int:
             "notes": args.notes, **({"run_id": args.run_id} if args.run_id else {})}
     out = import_recording(args.recording, args.out, config=args.config, meta=meta, calibrations=args.calibrations,
                            reader=args.reader, channel_map=mapping, group=args.group, overwrite=args.overwrite)
-    print(f"import: wrote {out} (source imported); next: drillrig process {out}", file=sys.stderr)
+    from drillrig.shell import shell_command
+
+    print(f"import: wrote {out} (source imported); next: {shell_command(['drillrig', 'process', str(out)])}",
+          file=sys.stderr)
     return 0

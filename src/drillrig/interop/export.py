@@ -90,7 +90,10 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
         raw_table = Table("time_s", times, "s", {k: d[:n] for k, d in data.items()},
                           {s.channel: s.units for s in stats})
     if processed is None and raw_table is None:
-        raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run `drillrig process {run.path}` "
+        from drillrig.shell import shell_command
+
+        raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run "
+                            f"`{shell_command(['drillrig', 'process', str(run.path)])}` "
                             f"first, or export the raw channels with --raw")
     return Exported(meta, processed, psd, raw_table)
 
