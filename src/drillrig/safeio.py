@@ -464,8 +464,8 @@ def check_text_output(path: str | os.PathLike, option: str, suffix: str = ".json
         except OSError:
             head = b""
         if head == SIGNATURE:
-            raise RunFileError(f"{option} {path}: is an HDF5 file (a run file?), which this text output would "
-                               f"replace, raw data and all; give another name, e.g. {path.with_suffix(suffix)}")
+            raise RunFileError(f"{option} {path}: is an HDF5 file (a run file?), which this output would replace, "
+                               f"raw data and all; give another name, e.g. {path.with_suffix(suffix)}")
     return path
 
 

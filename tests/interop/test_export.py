@@ -200,3 +200,14 @@ def test_a_failed_export_leaves_no_partial_file_and_keeps_the_one_it_would_repla
     with pytest.raises(RuntimeError, match="disk gone"):
         export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
     assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]
+
+
+@pytest.mark.parametrize("fmt, suffix", [("csv", ".csv"), ("netcdf", ".nc"), ("mat", ".mat"), ("tdms", ".tdms")])
+def test_out_naming_another_run_file_is_refused_even_with_overwrite(run_path, tmp_path, fmt, suffix):
+    other = tmp_path / "other run.h5"
+    shutil.copy(run_path, other)
+    before = other.read_bytes()
+    with pytest.raises(DrillrigError, match=rf"--out .*other run\.h5: is an HDF5 file \(a run file\?\), which this "
+                                            rf"output would replace, raw data and all; .*other run\{suffix}"):
+        export_run(run_path, fmt, other, overwrite=True)
+    assert other.read_bytes() == before

@@ -130,7 +130,10 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
         out = out / default_name
     ex = collect(run_path, raw=raw)
     targets = _csv_targets(out, ex) if to == "csv" else {"all": out}
+    from drillrig.safeio import check_text_output
+
     for t in targets.values():
+        check_text_output(t, "--out", _SUFFIX[to])      # none of these formats is HDF5: never over a run
         if t.exists() and not overwrite:
             raise DrillrigError(f"{t}: exists already; choose another --out or pass --overwrite")
         if t.resolve() == Path(run_path).resolve():
