@@ -304,7 +304,8 @@ def test_calibration_out_of_range(run_copy):
     with h5py.File(run_copy, "r+") as h:
         d = h["raw/ru_accel_z"]
         d[1000:1010] = 4.9  # beyond the CXL25GP1's 0.5-4.5 V output
-    _unchanged_after(run_copy, CalibrationError, r"channel ru_accel_z .*10 of .*outside the valid range")
+    _unchanged_after(run_copy, CalibrationError, rf"channel ru_accel_z of {re.escape(str(run_copy))} "
+                                                 r"\(calibration .*10 of .*outside the valid range")
     # flagged instead of fatal when asked, and the run is then processed
     with pytest.warns(UserWarning, match="ru_accel_z"):
         process_run(run_copy, on_out_of_range="warn")

@@ -174,10 +174,11 @@ def _calibrated_channel(run, channel: str, table: Calibration, on_out_of_range: 
                         plan: filters.DecimationDesign) -> np.ndarray:
     """``/raw/<channel>`` in engineering units at the output rate of ``plan`` (as :data:`CALIBRATE_METHOD`)."""
     raw = run.raw(channel, dtype=None).data          # float32 as stored; decimate converts it to float64 (exactly)
+    named = f"{channel} of {run.path}"               # a message (or warning) says which file too
     if table.form != "linear":
-        return filters.decimate(table.apply(raw, channel=channel, on_out_of_range=on_out_of_range),
+        return filters.decimate(table.apply(raw, channel=named, on_out_of_range=on_out_of_range),
                                 plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
-    table.check(raw, channel=channel, on_out_of_range=on_out_of_range)
+    table.check(raw, channel=named, on_out_of_range=on_out_of_range)
     y = filters.decimate(raw, plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
     return table.apply_filtered(y, plan.dc_gain)
 
