@@ -281,6 +281,17 @@ def test_a_simulated_run_is_said_to_be_processed_already_with_what_to_do_with_it
                                         r"or export it as it is, or simulate it with --fieldlike")
 
 
+def test_a_kernels_error_is_given_the_runs_name_and_keeps_its_type(run_copy, monkeypatch):
+    import drillrig.processing.pipeline as pipeline
+    from drillrig.processing.filters import DecimationError
+
+    def refuses(*args, **kwargs):                  # the kernels take arrays and know no file
+        raise DecimationError("decimate: x has no samples.")
+
+    monkeypatch.setattr(pipeline.filters, "decimate", refuses)
+    _unchanged_after(run_copy, DecimationError, "^" + re.escape(f"{run_copy}: decimate: x has no samples.") + "$")
+
+
 def test_corrupt_file(tmp_path):
     bad = tmp_path / "corrupt.h5"
     bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)

@@ -384,6 +384,17 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     """
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
+    try:
+        return _process(run, opts, write)
+    except DrillrigError as e:
+        if str(run.path) in str(e):
+            raise
+        # a kernel's message (decimation, linkage, gravity) knows no file: every error names the run
+        raise type(e)(f"{run.path}: {e}") from e
+
+
+def _process(run, opts: ProcessingOptions, write: bool) -> ProcessingResult:
+    """:func:`process_run` on an opened run."""
     run.require_not_being_written()
     if write:
         require_writable(run.path)
