@@ -116,3 +116,19 @@ def test_sim_without_a_sim_dir_leaves_no_simulations_behind(tmp_path, rng, capsy
     assert main(["compare", str(meas), "--sim", "--seeds", "1", "--workers", "1", "--signals", "ru_accel_z"]) == 0
     assert "(removed when done; --sim-dir DIR keeps them)" in capsys.readouterr().out
     assert list(scratch.iterdir()) == []
+
+
+def test_spectra_on_different_axes_are_told_apart_by_their_files(tmp_path, rng, capsys):
+    x = realisation(rng)
+    fine = write_run(tmp_path / "fine.h5", x, "run42")
+    coarse = tmp_path / "coarse.h5"                   # a copy of the run processed at another resolution
+    with RunWriter(coarse, source="simulated", meta={"run_id": "run42", "speed_mps": 2.2,
+                                                     "hydraulic_pressure_kpa": 5500.0, "depth_mm": 50.0}):
+        pass
+    f, p = welch(x)
+    write_results(coarse, processed={SIG: (x, {"units": "m/s^2"})}, processed_attrs={"t_start": 12.0, "t_end": 72.0},
+                  analysis=[Spectrum(f[::2], {SIG: p[::2]}, {SIG: "m/s^2"}, 0.5, 0.5, "hann", N_SEGMENTS, "run42")])
+    assert main(["compare", str(fine), str(coarse)]) == 2
+    err = capsys.readouterr().err
+    assert f"{coarse}: its spectrum is on another frequency axis (resolution 0.5 Hz" in err
+    assert f"than {fine} (0.25 Hz" in err and "same --resolution" in err

@@ -203,11 +203,15 @@ def _common_axis(sources: list[LoadedSpectrum]) -> np.ndarray:
     axes = [s.spectrum.frequency_hz for s in sources]
     n = min(a.size for a in axes)
     ref = axes[0][:n]
+
+    def named(x: LoadedSpectrum) -> str:      # the file first: copies of one run share its run id
+        return x.path or repr(x.spectrum.run_id)
+
     for s, a in zip(sources, axes):
         if not np.allclose(a[:n], ref, rtol=1e-9, atol=1e-9):
             raise DrillrigError(
-                f"spectrum {s.spectrum.run_id or s.path!r} is on another frequency axis "
-                f"(resolution {s.spectrum.resolution_hz} Hz, {a.size} bins) than {sources[0].spectrum.run_id!r} "
+                f"{named(s)}: its spectrum is on another frequency axis "
+                f"(resolution {s.spectrum.resolution_hz} Hz, {a.size} bins) than {named(sources[0])} "
                 f"({sources[0].spectrum.resolution_hz} Hz, {axes[0].size} bins); "
                 f"process both with the same --resolution")
     return ref
