@@ -168,6 +168,16 @@ def _cases(f, repo):
         "acquire flush interval 5": ([*acq, *META, "--flush-interval", "5", "--out", new], "flush_interval_s"),
         "acquire unknown scenario": ([*acq, *META, "--scenario", "nosuch", "--out", new], "scenario 'nosuch'"),
         "simdaq unknown scenario": (["simdaq", "serve", "--config", cfg, "--scenario", "nosuch"], "scenario 'nosuch'"),
+        # a run file given where a YAML file belongs
+        "acquire config a run": ([*acq[:2], str(f["good"]), *acq[3:], *META, "--out", new],
+                                 r"good\.h5: is an HDF5 file \(a run file\?\), not a DAQ config \(YAML text\)"),
+        "simulate params a run": (["simulate", *META, "--params", str(f["good"]), "--out", new],
+                                  r"good\.h5: is an HDF5 file .*not a parameter set"),
+        "sweep a run": (["sweep", str(f["good"])], r"good\.h5: is an HDF5 file .*not a study"),
+        "sweep out onto a file": (["sweep", "sim/studies/quick_look.yaml", "--out", str(f["a_file"]), "--workers", "0"],
+                                  r"--out .*a_file: is a file, and --out names a folder to write the study's results"),
+        "compare reference a run": (["compare", "--reference", str(f["good"])], r"good\.h5: is an HDF5 file .*not a "
+                                                                                r"reference"),
         # compare, diagnose, sweep, report
         "compare missing sim": (["compare", str(f["good"]), str(f["dir"] / "missing.h5")],
                                 "no such file|run `drillrig process"),

@@ -60,3 +60,20 @@ def test_seeds_are_a_count_as_on_the_command_line_or_the_seeds_themselves():
     for bad in (0, -2, 2.5, [1.5], [-1], ["x"], "12", []):
         with pytest.raises(ConfigError, match="seeds: expected a count of seeds"):
             as_seeds(bad, "seeds")
+
+
+def test_a_file_that_is_not_text_is_named_as_what_it_is_not_a_decoding_error(tmp_path):
+    from drillrig.errors import ConfigError
+    from drillrig.validate import read_text
+
+    run = tmp_path / "run42.h5"
+    run.write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(64))
+    with pytest.raises(ConfigError, match=r"run42\.h5: is an HDF5 file \(a run file\?\), not a study \(YAML text\); "
+                                          r"give the study file"):
+        read_text(run, "study")
+    latin1 = tmp_path / "old.yaml"
+    latin1.write_bytes("name: über".encode("latin-1"))
+    with pytest.raises(ConfigError, match=r"old\.yaml: is not UTF-8 text \(byte 6 is 0xfc\), not a DAQ config"):
+        read_text(latin1, "DAQ config")
+    (tmp_path / "good.yaml").write_text("name: über", encoding="utf-8")
+    assert read_text(tmp_path / "good.yaml", "study") == "name: über"

@@ -477,11 +477,11 @@ def write_text_output(path: str | os.PathLike, text: str, option: str, suffix: s
     return path
 
 
-def check_output_folder(path: str | os.PathLike, option: str) -> Path:
-    """``path`` may take a folder of outputs (figures, a report): a folder or nothing yet, not a file.
-    Called before the work, which would otherwise end in "File exists"."""
+def check_output_folder(path: str | os.PathLike, option: str, what: str = "figures") -> Path:
+    """``path`` may take a folder of outputs (``what``: figures, a report, results): a folder or
+    nothing yet, not a file.  Called before the work, which would otherwise end in "File exists"."""
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise RunFileError(f"{option} {path}: is a file, and {option} names a folder to write figures in; give "
-                           f"a folder, new or existing (e.g. {path.with_suffix('')}_figures)")
+        raise RunFileError(f"{option} {path}: is a file, and {option} names a folder to write {what} in; give "
+                           f"a folder, new or existing (e.g. {path.with_suffix('')}_{what.split()[-1]})")
     return path

@@ -216,13 +216,19 @@ def normalise_units(u: str) -> str:
 
 
 def read_text(path, what: str, exc=ConfigError) -> str:
-    """The text of ``path``; an unreadable file raises ``exc`` naming it and what it was for."""
+    """The UTF-8 text of ``path``; an unreadable file, or one that is not text (a run file given for
+    a YAML file), raises ``exc`` naming it and what it was for."""
     from pathlib import Path
 
     try:
-        return Path(path).read_text()
+        return Path(path).read_text(encoding="utf-8")
     except OSError as e:
         raise exc(f"{path}: cannot read {what}: {e}") from None
+    except UnicodeDecodeError as e:
+        with open(path, "rb") as fh:
+            hdf5 = fh.read(8) == b"\x89HDF\r\n\x1a\n"
+        kind = "an HDF5 file (a run file?)" if hdf5 else f"not UTF-8 text (byte {e.start} is {e.object[e.start]:#04x})"
+        raise exc(f"{path}: is {kind}, not a {what} (YAML text); give the {what} file") from None
 
 
 def safe_load_yaml(text: str) -> Any:

@@ -84,9 +84,9 @@ def run_compare(args) -> int:
 
     if args.json:
         check_text_output(args.json, "--json")
-    for option, folder in (("--plot", args.plot), ("--report", args.report)):
+    for option, folder, what in (("--plot", args.plot, "figures"), ("--report", args.report, "a report")):
         if folder:
-            check_output_folder(folder, option)
+            check_output_folder(folder, option, what)
     if args.reference:
         from drillrig.reference.cli import run as run_reference
 

@@ -31,7 +31,7 @@ def run_diagnose(args) -> int:
     if args.json:
         check_text_output(args.json, "--json")
     if args.report:
-        check_output_folder(args.report, "--report")
+        check_output_folder(args.report, "--report", "a report")
     if args.jobs is not None:
         if args.workers is not None:
             raise DrillrigError("give --workers only (--jobs is its old name)")

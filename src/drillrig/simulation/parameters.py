@@ -22,6 +22,7 @@ from drillrig.validate import (
     check_choice,
     check_number,
     did_you_mean,
+    read_text,
     reject_unknown_keys,
     require_keys,
     safe_load_yaml,
@@ -115,10 +116,7 @@ class Parameters:
         """
         path = (resources.resolve(path, base_dir=base_dir, what="parameter set") if path is not None
                 else DEFAULT_PARAMETER_FILE)
-        try:
-            text = path.read_text()
-        except OSError as e:
-            raise ConfigError(f"{path}: cannot read parameter set ({e})") from None
+        text = read_text(path, "parameter set")
         try:
             tree = safe_load_yaml(text)
         except yaml.YAMLError as e:

@@ -69,9 +69,12 @@ class Design:
         import yaml
 
         path = resolve(path, what="design file")
+        from drillrig.validate import read_text
+
+        text = read_text(path, "design file")
         try:
-            tree = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as e:
+            tree = yaml.safe_load(text)
+        except yaml.YAMLError as e:
             raise ConfigError(f"{path}: cannot read design file ({e})") from None
         where = str(path)
         require_keys(tree, ["name", "description"], where)

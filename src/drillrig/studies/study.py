@@ -50,7 +50,14 @@ from drillrig.simulation.effects import SWITCHES, get_effect
 from drillrig.simulation.parameters import DEFAULT_PARAMETER_FILE, SCHEMA, Parameters
 from drillrig.studies.designs import Design
 from drillrig.studies.metrics import METRICS
-from drillrig.validate import CONDITION_RANGES, check_number, did_you_mean, reject_unknown_keys, require_keys
+from drillrig.validate import (
+    CONDITION_RANGES,
+    check_number,
+    did_you_mean,
+    read_text,
+    reject_unknown_keys,
+    require_keys,
+)
 
 STUDY_KEYS = ("name", "description", "parameter_set", "designs", "conditions", "parameters", "overrides",
               "switches", "effects", "duration_s", "seeds", "metrics", "resolution_hz")
@@ -121,9 +128,7 @@ class Study:
     def load(cls, path: str | os.PathLike) -> Study:
         path = resolve(path, what="study")
         try:
-            tree = yaml.safe_load(path.read_text())
-        except OSError as e:
-            raise ConfigError(f"{path}: cannot read study ({e})") from None
+            tree = yaml.safe_load(read_text(path, "study"))
         except yaml.YAMLError as e:
             raise ConfigError(f"{path}: not valid YAML ({e})") from None
         return cls.from_dict(tree, origin=str(path), base_dir=path.parent)
@@ -307,10 +312,11 @@ def run_study(study: Study, out_dir: str | os.PathLike, *, workers: int | None =
     import pandas as pd
 
     from drillrig.optional import optional_import
+    from drillrig.safeio import check_output_folder
     from drillrig.studies.executor import Journal, run_tasks
 
     optional_import("pyarrow", "studies", "a sweep (it writes results.parquet)")   # fail before the runs, not after
-    out = Path(out_dir)
+    out = check_output_folder(out_dir, "--out", "the study's results")
     out.mkdir(parents=True, exist_ok=True)
     runs_dir = out / "runs" if write_runs else None
     if runs_dir is not None:
