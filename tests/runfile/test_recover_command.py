@@ -80,3 +80,17 @@ def test_a_folder_and_a_read_only_file_are_told_apart_and_the_other_files_still_
     assert f"drillrig recover: error: {read_only}: was left open" in err and "is read-only here" in err
     assert read_only.read_bytes() == before
     assert f"{path}: its writer stopped without closing it" in out and not read_superblock(path).marked_open
+
+
+def test_a_file_cut_short_is_said_to_be_beyond_repair_not_sound(left_open, tmp_path, capsys):
+    path, _ = left_open
+    main(["recover", str(path)])
+    capsys.readouterr()
+    cut = tmp_path / "cut.h5"                       # a copy that stopped part-way
+    whole = path.read_bytes()
+    cut.write_bytes(whole[:len(whole) // 3])
+    before = cut.read_bytes()
+    assert main(["recover", str(cut)]) == 1
+    err = capsys.readouterr().err
+    assert f"drillrig recover: error: {cut}: is cut short: {len(before)} of the {len(whole)} bytes" in err
+    assert "copy it again" in err and cut.read_bytes() == before

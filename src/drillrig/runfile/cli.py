@@ -47,7 +47,28 @@ def run(args) -> int:
             failed += 1
             continue
         if recovery is None:
+            cut = _cut_short(path)
+            if cut:
+                print(f"drillrig recover: error: {path}: {cut}", file=sys.stderr)
+                failed += 1
+                continue
             print(f"{path}: nothing to repair")
         else:
             print(recovery.message)
     return 1 if failed else 0
+
+
+def _cut_short(path) -> str:
+    """Why a file no writer left open is still unreadable: shorter than its superblock says (a copy or
+    download that stopped), which no repair can undo; "" if it is whole."""
+    import os
+
+    from drillrig.h5superblock import read_superblock
+
+    sb = read_superblock(path)
+    size, recorded = os.path.getsize(path), sb.offset + sb.base_address + sb.eof_address
+    if size >= recorded:
+        return ""
+    return (f"is cut short: {size} of the {recorded} bytes HDF5 recorded for it are there "
+            f"(a copy or download that stopped), and what is missing cannot be repaired; copy it again from where "
+            f"it came from")
