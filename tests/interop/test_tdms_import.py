@@ -225,3 +225,13 @@ def test_the_next_command_after_import_pastes_into_a_shell_with_a_space_in_the_p
     assert main(["import", str(recording), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
                  "5500", "--depth", "25", "--out", str(out)]) == 0
     assert f"next: {shell_command(['drillrig', 'process', str(out)])}" in capsys.readouterr().err
+
+
+def test_a_recording_cut_short_is_said_to_be_so_not_to_lack_channels(acquired, tmp_path):
+    whole = write_flexlogger_tdms(tmp_path / "whole.tdms", open_run(acquired))
+    cut = tmp_path / "cut.tdms"                        # a copy that stopped half-way through the data
+    cut.write_bytes(whole.read_bytes()[:whole.stat().st_size // 2])
+    with pytest.raises(ConfigError, match=r"cut\.tdms .*not found in the recording.*The recording declares \d+ "
+                                          r"channel\(s\) that hold no samples .*it is cut short .*import a whole copy"):
+        import_recording(cut, tmp_path / "cut.h5", config="daq_configs/plotdrill.yaml", meta=META)
+    assert not (tmp_path / "cut.h5").exists()

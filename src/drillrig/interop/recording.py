@@ -7,7 +7,8 @@ run processes exactly like an acquired one) and writes the raw run through the s
 
 A reader is a class with ``extensions`` (e.g. ``(".tdms",)``) and ``open(path)``, a context
 manager whose value has ``channels`` (a list of :class:`RecordedChannel`) and ``read(channel)``
-(the samples as a 1-D array).
+(the samples as a 1-D array), and may have ``empty`` (the labels of channels it declares without
+samples, as a file cut short leaves them).
 """
 from __future__ import annotations
 
@@ -203,7 +204,15 @@ def import_recording(path: str | os.PathLike, out: str | os.PathLike, *, config,
                                   + (f". {_NO_RAW_GROUP[0].upper()}{_NO_RAW_GROUP[1:]}"
                                      if set(groups) <= _EXPORTED_WITHOUT_RAW else ""))
             recorded = [rc for rc in recorded if rc.group == group]
-        found = match_channels(recorded, cfg, channel_map, recording=src)
+        try:
+            found = match_channels(recorded, cfg, channel_map, recording=src)
+        except ConfigError as e:
+            empty = getattr(rec, "empty", [])
+            if not empty:
+                raise
+            raise ConfigError(f"{e} The recording declares {len(empty)} channel(s) that hold no samples (e.g. "
+                              f"{empty[:3]}): it is cut short (a recording or copy that stopped); import a whole "
+                              f"copy of it.") from None
         check_equal_lengths({f"{n} ({rc.label})": rc.n_samples for n, rc in found.items()}, str(src), DrillrigError,
                             cause="the recording is cut short or its channels come from different tasks",
                             todo="import a recording of one task, whole")

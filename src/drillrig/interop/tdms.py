@@ -49,6 +49,8 @@ class TdmsReader:
         self.path = path
         self.channels = [self._describe(g.name, ch) for g in tdms_file.groups() for ch in g.channels()
                          if len(ch) > 0]
+        # declared but without data: a file cut short ends in a segment whose channels have none
+        self.empty = [f"{g.name}/{ch.name}" for g in tdms_file.groups() for ch in g.channels() if len(ch) == 0]
 
     @classmethod
     @contextmanager
