@@ -63,3 +63,16 @@ def test_progress_bar_counts_the_runs(monkeypatch):
     err.truncate(0)
     simulate_many(CONDS[:2], workers=1, overrides=QUICK)
     assert err.getvalue() == ""
+
+
+def test_a_scheduler_address_that_does_not_answer_is_a_users_error(monkeypatch):
+    import dask.distributed
+    import distributed
+
+    def unreachable(address, *args, **kwargs):
+        raise OSError(f"Timed out trying to connect to {address} after 30 s")
+
+    for module in (distributed, dask.distributed):
+        monkeypatch.setattr(module, "Client", unreachable)
+    with pytest.raises(ConfigError, match=r"scheduler 'tcp://10\.0\.0\.9:8786': no Dask scheduler answered"):
+        simulate_many([Conditions(2.2, 5500, 25, 6, 1)], scheduler="tcp://10.0.0.9:8786", progress=False)

@@ -55,3 +55,21 @@ def test_no_progress_output_when_asked_or_off_a_terminal(monkeypatch):
         run_tasks(_square_or_fail, [1, 2], ["1", "2"], workers=0, progress=progress,
                   failure_row=lambda t, err: {})
         assert stream.getvalue() == ""
+
+
+def test_a_scheduler_that_does_not_answer_is_a_users_error_naming_the_address(monkeypatch):
+    import dask.distributed
+    import distributed
+    import pytest
+
+    from drillrig.errors import DrillrigError
+
+    def unreachable(address, *args, **kwargs):      # as Dask says it after its connect timeout
+        raise OSError(f"Timed out trying to connect to {address} after 30 s")
+
+    for module in (distributed, dask.distributed):
+        monkeypatch.setattr(module, "Client", unreachable)
+    with pytest.raises(DrillrigError, match=r"--scheduler tcp://10\.0\.0\.9:8786: no Dask scheduler answered "
+                                            r"\(Timed out .*\)\. Check the address .*leave --scheduler out"):
+        run_tasks(_square_or_fail, [1], ["1"], scheduler="tcp://10.0.0.9:8786", progress=False,
+                  failure_row=lambda t, err: {})

@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from drillrig.errors import DrillrigError
 from drillrig.progress import progress as progress_bar
 
 log = logging.getLogger(__name__)
@@ -131,7 +132,12 @@ def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
                                dashboard_address=None, silence_logs=logging.CRITICAL)
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler)
+        except (OSError, TimeoutError) as e:      # the address, not drillrig: a user's mistake
+            raise DrillrigError(f"--scheduler {scheduler}: no Dask scheduler answered ({e}). Check the address "
+                                f"(tcp://HOST:8786) and that `dask scheduler` runs there, or leave --scheduler out "
+                                f"to use local workers (--workers N)") from None
     try:
         futures = {client.submit(fn, tasks[i], pure=False): i for i in todo}
         for fut in as_completed(futures):
