@@ -211,3 +211,19 @@ def test_out_naming_another_run_file_is_refused_even_with_overwrite(run_path, tm
                                             rf"output would replace, raw data and all; .*other run\{suffix}"):
         export_run(run_path, fmt, other, overwrite=True)
     assert other.read_bytes() == before
+
+
+def test_an_export_that_cannot_replace_a_file_open_elsewhere_says_so(run_path, tmp_path, monkeypatch):
+    import os
+
+    (earlier,) = export_run(run_path, "mat", tmp_path / "x.mat")
+    before = earlier.read_bytes()
+
+    def held_open(src, dst):                           # as Windows refuses while Excel or MATLAB has it open
+        raise PermissionError(13, "Access is denied", str(src), None, str(dst))
+
+    monkeypatch.setattr(os, "replace", held_open)
+    with pytest.raises(DrillrigError, match=r"x\.mat: cannot be replaced: it is read-only or open in another "
+                                            r"program .*close it and export again"):
+        export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
+    assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]

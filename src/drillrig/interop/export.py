@@ -145,7 +145,11 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     try:
         {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, partial)
         for k, t in targets.items():
-            os.replace(partial[k], t)
+            try:
+                os.replace(partial[k], t)
+            except PermissionError:     # Windows: a file open in another program cannot be replaced
+                raise DrillrigError(f"{t}: cannot be replaced: it is read-only or open in another program (Excel, "
+                                    f"MATLAB, DIAdem?); close it and export again, or choose another --out") from None
     finally:
         for p in partial.values():
             p.unlink(missing_ok=True)
