@@ -81,6 +81,21 @@ def test_results_into_a_read_only_run_are_refused_saying_how_and_the_file_is_lef
     assert small_run.read_bytes() == before and not small_run.with_name("small.h5.lock").exists()
 
 
+def test_results_into_a_run_open_in_another_program_say_so_and_leave_it(small_run, monkeypatch):
+    import drillrig.runfile.core as core
+
+    def held_open(path, *args, **kwargs):          # Windows: HDFView or MATLAB has the file open
+        raise PermissionError(13, "Permission denied", str(path))
+
+    before = small_run.read_bytes()
+    monkeypatch.setattr(core, "GuardedFile", held_open)
+    with pytest.raises(RunFileError, match=r"small\.h5: cannot be opened for writing the results: it is open in "
+                                           r"another program .*close it and process again"):
+        write_results(small_run, processed={"x": (np.ones(3), {"units": "m"})},
+                      processed_attrs={"t_start": 0.0, "t_end": 1.0})
+    assert small_run.read_bytes() == before
+
+
 def test_not_hdf5_names_file(tmp_path):
     bad = tmp_path / "junk.h5"
     bad.write_bytes(b"not an hdf5 file at all")

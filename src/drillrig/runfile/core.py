@@ -1001,8 +1001,13 @@ def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Data
     with WriterLock(path).acquire(timeout_s=RESULTS_LOCK_WAIT_S) as lock:
         if lock.found_stale or journal_path(path).exists() or read_superblock(path).marked_open:
             recover_run(path, holding_lock=True)          # an earlier writer died mid-write
+        try:
+            gf = GuardedFile(path, "r+b", reserve_bytes=WRITE_RESERVE_BYTES, journal=journal_path(path))
+        except PermissionError:        # Windows: open in another program; elsewhere: no write permission
+            raise RunFileError(f"{path}: cannot be opened for writing the results: it is open in another program "
+                               f"(HDFView, MATLAB?) or not writable for you; close it and process again, or "
+                               f"process a copy") from None
         guardian.watch(path)
-        gf = GuardedFile(path, "r+b", reserve_bytes=WRITE_RESERVE_BYTES, journal=journal_path(path))
         try:
             with _open_h5_rw(gf) as h:
                 _check_schema(path, h)
