@@ -30,3 +30,21 @@ def test_a_file_given_twice_is_processed_once_with_a_warning(repo, tmp_path, cap
     out, err = capsys.readouterr()
     assert out.count("steady window") == 1
     assert f"{run}: given more than once; processed once" in err
+
+
+def test_figures_of_runs_sharing_a_run_id_do_not_overwrite_one_another(repo, tmp_path, capsys):
+    import shutil
+
+    from drillrig.cli import main
+
+    runs = []
+    for day in ("day1", "day2"):                    # the same file name (and run id) on two days
+        (tmp_path / day).mkdir()
+        runs.append(tmp_path / day / "run1.h5")
+        shutil.copyfile(repo / "sample_data" / "synthetic_1p1mps.h5", runs[-1])
+    figs = tmp_path / "figs"
+    assert main(["process", *map(str, runs), "--plot", str(figs)]) == 0
+    variance = sorted(p.name for p in figs.glob("*variance.png"))
+    assert variance == ["synthetic_1p1mps_day1_run1_variance.png", "synthetic_1p1mps_day2_run1_variance.png"]
+    assert main(["process", str(runs[0]), "--plot", str(tmp_path / "one")]) == 0      # alone: its run id
+    assert [p.name for p in (tmp_path / "one").glob("*variance.png")] == ["synthetic_1p1mps_variance.png"]

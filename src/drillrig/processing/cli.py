@@ -54,8 +54,9 @@ def run(args) -> int:
     opts = ProcessingOptions(filter_design=args.filter, window_s=args.window, stationary_s=args.stationary,
                              resolution_hz=args.resolution,
                              on_out_of_range="warn" if args.allow_out_of_range else "error")
+    names = _figure_names(args.runs) if args.plot else {}
     if len(args.runs) > 1 and (args.workers is not None or args.scheduler):
-        return _run_batch(args, opts)
+        return _run_batch(args, opts, names)
     failed = 0
     for path in args.runs:
         try:
@@ -74,7 +75,7 @@ def run(args) -> int:
         if args.plot:
             from drillrig.processing.plots import write_run_figures
 
-            for p in write_run_figures(result, args.plot):
+            for p in write_run_figures(result, args.plot, names.get(path)):
                 print(f"  figure: {p}")
     if len(args.runs) > 1:         # as the batch ends (--workers): the count a long listing scrolls away
         print(_count_line(len(args.runs), failed))
@@ -99,11 +100,35 @@ def _once_each(paths: list[str]) -> list[str]:
     return list(seen.values())
 
 
-def _run_batch(args, opts) -> int:
+def _figure_names(paths: list[str]) -> dict[str, str]:
+    """Each run's figure prefix in one --plot folder: its run id, or where files share one (copies,
+    day1/run1.h5 and day2/run1.h5) the id and the file, so no run's figures overwrite another's."""
+    from pathlib import Path
+
+    from drillrig.runfile import open_run
+
+    ids = {}
+    for p in paths:
+        try:
+            ids[p] = open_run(p).run_id
+        except (DrillrigError, OSError):
+            ids[p] = Path(p).stem            # processing will say what is wrong with it
+    names = {p: rid if list(ids.values()).count(rid) == 1 else
+             "_".join(part for part in (rid, Path(p).parent.name, Path(p).stem) if part) for p, rid in ids.items()}
+    taken: dict[str, int] = {}
+    for p, n in names.items():              # still shared (the same folder and file names): number them
+        taken[n] = taken.get(n, 0) + 1
+        if list(names.values()).count(n) > 1:
+            names[p] = f"{n}_{taken[n]}"
+    return names
+
+
+def _run_batch(args, opts, names: dict[str, str]) -> int:
     """Many files on the study executor (:func:`drillrig.studies.batch.process_many`)."""
     from drillrig.studies.batch import process_many
 
-    rows = process_many(args.runs, opts, plot_dir=args.plot, workers=args.workers, scheduler=args.scheduler)
+    rows = process_many(args.runs, opts, plot_dir=args.plot, workers=args.workers, scheduler=args.scheduler,
+                        figure_names=names)
     for row in rows:
         if row["status"] == "ok":
             print_summary(row["result"])

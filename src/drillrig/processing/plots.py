@@ -62,14 +62,15 @@ def plot_variance(variance: VarianceTable, signals, ax=None):
     return ax
 
 
-def write_run_figures(result, out_dir: str | os.PathLike) -> list[Path]:
-    """PNG figures for one processed run; returns the paths written."""
+def write_run_figures(result, out_dir: str | os.PathLike, name: str | None = None) -> list[Path]:
+    """PNG figures for one processed run, named ``NAME_*.png`` (default: its run id); returns the paths written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
+    prefix = name or result.run_id
 
     def save(fig, name):
-        p = out / f"{result.run_id}_{name}.png"
+        p = out / f"{prefix}_{name}.png"
         fig.tight_layout()
         fig.savefig(p, dpi=110)
         paths.append(p)

@@ -7,19 +7,20 @@ import os
 from typing import Any
 
 
-def process_one(job: tuple[str, Any, str | None]) -> dict[str, Any]:
-    """Process one file in place; the row holds the result object (or the error)."""
+def process_one(job: tuple) -> dict[str, Any]:
+    """Process one file in place; the row holds the result object (or the error).  ``job``: (path,
+    options, plot_dir) and optionally the figures' name."""
     from drillrig.errors import DrillrigError
     from drillrig.processing import process_run
 
-    path, options, plot_dir = job
+    path, options, plot_dir, *name = job
     row: dict[str, Any] = {"path": path, "status": "ok", "error": "", "result": None, "figures": []}
     try:
         row["result"] = process_run(path, options)
         if plot_dir:
             from drillrig.processing.plots import write_run_figures
 
-            row["figures"] = [str(p) for p in write_run_figures(row["result"], plot_dir)]
+            row["figures"] = [str(p) for p in write_run_figures(row["result"], plot_dir, *name)]
     except DrillrigError as e:
         row.update(status="failed", error=str(e))
     except Exception as e:  # noqa: BLE001 -- recorded, the batch goes on
@@ -28,12 +29,15 @@ def process_one(job: tuple[str, Any, str | None]) -> dict[str, Any]:
 
 
 def process_many(paths: list[str | os.PathLike], options=None, *, plot_dir: str | None = None,
-                 workers: int | None = None, scheduler: str | None = None, progress: bool = True) -> list[dict]:
+                 workers: int | None = None, scheduler: str | None = None, progress: bool = True,
+                 figure_names: dict | None = None) -> list[dict]:
     """Process every file (``workers=0``: serially here; else on Dask); one row per file, in order,
-    with ``status``, ``error`` and ``result`` (a :class:`~drillrig.processing.ProcessingResult`)."""
+    with ``status``, ``error`` and ``result`` (a :class:`~drillrig.processing.ProcessingResult`).
+    ``figure_names``: path -> the prefix of its figures in ``plot_dir`` (default: its run id)."""
     from drillrig.studies.executor import run_tasks
 
-    jobs = [(str(p), options, plot_dir) for p in paths]
+    names = figure_names or {}
+    jobs = [(str(p), options, plot_dir, names.get(p, names.get(str(p)))) for p in paths]
     rows, _ = run_tasks(process_one, jobs, [j[0] for j in jobs],
                         failure_row=lambda job, err: {"path": job[0], "status": "failed", "error": err,
                                                       "result": None, "figures": []},
