@@ -168,6 +168,16 @@ def _cases(f, repo):
         "acquire flush interval 5": ([*acq, *META, "--flush-interval", "5", "--out", new], "flush_interval_s"),
         "acquire unknown scenario": ([*acq, *META, "--scenario", "nosuch", "--out", new], "scenario 'nosuch'"),
         "simdaq unknown scenario": (["simdaq", "serve", "--config", cfg, "--scenario", "nosuch"], "scenario 'nosuch'"),
+        # a run file given where a YAML file belongs
+        "acquire config a run": ([*acq[:2], str(f["good"]), *acq[3:], *META, "--out", new],
+                                 r"good\.h5: is an HDF5 file \(a run file\?\), not a DAQ config \(YAML text\)"),
+        "simulate params a run": (["simulate", *META, "--params", str(f["good"]), "--out", new],
+                                  r"good\.h5: is an HDF5 file .*not a parameter set"),
+        "sweep a run": (["sweep", str(f["good"])], r"good\.h5: is an HDF5 file .*not a study"),
+        "sweep out onto a file": (["sweep", "sim/studies/quick_look.yaml", "--out", str(f["a_file"]), "--workers", "0"],
+                                  r"--out .*a_file: is a file, and --out names a folder to write the study's results"),
+        "compare reference a run": (["compare", "--reference", str(f["good"])], r"good\.h5: is an HDF5 file .*not a "
+                                                                                r"reference"),
         # compare, diagnose, sweep, report
         "compare missing sim": (["compare", str(f["good"]), str(f["dir"] / "missing.h5")],
                                 "no such file|run `drillrig process"),
@@ -187,8 +197,21 @@ def _cases(f, repo):
         "sweep missing study": (["sweep", str(f["dir"] / "missing.yaml")], "missing.yaml"),
         "sweep study typo": (["sweep", str(f["bad_study"])], "did you mean 'pressure_kpa'"),
         "sweep workers -1": (["sweep", str(f["bad_study"]), "--workers", "-1"], "--workers"),
+        "compare json onto a run": (["compare", str(f["good"]), str(f["good"]), "--json", str(f["good"])],
+                                    r"--json .*good\.h5: is an HDF5 file \(a run file\?\).*e\.g\. .*good\.json"),
+        "calibrate out onto a run": (["calibrate", str(f["good"]), "--out", str(f["good"])],
+                                     r"--out .*good\.h5: is an HDF5 file.*e\.g\. .*good\.yaml"),
+        "diagnose json onto a run": (["diagnose", str(f["good"]), "--json", str(f["good"])],
+                                     r"--json .*good\.h5: is an HDF5 file"),
+        "compare json onto a folder": (["compare", str(f["good"]), str(f["good"]), "--json", str(f["dir"])],
+                                       r"--json .*: is a folder; give a file name such as .*out\.json"),
         "report missing run": (["report", str(f["dir"] / "missing.h5")], "no such file"),
-        "report out onto a file": (["report", str(f["good"]), "--out", str(f["a_file"])], "a_file"),
+        "report out onto a file": (["report", str(f["good"]), "--out", str(f["a_file"])],
+                                   "a_file: is a file, and a report is a folder"),
+        "process plot onto a file": (["process", str(f["good"]), "--plot", str(f["a_file"])],
+                                     r"--plot .*a_file: is a file, and --plot names a folder"),
+        "compare report onto a file": (["compare", str(f["good"]), str(f["good"]), "--report", str(f["a_file"])],
+                                       r"--report .*a_file: is a file"),
     }
 
 

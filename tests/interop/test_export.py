@@ -14,6 +14,7 @@ from drillrig.errors import DrillrigError
 from drillrig.interop.export import export_run
 from drillrig.processing import process_run
 from drillrig.runfile import Spectrum, open_run
+from drillrig.shell import shell_command
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +102,11 @@ def test_export_refuses_to_overwrite_and_a_raw_run_needs_processing_or_raw(repo,
     shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", raw_only)
     with pytest.raises(DrillrigError, match="no /processed yet.*drillrig process"):
         export_run(raw_only, "csv")
+    spaced = tmp_path / "raw run.h5"
+    shutil.copy(raw_only, spaced)
+    with pytest.raises(DrillrigError) as refused:           # the command it names pastes into a shell
+        export_run(spaced, "csv")
+    assert f"`{shell_command(['drillrig', 'process', str(spaced)])}` first" in str(refused.value)
     path, meta = export_run(raw_only, "csv", raw=True)
     assert (path, meta) == (tmp_path / "raw.csv", tmp_path / "raw_meta.csv")
     assert pd.read_csv(path).shape == (60000, 18)
@@ -121,3 +127,103 @@ def test_raw_export_of_a_run_without_raw_channels_says_to_drop_raw(run_path, tmp
     assert main(["export", str(sim), "--to", fmt, "--raw"]) == 2
     assert "without --raw" in capsys.readouterr().err and sorted(p.name for p in tmp_path.iterdir()) == ["sim.h5"]
     assert export_run(sim, fmt)                                         # without --raw it exports
+
+
+def test_a_run_being_recorded_exports_the_samples_all_channels_hold_so_far(tmp_path, meta):
+    from drillrig.runfile import RunWriter
+
+    live = tmp_path / "live.h5"
+    w = RunWriter(live, source="acquired", meta=meta, streaming=True)
+    try:
+        for name in ("a", "b"):
+            w.add_raw_channel(name, units="V", sample_rate_hz=10.0)
+        w.start_streaming()
+        w.append_raw_block({"a": np.arange(8.0), "b": np.arange(5.0)})   # read between two channels' appends
+        w.flush()
+        with pytest.warns(UserWarning, match=r"live\.h5: is being recorded; exported the 5 samples/channel "
+                                             r"\(0\.50 s\) it held so far"):
+            path, _ = export_run(live, "csv", raw=True)
+    finally:
+        w.close()
+    table = pd.read_csv(path)
+    assert list(table.columns) == ["time_s [s]", "a [V]", "b [V]"]
+    np.testing.assert_array_equal(table["a [V]"], np.arange(5.0))
+    np.testing.assert_allclose(table["time_s [s]"], np.arange(5) / 10.0)
+
+
+@pytest.mark.parametrize("fmt, names", [("csv", ["run 1.csv", "run 1_meta.csv", "run 1_psd.csv"]),
+                                        ("netcdf", ["run 1.nc"]), ("mat", ["run 1.mat"]), ("tdms", ["run 1.tdms"])])
+def test_out_naming_a_folder_writes_the_export_in_it_under_the_runs_name(run_path, tmp_path, fmt, names, capsys):
+    folder = tmp_path / "exports"
+    folder.mkdir()
+    assert main(["export", str(run_path), "--to", fmt, "--out", str(folder)]) == 0
+    assert sorted(p.name for p in folder.iterdir()) == names
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["exports"]        # nothing beside the folder
+    assert main(["export", str(run_path), "--to", fmt, "--out", str(folder)]) == 2
+    assert "exists already" in capsys.readouterr().err
+
+
+def _read_meta(fmt, path):
+    if fmt == "csv":
+        return dict(pd.read_csv(path.with_name(path.stem + "_meta.csv")).values)
+    if fmt == "netcdf":
+        return xr.open_dataset(path).attrs
+    if fmt == "mat":
+        return loadmat(path, simplify_cells=True)["meta"]
+    return dict(TdmsFile.read_metadata(path).properties)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "netcdf", "mat", "tdms"])
+def test_metadata_in_any_language_travels_in_every_format(run_path, tmp_path, fmt):
+    import h5py
+
+    run = tmp_path / "run.h5"
+    shutil.copy(run_path, run)
+    with h5py.File(run, "r+") as h:
+        h["meta"].attrs.update({"operator": "Zoë Müller", "field": "Saskatoon – plot 7", "notes": "wet, 5 °C"})
+    (path, *_) = export_run(run, fmt)
+    meta = _read_meta(fmt, path)
+    assert (meta["operator"], meta["field"], meta["notes"]) == ("Zoë Müller", "Saskatoon – plot 7", "wet, 5 °C")
+
+
+def test_a_failed_export_leaves_no_partial_file_and_keeps_the_one_it_would_replace(run_path, tmp_path, monkeypatch):
+    import drillrig.interop.export as export
+
+    (earlier,) = export_run(run_path, "mat", tmp_path / "x.mat")
+    before = earlier.read_bytes()
+
+    def fails_midway(ex, targets):
+        targets["all"].write_bytes(b"half a file")
+        raise RuntimeError("disk gone")
+
+    monkeypatch.setattr(export, "_write_mat", fails_midway)
+    with pytest.raises(RuntimeError, match="disk gone"):
+        export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
+    assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]
+
+
+@pytest.mark.parametrize("fmt, suffix", [("csv", ".csv"), ("netcdf", ".nc"), ("mat", ".mat"), ("tdms", ".tdms")])
+def test_out_naming_another_run_file_is_refused_even_with_overwrite(run_path, tmp_path, fmt, suffix):
+    other = tmp_path / "other run.h5"
+    shutil.copy(run_path, other)
+    before = other.read_bytes()
+    with pytest.raises(DrillrigError, match=rf"--out .*other run\.h5: is an HDF5 file \(a run file\?\), which this "
+                                            rf"output would replace, raw data and all; .*other run\{suffix}"):
+        export_run(run_path, fmt, other, overwrite=True)
+    assert other.read_bytes() == before
+
+
+def test_an_export_that_cannot_replace_a_file_open_elsewhere_says_so(run_path, tmp_path, monkeypatch):
+    import os
+
+    (earlier,) = export_run(run_path, "mat", tmp_path / "x.mat")
+    before = earlier.read_bytes()
+
+    def held_open(src, dst):                           # as Windows refuses while Excel or MATLAB has it open
+        raise PermissionError(13, "Access is denied", str(src), None, str(dst))
+
+    monkeypatch.setattr(os, "replace", held_open)
+    with pytest.raises(DrillrigError, match=r"x\.mat: cannot be replaced: it is read-only or open in another "
+                                            r"program .*close it and export again"):
+        export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
+    assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]

@@ -1,6 +1,7 @@
 """`drillrig import`: a TDMS recording in the layout FlexLogger writes (a group per module, waveform channels with
 wf_increment, wf_start_time, unit_string, NI_ChannelName) becomes a raw run, sample for sample, that processes
 exactly like the acquired run it was made from."""
+import re
 import shutil
 
 import numpy as np
@@ -184,3 +185,53 @@ def test_an_exported_tdms_file_imports_back_from_its_raw_group(acquired, tmp_pat
     run = open_run(acquired)
     for name in run.raw_channels:
         np.testing.assert_array_equal(back.raw(name).data, run.raw(name).data)
+
+
+def test_an_export_without_raw_channels_is_refused_naming_the_file_and_the_export_that_imports(acquired, tmp_path):
+    from drillrig.interop.export import export_run
+
+    processed = tmp_path / "p.h5"
+    shutil.copy(acquired, processed)
+    process_run(processed)
+    (tdms,) = export_run(processed, "tdms")         # /processed and the PSD only: calibrated, in SI units
+    for group in (None, "processed"):
+        with pytest.raises(ConfigError, match=re.escape(f"{tdms} (DAQ config ") + r".*plotdrill\.yaml\): "
+                                              r"channel\(s\) .*not found: the recording holds only the groups of "
+                                              r"`drillrig export` without --raw .*Export the run again with --raw"):
+            import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group=group)
+    with pytest.raises(ConfigError, match=r"--group 'raw' not in the recording.*Export the run again with --raw.*"
+                                          r"a simulated run has none: `drillrig simulate --fieldlike`"):
+        import_recording(tdms, tmp_path / "back.h5", config="daq_configs/plotdrill.yaml", meta=META, group="raw")
+    assert not (tmp_path / "back.h5").exists()
+
+
+def test_out_naming_the_recording_itself_is_refused_even_with_overwrite(acquired, tmp_path, capsys):
+    recording = write_flexlogger_tdms(tmp_path / "field run.tdms", open_run(acquired))
+    before = recording.read_bytes()
+    with pytest.raises(DrillrigError, match=r"field run\.tdms: is the recording itself; choose another --out, "
+                                            r"e\.g\. .*field run\.h5"):
+        import_recording(recording, recording, config="daq_configs/plotdrill.yaml", meta=META, overwrite=True)
+    assert main(["import", str(recording), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
+                 "5500", "--depth", "25", "--out", str(recording), "--overwrite"]) == 2
+    assert "is the recording itself" in capsys.readouterr().err
+    assert recording.read_bytes() == before
+
+
+def test_the_next_command_after_import_pastes_into_a_shell_with_a_space_in_the_path(acquired, tmp_path, capsys):
+    from drillrig.shell import shell_command
+
+    recording = write_flexlogger_tdms(tmp_path / "rec.tdms", open_run(acquired))
+    out = tmp_path / "field run 7.h5"
+    assert main(["import", str(recording), "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure",
+                 "5500", "--depth", "25", "--out", str(out)]) == 0
+    assert f"next: {shell_command(['drillrig', 'process', str(out)])}" in capsys.readouterr().err
+
+
+def test_a_recording_cut_short_is_said_to_be_so_not_to_lack_channels(acquired, tmp_path):
+    whole = write_flexlogger_tdms(tmp_path / "whole.tdms", open_run(acquired))
+    cut = tmp_path / "cut.tdms"                        # a copy that stopped half-way through the data
+    cut.write_bytes(whole.read_bytes()[:whole.stat().st_size // 2])
+    with pytest.raises(ConfigError, match=r"cut\.tdms .*not found in the recording.*The recording declares \d+ "
+                                          r"channel\(s\) that hold no samples .*it is cut short .*import a whole copy"):
+        import_recording(cut, tmp_path / "cut.h5", config="daq_configs/plotdrill.yaml", meta=META)
+    assert not (tmp_path / "cut.h5").exists()

@@ -2,6 +2,7 @@
 (sample_data/*.truth.json, written by an independent signal model), and on bad input."""
 import hashlib
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -217,6 +218,80 @@ def test_a_reversed_window_from_python_is_called_reversed_not_outside(run_copy):
                      window_s=(10, 5))
 
 
+def test_a_window_shorter_than_one_psd_segment_names_the_run_and_the_resolution_that_fits(run_copy):
+    _unchanged_after(run_copy, DrillrigError, r"synthetic_2p2mps\.h5: the window given \(10\.00-12\.50 s\) lasts "
+                                              r"2\.5 s, shorter than one PSD segment at the 0\.25 Hz resolution "
+                                              r"\(4 s\).*--window T0:T1.*--resolution 0\.5", window_s=(10, 12.5))
+    assert process_run(run_copy, window_s=(10, 12.5), resolution_hz=0.5).spectrum.resolution_hz == 0.5
+
+
+@pytest.mark.parametrize("n_samples, words", [
+    (0, r"the raw channels hold no samples \(the recording was stopped before its first read\): nothing to process"),
+    (200, r"the record lasts 0\.1 s \(200 samples/channel\), shorter than one PSD segment at the 0\.25 Hz "
+          r"resolution \(4 s\).*Record a longer run")])
+def test_a_run_stopped_at_its_start_is_said_to_be_too_short_to_process(run_copy, n_samples, words):
+    with h5py.File(run_copy, "r+") as h:          # as `acquire` leaves a run interrupted right after it began
+        for ds in h["raw"].values():
+            ds.resize((n_samples,))
+    _unchanged_after(run_copy, RunFileError, re.escape(f"{run_copy}: ") + words)
+
+
+def test_a_run_without_a_lowering_names_the_file_and_its_length(run_copy):
+    with h5py.File(run_copy, "r+") as h:           # the row-unit pressure of a drill never lowered
+        p = h["raw/p_ru"]
+        p[...] = np.full(p.shape, p[0])
+    stats = open_run(run_copy).raw_stats("p_ru")
+    seconds = f"{stats.n_samples / stats.sample_rate_hz:.3g}"
+    _unchanged_after(run_copy, DrillrigError, re.escape(f"{run_copy} ({seconds} s recorded): no row-unit lowering "
+                                                        f"found") + ".*--window T0:T1")
+
+
+def test_a_read_only_run_is_refused_before_processing_but_processes_in_memory(run_copy, monkeypatch):
+    from tests.runfile.test_runfile import _as_if_read_only
+
+    _as_if_read_only(monkeypatch, run_copy)
+    _unchanged_after(run_copy, RunFileError, r"synthetic_2p2mps\.h5: is read-only.*process a copy of it")
+    assert process_run(run_copy, write=False).window_s[1] > 0         # what report and compare do
+
+
+def test_one_unreadable_file_does_not_stop_the_others(run_copy, tmp_path, capsys, monkeypatch):
+    import drillrig.processing.pipeline as pipeline
+
+    real = pipeline.open_run
+
+    def refused(path):                     # the machine says no (a permission, a device gone)
+        if "locked" in str(path):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path)
+
+    monkeypatch.setattr(pipeline, "open_run", refused)
+    locked = tmp_path / "locked.h5"
+    assert cli_main(["process", str(locked), str(run_copy)]) == 1
+    out = capsys.readouterr().out
+    assert f"{locked}: error: {locked}: Permission denied" in out and "steady window" in out
+    assert out.rstrip().endswith("processed 1 of 2 files, 1 failed")          # as with --workers
+
+
+def test_a_simulated_run_is_said_to_be_processed_already_with_what_to_do_with_it(tmp_path):
+    from drillrig.simulation import Conditions, simulate
+
+    sim = simulate(Conditions(2.2, 5500.0, 25.0, 6.0, 1)).write(tmp_path / "sim.h5")
+    _unchanged_after(sim, RunFileError, r"sim\.h5: has no /raw channels to process \(source 'simulated'\)\. A "
+                                        r"simulated run holds its /processed and /analysis already: compare, report "
+                                        r"or export it as it is, or simulate it with --fieldlike")
+
+
+def test_a_kernels_error_is_given_the_runs_name_and_keeps_its_type(run_copy, monkeypatch):
+    import drillrig.processing.pipeline as pipeline
+    from drillrig.processing.filters import DecimationError
+
+    def refuses(*args, **kwargs):                  # the kernels take arrays and know no file
+        raise DecimationError("decimate: x has no samples.")
+
+    monkeypatch.setattr(pipeline.filters, "decimate", refuses)
+    _unchanged_after(run_copy, DecimationError, "^" + re.escape(f"{run_copy}: decimate: x has no samples.") + "$")
+
+
 def test_corrupt_file(tmp_path):
     bad = tmp_path / "corrupt.h5"
     bad.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
@@ -232,14 +307,16 @@ def test_wrong_schema(run_copy):
 def test_missing_channel(run_copy):
     with h5py.File(run_copy, "r+") as h:
         del h["raw/pot_ru_link"]
-    _unchanged_after(run_copy, RunFileError, "pot_ru_link")
+    _unchanged_after(run_copy, RunFileError, r"required raw channel\(s\) \['pot_ru_link'\] missing.*DAQ config "
+                                             r"\(.*/meta/daq_config\) lists them.*Restore it from a copy")
 
 
 def test_calibration_out_of_range(run_copy):
     with h5py.File(run_copy, "r+") as h:
         d = h["raw/ru_accel_z"]
         d[1000:1010] = 4.9  # beyond the CXL25GP1's 0.5-4.5 V output
-    _unchanged_after(run_copy, CalibrationError, r"channel ru_accel_z .*10 of .*outside the valid range")
+    _unchanged_after(run_copy, CalibrationError, rf"channel ru_accel_z of {re.escape(str(run_copy))} "
+                                                 r"\(calibration .*10 of .*outside the valid range")
     # flagged instead of fatal when asked, and the run is then processed
     with pytest.warns(UserWarning, match="ru_accel_z"):
         process_run(run_copy, on_out_of_range="warn")

@@ -26,7 +26,12 @@ def run_diagnose(args) -> int:
     from drillrig.comparison.cli import parse_effect_spec
     from drillrig.comparison.diagnose import diagnose
     from drillrig.errors import DrillrigError
+    from drillrig.safeio import check_output_folder, check_text_output
 
+    if args.json:
+        check_text_output(args.json, "--json")
+    if args.report:
+        check_output_folder(args.report, "--report", "a report")
     if args.jobs is not None:
         if args.workers is not None:
             raise DrillrigError("give --workers only (--jobs is its old name)")
@@ -104,10 +109,14 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
     if args.report:
         print(f"report: {write_diagnosis_report(args.report, d.to_json())}")
     if d.selected:
-        spec = " ".join(f"--effect {n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items()) for n, p in d.selected)
-        print(f"\nnext: drillrig compare --reference {args.reference} --parameter-set "
-              f"{args.calibration or args.parameter_set or 'sim/plotdrill.yaml'} {spec}  (the effects alone; a "
-              f"models file also carries the baseline refit, the JSON's baseline_values)")
+        from drillrig.shell import shell_command
+
+        argv = ["drillrig", "compare", "--reference", str(args.reference), "--parameter-set",
+                str(args.calibration or args.parameter_set or "sim/plotdrill.yaml")]
+        for n, p in d.selected:
+            argv += ["--effect", f"{n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items())]
+        print(f"\nnext: {shell_command(argv)}  (the effects alone; a models file also carries the baseline refit, "
+              f"the JSON's baseline_values)")
     return 0
 
 

@@ -191,9 +191,9 @@ def load_spectrum(x: SpectrumSource, *, write_processed: bool = False) -> Loaded
         if run.simulated_without_analysis:
             raise RunFileError(f"{run.path}: nothing to compare: {NO_ANALYSIS_ADVICE}")
         raise RunFileError(f"{run.path}: neither /analysis/psd nor /raw channels: nothing to compare")
-    from drillrig.processing import process_run
+    from drillrig.processing.pipeline import process_in_memory
 
-    res = process_run(run.path, write=write_processed)
+    res = process_in_memory(run.path, "compare", write=write_processed)
     return LoadedSpectrum(res.spectrum, str(run.path), dict(run.meta), run.source, tuple(res.window_s),
                           processed_in_memory=not write_processed)
 
@@ -203,11 +203,15 @@ def _common_axis(sources: list[LoadedSpectrum]) -> np.ndarray:
     axes = [s.spectrum.frequency_hz for s in sources]
     n = min(a.size for a in axes)
     ref = axes[0][:n]
+
+    def named(x: LoadedSpectrum) -> str:      # the file first: copies of one run share its run id
+        return x.path or repr(x.spectrum.run_id)
+
     for s, a in zip(sources, axes):
         if not np.allclose(a[:n], ref, rtol=1e-9, atol=1e-9):
             raise DrillrigError(
-                f"spectrum {s.spectrum.run_id or s.path!r} is on another frequency axis "
-                f"(resolution {s.spectrum.resolution_hz} Hz, {a.size} bins) than {sources[0].spectrum.run_id!r} "
+                f"{named(s)}: its spectrum is on another frequency axis "
+                f"(resolution {s.spectrum.resolution_hz} Hz, {a.size} bins) than {named(sources[0])} "
                 f"({sources[0].spectrum.resolution_hz} Hz, {axes[0].size} bins); "
                 f"process both with the same --resolution")
     return ref
@@ -650,10 +654,10 @@ class Comparison:
                    warnings=list(d.get("warnings", [])), signals_left_out=list(d.get("signals_left_out", [])))
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_text_output
+
+        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
+                                 "--json")
 
     @classmethod
     def read_json(cls, path: str | os.PathLike) -> Comparison:

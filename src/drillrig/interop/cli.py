@@ -17,7 +17,8 @@ def register(sub) -> None:
                                        "metadata and, with --raw, its raw channels, with their units.")
         p.add_argument("run", metavar="RUN.h5")
         p.add_argument("--to", required=True, choices=FORMATS, help="output format")
-        p.add_argument("--out", metavar="FILE", help="output file (default: RUN with the format's suffix)")
+        p.add_argument("--out", metavar="FILE",
+                       help="output file, or an existing folder to write it in (default: RUN with the format's suffix)")
         p.add_argument("--raw", action="store_true", help="include the raw channels as recorded")
         p.add_argument("--overwrite", action="store_true", help="replace files that exist")
         p.set_defaults(func=export)
@@ -71,5 +72,8 @@ def import_(args) -> int:
             "notes": args.notes, **({"run_id": args.run_id} if args.run_id else {})}
     out = import_recording(args.recording, args.out, config=args.config, meta=meta, calibrations=args.calibrations,
                            reader=args.reader, channel_map=mapping, group=args.group, overwrite=args.overwrite)
-    print(f"import: wrote {out} (source imported); next: drillrig process {out}", file=sys.stderr)
+    from drillrig.shell import shell_command
+
+    print(f"import: wrote {out} (source imported); next: {shell_command(['drillrig', 'process', str(out)])}",
+          file=sys.stderr)
     return 0

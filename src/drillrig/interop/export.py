@@ -74,15 +74,26 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
         if not run.raw_channels:
             raise DrillrigError(f"{run.path}: has no /raw channels to export (source {run.source!r}); export it "
                                 f"without --raw (raw=False in Python)")
+        live = run.writer is not None        # a recording in progress: its channels grow while read
         stats = [run.raw_stats(n) for n in run.raw_channels]
-        if len({(s.sample_rate_hz, s.n_samples, s.t0_s) for s in stats}) > 1:
+        if len({(s.sample_rate_hz, s.t0_s) + (() if live else (s.n_samples,)) for s in stats}) > 1:
             raise DrillrigError(f"{run.path}: the raw channels differ in rate, length or start; export them "
                                 f"without --raw, or one by one from Python (drillrig.runfile.open_run)")
-        first = run.raw(stats[0].channel)
-        raw_table = Table("time_s", first.times(), "s", {s.channel: run.raw(s.channel).data for s in stats},
+        data = {s.channel: run.raw(s.channel).data for s in stats}
+        n = min(len(d) for d in data.values())
+        if live:
+            import warnings
+
+            warnings.warn(f"{run.path}: is being recorded; exported the {n} samples/channel "
+                          f"({n / stats[0].sample_rate_hz:.2f} s) it held so far", stacklevel=2)
+        times = stats[0].t0_s + np.arange(n) / stats[0].sample_rate_hz
+        raw_table = Table("time_s", times, "s", {k: d[:n] for k, d in data.items()},
                           {s.channel: s.units for s in stats})
     if processed is None and raw_table is None:
-        raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run `drillrig process {run.path}` "
+        from drillrig.shell import shell_command
+
+        raise DrillrigError(f"{run.path}: nothing to export: no /processed yet. Run "
+                            f"`{shell_command(['drillrig', 'process', str(run.path)])}` "
                             f"first, or export the raw channels with --raw")
     return Exported(meta, processed, psd, raw_table)
 
@@ -98,9 +109,9 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     to : {"csv", "netcdf", "mat", "tdms"}
         The format.
     out : path-like, optional
-        The output file (default: the run's name with the format's suffix, beside it).  CSV
-        writes the spectra, raw channels and metadata beside it, as ``STEM_psd.csv``,
-        ``STEM_raw.csv`` and ``STEM_meta.csv``.
+        The output file, or an existing folder to write it in (default: the run's name with the
+        format's suffix, beside it).  CSV writes the spectra, raw channels and metadata beside it,
+        as ``STEM_psd.csv``, ``STEM_raw.csv`` and ``STEM_meta.csv``.
     raw : bool
         Include the raw channels as recorded.
     overwrite : bool
@@ -113,16 +124,35 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     """
     if to not in EXPORT_FORMATS:
         raise DrillrigError(f"--to: {to!r} is not an export format; formats: {list(EXPORT_FORMATS)}")
+    default_name = Path(run_path).with_suffix(_SUFFIX[to]).name
     out = Path(out) if out is not None else Path(run_path).with_suffix(_SUFFIX[to])
+    if out.is_dir():                 # --out exports/: the file goes in it, under the run's name
+        out = out / default_name
     ex = collect(run_path, raw=raw)
     targets = _csv_targets(out, ex) if to == "csv" else {"all": out}
+    from drillrig.safeio import check_text_output
+
     for t in targets.values():
+        check_text_output(t, "--out", _SUFFIX[to])      # none of these formats is HDF5: never over a run
         if t.exists() and not overwrite:
             raise DrillrigError(f"{t}: exists already; choose another --out or pass --overwrite")
         if t.resolve() == Path(run_path).resolve():
             raise DrillrigError(f"{t}: is the run file itself; choose another --out")
     out.parent.mkdir(parents=True, exist_ok=True)
-    {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, targets)
+    # written under partial names and renamed when all are complete: a failed export leaves no
+    # half-written file, and an export it would have replaced (--overwrite) as it was
+    partial = {k: t.with_name(f"{t.stem}.partial{t.suffix}") for k, t in targets.items()}
+    try:
+        {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, partial)
+        for k, t in targets.items():
+            try:
+                os.replace(partial[k], t)
+            except PermissionError:     # Windows: a file open in another program cannot be replaced
+                raise DrillrigError(f"{t}: cannot be replaced: it is read-only or open in another program (Excel, "
+                                    f"MATLAB, DIAdem?); close it and export again, or choose another --out") from None
+    finally:
+        for p in partial.values():
+            p.unlink(missing_ok=True)
     return list(targets.values())
 
 
@@ -158,7 +188,8 @@ def _write_netcdf(ex: Exported, targets: dict[str, Path]) -> None:
 
     with netcdf_file(targets["all"], "w", version=2) as nc:
         for k, v in ex.meta.items():
-            setattr(nc, k, v if isinstance(v, str) else np.float64(v))   # a Python float would be stored as float32
+            # a Python float would be stored as float32; text as UTF-8 (netCDF-3 text is bytes; xarray decodes it)
+            setattr(nc, k, v.encode("utf-8") if isinstance(v, str) else np.float64(v))
         for table, dim, prefix in ((ex.processed, "time_s", ""), (ex.psd, "frequency_hz", "psd_"),
                                    (ex.raw, "raw_time_s", "raw_")):
             if table is None:

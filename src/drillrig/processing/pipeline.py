@@ -32,9 +32,10 @@ from drillrig.processing.results import (
     VarianceTable,
 )
 from drillrig.runfile import NO_ANALYSIS_ADVICE, ProcessedSignals, open_run, write_results
+from drillrig.runfile.core import require_writable
 from drillrig.signals import CANONICAL_SIGNALS
 from drillrig.simulation.parameters import machine_lengths_m
-from drillrig.validate import check_equal_lengths, check_span
+from drillrig.validate import check_equal_lengths, check_number, check_span
 
 log = logging.getLogger(__name__)
 
@@ -143,7 +144,12 @@ def _calibrate(chain: _Chain, run, cfg: DaqConfig, calibrations: CalibrationSet,
     """Check every raw channel against its calibration table (``tables``: channel -> table); the
     conversion itself runs channel by channel in :func:`_decimate` (:func:`_calibrated_channel`), so
     memory holds one full-rate channel at a time.  Returns the raw sample rate (Hz)."""
-    run.require_raw([c.name for c in cfg.channels])
+    try:
+        run.require_raw([c.name for c in cfg.channels])
+    except RunFileError as e:
+        raise RunFileError(f"{e}. The run's DAQ config ({cfg.source}) lists them and processing needs every one: "
+                           f"the file is incomplete (written by another tool, or edited since it was recorded). "
+                           f"Restore it from a copy, or import the recording again (drillrig import)") from None
     channel_stats = {c.name: run.raw_stats(c.name) for c in cfg.channels}
     check_equal_lengths({k: s.n_samples for k, s in channel_stats.items()}, str(run.path), exc=RunFileError)
     rate_hz = None
@@ -168,10 +174,11 @@ def _calibrated_channel(run, channel: str, table: Calibration, on_out_of_range: 
                         plan: filters.DecimationDesign) -> np.ndarray:
     """``/raw/<channel>`` in engineering units at the output rate of ``plan`` (as :data:`CALIBRATE_METHOD`)."""
     raw = run.raw(channel, dtype=None).data          # float32 as stored; decimate converts it to float64 (exactly)
+    named = f"{channel} of {run.path}"               # a message (or warning) says which file too
     if table.form != "linear":
-        return filters.decimate(table.apply(raw, channel=channel, on_out_of_range=on_out_of_range),
+        return filters.decimate(table.apply(raw, channel=named, on_out_of_range=on_out_of_range),
                                 plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
-    table.check(raw, channel=channel, on_out_of_range=on_out_of_range)
+    table.check(raw, channel=named, on_out_of_range=on_out_of_range)
     y = filters.decimate(raw, plan.sample_rate_hz, plan.output_rate_hz, design=plan)[0]
     return table.apply_filtered(y, plan.dc_gain)
 
@@ -268,15 +275,57 @@ def _find_steady_window(chain: _Chain, opts: ProcessingOptions, where: str):
     if "p_ru" in s and "angle_ru_link" in s:
         try:
             detected = steady.detect_steady_window(s["p_ru"], s["angle_ru_link"], PROCESSED_RATE_HZ)
-        except DrillrigError:
+        except DrillrigError as e:
             if opts.window_s is None:
-                raise
+                raise DrillrigError(f"{where} ({chain.duration_s:.3g} s recorded): {e}") from None
     if opts.window_s is not None:
         return (*window, "manual", detected)
     if detected is not None:
         return detected.t_start_s, detected.t_end_s, detected.method, detected
     raise DrillrigError(f"{where}: cannot detect the steady window without p_ru and angle_ru_link; give it with "
                         f"--window T0:T1 (window_s=(t0, t1) in Python)")
+
+
+#: PSD resolutions offered when a steady window is too short for the one asked (Hz)
+_COARSER_RESOLUTIONS_HZ = (0.25, 0.5, 1.0, 2.0, 5.0)
+
+
+def _check_record_holds_a_segment(run, opts: ProcessingOptions) -> None:
+    """A record shorter than one PSD segment (a run stopped at its start) has no window to find or give."""
+    resolution_hz = check_number(opts.resolution_hz, "spectra: resolution_hz (--resolution)", lo=1e-6,
+                                 hi=PROCESSED_RATE_HZ / 2, units="Hz", exc=spectra.SpectrumError)
+    stats = run.raw_stats(run.raw_channels[0])
+    need_s = 1.0 / resolution_hz
+    have_s = stats.n_samples / stats.sample_rate_hz
+    if have_s >= need_s:
+        return
+    if stats.n_samples == 0:
+        raise RunFileError(f"{run.path}: the raw channels hold no samples (the recording was stopped before its "
+                           f"first read): nothing to process. Record the run again.")
+    raise RunFileError(f"{run.path}: the record lasts {have_s:.3g} s ({stats.n_samples} samples/channel), shorter "
+                       f"than one PSD segment at the {opts.resolution_hz:g} Hz resolution ({need_s:g} s): nothing "
+                       f"in it can be analysed. Record a longer run (the drill lowered and running steady for "
+                       f"{need_s:g} s at least).")
+
+
+def _check_window_holds_a_segment(where: str, window_s: tuple[float, float], n_samples: int,
+                                  opts: ProcessingOptions, *, manual: bool) -> None:
+    """The steady window must hold one Welch segment of the PSD resolution asked; said before the
+    analysis, naming the run, the window and what to change (the spectra kernel knows neither)."""
+    need = int(round(PROCESSED_RATE_HZ / opts.resolution_hz))
+    if n_samples >= need:
+        return
+    t0, t1 = window_s
+    have_s = n_samples / PROCESSED_RATE_HZ
+    fits = [r for r in _COARSER_RESOLUTIONS_HZ if r > opts.resolution_hz and round(PROCESSED_RATE_HZ / r) <= n_samples]
+    how = "the window given" if manual else "the steady window detected"
+    raise DrillrigError(
+        f"{where}: {how} ({t0:.2f}-{t1:.2f} s) lasts {have_s:.3g} s, shorter than one PSD segment at the "
+        f"{opts.resolution_hz:g} Hz resolution ({need / PROCESSED_RATE_HZ:g} s). "
+        + ("Record a longer run (the drill must run steady for that long after it settles), or " if not manual
+           else "Give a longer window with --window T0:T1 (window_s=(t0, t1) in Python), or ")
+        + (f"coarsen the resolution: --resolution {fits[0]:g} (resolution_hz={fits[0]:g} in Python)."
+           if fits else "coarsen the resolution with --resolution HZ (resolution_hz in Python)."))
 
 
 def _stationary_attitude(chain: _Chain, opts: ProcessingOptions, detected, where: str) -> dict:
@@ -335,15 +384,31 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
     """
     opts = replace(options or ProcessingOptions(), **overrides)
     run = open_run(path)
+    try:
+        return _process(run, opts, write)
+    except DrillrigError as e:
+        if str(run.path) in str(e):
+            raise
+        # a kernel's message (decimation, linkage, gravity) knows no file: every error names the run
+        raise type(e)(f"{run.path}: {e}") from e
+
+
+def _process(run, opts: ProcessingOptions, write: bool) -> ProcessingResult:
+    """:func:`process_run` on an opened run."""
     run.require_not_being_written()
+    if write:
+        require_writable(run.path)
     if not run.raw_channels:
         if run.simulated_without_analysis:
             raise RunFileError(f"{run.path}: nothing to process: {NO_ANALYSIS_ADVICE}")
-        raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r})")
+        done = (" A simulated run holds its /processed and /analysis already: compare, report or export it as it "
+                "is, or simulate it with --fieldlike for a raw run to process." if run.source == "simulated" else "")
+        raise RunFileError(f"{run.path}: has no /raw channels to process (source {run.source!r}).{done}")
     cfg = DaqConfig.from_run(run)
     chain = _Chain()
     rate_hz = _calibrate(chain, run, cfg, CalibrationSet.from_run(run),
                          tables={c.name: c.sensor for c in cfg.channels}, on_out_of_range=opts.on_out_of_range)
+    _check_record_holds_a_segment(run, opts)
     _decimate(chain, sample_rate_hz=rate_hz, design=opts.filter_design)
     geometry = linkage.load_geometry(cfg.section("geometry", {}), where=f"{cfg.source}: geometry")
     _linkage(chain, linkages={c.signal: c.options["linkage"] for c in cfg.channels if c.options.get("linkage")},
@@ -352,6 +417,7 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
         _opener_trip_detection(chain, row_unit=geometry.row_unit)
     t0, t1, method, detected = _find_steady_window(chain, opts, str(run.path))
     i0, i1 = _steady_window(chain, t_start_s=t0, t_end_s=t1, method=method)
+    _check_window_holds_a_segment(str(run.path), (t0, t1), i1 - i0, opts, manual=opts.window_s is not None)
     if all(k in chain.signals for k in BOOM_ACCEL + BOOM_GYRO):
         _gravity_correction(chain, **_stationary_attitude(chain, opts, detected, str(run.path)))
     processed = ProcessedSignals({k: v[i0:i1] for k, v in chain.signals.items()}, chain.attrs,
@@ -364,6 +430,24 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
                       events=chain.events)
     return ProcessingResult.from_analysis(analysis, path=str(run.path), run_id=run.run_id, window_s=(t0, t1),
                                           events=chain.events, provenance=chain.provenance)
+
+
+def process_in_memory(path: str | os.PathLike, command: str, *, write: bool = False) -> ProcessingResult:
+    """:func:`process_run` with the default options for a command that reads a raw run (``report``,
+    ``compare``): a run they cannot process so is named with the way out, ``drillrig process`` with
+    the options the message names, whose results the command then reads instead."""
+    from drillrig.safeio import RunBusyError
+
+    try:
+        return process_run(path, write=write)
+    except RunBusyError:
+        raise                 # being recorded: no option of drillrig process helps either
+    except DrillrigError as e:
+        from drillrig.shell import shell_command
+
+        raise type(e)(f"{e} ({command} processes a raw run with the default settings: process it first, "
+                      f"`{shell_command(['drillrig', 'process', str(path)])}` with the options named, and "
+                      f"{command} reads its results)") from None
 
 
 def analyse_signals(signals: dict[str, np.ndarray], units: dict[str, str], opts: ProcessingOptions | None = None,

@@ -30,20 +30,45 @@ def run(args) -> int:
 
     failed = 0
     for path in args.runs:
+        # each file's error is a line as main() would print it, and the other files are still repaired
         try:
+            if Path(path).is_dir():
+                raise DrillrigError(f"{path}: is a folder; name the run files in it (e.g. {Path(path) / '*.h5'})")
             if not Path(path).is_file():
                 raise DrillrigError(f"{path}: no such run file")
             recovery = recover_run(path, wait_s=args.wait, quiet=True)
         except SuperblockError as e:
-            print(f"error: {path}: not an HDF5 run file ({e})", file=sys.stderr)
+            print(f"drillrig recover: error: {path}: not an HDF5 run file ({e})", file=sys.stderr)
             failed += 1
             continue
-        except DrillrigError as e:
-            print(f"error: {e}", file=sys.stderr)
+        except (DrillrigError, OSError) as e:
+            why = f"{e.filename or path}: {e.strerror}" if isinstance(e, OSError) and e.strerror else e
+            print(f"drillrig recover: error: {why}", file=sys.stderr)
             failed += 1
             continue
         if recovery is None:
+            cut = _cut_short(path)
+            if cut:
+                print(f"drillrig recover: error: {path}: {cut}", file=sys.stderr)
+                failed += 1
+                continue
             print(f"{path}: nothing to repair")
         else:
             print(recovery.message)
     return 1 if failed else 0
+
+
+def _cut_short(path) -> str:
+    """Why a file no writer left open is still unreadable: shorter than its superblock says (a copy or
+    download that stopped), which no repair can undo; "" if it is whole."""
+    import os
+
+    from drillrig.h5superblock import read_superblock
+
+    sb = read_superblock(path)
+    size, recorded = os.path.getsize(path), sb.offset + sb.base_address + sb.eof_address
+    if size >= recorded:
+        return ""
+    return (f"is cut short: {size} of the {recorded} bytes HDF5 recorded for it are there "
+            f"(a copy or download that stopped), and what is missing cannot be repaired; copy it again from where "
+            f"it came from")

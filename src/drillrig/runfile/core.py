@@ -154,11 +154,13 @@ def _check_meta(path, meta: Mapping[str, Any]) -> None:
     check_run_conditions(meta, str(path), exc=RunFileError)
 
 
-def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> Path:
+def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False,
+                       reads: Mapping[str, str | os.PathLike | None] | None = None) -> Path:
     """Check that a run file can be created at ``path`` before anything is recorded.
 
     The directory must exist; ``path`` must not be a symbolic link (drillrig never writes
-    through one, dangling or not) nor a directory, and may exist only with ``overwrite``.
+    through one, dangling or not) nor a directory, and may exist only with ``overwrite``, and
+    never be one of the files the command reads (``reads``).
 
     Parameters
     ----------
@@ -166,6 +168,8 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
         Where the run file is to be created.
     overwrite : bool
         An existing file may be replaced.
+    reads : mapping of str to path-like, optional
+        What the command reads (its option, e.g. ``"--like"``) -> the file, None where not given.
 
     Returns
     -------
@@ -187,6 +191,10 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False) -> P
                            f"({shell_command(['mkdir', '-p', str(parent)])})")
     if path.is_dir():
         raise RunFileError(f"{path}: is a directory; give a file name such as {path / 'run.h5'}")
+    for option, source in (reads or {}).items():
+        if source is not None and path.exists() and Path(source).is_file() and os.path.samefile(path, source):
+            raise RunFileError(f"{path}: is the run {option} reads: writing the new run there would destroy it, "
+                               f"--overwrite or not. Give another --out.")
     if path.exists() and not overwrite:
         raise RunFileError(f"{path}: exists already; choose another name or pass overwrite (--overwrite)")
     if not os.access(parent, os.W_OK):
@@ -920,6 +928,14 @@ def open_run(path: str | os.PathLike) -> Run:
 Datasets = Mapping[str, tuple[np.ndarray, Mapping[str, Any]]]
 
 
+def require_writable(path: str | os.PathLike) -> None:
+    """Results go into the run file: a read-only one is refused before any work, naming the way out."""
+    path = Path(path)
+    if path.is_file() and not os.access(path, os.W_OK):
+        raise RunFileError(f"{path}: is read-only, and processing writes /processed and /analysis into it (beside "
+                           f"/raw, which it leaves as it is). Make the file writable, or process a copy of it.")
+
+
 def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Datasets | None = None,
                   processed_attrs: Mapping[str, Any] | None = None, analysis=None,
                   provenance: list[dict] | None = None, events: Iterable[tuple[float, str, str]] = ()) -> None:
@@ -980,12 +996,18 @@ def write_results(path: str | os.PathLike, *, processed: ProcessedSignals | Data
         analysis = {r.KIND: (*r.to_hdf5(), getattr(r, "AXIS", None)) for r in results}
     if not path.exists():
         raise RunFileError(f"{path}: no such file")
+    require_writable(path)
     events = list(events)
     with WriterLock(path).acquire(timeout_s=RESULTS_LOCK_WAIT_S) as lock:
         if lock.found_stale or journal_path(path).exists() or read_superblock(path).marked_open:
             recover_run(path, holding_lock=True)          # an earlier writer died mid-write
+        try:
+            gf = GuardedFile(path, "r+b", reserve_bytes=WRITE_RESERVE_BYTES, journal=journal_path(path))
+        except PermissionError:        # Windows: open in another program; elsewhere: no write permission
+            raise RunFileError(f"{path}: cannot be opened for writing the results: it is open in another program "
+                               f"(HDFView, MATLAB?) or not writable for you; close it and process again, or "
+                               f"process a copy") from None
         guardian.watch(path)
-        gf = GuardedFile(path, "r+b", reserve_bytes=WRITE_RESERVE_BYTES, journal=journal_path(path))
         try:
             with _open_h5_rw(gf) as h:
                 _check_schema(path, h)
@@ -1199,6 +1221,9 @@ def recover_run(path: str | os.PathLike, *, wait_s: float = 0.0, holding_lock: b
         sb = read_superblock(path)
         if not sb.marked_open and event is None and journal is None and (lock is None or not lock.found_stale):
             return None
+        if sb.marked_open and not os.access(path, os.W_OK):
+            raise RunFileError(f"{path}: was left open by a writer that stopped (crash or kill) and needs "
+                               f"repairing, but is read-only here; make it writable, or repair a writable copy")
         if not sb.marked_open and event is None:      # a results writer died: the journal settled it
             note = ("results write interrupted: " + ("its journal was complete and is applied (new results)"
                     if journal else "before it touched the file (earlier results kept)" if journal is False

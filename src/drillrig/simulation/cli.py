@@ -91,17 +91,19 @@ def _steady_duration_s(run) -> float | None:
     if run.processed is not None:
         return run.processed.t_end - run.processed.t_start
     if run.raw_channels:
-        from drillrig.processing import process_run
+        from drillrig.processing.pipeline import process_in_memory
 
-        t0, t1 = process_run(run.path, write=False).window_s
+        t0, t1 = process_in_memory(run.path, "simulate --like").window_s
         return t1 - t0
     return None
 
 
 def run(args) -> int:
+    from drillrig.runfile import check_new_run_path
     from drillrig.simulation.api import simulate
     from drillrig.simulation.parameters import Parameters, parse_override
 
+    check_new_run_path(args.out, overwrite=args.overwrite, reads={"--like": args.like})
     cond = conditions_from_args(args)
     params = Parameters.load(args.params)
     overrides = dict(parse_override(s) for s in args.sets)
