@@ -390,7 +390,11 @@ def process_run(path: str | os.PathLike, options: ProcessingOptions | None = Non
         if str(run.path) in str(e):
             raise
         # a kernel's message (decimation, linkage, gravity) knows no file: every error names the run
-        raise type(e)(f"{run.path}: {e}") from e
+        try:
+            named = type(e)(f"{run.path}: {e}")
+        except TypeError:      # an error type built from other arguments keeps its own message
+            raise e from None
+        raise named from e
 
 
 def _process(run, opts: ProcessingOptions, write: bool) -> ProcessingResult:
