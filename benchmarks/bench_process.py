@@ -97,6 +97,14 @@ def main() -> None:
     print(f"raw data: {n / 1e6:.1f} M samples, {raw_f32 / 2**20:.0f} MiB as stored (float32), "
           f"{2 * raw_f32 / 2**20:.0f} MiB as float64; file {run.stat().st_size / 2**20:.0f} MiB; "
           f"load average {_load():.2f}")
+    # drillrig byte-compiled, as pip does when it installs a wheel: scipy and h5py, which the plain script
+    # imports, are; an editable install run with PYTHONDONTWRITEBYTECODE set would compile drillrig's own
+    # modules again in every process (~0.04 s here), which no installed copy does.
+    import compileall
+
+    import drillrig
+
+    compileall.compile_dir(Path(drillrig.__file__).parent, quiet=1)
     # Side by side, alternating, each in a fresh process (imports included), median of --repeat.
     drillrig_s, plain_s = [], []
     for _ in range(args.repeat):
