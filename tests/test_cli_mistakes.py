@@ -112,6 +112,8 @@ def _cases(f, repo):
         "process out of range": (["process", str(f["out_of_range"])],
                                  r"10 of \d+ raw samples outside the valid range.*\(value 4\.9\).*--allow-out"),
         "process window outside": (["process", str(f["good"]), "--window", "500:600"], "lies outside the record"),
+        "process window before zero": (["process", str(f["good"]), "--window", "-5:3"],
+                                       "steady window -5:3 s lies outside the record"),   # not "expected one argument"
         "process stationary outside": (["process", str(f["good"]), "--stationary", "500:600"],
                                        "stationary period 500:600 s lies outside the record.*--stationary T0:T1"),
         "process stationary too short": (["process", str(f["good"]), "--stationary", "1:1.5"],

@@ -96,6 +96,22 @@ def _show_warnings_as_lines(command: str) -> None:
     warnings.showwarning = show
 
 
+_NEGATIVE_SPAN = re.compile(r"^-\d*\.?\d+:")     # "-5:3": a span (T0:T1) that starts before zero
+
+
+def _attach_negative_spans(argv: list[str]) -> list[str]:
+    """``--window -5:3`` as ``--window=-5:3``: argparse reads a value that starts with "-" and is not a
+    plain number as the next option ("expected one argument"); joined, the value reaches the option's
+    own check, which says what is wrong with it."""
+    out: list[str] = []
+    for token in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_SPAN.match(token):
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command.  A user's mistake (a :class:`DrillrigError`) is one line and exit code 2,
     never a traceback; an unexpected exception is a one-line "internal error" (exit code 70)
@@ -103,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     # the command line writes figures to files: a headless backend unless the user chose one (the library
     # modules never choose: they draw on matplotlib.figure.Figure, so notebooks keep their own backend)
     os.environ.setdefault("MPLBACKEND", "Agg")
-    argv = sys.argv[1:] if argv is None else list(argv)
+    argv = _attach_negative_spans(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(argv)
     args = parser.parse_args(argv)
     debug = args.debug or os.environ.get(DEBUG_ENV, "") not in ("", "0")

@@ -267,8 +267,9 @@ def test_one_unreadable_file_does_not_stop_the_others(run_copy, tmp_path, capsys
     monkeypatch.setattr(pipeline, "open_run", refused)
     locked = tmp_path / "locked.h5"
     assert cli_main(["process", str(locked), str(run_copy)]) == 1
-    out = capsys.readouterr().out
-    assert f"{locked}: error: {locked}: Permission denied" in out and "steady window" in out
+    out, err = capsys.readouterr()
+    assert f"{locked}: error: {locked}: Permission denied" in err and "steady window" in out
+    assert f"{locked}" not in out                                              # errors on stderr, as for one file
     assert out.rstrip().endswith("processed 1 of 2 files, 1 failed")          # as with --workers
 
 

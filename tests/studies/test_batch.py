@@ -34,9 +34,9 @@ def test_process_cli_uses_the_batch_executor_with_workers(tmp_path, capsys):
     shutil.copy(REPO / "sample_data" / "synthetic_1p1mps.h5", a)
     missing = tmp_path / "missing.h5"
     assert main(["process", str(a), str(missing), "--workers", "0"]) == 1
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert "processed 1 of 2 files, 1 failed" in out
-    assert f"{missing}: error:" in out and "run synthetic_1p1mps: steady window" in out
+    assert f"{missing}: error:" in err and "run synthetic_1p1mps: steady window" in out
 
 
 def test_a_successful_two_worker_batch_is_quiet(tmp_path):

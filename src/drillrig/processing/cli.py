@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 
 from drillrig.errors import DrillrigError
 from drillrig.validate import arg_number
@@ -68,7 +69,7 @@ def run(args) -> int:
             why = e
             if isinstance(e, OSError) and e.strerror:
                 why = f"{e.filename}: {e.strerror}" if e.filename else e.strerror
-            print(f"{path}: error: {why}")
+            print(f"{path}: error: {why}", file=sys.stderr)   # where a single file's error goes
             failed += 1
             continue
         print_summary(result)
@@ -135,7 +136,7 @@ def _run_batch(args, opts, names: dict[str, str]) -> int:
             for p in row["figures"]:
                 print(f"  figure: {p}")
         else:
-            print(f"{row['path']}: error: {row['error']}")
+            print(f"{row['path']}: error: {row['error']}", file=sys.stderr)
     failed = sum(r["status"] != "ok" for r in rows)
     print(_count_line(len(rows), failed))
     return 1 if failed else 0
