@@ -231,7 +231,35 @@ def test_a_recording_cut_short_is_said_to_be_so_not_to_lack_channels(acquired, t
     whole = write_flexlogger_tdms(tmp_path / "whole.tdms", open_run(acquired))
     cut = tmp_path / "cut.tdms"                        # a copy that stopped half-way through the data
     cut.write_bytes(whole.read_bytes()[:whole.stat().st_size // 2])
-    with pytest.raises(ConfigError, match=r"cut\.tdms .*not found in the recording.*The recording declares \d+ "
-                                          r"channel\(s\) that hold no samples .*it is cut short .*import a whole copy"):
+    said = (r"cut\.tdms .*not found in the recording.*The recording declares \d+ channel\(s\) that hold no samples "
+            r".*it is cut short .*import a whole copy")
+    with pytest.warns(UserWarning), pytest.raises(ConfigError, match=said):   # npTDMS warns of the cut too
         import_recording(cut, tmp_path / "cut.h5", config="daq_configs/plotdrill.yaml", meta=META)
     assert not (tmp_path / "cut.h5").exists()
+
+
+def test_the_warnings_npTDMS_gives_on_a_cut_recording_are_shown_once_each_naming_the_file(acquired, tmp_path):
+    import subprocess
+    import sys
+
+    whole = write_flexlogger_tdms(tmp_path / "whole.tdms", open_run(acquired))
+    cut = tmp_path / "cut.tdms"
+    cut.write_bytes(whole.read_bytes()[:whole.stat().st_size // 2])
+    p = subprocess.run([sys.executable, "-m", "drillrig.cli", "import", str(cut),
+                        "--config", "daq_configs/plotdrill.yaml", "--speed", "1.1", "--pressure", "5500",
+                        "--depth", "25", "--out", str(tmp_path / "cut.h5")],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and "it is cut short" in p.stderr
+    warned = [line for line in p.stderr.splitlines() if "Last segment of file has less data" in line]
+    assert warned == [f"drillrig import: warning: {cut}: Last segment of file has less data than expected, will "
+                      f"attempt to read to the end of the file (npTDMS)"], p.stderr
+    # in Python they are warnings too, and npTDMS's loggers are as it set them once the recording is closed
+    import logging
+
+    import nptdms
+    with pytest.warns(UserWarning) as warned, pytest.raises(ConfigError, match="cut short"):
+        import_recording(cut, tmp_path / "cut.h5", config="daq_configs/plotdrill.yaml", meta=META)
+    assert all(str(w.message).startswith(f"{cut}: ") for w in warned) and len(warned) == 2
+    manager = nptdms.log.log_manager
+    assert all(manager.console_handler in logging.getLogger(name).handlers and logging.getLogger(name).propagate
+               for name in manager.loggers)

@@ -8,7 +8,9 @@ whole.  DAQmx raw data carrying a scaling are read scaled, as npTDMS does by def
 """
 from __future__ import annotations
 
+import logging
 import os
+import warnings
 from contextlib import contextmanager
 
 from drillrig.errors import DrillrigError
@@ -18,6 +20,38 @@ from drillrig.optional import optional_import
 
 def nptdms():
     return optional_import("nptdms", "tdms", "reading and writing TDMS files")
+
+
+class _AsWarning(logging.Handler):
+    def __init__(self, path):
+        super().__init__(logging.WARNING)
+        self.path = path
+
+    def emit(self, record: logging.LogRecord) -> None:
+        warnings.warn(f"{self.path}: {record.getMessage()} (npTDMS)", stacklevel=2)
+
+
+@contextmanager
+def _npTDMS_warnings_naming(lib, path):
+    """npTDMS's warnings (a segment cut short, ...) as warnings that name the recording, each once.
+
+    Its loggers carry a console handler of their own and also reach the root logger, so where the
+    root has a handler too (the CLI's) each was printed twice, and neither said which file."""
+    manager = lib.log.log_manager
+    loggers = list(manager.loggers.values())
+    handler = _AsWarning(path)
+    saved = [(log, log.propagate) for log in loggers]
+    for log in loggers:
+        log.removeHandler(manager.console_handler)
+        log.addHandler(handler)
+        log.propagate = False
+    try:
+        yield
+    finally:
+        for log, propagate in saved:
+            log.removeHandler(handler)
+            log.addHandler(manager.console_handler)
+            log.propagate = propagate
 
 
 SEGMENT_TAG = b"TDSm"    # every TDMS file starts with a segment's lead-in tag
@@ -57,14 +91,15 @@ class TdmsReader:
     def open(cls, path: str | os.PathLike):
         lib = nptdms()
         _check_lead_in(path)
-        try:
-            f = lib.TdmsFile.open(str(path))
-        except (OSError, ValueError, KeyError) as e:
-            raise DrillrigError(f"{path}: not a readable TDMS file ({type(e).__name__}: {e})") from None
-        try:
-            yield cls(f, str(path))
-        finally:
-            f.close()
+        with _npTDMS_warnings_naming(lib, path):
+            try:
+                f = lib.TdmsFile.open(str(path))
+            except (OSError, ValueError, KeyError) as e:
+                raise DrillrigError(f"{path}: not a readable TDMS file ({type(e).__name__}: {e})") from None
+            try:
+                yield cls(f, str(path))
+            finally:
+                f.close()
 
     def _describe(self, group: str, ch) -> RecordedChannel:
         p = dict(ch.properties)
