@@ -176,3 +176,30 @@ def test_out_naming_the_scenario_played_back_is_refused_even_with_overwrite(tmp_
     assert p.returncode == 2 and "Traceback" not in p.stderr and "internal error" not in p.stderr
     assert f"{scenario}: is the run --scenario reads" in p.stderr
     assert scenario.read_bytes() == before
+
+
+def test_out_naming_a_run_another_process_is_writing_is_refused_before_anything_starts(tmp_path, repo):
+    import shutil
+    import textwrap
+
+    busy = tmp_path / "busy.h5"
+    shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", busy)
+    before = busy.read_bytes()
+    holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
+        import time
+        from drillrig.safeio import WriterLock
+        WriterLock({str(busy)!r}, "a recording").acquire()
+        print("held", flush=True); time.sleep(60)
+    """)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        for command in (["acquire", "--config", str(CONFIG), "--simulate", "--fast", "--duration", "5", "--quiet",
+                         *META_FLAGS], ["simulate", *META_FLAGS]):
+            p = _drillrig(*command, "--out", str(busy), "--overwrite", stdin=subprocess.DEVNULL)
+            assert p.returncode == 2, p.stderr
+            assert f"{busy}: is being written by a recording (pid {holder.pid}" in p.stderr
+            assert "recording 17 channels" not in p.stderr and "simulating" not in p.stderr.lower()
+    finally:
+        holder.kill()
+        holder.wait()
+    assert busy.read_bytes() == before

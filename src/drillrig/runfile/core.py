@@ -160,7 +160,7 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False,
 
     The directory must exist; ``path`` must not be a symbolic link (drillrig never writes
     through one, dangling or not) nor a directory, and may exist only with ``overwrite``, and
-    never be one of the files the command reads (``reads``).
+    never be one of the files the command reads (``reads``) nor one another process is writing.
 
     Parameters
     ----------
@@ -197,6 +197,10 @@ def check_new_run_path(path: str | os.PathLike, *, overwrite: bool = False,
                                f"--overwrite or not. Give another --out.")
     if path.exists() and not overwrite:
         raise RunFileError(f"{path}: exists already; choose another name or pass overwrite (--overwrite)")
+    holder = WriterLock.holder(path) if path.exists() else None
+    if holder is not None:     # said now, before a recording starts (or a simulation runs) for nothing
+        raise RunBusyError(f"{path}: is being written by {describe_holder(holder)}; --overwrite cannot replace "
+                           f"it while that goes on. Give another --out, or wait until it has finished.")
     if not os.access(parent, os.W_OK):
         raise RunFileError(f"{path}: directory {parent} is not writable; record elsewhere")
     return path
