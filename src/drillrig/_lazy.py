@@ -4,9 +4,31 @@ The ``drillrig`` command imports every stage's CLI module to build its parser; l
 package attributes keep that from importing numba, scipy.signal and matplotlib before a
 command actually runs.
 """
+import contextlib
+import gc
 import importlib
 import sys
 import types
+
+
+@contextlib.contextmanager
+def heavy_imports():
+    """Run a command's first imports (scipy.signal and what it pulls in) with the cyclic garbage collector
+    paused, then freeze what they made.
+
+    Importing scipy.signal makes a few hundred thousand objects and no garbage, and the collector,
+    triggered every 700 allocations, walks them again and again (~0.05 s of a 1 s start-up here);
+    frozen (``gc.freeze``), they are left out of the collections of the command's own work too.
+    Reference counting frees as always; only the cyclic collector waits for the block to end.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if was_enabled:
+            gc.enable()
 
 
 def lazy_exports(package: str, exports: dict[str, str]):

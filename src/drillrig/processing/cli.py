@@ -45,7 +45,10 @@ def run(args) -> int:
     # scipy's each start one per core that busy-waits for work at load (~0.1 s CPU, beside the decimation
     # threads).  Set before they load (a user's own setting wins; no effect once numpy is imported).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-    from drillrig.processing import ProcessingOptions, process_run
+    from drillrig._lazy import heavy_imports
+
+    with heavy_imports():
+        from drillrig.processing import ProcessingOptions, process_run  # scipy.signal with it
 
     args.runs = _once_each(args.runs)
     if args.plot:
