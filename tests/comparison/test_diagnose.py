@@ -227,7 +227,7 @@ def _pushed(name, gain, pushed, extra_reason=""):
     from drillrig.comparison.diagnose import _pushed_reason
 
     c = _candidate(name, gain, suspect=True)
-    c.pushed = pushed
+    c.pushed, c.at_bound = pushed, extra_reason
     c.suspect_reason = "; ".join(filter(None, [extra_reason, _pushed_reason(pushed)]))
     return c
 

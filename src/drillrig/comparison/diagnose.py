@@ -164,6 +164,7 @@ class CandidateResult:
     power: dict | None = None        # detection rate at each grid value on these runs (effect_test.detection_rates)
     relieves: list[str] = field(default_factory=list)   # calibrated at a prior bound, back inside with this effect
     pushed: list[str] = field(default_factory=list)     # baseline parameters its linear refit takes to a prior bound
+    at_bound: str = ""               # why the fit itself is suspect (at its range's bound, or beside a failed run)
     push_check: dict | None = None   # the joint calibration with this effect: where the pushed parameters land
     strength_spread: dict | None = None   # the fitted strength's spread over data re-simulated at the final model
 
@@ -321,7 +322,7 @@ class Round:
         baseline refit reaches a prior bound: the refit is first order about a calibration made
         without the effect, so the model itself (:func:`diagnose`'s joint calibration) decides."""
         c = self.ranking[0] if self.ranking else None
-        only_pushed = c is not None and c.pushed and c.suspect_reason == _pushed_reason(c.pushed)
+        only_pushed = c is not None and c.pushed and not c.at_bound
         return c if only_pushed and c.significant and c.push_check is None else None
 
     @property
@@ -872,6 +873,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             else:
                 reasons.append(f"{main} fitted at the bound of its range ({_value_text(main, value, units)}; "
                                f"range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
+        at_bound = "; ".join(reasons)
         pushed = pushed_to_bound(z, f.delta[0], cal.sd_z, cal.keys)
         if pushed:
             reasons.append(_pushed_reason(pushed))
@@ -896,7 +898,7 @@ def _evaluate_round(engine: _Engine, cal: Calibration, candidates: Sequence[str]
             baseline_shift={k: float(d) for k, d in zip(cal.keys, f.delta[0])},
             explained=thr.explained(base_objective, float(f.objective[0])), evaluations=ev, failures=failures,
             raw_gain=float(f.gain[0]), dispersion=float(thr.dispersion(f)[0]), power=power,
-            relieves=relieved_from_bound(z, f.delta[0], cal.sd_z, cal.keys), pushed=pushed))
+            relieves=relieved_from_bound(z, f.delta[0], cal.sd_z, cal.keys), pushed=pushed, at_bound=at_bound))
     ranking.sort(key=lambda c: -c.gain if np.isfinite(c.gain) else np.inf)
     rnd = Round(list(engine.problem.effects), cal, ranking, thr.value, thr.null_max.tolist(), int(reps.shape[0]),
                 s.alpha, base_objective, float(np.median(null.baseline_objective)))
