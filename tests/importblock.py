@@ -41,8 +41,34 @@ for _m in list(sys.modules):
 sys.meta_path.insert(0, _Blocker())
 '''
 
-# Imports every module of the drillrig package; prints {"ok": [...], "failed": {module: error}}.
-IMPORT_ALL = r'''
+# Names in drillrig's modules bound to a blocked module or to what one defines: a module-level import the
+# blocker cannot see, because the module was in sys.modules already (``subprocess`` loads ``fcntl``, and a
+# later ``import fcntl`` is then served from the cache).  ``posix``'s functions are also ``os``'s: only
+# the module itself counts for it.
+BOUND_SCAN = r'''
+import types
+
+
+def blocked_names():
+    bound = {}
+    for module_name, module in list(sys.modules.items()):
+        if not module_name.startswith("drillrig") or module is None:
+            continue
+        for key, value in vars(module).items():
+            is_module = isinstance(value, types.ModuleType)
+            try:
+                origin = value.__name__ if is_module else getattr(value, "__module__", None)
+            except Exception:  # noqa: BLE001 -- an object that does not say where it comes from
+                origin = None
+            top = origin.split(".")[0] if isinstance(origin, str) else ""
+            if top in _BLOCKED and (is_module or top != "posix"):
+                bound.setdefault(module_name, []).append(key)
+    return bound
+'''
+
+# Imports every module of the drillrig package; prints {"ok": [...], "failed": {module: error},
+# "bound": {module: [names]}} (BOUND_SCAN).
+IMPORT_ALL = BOUND_SCAN + r'''
 import importlib, json, pkgutil
 import drillrig
 
@@ -53,7 +79,7 @@ for info in pkgutil.walk_packages(drillrig.__path__, "drillrig."):
         ok.append(info.name)
     except BaseException as e:  # noqa: BLE001 -- reported to the test
         failed[info.name] = f"{type(e).__name__}: {e}"
-print(json.dumps({"ok": ok, "failed": failed}))
+print(json.dumps({"ok": ok, "failed": failed, "bound": blocked_names()}))
 '''
 
 

@@ -24,6 +24,7 @@ SOURCES = sorted(Path(drillrig.__file__).parent.rglob("*.py"))
 def test_every_module_imports_with_the_posix_only_modules_blocked():
     res = import_all_blocked(POSIX_ONLY, only_drillrig=True)
     assert res["failed"] == {}
+    assert res["bound"] == {}                        # nor one served from sys.modules, unseen by the blocker
     assert len(res["ok"]) == len(SOURCES) - 1        # every module but drillrig/__init__ itself (imported first)
 
 
@@ -35,6 +36,16 @@ def test_the_blocker_does_catch_a_posix_only_import(tmp_path):
     proc = run_blocked(code, POSIX_ONLY, only_drillrig=True)
     assert proc.returncode != 0 and "No module named 'termios' (blocked by the test)" in proc.stderr
     assert run_blocked("import termios, json", POSIX_ONLY, only_drillrig=True).returncode == 0   # not drillrig's
+    # a module-level import of one that the standard library has loaded already (subprocess loads fcntl) is
+    # served from sys.modules without asking the blocker: the scan of drillrig's namespaces finds it
+    from importblock import BOUND_SCAN
+
+    code = BOUND_SCAN + ("import drillrig, subprocess, types, json\nm = types.ModuleType('drillrig.fake')\n"
+                         "sys.modules['drillrig.fake'] = m\nexec('import fcntl; from os import getpid', m.__dict__)\n"
+                         "print(json.dumps(blocked_names()))")
+    proc = run_blocked(code, POSIX_ONLY, only_drillrig=True)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == {"drillrig.fake": ["fcntl"]}
 
 
 def test_no_library_module_chooses_a_matplotlib_backend_or_loads_pyplot():
