@@ -28,6 +28,8 @@ def test_report_renders_every_figure_and_the_page(tmp_path, simulated_runs, proc
         assert png.stat().st_size > 15_000, name       # axes, points and labels drawn, not an empty canvas
         assert f'src="{name}.png"' in page
     assert page.count("<tr") == 1 + 6                  # header + one row per run
+    from drillrig.studies.report import FORCE_SIGNS
+    assert f"Sign convention: {FORCE_SIGNS['pw_force']}" in page     # under Fig. 4.9
 
 
 def test_report_values_are_the_runs_own(simulated_runs, processed_samples):
@@ -123,7 +125,15 @@ def test_the_sinkage_illustration_reproduces_the_thesis_numbers():
 def test_measured_and_simulated_are_drawn_apart_and_the_force_sign_is_stated(simulated_runs, processed_samples):
     from matplotlib.figure import Figure
 
-    from drillrig.studies.report import STYLE, kind_of, plot_coherence_by_speed, plot_grouped, plot_psd_grid
+    from drillrig.studies.report import (
+        FORCE_SIGNS,
+        STYLE,
+        kind_of,
+        plot_coherence_by_speed,
+        plot_grouped,
+        plot_psd_grid,
+        plot_single_inputs,
+    )
 
     runs = [ReportRun.load(p) for p in simulated_runs + [str(p) for p in processed_samples]]
     table = runs_table(runs)
@@ -136,11 +146,18 @@ def test_measured_and_simulated_are_drawn_apart_and_the_force_sign_is_stated(sim
     assert filled == {"o": True, "s": False}                  # measured filled circles, simulated open squares
     assert {"measured", "simulated"} <= set(ax.get_legend_handles_labels()[1]) | {
         t.get_text() for t in ax.get_legend().get_texts()}
-    for fig in (plot_psd_grid(runs), plot_coherence_by_speed(runs)):
-        styles = {(line.get_label().split()[0], line.get_linestyle()) for a in fig.axes for line in a.lines
-                  if line.get_label().split()[0] in ("measured", "simulated")}
+    single = {"all wheels": runs[0].spectrum.frequency_hz, "row unit only": runs[0].spectrum.frequency_hz}
+    single = {k: (f, np.ones_like(f)) for k, f in single.items()}
+    measured_runs = [r for r in runs if kind_of(r.source) == "measured"]
+    for fig in (plot_psd_grid(runs), plot_coherence_by_speed(runs), plot_single_inputs(single, measured_runs, 2.2)):
+        styles = {(line.get_label().split()[0].rstrip(":"), line.get_linestyle()) for a in fig.axes
+                  for line in a.lines if line.get_label().split()[0].rstrip(":") in ("measured", "simulated")}
         assert styles == {("measured", "-"), ("simulated", "--")}
     assert STYLE["measured"]["ls"] != STYLE["simulated"]["ls"]
+    # the convention stated is the one the data follow, measured and simulated: the cylinder presses the wheel
+    # into the soil, so the mean packer force is negative on both sides (Fig. 4.9 plots it as it is)
+    assert "compression" in FORCE_SIGNS["pw_force"] and FORCE_SIGNS["pw_force"].startswith("negative")
+    assert (table["pw_force_mean_n"] < 0).all(), table[["source", "pw_force_mean_n"]]
 
 
 def test_the_single_input_simulations_follow_the_thesis(tmp_path):
