@@ -48,3 +48,28 @@ def test_figures_of_runs_sharing_a_run_id_do_not_overwrite_one_another(repo, tmp
     assert variance == ["synthetic_1p1mps_day1_run1_variance.png", "synthetic_1p1mps_day2_run1_variance.png"]
     assert main(["process", str(runs[0]), "--plot", str(tmp_path / "one")]) == 0      # alone: its run id
     assert [p.name for p in (tmp_path / "one").glob("*variance.png")] == ["synthetic_1p1mps_variance.png"]
+
+
+def test_several_files_processed_one_after_another_show_a_bar_with_the_count(repo, tmp_path, capsys, monkeypatch):
+    import io
+    import shutil
+    import sys
+
+    from drillrig.cli import main
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    runs = [tmp_path / f"r{i}.h5" for i in range(2)]
+    for r in runs:
+        shutil.copy(repo / "sample_data" / "synthetic_1p1mps.h5", r)
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    assert main(["process", *map(str, runs)]) == 0
+    assert "process:" in term.getvalue() and "2/2" in term.getvalue() and "file" in term.getvalue()
+    assert capsys.readouterr().out.count("steady window") == 2     # the summaries, on stdout as before
+    one = Terminal()
+    monkeypatch.setattr(sys, "stderr", one)
+    assert main(["process", str(runs[0])]) == 0
+    assert "1/1" not in one.getvalue()                               # one file: no bar

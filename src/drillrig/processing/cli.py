@@ -61,8 +61,12 @@ def run(args) -> int:
     names = _figure_names(args.runs) if args.plot else {}
     if len(args.runs) > 1 and (args.workers is not None or args.scheduler):
         return _run_batch(args, opts, names)
+    from drillrig.progress import progress
+
     failed = 0
-    for path in args.runs:
+    # several files one after another: a bar with the ETA (on a terminal), cleared while a summary prints
+    bar = progress(args.runs, desc="process", unit="file", quiet=len(args.runs) == 1)
+    for path in bar:
         try:
             result = process_run(path, opts)
         except (DrillrigError, OSError) as e:
@@ -72,15 +76,21 @@ def run(args) -> int:
             why = e
             if isinstance(e, OSError) and e.strerror:
                 why = f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+            bar.clear()
             print(f"{path}: error: {why}", file=sys.stderr)   # where a single file's error goes
+            bar.refresh()
             failed += 1
             continue
+        bar.clear()
         print_summary(result)
         if args.plot:
             from drillrig.processing.plots import write_run_figures
 
             for p in write_run_figures(result, args.plot, names.get(path)):
                 print(f"  figure: {p}")
+        sys.stdout.flush()          # the summary above the bar, which is drawn again below it
+        bar.refresh()
+    bar.close()
     if len(args.runs) > 1:         # as the batch ends (--workers): the count a long listing scrolls away
         print(_count_line(len(args.runs), failed))
     return 1 if failed else 0
