@@ -12,6 +12,7 @@ the sample index at which the data stop.
 """
 from __future__ import annotations
 
+import functools
 import logging
 
 import numpy as np
@@ -22,10 +23,14 @@ from drillrig.optional import require
 
 log = logging.getLogger(__name__)
 
-# DAQmx codes the recorder tells apart (nidaqmx.error_codes.DAQmxErrors)
-BUFFER_OVERFLOW = (-200279, -200222, -200613, -200283)   # samples no longer available / overwritten
-DEVICE_GONE = (-201003, -200324, -50405, -88709, -88705)
-READ_TIMEOUT = (-200284,)
+# The DAQmx errors the recorder tells apart, by their nidaqmx.error_codes.DAQmxErrors names (the codes are
+# nidaqmx's, looked up when an error is classified: this module imports without the [daq] extra)
+BUFFER_OVERFLOW = ("SAMPLES_NO_LONGER_AVAILABLE", "ACQ_STOPPED_TO_PREVENT_INPUT_BUFFER_OVERWRITE",
+                   "ACQ_STOPPED_TO_PREVENT_INPUT_BUFFER_OVERWRITE_ONE_DATA_XFER_MECH",
+                   "ACQ_STOPPED_TO_PREVENT_INTERMEDIATE_BUFFER_OVERFLOW")
+DEVICE_GONE = ("DEV_CANNOT_BE_ACCESSED", "DEV_ABSENT_OR_UNAVAILABLE", "PAL_TRANSFER_ABORTED",
+               "RUNTIME_ABORTED_ROUTING", "DRIVER_DEVICE_GUID_NOT_FOUND_ROUTING")
+READ_TIMEOUT = ("SAMPLES_NOT_YET_AVAILABLE",)
 NO_DRIVER_MESSAGE = ("NI-DAQmx is not installed on this machine, so there is no local cDAQ to record from. "
                      "Install the NI-DAQmx driver (with the cDAQ-9174 plugged in), or record from a simulated "
                      "cDAQ with --simulate, or from a DAQmx gRPC server with --simdaq HOST:PORT "
@@ -54,14 +59,21 @@ class DaqFailure(DrillrigError):
                 f"{self.message.splitlines()[0] if self.message else ''}" + (f" — {advice}" if advice else ""))
 
 
+@functools.cache
+def _error_kinds() -> dict[int, str]:
+    """DAQmx error code → the kind of failure it means for a run (the first kind listing it)."""
+    from nidaqmx.error_codes import DAQmxErrors
+
+    kinds: dict[int, str] = {}
+    for kind, names in (("overflow", BUFFER_OVERFLOW), ("device_removed", DEVICE_GONE), ("timeout", READ_TIMEOUT)):
+        for name in names:
+            kinds.setdefault(DAQmxErrors[name].value, kind)
+    return kinds
+
+
 def classify_daq_error(code: int) -> str:
-    if code in BUFFER_OVERFLOW:
-        return "overflow"
-    if code in DEVICE_GONE:
-        return "device_removed"
-    if code in READ_TIMEOUT:
-        return "timeout"
-    return "daq_error"
+    """overflow | device_removed | timeout | daq_error: what a DAQmx error code means for a run."""
+    return _error_kinds().get(code, "daq_error")
 
 
 def grpc_session_options(address: str):

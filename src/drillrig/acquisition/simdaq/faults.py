@@ -9,9 +9,11 @@ by its raw channel name or its physical channel):
 
 Device faults end the acquisition the way the hardware does:
 
-* ``overflow`` — the reader fell behind: reads fail with DAQmx −200279;
-* ``device_removed`` — the chassis vanished (USB pulled): reads fail with −201003;
-* ``stall`` — samples stop arriving: reads time out with −200284.
+* ``overflow`` — the reader fell behind: reads fail with DAQmx ``SAMPLES_NO_LONGER_AVAILABLE``;
+* ``device_removed`` — the chassis vanished (USB pulled): reads fail with ``DEV_CANNOT_BE_ACCESSED``;
+* ``stall`` — samples stop arriving: reads time out with ``SAMPLES_NOT_YET_AVAILABLE``.
+
+(The names are members of ``nidaqmx.error_codes.DAQmxErrors``.)
 """
 from __future__ import annotations
 

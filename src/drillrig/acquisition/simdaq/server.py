@@ -9,10 +9,14 @@ sends them: gRPC status UNKNOWN with trailing metadata ``ni-error=<DAQmx code>``
 
 The device model: per-module ranges, resolutions and channel counts, the NI-9237 rate
 rule (rates inside its span are coerced up to the next 50 kS/s / n, as DAQmx does; rates
-outside it are refused with −200077), the NI-9203 aggregate rate, one running task per
-module (−50103).  Samples come from a scenario, are quantised and saturated per module,
-and are paced by a steady clock: real time (the buffer overflows, −200279, when the reader
-falls behind), or as fast as the reader asks (``realtime=False``, for tests).
+outside it are refused with ``INVALID_ATTRIBUTE_VALUE``), the NI-9203 aggregate rate, one
+running task per module (``PAL_RESOURCE_RESERVED``).  Samples come from a scenario, are
+quantised and saturated per module, and are paced by a steady clock: real time (the buffer
+overflows, ``SAMPLES_NO_LONGER_AVAILABLE``, when the reader falls behind), or as fast as the
+reader asks (``realtime=False``, for tests).
+
+Every DAQmx error code and enum value sent is nidaqmx's own (``nidaqmx.error_codes.DAQmxErrors``,
+``nidaqmx.constants``); none is re-declared here.
 """
 from __future__ import annotations
 
@@ -31,7 +35,17 @@ try:
     import psutil
     from nidaqmx._stubs import nidaqmx_pb2 as pb
     from nidaqmx._stubs import nidaqmx_pb2_grpc as pb_grpc
-    from nidaqmx.constants import AcquisitionType, ChannelType, FillMode, ProductCategory, TaskMode, UsageTypeAI
+    from nidaqmx.constants import (
+        AcquisitionType,
+        ChannelType,
+        CurrentShuntResistorLocation,
+        EveryNSamplesEventType,
+        ExcitationSource,
+        FillMode,
+        ProductCategory,
+        TaskMode,
+        UsageTypeAI,
+    )
     from nidaqmx.error_codes import DAQmxErrors
     from session_pb2 import Session
 except ImportError as e:
@@ -61,6 +75,11 @@ E_PHYS_CHAN_MEAS_TYPE = DAQmxErrors.PHYS_CHAN_MEAS_TYPE.value
 E_DEV_CANNOT_BE_ACCESSED = DAQmxErrors.DEV_CANNOT_BE_ACCESSED.value
 E_RESOURCE_RESERVED = DAQmxErrors.PAL_RESOURCE_RESERVED.value
 E_ATTRIBUTE_NOT_SUPPORTED = DAQmxErrors.ATTR_NOT_SUPPORTED.value
+E_OP_WHILE_TASK_RUNNING = DAQmxErrors.CAN_NOT_PERFORM_OP_WHILE_TASK_RUNNING.value
+E_CHAN_ALREADY_IN_TASK = DAQmxErrors.CHAN_ALREADY_IN_TASK.value
+E_INVALID_TIMING_TYPE = DAQmxErrors.INVALID_TIMING_TYPE.value
+E_NO_CHANS_IN_TASK = DAQmxErrors.CAN_NOT_PERFORM_OP_WHEN_NO_CHANS_IN_TASK.value
+E_READ_TASK_NOT_RUNNING = DAQmxErrors.CANNOT_READ_WHEN_AUTO_START_FALSE_AND_TASK_NOT_RUNNING_OR_COMMITTED.value
 
 _MESSAGES = {
     E_SAMPLES_NO_LONGER_AVAILABLE: (
@@ -93,6 +112,9 @@ PRODUCT_CATEGORY_CDAQ_CHASSIS = ProductCategory.COMPACT_DAQ_CHASSIS.value
 PRODUCT_CATEGORY_C_SERIES = ProductCategory.C_SERIES_MODULE.value
 CONTINUOUS, FINITE = AcquisitionType.CONTINUOUS.value, AcquisitionType.FINITE.value
 GROUP_BY_CHANNEL = FillMode.GROUP_BY_CHANNEL.value
+SHUNT_EXTERNAL = CurrentShuntResistorLocation.EXTERNAL.value
+EXCITATION_INTERNAL = ExcitationSource.INTERNAL.value
+EVERY_N_ACQUIRED_INTO_BUFFER = EveryNSamplesEventType.ACQUIRED_INTO_BUFFER.value
 TASK_ACTIONS = {m.value: m.name.removeprefix("TASK_").lower() for m in TaskMode}   # 0: "start", …, 6: "abort"
 
 
@@ -174,7 +196,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         """Clear every task whose client connection has closed (``connected(peer)`` is False).
 
         A killed client never calls ClearTask; without this its task name and modules stay
-        reserved and every later client gets -200089 / -50103 until the server restarts.
+        reserved and every later client gets ``DUPLICATE_TASK`` / ``PAL_RESOURCE_RESERVED`` until the
+        server restarts.
         """
         released = []
         for name, peer in list(self.owners.items()):
@@ -327,7 +350,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         self._check_present()
         t = self._task(request.task)
         if t.running:
-            raise DaqFault(-200479, "Specified operation cannot be performed while the task is running.")
+            raise DaqFault(E_OP_WHILE_TASK_RUNNING,
+                           "Specified operation cannot be performed while the task is running.")
         names = [p.strip() for p in request.physical_channel.split(",") if p.strip()]
         assigned = [n.strip() for n in request.name_to_assign_to_channel.split(",") if n.strip()]
         for i, pch in enumerate(names):
@@ -351,8 +375,9 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
                                f"Requested value is not a supported value for this property. Property: AI.Max / "
                                f"AI.Min, Channel: {pch}, Requested: [{lo}, {hi}], Supported: [{n_lo}, {n_hi}]")
             if any(c.physical_channel == pch for c in t.channels):
-                raise DaqFault(-200489, f"Specified channel cannot be added to the task, because a channel with "
-                                        f"the same name is already in the task. Channel: {pch}")
+                raise DaqFault(E_CHAN_ALREADY_IN_TASK,
+                               f"Specified channel cannot be added to the task, because a channel with "
+                               f"the same name is already in the task. Channel: {pch}")
             name = assigned[i] if i < len(assigned) else pch
             t.channels.append(SimChannel(name, pch, mod, lo, hi))
         return None
@@ -362,7 +387,7 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         return pb.CreateAIVoltageChanResponse()
 
     def CreateAICurrentChan(self, request, context):
-        if request.shunt_resistor_loc_raw == 10167:   # EXTERNAL
+        if request.shunt_resistor_loc_raw == SHUNT_EXTERNAL:
             raise DaqFault(E_INVALID_ATTRIBUTE_VALUE, "Requested value is not a supported value for this property. "
                                                       "Property: AI.CurrentShunt.Loc, Requested: External, "
                                                       "Supported: Internal")
@@ -382,7 +407,7 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         mod = self.chassis.module_of(request.physical_channel.split(",")[0].strip())
         if mod is None:
             return   # _add_channel reports it
-        if request.voltage_excit_source_raw != 10200:   # INTERNAL
+        if request.voltage_excit_source_raw != EXCITATION_INTERNAL:
             raise DaqFault(E_INVALID_ATTRIBUTE_VALUE, "Requested value is not a supported value for this property. "
                                                       "Property: AI.Excit.Src, Supported: Internal")
         if not any(abs(request.voltage_excit_val - v) < 1e-9 for v in mod.spec.excitation_v):
@@ -400,7 +425,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
     def _coerced_rate(self, t: SimTask) -> float:
         """Verify the task's timing as DAQmx does at commit: the rate each module will actually run at."""
         if t.rate_hz is None:
-            raise DaqFault(-200300, "Sample clock rate must be specified (task has no timing configured).")
+            raise DaqFault(E_INVALID_TIMING_TYPE,
+                           "Sample clock rate must be specified (task has no timing configured).")
         rate = t.rate_hz
         for mod_name in sorted(t.modules):
             spec = self.chassis.modules[mod_name].spec
@@ -443,7 +469,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         if t.running:
             return pb.StartTaskResponse()
         if not t.channels:
-            raise DaqFault(-200478, "Specified operation cannot be performed when there are no channels in the task.")
+            raise DaqFault(E_NO_CHANS_IN_TASK,
+                           "Specified operation cannot be performed when there are no channels in the task.")
         rate = self._coerced_rate(t)
         with self._lock:
             busy = {m for other in self.tasks.values() if other.running for m in other.modules}
@@ -562,7 +589,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
     def ReadAnalogF64(self, request, context):
         t = self._task(request.task)
         if not t.running:
-            raise DaqFault(-200473, "Read cannot be performed when the task is not started.", samps_read=0)
+            raise DaqFault(E_READ_TASK_NOT_RUNNING, "Read cannot be performed when the task is not started.",
+                           samps_read=0)
         first = t.read_pos
         n = request.num_samps_per_chan
         if n < 0:   # DAQmx_Val_Auto: all available
@@ -632,7 +660,8 @@ class SimulatedDAQmx(pb_grpc.NiDAQmxServicer):
         k = 1
         while context.is_active() and request.task.name in self.tasks:
             if t.running and self._wait_for(t, k * n, 0.1):
-                yield pb.RegisterEveryNSamplesEventResponse(every_n_samples_event_type_raw=1, n_samples=n)
+                yield pb.RegisterEveryNSamplesEventResponse(
+                    every_n_samples_event_type_raw=EVERY_N_ACQUIRED_INTO_BUFFER, n_samples=n)
                 k += 1
             elif not t.running:
                 time.sleep(0.02)

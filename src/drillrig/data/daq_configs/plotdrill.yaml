@@ -15,7 +15,7 @@ modules:
 sample_rate_hz: 2000
 acquisition:
   read_block_s: 0.1       # the reader thread takes fixed blocks of this length
-  buffer_s: 10.0          # DAQmx input buffer: the writer may stall this long before an overflow (-200279)
+  buffer_s: 10.0          # DAQmx input buffer: the writer may stall this long before an overflow (SAMPLES_NO_LONGER_AVAILABLE)
 channels:
   # --- NI-9220: IMU300CC on the boom ---
   - {name: boom_accel_x, signal: boom_accel_x, physical_channel: cDAQ1Mod1/ai0, sensor: imu300cc_accel_x,
