@@ -74,6 +74,22 @@ def test_device_faults_stop_the_run_with_the_daqmx_error_and_keep_what_came_befo
     assert _events(run, "daq_stop")["sample_index"].iloc[0] == n
 
 
+def test_the_recorder_tells_the_daqmx_errors_apart_by_nidaqmx_codes():
+    from nidaqmx.error_codes import DAQmxErrors
+
+    from drillrig.acquisition.backend import BUFFER_OVERFLOW, DEVICE_GONE, READ_TIMEOUT, classify_daq_error
+
+    for kind, names in (("overflow", BUFFER_OVERFLOW), ("device_removed", DEVICE_GONE), ("timeout", READ_TIMEOUT)):
+        for name in names:
+            assert classify_daq_error(DAQmxErrors[name].value) == kind, name
+    # the codes the recorder has always told apart, as numbers
+    assert {c: classify_daq_error(c) for c in (-200279, -200222, -200613, -200283, -201003, -200324, -50405,
+                                               -88709, -88705, -200284, -200077, -200473)} == {
+        -200279: "overflow", -200222: "overflow", -200613: "overflow", -200283: "overflow",
+        -201003: "device_removed", -200324: "device_removed", -50405: "device_removed", -88709: "device_removed",
+        -88705: "device_removed", -200284: "timeout", -200077: "daq_error", -200473: "daq_error"}
+
+
 def test_not_enough_disk_space_refuses_to_start_before_creating_the_file(hw, cals, start_sim, tmp_path, monkeypatch):
     import shutil
     from collections import namedtuple

@@ -2,15 +2,25 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import time
+from pathlib import Path
 
 import nidaqmx
 import nidaqmx.system
 import numpy as np
 import pytest
-from nidaqmx.constants import AcquisitionType, CurrentShuntResistorLocation, TerminalConfiguration
+from nidaqmx.constants import (
+    AcquisitionType,
+    CurrentShuntResistorLocation,
+    EveryNSamplesEventType,
+    ExcitationSource,
+    TerminalConfiguration,
+)
+from nidaqmx.error_codes import DAQmxErrors
 from nidaqmx.errors import DaqError
 
+import drillrig
 from drillrig.acquisition.backend import AcquisitionError, DaqmxBackend, grpc_session_options
 from drillrig.acquisition.simdaq import ChannelSignal
 from drillrig.acquisition.simdaq.faults import Fault
@@ -122,6 +132,88 @@ def test_channel_settings_the_modules_refuse(hw, start_sim, add, code):
     assert e.value.error_code == code
 
 
+def _voltage_task(sim, *, timing=True, start=False):
+    task = _task(sim)
+    task.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai0")
+    if timing:
+        task.timing.cfg_samp_clk_timing(2000.0, sample_mode=AcquisitionType.CONTINUOUS)
+    if start:
+        task.start()
+    return task
+
+
+@pytest.mark.parametrize("make, act, error, message", [
+    (lambda sim: _voltage_task(sim, start=True), lambda t: t.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai1"),
+     "CAN_NOT_PERFORM_OP_WHILE_TASK_RUNNING", "while the task is running"),
+    (_voltage_task, lambda t: t.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai0"),
+     "CHAN_ALREADY_IN_TASK", "already in the task. Channel: cDAQ1Mod1/ai0"),
+    (lambda sim: _voltage_task(sim, timing=False), lambda t: t.start(),
+     "INVALID_TIMING_TYPE", "Sample clock rate must be specified"),
+    (_task, lambda t: t.start(), "CAN_NOT_PERFORM_OP_WHEN_NO_CHANS_IN_TASK", "no channels in the task"),
+    (_voltage_task, lambda t: t.read(number_of_samples_per_channel=10),
+     "CANNOT_READ_WHEN_AUTO_START_FALSE_AND_TASK_NOT_RUNNING_OR_COMMITTED", "task is not started"),
+    (_task, lambda t: t.ai_channels.add_ai_current_chan("cDAQ1Mod3/ai0", min_val=0.0, max_val=0.02,
+                                                        shunt_resistor_loc=CurrentShuntResistorLocation.EXTERNAL),
+     "INVALID_ATTRIBUTE_VALUE", "AI.CurrentShunt.Loc, Requested: External"),
+    (_task, lambda t: t.ai_channels.add_ai_bridge_chan("cDAQ1Mod2/ai0", voltage_excit_val=5.0,
+                                                       voltage_excit_source=ExcitationSource.EXTERNAL),
+     "INVALID_ATTRIBUTE_VALUE", "AI.Excit.Src, Supported: Internal"),
+])
+def test_the_errors_the_client_sees_are_nidaqmx_own_codes(hw, start_sim, make, act, error, message):
+    """What the server sends is nidaqmx's DAQmxErrors member (and it reads nidaqmx's enum values for the settings)."""
+    sim = start_sim(hw, {})
+    with make(sim) as task, pytest.raises(DaqError) as e:
+        act(task)
+    assert e.value.error_code == DAQmxErrors[error] and e.value.error_type is DAQmxErrors[error]
+    assert message in str(e.value)
+
+
+def test_the_settings_the_server_refuses_by_enum_value_are_accepted_otherwise(hw, start_sim):
+    """The internal shunt and internal excitation (nidaqmx's enum values) pass where the external ones are refused."""
+    sim = start_sim(hw, {})
+    with _task(sim) as task:
+        task.ai_channels.add_ai_current_chan("cDAQ1Mod3/ai0", min_val=0.0, max_val=0.02,
+                                             shunt_resistor_loc=CurrentShuntResistorLocation.INTERNAL)
+        task.ai_channels.add_ai_bridge_chan("cDAQ1Mod2/ai0", voltage_excit_val=5.0,
+                                            voltage_excit_source=ExcitationSource.INTERNAL)
+        assert len(task.ai_channels) == 2
+
+
+# DAQmx error codes written out as numbers: -200xxx / -201xxx (ASCII or typographic minus), and any other
+# negative number that is one of nidaqmx's DAQmxErrors; and enum ids sent or compared as literals (``…_raw == 10167``)
+_DAQMX_CODE = re.compile(r"(?<![\w.])[-\u2212]20[01]\d{3}\b")
+_NEGATIVE_INT = re.compile(r"(?<![\w.])[-\u2212](\d{5,6})\b")
+_RAW_LITERAL = re.compile(r"\w+_raw\s*(?:[=!]=|=)\s*[-\u2212]?\d+")
+_DAQMX_CODES = {e.value for e in DAQmxErrors}
+
+
+def _daqmx_literals(text: str) -> list[str]:
+    hits = _DAQMX_CODE.findall(text) + _RAW_LITERAL.findall(text)
+    return hits + [m.group(0) for m in _NEGATIVE_INT.finditer(text)
+                   if -int(m.group(1)) in _DAQMX_CODES and m.group(0) not in hits]
+
+
+def test_the_literal_scan_finds_codes_and_enum_ids():
+    assert _daqmx_literals("raise DaqFault(-200479, 'x')  # see \u2212201003") == ["-200479", "\u2212201003"]
+    assert _daqmx_literals("DEVICE_GONE = (-50405, -88709)") == ["-50405", "-88709"]
+    assert _daqmx_literals("if request.shunt_resistor_loc_raw == 10167:") == ["shunt_resistor_loc_raw == 10167"]
+    assert _daqmx_literals("x = f(every_n_samples_event_type_raw=1, n_samples=n)") == [
+        "every_n_samples_event_type_raw=1"]
+    assert _daqmx_literals("lo=-10000, hi=1e6, t = x[-200:], 12000.0, value_raw=PRODUCT_CATEGORY") == []
+
+
+def test_no_daqmx_error_code_or_enum_id_is_written_out_in_the_source():
+    """DAQmx codes and enum values come from nidaqmx (error_codes.DAQmxErrors, constants), never as numbers:
+    not in code, not in docstrings or comments, not in the packaged configs."""
+    package = Path(drillrig.__file__).parent
+    found = [f"{p.relative_to(package)}:{i}: {hit}"
+             for p in sorted(package.rglob("*")) if p.suffix in (".py", ".yaml", ".yml")
+             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+             for hit in _daqmx_literals(line)]
+    assert not found, "DAQmx codes written as numbers (use nidaqmx.error_codes / nidaqmx.constants):\n" + "\n".join(
+        found)
+
+
 def _realtime_backend(hw, cals, start_sim, **kw):
     sim = start_sim(hw, resting_signals(hw, cals), realtime=True, **kw)
     b = DaqmxBackend(hw, sim.address)
@@ -159,11 +251,11 @@ def test_every_n_samples_event_stream_reaches_the_nidaqmx_callback(hw, start_sim
         task.ai_channels.add_ai_voltage_chan("cDAQ1Mod1/ai0")
         task.timing.cfg_samp_clk_timing(2000.0, sample_mode=AcquisitionType.CONTINUOUS)
         task.register_every_n_samples_acquired_into_buffer_event(
-            200, lambda handle, kind, n, data: calls.append(n) or 0)
+            200, lambda handle, kind, n, data: calls.append((kind, n)) or 0)
         task.start()
         time.sleep(0.65)
         task.stop()
-    assert 4 <= len(calls) <= 8 and set(calls) == {200}
+    assert 4 <= len(calls) <= 8 and set(calls) == {(EveryNSamplesEventType.ACQUIRED_INTO_BUFFER.value, 200)}
 
 
 def test_fault_specs_parse_and_refuse_nonsense():
