@@ -34,7 +34,29 @@ JSON_VERSION = 1
 
 @dataclass
 class ReferenceComparison:
-    """Statement-by-statement judgement of one model against a reference."""
+    """Statement-by-statement judgement of one model against a reference.
+
+    What :func:`compare_reference` returns.
+
+    Parameters
+    ----------
+    reference : Reference
+        The reference judged against.
+    results : list of StatementResult
+        One per statement, in the reference's order.
+    model : dict
+        The model: ``label``, ``parameter_set`` (where it came from), ``parameter_set_name``,
+        ``effects`` (``(name, params)`` pairs), ``effects_text`` and ``fingerprint``.
+    settings : dict
+        How it was judged: ``seeds``, ``k``, ``draws`` and ``durations_s`` (condition label ->
+        simulated duration, s).
+    conditions : list of dict, default []
+        Per condition the model's diagnostics, means over seeds: ``speed_mps``, ``pressure_kpa``,
+        ``depth_mm``, ``runs``, ``duration_s`` and, where a run succeeded, ``ru_var_m2s4``
+        (m²/s⁴), ``pw_force_n`` (N), ``opener_depth_mm`` and ``packer_sinkage_mm`` (mm).
+    wall_time_s : float, default nan
+        Time the simulations and the judgement took (s).
+    """
 
     reference: Reference
     results: list[StatementResult]
@@ -193,6 +215,43 @@ def compare_reference(reference: str | os.PathLike | Reference = "thesis", *, pa
     Runs last as long as the measured ones (the reference's ``runs``), at most
     ``max_duration_s``; ``workers``/``scheduler``: local processes (0 = serial) or a Dask
     cluster address; ``cache_dir`` keeps finished runs for the next comparison of the same model.
+
+    Parameters
+    ----------
+    reference : str, os.PathLike or Reference, default "thesis"
+        A packaged reference's name, a reference file or a loaded reference.
+    parameter_set : str, os.PathLike or Parameters, optional
+        The model's parameter set (default: the packaged plot drill).
+    effects : sequence of str or (str, dict)
+        Effects switched on, by name or as ``(name, {param: value})``.
+    overrides : Mapping, optional
+        ``{dotted key: value}`` changes to the parameter set.
+    seeds : int or sequence of int, default 4
+        How many terrain seeds (``first_seed``, ``first_seed + 1``, …) or which.
+    first_seed : int, default 0
+        The first seed when ``seeds`` is a count.
+    max_duration_s : float, optional
+        Longest simulated run (s); runs are otherwise as long as the measured ones.
+    workers : int, optional
+        Local worker processes (default: all cores; 0 or 1: in this process).
+    scheduler : str or distributed.Client, optional
+        Run the simulations on a Dask cluster instead.
+    progress : bool, default True
+        A progress bar on a terminal (False: never).
+    cache_dir : str or os.PathLike, optional
+        Directory whose journal keeps finished runs for the next comparison of the same model.
+    k : float, default 2.0
+        Coverage factor: a statement agrees when the model is within ``k`` combined standard
+        uncertainties of what it allows.
+    draws : int, default 200
+        Random draws estimating the spread of one measured run.
+    label : str, default "model"
+        The model's name in tables and reports.
+
+    Returns
+    -------
+    ReferenceComparison
+        Every statement's result.
     """
     ref = reference if isinstance(reference, Reference) else load_reference(reference)
     seed_list = list(range(first_seed, first_seed + int(seeds))) if np.isscalar(seeds) else [int(s) for s in seeds]

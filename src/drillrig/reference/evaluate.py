@@ -59,7 +59,37 @@ Getter = Callable[[Condition], RunSummary]
 
 @dataclass(frozen=True)
 class StatementResult:
-    """The model's side of one statement and the verdict."""
+    """The model's side of one statement and the verdict.
+
+    Built by :meth:`Ensemble.evaluate`; see the module docstring for ``x``, the region and the
+    uncertainties.  Values are in the statement's units (a pattern's: its margin's).
+
+    Parameters
+    ----------
+    statement : Statement
+        The statement judged.
+    model : float
+        The ``x`` compared with the region (NaN: the model has no value here).
+    shown : float
+        The value a reader compares with the measurement (``model``, or a bound's worst term).
+    sigma_mean : float
+        Standard uncertainty of ``model`` from the ensemble over seeds.
+    sigma_run : float
+        Standard deviation of ``x`` from one run per condition (the spread of one measurement).
+    sigma : float
+        The combined standard uncertainty.
+    region : (float, float)
+        The acceptance region ``(lo, hi)`` the measurement allows.
+    distance : float
+        Of ``model`` outside the region (0 inside).
+    agree : bool
+        ``distance`` is at most ``k sigma``.
+    detail : dict, default {}
+        The terms behind ``model``: ``values`` per ``over`` combination (and ``along`` entry),
+        ``than``, ``margins``, ``worst`` or ``subsets``, where they apply.
+    reason : str, default ""
+        Why the model has no value or did not run, if so.
+    """
 
     statement: Statement
     model: float                       # the x compared (see the module docstring)
@@ -244,7 +274,25 @@ class Ensemble:
     """The model's runs: ``runs[condition]`` is a list over seeds (``None`` where a run failed).
 
     ``failures[condition]`` holds the messages of failed runs; ``durations_s`` the simulated
-    length and ``measured_s`` the measured one (for scaling the spread of one run)."""
+    length and ``measured_s`` the measured one (for scaling the spread of one run).
+
+    Parameters
+    ----------
+    runs : Mapping of Condition to sequence of RunSummary or None
+        Per condition the summary of each seed's run, ``None`` where it failed; a position holds
+        the same seed at every condition.
+    lengths : Mapping of str to float
+        Wavelengths (m) of the speed-proportional features (:func:`~.measures.feature_lengths_m`).
+    failures : Mapping of Condition to sequence of str, optional
+        Per condition the messages of its failed runs.
+    durations_s : Mapping of Condition to float, optional
+        Simulated duration per condition (s).
+    measured_s : Mapping of Condition to float or None, optional
+        Measured run duration per condition (s), where the reference says.
+    terrain_groups : Mapping of Condition to object, optional
+        Conditions with the same key share their terrain for a seed, so one-run draws pick
+        distinct seeds for them (default: every condition its own).
+    """
 
     def __init__(self, runs: Mapping[Condition, Sequence[RunSummary | None]], lengths: Mapping[str, float],
                  *, failures: Mapping[Condition, Sequence[str]] | None = None,

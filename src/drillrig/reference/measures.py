@@ -34,7 +34,25 @@ _TINY = 1e-300
 
 @dataclass
 class RunSummary:
-    """One run (or the linear average of several) reduced to what the measures need."""
+    """One run (or the linear average of several) reduced to what the measures need.
+
+    Parameters
+    ----------
+    frequency_hz : ndarray
+        The PSDs' and coherences' frequency grid (Hz).
+    psd : dict of str to ndarray
+        Signal -> Welch PSD on ``frequency_hz`` ((signal units)²/Hz).
+    variance : dict of str to float
+        Signal -> variance ((signal units)²).
+    mean : dict of str to float
+        Signal -> mean (signal units).
+    coherence : dict of (str, str) to ndarray, default {}
+        Signal pair -> magnitude-squared coherence on ``frequency_hz``.
+    duration_s : float, default 0.0
+        Length of the signals summarised (s).
+    diagnostics : dict of str to float, default {}
+        Model quantities beside the signals (``opener_depth_mm``, ``packer_sinkage_mm``, …).
+    """
 
     frequency_hz: np.ndarray
     psd: dict[str, np.ndarray]                         # units²/Hz

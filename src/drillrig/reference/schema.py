@@ -125,7 +125,17 @@ _ID = re.compile(r"^[A-Za-z0-9_.\-]+$")
 
 @dataclass(frozen=True, order=True)
 class Condition:
-    """One operating condition of the machine: speed (m/s), hydraulic pressure (kPa), depth (mm)."""
+    """One operating condition of the machine: speed (m/s), hydraulic pressure (kPa), depth (mm).
+
+    Parameters
+    ----------
+    speed_mps : float
+        Towing speed (m/s).
+    pressure_kpa : float
+        Hydraulic pressure of the row-unit cylinders (kPa).
+    depth_mm : float
+        Set seeding depth (mm).
+    """
 
     speed_mps: float
     pressure_kpa: float
@@ -140,7 +150,32 @@ class Condition:
 
 @dataclass(frozen=True)
 class Quantity:
-    """What is measured: a measure of a signal (and its options)."""
+    """What is measured: a measure of a signal (and its options).
+
+    Parameters
+    ----------
+    measure : str
+        One of :data:`MEASURES` (``variance``, ``psd_level``, ``psd_peak_frequency``, …).
+    signal : str
+        The canonical signal measured (``ru_accel_z``, ``pw_force``, …).
+    other : str, optional
+        The second signal of ``coherence_max``, ``coherence_peak_frequency`` and ``variance_ratio``.
+    band_hz : (float, float), optional
+        The frequency band ``(lo, hi)`` (Hz) of a band measure, or the band a peak is searched in
+        (with ``feature`` or ``near_hz``: it narrows their search window).
+    statistic : str, optional
+        How ``psd_level`` reduces the band: ``mean``, ``median``, ``max`` or ``power``.
+    feature : str, optional
+        The speed-proportional line a peak is searched near: ``opener_packer`` or ``furrow``.
+    near_hz : float, optional
+        A fixed frequency (Hz) a peak is searched near (instead of ``feature``).
+    search_rel : float, default 0.2
+        Half-width of a peak's search window relative to its centre (the ``feature``'s line or ``near_hz``).
+    bandwidth_hz : float, default 0.5
+        Width (Hz) of the bands around the peaks of ``peak_contribution_difference``.
+    n_runs : int, default 3
+        Runs per subset of ``run_to_run_range``.
+    """
 
     measure: str
     signal: str
@@ -198,7 +233,68 @@ class Statement:
 
     ``terms[i][j]`` is the term at the i-th ``over`` combination and the j-th ``along`` entry
     (one entry unless the relation runs along an axis); ``than_terms`` likewise for the term a
-    ``less_than``/``greater_than`` pattern compares with."""
+    ``less_than``/``greater_than`` pattern compares with.
+
+    :func:`load_reference` builds statements from a reference file's entries; the fields are
+    those entries, validated and resolved.
+
+    Parameters
+    ----------
+    id : str
+        Unique id (letters, digits, ``_``, ``.``, ``-``).
+    group : str
+        The group it is reported in.
+    set : str
+        ``calibration`` or ``validation``.
+    section : str
+        The section of the source where it is written.
+    figure : str
+        The figure it refers to (``""`` if none).
+    quote : str
+        The words it rests on (whitespace collapsed).
+    basis : str
+        ``text``, ``axis`` (a figure's axis range) or ``axis_inferred``.
+    kind : str
+        ``value``, ``change``, ``ratio``, ``bound`` or ``pattern``.
+    quantity : Quantity
+        What is measured.
+    units : str
+        Units of ``value``, ``lower``, ``upper``, ``tolerance`` and ``measurement_sigma``, as given.
+    term_kind : str
+        What each term is: ``level``, ``change`` or ``ratio``.
+    terms : tuple of tuple of Term
+        The terms to evaluate, ``[over combination][along entry]``.
+    than_terms : tuple of tuple of Term, default ()
+        The compared terms of a ``less_than``/``greater_than`` pattern, laid out as ``terms``.
+    aggregate : str, optional
+        How the ``over`` combinations are combined: ``mean``, ``max`` or ``min``.
+    relation : str, optional
+        A pattern's relation (``positive``, ``increasing``, ``largest_at``, …).
+    along_labels : tuple of str, default ()
+        The ``along`` entries in words (``"speed_mps=2.2"``).
+    where_index : int, optional
+        The ``along`` entry ``where`` picks (``largest_at``/``smallest_at``).
+    step_index : int, optional
+        The ``along`` step ``step`` names (``largest_step``): from entry ``step_index`` to the next.
+    require : str, default "all"
+        How many ``over`` combinations a pattern must hold at: ``all`` or ``majority``.
+    absolute : bool, default False
+        A bound on the term's magnitude.
+    value : float, optional
+        The measured value of a ``value``/``change``/``ratio`` statement (``units``).
+    lower, upper : float, optional
+        A bound's limits (``units``).
+    tolerance : float, default 0.0
+        Half-width the statement's precision allows (``units``).
+    measurement_sigma : float, optional
+        The measurement's own standard uncertainty (``units``).
+    note : str, default ""
+        Free text.
+    over_labels : tuple of str, default ()
+        The ``over`` combinations in words (empty without ``over``).
+    raw : dict
+        The entry as read from the file.
+    """
 
     id: str
     group: str
@@ -265,7 +361,23 @@ class RunLength:
 
 @dataclass(frozen=True)
 class Reference:
-    """A loaded reference: its statements and what it knows about the measured runs."""
+    """A loaded reference: its statements and what it knows about the measured runs.
+
+    Parameters
+    ----------
+    name : str
+        Its name (the file's ``name``, else the file's stem).
+    title : str
+        Its title.
+    source : str
+        Where its numbers come from.
+    path : str
+        The file it was loaded from (``"<memory>"`` for a mapping).
+    statements : tuple of Statement
+        Its statements, in file order.
+    runs : tuple of RunLength, default ()
+        How long the measured runs were, per matching condition.
+    """
 
     name: str
     title: str
@@ -326,7 +438,13 @@ class Reference:
 # finding and loading
 # ------------------------------------------------------------------------------------------
 def packaged_references() -> dict[str, Path]:
-    """Name -> path of the references shipped with drillrig (``thesis``: the thesis' field results)."""
+    """Name -> path of the references shipped with drillrig (``thesis``: the thesis' field results).
+
+    Returns
+    -------
+    dict of str to pathlib.Path
+        Packaged reference name -> its YAML file, sorted by file name.
+    """
     from drillrig.resources import packaged
 
     return {p.name[: -len("_measured.yaml")]: p for p in sorted(packaged("references").iterdir())
@@ -354,7 +472,19 @@ def load_reference(name_or_path: str | os.PathLike | Mapping) -> Reference:
     """Load and validate a reference: a packaged name such as ``"thesis"``, a path, or a mapping.
 
     Every problem raises :class:`~drillrig.errors.ConfigError` naming the file, the statement
-    (index and id) and the key, what was allowed and what came."""
+    (index and id) and the key, what was allowed and what came.
+
+    Parameters
+    ----------
+    name_or_path : str, os.PathLike or Mapping
+        A packaged reference's name (:func:`packaged_references`), the path of a reference
+        YAML file, or the file's contents as a mapping.
+
+    Returns
+    -------
+    Reference
+        The validated reference.
+    """
     if isinstance(name_or_path, Mapping):
         return _parse(dict(name_or_path), "<memory>")
     path = resolve_reference(name_or_path)
