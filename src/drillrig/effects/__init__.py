@@ -50,5 +50,12 @@ __all__ = ["CANDIDATES", "Effect", "get_effect", "list_effects"]
 
 def list_effects() -> dict[str, str]:
     """Every known effect (baseline switches, built-in candidates, installed plug-ins):
-    name -> :meth:`Effect.describe` text, sorted by name."""
+    name -> :meth:`Effect.describe` text, sorted by name.
+
+    Returns
+    -------
+    dict of str to str
+        Effect name -> its description: a summary line, then one line per parameter with its
+        default, units and range.
+    """
     return {name: get_effect(name).describe() for name in EFFECTS.names()}
