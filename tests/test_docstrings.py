@@ -8,7 +8,7 @@ import pytest
 validate = pytest.importorskip("numpydoc.validate", reason="numpydoc is in the [test] extra").validate
 
 PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.simulation", "drillrig.runfile",
-            "drillrig.interop", "drillrig.reference", "drillrig.effects")
+            "drillrig.interop", "drillrig.reference", "drillrig.effects", "drillrig.acquisition.simdaq")
 # the array kernels (arrays and a sample rate in, arrays out) the README names: every public function
 KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra", "drillrig.processing.steady",
            "drillrig.processing.gravity", "drillrig.processing.linkage")

@@ -14,7 +14,24 @@ from drillrig.acquisition.hardware import CHASSIS_MODEL, MODULES, ModuleSpec
 
 def quantise(x: np.ndarray, lsb: float, lo: float, hi: float) -> np.ndarray:
     """What an ADC spanning [lo, hi) in codes of ``lsb`` returns for input ``x``: the nearest code, saturating
-    at the end codes (lo, and hi − lsb: a 16-bit ±10.4 V converter tops out at 32767 codes)."""
+    at the end codes (lo, and hi − lsb: a 16-bit ±10.4 V converter tops out at 32767 codes).
+
+    Parameters
+    ----------
+    x : ndarray
+        The input (raw units: V, A or V/V).
+    lsb : float
+        The width of one code (units of ``x``).
+    lo : float
+        Bottom of the converter's span (units of ``x``).
+    hi : float
+        Top of the span, exclusive (units of ``x``).
+
+    Returns
+    -------
+    ndarray
+        The code nearest each input times ``lsb``, limited to the codes of ``lo`` and ``hi`` − ``lsb``.
+    """
     return np.clip(np.round(x / lsb), np.round(lo / lsb), np.round(hi / lsb) - 1) * lsb
 
 
@@ -30,7 +47,17 @@ class SimModule:
 
 
 class SimChassis:
-    """A cDAQ-9174 named ``name`` holding ``{slot: model}``."""
+    """A cDAQ-9174 named ``name`` holding ``{slot: model}``.
+
+    Parameters
+    ----------
+    name : str, default "cDAQ1"
+        The chassis' DAQmx device name; the module in slot s is ``{name}Mod{s}``.
+    slots : dict of int to str, optional
+        Slot -> C Series module model (default ``{1: "NI-9220", 2: "NI-9237", 3: "NI-9203"}``).
+    serial : int, default 0x1F2E3D00
+        The chassis' serial number; the module in slot s reports ``serial + s``.
+    """
 
     model = CHASSIS_MODEL
 

@@ -31,6 +31,23 @@ _SPEC = re.compile(r"^(?P<kind>[a-z_]+)(?::(?P<channel>[^@]+))?@(?P<at>[0-9.eE+-
 
 @dataclass(frozen=True)
 class Fault:
+    """A fault the simulated cDAQ injects from ``at_s`` on (the kinds: see the module docstring).
+
+    :meth:`parse` reads the command line's ``KIND[:CHANNEL]@SECONDS``.  An unknown kind, a
+    sensor fault without a channel, a device fault with one, or a negative time raises
+    :class:`~drillrig.errors.ConfigError`.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`FAULT_KINDS`: a sensor fault (``loop_break``, ``flat``, ``over_range``) or a
+        device fault (``overflow``, ``device_removed``, ``stall``).
+    at_s : float
+        When it starts, after the task started (s).
+    channel : str, default ""
+        Sensor faults only: the channel it hits, by raw channel name or physical channel.
+    """
+
     kind: str
     at_s: float                 # seconds after the task started
     channel: str = ""           # sensor faults only: raw channel name or physical channel

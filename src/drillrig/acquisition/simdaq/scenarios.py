@@ -38,6 +38,18 @@ ScenarioFactory = Callable[[float], Scenario]
 
 @dataclass(frozen=True)
 class Tone:
+    """One sinusoid of a :class:`ChannelSignal`: ``amplitude sin(2π frequency_hz t + phase_rad)``.
+
+    Parameters
+    ----------
+    frequency_hz : float
+        Its frequency (Hz).
+    amplitude : float
+        Its peak amplitude (raw units: V, A or V/V).
+    phase_rad : float, default 0.0
+        Its phase at the scenario's first sample (rad).
+    """
+
     frequency_hz: float
     amplitude: float      # peak, raw units
     phase_rad: float = 0.0
@@ -45,6 +57,18 @@ class Tone:
 
 @dataclass(frozen=True)
 class ChannelSignal:
+    """What one raw channel of a :class:`ToneScenario` carries: a constant offset, tones and white noise.
+
+    Parameters
+    ----------
+    offset : float, default 0.0
+        The constant level (raw units).
+    tones : tuple of Tone, default ()
+        Sinusoids added to it.
+    noise_rms : float, default 0.0
+        RMS of the Gaussian white noise added (raw units).
+    """
+
     offset: float = 0.0                     # raw units
     tones: tuple[Tone, ...] = ()
     noise_rms: float = 0.0                  # white noise, raw units
@@ -52,7 +76,17 @@ class ChannelSignal:
 
 @dataclass
 class ToneScenario:
-    """Offsets + sinusoids + white noise; consecutive reads equal one long read (one noise stream per channel)."""
+    """Offsets + sinusoids + white noise; consecutive reads equal one long read (one noise stream per channel).
+
+    Parameters
+    ----------
+    sample_rate_hz : float
+        Sample rate of what :meth:`read` returns (Hz).
+    channels : Mapping of str to ChannelSignal
+        Raw channel name -> what it carries.
+    seed : int, default 0
+        Seeds every channel's noise stream (with the channel's name).
+    """
 
     sample_rate_hz: float
     channels: Mapping[str, ChannelSignal]
@@ -81,6 +115,22 @@ def tone_set_for_config(cfg, calibrations, *, base_frequency_hz: float = 1.5,
     """One tone per channel at a distinct frequency (1.5, 2.5, 3.5 … Hz), centred in the sensor's valid range.
 
     Amplitude is ``relative_amplitude`` of the valid raw span; noise is 1 % of that amplitude.
+
+    Parameters
+    ----------
+    cfg : DaqConfig
+        The DAQ config whose channels get a tone, in its order.
+    calibrations : CalibrationSet
+        Sensor -> calibration; its ``valid_raw_range`` places each channel's tone.
+    base_frequency_hz : float, default 1.5
+        The first channel's tone frequency (Hz); each next channel's is 1 Hz higher.
+    relative_amplitude : float, default 0.05
+        Tone amplitude as a fraction of the valid raw span.
+
+    Returns
+    -------
+    dict of str to ChannelSignal
+        Raw channel name -> its signal, for :class:`ToneScenario`.
     """
     out = {}
     for i, ch in enumerate(cfg.channels):
@@ -114,6 +164,17 @@ class RunFileScenario:
     to drive the acquisition chain, not a reconstruction of content above the file's Nyquist.
     Processed accelerations are gravity-corrected, so played back they lack gravity;
     ``processed_only`` says that no channel came from ``/raw`` (see :data:`PROCESSED_ONLY_WARNING`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The run file.
+    cfg : DaqConfig
+        The DAQ config whose channels are played (raw channel names, signals, sensors).
+    calibrations : CalibrationSet
+        Sensor -> calibration, inverted for the channels played from ``/processed``.
+    sample_rate_hz : float
+        Sample rate of what :meth:`read` returns (Hz).
     """
 
     def __init__(self, path, cfg, calibrations, sample_rate_hz: float):
@@ -160,6 +221,24 @@ def default_scenario_factory(cfg, calibrations, *, seed: int = 0, duration_s: fl
     ``speed_mps``, ``pressure_kpa``, ``depth_mm`` passed on), else :func:`tone_set_for_config` tones.
 
     The simulated cDAQ holds each channel's last value once a finite scenario is exhausted.
+
+    Parameters
+    ----------
+    cfg : DaqConfig
+        The DAQ config the scenario's channels follow (its sample rate replaced by the task's).
+    calibrations : CalibrationSet
+        Sensor -> calibration of the config's channels.
+    seed : int, default 0
+        The scenario's random seed.
+    duration_s : float, default 3600.0
+        Length of the synthetic run (s; at least 20 s).
+    **conditions : float
+        ``speed_mps`` (m/s), ``pressure_kpa`` (kPa), ``depth_mm`` (mm) of the synthetic run.
+
+    Returns
+    -------
+    ScenarioFactory
+        ``(sample_rate_hz) -> scenario``: a new scenario at a started task's sample rate (Hz).
     """
     try:
         from drillrig.synthetic import SyntheticScenario

@@ -682,8 +682,30 @@ def _abort(context, e: DaqFault):
 class SimulatedCDAQ:
     """A simulated cDAQ-9174 gRPC server; ``with SimulatedCDAQ(...) as sim: ... sim.address``.
 
-    ``port=0`` picks a free port on ``host``.  Pass ``sim.grpc_options()`` to
-    ``nidaqmx.Task`` / ``nidaqmx.system.System``.
+    ``port=0`` picks a free port on ``host``.  Pass
+    ``grpc_options=grpc_session_options(sim.address)`` (:func:`drillrig.acquisition.backend.grpc_session_options`)
+    to ``nidaqmx.Task`` / ``nidaqmx.system.System``.
+
+    Parameters
+    ----------
+    scenario_factory : ScenarioFactory
+        ``(sample_rate_hz) -> scenario``, called for every started task.
+    chassis : SimChassis, optional
+        The simulated hardware (default: :class:`SimChassis` ``()``).
+    channel_map : dict of str to str, optional
+        Physical channel -> the scenario channel it reads (default: the task channel's name).
+    realtime : bool, default True
+        Pace samples by a real-time clock; False delivers them as fast as they are read (tests).
+    faults : tuple of Fault, default ()
+        Faults to inject into every task.
+    host : str, default "127.0.0.1"
+        The address to listen on.
+    port : int, default 0
+        The port to listen on (0: a free one).
+    max_workers : int, default 8
+        Threads serving gRPC calls.
+    client_check_s : float, default 0.5
+        How often the server looks for clients gone without clearing their tasks (s).
     """
 
     def __init__(self, scenario_factory: ScenarioFactory, *, chassis: SimChassis | None = None,
