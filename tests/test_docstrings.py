@@ -12,6 +12,13 @@ PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.
 # the array kernels (arrays and a sample rate in, arrays out) the README names: every public function
 KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra", "drillrig.processing.steady",
            "drillrig.processing.gravity", "drillrig.processing.linkage")
+# drillrig.studies has no __all__ (importing it imports none of its modules, so neither matplotlib nor dask): the
+# functions and classes a user calls, named where they are defined
+STUDIES = ("drillrig.studies.study.Study", "drillrig.studies.study.run_study", "drillrig.studies.study.SweepResult",
+           "drillrig.studies.report.write_report", "drillrig.studies.batch.process_many",
+           "drillrig.studies.designs.Design", "drillrig.studies.designs.series_spring_damper",
+           "drillrig.studies.metrics.RunData", "drillrig.studies.metrics.compute_metrics",
+           "drillrig.studies.executor.run_tasks", "drillrig.studies.executor.Journal")
 # GL08 no docstring, SS01 no summary, PR01 a parameter not documented, PR02 one documented that does not exist,
 # RT01 no Returns section
 CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
@@ -34,6 +41,11 @@ def _public():
         for name, obj in vars(importlib.import_module(kernel)).items():
             if inspect.isfunction(obj) and obj.__module__ == kernel and not name.startswith("_"):
                 names[f"{kernel}.{name}"] = f"{kernel}.{name}"
+    for qualname in STUDIES:
+        module, _, name = qualname.rpartition(".")
+        obj = getattr(importlib.import_module(module), name)
+        assert f"{obj.__module__}.{obj.__qualname__}" == qualname, f"{qualname} is defined elsewhere"
+        names[qualname] = qualname
     return names
 
 
@@ -43,7 +55,10 @@ PUBLIC = _public()
 def test_the_public_api_is_what_is_checked():
     assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.comparison.diagnose",
             "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum",
-            "drillrig.processing.filters.decimate", "drillrig.processing.spectra.welch_psd"} <= set(PUBLIC.values())
+            "drillrig.processing.filters.decimate", "drillrig.processing.spectra.welch_psd",
+            "drillrig.reference.compare_reference", "drillrig.effects.list_effects",
+            "drillrig.acquisition.simdaq.SimulatedCDAQ", "drillrig.studies.study.run_study",
+            "drillrig.studies.report.write_report", "drillrig.studies.batch.process_many"} <= set(PUBLIC.values())
     assert BUILT_NOT_CONSTRUCTED <= set(PUBLIC)
 
 

@@ -33,7 +33,31 @@ def process_many(paths: list[str | os.PathLike], options=None, *, plot_dir: str 
                  figure_names: dict | None = None) -> list[dict]:
     """Process every file (``workers=0``: serially here; else on Dask); one row per file, in order,
     with ``status``, ``error`` and ``result`` (a :class:`~drillrig.processing.ProcessingResult`).
-    ``figure_names``: path -> the prefix of its figures in ``plot_dir`` (default: its run id)."""
+    ``figure_names``: path -> the prefix of its figures in ``plot_dir`` (default: its run id).
+
+    Parameters
+    ----------
+    paths : list of str or os.PathLike
+        The run files, each processed in place.
+    options : ProcessingOptions, optional
+        How to process them (default: :class:`~drillrig.processing.ProcessingOptions` ``()``).
+    plot_dir : str, optional
+        Also write each run's PNG figures to this directory.
+    workers : int, optional
+        Local worker processes (default: all cores; 0: serially in this process, no Dask).
+    scheduler : str, optional
+        The address of an existing Dask scheduler to run on instead.
+    progress : bool, default True
+        Show a progress bar.
+    figure_names : dict, optional
+        Path -> the prefix of its figures' file names.
+
+    Returns
+    -------
+    list of dict
+        One row per file, in the order of ``paths``: ``path``, ``status`` (``ok`` or ``failed``),
+        ``error``, ``result`` (None where it failed) and ``figures`` (the PNG paths written).
+    """
     from drillrig.studies.executor import run_tasks
 
     names = figure_names or {}

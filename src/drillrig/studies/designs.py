@@ -41,6 +41,26 @@ def series_spring_damper(k1_n_per_m: float, c1_ns_per_m: float, k2_n_per_m: floa
     Complex stiffnesses ``K_i = k_i + j w c_i`` add as compliances, ``K = K1 K2 / (K1 + K2)``;
     the equivalent is ``k = Re K`` and ``c = Im K / w``.  Exact at ``f_hz`` only: two springs in
     series with dampers are a frequency-dependent (Maxwell-like) element.
+
+    Parameters
+    ----------
+    k1_n_per_m : float
+        Stiffness of the first element (N/m).
+    c1_ns_per_m : float
+        Damping of the first element (N s/m).
+    k2_n_per_m : float
+        Stiffness of the second element (N/m).
+    c2_ns_per_m : float
+        Damping of the second element (N s/m).
+    f_hz : float
+        The frequency at which the equivalent is exact (Hz).
+
+    Returns
+    -------
+    k_n_per_m : float
+        The equivalent stiffness (N/m).
+    c_ns_per_m : float
+        The equivalent damping (N s/m).
     """
     w = 2 * np.pi * f_hz
     K1, K2 = complex(k1_n_per_m, w * c1_ns_per_m), complex(k2_n_per_m, w * c2_ns_per_m)
@@ -50,7 +70,26 @@ def series_spring_damper(k1_n_per_m: float, c1_ns_per_m: float, k2_n_per_m: floa
 
 @dataclass
 class Design:
-    """A named design variant: its parameter set (with provenance) and simulator effects."""
+    """A named design variant: its parameter set (with provenance) and simulator effects.
+
+    :meth:`load` reads a design file (the module docstring's schema); :meth:`baseline` is a
+    parameter set as it is.
+
+    Parameters
+    ----------
+    name : str
+        The design's name.
+    description : str
+        What it changes.
+    params : Parameters
+        Its parameter set, the design's changes applied.
+    effects : list of (str, dict), default []
+        Simulator effects ``(name, params)`` it needs.
+    approximation : str, default ""
+        What the simulator cannot represent of it, and how that is stood in for.
+    origin : str, default "<memory>"
+        The design file it came from.
+    """
 
     name: str
     description: str

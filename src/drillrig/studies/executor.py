@@ -30,7 +30,15 @@ log = logging.getLogger(__name__)
 class Journal:
     """Append-only JSON-lines record of finished tasks, keyed by ``row[key_field]``.
 
-    A line cut short by a kill is ignored on reading (its task is simply run again)."""
+    A line cut short by a kill is ignored on reading (its task is simply run again).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The journal file (created on the first :meth:`append`).
+    key_field : str, default "run_key"
+        The row field that identifies a task.
+    """
 
     def __init__(self, path: str | os.PathLike, key_field: str = "run_key"):
         self.path = Path(path)
@@ -79,7 +87,38 @@ def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *
     """Run ``fn(task)`` for every task not yet journaled; returns (rows in task order, number run now).
 
     ``workers``: local worker processes (default: all cores; 0 = serial, no Dask).  ``on_row`` is
-    called with each finished row as it arrives (after it is journaled)."""
+    called with each finished row as it arrives (after it is journaled).
+
+    Parameters
+    ----------
+    fn : callable
+        ``fn(task) -> row`` (a dict); on Dask it must be picklable.
+    tasks : sequence
+        The tasks.
+    keys : sequence of str
+        Each task's key, in the order of ``tasks``: a task whose key is in the journal is not run.
+    failure_row : callable
+        ``failure_row(task, error_text) -> row`` for a task that raised or whose worker died.
+    journal : Journal, optional
+        Where finished rows are appended and looked up.
+    workers : int, optional
+        Local worker processes (default: all cores; 0: serially in this process, no Dask).
+    scheduler : str, optional
+        The address of an existing Dask scheduler to run on instead.
+    progress : bool, default True
+        Show a progress bar.
+    label : str, default "runs"
+        What the tasks are called in the progress bar and the log.
+    on_row : callable, optional
+        Called with each finished row.
+
+    Returns
+    -------
+    rows : list of dict
+        Every task's row, in task order (journaled ones included).
+    n_run : int
+        Tasks run by this call.
+    """
     done = journal.rows() if journal is not None else {}
     rows: list[dict | None] = [done.get(k) for k in keys]
     todo = [i for i, r in enumerate(rows) if r is None]

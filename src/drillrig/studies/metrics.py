@@ -22,7 +22,26 @@ INSTRUMENTED_ROW_UNIT = 0   # the front-centre row unit carries ru_accel_z and t
 
 @dataclass(frozen=True)
 class RunData:
-    """What the metrics need from one run."""
+    """What the metrics need from one run.
+
+    :meth:`from_result` and :meth:`from_run` gather it from a simulation or a run file.
+
+    Parameters
+    ----------
+    run_id : str
+        The run's id.
+    speed_mps : float
+        Towing speed (m/s).
+    signals : dict of str to ndarray
+        Canonical signals at 100 Hz over the steady window (signal units).
+    opener_depth_m : ndarray or None
+        ``(3, n)``: each row unit's opener depth below the surface it meets over the steady
+        window (m); simulated runs only.
+    resolution_hz : float, default 0.25
+        PSD resolution of the spectral metrics (Hz).
+    lengths_m : dict of str to float
+        The run's machine lengths (m) (default: the default parameter set's).
+    """
 
     run_id: str
     speed_mps: float
@@ -108,7 +127,20 @@ METRICS: dict[str, Callable[[RunData], dict[str, float]]] = {
 
 
 def compute_metrics(data: RunData, names=None) -> dict[str, float]:
-    """The named metric groups (default: all) of one run, flattened into one dict."""
+    """The named metric groups (default: all) of one run, flattened into one dict.
+
+    Parameters
+    ----------
+    data : RunData
+        The run.
+    names : sequence of str, optional
+        Metric groups, keys of :data:`METRICS` (default: all).
+
+    Returns
+    -------
+    dict of str to float
+        Column -> value of every group's columns (``ru_accel_var``, ``opener_depth_mean_mm``, …).
+    """
     out: dict[str, float] = {}
     for name in names or METRICS:
         if name not in METRICS:

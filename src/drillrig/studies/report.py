@@ -290,6 +290,26 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
     """Render every figure of :data:`FIGURES` for the runs to ``out_dir``; returns the HTML page.
 
     ``single_inputs=False`` leaves out Fig. 4.11 (it simulates four runs of ``single_input_duration_s``).
+
+    Parameters
+    ----------
+    paths : list of str or os.PathLike
+        The run files, processed or raw (a raw run is processed in memory); one given twice is reported once.
+    out_dir : str or os.PathLike
+        The report's folder (created), for ``index.html``, the PNG figures and ``runs.csv``.
+    title : str, default "drillrig report"
+        The page's title.
+    single_inputs : bool, default True
+        Simulate and draw Fig. 4.11.
+    single_input_duration_s : float, default 20.0
+        Simulated time of each of Fig. 4.11's runs (s).
+    progress : bool, default True
+        Show a progress bar for Fig. 4.11's simulations.
+
+    Returns
+    -------
+    pathlib.Path
+        The HTML page, ``out_dir/index.html``.
     """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():

@@ -105,7 +105,45 @@ def _digest(obj) -> str:
 
 @dataclass
 class Study:
-    """A validated study: its designs and axes; :meth:`runs` expands them."""
+    """A validated study: its designs and axes; :meth:`runs` expands them.
+
+    :meth:`load` (a study file) and :meth:`from_dict` (its contents) validate the keys of the
+    module docstring's schema and build one.
+
+    Parameters
+    ----------
+    name : str
+        The study's name (``drillrig sweep`` writes to ``sweeps/<name>`` by default).
+    description : str
+        What it studies.
+    designs : dict of str to Design
+        The design axis: label -> design variant.
+    conditions : dict of str to list of float
+        The condition axes: ``speed_mps`` (m/s), ``pressure_kpa`` (kPa) and ``depth_mm`` (mm) -> their values.
+    parameters : dict of str to list
+        The parameter axes: dotted parameter-set key -> its values.
+    overrides : dict of str to object
+        Fixed changes to every design's parameter set (dotted key -> value).
+    switches : dict of str to bool
+        The parameter set's ``switches.*`` for every run.
+    effects : list of (str, dict)
+        Simulator effects ``(name, params)`` for every run, after each design's own.
+    duration_s : float
+        Steady-window length of each run (s).
+    seed_base : int
+        The first terrain seed.
+    replicates : int
+        Runs per combination of the axes, each with its own seed.
+    common_seeds : bool
+        Replicate r gets seed ``seed_base + r`` in every run (common random numbers); False: a
+        seed hashed from the base, the run's axis values and its replicate.
+    metrics : list of str
+        The metric groups each run records (keys of :data:`~drillrig.studies.metrics.METRICS`).
+    resolution_hz : float
+        PSD resolution of the spectral metrics (Hz).
+    origin : str, default "<memory>"
+        The study file it came from.
+    """
 
     name: str
     description: str
@@ -292,7 +330,19 @@ def failure_row(task: RunTask, error: str) -> dict[str, Any]:
 
 @dataclass
 class SweepResult:
-    """A finished (or resumed) sweep: the tidy table and where it went."""
+    """A finished (or resumed) sweep: the tidy table and where it went.
+
+    What :func:`run_study` returns.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run in run order: identifying columns, parameter axes, ``status``/``error``, metrics.
+    out_dir : pathlib.Path
+        The directory holding ``results.parquet``, ``results.csv`` and ``journal.jsonl``.
+    n_run : int
+        Runs simulated by this call (the rest came from the journal).
+    """
 
     table: Any                     # pandas.DataFrame, one row per run in run order
     out_dir: Path
@@ -308,7 +358,28 @@ def run_study(study: Study, out_dir: str | os.PathLike, *, workers: int | None =
     """Run every run of ``study`` not yet in ``out_dir/journal.jsonl``; write ``results.parquet`` and
     ``results.csv`` (one row per run: identifying columns, parameter axes, status/error, metrics).
 
-    ``workers=0`` runs serially in this process; otherwise on Dask (see :mod:`.executor`)."""
+    ``workers=0`` runs serially in this process; otherwise on Dask (see :mod:`.executor`).
+
+    Parameters
+    ----------
+    study : Study
+        The study to run.
+    out_dir : str or os.PathLike
+        The output directory (created; a run journaled there earlier is not run again).
+    workers : int, optional
+        Local worker processes (default: all cores; 0: serially in this process, no Dask).
+    scheduler : str, optional
+        The address of an existing Dask scheduler (``tcp://host:8786``) to run on instead.
+    write_runs : bool, default False
+        Also write every run file to ``out_dir/runs/``.
+    progress : bool, default True
+        Show a progress bar.
+
+    Returns
+    -------
+    SweepResult
+        The table of every run of the study, this call's and the journal's.
+    """
     import pandas as pd
 
     from drillrig.optional import optional_import
