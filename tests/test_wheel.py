@@ -1,17 +1,16 @@
 """The wheel is self-contained: built from the checkout, installed into a fresh virtual environment
 outside the repository, it generates a run, processes it, simulates its conditions and compares them.
 
-Speed: the fresh environment reuses this test environment's installed dependencies through a
-``.pth`` file (appended to ``sys.path`` *after* the environment's own site-packages, so the
-wheel's ``drillrig`` is the one imported — the test checks that), and only the drillrig wheel
-is installed into it, with ``--no-deps``.  The wheel is built offline (``--no-build-isolation``
-with the setuptools of the test extra).  The directories have spaces in their names.
+The wheel is installed with the dependencies it declares, resolved by pip from the index this
+machine's pip is configured with (the one ``make install`` uses), and nothing else: the core
+install, without nidaqmx, grpc or Dask (the test checks they are absent), is what runs there.
+The wheel is built offline (``--no-build-isolation`` with the setuptools of the test extra).
+The directories have spaces in their names.
 """
 import json
 import os
 import subprocess
 import sys
-import sysconfig
 import venv
 import zipfile
 from pathlib import Path
@@ -52,16 +51,17 @@ def test_simulate_process_compare_from_the_wheel_in_a_fresh_environment(wheel, t
     venv.EnvBuilder(with_pip=False).create(env_dir)
     bindir = env_dir / ("Scripts" if sys.platform == "win32" else "bin")
     python = bindir / ("python.exe" if sys.platform == "win32" else "python")
-    site = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                     cwd=tmp_path).stdout.strip())
-    (site / "_test_dependencies.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
-    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--no-index", "-q", wheel],
-         cwd=tmp_path)
+    _run([sys.executable, "-m", "pip", "--python", python, "install", "-q", wheel], cwd=tmp_path, timeout=600)
     work = tmp_path / "test engineer"
     work.mkdir()
-    where = _run([python, "-c", "import drillrig, importlib.metadata as m; "
-                  "print(drillrig.__file__); print(m.version('drillrig'))"], cwd=work).stdout.splitlines()
+    where = _run([python, "-c", "import drillrig, importlib.metadata as m; print(drillrig.__file__); "
+                  "print(m.version('drillrig')); "
+                  "print(' '.join(d.metadata['Name'].lower() for d in m.distributions()))"],
+                 cwd=work).stdout.splitlines()
     assert Path(where[0]).is_relative_to(env_dir) and where[1] == __version__
+    installed = set(where[2].split())
+    assert {"numpy", "scipy", "h5py"} <= installed
+    assert not installed & {"nidaqmx", "grpcio", "dask", "distributed", "nptdms"}, installed   # the core install
 
     drillrig = bindir / "drillrig"
     _run([python, "-m", "drillrig.sample_data", "--out", ".", "--no-hidden"], cwd=work)   # packaged config + tables
