@@ -41,6 +41,7 @@ def test_the_wheel_holds_the_package_data_the_license_and_nothing_of_the_checkou
     data = {n.removeprefix("drillrig/data/") for n in names if n.startswith("drillrig/data/")}
     assert data == set(resources.packaged_names())
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names)
+    assert "drillrig/py.typed" in names                 # type checkers read the installed package's hints
     assert not [n for n in names if n.split("/")[0] in ("tests", "sample_data", "benchmarks", "analysis", "docs")]
     assert not [n for n in names if n.endswith((".pyc", ".h5"))]
 
