@@ -227,3 +227,33 @@ def test_an_export_that_cannot_replace_a_file_open_elsewhere_says_so(run_path, t
                                             r"program .*close it and export again"):
         export_run(run_path, "mat", tmp_path / "x.mat", overwrite=True)
     assert earlier.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["x.mat"]
+
+
+def test_csv_written_a_chunk_at_a_time_is_the_file_pandas_writes_whole_and_shows_a_bar(run_path, tmp_path,
+                                                                                       monkeypatch):
+    import io
+    import sys
+
+    import drillrig.interop.export as export
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    monkeypatch.setattr(export, "CSV_CHUNK_ROWS", 777)         # chunk edges inside the data, a short last one
+    written = export_run(run_path, "csv", tmp_path / "chunked.csv", raw=True)
+    raw_csv = next(p for p in written if p.name.endswith("_raw.csv"))
+    ex = export.collect(run_path, raw=True)
+    whole = tmp_path / "whole.csv"
+    cols = {f"{ex.raw.axis} [{ex.raw.axis_units}]": ex.raw.axis_values}
+    cols.update({f"{n} [{ex.raw.units[n]}]": v for n, v in ex.raw.columns.items()})
+    pd.DataFrame(cols).to_csv(whole, index=False, float_format="%.9g")
+    assert raw_csv.read_bytes() == whole.read_bytes()
+    rows = len(ex.raw.axis_values) + len(ex.processed.axis_values) + len(ex.psd.axis_values)
+    assert "export csv" in term.getvalue() and "100%" in term.getvalue() and rows > 777 * 10
+    quiet = Terminal()
+    monkeypatch.setattr(sys, "stderr", quiet)
+    export_run(run_path, "csv", tmp_path / "quiet.csv", progress=False)
+    assert quiet.getvalue() == ""

@@ -32,6 +32,7 @@ import numpy as np
 from drillrig.errors import DrillrigError
 
 EXPORT_FORMATS = ("csv", "netcdf", "mat", "tdms")
+CSV_CHUNK_ROWS = 100_000     # rows formatted at a time: the bar moves (raw channels are millions of rows, ~1 µs each)
 _SUFFIX = {"csv": ".csv", "netcdf": ".nc", "mat": ".mat", "tdms": ".tdms"}
 
 
@@ -99,7 +100,7 @@ def collect(run_path: str | os.PathLike, *, raw: bool = False) -> Exported:
 
 
 def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | None = None, *,
-               raw: bool = False, overwrite: bool = False) -> list[Path]:
+               raw: bool = False, overwrite: bool = False, progress: bool = True) -> list[Path]:
     """Export a run file to ``to`` (one of :data:`EXPORT_FORMATS`); returns the files written.
 
     Parameters
@@ -116,6 +117,9 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
         Include the raw channels as recorded.
     overwrite : bool
         Replace files that exist.
+    progress : bool
+        A progress bar with the ETA while CSV rows are written (on a terminal; the raw channels of a
+        long run are tens of seconds of formatting); the binary formats take a second or two.
 
     Returns
     -------
@@ -143,7 +147,10 @@ def export_run(run_path: str | os.PathLike, to: str, out: str | os.PathLike | No
     # half-written file, and an export it would have replaced (--overwrite) as it was
     partial = {k: t.with_name(f"{t.stem}.partial{t.suffix}") for k, t in targets.items()}
     try:
-        {"csv": _write_csv, "netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, partial)
+        if to == "csv":
+            _write_csv(ex, partial, progress=progress)
+        else:
+            {"netcdf": _write_netcdf, "mat": _write_mat, "tdms": _write_tdms}[to](ex, partial)
         for k, t in targets.items():
             try:
                 os.replace(partial[k], t)
@@ -169,18 +176,25 @@ def _csv_targets(out: Path, ex: Exported) -> dict[str, Path]:
     return t
 
 
-def _write_csv(ex: Exported, targets: dict[str, Path]) -> None:
+def _write_csv(ex: Exported, targets: dict[str, Path], progress: bool = True) -> None:
     import pandas as pd
+
+    from drillrig.progress import progress as progress_bar
 
     # a sidecar, not a commented header, so that every data file stays plain CSV for any reader
     pd.DataFrame({"key": list(ex.meta), "value": list(ex.meta.values())}).to_csv(targets["meta"], index=False)
-    for kind, path in targets.items():
-        if kind == "meta":
-            continue
-        table: Table = getattr(ex, kind)
-        cols = {f"{table.axis} [{table.axis_units}]": table.axis_values}
-        cols.update({f"{n} [{table.units[n]}]": v for n, v in table.columns.items()})
-        pd.DataFrame(cols).to_csv(path, index=False, float_format="%.9g")
+    tables = {kind: getattr(ex, kind) for kind in targets if kind != "meta"}
+    rows = sum(len(t.axis_values) for t in tables.values())
+    with progress_bar(total=rows, desc="export csv", unit="row", unit_scale=True, quiet=not progress) as bar:
+        for kind, table in tables.items():
+            cols = {f"{table.axis} [{table.axis_units}]": table.axis_values}
+            cols.update({f"{n} [{table.units[n]}]": v for n, v in table.columns.items()})
+            frame = pd.DataFrame(cols)
+            with open(targets[kind], "w", newline="", encoding="utf-8") as fh:   # as to_csv(path) opens it
+                for start in range(0, max(len(frame), 1), CSV_CHUNK_ROWS):
+                    frame.iloc[start:start + CSV_CHUNK_ROWS].to_csv(fh, index=False, header=start == 0,
+                                                                    float_format="%.9g")
+                    bar.update(min(CSV_CHUNK_ROWS, len(frame) - start))
 
 
 def _write_netcdf(ex: Exported, targets: dict[str, Path]) -> None:
