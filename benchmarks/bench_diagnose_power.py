@@ -241,17 +241,18 @@ def cases(scans: dict, levels=(0.1, 0.25), replicates: int = 1, all_strengths_ab
 # ------------------------------------------------------------------------------------------
 # one dataset: generate, play back, calibrate + diagnose, score
 # ------------------------------------------------------------------------------------------
-def acquire(case: Case, work: Path, workers) -> list[Path]:
-    """The dataset's field-like runs, recorded through the simulated cDAQ into ``work/acquired``
-    (reused when a complete recording of the same case is there: ``--acquire-only`` made it)."""
+def acquire(case: Case, work: Path, workers, steady_s: float = STEADY_S) -> list[Path]:
+    """The dataset's field-like runs (``steady_s`` of steady state each), recorded through the simulated
+    cDAQ into ``work/acquired`` (reused when a complete recording of the same case and length is there:
+    ``--acquire-only`` made it)."""
     from drillrig.hidden_data import play_back, write_hidden_dataset
 
     done = work / "acquired" / "complete.json"
-    this = json.loads(json.dumps(asdict(case), default=str))
+    this = json.loads(json.dumps(asdict(case) | {"steady_s": steady_s}, default=str))
     made = json.loads(done.read_text()) if done.exists() else {}
     if made.get("case") == this:
         return [work / "acquired" / name for name in made["runs"]]
-    field_runs = write_hidden_dataset(work / "field", case.spec(), steady_s=STEADY_S, workers=workers)
+    field_runs = write_hidden_dataset(work / "field", case.spec(), steady_s=steady_s, workers=workers)
     (work / "acquired").mkdir(parents=True, exist_ok=True)
     acquired = [play_back(f, work / "acquired" / f.name) for f in field_runs]
     shutil.rmtree(work / "field")
@@ -329,15 +330,17 @@ def code_version() -> str:
 def run_case(case: Case, cache: Path, args) -> dict:
     path = cache / "results" / f"{case.name}.json"
     if path.exists():
-        return json.loads(path.read_text())
+        done = json.loads(path.read_text())
+        if done.get("steady_s", STEADY_S) == args.steady_s:     # a result of other run lengths is made again
+            return done
     work = cache / "work" / case.name
     t0 = time.perf_counter()
-    runs = acquire(case, work, args.workers)
+    runs = acquire(case, work, args.workers, args.steady_s)
     t1 = time.perf_counter()
     diagnosis = diagnose_runs(runs, args)
     t2 = time.perf_counter()
     rec = {"case": asdict(case), "nuisance": case.spec().nuisance, "score": score(case, diagnosis),
-           "bootstrap": args.bootstrap, "load": os.getloadavg()[0], "code": code_version(),
+           "bootstrap": args.bootstrap, "steady_s": args.steady_s, "load": os.getloadavg()[0], "code": code_version(),
            "timing_s": {"make_and_acquire": t1 - t0, "calibrate_and_diagnose": t2 - t1},
            "diagnosis": {k: diagnosis.get(k) for k in ("ranking", "selected", "best", "not_told_apart", "unexplained",
                                                         "calibration", "ground_speed_factor", "diagnosis", "timing")}}
@@ -489,6 +492,10 @@ def main() -> None:
                     help="null replicates of each dataset's own threshold (default 100, diagnose's; 19 is the "
                          "smallest exact 5 %% Monte-Carlo test: the threshold is the largest of 19 null gains)")
     ap.add_argument("--scheduler", help="a Dask scheduler address for the simulations")
+    ap.add_argument("--steady-s", type=float, default=STEADY_S,
+                    help=f"steady state kept of each run, s (default {STEADY_S:g}; the thesis' field runs were "
+                         "114-455 s, §4.2.3: longer runs see weaker effects and cost proportionally more; use "
+                         "another --cache for another length)")
     ap.add_argument("--keep-runs", action="store_true", help="keep each dataset's acquired runs")
     ap.add_argument("--acquire-only", action="store_true",
                     help="only make and record the datasets (a later run diagnoses them without recording again)")
@@ -527,7 +534,7 @@ def main() -> None:
     if args.acquire_only:
         for case in progress(todo, desc="recording", unit="dataset"):
             if not (cache / "results" / f"{case.name}.json").exists():
-                acquire(case, cache / "work" / case.name, args.workers)
+                acquire(case, cache / "work" / case.name, args.workers, args.steady_s)
         return
     from drillrig.errors import DrillrigError
 
