@@ -13,7 +13,7 @@ import re
 import sys
 import warnings
 
-from drillrig.errors import DrillrigError
+from drillrig.errors import DrillrigError, os_error_text
 
 # sub-command → (module that registers it, its one-line help).  ``drillrig --help`` lists the
 # commands from here without importing any of them; ``drillrig CMD …`` imports only CMD's module
@@ -143,8 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             raise
         if isinstance(e, OSError) and e.strerror:   # the machine said no: a file, a permission, a device
-            where = f"{e.filename}: " if e.filename else ""
-            print(f"{name}: error: {where}{e.strerror}", file=sys.stderr)
+            print(f"{name}: error: {os_error_text(e)}", file=sys.stderr)
             return EXIT_ENVIRONMENT
         print(f"{name}: internal error: {type(e).__name__}: {e}\n"
               f"  This is a bug in drillrig, not in your input. Run again with --debug (or {DEBUG_ENV}=1) "

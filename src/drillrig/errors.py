@@ -21,6 +21,15 @@ class CalibrationRangeWarning(UserWarning):
     """Raw samples fell outside a calibration table's valid raw range (flagged, not extrapolated)."""
 
 
+def os_error_text(e: OSError, path=None) -> str:
+    """What the machine said of a file, as one line: ``"FILE: reason"`` (``path`` when the error names no
+    file), the bare reason without either, or the error's own text when it carries no reason."""
+    if not e.strerror:
+        return str(e)
+    name = e.filename or path
+    return f"{name}: {e.strerror}" if name else e.strerror
+
+
 class LookupNameError(DrillrigError, KeyError):
     """A registry lookup failed; the message lists the names that are known."""
 

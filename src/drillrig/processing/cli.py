@@ -5,7 +5,7 @@ import argparse
 import os
 import sys
 
-from drillrig.errors import DrillrigError
+from drillrig.errors import DrillrigError, os_error_text
 from drillrig.validate import arg_number
 
 
@@ -73,9 +73,7 @@ def run(args) -> int:
             # one file's error does not stop the others (as with --workers); the machine's refusals too
             if len(args.runs) == 1:
                 raise
-            why = e
-            if isinstance(e, OSError) and e.strerror:
-                why = f"{e.filename}: {e.strerror}" if e.filename else e.strerror
+            why = os_error_text(e) if isinstance(e, OSError) else e
             bar.clear()
             print(f"{path}: error: {why}", file=sys.stderr)   # where a single file's error goes
             bar.refresh()

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from drillrig.errors import DrillrigError
+from drillrig.errors import DrillrigError, os_error_text
 
 
 def register(sub) -> None:
@@ -42,7 +42,7 @@ def run(args) -> int:
             failed += 1
             continue
         except (DrillrigError, OSError) as e:
-            why = f"{e.filename or path}: {e.strerror}" if isinstance(e, OSError) and e.strerror else e
+            why = os_error_text(e, path) if isinstance(e, OSError) else e
             print(f"drillrig recover: error: {why}", file=sys.stderr)
             failed += 1
             continue
