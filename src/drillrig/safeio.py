@@ -477,6 +477,12 @@ def write_text_output(path: str | os.PathLike, text: str, option: str, suffix: s
     return path
 
 
+def write_json_output(path: str | os.PathLike, data: object, option: str = "--json") -> Path:
+    """``data`` as the JSON every drillrig result writes (indented, UTF-8, no NaN: a value that is not
+    a number is an error here rather than invalid JSON for another tool), through :func:`write_text_output`."""
+    return write_text_output(path, json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False), option)
+
+
 def check_output_folder(path: str | os.PathLike, option: str, what: str = "figures") -> Path:
     """``path`` may take a folder of outputs (``what``: figures, a report, results): a folder or
     nothing yet, not a file.  Called before the work, which would otherwise end in "File exists"."""

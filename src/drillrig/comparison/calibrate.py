@@ -38,7 +38,6 @@ off"), a fit at a bound of the prior range, failed simulations.
 from __future__ import annotations
 
 import datetime as _dt
-import json
 import logging
 import os
 import time
@@ -300,10 +299,9 @@ class Calibration:
                        "n_iterations": self.n_iterations, "wall_s": self.wall_s, "failures": self.failures})
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.safeio import write_text_output
+        from drillrig.safeio import write_json_output
 
-        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
-                                 "--json")
+        return write_json_output(path, self.to_json())
 
 
 def _num(v: float) -> str:

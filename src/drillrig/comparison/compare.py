@@ -654,10 +654,9 @@ class Comparison:
                    warnings=list(d.get("warnings", [])), signals_left_out=list(d.get("signals_left_out", [])))
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.safeio import write_text_output
+        from drillrig.safeio import write_json_output
 
-        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
-                                 "--json")
+        return write_json_output(path, self.to_json())
 
     @classmethod
     def read_json(cls, path: str | os.PathLike) -> Comparison:

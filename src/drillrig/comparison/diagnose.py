@@ -37,7 +37,6 @@ to the Welch PSDs of the summary signals with the measured spectrum's settings.
 from __future__ import annotations
 
 import functools
-import json
 import logging
 import os
 import time
@@ -568,10 +567,9 @@ class Diagnosis:
         })
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.safeio import write_text_output
+        from drillrig.safeio import write_json_output
 
-        return write_text_output(path, json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False),
-                                 "--json")
+        return write_json_output(path, self.to_json())
 
     def write_report(self, directory: str | os.PathLike) -> Path:
         from drillrig.comparison.report_diagnose import write_report

@@ -12,7 +12,6 @@ diagnosis found on top, so the gain from each step is visible); ``--model LABEL`
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 
 from drillrig.errors import DrillrigError
@@ -105,9 +104,9 @@ def run(args) -> int:
         data = first.to_json() if len(comparisons) == 1 else \
             {"schema": "drillrig.reference_comparisons", "version": 1,
              "models": {lab: c.to_json() for lab, c in comparisons.items()}}
-        from drillrig.safeio import write_text_output
+        from drillrig.safeio import write_json_output
 
-        path = write_text_output(args.json, json.dumps(data, indent=1, allow_nan=False, ensure_ascii=False), "--json")
+        path = write_json_output(args.json, data)
         print(f"\nJSON: {path}")
     if args.report:
         diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None

@@ -14,7 +14,6 @@ for the agreement rule.
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -148,10 +147,9 @@ class ReferenceComparison:
                 "wall_time_s": _plain(self.wall_time_s)}
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_json_output
+
+        return write_json_output(path, self.to_json())
 
     def write_report(self, directory: str | os.PathLike, **others: ReferenceComparison) -> Path:
         """HTML report with figures; ``others`` (label -> comparison) appear beside this one,

@@ -42,7 +42,6 @@ statements held out (so the verdict on them stays untuned).
 """
 from __future__ import annotations
 
-import json
 import logging
 import math
 import os
@@ -159,10 +158,9 @@ class ReferenceDiagnosis:
                        "n_simulations": self.n_simulations, "wall_s": self.wall_s})
 
     def write_json(self, path: str | os.PathLike) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_json(), indent=1, allow_nan=False, ensure_ascii=False))
-        return path
+        from drillrig.safeio import write_json_output
+
+        return write_json_output(path, self.to_json())
 
 
 # ------------------------------------------------------------------------------------------
