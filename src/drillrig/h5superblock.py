@@ -92,6 +92,16 @@ class Superblock:
         return 12 + 4 * self.size_of_offsets     # where the checksum starts
 
 
+def starts_as_hdf5(path: str | os.PathLike) -> bool:
+    """Whether ``path`` begins with the HDF5 signature (a run file given where a text file was meant);
+    False for a file that cannot be read."""
+    try:
+        with open(path, "rb") as f:
+            return f.read(len(SIGNATURE)) == SIGNATURE
+    except OSError:
+        return False
+
+
 def read_superblock(path: str | os.PathLike) -> Superblock:
     """The superblock of ``path``; raises :class:`SuperblockError` if there is none."""
     path = Path(path)

@@ -452,20 +452,14 @@ def check_text_output(path: str | os.PathLike, option: str, suffix: str = ".json
     """``path`` may take a text output (JSON, YAML) of ``option``: not a folder, and never an HDF5
     file (a run given by mistake, e.g. ``--json run42.h5``: its raw data would be overwritten).
     Called before the work, so that hours of fitting are not lost at the end."""
-    from drillrig.h5superblock import SIGNATURE
+    from drillrig.h5superblock import starts_as_hdf5
 
     path = Path(path)
     if path.is_dir():
         raise RunFileError(f"{option} {path}: is a folder; give a file name such as {path / ('out' + suffix)}")
-    if path.is_file():
-        try:
-            with open(path, "rb") as fh:
-                head = fh.read(len(SIGNATURE))
-        except OSError:
-            head = b""
-        if head == SIGNATURE:
-            raise RunFileError(f"{option} {path}: is an HDF5 file (a run file?), which this output would replace, "
-                               f"raw data and all; give another name, e.g. {path.with_suffix(suffix)}")
+    if path.is_file() and starts_as_hdf5(path):
+        raise RunFileError(f"{option} {path}: is an HDF5 file (a run file?), which this output would replace, "
+                           f"raw data and all; give another name, e.g. {path.with_suffix(suffix)}")
     return path
 
 

@@ -225,9 +225,10 @@ def read_text(path, what: str, exc=ConfigError) -> str:
     except OSError as e:
         raise exc(f"{path}: cannot read {what}: {e}") from None
     except UnicodeDecodeError as e:
-        with open(path, "rb") as fh:
-            hdf5 = fh.read(8) == b"\x89HDF\r\n\x1a\n"
-        kind = "an HDF5 file (a run file?)" if hdf5 else f"not UTF-8 text (byte {e.start} is {e.object[e.start]:#04x})"
+        from drillrig.h5superblock import starts_as_hdf5
+
+        kind = ("an HDF5 file (a run file?)" if starts_as_hdf5(path)
+                else f"not UTF-8 text (byte {e.start} is {e.object[e.start]:#04x})")
         raise exc(f"{path}: is {kind}, not a {what} (YAML text); give the {what} file") from None
 
 
