@@ -24,9 +24,9 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-from drillrig.errors import DrillrigError
+from drillrig.errors import ConfigError, DrillrigError
 
-__all__ = ["EXTRAS", "MissingDependencyError", "missing_extra", "optional_import", "require"]
+__all__ = ["EXTRAS", "MissingDependencyError", "dask_client", "missing_extra", "optional_import", "require"]
 
 # extra -> the top-level modules it provides
 EXTRAS: dict[str, tuple[str, ...]] = {
@@ -61,6 +61,34 @@ def optional_import(module: str, extra: str, purpose: str) -> ModuleType:
         return importlib.import_module(module)
     except ImportError as e:
         raise missing_extra(extra, purpose, e) from None
+
+
+def dask_client(distributed: ModuleType, address: str, option: str, instead: str):
+    """A ``distributed.Client`` of the scheduler at ``address``; one that does not answer is the
+    user's address, not drillrig: a :class:`~drillrig.errors.ConfigError` naming ``option`` (how the
+    caller was given it) and ``instead`` (what to do without a cluster).
+
+    Parameters
+    ----------
+    distributed : module
+        ``dask.distributed`` (from :func:`optional_import`).
+    address : str
+        The scheduler's address (``tcp://HOST:8786``).
+    option : str
+        What gave the address, for the message (``"--scheduler tcp://…"``).
+    instead : str
+        The way on without it (``"leave --scheduler out to use local workers"``).
+
+    Returns
+    -------
+    distributed.Client
+        Connected to the scheduler.
+    """
+    try:
+        return distributed.Client(address)
+    except (OSError, TimeoutError) as e:
+        raise ConfigError(f"{option}: no Dask scheduler answered ({e}). Check the address (tcp://HOST:8786) and "
+                          f"that `dask scheduler` runs there, or {instead}") from None
 
 
 def missing_extra(extra: str, purpose: str, error: ImportError) -> MissingDependencyError:

@@ -611,15 +611,12 @@ def _run_local(jobs, pool, finish) -> None:
 
 
 def _run_dask(jobs, scheduler, finish) -> None:
-    from drillrig.optional import optional_import
+    from drillrig.optional import dask_client, optional_import
 
     distributed = optional_import("dask.distributed", "studies", "simulate_many on a Dask cluster (scheduler=...)")
     own = isinstance(scheduler, str)
-    try:
-        client = distributed.Client(scheduler) if own else scheduler
-    except (OSError, TimeoutError) as e:          # the address, not drillrig: a user's mistake
-        raise ConfigError(f"simulate_many: scheduler {scheduler!r}: no Dask scheduler answered ({e}); check the "
-                          f"address (tcp://HOST:8786), or leave scheduler out to use local workers") from None
+    client = dask_client(distributed, scheduler, f"simulate_many: scheduler {scheduler!r}",
+                         "leave scheduler out to use local workers") if own else scheduler
     if not hasattr(client, "submit"):
         raise ConfigError(f"simulate_many: scheduler must be an address or a distributed.Client, got {scheduler!r}")
     futures = {client.submit(_run_one, job, pure=False): i for i, job in enumerate(jobs)}

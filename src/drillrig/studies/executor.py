@@ -21,7 +21,6 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from drillrig.errors import DrillrigError
 from drillrig.progress import progress as progress_bar
 
 log = logging.getLogger(__name__)
@@ -155,7 +154,7 @@ def run_tasks(fn: Callable[[Any], dict], tasks: Sequence, keys: Sequence[str], *
 
 
 def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
-    from drillrig.optional import optional_import
+    from drillrig.optional import dask_client, optional_import
 
     distributed = optional_import("dask.distributed", "studies", "running tasks on Dask (workers=0 runs them here)")
     Client, LocalCluster, as_completed = distributed.Client, distributed.LocalCluster, distributed.as_completed
@@ -171,12 +170,8 @@ def _run_dask(fn, tasks, todo, failure_row, finish, workers, scheduler) -> None:
                                dashboard_address=None, silence_logs=logging.CRITICAL)
         client = Client(cluster)
     else:
-        try:
-            client = Client(scheduler)
-        except (OSError, TimeoutError) as e:      # the address, not drillrig: a user's mistake
-            raise DrillrigError(f"--scheduler {scheduler}: no Dask scheduler answered ({e}). Check the address "
-                                f"(tcp://HOST:8786) and that `dask scheduler` runs there, or leave --scheduler out "
-                                f"to use local workers (--workers N)") from None
+        client = dask_client(distributed, scheduler, f"--scheduler {scheduler}",
+                             "leave --scheduler out to use local workers (--workers N)")
     try:
         futures = {client.submit(fn, tasks[i], pure=False): i for i in todo}
         for fut in as_completed(futures):
