@@ -115,18 +115,16 @@ def _warn_if_too_short_to_process(args, hw, cals, conditions) -> None:
     running in it is said to be so before it is recorded, with the duration that is enough."""
     if args.scenario != "synthetic" or args.duration is None or args.duration >= 20.0:
         return       # the scenario settles within 8 s: 20 s always holds enough
-    import inspect
     import math
     import warnings
 
     from drillrig.processing.pipeline import ProcessingOptions
-    from drillrig.processing.steady import detect_steady_window
+    from drillrig.processing.steady import END_MARGIN_S
     from drillrig.synthetic import SyntheticScenario
 
     steady_s = 1.0 / ProcessingOptions().resolution_hz
-    end_margin_s = inspect.signature(detect_steady_window).parameters["end_margin_s"].default
     timeline = SyntheticScenario(hw.daq, cals, seed=args.seed, duration_s=20.0, **conditions).truth.timeline
-    enough_s = timeline.steady_start_s + steady_s + end_margin_s
+    enough_s = timeline.steady_start_s + steady_s + END_MARGIN_S
     if args.duration < enough_s:
         warnings.warn(f"--duration {args.duration:g} s: the simulated drill is lowered at "
                       f"{timeline.lowering_start_s:g} s and runs steady from {timeline.steady_start_s:.1f} s, and "

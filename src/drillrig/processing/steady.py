@@ -31,6 +31,8 @@ from scipy import ndimage, optimize
 from drillrig.deprecation import renamed_parameters
 from drillrig.errors import DrillrigError
 
+END_MARGIN_S = 0.5      # the window ends this long before the lift begins (s)
+
 _TO_DO = "Give the window by hand with --window T0:T1."
 
 
@@ -69,7 +71,7 @@ def _step(t, c, a, t1, tau):
 def detect_steady_window(p_ru_pa, angle_ru_link_rad, sample_rate_hz: float, *, min_pressure_rise_pa: float = 1.0e6,
                          min_duration_s: float = 1.0, smooth_s: float = 0.2, n_tau: float = 4.0,
                          max_settle_s: float = 30.0, hold_s: float = 2.0, fallback_settle_s: float = 3.0,
-                         end_margin_s: float = 0.5) -> SteadyWindow:
+                         end_margin_s: float = END_MARGIN_S) -> SteadyWindow:
     """Detect the steady-state window (see the module docstring for the method).
 
     Parameters
