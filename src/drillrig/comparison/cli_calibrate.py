@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 
+from drillrig.comparison.settings import MODEL_DURATION_CAP_S
 from drillrig.validate import arg_number
 
 
@@ -26,8 +27,9 @@ def add_model_options(p: argparse.ArgumentParser, seeds: int) -> None:
     p.add_argument("--seeds", type=arg_number(lo=1, integer=True), default=seeds,
                    help=f"terrain seeds per run in each ensemble (default {seeds})")
     p.add_argument("--first-seed", type=int, default=0, help="first terrain seed (default 0)")
-    p.add_argument("--max-duration", type=arg_number(lo=1.0, units="s"), default=20.0,
-                   help="cap on each simulation's steady duration, s (default 20)")
+    p.add_argument("--max-duration", type=arg_number(lo=1.0, units="s"), default=MODEL_DURATION_CAP_S,
+                   help="cap on each simulation's steady duration, s (default %(default)g: as long as each "
+                        "run's steady window, up to that)")
     p.add_argument("--workers", type=arg_number(lo=0, integer=True),
                    help="local worker processes (default: all cores; 1 = in this process)")
     p.add_argument("--scheduler", metavar="ADDR", help="a Dask scheduler (tcp://host:8786) to run the simulations on")

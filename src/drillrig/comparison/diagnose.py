@@ -51,7 +51,7 @@ from scipy import stats
 from drillrig.comparison import effect_test, metrics, peaks_tracking
 from drillrig.comparison.calibrate import AT_BOUND_Z, Calibration, FitOptions, FitProblem, effect_prior, fit
 from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
-from drillrig.comparison.settings import SUMMARY_SIGNALS, AnalysisSettings
+from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
 from drillrig.errors import DrillrigError
 from drillrig.validate import as_names, as_seeds
@@ -72,7 +72,7 @@ class Settings(AnalysisSettings):
 
     signals: tuple[str, ...] = SUMMARY_SIGNALS
     seeds: tuple[int, ...] = (0, 1)
-    max_duration_s: float = 20.0
+    max_duration_s: float = MODEL_DURATION_CAP_S
     grid_points: int = 4                  # per candidate, besides "effect off"
     alpha: float = 0.05                   # family-wise false-positive rate
     bootstrap: int = 100                  # null replicates

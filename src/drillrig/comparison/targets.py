@@ -19,7 +19,7 @@ import numpy as np
 from drillrig.comparison import likelihood, metrics
 from drillrig.comparison.engine import Failure
 from drillrig.comparison.protocol import Residuals
-from drillrig.comparison.settings import SUMMARY_SIGNALS
+from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS
 from drillrig.errors import DrillrigError
 from drillrig.processing.results import Spectrum
 
@@ -107,13 +107,14 @@ class SpectralTarget:
     band_of_interest_hz : (float, float)
         The bins fitted (Hz).
     max_duration_s : float
-        Cap on each simulation's steady duration (s).
+        Cap on each simulation's steady duration (s; default
+        :data:`~.settings.MODEL_DURATION_CAP_S`).
     speed_factor : float
         The ground-speed factor the model runs use (true ground speed / set speed).
     """
 
     def __init__(self, runs: Sequence[str | os.PathLike | MeasuredRun], *, signals: Sequence[str] = SUMMARY_SIGNALS,
-                 band_of_interest_hz: tuple[float, float] = (0.5, 15.0), max_duration_s: float = 20.0,
+                 band_of_interest_hz: tuple[float, float] = (0.5, 15.0), max_duration_s: float = MODEL_DURATION_CAP_S,
                  speed_factor: float = 1.0):
         loaded = [r if isinstance(r, MeasuredRun) else load_run(r) for r in runs]
         if not loaded:
