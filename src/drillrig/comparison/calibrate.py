@@ -52,6 +52,7 @@ from scipy import optimize
 
 from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.protocol import CalibrationTarget, Residuals  # noqa: F401 (the protocol; re-exported)
+from drillrig.comparison.settings import CALIBRATION_DURATION_CAP_S
 from drillrig.errors import DrillrigError
 from drillrig.simulation.priors import Prior
 from drillrig.validate import as_names, as_seeds
@@ -66,7 +67,8 @@ EFFECT_KEY = "effect:"   # a fitted parameter of an effect in the model: "effect
 
 
 def as_target(target, **options) -> CalibrationTarget:
-    """``target`` itself if it is a :class:`CalibrationTarget`, else runs made a :class:`~.targets.SpectralTarget`."""
+    """``target`` itself if it is a :class:`CalibrationTarget`, else runs made a :class:`~.targets.SpectralTarget`
+    (its model runs capped at :data:`~.settings.CALIBRATION_DURATION_CAP_S` unless ``max_duration_s`` says)."""
     if isinstance(target, CalibrationTarget):
         if options:
             raise DrillrigError(f"options {sorted(options)} apply to measured runs, not to a {type(target).__name__}")
@@ -74,7 +76,7 @@ def as_target(target, **options) -> CalibrationTarget:
     from drillrig.comparison.targets import SpectralTarget
 
     runs = [target] if isinstance(target, (str, os.PathLike)) else list(target)
-    return SpectralTarget(runs, **options)
+    return SpectralTarget(runs, **{"max_duration_s": CALIBRATION_DURATION_CAP_S} | options)
 
 
 def effect_prior(effect: str, parameter: str, value: float) -> Prior:
@@ -448,8 +450,9 @@ def calibrate(target, params: Sequence[str] | None = None, *, parameter_set=None
     """Fit the baseline's uncertain parameters to ``target`` (see the module docstring).
 
     ``target``: run files / :class:`~.targets.MeasuredRun` (``target_options`` go to
-    :class:`~.targets.SpectralTarget`: ``signals``, ``band_of_interest_hz``, ``max_duration_s``,
-    ``speed_factor``), or a :class:`CalibrationTarget`.  ``params``: names or patterns of the
+    :class:`~.targets.SpectralTarget`: ``signals``, ``band_of_interest_hz``, ``max_duration_s``
+    (default :data:`~.settings.CALIBRATION_DURATION_CAP_S`), ``speed_factor``), or a
+    :class:`CalibrationTarget`.  ``params``: names or patterns of the
     parameters to fit (default: every parameter with a prior).  ``parameter_set``: a path or
     :class:`~drillrig.simulation.Parameters` (default: the packaged set).  ``effects``: effects kept on
     in every simulation.  ``workers``/``scheduler``/``progress``: as :class:`~.engine.ModelPool`

@@ -30,9 +30,10 @@ Over measured runs (any mix of speeds, pressures and depths):
    from run to run (wavelength ``v/f`` or a fixed resonance, matched against machine lengths as
    hints) and the broadband excess over the calibrated model regressed on speed.
 
-Simulations last as long as each run's steady window, capped at ``max_duration_s`` (the null
-data as long as the measured window, so they have its Welch dof), and are reduced in the worker
-to the Welch PSDs of the summary signals with the measured spectrum's settings.
+Simulations last as long as each run's steady window, capped at ``max_duration_s`` for the
+candidates' tests and at ``calibration_duration_s`` for the calibration fits (the null data as
+long as the measured window, so they have its Welch dof), and are reduced in the worker to the
+Welch PSDs of the summary signals with the measured spectrum's settings.
 """
 from __future__ import annotations
 
@@ -51,7 +52,12 @@ from scipy import stats
 from drillrig.comparison import effect_test, metrics, peaks_tracking
 from drillrig.comparison.calibrate import AT_BOUND_Z, Calibration, FitOptions, FitProblem, effect_prior, fit
 from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
-from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
+from drillrig.comparison.settings import (
+    CALIBRATION_DURATION_CAP_S,
+    MODEL_DURATION_CAP_S,
+    SUMMARY_SIGNALS,
+    AnalysisSettings,
+)
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
 from drillrig.errors import DrillrigError
 from drillrig.validate import as_names, as_seeds
@@ -72,7 +78,8 @@ class Settings(AnalysisSettings):
 
     signals: tuple[str, ...] = SUMMARY_SIGNALS
     seeds: tuple[int, ...] = (0, 1)
-    max_duration_s: float = MODEL_DURATION_CAP_S
+    max_duration_s: float = MODEL_DURATION_CAP_S           # the candidates' tests (settings: why)
+    calibration_duration_s: float = CALIBRATION_DURATION_CAP_S   # the baseline's calibration fits
     grid_points: int = 4                  # per candidate, besides "effect off"
     alpha: float = 0.05                   # family-wise false-positive rate
     bootstrap: int = 100                  # null replicates
@@ -704,14 +711,26 @@ class _Engine:
         self.problem = FitProblem(target, base, priors, s.seeds, pool, model_effects)
         self.log_y = np.log(target.measured_psd)
         self.mu = target.model_dof(len(s.seeds))
+        fit_target = SpectralTarget(target.runs, signals=target.signals, band_of_interest_hz=target.band_of_interest_hz,
+                                    max_duration_s=min(s.calibration_duration_s, s.max_duration_s),
+                                    speed_factor=target.speed_factor)
+        same = [c.duration_s for c in fit_target.conditions()] == [c.duration_s for c in target.conditions()]
+        # the calibration fits' problem: the same runs, on model runs capped at calibration_duration_s
+        self.fitting = self.problem if same else FitProblem(fit_target, base, priors, s.seeds, pool, model_effects)
 
     def with_effects(self, effects, priors) -> _Engine:
         """The same runs and cache with ``effects`` in the model and ``priors`` (baseline and effect keys) fitted."""
         new = _Engine.__new__(_Engine)
         new.__dict__.update(self.__dict__)
-        p = self.problem
-        new.problem = FitProblem(p.target, p.base, priors, p.seeds, p.pool, list(effects))
-        new.problem._summaries = p._summaries          # same model points, same cache
+        new.problem, new.fitting = (self._with_effects(p, effects, priors) for p in (self.problem, self.fitting))
+        if self.fitting is self.problem:
+            new.fitting = new.problem
+        return new
+
+    @staticmethod
+    def _with_effects(p: FitProblem, effects, priors) -> FitProblem:
+        new = FitProblem(p.target, p.base, priors, p.seeds, p.pool, list(effects))
+        new._summaries = p._summaries          # same model points, same cache
         return new
 
     def log_x(self, points: Sequence[ModelPoint], desc: str) -> list:
@@ -955,7 +974,7 @@ def _recalibrated_with(engine: _Engine, cal: Calibration, c: CandidateResult, s:
         fit_priors[ep.key] = ep
         z_start = np.append(z_start, ep.to_z(c.params[c.main_parameter]))
     engine = engine.with_effects(list(engine.problem.effects) + [winner], fit_priors)
-    cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
+    cal = fit(engine.fitting, FitOptions(step=s.jacobian_step), progress, z0=z_start) if fit_priors else \
         _calibration_from_set(engine)
     return engine, cal
 
@@ -1167,7 +1186,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
                     target, engine = scaled, engine_scaled
         t0 = time.perf_counter()
         if calibration is None:
-            cal = fit(engine.problem, FitOptions(step=s.jacobian_step), progress)
+            cal = fit(engine.fitting, FitOptions(step=s.jacobian_step), progress)
         else:
             cal = _calibration_from_set(engine)
         t_cal = time.perf_counter() - t0
