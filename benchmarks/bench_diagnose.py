@@ -1,7 +1,8 @@
 """Wall time of calibrate + diagnose over the 4 runs of a hidden-effect dataset × every candidate
-effect (the defaults: every parameter with a prior calibrated, 2 seeds, 20 s cap, the full
-bootstrap), where the time goes, and the speed-up on a Dask cluster of 1 vs 2 workers reached
-through ``scheduler`` (the same code path as ``drillrig diagnose --scheduler ADDR``).
+effect (the defaults: every parameter with a prior calibrated, 2 seeds, model runs capped at 20 s
+for the calibration and 60 s for the candidates, the full bootstrap), where the time goes, and the
+speed-up on a Dask cluster of 1 vs 2 workers reached through ``scheduler`` (the same code path as
+``drillrig diagnose --scheduler ADDR``).
 
     .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2]
                                                   [--bootstrap 100] [--scaling-only] [--no-scaling]
