@@ -27,6 +27,18 @@ def test_model_runs_last_as_long_as_each_measured_window_up_to_the_cap(run):
 
 
 
+def test_a_target_with_other_model_runs_keeps_the_measured_runs_signals_and_band(run):
+    target = SpectralTarget([replace(run, window_s=(5.0, 45.0))], signals=("ru_accel_z",),
+                            band_of_interest_hz=(1.0, 9.0))
+    slower = target.with_model_runs(speed_factor=0.92)
+    (c,), (c_slow,) = target.conditions(), slower.conditions()
+    assert c_slow.speed_mps == pytest.approx(0.92 * c.speed_mps) and c_slow.duration_s == pytest.approx(40.0)
+    (c_short,) = slower.with_model_runs(max_duration_s=10.0).conditions()
+    assert c_short.speed_mps == pytest.approx(c_slow.speed_mps) and c_short.duration_s == pytest.approx(10.0)
+    assert slower.runs == target.runs and slower.signals == target.signals
+    assert slower.band_of_interest_hz == target.band_of_interest_hz
+
+
 def test_diagnose_fits_the_baseline_on_short_model_runs_and_tests_the_candidates_on_long_ones(run):
     from drillrig.comparison.diagnose import Settings, _Engine
     from drillrig.comparison.engine import ModelPool

@@ -711,9 +711,7 @@ class _Engine:
         self.problem = FitProblem(target, base, priors, s.seeds, pool, model_effects)
         self.log_y = np.log(target.measured_psd)
         self.mu = target.model_dof(len(s.seeds))
-        fit_target = SpectralTarget(target.runs, signals=target.signals, band_of_interest_hz=target.band_of_interest_hz,
-                                    max_duration_s=min(s.calibration_duration_s, s.max_duration_s),
-                                    speed_factor=target.speed_factor)
+        fit_target = target.with_model_runs(max_duration_s=min(s.calibration_duration_s, target.max_duration_s))
         same = [c.duration_s for c in fit_target.conditions()] == [c.duration_s for c in target.conditions()]
         # the calibration fits' problem: the same runs, on model runs capped at calibration_duration_s
         self.fitting = self.problem if same else FitProblem(fit_target, base, priors, s.seeds, pool, model_effects)
@@ -722,9 +720,8 @@ class _Engine:
         """The same runs and cache with ``effects`` in the model and ``priors`` (baseline and effect keys) fitted."""
         new = _Engine.__new__(_Engine)
         new.__dict__.update(self.__dict__)
-        new.problem, new.fitting = (self._with_effects(p, effects, priors) for p in (self.problem, self.fitting))
-        if self.fitting is self.problem:
-            new.fitting = new.problem
+        new.problem = self._with_effects(self.problem, effects, priors)
+        new.fitting = new.problem if self.fitting is self.problem else self._with_effects(self.fitting, effects, priors)
         return new
 
     @staticmethod
@@ -1174,8 +1171,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
             if not isinstance(start, Failure):
                 gsf = estimate_ground_speed(target, target.ensemble_mean(start, band=False), engine.mu, lengths, s)
             if gsf is not None and gsf["used"]:
-                scaled = SpectralTarget(target.runs, signals=s.signals, band_of_interest_hz=s.band_of_interest_hz,
-                                        max_duration_s=s.max_duration_s, speed_factor=gsf["value"])
+                scaled = target.with_model_runs(speed_factor=gsf["value"])
                 engine_scaled = _Engine(scaled, base, priors, s, pool, model_effects)
                 # the lines say the runs went at another speed; the model at that speed must also fit them better
                 set_fit = engine.problem.target.residuals(start)     # the model at the set speeds, run above

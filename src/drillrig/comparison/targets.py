@@ -160,6 +160,14 @@ class SpectralTarget:
         self._labels = [f"{r.run_id} {s}" for r in self.runs for s in self.signals for _ in self.frequency_hz]
         self._bin_block = likelihood.bin_correlation_matrix(idx.size, self.bin_correlation)
 
+    def with_model_runs(self, *, max_duration_s: float | None = None, speed_factor: float | None = None
+                        ) -> SpectralTarget:
+        """The same measured runs, signals and band, with the model runs capped at ``max_duration_s``
+        or run at ``speed_factor`` instead (``None``: as here)."""
+        return SpectralTarget(self.runs, signals=self.signals, band_of_interest_hz=self.band_of_interest_hz,
+                              max_duration_s=self.max_duration_s if max_duration_s is None else max_duration_s,
+                              speed_factor=self.speed_factor if speed_factor is None else speed_factor)
+
     # -- CalibrationTarget ------------------------------------------------------------------
     def describe(self) -> str:
         lo, hi = self.band_of_interest_hz
