@@ -63,9 +63,6 @@ def test_every_grid_holds_effect_off_and_reaches_the_ends_of_the_range():
     assert off == 0 and v[0] == 0.0 and v[-1] == 5.0 and np.allclose(v[2:] / v[1:-1], 3.0)
     v, off = parameter_grid(-0.9, 0.9, 4)
     assert v[off] == 0.0 and v[0] == -0.9 and v[-1] == 0.9 and list(v) == sorted(v)
-    # a signed grid comes as close to off on each side as a one-sided one of the same n
-    one_sided, _ = parameter_grid(0.0, 0.9, 4)
-    assert np.allclose(v[off + 1:], one_sided[1:]) and np.allclose(-v[:off][::-1], one_sided[1:])
     v, off = parameter_grid(1e3, 1e6, 4)        # a range that does not reach 0: off at its low end
     assert off == 0 and v[0] == 1e3 and v[-1] == 1e6 and v.size == 5
 

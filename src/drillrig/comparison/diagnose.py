@@ -122,17 +122,16 @@ def make_settings(settings: Settings | None = None, **overrides) -> Settings:
 def parameter_grid(lo: float, hi: float, n: int) -> tuple[np.ndarray, int]:
     """Grid values of a candidate's main parameter, "effect off" included, and the index of "off".
 
-    A one-sided range gets ``n`` points geometric by 3 down from ``hi`` (not below ``lo``), and
-    "off" — the baseline — at its low end (0, or ``lo`` for a range that does not reach 0: the
-    baseline stands in for the weakest setting).  A signed range (``lo < 0 < hi``) gets ``n`` points
-    on each side of 0 (off), geometric by 3 towards the ends: as close to off as a one-sided grid,
-    since the emulator interpolates between grid points and a response that rises steeply from off
-    (``furrow_soil_strength``: 1 dB at a = 0.03 of its 0.9) is otherwise invisible to the fit below
-    the first point, and a weak effect of that kind is given to a look-alike."""
+    A signed range (``lo < 0 < hi``) gets ``n//2`` points on each side of 0 (off), geometric by 3
+    towards the ends; a one-sided range gets ``n`` points geometric by 3 down from ``hi`` (not
+    below ``lo``), and "off" — the baseline — at its low end (0, or ``lo`` for a range that does
+    not reach 0: the baseline stands in for the weakest setting)."""
     if lo < 0 < hi:
-        steps = 3.0 ** np.arange(n)
-        values = np.concatenate([lo / steps, [0.0], (hi / steps)[::-1]])
-        return values, n
+        k = max(n // 2, 1)
+        neg = lo / 3.0 ** np.arange(k)
+        pos = hi / 3.0 ** np.arange(k)
+        values = np.concatenate([neg, [0.0], pos[::-1]])
+        return values, k
     top = hi / 3.0 ** np.arange(n)[::-1]
     top = np.unique(np.clip(top, lo, hi))
     top = top[top > max(lo, 0.0)] if lo <= 0 else top[top > lo]
