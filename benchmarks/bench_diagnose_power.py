@@ -28,12 +28,12 @@ with the model without it on common terrain seeds (so only the effect differs), 
 summary signals.  The weak, middle and strong strengths are where the visibility reaches 1, 2
 and 4 dB (against a run-to-run floor of about 1.3 dB of the summary error), interpolated in the
 scan (an effect invisible at one depth, ``loose_soil_depth``, is scanned and run with the depths
-alternating 25 and 50 mm); an effect whose visibility stays below 4 dB over its whole range takes ¼, ½ and
-:data:`STRONG_FRACTION_OF_MOST` of the most it shows.  Its strong strength is so kept inside the range: a
-truth at the end of its range is one diagnose must call suspect (a fit at a bound is, by the rule), and
-a miss there would count the rule, not the test.  A signed parameter is scanned from 0 towards the bound on its
-default's side; one whose effect grows as it falls (a hydraulic stiffness) from its upper bound down.  The
-scan is cached (``strengths.json``).
+alternating 25 and 50 mm); an effect whose visibility stays below 4 dB over its whole range takes the
+fractions :data:`FRACTIONS_OF_MOST` (¼, ½, 0.8) of the most it shows.  Its strong strength is so kept
+inside the range: a truth at the end of its range is one diagnose must call suspect (a fit at a bound
+is, by the rule), and a miss there would count the rule, not the test.  A signed parameter is scanned
+from 0 towards the bound on its default's side; one whose effect grows as it falls (a hydraulic
+stiffness) from its upper bound down.  The scan is cached (``strengths.json``).
 
 **Cost.**  Every dataset is calibrated and diagnosed on its own, with its own null distribution
 (the threshold is never shared between datasets).  ``--bootstrap 19`` (instead of diagnose's 100)
@@ -72,9 +72,9 @@ sys.path.insert(0, str(HERE))
 SPEEDS_MPS = (1.1, 2.2, 3.3, 4.4)
 STEADY_S = 24.0
 LEVELS_DB = {"weak": 1.0, "middle": 2.0, "strong": 4.0}
-# of an effect that never shows 4 dB: the strong strength's share of the most it shows; below 1, so the
-# planted value lies inside the declared range (a fit at its end is suspect by diagnose's rule)
-STRONG_FRACTION_OF_MOST = 0.8
+# of an effect that never shows 4 dB: each strength's share of the most it shows; the strong one below 1,
+# so the planted value lies inside the declared range (a fit at its end is suspect by diagnose's rule)
+FRACTIONS_OF_MOST = {"weak": 0.25, "middle": 0.5, "strong": 0.8}
 OUTSIDE = {
     "undulation": ("power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.003},
                    {"kind": "speed_proportional", "wavelength_m": 1.5}),
@@ -169,12 +169,9 @@ def strengths_from_scan(scan: dict) -> dict[str, float]:
     log = x.min() > 0 and x.max() / x.min() >= 10
     out = {}
     for name, level in LEVELS_DB.items():
-        # an effect that never shows the level within its range: a fraction of what it does show
-        if v[-1] < max(LEVELS_DB.values()):
-            level = v[-1] * (STRONG_FRACTION_OF_MOST if name == "strong" else level / max(LEVELS_DB.values()))
-        if v[-1] < level:
-            out[name] = float(x[-1])
-        elif v[0] >= level:
+        if v[-1] < max(LEVELS_DB.values()):      # never shows 4 dB within its range
+            level = v[-1] * FRACTIONS_OF_MOST[name]
+        if v[0] >= level:                          # level <= v[-1] now: it is reached within the scan
             out[name] = float(x[0])
         else:
             i = int(np.argmax(v >= level))
