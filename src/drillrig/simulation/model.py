@@ -9,13 +9,13 @@ angle, subframe angle, row-unit link angles 1-3 (rad, relative to the subframe, 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from functools import lru_cache
 
 import numpy as np
 
 from drillrig.simulation import integrator as K
-from drillrig.simulation import soil
+from drillrig.simulation import rest_cache, soil
 from drillrig.simulation import tool as tool_model
 from drillrig.simulation.layered_soil import compressible_thickness_m
 from drillrig.simulation.linkage import RearLinkage
@@ -263,7 +263,10 @@ def _linkage_table(lk: RearLinkage):
 
 @lru_cache(maxsize=32)
 def _tool_table_cached(ts: tool_model.ToolSoil, max_depth: float):
-    return tool_model.force_table(ts, max_depth)
+    name = rest_cache.key_of("tool_table", repr(ts), max_depth)
+    t = rest_cache.memo(name, lambda: dict(zip(("depth_m", "draft_n", "lift_n"),
+                                               tool_model.force_table(ts, max_depth))))
+    return t["depth_m"], t["draft_n"], t["lift_n"]
 
 
 def _tool_table(ts, max_depth):
@@ -328,7 +331,17 @@ def generalized_forces(m: Machine, q: np.ndarray, *, qd=None, terrain: soil.Terr
 
 
 def static_equilibrium(m: Machine, laws: np.record | None = None) -> StaticState:
-    """Rest position on flat deformable soil, tool forces at the set depth included."""
+    """Rest position on flat deformable soil, tool forces at the set depth included (solved once per
+    machine and code, then read from :mod:`~drillrig.simulation.rest_cache`)."""
+    laws = m.laws if laws is None else laws
+    name = rest_cache.key_of("equilibrium", m.geometry.tobytes(), m.contacts.tobytes(), laws.tobytes(),
+                             m.params["numerics.dt_s"], m.params["numerics.grid_dx_m"])
+    arrays = rest_cache.memo(name, lambda: {k: np.asarray(v) for k, v in
+                                            asdict(_solve_static_equilibrium(m, laws)).items()})
+    return StaticState(**{k: (float(v) if k == "residual" else v) for k, v in arrays.items()})
+
+
+def _solve_static_equilibrium(m: Machine, laws: np.record) -> StaticState:
     flat = _flat_terrain(m.params["numerics.grid_dx_m"])
     ztb = np.zeros(K.N_CONTACT)
     scale = np.array([1e4, 1e4, 1e4, 1e3, 1e3, 1e3])

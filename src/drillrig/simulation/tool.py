@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 
 @dataclass(frozen=True)
@@ -69,6 +68,9 @@ def beta_bounds(s: ToolSoil) -> tuple[float, float]:
 def solve(depth_m: float, s: ToolSoil) -> tuple[float, float, float, float]:
     """``(P, beta, H, V)`` at ``depth_m``: beta minimises P; H is the draft (backwards on the tool),
     V the vertical force on the tool (positive up)."""
+    # imported here: a machine whose table is in the rest cache never needs scipy.optimize
+    from scipy.optimize import minimize_scalar
+
     lo, hi = beta_bounds(s)
     res = minimize_scalar(lambda b: cutting_force(b, depth_m, s), bounds=(lo, hi), method="bounded",
                           options={"xatol": 1e-7})
