@@ -2,7 +2,10 @@
 what `python -X importtime` says is left in `drillrig --help` (goal, issue 11: under 0.5 s), and a 40-s
 `drillrig simulate` end to end as a user runs it (a fresh process, the file written; the first run after an
 install compiles the kernels, the rest use the cache) as a ratio to real time (goal, issue 25: at least 50x
-with a warm cache on a quiet machine).
+with a warm cache on a quiet machine), beside the floor the libraries set: a fresh process that imports what
+the simulate path must (numpy, h5py, scipy.signal for the terrain filter, the sensors' resampling and the
+Welch PSD; numba) and makes one call of a cached ``@njit`` function (numba's first dispatch in a process
+initialises its target, whatever the function).
 
     .venv/bin/python benchmarks/bench_startup.py [--repeat 5] [--duration 40]
 """
@@ -61,12 +64,41 @@ def simulate_end_to_end(duration_s: float, repeat: int) -> tuple[float, list[flo
     return times[0], times[1:]
 
 
+FLOOR_KERNEL = """from numba import njit
+
+
+@njit(cache=True)
+def total(x):
+    s = 0.0
+    for v in x:
+        s += v
+    return s
+"""
+FLOOR_RUN = "import numpy as np, h5py, scipy.signal\nimport floor_kernel\nfloor_kernel.total(np.ones(3))"
+
+
+def library_floor_s(repeat: int) -> float:
+    """Best wall time (s) of a fresh process importing the simulate path's libraries and calling a cached kernel."""
+    with tempfile.TemporaryDirectory() as tmp:
+        Path(tmp, "floor_kernel.py").write_text(FLOOR_KERNEL)
+        times = []
+        for _ in range(repeat + 1):           # the first compiles and caches
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", FLOOR_RUN], cwd=tmp, check=True)
+            times.append(time.perf_counter() - t0)
+    return min(times[1:])
+
+
+def _load() -> str:
+    return f"{os.getloadavg()[0]:.2f}" if hasattr(os, "getloadavg") else "n/a"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--duration", type=float, default=40.0, help="steady seconds of the end-to-end simulate")
     args = ap.parse_args()
-    print(f"load average {os.getloadavg()[0]:.2f}; {EXE}")
+    print(f"load average {_load()}; {EXE}")
     for argv in _commands():
         t = wall_s(argv, args.repeat)
         print(f"  drillrig {' '.join(argv):<18} median {statistics.median(t):.3f} s  (min {min(t):.3f}, n={len(t)})")
@@ -77,7 +109,11 @@ def main() -> None:
     best = min(warm)
     print(f"  drillrig simulate --duration {args.duration:g} end to end: first {first:.2f} s, warm best {best:.2f} s "
           f"(median {statistics.median(warm):.2f}) = {args.duration / best:.0f}x real time "
-          f"(load {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores)")
+          f"(load {_load()} on {os.cpu_count()} cores)")
+    floor = library_floor_s(min(args.repeat, 3))
+    print(f"  the libraries' floor (numpy, h5py, scipy.signal, numba and one cached kernel call in a fresh process): "
+          f"{floor:.2f} s, so at most {args.duration / floor:.0f}x for a {args.duration:g}-s run; drillrig's own "
+          f"share of the warm run {best - floor:.2f} s")
 
 
 if __name__ == "__main__":

@@ -381,8 +381,10 @@ class RunWriter:
                 raise RunFileError(f"{self.path}: /truth written twice")
             t = self._h.create_group(_TRUTH)
             _set_attrs(t, attrs)
+            # uncompressed: the model's states are noise-like floats, which gzip shrank by 6 % for 20x the
+            # time (0.8 s of a loaded 40-s simulate)
             for name, (data, a) in datasets.items():
-                ds = t.create_dataset(name, data=np.asarray(data), compression="gzip", compression_opts=1)
+                ds = t.create_dataset(name, data=np.asarray(data))
                 _set_attrs(ds, a)
         self._guarded(write)
 
