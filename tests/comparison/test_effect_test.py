@@ -297,3 +297,46 @@ def test_the_share_explained_is_of_the_excess_over_a_right_model_and_none_when_t
     assert thr.explained(150.0, 100.0) == pytest.approx(1.0)          # removes the whole excess of 50
     assert thr.explained(150.0, 125.0) == pytest.approx(0.5)
     assert np.isnan(thr.explained(101.0, 80.0))                       # 1 over the median: within the null's spread
+
+
+def _interval_trial(rng, value, n_boot=40):
+    z_true = rng.uniform(-1.0, 1.0, 2)
+    log_y = data(rng, z_true, "line", value)
+    t = analyse_all(log_y, rng, n_boot=n_boot, candidates={"line": CANDIDATES["line"]})
+    (grid,) = t["grids"]
+    return effect_test.strength_interval(t["reps"], t["base"], grid, log_y), grid
+
+
+@pytest.mark.slow
+def test_the_strength_interval_covers_the_planted_strength_at_its_level():
+    """Monte Carlo over fresh data sets, each calibrated first (which takes part of the line into the
+    baseline), the strength between grid points (where the emulator interpolates): the 95 % interval
+    covers the planted strength about 95 % of the time, while being narrower than the grid — an
+    interval spanning the whole range would cover always and say nothing."""
+    rng = np.random.default_rng(90210)
+    value, n = 0.4, 60
+    covered, widths = [], []
+    for _ in range(n):
+        iv, grid = _interval_trial(rng, value)
+        covered.append(iv["low"] <= value <= iv["high"])
+        widths.append(iv["high"] - iv["low"])
+    rate, level = np.mean(covered), iv["level"]
+    assert level >= 0.95
+    assert rate >= level - 3 * np.sqrt(level * (1 - level) / n), f"coverage {rate:.2f} of a {level:.3f} interval"
+    assert np.median(widths) < 0.5 * (grid.values[-1] - grid.values[0])
+
+
+def test_without_the_effect_the_interval_reaches_off_and_a_strong_one_excludes_it():
+    rng = np.random.default_rng(7)
+    none, grid = _interval_trial(rng, 0.0)
+    assert none["low"] == grid.values[grid.off] and not none["low_open"]
+    strong, _ = _interval_trial(rng, 1.2)
+    assert strong["low"] > 0.0 and strong["low"] <= 1.2 <= strong["high"]
+
+
+def test_with_few_replicates_the_interval_says_the_lower_level_it_reaches():
+    rng = np.random.default_rng(11)
+    log_y = data(rng, np.zeros(2), "line", 0.4)
+    t = analyse_all(log_y, rng, n_boot=19, candidates={"line": CANDIDATES["line"]})
+    iv = effect_test.strength_interval(t["reps"], t["base"], t["grids"][0], log_y)
+    assert iv["replicates"] == 19 and iv["level"] == pytest.approx(18 / 20)     # between the extremes of 19

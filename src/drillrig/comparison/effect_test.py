@@ -201,14 +201,22 @@ def baseline_fit(log_y: np.ndarray, base: Baseline, log_x0: np.ndarray) -> tuple
     return obj, held
 
 
+def profile(log_y: np.ndarray, base: Baseline, grid: Grid, per_segment: int = 8):
+    """The candidate's objective over its grid coordinate for data sets ``log_y`` (sets, units, …), the
+    baseline refitted at each point on every unit: ``(u, values, ln X(u), objective (sets, n_u), δ (sets, n_u, p))``."""
+    u = subgrid(grid.values.size, per_segment)
+    values, lx = grid.interpolate(u)
+    # (sets, 1, units, …) against (n_u, units, …)
+    obj, delta, _ = refit(log_y[:, None], lx[None], base, np.ones(log_y.shape[1], bool))
+    return u, values, lx, obj, delta
+
+
 def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, per_segment: int = 8) -> CandidateFit:
     """Fit one candidate to data sets ``log_y`` (sets, units, …) with the linearised baseline
     refit; held-out gain over the baseline (``base_fit`` from :func:`baseline_fit`, computed if not given)."""
     n_sets, n_runs = log_y.shape[0], log_y.shape[1]
-    u = subgrid(grid.values.size, per_segment)
-    values, lx = grid.interpolate(u)
-    ys = log_y[:, None]                                          # (sets, 1, runs, …) against (n_u, runs, …)
-    obj, delta, _ = refit(ys, lx[None], base, np.ones(n_runs, bool))
+    u, values, lx, obj, delta = profile(log_y, base, grid, per_segment)
+    ys = log_y[:, None]
     b = np.argmin(obj, axis=1)
     rows = np.arange(n_sets)
     base_obj, base_held = base_fit if base_fit is not None else baseline_fit(log_y, base, grid.log_x[grid.off])
@@ -222,6 +230,65 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
     return CandidateFit(grid.name, u[b], values[b], delta[rows, b], obj[rows, b],
                         np.sum(base_held - held_dev, axis=1), base_obj - obj[rows, b], held_val, held_u, held_delta,
                         held_dev, base_held, profile=obj, u_grid=u)
+
+
+def effect_signature(base: Baseline, grid: Grid, u: np.ndarray, observed: np.ndarray | None = None) -> np.ndarray:
+    """``ln X(u) − ln X(off)`` (n_u, units, …): what the effect at grid coordinates ``u`` adds to data the
+    baseline made, with the baseline moved as the runs ``observed`` ask for at that strength (see
+    :func:`detection_rates`)."""
+    _, lx = grid.interpolate(u)
+    signature = lx - grid.log_x[grid.off]
+    if observed is not None and base.n_params:
+        every_run = np.ones(observed.shape[0], bool)
+        _, delta_u, _ = refit(observed, lx, base, every_run)
+        _, delta_off, _ = refit(observed, grid.log_x[grid.off], base, every_run)
+        signature = signature + base.shift(delta_u - delta_off)
+    return signature
+
+
+def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observed: np.ndarray,
+                      level: float = 0.95, per_segment: int = 4, fit_per_segment: int = 8) -> dict:
+    """The confidence interval of the candidate's strength on the data ``observed`` (units, …), by
+    inverting the fit (Neyman's construction, on the emulator): at strengths ``u`` of the grid
+    (``per_segment`` a segment), the null data sets with the effect's signature at ``u`` added
+    (:func:`effect_signature`) are fitted as the data were, which gives the central range of the fit
+    at ``u`` (its bounds interpolated linearly between those strengths); ``u`` is in the interval when
+    the data's own fit lies within it.  The range is between order statistics ``a`` and ``B + 1 − a``
+    of the ``B`` fits, which hold a new fit with probability ``(B + 1 − 2a)/(B + 1)``: ``a`` is the
+    largest that keeps this at least ``level`` (quantiles interpolated between order statistics
+    would hold less: 90 % for a "95 %" range of 40), and with too few replicates for ``level``
+    (fewer than 39 for 95 %) it is the extremes and ``"level"`` says the lower one reached.
+
+    The fit's bias is in the construction (a baseline refit that takes part of the effect, the grid's
+    interpolation, a bound), so the interval covers the strength the emulator describes at ``level``
+    whatever the bias — which neither the fit ± its spread nor a bias correction does.  Returns
+    ``{"low", "high"}`` (the main parameter), ``"low_open"``/``"high_open"`` (the interval reaches the
+    grid's end: it may go on beyond), ``"fitted"``, ``"level"`` (the one reached) and ``"replicates"``;
+    an empty set (no strength puts the fit where the data's is) gives NaN bounds."""
+    u_test = subgrid(grid.values.size, per_segment)
+    u_fit_grid, _, _, obj, _ = profile(observed[None], base, grid, fit_per_segment)
+    u_obs = float(u_fit_grid[np.argmin(obj[0])])
+    signature = effect_signature(base, grid, u_test, observed)
+    n = replicates.shape[0]
+    a = max(1, int(np.floor(0.5 * (n + 1) * (1.0 - level) + 1e-9)))
+    band = np.empty((u_test.size, 2))
+    for i in range(u_test.size):
+        u_g, _, _, o, _ = profile(replicates + signature[i], base, grid, fit_per_segment)
+        fits = np.sort(u_g[np.argmin(o, axis=1)])
+        band[i] = fits[a - 1], fits[n - a]
+    fine = subgrid(grid.values.size, 16 * per_segment)
+    lo, hi = (np.interp(fine, u_test, band[:, k]) for k in (0, 1))
+    inside = (lo - 1e-9 <= u_obs) & (u_obs <= hi + 1e-9)
+    out = {"level": float((n + 1 - 2 * a) / (n + 1)), "replicates": int(n),
+           "fitted": float(grid.interpolate(np.array([u_obs]))[0][0])}
+    if not inside.any():
+        return {**out, "low": float("nan"), "high": float("nan"), "low_open": False, "high_open": False}
+    idx = np.flatnonzero(inside)
+    values = grid.interpolate(fine[[idx[0], idx[-1]]])[0]
+    return {**out, "low": float(values[0]), "high": float(values[1]),
+            # an end at "off" is no strength less: not open
+            "low_open": bool(idx[0] == 0 and grid.off != 0),
+            "high_open": bool(idx[-1] == fine.size - 1 and grid.off != grid.values.size - 1)}
 
 
 def detection_rates(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Threshold, u=None,
@@ -243,13 +310,7 @@ def detection_rates(replicates: np.ndarray, base: Baseline, grid: Grid, thr: Thr
     the effect a second time, from further out in its prior (at a bound it cannot), and the power
     would be overstated for an effect the baseline partly stands in for."""
     u = np.arange(grid.values.size, dtype=float) if u is None else np.atleast_1d(np.asarray(u, dtype=float))
-    _, lx = grid.interpolate(u)
-    signature = lx - grid.log_x[grid.off]
-    if observed is not None and base.n_params:
-        every_run = np.ones(observed.shape[0], bool)
-        _, delta_u, _ = refit(observed, lx, base, every_run)
-        _, delta_off, _ = refit(observed, grid.log_x[grid.off], base, every_run)
-        signature = signature + base.shift(delta_u - delta_off)
+    signature = effect_signature(base, grid, u, observed)
     rates = np.zeros(u.size)
     for i in range(u.size):
         ys = replicates + signature[i]
