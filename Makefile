@@ -20,8 +20,12 @@ sample-data: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/drillrig demo --out demo_output
 
+# the suite on every core (pytest-xdist, a test file per worker), then the tests that pace a simulated
+# cDAQ in real time on their own, where another worker's load cannot make them late
+TEST_JOBS ?= auto
 test: sample-data
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_JOBS) --dist loadfile -m "not realtime"
+	$(BIN)/python -m pytest -m realtime
 
 bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do \

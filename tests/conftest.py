@@ -10,6 +10,21 @@ REPO = Path(__file__).resolve().parents[1]
 DATA = data_dir()   # the packaged sim/, calibrations/, daq_configs/
 
 
+# test folders whose tests pace a simulated cDAQ in real time: `make test` runs them on their own, after
+# the rest has run on every core, so another worker's load cannot make them late
+REALTIME_FOLDERS = ("acquisition",)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        try:
+            folder = item.path.relative_to(REPO / "tests").parts[0]
+        except ValueError:
+            continue
+        if folder in REALTIME_FOLDERS:
+            item.add_marker(pytest.mark.realtime)
+
+
 @pytest.fixture(scope="session")
 def repo() -> Path:
     return REPO
