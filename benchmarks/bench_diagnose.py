@@ -26,7 +26,7 @@ def _load() -> str:
 
 
 def _full(runs, a) -> None:
-    from drillrig.comparison.diagnose import diagnose
+    from drillrig.diagnosis.runs import diagnose
 
     before = _load()
     t = time.perf_counter()
@@ -51,7 +51,7 @@ def _scaling(runs, a) -> None:
     """The same reduced diagnosis on a local Dask cluster of 1, then 2 single-threaded workers."""
     from dask.distributed import LocalCluster
 
-    from drillrig.comparison.diagnose import diagnose
+    from drillrig.diagnosis.runs import diagnose
 
     work = dict(candidates=["residue_clumps", "stone_impacts", "furrow_soil_strength"],
                 calibrate_params=("masses.boom_kg", "masses.row_unit_kg", "tires.packer.stiffness_n_per_m"),

@@ -120,7 +120,7 @@ class Case:
 def visibility_scan(effect: str, workers, n_points: int = 6, seed: int = 0, depths_mm=None) -> dict:
     """Visibility (dB) of ``effect`` over its main parameter's range (see the module docstring)."""
     from drillrig.comparison import metrics
-    from drillrig.comparison.diagnose import parameter_grid
+    from drillrig.diagnosis.selection import parameter_grid
     from drillrig.processing import spectra
     from drillrig.simulation import Conditions, get_effect, simulate_many
 
@@ -182,7 +182,7 @@ def strengths_from_scan(scan: dict) -> dict[str, float]:
 
 
 def strengths(cache: Path, workers) -> dict:
-    from drillrig.comparison.diagnose import default_candidates
+    from drillrig.diagnosis.selection import default_candidates
 
     path = cache / "strengths.json"
     known = json.loads(path.read_text()) if path.exists() else {}

@@ -33,8 +33,8 @@ HIDDEN = {"residue_clumps": ("clumps_per_m", 0.709), "stone_impacts": ("stones_p
 
 
 def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -> dict:
-    from drillrig.comparison.diagnose import diagnose
     from drillrig.datasets.hidden import HiddenDataset, write_hidden_dataset
+    from drillrig.diagnosis.runs import diagnose
 
     out = cache / f"{effect}_{i}_{max_duration_s:g}s.json"
     if out.exists():
@@ -61,8 +61,8 @@ def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -
 
 def headline(r: dict) -> tuple[float, float]:
     """The strength diagnose states and its sd: the fit corrected for its bias when the re-simulation
-    finds one (:func:`drillrig.comparison.diagnose.bias_corrected`), else the fit ± its uncertainty."""
-    from drillrig.comparison.diagnose import bias_corrected
+    finds one (:func:`drillrig.diagnosis.runs.bias_corrected`), else the fit ± its uncertainty."""
+    from drillrig.diagnosis.runs import bias_corrected
 
     bc = bias_corrected({"sd": r["resimulated"], "median": r["refit_median"], "replicates": 19,
                          "simulated_at": r["simulated_at"]}) if r.get("refit_median") else None

@@ -24,7 +24,7 @@ STUDIES = ("drillrig.studies.study.Study", "drillrig.studies.study.run_study", "
 CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
 # result objects drillrig builds (compare, diagnose, calibrate, simulate) and a protocol: nobody constructs them
 # from their fields, so their docstrings say what they hold instead of a Parameters section
-BUILT_NOT_CONSTRUCTED = {"drillrig.comparison.compare.Comparison", "drillrig.comparison.diagnose.Diagnosis",
+BUILT_NOT_CONSTRUCTED = {"drillrig.comparison.compare.Comparison", "drillrig.diagnosis.runs.Diagnosis",
                          "drillrig.comparison.calibrate.Calibration", "drillrig.comparison.protocol.CalibrationTarget",
                          "drillrig.simulation.inputs.SimulationInputs", "drillrig.runfile.truth.SimulationTruth"}
 
@@ -53,7 +53,7 @@ PUBLIC = _public()
 
 
 def test_the_public_api_is_what_is_checked():
-    assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.comparison.diagnose",
+    assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.diagnosis.runs",
             "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum",
             "drillrig.processing.filters.decimate", "drillrig.processing.spectra.welch_psd",
             "drillrig.reference.compare_reference", "drillrig.effects.list_effects",

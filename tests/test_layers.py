@@ -29,6 +29,7 @@ LAYERS = [
     ("comparison", ["drillrig.comparison*"]),
     ("studies", ["drillrig.studies*"]),
     ("reference", ["drillrig.reference*"]),
+    ("diagnosis", ["drillrig.diagnosis*"]),
 ]
 COMMANDS = ["drillrig.cli", "drillrig.demo", "drillrig.*.cli", "drillrig.*.cli_*"]
 
@@ -58,7 +59,7 @@ def test_every_module_is_in_a_layer_and_imports_only_downwards():
 
 
 def test_the_check_sees_an_upward_import():
-    graph = {"drillrig.runfile.core": {"drillrig.comparison.diagnose"}, "drillrig.comparison.diagnose": set()}
-    assert upward_imports(graph) == ["drillrig.runfile.core (run file) imports drillrig.comparison.diagnose "
-                                     "(comparison)"]
+    graph = {"drillrig.reference.target": {"drillrig.diagnosis.runs"}, "drillrig.diagnosis.runs": set()}
+    assert upward_imports(graph) == ["drillrig.reference.target (reference) imports drillrig.diagnosis.runs "
+                                     "(diagnosis)"]
     assert layer_of("drillrig.processing.cli") == len(LAYERS) and layer_of("drillrig.processing.spectra") == 1

@@ -101,7 +101,7 @@ if __name__ == "__main__":
 
     dask.config.set({"distributed.worker.multiprocessing-method": "spawn"})
 
-    from drillrig.comparison.diagnose import diagnose
+    from drillrig.diagnosis.runs import diagnose
     from drillrig.simulation import Conditions, simulate_many
     from drillrig.studies.study import Study, run_study
 
@@ -113,7 +113,7 @@ if __name__ == "__main__":
     out["sweep"] = sweep.table["status"].tolist()
     from dataclasses import fields
 
-    from drillrig.comparison.diagnose import Settings
+    from drillrig.diagnosis.runs import Settings
 
     quick = {k: v for k, v in (("grid_points", 2), ("refine_evaluations", 0))
              if k in {f.name for f in fields(Settings)}}

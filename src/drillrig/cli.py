@@ -27,7 +27,7 @@ COMMANDS = {
     "simdaq": ("drillrig.acquisition.cli_simdaq", "a simulated cDAQ-9174 that nidaqmx talks to over gRPC"),
     "compare": ("drillrig.comparison.cli", "compare a measured run with simulations of it"),
     "calibrate": ("drillrig.comparison.cli_calibrate", "fit the baseline's uncertain parameters to measured runs"),
-    "diagnose": ("drillrig.comparison.cli_diagnose", "rank the effects the model lacks, from runs at several speeds"),
+    "diagnose": ("drillrig.diagnosis.cli", "rank the effects the model lacks, from runs at several speeds"),
     "demo": ("drillrig.demo", "run the whole story on one acquired dataset (about 6 minutes)"),
     "sweep": ("drillrig.studies.cli", "run a study of simulations on Dask (resumable)"),
     "report": ("drillrig.studies.cli_report", "thesis-style figures (Figs. 4.5-4.12) for a set of runs"),

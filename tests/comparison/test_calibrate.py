@@ -20,7 +20,7 @@ from drillrig.comparison.calibrate import (
     posterior_covariance,
     solve,
 )
-from drillrig.comparison.engine import Failure
+from drillrig.comparison.model_pool import Failure
 from drillrig.simulation import Conditions, Parameters, simulate
 from drillrig.utils.errors import DrillrigError
 

@@ -199,9 +199,9 @@ def test_each_run_gets_its_own_factor(runs_off_by_speed):
 def test_diagnose_runs_each_run_at_its_own_factor(runs_off_by_speed):
     """Diagnose's ground speed is per run: each run's factor (with its prior about 1) used where it
     excludes 1, the model runs at it, and the next compare command carries that run's factor."""
-    from drillrig.comparison.diagnose import Diagnosis, Settings, estimate_ground_speed
     from drillrig.comparison.targets import MeasuredRun, SpectralTarget
     from drillrig.comparison.words import ground_speed_text
+    from drillrig.diagnosis.runs import Diagnosis, Settings, estimate_ground_speed
 
     levels, _, _ = model_levels(seeds=(0, 1, 2, 3), duration_s=48.0)
     runs = [MeasuredRun(f"run{i}.h5", f"run{i}", v, 5500.0, 25.0, (0.0, 48.0), spec)

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from drillrig.comparison.diagnose import known_lengths_m
 from drillrig.comparison.peaks_tracking import fit_resonance, match_length, track_peaks
+from drillrig.diagnosis.runs import known_lengths_m
 
 SPEEDS = [1.1, 2.2, 3.3, 4.4]
 

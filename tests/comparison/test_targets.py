@@ -42,9 +42,9 @@ def test_a_target_with_other_model_runs_keeps_the_measured_runs_signals_and_band
 
 def test_calibrate_and_every_step_of_diagnose_run_the_same_model_runs(run):
     from drillrig.comparison.calibrate import as_target
-    from drillrig.comparison.diagnose import Settings
-    from drillrig.comparison.engine import ModelPool
-    from drillrig.comparison.selection import DiagnosisProblem
+    from drillrig.comparison.model_pool import ModelPool
+    from drillrig.diagnosis.runs import Settings
+    from drillrig.diagnosis.selection import DiagnosisProblem
     from drillrig.simulation import Parameters
 
     long = replace(run, window_s=(5.0, 5.0 + 2 * MODEL_DURATION_CAP_S))
@@ -65,7 +65,7 @@ def test_calibrate_and_every_step_of_diagnose_run_the_same_model_runs(run):
 def calibrated(run):
     """A small calibration (one parameter, one seed, 8-s model runs) and the problem it was made on."""
     from drillrig.comparison.calibrate import FitProblem, fit
-    from drillrig.comparison.engine import ModelPool
+    from drillrig.comparison.model_pool import ModelPool
     from drillrig.simulation import Parameters
 
     base = Parameters.load(None)
@@ -137,7 +137,7 @@ def test_diagnose_takes_a_calibration_as_it_is_only_on_the_model_runs_it_was_fit
 @pytest.mark.parametrize("command", ["calibrate", "diagnose"])
 def test_the_commands_cap_the_model_runs_as_the_python_api_does(command):
     from drillrig.cli import build_parser
-    from drillrig.comparison.diagnose import Settings
+    from drillrig.diagnosis.runs import Settings
 
     args = build_parser([command, "run.h5"]).parse_args([command, "run.h5"])
     assert args.max_duration == Settings().max_duration_s == MODEL_DURATION_CAP_S

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from drillrig.comparison.calibrate import TARGET_KEY, CalibrationTarget, FitProblem, calibrate
-from drillrig.comparison.engine import ModelPool
+from drillrig.comparison.model_pool import ModelPool
 from drillrig.reference.measurement import MeasurementParameters
 from drillrig.reference.measures import local_peak, to_db
 from drillrig.reference.runs import Summariser

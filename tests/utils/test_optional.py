@@ -17,7 +17,7 @@ def test_every_core_module_imports_with_the_extras_missing():
     assert set(res["failed"]) == {"drillrig.acquisition.simdaq.server"}, res["failed"]
     assert 'pip install "drillrig[daq]"' in res["failed"]["drillrig.acquisition.simdaq.server"]
     for core in ("drillrig.processing.pipeline", "drillrig.simulation.api", "drillrig.comparison.compare",
-                 "drillrig.comparison.diagnose", "drillrig.acquisition.simdaq.faults", "drillrig.cli"):
+                 "drillrig.diagnosis.runs", "drillrig.acquisition.simdaq.faults", "drillrig.cli"):
         assert core in res["ok"]
 
 

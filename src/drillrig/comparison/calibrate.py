@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 from scipy import optimize
 
-from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
+from drillrig.comparison.model_pool import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.protocol import CalibrationTarget, Residuals  # noqa: F401 (the protocol; re-exported)
 from drillrig.comparison.settings import MODEL_DURATION_CAP_S
 from drillrig.simulation.parameters import CALIBRATION_RECORD

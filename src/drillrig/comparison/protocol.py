@@ -1,8 +1,8 @@
-"""What calibrate fits a model to and what diagnose tests effects against: the target protocols.
+"""What calibrate fits a model to: the target protocol.
 
 :class:`CalibrationTarget` (the conditions to simulate, a per-simulation summary, residuals from
-the summaries) with the :class:`Residuals` a target returns, and :class:`DiagnosisTarget`, what
-the diagnosis engine (:mod:`.selection`) needs on top.  Their own module so that the targets
+the summaries) with the :class:`Residuals` a target returns; what the diagnosis engine needs on
+top is :class:`drillrig.diagnosis.protocol.DiagnosisTarget`.  Their own module so that the targets
 (:mod:`.targets`, :mod:`drillrig.reference.target`), the fit (:mod:`.calibrate`) and the engine
 depend on the protocols, not on each other.
 """
@@ -78,36 +78,3 @@ class CalibrationTarget(Protocol):
     def summarise(self, result: Any) -> Any: ...
 
     def residuals(self, summaries: Sequence[Sequence[Any]]) -> Residuals: ...
-
-
-@runtime_checkable
-class DiagnosisTarget(CalibrationTarget, Protocol):
-    """What the diagnosis engine (:mod:`drillrig.comparison.selection`) tests candidate effects against.
-
-    The data are *units* (what the held-out statistic leaves out one at a time: runs, statements),
-    each an array of entries:
-
-    * ``unit_labels`` — one label per unit;
-    * ``observed()`` — the data ``y`` (units, …);
-    * ``model_curve(summaries)`` — the model's prediction ``x`` in the same units, from
-      ``summaries[condition][seed]`` (as ``residuals`` takes them); ``y − x`` is what the
-      likelihood scores;
-    * ``likelihood(n_seeds)`` — the likelihood of ``y − x`` with ``n_seeds`` model seeds per
-      condition (:class:`~drillrig.comparison.likelihood.FisherZ`, :class:`~.likelihood.Gaussian`);
-    * ``null_data(problem, point, n, first_seed)`` — ``n`` data sets (n, units, …) the model at
-      ``point`` makes, as the measurement was made (the significance threshold's null);
-    * ``unit_error(x, y)`` — a summary error per unit for reports.
-    """
-
-    @property
-    def unit_labels(self) -> Sequence[str]: ...
-
-    def observed(self) -> np.ndarray: ...
-
-    def model_curve(self, summaries: Sequence[Sequence[Any]]) -> np.ndarray: ...
-
-    def likelihood(self, n_seeds: int) -> Any: ...
-
-    def null_data(self, problem: Any, point: Any, n: int, first_seed: int) -> np.ndarray: ...
-
-    def unit_error(self, x: np.ndarray, y: np.ndarray) -> np.ndarray: ...

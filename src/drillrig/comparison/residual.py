@@ -41,7 +41,7 @@ misfit).
 
 A known machine length that matches a line's wavelength (within its uncertainty) is a
 **hint** — "matches the packer-wheel circumference: run-out?" — never an explanation: whether
-an effect of the library produces the line is for a fit to decide (``drillrig.comparison.diagnose``).
+an effect of the library produces the line is for a fit to decide (``drillrig.diagnosis.runs``).
 
 :func:`estimate_input_size` says how large the missing input would be, through the model's own
 response: it simulates the runs' conditions with and without a probe of known size — a

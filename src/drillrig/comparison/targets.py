@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drillrig.comparison import likelihood, metrics
-from drillrig.comparison.engine import Failure
+from drillrig.comparison.model_pool import Failure
 from drillrig.comparison.protocol import Residuals
 from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS
 from drillrig.processing.results import Spectrum
@@ -328,7 +328,7 @@ class SpectralTarget:
     def null_data(self, problem, point, n: int, first_seed: int) -> np.ndarray:
         """``ln Y`` of ``n`` data sets simulated at ``point`` on fresh seeds, each run as long as the
         measured window (so with its Welch dof) and reduced as the measurement was."""
-        from drillrig.comparison.engine import Task
+        from drillrig.comparison.model_pool import Task
         from drillrig.simulation import Conditions
 
         conds = [Conditions(c.speed_mps, c.pressure_kpa, c.depth_mm, r.duration_s, 0, run_id=f"{r.run_id}_null")

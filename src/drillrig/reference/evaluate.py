@@ -478,7 +478,7 @@ class RunSpread:
     :class:`~drillrig.reference.target.ReferenceTarget`) it replaces the jackknife: the standard
     error of a model ensemble of n runs per condition is ``sigma_one_run / sqrt(n)``.  Fixed
     weights make a calibration's objective smooth and do not let two seeds that happen to agree
-    weigh a statement up.  (:mod:`drillrig.reference.diagnose` draws replicate measurements
+    weigh a statement up.  (:mod:`drillrig.diagnosis.reference` draws replicate measurements
     from it.)"""
 
     ids: tuple[str, ...]

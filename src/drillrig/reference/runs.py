@@ -1,7 +1,7 @@
 """Simulate what a reference needs: every condition over several seeds, each run reduced in
 its worker to a :class:`~drillrig.reference.measures.RunSummary` (a few kB instead of the
 run's full record), through the model pool calibrate and diagnose use
-(:class:`drillrig.comparison.engine.ModelPool`: spawn-started local processes, a Dask cluster
+(:class:`drillrig.comparison.model_pool.ModelPool`: spawn-started local processes, a Dask cluster
 with ``scheduler``, in this process with ``workers=0``), with a progress bar and, with
 ``cache_dir``, a journal so a repeated comparison reuses the runs.
 """
@@ -120,7 +120,7 @@ def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequenc
     """Simulate every condition of ``reference`` over ``seeds``; returns an
     :class:`~drillrig.reference.evaluate.Ensemble` ready for judging.
 
-    The runs go through :class:`drillrig.comparison.engine.ModelPool` (spawn-started local
+    The runs go through :class:`drillrig.comparison.model_pool.ModelPool` (spawn-started local
     processes, or the Dask cluster at ``scheduler``; pass ``pool`` to share one), each summarised
     in its worker.  With ``cache_dir`` every finished run is appended to
     ``cache_dir/reference_runs.jsonl`` (keyed by the model's fingerprint, the simulated condition,
@@ -128,7 +128,7 @@ def simulate_reference(reference: Reference, model: ModelSpec, *, seeds: Sequenc
     (:class:`~drillrig.reference.measurement.MeasurementParameters`, default nominal): each set
     speed is simulated at its ground-speed factor over the distance of its set-speed run, and the
     instruments' gains scale the summaries."""
-    from drillrig.comparison.engine import Failure, ModelPoint, ModelPool, Task
+    from drillrig.comparison.model_pool import Failure, ModelPoint, ModelPool, Task
     from drillrig.reference.evaluate import Ensemble
     from drillrig.reference.measurement import MeasurementParameters
     from drillrig.simulation import Conditions

@@ -211,7 +211,7 @@ class ReferenceTarget:
     def null_data(self, problem, point, n: int, first_seed: int) -> np.ndarray:
         """``n`` references the model at ``point`` could have given: its standardised curve plus draws of
         the statements' joint error (:meth:`replicate_covariance`), in the residuals' scale."""
-        from drillrig.comparison.engine import Failure
+        from drillrig.comparison.model_pool import Failure
         from drillrig.utils.errors import DrillrigError
 
         (r,) = problem.problem.residuals([point], desc="model")

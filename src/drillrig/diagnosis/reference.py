@@ -1,7 +1,7 @@
 """Which effect explains what the calibrated baseline still misses in a measured reference?
 
 ``diagnose_reference(reference, parameter_set=<calibrated>, …) -> ReferenceDiagnosis``: the
-diagnosis engine of ``diagnose RUN…`` (:mod:`drillrig.comparison.selection`) with the reference's
+diagnosis engine of ``diagnose RUN…`` (:mod:`drillrig.diagnosis.selection`) with the reference's
 calibration statements as its units (:class:`~drillrig.reference.target.ReferenceTarget`: each
 statement's standardised error, normalised by a fixed
 :class:`~drillrig.reference.evaluate.RunSpread` so the weights do not move with the model; a
@@ -168,8 +168,8 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
     ground-speed factors and instrument gains the calibration fitted with ``parameter_set``
     (:class:`~drillrig.reference.measurement.MeasurementParameters`; default nominal), held fixed."""
     from drillrig.comparison.calibrate import FitOptions, given_calibration
-    from drillrig.comparison.engine import ModelPool
-    from drillrig.comparison.selection import DiagnosisProblem, SelectionSettings, select_effects, selected_candidates
+    from drillrig.comparison.model_pool import ModelPool
+    from drillrig.diagnosis.selection import DiagnosisProblem, SelectionSettings, select_effects, selected_candidates
     from drillrig.effects import CANDIDATES
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
@@ -217,7 +217,7 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
 
 
 def _candidate(c, rnd) -> Candidate:
-    """The engine's :class:`~drillrig.comparison.selection.CandidateResult` in the reference's terms."""
+    """The engine's :class:`~drillrig.diagnosis.selection.CandidateResult` in the reference's terms."""
     cal = rnd.calibration
     shift = [c.baseline_shift[k] for k in cal.keys]
     return Candidate(
@@ -238,7 +238,7 @@ def _judge_validation(rnd: list[Candidate], r, val_target: ReferenceTarget, seed
     """Every candidate's fitted model of round ``r`` (its calibration, the candidate at its fit with the
     baseline refit) simulated on the validation statements' conditions and judged there."""
     from drillrig.comparison.calibrate import FitProblem
-    from drillrig.comparison.engine import Failure
+    from drillrig.comparison.model_pool import Failure
 
     cal = r.calibration
     problem = FitProblem(val_target, cal.base, cal.priors, seeds, pool, r.model_effects)

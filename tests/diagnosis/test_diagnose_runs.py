@@ -1,4 +1,4 @@
-"""drillrig diagnose (comparison.diagnose): calibrated baseline, candidate fits, measured threshold,
+"""drillrig diagnose (diagnosis.runs): calibrated baseline, candidate fits, measured threshold,
 forward selection, failed runs, JSON/HTML — on field-like datasets the diagnosis was not made from.
 
 The datasets are the simulator with effects switched on (or an input outside the library), on a
@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 
 from drillrig.cli import main
-from drillrig.comparison.diagnose import default_candidates, diagnose, make_settings, parameter_grid
-from drillrig.comparison.engine import ModelPoint, ModelPool, Task
+from drillrig.comparison.model_pool import ModelPoint, ModelPool, Task
 from drillrig.comparison.targets import SpectralTarget, load_run, with_seed
 from drillrig.datasets.fieldlike import write_fieldlike_run
 from drillrig.datasets.hidden import HiddenDataset, draw_nuisance, write_hidden_dataset
+from drillrig.diagnosis.runs import diagnose, make_settings
+from drillrig.diagnosis.selection import default_candidates, parameter_grid
 from drillrig.simulation import Conditions, Parameters, simulate
 from drillrig.utils.errors import DrillrigError
 
@@ -218,7 +219,7 @@ def test_user_plugins_are_candidates_by_import_path_only():
 
 
 def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibration_allows():
-    from drillrig.comparison.diagnose import pushed_to_bound
+    from drillrig.diagnosis.selection import pushed_to_bound
 
     keys = ["near_bound_small_shift", "pushed_up", "already_at_bound", "pushed_down", "big_shift_inside"]
     z = [1.95, 0.5, 1.99, -0.2, 0.0]
@@ -228,7 +229,7 @@ def test_a_refit_pushes_a_parameter_to_its_bound_only_by_more_than_the_calibrati
 
 
 def _pushed(name, gain, pushed, extra_reason=""):
-    from drillrig.comparison.selection import pushed_reason
+    from drillrig.diagnosis.selection import pushed_reason
 
     c = _candidate(name, gain, suspect=True)
     c.pushed, c.at_bound = pushed, extra_reason
@@ -244,7 +245,7 @@ def _joint_calibration(**z):
 
 
 def test_a_leader_suspect_only_for_its_linear_push_is_taken_when_the_joint_calibration_keeps_the_parameter_inside():
-    from drillrig.comparison.diagnose import Round, take_winner
+    from drillrig.diagnosis.selection import Round, take_winner
 
     def round_of(*ranking):
         return Round([], None, list(ranking), 100.0, [], 19, 0.05)
@@ -267,7 +268,7 @@ def test_a_leader_suspect_only_for_its_linear_push_is_taken_when_the_joint_calib
 
 
 def test_only_a_significant_first_ranked_candidate_suspect_for_nothing_but_a_push_is_checked():
-    from drillrig.comparison.diagnose import Round, take_winner
+    from drillrig.diagnosis.selection import Round, take_winner
 
     def never(c):
         raise AssertionError(f"{c.effect} should not be recalibrated")
@@ -292,13 +293,13 @@ def test_only_a_significant_first_ranked_candidate_suspect_for_nothing_but_a_pus
 
 
 def _push_check_text(c):
-    from drillrig.comparison.diagnose import _push_check_sentence
+    from drillrig.diagnosis.runs import _push_check_sentence
 
     return _push_check_sentence(c)
 
 
 def test_a_candidate_takes_a_parameter_back_from_its_bound_only_by_more_than_the_calibration_allows():
-    from drillrig.comparison.diagnose import relieved_from_bound
+    from drillrig.diagnosis.selection import relieved_from_bound
 
     keys = ["taken_back", "nudged", "inside_already", "moved_further_out", "taken_back_down", "swung_across"]
     z = [1.99, 2.0, 1.2, -2.0, -1.99, 2.0]
@@ -308,7 +309,8 @@ def test_a_candidate_takes_a_parameter_back_from_its_bound_only_by_more_than_the
 
 
 def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
-    from drillrig.comparison.diagnose import Round, _relief_sentences
+    from drillrig.diagnosis.runs import _relief_sentences
+    from drillrig.diagnosis.selection import Round
 
     damping, friction, other = (_candidate(n, g, False) for n, g in (("side_damping", 19.0), ("friction", 65.0),
                                                                        ("unrelated", 3.0)))
@@ -326,7 +328,7 @@ def test_a_parameter_at_its_bound_names_the_effects_it_may_stand_in_for():
 
 
 def _candidate(name, gain, significant=True, suspect=False, power=None):
-    from drillrig.comparison.diagnose import CandidateResult
+    from drillrig.diagnosis.selection import CandidateResult
 
     return CandidateResult(effect=name, params={"x": 0.5}, main_parameter="x", units="mm", bounds=(0.0, 1.0), grid=[],
                            error_before_db=2.0, error_after_db=1.9, before_per_run_db=[], after_per_run_db=[],
@@ -335,7 +337,8 @@ def _candidate(name, gain, significant=True, suspect=False, power=None):
 
 
 def test_none_significant_says_what_the_runs_could_have_found_and_what_they_cannot_show():
-    from drillrig.comparison.diagnose import Round, _power_sentences
+    from drillrig.diagnosis.runs import _power_sentences
+    from drillrig.diagnosis.selection import Round
 
     def power(rates, half):
         return {"values": [0.0, 0.3, 1.0], "rates": rates, "replicates": 25, "half": half, "nine_tenths": []}
@@ -352,7 +355,7 @@ def test_none_significant_says_what_the_runs_could_have_found_and_what_they_cann
 
 
 def test_candidates_within_the_threshold_of_the_winner_are_named_as_not_told_apart():
-    from drillrig.comparison.diagnose import Round
+    from drillrig.diagnosis.selection import Round
 
     cand = _candidate
 
@@ -373,7 +376,8 @@ def test_settings_take_one_name_and_a_seed_count_as_the_command_line_does():
 
 
 def test_one_run_or_one_speed_is_said_and_a_peak_there_is_not_called_moving_with_speed():
-    from drillrig.comparison.diagnose import Diagnosis, Round
+    from drillrig.diagnosis.runs import Diagnosis
+    from drillrig.diagnosis.selection import Round
 
     peak = {"signal": "ru_accel_z", "kind": "speed_proportional", "wavelength_m": 0.66, "matches": None,
             "runs": [{"run_id": "a", "speed_mps": 2.2, "f_hz": 3.33}, {"run_id": "b", "speed_mps": 2.2, "f_hz": 3.34}]}
@@ -394,8 +398,8 @@ def test_one_run_or_one_speed_is_said_and_a_peak_there_is_not_called_moving_with
 def test_the_ground_speed_factor_is_used_only_when_the_model_at_it_fits_the_runs_better():
     from types import SimpleNamespace
 
-    from drillrig.comparison.diagnose import check_ground_speed
-    from drillrig.comparison.engine import Failure
+    from drillrig.comparison.model_pool import Failure
+    from drillrig.diagnosis.runs import check_ground_speed
 
     better = check_ground_speed(SimpleNamespace(chi2=1842.0), SimpleNamespace(chi2=1500.0))
     assert better["used"] and better["chi2_ground_speed"] == 1500.0 and "rejected" not in better
@@ -409,8 +413,8 @@ def test_the_next_command_carries_the_set_the_factor_and_the_effects_quoted_for_
     import shlex
     from types import SimpleNamespace
 
-    from drillrig.comparison.cli_diagnose import next_compare_command
-    from drillrig.comparison.diagnose import Diagnosis
+    from drillrig.diagnosis.cli import next_compare_command
+    from drillrig.diagnosis.runs import Diagnosis
 
     g = {"value": 0.95, "uncertainty": 0.01, "used": True, "factors": [0.9213, 1.0],
          "per_run": [{"run_id": "a", "value": 0.9213, "uncertainty": 0.01, "n_lines": 2, "used": True},
@@ -429,7 +433,8 @@ def test_the_next_command_carries_the_set_the_factor_and_the_effects_quoted_for_
 
 
 def test_the_winner_sentence_gives_the_model_s_own_per_run_errors_beside_the_linear_prediction():
-    from drillrig.comparison.diagnose import Diagnosis, Round
+    from drillrig.diagnosis.runs import Diagnosis
+    from drillrig.diagnosis.selection import Round
 
     winner = _candidate("clumps", 300.0)
     winner.before_per_run_db, winner.after_per_run_db = [3.4, 4.6], [3.0, 3.5]       # the linear refit: both lower
@@ -442,7 +447,8 @@ def test_the_winner_sentence_gives_the_model_s_own_per_run_errors_beside_the_lin
 
 
 def test_the_diagnosis_says_what_the_recalibrated_model_confirmed_and_what_it_did_not():
-    from drillrig.comparison.diagnose import Diagnosis, Round
+    from drillrig.diagnosis.runs import Diagnosis
+    from drillrig.diagnosis.selection import Round
 
     mirage, winner = _candidate("stones", 400.0), _candidate("clumps", 300.0)
     mirage.confirmed, mirage.gain_simulated, mirage.dispersion = False, 40.0, 2.0
@@ -457,7 +463,7 @@ def test_the_diagnosis_says_what_the_recalibrated_model_confirmed_and_what_it_di
     assert [c.effect for c in d.selected] == ["clumps"] and d.best is winner
 
 def test_the_strength_resimulated_at_the_fit_widens_the_uncertainty_and_names_a_bias_of_the_fit():
-    from drillrig.comparison.diagnose import _strength_sentence
+    from drillrig.diagnosis.runs import _strength_sentence
 
     c = _candidate("clumps", 300.0)
     c.strength_spread = {"values": [], "sd": 0.12, "median": 1.25, "replicates": 19, "simulated_at": 1.03}
@@ -473,7 +479,7 @@ def test_the_strength_resimulated_at_the_fit_widens_the_uncertainty_and_names_a_
 def test_the_bias_corrected_strength_covers_the_truth_as_often_as_its_uncertainty_says():
     """Monte Carlo under the correction's own model: the fit reads the strength b times too high with
     a relative scatter (as the runs' clump count does), on the runs and on each re-simulation at the fit."""
-    from drillrig.comparison.diagnose import bias_corrected
+    from drillrig.diagnosis.runs import bias_corrected
 
     rng = np.random.default_rng(5)
     truth, b, rel_sd, n = 0.7, 1.45, 0.08, 19
@@ -493,7 +499,8 @@ def test_the_bias_corrected_strength_covers_the_truth_as_often_as_its_uncertaint
 def test_a_winner_whose_fit_the_resimulation_finds_biased_is_stated_at_the_corrected_strength():
     from types import SimpleNamespace
 
-    from drillrig.comparison.diagnose import Diagnosis, Round
+    from drillrig.diagnosis.runs import Diagnosis
+    from drillrig.diagnosis.selection import Round
 
     winner = _candidate("residue_clumps", 300.0)
     winner.main_parameter, winner.units, winner.params = "clumps_per_m", "1/m", {"clumps_per_m": 1.03}
@@ -514,7 +521,8 @@ def test_a_winner_whose_fit_the_resimulation_finds_biased_is_stated_at_the_corre
 def test_an_effect_a_later_one_makes_unneeded_is_dropped_and_one_still_needed_is_kept():
     """Forward selection takes the first of candidates the runs do not tell apart; the backward round
     tests it again, alone, on the model with the later effect in: not significant there, it is dropped."""
-    from drillrig.comparison.diagnose import Diagnosis, Round, make_settings
+    from drillrig.diagnosis.runs import Diagnosis, make_settings
+    from drillrig.diagnosis.selection import Round
 
     def rounds(still_needed):
         stand_in, real = _candidate("furrow_smoothing", 140.0), _candidate("residue_clumps", 188.0)

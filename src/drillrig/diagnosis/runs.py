@@ -1,10 +1,10 @@
 """Which physics does the model lack?  ``diagnose(runs) -> Diagnosis`` (issue 9).
 
 Over measured runs (any mix of speeds, pressures and depths), with the runs as the units of
-:class:`~.targets.SpectralTarget` (Fisher's z of the measured over the model's log-PSDs, null data
+:class:`~drillrig.comparison.targets.SpectralTarget` (Fisher's z of the measured over the model's log-PSDs, null data
 simulated at fresh seeds, the summary error a log-spectral distance in dB):
 
-1. **Calibrate the baseline** (:mod:`.calibrate`): the uncertain parameters marked with a prior are
+1. **Calibrate the baseline** (:mod:`drillrig.comparison.calibrate`): the uncertain parameters marked with a prior are
    fitted to all runs jointly (or a calibration is given), so a baseline misfit is not mistaken for
    a missing effect.  The ground-speed factor the known-length lines give is used first when the
    model at that speed fits the runs better.
@@ -13,16 +13,17 @@ simulated at fresh seeds, the summary error a log-spectral distance in dB):
    baseline refitted through its Jacobian, a held-out statistic whose family-wise false-positive
    rate is measured on null data, the winner confirmed by the model recalibrated with it, and
    backward rounds that drop an effect a later one explains.
-3. **Peaks across speeds and broadband excess** (:mod:`.peaks_tracking`): measured peaks followed
+3. **Peaks across speeds and broadband excess** (:mod:`drillrig.comparison.peaks_tracking`): measured peaks followed
    from run to run (wavelength ``v/f`` or a fixed resonance, matched against machine lengths as
    hints) and the broadband excess over the calibrated model regressed on speed; what the final
-   model leaves unexplained (:mod:`.residual`), with the input size that would make its largest lines.
+   model leaves unexplained (:mod:`drillrig.comparison.residual`), with the input size that would
+   make its largest lines.
 
 Model runs last as long as each run's steady window, capped at ``max_duration_s``, in every step
 alike: the calibration, the candidates' grids and the recalibrations are one fitting problem on one
 set of model runs, so a candidate is always tested against a baseline fitted on the model runs it is
 tested on (a given calibration made on other model runs is refitted from its values,
-:func:`.calibrate.given_calibration`).  The null data last as long as the measured window, so they
+:func:`drillrig.comparison.calibrate.given_calibration`).  The null data last as long as the measured window, so they
 have its Welch dof.  Each simulation is reduced in the worker to the Welch PSDs of the summary
 signals with the measured spectrum's settings.
 """
@@ -41,8 +42,11 @@ from scipy import stats
 
 from drillrig.comparison import metrics, peaks_tracking
 from drillrig.comparison.calibrate import Calibration, FitOptions, fit, given_calibration
-from drillrig.comparison.engine import Failure, ModelPool
-from drillrig.comparison.selection import (  # noqa: F401 (the engine's names, re-exported as diagnose's API)
+from drillrig.comparison.model_pool import Failure, ModelPool
+from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
+from drillrig.comparison.targets import MeasuredRun, SpectralTarget
+from drillrig.comparison.words import ground_speed_text
+from drillrig.diagnosis.selection import (
     CandidateResult,
     DiagnosisProblem,
     Round,
@@ -51,18 +55,10 @@ from drillrig.comparison.selection import (  # noqa: F401 (the engine's names, r
     default_candidates,
     dropped_effects,
     mc_error,
-    parameter_grid,
-    pushed_reason,
-    pushed_to_bound,
-    relieved_from_bound,
     select_effects,
     selected_candidates,
-    take_winner,
     value_text,
 )
-from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
-from drillrig.comparison.targets import MeasuredRun, SpectralTarget, load_run, with_seed  # noqa: F401 (API)
-from drillrig.comparison.words import ground_speed_text
 from drillrig.utils.errors import DrillrigError
 from drillrig.utils.validate import as_names, as_seeds
 
@@ -464,7 +460,7 @@ class Diagnosis:
         return write_json_output(path, self.to_json())
 
     def write_report(self, directory: str | os.PathLike) -> Path:
-        from drillrig.comparison.report_diagnose import write_report
+        from drillrig.diagnosis.report import write_report
 
         return write_report(self, directory)
 
@@ -581,12 +577,13 @@ def _sigma_db(target: SpectralTarget, mu: np.ndarray) -> np.ndarray:
 def estimate_ground_speed(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
                           s: Settings) -> dict | None:
     """Each run's ground-speed factor (true / set speed) from its own known-length lines
-    (:func:`.ground_speed.estimate_ground_speed_factors`), with the model at the set speeds as the lines'
-    references and a Gaussian prior about 1 of sd ``s.ground_speed_prior_sd`` (a run whose lines are
-    weak keeps a factor near 1): a tractor's slip and its display's error change with speed and load,
-    so one factor for all runs is not assumed.  A run's factor is used when it differs from 1 by more
-    than twice its uncertainty (the others run at their set speed: ``factors``); ``value`` and
-    ``uncertainty`` are the inverse-variance mean over the runs, ``used`` whether any run's is."""
+    (:func:`drillrig.comparison.ground_speed.estimate_ground_speed_factors`), with the model at the
+    set speeds as the lines' references and a Gaussian prior about 1 of sd
+    ``s.ground_speed_prior_sd`` (a run whose lines are weak keeps a factor near 1): a tractor's slip
+    and its display's error change with speed and load, so one factor for all runs is not assumed. A
+    run's factor is used when it differs from 1 by more than twice its uncertainty (the others run
+    at their set speed: ``factors``); ``value`` and ``uncertainty`` are the inverse-variance mean
+    over the runs, ``used`` whether any run's is."""
     from drillrig.comparison import ground_speed
 
     sigs = [x for x in ground_speed.DEFAULT_SIGNALS if x in target.signals]
@@ -630,8 +627,9 @@ def check_ground_speed(set_fit, scaled_fit) -> dict:
 
 def describe_unexplained(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
                          s: Settings, gsf: dict | None, params, effects, workers) -> list[dict]:
-    """What the final model (calibrated, selected effects on) leaves unexplained (:mod:`.residual`), and
-    the size of the input that would make the largest lines (``s.estimate_inputs`` of them)."""
+    """What the final model (calibrated, selected effects on) leaves unexplained
+    (:mod:`drillrig.comparison.residual`), and the size of the input that would make the largest
+    lines (``s.estimate_inputs`` of them)."""
     from drillrig.comparison import residual
 
     f = target.frequency_hz_full

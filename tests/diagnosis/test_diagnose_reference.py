@@ -109,7 +109,7 @@ def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
     the diagnosis never uses); the calibration statements are the row-unit variance's depth change
     and level at 3.3 m/s.  The planted effect beats residue clumps, with a baseline refit of the
     link damping, and its fitted model is judged on a held-out statement."""
-    from drillrig.reference.diagnose import diagnose_reference
+    from drillrig.diagnosis.reference import diagnose_reference
     from drillrig.simulation import Conditions, simulate
 
     truth = [("opener_soil_damping", {"side_viscosity_ns_per_m3": 2.0e5})]
@@ -131,7 +131,7 @@ def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
 def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     import json
 
-    from drillrig.reference.diagnose import Candidate, ReferenceDiagnosis
+    from drillrig.diagnosis.reference import Candidate, ReferenceDiagnosis
     from drillrig.reference.report import _diagnosis_html
 
     c = Candidate("loose_soil_depth", "softening_exponent", "", [0.02, 0.2, 2.0], 0.7, {"soil.tilled.n": 0.6},
@@ -165,7 +165,7 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     """The statistic rests on a linear interpolation and a first-order refit; the engine takes a
     candidate only when the model recalibrated with it gains what the threshold asks (÷ its
     dispersion), and a candidate the simulation does not confirm gives way to the next one."""
-    from drillrig.comparison.selection import CandidateResult, Round, confirm_by_simulation, take_winner
+    from drillrig.diagnosis.selection import CandidateResult, Round, confirm_by_simulation, take_winner
 
     def cand(name, gain, dispersion=1.0):
         return CandidateResult(name, {"p": 1.0}, "p", "", (0.0, 2.0), [0.0, 1.0], 1.0, 0.5, [1.0], [0.5], [1.0],

@@ -1,6 +1,6 @@
 """The diagnosis engine: which candidate effects does the model lack, for any diagnosis target?
 
-One engine serves ``diagnose RUN…`` (:class:`~.targets.SpectralTarget`: runs as units, Fisher's z
+One engine serves ``diagnose RUN…`` (:class:`~drillrig.comparison.targets.SpectralTarget`: runs as units, Fisher's z
 likelihood, null data simulated at fresh seeds) and ``diagnose --reference``
 (:class:`~drillrig.reference.target.ReferenceTarget`: statements as units, Gaussian errors, null
 data drawn with the measurement's joint errors); a target supplies what differs
@@ -10,7 +10,7 @@ data drawn with the measurement's joint errors); a target supplies what differs
    "effect off" (the baseline itself) and reaches both ends of its range, every point simulated on
    the target's conditions with the *same* terrain seeds; between grid points the model is
    interpolated, and at every point the baseline is re-fitted jointly through its Jacobian
-   (:mod:`.effect_test`).  A fit at a bound of the range, next to a value where the model failed,
+   (:mod:`drillrig.comparison.effect_test`).  A fit at a bound of the range, next to a value where the model failed,
    or that pushes a baseline parameter to its prior's bound is marked suspect.
 2. **A statistic whose false-positive rate is measured**: the held-out (leave-one-unit-out) gain
    in deviance over the calibrated baseline, divided by the dispersion the fit leaves; its
@@ -49,7 +49,7 @@ from drillrig.comparison.calibrate import (
     effect_prior,
     fit,
 )
-from drillrig.comparison.engine import Failure, ModelPoint, ModelPool
+from drillrig.comparison.model_pool import Failure, ModelPoint, ModelPool
 from drillrig.utils.errors import DrillrigError
 
 

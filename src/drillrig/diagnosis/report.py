@@ -1,4 +1,4 @@
-"""Figures and the HTML page of a :class:`~drillrig.comparison.diagnose.Diagnosis`.
+"""Figures and the HTML page of a :class:`~drillrig.diagnosis.runs.Diagnosis`.
 
 Per run and summary signal: the measured PSD, the calibrated baseline (before) and the model with
 the winning effect (after), dB; the candidates' held-out gains against the null threshold; the

@@ -9,7 +9,7 @@ together).  Forward selection then adds the winner and tests the rest on top of 
 across speeds and broadband excess are described too.  Raw runs are processed first.
 
 ``drillrig diagnose --reference thesis|FILE --calibration calibrated.yaml`` does the same against a
-measured reference's calibration statements instead of runs (``drillrig.reference.diagnose``):
+measured reference's calibration statements instead of runs (``drillrig.diagnosis.reference``):
 each candidate fitted with a refit of the calibrated baseline, its significance measured on
 replicates of the calibrated baseline, confirmed by simulating its fitted model, and judged on the
 held-out validation statements.
@@ -24,7 +24,7 @@ from drillrig.utils.validate import arg_number
 
 def run_diagnose(args) -> int:
     from drillrig.comparison.cli import parse_effect_specs
-    from drillrig.comparison.diagnose import diagnose
+    from drillrig.diagnosis.runs import diagnose
     from drillrig.runfile.safeio import check_output_folder, check_text_output
     from drillrig.utils.errors import DrillrigError
 
@@ -92,7 +92,7 @@ def next_compare_command(d, run, parameter_set=None) -> str:
 
 def _diagnose_reference(args, candidates, names, kw) -> int:
     """``--reference``: the calibrated set's misfit to a reference's calibration statements."""
-    from drillrig.reference.diagnose import diagnose_reference
+    from drillrig.diagnosis.reference import diagnose_reference
     from drillrig.reference.report import write_diagnosis_report
     from drillrig.utils.errors import DrillrigError
 
