@@ -37,7 +37,7 @@ from pathlib import Path
 import yaml
 
 from drillrig.comparison.calibrate import calibrate
-from drillrig.diagnosis.reference import diagnose_reference
+from drillrig.diagnosis import diagnose_reference
 from drillrig.reference.evaluate import RunSpread
 from drillrig.reference.measurement import MeasurementParameters
 from drillrig.reference.models import models_description

@@ -266,7 +266,7 @@ def acquire(case: Case, work: Path, workers, steady_s: float = STEADY_S) -> list
 
 def diagnose_runs(runs: list[Path], args) -> dict:
     """Calibrate and diagnose through diagnose's public API; the JSON a user would get."""
-    from drillrig.comparison import diagnose
+    from drillrig.diagnosis import diagnose
 
     # one round: the benchmark scores the first round's choice (forward selection has its own test)
     d = diagnose([str(r) for r in runs], workers=args.workers, scheduler=args.scheduler, progress=False,

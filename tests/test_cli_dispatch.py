@@ -52,10 +52,11 @@ def test_every_command_help_loads_nothing_heavy(name):
 
 
 def test_the_function_named_like_its_module_stays_the_function():
-    """`compare`, `diagnose`, `calibrate` are functions exported lazily by drillrig.comparison from
+    """`compare` and `calibrate` are functions exported lazily by drillrig.comparison from
     submodules of the same name: importing a submodule first does not turn the name into the module."""
     code = ("import drillrig.diagnosis.runs, drillrig.comparison.compare\n"
-            "from drillrig.comparison import calibrate, compare, diagnose, Diagnosis\n"
+            "from drillrig.comparison import calibrate, compare\n"
+            "from drillrig.diagnosis import diagnose, Diagnosis\n"
             "import drillrig.comparison as c\n"
             "print(all(callable(f) and not isinstance(f, type(c)) for f in (compare, diagnose, calibrate, c.compare)),"
             " Diagnosis.__module__)")

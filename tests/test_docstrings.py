@@ -8,7 +8,8 @@ import pytest
 validate = pytest.importorskip("numpydoc.validate", reason="numpydoc is in the [test] extra").validate
 
 PACKAGES = ("drillrig", "drillrig.processing", "drillrig.comparison", "drillrig.simulation", "drillrig.runfile",
-            "drillrig.interop", "drillrig.reference", "drillrig.effects", "drillrig.acquisition.simdaq")
+            "drillrig.interop", "drillrig.reference", "drillrig.diagnosis", "drillrig.effects",
+            "drillrig.acquisition.simdaq")
 # the array kernels (arrays and a sample rate in, arrays out) the README names: every public function
 KERNELS = ("drillrig.processing.filters", "drillrig.processing.spectra", "drillrig.processing.steady",
            "drillrig.processing.gravity", "drillrig.processing.linkage")
@@ -26,6 +27,7 @@ CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
 # from their fields, so their docstrings say what they hold instead of a Parameters section
 BUILT_NOT_CONSTRUCTED = {"drillrig.comparison.compare.Comparison", "drillrig.diagnosis.runs.Diagnosis",
                          "drillrig.comparison.calibrate.Calibration", "drillrig.comparison.protocol.CalibrationTarget",
+                         "drillrig.diagnosis.protocol.DiagnosisTarget", "drillrig.diagnosis.reference.ReferenceDiagnosis",
                          "drillrig.simulation.inputs.SimulationInputs", "drillrig.runfile.truth.SimulationTruth"}
 
 
@@ -53,7 +55,7 @@ PUBLIC = _public()
 
 
 def test_the_public_api_is_what_is_checked():
-    assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.diagnosis.runs",
+    assert {"drillrig.processing.process_run", "drillrig.comparison.compare", "drillrig.diagnosis.diagnose",
             "drillrig.simulation.simulate", "drillrig.runfile.open_run", "drillrig.runfile.Spectrum",
             "drillrig.processing.filters.decimate", "drillrig.processing.spectra.welch_psd",
             "drillrig.reference.compare_reference", "drillrig.effects.list_effects",

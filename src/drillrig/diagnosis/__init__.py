@@ -11,9 +11,8 @@ by :mod:`.report`.
 from drillrig.utils.lazy import lazy_exports
 
 _EXPORTS = {
-    "Diagnosis": "runs", "Settings": "runs", "diagnose": "runs",
-    "ReferenceDiagnosis": "reference", "diagnose_reference": "reference",
-    "DiagnosisTarget": "protocol", "Selection": "selection", "SelectionSettings": "selection",
+    "Diagnosis": "runs", "diagnose": "runs", "ReferenceDiagnosis": "reference", "diagnose_reference": "reference",
+    "DiagnosisTarget": "protocol",
 }
 __all__ = sorted(_EXPORTS)
 __getattr__ = lazy_exports(__name__, _EXPORTS)   # nothing heavy loads until used: `drillrig diagnose --help` is quick

@@ -160,13 +160,53 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
     joint refit of the calibrated baseline, with a measured family-wise threshold, select them
     stepwise as ``diagnose RUN…`` does, and judge each on the validation statements (module docstring).
 
-    ``parameter_set``: the calibrated set (path or Parameters; default: the packaged baseline);
-    ``params``: the baseline parameters refitted with each effect (names or patterns of parameters
-    with a prior; default: all); ``candidates``: effect names (default: every library candidate);
-    ``spread``: a RunSpread of the reference's statements (estimated from ``spread_seeds`` runs per
-    condition of the model when not given); ``n_replicates``: null references; ``measurement``: the
-    ground-speed factors and instrument gains the calibration fitted with ``parameter_set``
-    (:class:`~drillrig.reference.measurement.MeasurementParameters`; default nominal), held fixed."""
+    Parameters
+    ----------
+    reference : str or Reference
+        A packaged reference's name ("thesis"), a reference YAML, or a loaded :class:`Reference`.
+    parameter_set : str, os.PathLike or Parameters, optional
+        The calibrated set (default: the packaged baseline).
+    params : sequence of str, optional
+        The baseline parameters refitted with each effect: names or patterns of parameters with a
+        prior (default: all).
+    candidates : sequence of str, optional
+        Effect names (default: every library candidate).
+    seeds : sequence of int
+        The model's terrain seeds.
+    max_duration_s : float or None
+        Every model run's cap, s.
+    spread : RunSpread, optional
+        The reference statements' run-to-run spread (estimated from ``spread_seeds`` runs per
+        condition of the model when not given).
+    spread_seeds : int
+        Model runs per condition for that estimate.
+    alpha : float
+        The family-wise false-positive rate.
+    n_replicates : int
+        Null references drawn from the calibrated baseline.
+    max_effects : int
+        The stepwise selection stops here.
+    grid_points : int
+        Grid points per candidate besides "off".
+    step : float
+        The Jacobian's step, in prior standard deviations.
+    workers : int, optional
+        Local worker processes.
+    scheduler : str or distributed.Client, optional
+        Run the simulations on a Dask cluster.
+    progress : bool, optional
+        Progress bars (None: on a terminal).
+    held_out : bool
+        Judge each round's candidates on the validation statements.
+    measurement : MeasurementParameters, optional
+        The ground-speed factors and instrument gains the calibration fitted with ``parameter_set``
+        (default nominal), held fixed.
+
+    Returns
+    -------
+    ReferenceDiagnosis
+        The rounds, their thresholds and the effects of the final model.
+    """
     from drillrig.comparison.calibrate import FitOptions, given_calibration
     from drillrig.comparison.model_pool import ModelPool
     from drillrig.diagnosis.selection import DiagnosisProblem, SelectionSettings, select_effects, selected_candidates
