@@ -58,6 +58,7 @@ from scipy import optimize
 
 from drillrig.comparison.model_pool import Failure, ModelPoint, ModelPool, Task
 from drillrig.comparison.protocol import CalibrationTarget, Residuals  # noqa: F401 (the protocol; re-exported)
+from drillrig.comparison.result import Result, plain
 from drillrig.comparison.settings import MODEL_DURATION_CAP_S
 from drillrig.simulation.parameters import CALIBRATION_RECORD
 from drillrig.simulation.priors import Prior
@@ -242,7 +243,7 @@ class FitProblem:
 # The result
 # ------------------------------------------------------------------------------------------
 @dataclass
-class Calibration:
+class Calibration(Result):
     """A fitted baseline: values, uncertainty, correlation and warnings (see the module docstring)."""
 
     keys: list[str]
@@ -350,28 +351,18 @@ class Calibration:
         lines += ["", "warnings:"] + ([f"  - {w}" for w in self.warnings] or ["  none"])
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.table()
-
     def to_json(self) -> dict:
-        from drillrig.comparison.compare import _plain
-
-        return _plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "created": self.created,
-                       "parameter_set": self.base.origin, "target": self.target_description,
-                       "seeds": list(self.seeds), "effects": [list(e) for e in self.effects],
-                       "params": self.params, "uncertainty": self.uncertainty,
-                       "start": {k: self.priors[k].from_z(z) for k, z in zip(self.keys, self.start_z)},
-                       "prior": {k: {"lo": p.lo, "hi": p.hi, "scale": p.scale, "reason": p.reason}
+        return plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "created": self.created,
+                      "parameter_set": self.base.origin, "target": self.target_description,
+                      "seeds": list(self.seeds), "effects": [list(e) for e in self.effects],
+                      "params": self.params, "uncertainty": self.uncertainty,
+                      "start": {k: self.priors[k].from_z(z) for k, z in zip(self.keys, self.start_z)},
+                      "prior": {k: {"lo": p.lo, "hi": p.hi, "scale": p.scale, "reason": p.reason}
                                  for k, p in self.priors.items()},
-                       "correlation": self.correlation.to_numpy(), "warnings": self.warnings,
-                       "chi2": self.chi2, "chi2_start": self.chi2_start, "n_residuals": self.n_residuals,
-                       "reduced_chi2": self.reduced_chi2, "n_simulations": self.n_simulations,
-                       "n_iterations": self.n_iterations, "wall_s": self.wall_s, "failures": self.failures})
-
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
+                      "correlation": self.correlation.to_numpy(), "warnings": self.warnings,
+                      "chi2": self.chi2, "chi2_start": self.chi2_start, "n_residuals": self.n_residuals,
+                      "reduced_chi2": self.reduced_chi2, "n_simulations": self.n_simulations,
+                      "n_iterations": self.n_iterations, "wall_s": self.wall_s, "failures": self.failures})
 
 
 def _num(v: float) -> str:

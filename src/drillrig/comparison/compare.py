@@ -58,6 +58,7 @@ import numpy as np
 import pandas as pd
 
 from drillrig.comparison import metrics, words
+from drillrig.comparison.result import Result, plain
 from drillrig.comparison.settings import AnalysisSettings
 from drillrig.processing.provenance import left_out
 from drillrig.processing.results import Spectrum
@@ -548,7 +549,7 @@ def compare(measured: SpectrumSource, model: Sequence[SpectrumSource] | Spectrum
 
     labels = [_band_label(b) for b in band_list]
     return Comparison(
-        measured={"run_id": meas.run_id, "path": sources[0].path, "meta": _plain(sources[0].meta),
+        measured={"run_id": meas.run_id, "path": sources[0].path, "meta": plain(sources[0].meta),
                   "source": sources[0].source, "processed_in_memory": sources[0].processed_in_memory},
         model=[{"run_id": s.spectrum.run_id, "path": s.path, "source": s.source,
                 "conditions": {k: s.meta[k] for k, _, _ in CONDITIONS if k in s.meta}} for s in sources[1:]],
@@ -564,29 +565,12 @@ _PEAK_COLUMNS = ["signal", "kind", "f_measured_hz", "f_model_hz", "frequency_err
                  "amplitude_error_db"]
 
 
-def _plain(x):
-    """JSON-ready: numpy scalars/arrays to Python, NaN to None."""
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in x]
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return None if not np.isfinite(x) else float(x)
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if isinstance(x, bytes):
-        return x.decode()
-    return x
-
-
 def _nan(x):
     return np.nan if x is None else x
 
 
 @dataclass
-class Comparison:
+class Comparison(Result):
     """The result of :func:`compare`.
 
     ``per_signal`` (DataFrame, index signal): LSD ± uncertainty and noise floor, error over
@@ -626,7 +610,7 @@ class Comparison:
             peaks[sig] = {k: [{c: v for c, v in row.items() if c not in ("signal", "kind") and pd.notna(v)}
                               for row in p[p["kind"] == k].to_dict("records")]
                           for k in ("matched", "measured_only", "model_only")}
-        return _plain({
+        return plain({
             "schema": JSON_SCHEMA, "version": JSON_VERSION,
             "measured": self.measured, "model": self.model,
             "settings": self.settings.__dict__,
@@ -671,11 +655,6 @@ class Comparison:
                    findings=list(d["findings"]), findings_detail=list(d["findings_detail"]), curves=curves,
                    warnings=list(d.get("warnings", [])), signals_left_out=list(d.get("signals_left_out", [])))
 
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
-
     @classmethod
     def read_json(cls, path: str | os.PathLike) -> Comparison:
         return cls.from_json(json.loads(Path(path).read_text()))
@@ -718,9 +697,6 @@ class Comparison:
         out += ["", "where the model fails:"] + ([f"  {s}" for s in self.findings] or ["  nothing beyond the "
                                                                                      "uncertainty and threshold"])
         return "\n".join(out)
-
-    def __str__(self) -> str:
-        return self.table()
 
     # ---------------------------------------------------------------- output
     def write_figures(self, directory: str | os.PathLike) -> list[Path]:

@@ -47,6 +47,7 @@ import numpy as np
 from scipy import signal as sps
 
 from drillrig.comparison import metrics
+from drillrig.comparison.result import plain
 from drillrig.processing.results import Spectrum
 from drillrig.utils.errors import DrillrigError
 
@@ -183,12 +184,10 @@ class GroundSpeedFactor:
         return bool(np.isfinite(self.value) and abs(self.value - 1.0) > z * self.uncertainty)
 
     def to_json(self) -> dict:
-        from drillrig.comparison.compare import _plain
-
-        return _plain({"value": self.value, "uncertainty": self.uncertainty,
-                       "internal_uncertainty": self.internal_uncertainty, "birge_ratio": self.birge_ratio,
-                       "prior_sd": self.prior_sd, "n_used": self.n_used,
-                       "lines": [li.to_json() for li in self.lines]})
+        return plain({"value": self.value, "uncertainty": self.uncertainty,
+                      "internal_uncertainty": self.internal_uncertainty, "birge_ratio": self.birge_ratio,
+                      "prior_sd": self.prior_sd, "n_used": self.n_used,
+                      "lines": [li.to_json() for li in self.lines]})
 
     def __str__(self) -> str:
         if not np.isfinite(self.value):

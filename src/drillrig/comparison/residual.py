@@ -63,6 +63,7 @@ from scipy.signal import find_peaks
 
 from drillrig.comparison import metrics, peaks_tracking
 from drillrig.comparison.ground_speed import combine_correlated, machine_length_keys, peak_frequency
+from drillrig.comparison.result import plain
 from drillrig.simulation.effects import Effect
 from drillrig.utils.errors import DrillrigError
 
@@ -132,11 +133,9 @@ class Unexplained:
         return out + (f" — hint: {self.hint}" if self.hint else "")
 
     def to_json(self) -> dict:
-        from drillrig.comparison.compare import _plain
-
         d = asdict(self)
         d["signals"] = list(self.signals)
-        return _plain(d)
+        return plain(d)
 
 
 # ------------------------------------------------------------------------------------------

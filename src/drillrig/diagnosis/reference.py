@@ -24,14 +24,13 @@ model runs (:func:`~drillrig.comparison.calibrate.given_calibration`), else refi
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 
+from drillrig.comparison.result import Result, plain
 from drillrig.reference.evaluate import RunSpread
 from drillrig.reference.schema import Reference, load_reference
 from drillrig.reference.target import ReferenceTarget
@@ -77,7 +76,7 @@ class Candidate:
 
 
 @dataclass
-class ReferenceDiagnosis:
+class ReferenceDiagnosis(Result):
     """The rounds (best first in each; ``round_kinds`` forward or backward), their thresholds and the
     effects of the final model (fitted jointly with the baseline)."""
 
@@ -128,25 +127,15 @@ class ReferenceDiagnosis:
                                       "none (no candidate beats the threshold, confirmed by simulation)")]
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.table()
-
     def to_json(self) -> dict:
-        from drillrig.reference.compare import _plain
-
-        return _plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "reference": self.reference,
-                       "parameter_set": self.parameter_set, "alpha": self.alpha, "n_replicates": self.n_replicates,
-                       "seeds": list(self.seeds), "max_duration_s": self.max_duration_s,
-                       "thresholds": self.thresholds, "selected": [list(s) for s in self.selected],
-                       "ranking": [asdict(c) for c in self.ranking],
-                       "rounds": [[asdict(c) for c in rnd] for rnd in self.rounds], "round_kinds": self.round_kinds,
-                       "calibration_warnings": self.calibration_warnings,
-                       "n_simulations": self.n_simulations, "wall_s": self.wall_s})
-
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
+        return plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "reference": self.reference,
+                      "parameter_set": self.parameter_set, "alpha": self.alpha, "n_replicates": self.n_replicates,
+                      "seeds": list(self.seeds), "max_duration_s": self.max_duration_s,
+                      "thresholds": self.thresholds, "selected": [list(s) for s in self.selected],
+                      "ranking": [asdict(c) for c in self.ranking],
+                      "rounds": [[asdict(c) for c in rnd] for rnd in self.rounds], "round_kinds": self.round_kinds,
+                      "calibration_warnings": self.calibration_warnings,
+                      "n_simulations": self.n_simulations, "wall_s": self.wall_s})
 
 
 def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=None,

@@ -43,6 +43,7 @@ from scipy import stats
 from drillrig.comparison import metrics, peaks_tracking
 from drillrig.comparison.calibrate import Calibration, FitOptions, fit, given_calibration
 from drillrig.comparison.model_pool import Failure, ModelPool
+from drillrig.comparison.result import Result, plain
 from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget
 from drillrig.comparison.words import ground_speed_text
@@ -205,7 +206,7 @@ def _relief_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
 # The diagnosis
 # ------------------------------------------------------------------------------------------
 @dataclass
-class Diagnosis:
+class Diagnosis(Result):
     """What :func:`diagnose` found: the candidates ranked round by round (``ranking``,
     ``selected``), what remains unexplained, the ground-speed factor; ``to_json()``, ``report()``."""
 
@@ -430,14 +431,9 @@ class Diagnosis:
                       f"null {t['null_s']:.1f} s, unexplained and input sizes {t.get('unexplained_s', 0.0):.1f} s)"]
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.table()
-
     # ---------------------------------------------------------------- JSON
     def to_json(self) -> dict:
-        from drillrig.comparison.compare import _plain
-
-        return _plain({
+        return plain({
             "schema": JSON_SCHEMA, "version": JSON_VERSION, "runs": self.runs, "settings": asdict(self.settings),
             "calibration": calibration_json(self.calibration),
             "ground_speed_factor": self.ground_speed_factor,
@@ -453,11 +449,6 @@ class Diagnosis:
             "spectra": {"frequency_hz": self.frequency_hz, "measured_db": self.measured_db,
                         "baseline_db": self.baseline_db, "winner_db": self.winner_db},
         })
-
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
 
     def write_report(self, directory: str | os.PathLike) -> Path:
         from drillrig.diagnosis.report import write_report

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drillrig.comparison.result import Result, plain
 from drillrig.reference.evaluate import K_COVERAGE, Ensemble, StatementResult, evaluate_all, format_model
 from drillrig.reference.measurement import MeasurementParameters
 from drillrig.reference.runs import ModelSpec, run_durations, simulate_reference
@@ -37,7 +38,7 @@ JSON_VERSION = 2
 
 
 @dataclass
-class ReferenceComparison:
+class ReferenceComparison(Result):
     """Statement-by-statement judgement of one model against a reference, with its skill.
 
     What :func:`compare_reference` returns.
@@ -161,25 +162,17 @@ class ReferenceComparison:
             lines += ["", f"wall time {self.wall_time_s:.1f} s"]
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.table()
-
     # ------------------------------------------------------------------ JSON
     def to_json(self) -> dict:
         return {"schema": JSON_SCHEMA, "version": JSON_VERSION,
                 "reference": {"name": self.reference.name, "title": self.reference.title,
                               "path": self.reference.path, "source": self.reference.source,
                               "warnings": list(self.reference.warnings)},
-                "model": self.model, "settings": _plain(self.settings), "summary": _plain(self.summary()),
+                "model": self.model, "settings": plain(self.settings), "summary": plain(self.summary()),
                 "measurement": self.measurement.to_json() if self.measurement else None,
-                "naive": _plain(self.naive_skill()),
-                "statements": [r.to_json() for r in self.results], "conditions": _plain(self.conditions),
-                "wall_time_s": _plain(self.wall_time_s)}
-
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
+                "naive": plain(self.naive_skill()),
+                "statements": [r.to_json() for r in self.results], "conditions": plain(self.conditions),
+                "wall_time_s": plain(self.wall_time_s)}
 
     def write_report(self, directory: str | os.PathLike, **others: ReferenceComparison) -> Path:
         """HTML report with figures; ``others`` (label -> comparison) appear beside this one,
@@ -187,18 +180,6 @@ class ReferenceComparison:
         from drillrig.reference.report import write_report
 
         return write_report(directory, {self.model.get("label", "model"): self, **others})
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if np.isfinite(x) else None
-    if isinstance(x, np.integer):
-        return int(x)
-    return x
 
 
 def _fmt_skill(v) -> str:

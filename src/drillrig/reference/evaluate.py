@@ -61,6 +61,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from drillrig.comparison.result import plain
 from drillrig.reference.measures import RunSummary, mean_summary, measure, spread_over_runs
 from drillrig.reference.schema import Condition, Statement, Term
 
@@ -156,7 +157,7 @@ class StatementResult:
                 "sigma_measured": _num(self.sigma_measured), "sigma": _num(self.sigma),
                 "region": [_num(self.region[0]), _num(self.region[1])], "z": _num(self.z), "score": self.score,
                 "agree": self.agree, "direction": self.direction, "verdict": self.verdict,
-                "detail": _plain(self.detail), "reason": self.reason, "note": s.note}
+                "detail": plain(self.detail), "reason": self.reason, "note": s.note}
 
 
 def format_model(r: StatementResult) -> str:
@@ -173,16 +174,6 @@ def format_model(r: StatementResult) -> str:
 
 def _num(x):
     return float(x) if x is not None and np.isfinite(x) else None
-
-
-def _plain(x):
-    if isinstance(x, dict):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return _num(x)
-    return x
 
 
 # ------------------------------------------------------------------------------------------
