@@ -27,7 +27,8 @@ CHECKS = ("GL08", "SS01", "PR01", "PR02", "RT01")
 # from their fields, so their docstrings say what they hold instead of a Parameters section
 BUILT_NOT_CONSTRUCTED = {"drillrig.comparison.compare.Comparison", "drillrig.diagnosis.runs.Diagnosis",
                          "drillrig.comparison.calibrate.Calibration", "drillrig.comparison.protocol.CalibrationTarget",
-                         "drillrig.diagnosis.protocol.DiagnosisTarget", "drillrig.diagnosis.reference.ReferenceDiagnosis",
+                         "drillrig.diagnosis.protocol.DiagnosisTarget",
+                         "drillrig.diagnosis.reference.ReferenceDiagnosis",
                          "drillrig.simulation.inputs.SimulationInputs", "drillrig.runfile.truth.SimulationTruth"}
 
 

@@ -132,7 +132,7 @@ def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     import json
 
     from drillrig.diagnosis.reference import Candidate, ReferenceDiagnosis
-    from drillrig.reference.report import _diagnosis_html
+    from drillrig.diagnosis.report import reference_sections
 
     c = Candidate("loose_soil_depth", "softening_exponent", "", [0.02, 0.2, 2.0], 0.7, {"soil.tilled.n": 0.6},
                   [0.1], 40.0, 12.0, 28.0, p_value=0.001, significant=True, validation_agree_before=60,
@@ -149,7 +149,7 @@ def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     data = json.loads(json.dumps(d.to_json(), allow_nan=False))
     assert data["ranking"][0]["effect"] == "loose_soil_depth" and data["ranking"][2]["value"] is None
     assert data["selected"] == [["loose_soil_depth", {"softening_exponent": 0.7}]]
-    page = "\n".join(_diagnosis_html(data))
+    page = "\n".join(reference_sections(data))
     assert "loose_soil_depth" in page and "threshold 9.50" in page and "60 → 66 / 103" in page
     assert "SIGNIFICANT" in d.table() and "off" in d.table()
     assert "41 → 15" in page and "NOT confirmed by simulation" in page and "NOT CONFIRMED" in d.table()

@@ -9,7 +9,7 @@ together).  Forward selection then adds the winner and tests the rest on top of 
 across speeds and broadband excess are described too.  Raw runs are processed first.
 
 ``drillrig diagnose --reference thesis|FILE --calibration calibrated.yaml`` does the same against a
-measured reference's calibration statements instead of runs (``drillrig.diagnosis.reference``):
+measured reference's calibration statements instead of runs (``drillrig.diagnosis.reference``), the same engine:
 each candidate fitted with a refit of the calibrated baseline, its significance measured on
 replicates of the calibrated baseline, confirmed by simulating its fitted model, and judged on the
 held-out validation statements.
@@ -93,7 +93,6 @@ def next_compare_command(d, run, parameter_set=None) -> str:
 def _diagnose_reference(args, candidates, names, kw) -> int:
     """``--reference``: the calibrated set's misfit to a reference's calibration statements."""
     from drillrig.diagnosis.reference import diagnose_reference
-    from drillrig.reference.report import write_diagnosis_report
     from drillrig.utils.errors import DrillrigError
 
     if args.with_effect or args.signals or args.no_calibrate or args.out:
@@ -114,7 +113,7 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
     if args.json:
         print(f"\nJSON: {d.write_json(args.json)}")
     if args.report:
-        print(f"report: {write_diagnosis_report(args.report, d.to_json())}")
+        print(f"report: {d.write_report(args.report)}")
     if d.selected:
         from drillrig.utils.shell import shell_command
 

@@ -24,9 +24,11 @@ model runs (:func:`~drillrig.comparison.calibrate.given_calibration`), else refi
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -136,6 +138,12 @@ class ReferenceDiagnosis(Result):
                       "rounds": [[asdict(c) for c in rnd] for rnd in self.rounds], "round_kinds": self.round_kinds,
                       "calibration_warnings": self.calibration_warnings,
                       "n_simulations": self.n_simulations, "wall_s": self.wall_s})
+
+    def write_report(self, directory: str | os.PathLike) -> Path:
+        """``index.html`` of the rounds and the validation judgement (:mod:`.report`)."""
+        from drillrig.diagnosis.report import write_reference_report
+
+        return write_reference_report(self.to_json(), directory)
 
 
 def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=None,

@@ -119,9 +119,12 @@ def run(args) -> int:
         path = write_json_output(args.json, data)
         print(f"\nJSON: {path}")
     if args.report:
+        from drillrig.diagnosis.report import reference_sections
+
         diagnosis = packaged_diagnosis(ref.name) if models_file is not None and not args.models else None
         description = models_description(models_file) if models_file is not None else ""
-        print(f"report: {write_report(args.report, comparisons, diagnosis, description)}")
+        sections = reference_sections(diagnosis) if diagnosis else ()
+        print(f"report: {write_report(args.report, comparisons, sections, description)}")
     if len(comparisons) > 1:
         print(f"wall time {sum(c.wall_time_s for c in comparisons.values()):.0f} s")
     return 0

@@ -24,7 +24,7 @@ import html
 import math
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -266,67 +266,6 @@ def _cell(r, k) -> str:
     return f'<td class="{cls}">{html.escape(format_model(r))}<br><small>{r.verdict}</small>{reason}</td>'
 
 
-def _diagnosis_html(d: Mapping) -> list[str]:
-    """The reference diagnosis' rounds (``ReferenceDiagnosis.to_json()``) as tables."""
-    h = [f"<h2>Which effect explains what the calibrated baseline misses</h2><p>Diagnosis of "
-         f"<code>{html.escape(shown_path(d.get('parameter_set')))}</code> with the engine of <code>diagnose</code> "
-         f"(the calibration statements its units): each candidate's main parameter fitted to the calibration "
-         f"statements jointly with a refit of the calibrated parameters; its statistic (the leave-one-statement-out "
-         f"gain, divided by the dispersion the fit leaves) against the family-wise threshold measured on "
-         f"{d.get('n_replicates')} null references drawn from the calibrated baseline (alpha {d.get('alpha')}); the "
-         f"first significant candidate recalibrated with the baseline and taken only if that simulated model gains "
-         f"what the threshold asks (confirmed by simulation); each round's fitted models judged on the held-out "
-         f"validation statements.</p>"]
-    kinds = d.get("round_kinds") or []
-    for k, (rnd, thr) in enumerate(zip(d.get("rounds", []), d.get("thresholds", []))):
-        on = ", ".join(str(e[0]) for e in (rnd[0].get("on_top_of") or [])) if rnd else ""
-        again = " (backward: an effect taken earlier tested again)" if k < len(kinds) and kinds[k] == "backward" else ""
-        h.append(f"<h3>Round {k + 1}{again}{' (on top of ' + html.escape(on) + ')' if on else ''}: "
-                 f"threshold {thr:.2f}</h3>"
-                 "<table><tr><th>effect</th><th>fitted</th><th>objective, calibration set (linearised)</th>"
-                 "<th>statistic</th><th>p</th><th>objective, calibration set (simulated)</th>"
-                 "<th>validation agree</th><th>χ² validation</th><th>notes</th></tr>")
-        for c in rnd:
-            val = c.get("value")
-            fitted = "off" if val is None else f"{c['parameter']} = {val:.3g} {c.get('units', '')}"
-            confirmed = c.get("confirmed")
-            notes = ("significant; " if c.get("significant") else "") + ("suspect (at its bound); " if c.get(
-                "suspect") else "") + {True: "confirmed by simulation; ", False: "NOT confirmed by simulation; ",
-                                       None: ""}[confirmed] + "; ".join(c.get("failed") or [])
-            cls = "ok" if c.get("significant") and confirmed is not False else ("bad" if confirmed is False else "")
-            simulated = (f"{_fmt(c.get('chi2_simulated_before'))} → {_fmt(c.get('chi2_simulated_after'))}"
-                         if confirmed is not None else "—")
-            h.append(f"<tr><td class='{cls}'>{html.escape(c['effect'])}</td><td>{html.escape(fitted)}</td>"
-                     f"<td>{_fmt(c.get('chi2_before'))} → {_fmt(c.get('chi2_after'))}</td><td>{_fmt(c.get('gain'))}"
-                     f"</td><td>{_fmt(c.get('p_value'))}</td><td>{simulated}</td>"
-                     f"<td>{c.get('validation_agree_before')} → "
-                     f"{c.get('validation_agree_after')} / {c.get('validation_total')}</td>"
-                     f"<td>{_fmt(c.get('validation_chi2_before'))} → {_fmt(c.get('validation_chi2_after'))}</td>"
-                     f"<td>{html.escape(notes)}</td></tr>")
-        h.append("</table>")
-    sel = d.get("selected") or []
-    h.append("<p>Selected: " + (html.escape(", ".join(f"{n} {p}" for n, p in sel)) or
-                                "none — no candidate beats the threshold and is confirmed by simulation") + ".</p>")
-    if d.get("note"):
-        h.append(f"<p>{html.escape(str(d['note']))}</p>")
-    return h
-
-
-def write_diagnosis_report(directory: str | os.PathLike, diagnosis: Mapping) -> Path:
-    """``index.html`` of a reference diagnosis alone (``ReferenceDiagnosis.to_json()``), for
-    ``drillrig diagnose --reference … --report DIR``; ``compare --reference --report`` shows it beside the models."""
-    out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    h = ["<!doctype html><html><head><meta charset='utf-8'>",
-         f"<title>{html.escape(str(diagnosis.get('reference')))}: reference diagnosis</title><style>",
-         "body{font-family:sans-serif;max-width:1300px;margin:1em auto;line-height:1.35}",
-         "table{border-collapse:collapse;font-size:0.82em}td,th{border:1px solid #ccc;padding:3px 5px}"
-         "th{background:#f0f0f0}td.ok{background:#e3f4e3}td.bad{background:#f8dede}", "</style></head><body>",
-         f"<h1>Reference {html.escape(str(diagnosis.get('reference')))}: which effect the model lacks</h1>",
-         *_diagnosis_html(diagnosis), "</body></html>"]
-    return write_file(out / "index.html", "\n".join(h))
-
-
 def _steps_html(comparisons: Mapping) -> list[str]:
     """What each model gains and loses against the one before it: the statements that come to
     agree and those that stop agreeing, per set."""
@@ -350,11 +289,11 @@ def _steps_html(comparisons: Mapping) -> list[str]:
     return h
 
 
-def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: Mapping | None = None,
+def write_report(directory: str | os.PathLike, comparisons: Mapping, sections: Sequence[str] = (),
                  description: str = "") -> Path:
-    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison), the
-    reference diagnosis (``ReferenceDiagnosis.to_json()``) and what the models show (a models
-    file's ``description``) when given."""
+    """``index.html`` + PNGs + JSON for ``comparisons`` (model label -> ReferenceComparison), further
+    ``sections`` of HTML (the reference diagnosis, :func:`drillrig.diagnosis.report.reference_sections`)
+    and what the models show (a models file's ``description``) when given."""
     if not comparisons:
         raise DrillrigError("report: no comparison to report")
     _check_same_reference(comparisons)
@@ -425,8 +364,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, diagnosis: 
     h += _steps_html(comparisons)
     if has_cal:
         h.append("<h2>Calibration set</h2><img src='calibration_set.png'>")
-    if diagnosis:
-        h += _diagnosis_html(diagnosis)
+    h += sections
     if has_levels:
         h.append("<h2>Levels against the figures' axis ranges</h2><img src='levels.png'>")
     naive = first.naive
