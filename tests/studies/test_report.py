@@ -48,7 +48,7 @@ def test_report_values_are_the_runs_own(simulated_runs, processed_samples):
 def test_a_run_recorded_from_devices_daqmx_simulates_is_named_as_such(tmp_path, processed_samples):
     import shutil
 
-    from drillrig.studies.report import _html
+    from drillrig.studies.report import _body
 
     run = tmp_path / "simulated_device.h5"
     shutil.copyfile(processed_samples[0], run)
@@ -56,10 +56,10 @@ def test_a_run_recorded_from_devices_daqmx_simulates_is_named_as_such(tmp_path, 
         h["meta"].attrs["daq_is_simulated"] = 1
     table = runs_table([ReportRun.load(run), ReportRun.load(processed_samples[1])])
     assert list(table["daq_simulated"]) == [True, False]
-    page = _html("t", table, {})
+    page = "\n".join(_body("t", table, {}))
     said = page.split("Recorded from DAQ devices that DAQmx simulates")[1].split("</p>")[0]
     assert table["run_id"][0] in said and table["run_id"][1] not in said
-    assert "DAQmx simulates" not in _html("t", table.iloc[1:], {})
+    assert "DAQmx simulates" not in "\n".join(_body("t", table.iloc[1:], {}))
 
 
 def test_a_raw_run_is_reported_as_processing_it_would_give_and_its_file_is_left_as_it_was(tmp_path):

@@ -7,7 +7,6 @@ writes those PNGs, ``comparison.json`` and an ``index.html`` that links them.
 """
 from __future__ import annotations
 
-import html
 import os
 import re
 from pathlib import Path
@@ -16,7 +15,8 @@ import numpy as np
 from matplotlib.figure import Figure  # not pyplot: no backend chosen here (the CLI or the user chooses it)
 
 from drillrig.comparison import words
-from drillrig.utils.outputs import save_figure, write_file
+from drillrig.utils.htmlpage import esc, figure, write_page
+from drillrig.utils.outputs import save_figure
 
 HEATMAP = "band_errors.png"
 
@@ -105,22 +105,16 @@ def write_figures(c, directory: str | os.PathLike) -> list[Path]:
     return paths + [d / HEATMAP]
 
 
-_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}
-table{border-collapse:collapse;font-size:0.85em}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
-th{background:#f3f3f3}li{margin:0.3em 0}img{max-width:100%}.note{color:#555;font-size:0.9em}
-.warning{color:#a00;font-weight:bold}"""
-
-
 def _band_table_html(c) -> str:
     s = c.settings
-    rows = ["<tr><th>signal</th>" + "".join(f"<th>{html.escape(b)}</th>" for b in c.per_band.columns) + "</tr>"]
+    rows = ["<tr><th>signal</th>" + "".join(f"<th>{esc(b)}</th>" for b in c.per_band.columns) + "</tr>"]
     for sig in c.signals:
         cells = []
         for e, u in zip(c.per_band.loc[sig], c.per_band_uncertainty.loc[sig]):
             flagged = abs(e) > s.threshold_db and abs(e) > s.z * np.hypot(np.nan_to_num(u), s.run_to_run_db)
             style = f' style="background:{"#f4b6b6" if e > 0 else "#b6cff4"}"' if flagged else ""
             cells.append(f'<td{style} title="± {u:.1f} dB">{e:+.1f}</td>')
-        rows.append(f"<tr><th>{html.escape(sig)}</th>{''.join(cells)}</tr>")
+        rows.append(f"<tr><th>{esc(sig)}</th>{''.join(cells)}</tr>")
     return "<table>" + "".join(rows) + "</table>"
 
 
@@ -133,24 +127,19 @@ def write_report(c, directory: str | os.PathLike) -> Path:
     lo, hi = s.band_of_interest_hz
     meta = c.measured.get("meta", {})
     cond = ", ".join(f"{k} = {meta[k]}" for k in ("speed_mps", "hydraulic_pressure_kpa", "depth_mm") if k in meta)
-    findings = "".join(f"<li>{html.escape(f)}</li>" for f in c.findings) or \
+    findings = "".join(f"<li>{esc(f)}</li>" for f in c.findings) or \
         "<li>No band, peak or variance differs by more than the threshold and the uncertainty.</li>"
-    models = ", ".join(html.escape(m["run_id"] or m["path"] or "?") for m in c.model)
-    notes = "".join(f'<p class="warning">Warning: {html.escape(w)}</p>' for w in c.warnings)
+    models = ", ".join(esc(m["run_id"] or m["path"] or "?") for m in c.model)
+    notes = "".join(f'<p class="warning">Warning: {esc(w)}</p>' for w in c.warnings)
     if c.signals_left_out:
         notes += (f'<p class="note">Not compared, the model does not produce them (<code>--signals all</code> '
-                  f'compares them): {html.escape(", ".join(c.signals_left_out))}.</p>')
+                  f'compares them): {esc(", ".join(c.signals_left_out))}.</p>')
     peaks = (c.peaks.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.2f}") if len(c.peaks)
              else "<p>No prominent peaks in the band of interest.</p>")
-    sections = "".join(
-        f'<h3 id="{html.escape(sig)}">{html.escape(sig)}</h3>'
-        f'<img src="{p.name}" alt="PSD overlay of {html.escape(sig)}">'
-        for sig, p in zip(c.signals, figures))
-    page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>drillrig compare: {html.escape(c.measured['run_id'])}</title>
-<style>{_CSS}</style></head><body>
-<h1>Model vs measurement: {html.escape(c.measured['run_id'])}</h1>
-<p>Measured run <b>{html.escape(c.measured['run_id'])}</b> {html.escape(cond)};
+    sections = "".join(f'<h3 id="{esc(sig)}">{esc(sig)}</h3>' + figure(p, f"PSD overlay of {sig}")
+                       for sig, p in zip(c.signals, figures))
+    body = f"""<h1>Model vs measurement: {esc(c.measured['run_id'])}</h1>
+<p>Measured run <b>{esc(c.measured['run_id'])}</b> {esc(cond)};
 model ensemble of {len(c.model)} ({models}). Errors are model − measured, in dB,
 over the band of interest {words.hz(lo)}–{words.hz(hi)} Hz.</p>
 {notes}
@@ -171,6 +160,6 @@ only / model only.</p>
 interest. Lower panels: per-band error with ±{s.z:g}σ bars and the ±{s.threshold_db:g} dB threshold.</p>
 {sections}
 <p class="note">Numbers: <a href="comparison.json">comparison.json</a>.</p>
-</body></html>
 """
-    return write_file(d / "index.html", page)
+    return write_page(d, f"drillrig compare: {c.measured['run_id']}", body,
+                      style="body{max-width:1100px}td,th{text-align:right}")

@@ -20,7 +20,6 @@ plus ``comparison_<model>.json`` per model.
 """
 from __future__ import annotations
 
-import html
 import math
 import os
 import re
@@ -33,7 +32,8 @@ from matplotlib.lines import Line2D
 
 from drillrig.reference.skill import NAIVE
 from drillrig.utils.errors import DrillrigError
-from drillrig.utils.outputs import save_figure, write_file
+from drillrig.utils.htmlpage import esc, number, write_page
+from drillrig.utils.outputs import save_figure
 
 CLIP_SIGMAS = 8.0
 _COLOURS = ("C3", "C0", "C2", "C1", "C4", "C5")
@@ -151,7 +151,7 @@ def _skill_figure(comparisons, path: Path) -> None:
     ax.set_xlabel("skill = 1 − score / the best naive model's score (clipped at −2; 1: perfect, 0: no better than "
                   "the best naive model)", fontsize=8)
     fig.legend(*ax.get_legend_handles_labels(), fontsize=7, loc="outside upper center", ncols=3, frameon=False)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def _skill_html(comparisons, rows=None) -> str:
@@ -159,7 +159,7 @@ def _skill_html(comparisons, rows=None) -> str:
     cols = _skill_columns(comparisons)
     first = next(iter(cols.values()))
     rows = rows or [*first["groups"], "calibration", "validation", "all"]
-    h = ["<table><tr><th></th>" + "".join(f"<th>{html.escape(c)}</th>" for c in cols) + "</tr>"]
+    h = ["<table><tr><th></th>" + "".join(f"<th>{esc(c)}</th>" for c in cols) + "</tr>"]
     for name in rows:
         cells = []
         for t in cols.values():
@@ -167,8 +167,8 @@ def _skill_html(comparisons, rows=None) -> str:
             sk = v["skill"]
             cls = "" if not math.isfinite(sk) else ("ok" if sk > 0 else "bad")
             cells.append(f"<td class='{cls}'>{v['agree']}/{v['total']}<br><small>score {v['score']:.0f} (floor "
-                         f"{v['floor']:.0f}), skill {_fmt(sk) if math.isfinite(sk) else '—'}</small></td>")
-        label = f"<b>{html.escape(name)}</b>" if name in ("calibration", "validation", "all") else html.escape(name)
+                         f"{v['floor']:.0f}), skill {number(sk) if math.isfinite(sk) else '—'}</small></td>")
+        label = f"<b>{esc(name)}</b>" if name in ("calibration", "validation", "all") else esc(name)
         h.append(f"<tr><td>{label}</td>{''.join(cells)}</tr>")
     h.append("</table>")
     return "".join(h)
@@ -262,8 +262,8 @@ def _cell(r, k) -> str:
     from drillrig.reference.evaluate import format_model
 
     cls = {"agree": "ok", "agree within uncertainty": "near", "disagree": "bad"}[r.verdict]
-    reason = f"<br><small>{html.escape(r.reason)}</small>" if r.reason else ""
-    return f'<td class="{cls}">{html.escape(format_model(r))}<br><small>{r.verdict}</small>{reason}</td>'
+    reason = f"<br><small>{esc(r.reason)}</small>" if r.reason else ""
+    return f'<td class="{cls}">{esc(format_model(r))}<br><small>{r.verdict}</small>{reason}</td>'
 
 
 def _steps_html(comparisons: Mapping) -> list[str]:
@@ -282,9 +282,9 @@ def _steps_html(comparisons: Mapping) -> list[str]:
             gained = [i for i in ids if b[i].agree and not a[i].agree]
             lost = [i for i in ids if a[i].agree and not b[i].agree]
             n_a, n_b = sum(a[i].agree for i in ids), sum(b[i].agree for i in ids)
-            h.append(f"<tr><td>{html.escape(before)} → {html.escape(after)}</td><td>{name}</td>"
-                     f"<td>{n_a} → {n_b} / {len(ids)}</td><td><small>{html.escape(', '.join(gained)) or '—'}</small>"
-                     f"</td><td><small>{html.escape(', '.join(lost)) or '—'}</small></td></tr>")
+            h.append(f"<tr><td>{esc(before)} → {esc(after)}</td><td>{name}</td>"
+                     f"<td>{n_a} → {n_b} / {len(ids)}</td><td><small>{esc(', '.join(gained)) or '—'}</small>"
+                     f"</td><td><small>{esc(', '.join(lost)) or '—'}</small></td></tr>")
     h.append("</table>")
     return h
 
@@ -313,32 +313,25 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, sections: S
         c.write_json(out / f"comparison_{_slug(label)}.json")
 
     ref = first.reference
-    h = ["<!doctype html><html><head><meta charset='utf-8'>",
-         f"<title>{html.escape(ref.name)}: model vs measured reference</title><style>",
-         "body{font-family:sans-serif;max-width:1300px;margin:1em auto;line-height:1.35}",
-         "table{border-collapse:collapse;font-size:0.82em;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 5px;"
-         "vertical-align:top}th{background:#f0f0f0}td.ok{background:#e3f4e3}td.near{background:#f6f3d8}"
-         "td.bad{background:#f8dede}td.q{max-width:420px;color:#333}img{max-width:100%}small{color:#555}",
-         "</style></head><body>",
-         f"<h1>{html.escape(ref.title or ref.name)}</h1>",
-         f"<p>Reference <code>{html.escape(shown_path(ref.path))}</code>: {len(ref)} statements; "
-         f"source: {html.escape(ref.source)}.</p>",
-         *([f"<h2>What the models show</h2><p>{html.escape(description)}</p>"] if description else []),
-         *([f"<p><b>The reference's own warnings:</b> {html.escape(' '.join(ref.warnings))}</p>"]
+    h = [f"<h1>{esc(ref.title or ref.name)}</h1>",
+         f"<p>Reference <code>{esc(shown_path(ref.path))}</code>: {len(ref)} statements; "
+         f"source: {esc(ref.source)}.</p>",
+         *([f"<h2>What the models show</h2><p>{esc(description)}</p>"] if description else []),
+         *([f"<p><b>The reference's own warnings:</b> {esc(' '.join(ref.warnings))}</p>"]
            if ref.warnings else []),
          "<h2>Summary</h2><table><tr><th>model</th><th>parameter set</th><th>effects</th>"
          "<th>measurement</th><th>calibration set</th><th>validation set</th><th>all</th><th>wall time</th></tr>"]
     for label, c in comparisons.items():
         s = c.summary()
-        note = f"<br><small>{html.escape(c.model['note'])}</small>" if c.model.get("note") else ""
+        note = f"<br><small>{esc(c.model['note'])}</small>" if c.model.get("note") else ""
         over = c.model.get("overrides") or {}
-        over_txt = f"<br><small>with {html.escape(', '.join(f'{k} = {v:.4g}' for k, v in over.items()))}</small>" \
+        over_txt = f"<br><small>with {esc(', '.join(f'{k} = {v:.4g}' for k, v in over.items()))}</small>" \
             if over else ""
         meas = c.measurement.describe() if c.measurement and c.measurement.values else "—"
-        h.append(f"<tr><td>{html.escape(label)}{note}</td><td><code>{html.escape(shown_path(c.model.get('parameter_set')))}"
-                 f"</code>{over_txt}</td><td>{html.escape(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
-                 f"<td><small>{html.escape(meas)}</small></td>"
-                 + "".join(f"<td>{s[x]['agree']}/{s[x]['total']}<br><small>skill {_fmt(s[x]['skill'])}</small></td>"
+        h.append(f"<tr><td>{esc(label)}{note}</td><td><code>{esc(shown_path(c.model.get('parameter_set')))}"
+                 f"</code>{over_txt}</td><td>{esc(', '.join(c.model.get('effects_text', [])) or 'none')}</td>"
+                 f"<td><small>{esc(meas)}</small></td>"
+                 + "".join(f"<td>{s[x]['agree']}/{s[x]['total']}<br><small>skill {number(s[x]['skill'])}</small></td>"
                            for x in ("calibration", "validation", "all"))
                  + f"<td>{c.wall_time_s:.0f} s</td></tr>")
     h.append("</table>")
@@ -358,7 +351,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, sections: S
     h.append("<img src='summary.png'>")
     h.append("<h2>Skill against naive models</h2><p>Per group and per set: statements that agree, the summed "
              "score, the floor (the best naive model's score, the naive models built from each model's own runs) "
-             f"and the skill.  The naive columns are those built from the runs of <i>{html.escape(labels[0])}</i>, "
+             f"and the skill.  The naive columns are those built from the runs of <i>{esc(labels[0])}</i>, "
              "each against the best of the others; the reference's own values (each statement answered with its "
              "measured number) are the ceiling.</p>" + _skill_html(comparisons) + "<img src='skill.png'>")
     h += _steps_html(comparisons)
@@ -370,19 +363,19 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, sections: S
     naive = first.naive
     for g in ref.groups:
         rows = [r for r in first.results if r.statement.group == g]
-        h.append(f"<h2>{html.escape(g)}</h2>" + _skill_html(comparisons, [g]) + f"<img src='{figures[g]}'>")
+        h.append(f"<h2>{esc(g)}</h2>" + _skill_html(comparisons, [g]) + f"<img src='{figures[g]}'>")
         h.append("<table><tr><th>statement</th><th>words</th><th>measured</th>"
-                 + "".join(f"<th>{html.escape(lab)}</th>" for lab in labels)
-                 + "".join(f"<th><small>{html.escape(lab)}</small></th>" for lab in naive) + "</tr>")
+                 + "".join(f"<th>{esc(lab)}</th>" for lab in labels)
+                 + "".join(f"<th><small>{esc(lab)}</small></th>" for lab in naive) + "</tr>")
         for r0 in rows:
             st = r0.statement
             where = f"§{st.section}" + (f", Fig. {st.figure}" if st.figure else "")
             tag = " <b>[cal]</b>" if st.set == "calibration" else ""
             basis = {"text": "", "axis": " (axis range)", "axis_inferred": " (axis range, inferred)"}[st.basis]
-            note = f"<br><small>{html.escape(st.note)}</small>" if st.note else ""
-            h.append(f"<tr><td><code>{html.escape(st.id)}</code>{tag}<br><small>{where}{basis}</small></td>"
-                     f"<td class='q'>“{html.escape(st.quote)}”{note}</td>"
-                     f"<td>{html.escape(st.measured_text())}<br><small>{html.escape(st.quantity.describe())}</small></td>"
+            note = f"<br><small>{esc(st.note)}</small>" if st.note else ""
+            h.append(f"<tr><td><code>{esc(st.id)}</code>{tag}<br><small>{where}{basis}</small></td>"
+                     f"<td class='q'>“{esc(st.quote)}”{note}</td>"
+                     f"<td>{esc(st.measured_text())}<br><small>{esc(st.quantity.describe())}</small></td>"
                      + "".join(_cell(comparisons[lab].result(st.id), k) for lab in labels)
                      + "".join(_cell(next(r for r in naive[lab] if r.statement.id == st.id), k) for lab in naive)
                      + "</tr>")
@@ -391,16 +384,7 @@ def write_report(directory: str | os.PathLike, comparisons: Mapping, sections: S
     for label, c in comparisons.items():
         if c.conditions:
             cols = list(c.conditions[0])
-            h.append(f"<h3>{html.escape(label)}</h3><table><tr>" + "".join(f"<th>{html.escape(x)}</th>" for x in cols)
-                     + "</tr>" + "".join("<tr>" + "".join(f"<td>{_fmt(row.get(x))}</td>" for x in cols) + "</tr>"
+            h.append(f"<h3>{esc(label)}</h3><table><tr>" + "".join(f"<th>{esc(x)}</th>" for x in cols)
+                     + "</tr>" + "".join("<tr>" + "".join(f"<td>{number(row.get(x))}</td>" for x in cols) + "</tr>"
                                          for row in c.conditions) + "</table>")
-    h.append("</body></html>")
-    return write_file(out / "index.html", "\n".join(h))
-
-
-def _fmt(v) -> str:
-    if v is None:
-        return "—"
-    if isinstance(v, float):
-        return f"{v:.4g}" if math.isfinite(v) else "—"
-    return html.escape(str(v))
+    return write_page(out, f"{ref.name}: model vs measured reference", h, style="td.q{max-width:420px;color:#333}")

@@ -22,7 +22,6 @@ simulates its four single-input runs (``single_inputs=False`` leaves it out).
 """
 from __future__ import annotations
 
-import html
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -39,7 +38,8 @@ from drillrig.processing.results import Analysis, Coherence, Spectrum, VarianceT
 from drillrig.runfile import NO_ANALYSIS_ADVICE, open_run
 from drillrig.utils.constants import PROCESSED_RATE_HZ
 from drillrig.utils.errors import DrillrigError, RunFileError
-from drillrig.utils.outputs import atomic_write, save_figure, write_file
+from drillrig.utils.htmlpage import esc, figure, write_page
+from drillrig.utils.outputs import atomic_write, save_figure
 
 COHERENCE_PAIR = ("boom_accel_z", "ru_accel_z")
 # sign of each force the report shows, as the sensor measures it
@@ -374,8 +374,7 @@ def write_report(paths: list[str | os.PathLike], out_dir: str | os.PathLike, tit
         save_figure(fig, files[name], dpi=110)
     with atomic_write(out / "runs.csv", newline="") as f:
         table.to_csv(f, index=False)
-    page = write_file(out / "index.html", _html(title, table, files, _left_out_note(runs)))
-    return page
+    return write_page(out, title, _body(title, table, files, _left_out_note(runs)))
 
 
 def left_out_lines(runs: list[ReportRun]) -> list[str]:
@@ -398,7 +397,7 @@ def _left_out_note(runs: list[ReportRun]) -> str:
     if not lines:
         return ""
     return ("<p><b>Signals left out</b> (dead channels):</p>\n<ul>\n"
-            + "".join(f"<li>{html.escape(line)}</li>\n" for line in lines) + "</ul>\n")
+            + "".join(f"<li>{esc(line)}</li>\n" for line in lines) + "</ul>\n")
 
 
 def _simulated_devices_note(table: pd.DataFrame) -> str:
@@ -407,17 +406,13 @@ def _simulated_devices_note(table: pd.DataFrame) -> str:
     if not ids:
         return ""
     return (f"<p><b>Recorded from DAQ devices that DAQmx simulates</b> (Device.is_simulated), not measurements "
-            f"of a machine: {html.escape(', '.join(map(str, ids)))}.</p>\n")
+            f"of a machine: {esc(', '.join(map(str, ids)))}.</p>\n")
 
 
-def _html(title: str, table: pd.DataFrame, files: dict[str, Path], left_out_note: str = "") -> str:
-    sections = "\n".join(f"<h2>{html.escape(FIGURES[n])}</h2>\n"
-                         + (f"<p>{html.escape(NOTES[n])}</p>\n" if n in NOTES else "")
-                         + f"<img src=\"{p.name}\" alt=\"{n}\">" for n, p in files.items())
-    return (f"<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}</title>\n"
-            "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}img{max-width:100%}"
-            "table{border-collapse:collapse;font-size:12px}td,th{border:1px solid #ccc;padding:2px 6px}</style>"
-            f"</head><body>\n<h1>{html.escape(title)}</h1>\n<p>{len(table)} runs (thesis §4.3 figures). "
-            f"{html.escape(LEGEND)}</p>\n{_simulated_devices_note(table)}{left_out_note}"
-            f"{table.drop(columns=['path']).to_html(index=False, float_format=lambda x: f'{x:.4g}')}\n"
-            f"{sections}\n</body></html>\n")
+def _body(title: str, table: pd.DataFrame, files: dict[str, Path], left_out_note: str = "") -> list[str]:
+    return [f"<h1>{esc(title)}</h1>",
+            f"<p>{len(table)} runs (thesis §4.3 figures). {esc(LEGEND)}</p>",
+            _simulated_devices_note(table) + left_out_note,
+            table.drop(columns=["path"]).to_html(index=False, float_format=lambda x: f"{x:.4g}"),
+            *(f"<h2>{esc(FIGURES[n])}</h2>\n" + (f"<p>{esc(NOTES[n])}</p>\n" if n in NOTES else "") + figure(p, n)
+              for n, p in files.items())]
