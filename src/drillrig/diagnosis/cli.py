@@ -59,17 +59,22 @@ def run_diagnose(args) -> int:
                  max_effects=args.max_effects,
                  estimate_inputs=args.input_sizes, power_replicates=args.power, ground_speed=not args.no_ground_speed,
                  calibrate_params=None if names is None else tuple(names), **kw)
-    print(d.table())
-    if args.json:
-        print(f"\nJSON: {d.write_json(args.json)}")
-    if args.report:
-        print(f"report: {d.write_report(args.report)}")
+    _show(d, args)
     if args.out:
         print(f"the final model's parameter set: {d.final.write(args.out)}")
     if d.selected_effects:
         print(f"\nnext: {next_compare_command(d, args.runs[0], args.out)}"
               + ("" if args.out else "  (with --out, diagnose writes the calibrated set this compares against)"))
     return 0
+
+
+def _show(d, args) -> None:
+    """Either diagnosis, as every diagnosis is shown: its table, then the JSON and the page asked for."""
+    print(d.table())
+    if args.json:
+        print(f"\nJSON: {d.write_json(args.json)}")
+    if args.report:
+        print(f"report: {d.write_report(args.report)}")
 
 
 def next_compare_command(d, run, parameter_set=None) -> str:
@@ -109,11 +114,7 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
                            alpha=args.alpha, n_replicates=args.bootstrap or 2000, max_effects=args.max_effects,
                            grid_points=args.grid, workers=kw["workers"], scheduler=kw["scheduler"],
                            progress=kw["progress"], measurement=measurement)
-    print(d.table())
-    if args.json:
-        print(f"\nJSON: {d.write_json(args.json)}")
-    if args.report:
-        print(f"report: {d.write_report(args.report)}")
+    _show(d, args)
     if d.selected:
         from drillrig.utils.shell import shell_command
 
