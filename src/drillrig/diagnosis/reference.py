@@ -80,7 +80,7 @@ class Candidate:
 @dataclass
 class ReferenceDiagnosis(Result):
     """The rounds (best first in each; ``round_kinds`` forward or backward), their thresholds and the
-    effects of the final model (fitted jointly with the baseline)."""
+    effects of the final model (fitted jointly with the baseline); ``table()``, ``to_json()``, ``write_report()``."""
 
     reference: str
     parameter_set: str

@@ -208,7 +208,7 @@ def _relief_sentences(r0: Round, selected: list[CandidateResult]) -> list[str]:
 @dataclass
 class Diagnosis(Result):
     """What :func:`diagnose` found: the candidates ranked round by round (``ranking``,
-    ``selected``), what remains unexplained, the ground-speed factor; ``to_json()``, ``report()``."""
+    ``selected``), what remains unexplained, the ground-speed factor; ``table()``, ``to_json()``, ``write_report()``."""
 
     runs: list[dict]
     settings: Settings
@@ -688,7 +688,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     Diagnosis
         The candidates ranked by their deviance drop with significance against the calibrated
         baseline's null, the effects selected, what remains unexplained and the ground-speed
-        factor; ``to_json()`` and ``report()``.
+        factor; ``to_json()`` and ``write_report()``.
     """
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
