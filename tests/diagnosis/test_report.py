@@ -9,3 +9,5 @@ def test_a_round_is_headed_by_what_it_tests_what_it_is_on_top_of_and_its_thresho
     assert "Round 2 (on top of a): threshold 8.00" in later
     back = round_section(2, "backward", ["b"], 7.25, ["effect"], [["a"]], tested="a", note="why")
     assert "Round 3: is a still needed? (on top of b): threshold 7.25" in back and "<p>why</p>" in back
+    assert "Round 3 (backward: an effect taken earlier tested again) (on top of b)" in round_section(
+        2, "backward", ["b"], 7.25, ["effect"], [])

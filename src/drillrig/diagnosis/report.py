@@ -24,9 +24,13 @@ from drillrig.utils.outputs import save_figure
 def round_section(k: int, kind: str, on_top_of: Sequence[str], threshold: float, header: Sequence[str],
                   rows: Sequence[Sequence[str]], tested: str = "", note: str = "") -> str:
     """Round ``k`` (from 0) of the engine as a heading and a table: ``kind`` forward or backward (which
-    tests ``tested`` again), the effects it is ``on_top_of``, its ``threshold``; the target's ``rows``."""
-    title = (f"Round {k + 1}: is {tested} still needed?" if kind == "backward" else
-             f"Round {k + 1}: candidates on the calibrated baseline" if not on_top_of else f"Round {k + 1}")
+    tests ``tested``, an effect taken earlier, again), the effects it is ``on_top_of``, its
+    ``threshold``; the target's ``rows``."""
+    if kind == "backward":
+        title = f"Round {k + 1}: is {tested} still needed?" if tested else \
+            f"Round {k + 1} (backward: an effect taken earlier tested again)"
+    else:
+        title = f"Round {k + 1}: candidates on the calibrated baseline" if not on_top_of else f"Round {k + 1}"
     on = f" (on top of {', '.join(on_top_of)})" if on_top_of else ""
     return (f"<h3>{esc(title + on)}: threshold {threshold:.2f}</h3>" + (f"<p>{note}</p>" if note else "")
             + table(header, rows))
@@ -107,7 +111,7 @@ def write_report(d, directory: str | os.PathLike) -> Path:
     rounds = [round_section(
         k, r.kind, [e[0] for e in r.model_effects[base:]], r.threshold,
         ["rank", "effect", "fitted", "held-out gain", "p", "error before → after, dB", "significant", "suspect",
-         "failed model runs"], _run_rows(r), tested=r.ranking[0].effect if r.ranking else "",
+         "failed model runs"], _run_rows(r), tested=r.tested or "",
         note=f"The {100 * (1 - r.alpha):g} % quantile of the largest held-out gain over these candidates on "
              f"{r.n_null} data sets simulated from the calibrated baseline (false-positive rate {100 * r.alpha:g} % ± "
              f"{100 * np.sqrt(r.alpha * (1 - r.alpha) / max(r.n_null, 1)):.1f} %).")
@@ -187,8 +191,7 @@ def reference_sections(d: Mapping) -> list[str]:
     for k, (rnd, thr) in enumerate(zip(d.get("rounds", []), d.get("thresholds", []))):
         on = [str(e[0]) for e in (rnd[0].get("on_top_of") or [])] if rnd else []
         kind = kinds[k] if k < len(kinds) else "forward"
-        h.append(round_section(k, kind, on, thr, header, _reference_rows(rnd),
-                               tested=rnd[0]["effect"] if rnd else ""))
+        h.append(round_section(k, kind, on, thr, header, _reference_rows(rnd)))   # the JSON does not say which
     sel = d.get("selected") or []
     h.append("<p>Selected: " + (esc(", ".join(f"{n} {p}" for n, p in sel)) or
                                 "none — no candidate beats the threshold and is confirmed by simulation") + ".</p>")
