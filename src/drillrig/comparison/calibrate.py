@@ -358,7 +358,7 @@ class Calibration(Result):
                       "params": self.params, "uncertainty": self.uncertainty,
                       "start": {k: self.priors[k].from_z(z) for k, z in zip(self.keys, self.start_z)},
                       "prior": {k: {"lo": p.lo, "hi": p.hi, "scale": p.scale, "reason": p.reason}
-                                 for k, p in self.priors.items()},
+                                for k, p in self.priors.items()},
                       "correlation": self.correlation.to_numpy(), "warnings": self.warnings,
                       "chi2": self.chi2, "chi2_start": self.chi2_start, "n_residuals": self.n_residuals,
                       "reduced_chi2": self.reduced_chi2, "n_simulations": self.n_simulations,
