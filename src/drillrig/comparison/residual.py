@@ -41,7 +41,7 @@ misfit).
 
 A known machine length that matches a line's wavelength (within its uncertainty) is a
 **hint** — "matches the packer-wheel circumference: run-out?" — never an explanation: whether
-an effect of the library produces the line is for a fit to decide (``drillrig.comparison.diagnose``).
+an effect of the library produces the line is for a fit to decide (``drillrig.diagnosis.runs``).
 
 :func:`estimate_input_size` says how large the missing input would be, through the model's own
 response: it simulates the runs' conditions with and without a probe of known size — a
@@ -63,6 +63,7 @@ from scipy.signal import find_peaks
 
 from drillrig.comparison import metrics, peaks_tracking
 from drillrig.comparison.ground_speed import combine_correlated, machine_length_keys, peak_frequency
+from drillrig.comparison.result import plain
 from drillrig.simulation.effects import Effect
 from drillrig.utils.errors import DrillrigError
 
@@ -132,11 +133,9 @@ class Unexplained:
         return out + (f" — hint: {self.hint}" if self.hint else "")
 
     def to_json(self) -> dict:
-        from drillrig.comparison.compare import _plain
-
         d = asdict(self)
         d["signals"] = list(self.signals)
-        return _plain(d)
+        return plain(d)
 
 
 # ------------------------------------------------------------------------------------------

@@ -109,7 +109,7 @@ def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
     the diagnosis never uses); the calibration statements are the row-unit variance's depth change
     and level at 3.3 m/s.  The planted effect beats residue clumps, with a baseline refit of the
     link damping, and its fitted model is judged on a held-out statement."""
-    from drillrig.reference.diagnose import diagnose_reference
+    from drillrig.diagnosis.reference import diagnose_reference
     from drillrig.simulation import Conditions, simulate
 
     truth = [("opener_soil_damping", {"side_viscosity_ns_per_m3": 2.0e5})]
@@ -131,8 +131,8 @@ def test_a_planted_effect_is_ranked_first_on_a_reference_made_with_it():
 def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     import json
 
-    from drillrig.reference.diagnose import Candidate, ReferenceDiagnosis
-    from drillrig.reference.report import _diagnosis_html
+    from drillrig.diagnosis.reference import Candidate, ReferenceDiagnosis
+    from drillrig.diagnosis.report import reference_sections
 
     c = Candidate("loose_soil_depth", "softening_exponent", "", [0.02, 0.2, 2.0], 0.7, {"soil.tilled.n": 0.6},
                   [0.1], 40.0, 12.0, 28.0, p_value=0.001, significant=True, validation_agree_before=60,
@@ -149,7 +149,7 @@ def test_the_diagnosis_record_round_trips_to_json_and_into_the_report(tmp_path):
     data = json.loads(json.dumps(d.to_json(), allow_nan=False))
     assert data["ranking"][0]["effect"] == "loose_soil_depth" and data["ranking"][2]["value"] is None
     assert data["selected"] == [["loose_soil_depth", {"softening_exponent": 0.7}]]
-    page = "\n".join(_diagnosis_html(data))
+    page = "\n".join(reference_sections(data))
     assert "loose_soil_depth" in page and "threshold 9.50" in page and "60 → 66 / 103" in page
     assert "SIGNIFICANT" in d.table() and "off" in d.table()
     assert "41 → 15" in page and "NOT confirmed by simulation" in page and "NOT CONFIRMED" in d.table()
@@ -165,7 +165,7 @@ def test_only_a_gain_the_simulated_model_shows_confirms_a_significant_candidate(
     """The statistic rests on a linear interpolation and a first-order refit; the engine takes a
     candidate only when the model recalibrated with it gains what the threshold asks (÷ its
     dispersion), and a candidate the simulation does not confirm gives way to the next one."""
-    from drillrig.comparison.selection import CandidateResult, Round, confirm_by_simulation, take_winner
+    from drillrig.diagnosis.selection import CandidateResult, Round, confirm_by_simulation, take_winner
 
     def cand(name, gain, dispersion=1.0):
         return CandidateResult(name, {"p": 1.0}, "p", "", (0.0, 2.0), [0.0, 1.0], 1.0, 0.5, [1.0], [0.5], [1.0],

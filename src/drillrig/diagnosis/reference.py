@@ -1,7 +1,7 @@
 """Which effect explains what the calibrated baseline still misses in a measured reference?
 
 ``diagnose_reference(reference, parameter_set=<calibrated>, …) -> ReferenceDiagnosis``: the
-diagnosis engine of ``diagnose RUN…`` (:mod:`drillrig.comparison.selection`) with the reference's
+diagnosis engine of ``diagnose RUN…`` (:mod:`drillrig.diagnosis.selection`) with the reference's
 calibration statements as its units (:class:`~drillrig.reference.target.ReferenceTarget`: each
 statement's standardised error, normalised by a fixed
 :class:`~drillrig.reference.evaluate.RunSpread` so the weights do not move with the model; a
@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drillrig.comparison.result import Result, plain
 from drillrig.reference.evaluate import RunSpread
 from drillrig.reference.schema import Reference, load_reference
 from drillrig.reference.target import ReferenceTarget
@@ -77,9 +78,9 @@ class Candidate:
 
 
 @dataclass
-class ReferenceDiagnosis:
+class ReferenceDiagnosis(Result):
     """The rounds (best first in each; ``round_kinds`` forward or backward), their thresholds and the
-    effects of the final model (fitted jointly with the baseline)."""
+    effects of the final model (fitted jointly with the baseline); ``table()``, ``to_json()``, ``write_report()``."""
 
     reference: str
     parameter_set: str
@@ -128,25 +129,21 @@ class ReferenceDiagnosis:
                                       "none (no candidate beats the threshold, confirmed by simulation)")]
         return "\n".join(lines)
 
-    def __str__(self) -> str:
-        return self.table()
-
     def to_json(self) -> dict:
-        from drillrig.reference.compare import _plain
+        return plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "reference": self.reference,
+                      "parameter_set": self.parameter_set, "alpha": self.alpha, "n_replicates": self.n_replicates,
+                      "seeds": list(self.seeds), "max_duration_s": self.max_duration_s,
+                      "thresholds": self.thresholds, "selected": [list(s) for s in self.selected],
+                      "ranking": [asdict(c) for c in self.ranking],
+                      "rounds": [[asdict(c) for c in rnd] for rnd in self.rounds], "round_kinds": self.round_kinds,
+                      "calibration_warnings": self.calibration_warnings,
+                      "n_simulations": self.n_simulations, "wall_s": self.wall_s})
 
-        return _plain({"schema": JSON_SCHEMA, "version": JSON_VERSION, "reference": self.reference,
-                       "parameter_set": self.parameter_set, "alpha": self.alpha, "n_replicates": self.n_replicates,
-                       "seeds": list(self.seeds), "max_duration_s": self.max_duration_s,
-                       "thresholds": self.thresholds, "selected": [list(s) for s in self.selected],
-                       "ranking": [asdict(c) for c in self.ranking],
-                       "rounds": [[asdict(c) for c in rnd] for rnd in self.rounds], "round_kinds": self.round_kinds,
-                       "calibration_warnings": self.calibration_warnings,
-                       "n_simulations": self.n_simulations, "wall_s": self.wall_s})
+    def write_report(self, directory: str | os.PathLike) -> Path:
+        """``index.html`` of the rounds and the validation judgement (:mod:`.report`)."""
+        from drillrig.diagnosis.report import write_reference_report
 
-    def write_json(self, path: str | os.PathLike) -> Path:
-        from drillrig.runfile.safeio import write_json_output
-
-        return write_json_output(path, self.to_json())
+        return write_reference_report(self.to_json(), directory)
 
 
 def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=None,
@@ -160,16 +157,56 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
     joint refit of the calibrated baseline, with a measured family-wise threshold, select them
     stepwise as ``diagnose RUN…`` does, and judge each on the validation statements (module docstring).
 
-    ``parameter_set``: the calibrated set (path or Parameters; default: the packaged baseline);
-    ``params``: the baseline parameters refitted with each effect (names or patterns of parameters
-    with a prior; default: all); ``candidates``: effect names (default: every library candidate);
-    ``spread``: a RunSpread of the reference's statements (estimated from ``spread_seeds`` runs per
-    condition of the model when not given); ``n_replicates``: null references; ``measurement``: the
-    ground-speed factors and instrument gains the calibration fitted with ``parameter_set``
-    (:class:`~drillrig.reference.measurement.MeasurementParameters`; default nominal), held fixed."""
+    Parameters
+    ----------
+    reference : str or Reference
+        A packaged reference's name ("thesis"), a reference YAML, or a loaded :class:`Reference`.
+    parameter_set : str, os.PathLike or Parameters, optional
+        The calibrated set (default: the packaged baseline).
+    params : sequence of str, optional
+        The baseline parameters refitted with each effect: names or patterns of parameters with a
+        prior (default: all).
+    candidates : sequence of str, optional
+        Effect names (default: every library candidate).
+    seeds : sequence of int
+        The model's terrain seeds.
+    max_duration_s : float or None
+        Every model run's cap, s.
+    spread : RunSpread, optional
+        The reference statements' run-to-run spread (estimated from ``spread_seeds`` runs per
+        condition of the model when not given).
+    spread_seeds : int
+        Model runs per condition for that estimate.
+    alpha : float
+        The family-wise false-positive rate.
+    n_replicates : int
+        Null references drawn from the calibrated baseline.
+    max_effects : int
+        The stepwise selection stops here.
+    grid_points : int
+        Grid points per candidate besides "off".
+    step : float
+        The Jacobian's step, in prior standard deviations.
+    workers : int, optional
+        Local worker processes.
+    scheduler : str or distributed.Client, optional
+        Run the simulations on a Dask cluster.
+    progress : bool, optional
+        Progress bars (None: on a terminal).
+    held_out : bool
+        Judge each round's candidates on the validation statements.
+    measurement : MeasurementParameters, optional
+        The ground-speed factors and instrument gains the calibration fitted with ``parameter_set``
+        (default nominal), held fixed.
+
+    Returns
+    -------
+    ReferenceDiagnosis
+        The rounds, their thresholds and the effects of the final model.
+    """
     from drillrig.comparison.calibrate import FitOptions, given_calibration
-    from drillrig.comparison.engine import ModelPool
-    from drillrig.comparison.selection import DiagnosisProblem, SelectionSettings, select_effects, selected_candidates
+    from drillrig.comparison.model_pool import ModelPool
+    from drillrig.diagnosis.selection import DiagnosisProblem, SelectionSettings, select_effects, selected_candidates
     from drillrig.effects import CANDIDATES
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
@@ -217,7 +254,7 @@ def diagnose_reference(reference: str | Reference = "thesis", *, parameter_set=N
 
 
 def _candidate(c, rnd) -> Candidate:
-    """The engine's :class:`~drillrig.comparison.selection.CandidateResult` in the reference's terms."""
+    """The engine's :class:`~drillrig.diagnosis.selection.CandidateResult` in the reference's terms."""
     cal = rnd.calibration
     shift = [c.baseline_shift[k] for k in cal.keys]
     return Candidate(
@@ -238,7 +275,7 @@ def _judge_validation(rnd: list[Candidate], r, val_target: ReferenceTarget, seed
     """Every candidate's fitted model of round ``r`` (its calibration, the candidate at its fit with the
     baseline refit) simulated on the validation statements' conditions and judged there."""
     from drillrig.comparison.calibrate import FitProblem
-    from drillrig.comparison.engine import Failure
+    from drillrig.comparison.model_pool import Failure
 
     cal = r.calibration
     problem = FitProblem(val_target, cal.base, cal.priors, seeds, pool, r.model_effects)

@@ -9,7 +9,7 @@ together).  Forward selection then adds the winner and tests the rest on top of 
 across speeds and broadband excess are described too.  Raw runs are processed first.
 
 ``drillrig diagnose --reference thesis|FILE --calibration calibrated.yaml`` does the same against a
-measured reference's calibration statements instead of runs (``drillrig.reference.diagnose``):
+measured reference's calibration statements instead of runs (``drillrig.diagnosis.reference``), the same engine:
 each candidate fitted with a refit of the calibrated baseline, its significance measured on
 replicates of the calibrated baseline, confirmed by simulating its fitted model, and judged on the
 held-out validation statements.
@@ -24,7 +24,7 @@ from drillrig.utils.validate import arg_number
 
 def run_diagnose(args) -> int:
     from drillrig.comparison.cli import parse_effect_specs
-    from drillrig.comparison.diagnose import diagnose
+    from drillrig.diagnosis.runs import diagnose
     from drillrig.runfile.safeio import check_output_folder, check_text_output
     from drillrig.utils.errors import DrillrigError
 
@@ -59,17 +59,22 @@ def run_diagnose(args) -> int:
                  max_effects=args.max_effects,
                  estimate_inputs=args.input_sizes, power_replicates=args.power, ground_speed=not args.no_ground_speed,
                  calibrate_params=None if names is None else tuple(names), **kw)
-    print(d.table())
-    if args.json:
-        print(f"\nJSON: {d.write_json(args.json)}")
-    if args.report:
-        print(f"report: {d.write_report(args.report)}")
+    _show(d, args)
     if args.out:
         print(f"the final model's parameter set: {d.final.write(args.out)}")
     if d.selected_effects:
         print(f"\nnext: {next_compare_command(d, args.runs[0], args.out)}"
               + ("" if args.out else "  (with --out, diagnose writes the calibrated set this compares against)"))
     return 0
+
+
+def _show(d, args) -> None:
+    """Either diagnosis, as every diagnosis is shown: its table, then the JSON and the page asked for."""
+    print(d.table())
+    if args.json:
+        print(f"\nJSON: {d.write_json(args.json)}")
+    if args.report:
+        print(f"report: {d.write_report(args.report)}")
 
 
 def next_compare_command(d, run, parameter_set=None) -> str:
@@ -92,8 +97,7 @@ def next_compare_command(d, run, parameter_set=None) -> str:
 
 def _diagnose_reference(args, candidates, names, kw) -> int:
     """``--reference``: the calibrated set's misfit to a reference's calibration statements."""
-    from drillrig.reference.diagnose import diagnose_reference
-    from drillrig.reference.report import write_diagnosis_report
+    from drillrig.diagnosis.reference import diagnose_reference
     from drillrig.utils.errors import DrillrigError
 
     if args.with_effect or args.signals or args.no_calibrate or args.out:
@@ -110,11 +114,7 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
                            alpha=args.alpha, n_replicates=args.bootstrap or 2000, max_effects=args.max_effects,
                            grid_points=args.grid, workers=kw["workers"], scheduler=kw["scheduler"],
                            progress=kw["progress"], measurement=measurement)
-    print(d.table())
-    if args.json:
-        print(f"\nJSON: {d.write_json(args.json)}")
-    if args.report:
-        print(f"report: {write_diagnosis_report(args.report, d.to_json())}")
+    _show(d, args)
     if d.selected:
         from drillrig.utils.shell import shell_command
 
