@@ -99,6 +99,9 @@ def _selected_effect(e: dict) -> str:
     if e.get("bias_corrected"):
         text += (f"; corrected for the fit's bias, {esc(e['main_parameter'])} ≈ {e['bias_corrected']['value']:.3g} ± "
                  f"{e['bias_corrected']['uncertainty']:.2g}")
+    iv = e.get("interval")
+    if iv and np.isfinite(iv["low"]):
+        text += f"; {100 * iv['level']:.0f} % interval {iv['low']:.3g} .. {iv['high']:.3g}"
     return text
 
 

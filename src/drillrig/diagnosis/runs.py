@@ -151,6 +151,17 @@ def bias_corrected(spread: dict | None) -> dict | None:
             "fitted": float(u), "refit_median": float(m), "reads_off_pct": float(100 * (m / u - 1))}
 
 
+def _interval_text(c: CandidateResult) -> str:
+    """``; 90 % interval 0.21 .. 0.94 clumps/m`` (effect_test.strength_interval), or nothing."""
+    iv = c.strength_interval
+    if not iv or not np.isfinite(iv["low"]):
+        return ""
+    low = f"{iv['low']:.3g}" + (" or less" if iv["low_open"] else "")
+    high = f"{iv['high']:.3g}" + (" or more" if iv["high_open"] else "")
+    return (f"; {100 * iv['level']:.0f} % interval {low} .. {high} {c.units}".rstrip()
+            + f" (the fit inverted over {iv['replicates']} null data sets with the effect added, bias included)")
+
+
 def _strength_sentence(c: CandidateResult) -> str:
     """What re-simulating the runs at the winner's fit says of its strength: the spread the stated
     uncertainty takes when larger, and a bias of the fit when the refits' median is off."""
@@ -262,7 +273,7 @@ class Diagnosis(Result):
             out.append({"effect": c.effect, "params": on.get(c.effect, c.params),
                         "main_parameter": c.main_parameter, "uncertainty": max(stated) if stated else None,
                         "uncertainty_calibration": unc.get(key), "uncertainty_resimulated": spread,
-                        "bias_corrected": bias_corrected(c.strength_spread)})
+                        "bias_corrected": bias_corrected(c.strength_spread), "interval": c.strength_interval})
         return out
 
     def speed_factor_of(self, run: str | os.PathLike) -> float | None:
@@ -356,6 +367,7 @@ class Diagnosis(Result):
                 fitted = (value_text(c.main_parameter, e["params"][c.main_parameter], c.units)
                           + (f" ± {e['uncertainty']:.2g}" if e.get("uncertainty") is not None else "")
                           + ", fitted with the baseline")
+            fitted += _interval_text(c)
             v = c.verified or {}
             simulated = "" if "error_per_run_db" not in v else (
                 f"; simulated at the fit (the model, not the linear refit) {v['error_db']:.2f} dB, lower on "

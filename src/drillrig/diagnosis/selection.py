@@ -139,6 +139,7 @@ class CandidateResult:
     at_bound: str = ""               # why the fit itself is suspect (at its range's bound, or beside a failed run)
     push_check: dict | None = None   # the joint calibration with this effect: where the pushed parameters land
     strength_spread: dict | None = None   # the fitted strength's spread over data re-made at the final model
+    strength_interval: dict | None = None  # the round's interval of its strength (effect_test.strength_interval)
     off: bool = False                # fitted at "effect off"
     confirmed: bool | None = None    # its recalibrated model gains what the threshold asks (None: not simulated)
     objective_simulated_before: float = float("nan")   # the round's calibrated baseline (deviance + prior)
@@ -489,7 +490,7 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_data - t_grid}
     return rnd, {"x0": x0, "J": base.jacobian, "base": base, "grids": {g.name: g for g in grids}, "fits": fits,
-                 "timing": timing}
+                 "replicates": reps, "timing": timing}
 
 
 # ------------------------------------------------------------------------------------------
@@ -667,6 +668,9 @@ def select_effects(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
         if best is None:
             break
         best.verified = verify(problem, cal, best, det)
+        if best.main_parameter:
+            best.strength_interval = effect_test.strength_interval(det["replicates"], det["base"],
+                                                                   det["grids"][best.effect], problem.y)
         problem, cal = recalibrated
         remaining = [c for c in remaining if c != best.effect]
         taken.append(best.effect)
