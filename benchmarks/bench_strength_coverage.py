@@ -10,7 +10,9 @@ For every dataset where the effect is selected, z = (fitted − hidden) / stated
 the fit with the uncertainty diagnose gives it (the larger of the calibration's and the re-simulated
 spread) and with the calibration's alone, and for the strength diagnose states: the fit corrected
 for its bias (û² / median of the refits) when the re-simulation finds one.  An honest 1σ covers the
-truth in 68 % of the datasets and 2σ in 95 %.
+truth in 68 % of the datasets and 2σ in 95 %.  And the share of datasets whose stated interval
+(``selected_effects[].interval``: the fit inverted over the null data, at the level it states, 90 %
+with 19 null replicates) holds the hidden strength.
 
 Resumable: each dataset's result is cached in ``CACHE/<name>.json``.
 
@@ -36,7 +38,7 @@ def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -
     from drillrig.datasets.hidden import HiddenDataset, write_hidden_dataset
     from drillrig.diagnosis.runs import diagnose
 
-    out = cache / f"{effect}_{i}_{max_duration_s:g}s.json"
+    out = cache / f"{effect}_{i}_{max_duration_s:g}s_interval.json"
     if out.exists():
         return json.loads(out.read_text())
     name, value = HIDDEN[effect]
@@ -54,7 +56,7 @@ def one(effect: str, i: int, cache: Path, workers: int, max_duration_s: float) -
         fitted = float(sel[0]["params"][name])
         row.update(fitted=fitted, stated=sel[0]["uncertainty"], calibration=sel[0]["uncertainty_calibration"],
                    resimulated=sel[0]["uncertainty_resimulated"], refit_median=spread.get("median"),
-                   simulated_at=spread.get("simulated_at"))
+                   simulated_at=spread.get("simulated_at"), interval=sel[0].get("interval"))
     out.write_text(json.dumps(row) + "\n")
     return row
 
@@ -94,6 +96,14 @@ def summary(rows: list[dict]) -> None:
               f"{np.mean(said / hidden):.2f}, mean |error| {err_said:.0%} against {err_fit:.0%} for the fit; "
               f"with its sd (median {np.median(said_sd):.3g}) |z| < 1 in {np.mean(np.abs(z) < 1):.0%}, |z| < 2 in "
               f"{np.mean(np.abs(z) < 2):.0%}; z = {', '.join(f'{v:+.1f}' for v in z)}")
+        # the interval (effect_test.strength_interval): the fit inverted on the emulator, its bias inside
+        ivs = [r["interval"] for r in sel if r.get("interval")]
+        if ivs:
+            hit = [iv["low"] <= hidden <= iv["high"] for iv in ivs]
+            width = np.median([iv["high"] - iv["low"] for iv in ivs])
+            print(f"  the {100 * min(iv['level'] for iv in ivs):.0f} % interval covers the hidden strength in "
+                  f"{sum(hit)} of {len(ivs)} ({np.mean(hit):.0%}); median width {width:.3g}; "
+                  + ", ".join(f"{iv['low']:.3g}..{iv['high']:.3g}" for iv in ivs))
     walls = [r["wall_s"] for r in rows]
     print(f"median {np.median(walls) / 60:.1f} min per dataset")
 
