@@ -127,7 +127,7 @@ def track_peaks(speeds_mps, peaks_hz, wavelength_tolerance: float = 0.1, frequen
     nodes = [(i, float(f)) for i, fs in enumerate(peaks_hz) for f in fs]
     n = len(nodes)
     lam = np.array([v[i] / f for i, f in nodes])
-    run = np.array([i for i, _ in nodes])
+    run = np.array([i for i, _ in nodes], dtype=int)
     freq = np.array([f for _, f in nodes])
     other = (run[:, None] != run[None, :]) & ~np.isclose(v[run][:, None], v[run][None, :])
     link_lam = other & (np.abs(lam[:, None] / lam[None, :] - 1) <= wavelength_tolerance)

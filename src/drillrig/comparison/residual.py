@@ -28,8 +28,14 @@ over runs at several speeds and describes what is left:
   ``1 − alpha_stacked`` quantile of the largest ``Z`` over the whole search on Gaussian noise of
   the same per-bin sd and bin correlation (Monte Carlo), so the look-elsewhere effect is in it;
   the dB scatter of a χ² estimate has a lighter upper tail than the Gaussian, which makes the
-  threshold a little conservative.  Such a line is marked ``stacked``.
-* **broadband excess** — 1 Hz bands (line bins left out) whose mean residual exceeds
+  threshold a little conservative.  Such a line is marked ``stacked``.  The same statistic reads
+  every run at one *fixed* frequency (on a half-bin grid), so a force at a fixed frequency that
+  is weak in each run, or sits on a resonance's shoulder where no single run shows a local maximum
+  of its own, is a line with its frequency (located to a fraction of a bin, as above) rather than
+  part of a broadband excess.  One threshold covers both grids and every signal (the null's largest
+  ``Z`` over all of them), so the two searches together keep ``alpha_stacked``; a line is in every
+  signal that passes at its key, their estimates combined per run as correlated.
+* **broadband excess** — 1 Hz bands (the bins of every line found, weak ones too, left out) whose mean residual exceeds
   ``min_broadband_db`` and ``z_broadband`` times its standard error (bin correlation included)
   in at least ``min_runs`` runs, merged into frequency ranges; with three or more speeds the
   trend with speed is reported (growing: impulsive inputs).
@@ -86,7 +92,9 @@ class Unexplained:
     its runs (``run_frequencies_hz`` per run, NaN where unseen); a broadband range's centre
     (``band_hz`` its edges).  ``excess_db``: the largest over ``signals`` of the median excess over
     runs; ``per_signal[signal]``: ``excess_db``, ``z`` and ``frequency_hz`` per run (NaN where not
-    seen).  ``input_estimate``: filled by :func:`estimate_input_size`.
+    seen).  ``input_estimate``: filled by :func:`estimate_input_size` (or ``{"failed"|"skipped": why}``);
+    ``swallowed_by_calibration``: the resonance a calibration moved towards the line
+    (:func:`drillrig.comparison.lines.swallowed_by_calibration`).
     """
 
     kind: str
@@ -105,6 +113,7 @@ class Unexplained:
     input_estimate: dict | None = None
     stacked: bool = False       # found on the runs together, below the single-run floor in each
     one_speed: bool = False     # every run at one speed: fixed or moving with speed cannot be told
+    swallowed_by_calibration: dict | None = None
 
     def sentence(self) -> str:
         sig = ", ".join(self.signals)
@@ -122,13 +131,23 @@ class Unexplained:
             what = f"broadband excess over {self.band_hz[0]:g}–{self.band_hz[1]:g} Hz"
             if np.isfinite(self.slope_db_per_mps):
                 what += f" ({self.slope_db_per_mps:+.1f} dB per m/s)"
-        out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above the model in {sig}"
+        sw = self.swallowed_by_calibration
+        model = "the model before calibration" if sw and not sw["seen_after"] else "the model"
+        out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above {model} in {sig}"
         if self.stacked:
             out += " (weak: seen on the runs together, not in any run alone)"
-        if self.input_estimate:
-            e = self.input_estimate
+        if sw:
+            out += (f"; the calibration moved the model's resonance in {sw['signal']} from "
+                    f"{sw['resonance_before_hz']:.2f} to {sw['resonance_after_hz']:.2f} Hz towards this line (the "
+                    f"model rose {sw['model_rose_db']:.1f} dB at it), so the calibration took in part of an input "
+                    f"outside the library" + ("" if sw["seen_after"] else ", and the calibrated model's residual "
+                                                                          "no longer shows it as a line"))
+        e = self.input_estimate
+        if e and "value" in e:
             out += (f"; as {e['quantity']} about {e['value']:.3g} {e['units']} (within a factor "
                     f"{e['uncertainty_factor']:.2g}, {e['where']})")
+        elif e:
+            out += f"; not sized: {e.get('failed') or e.get('skipped')}"
         return out + (f" — hint: {self.hint}" if self.hint else "")
 
     def to_json(self) -> dict:
@@ -257,10 +276,11 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                           frequency_tolerance_hz, min_runs)
     stacked_groups = []
     one_speed = len(set(speeds.tolist())) < 2
-    if alpha_stacked > 0 and not one_speed:
+    if alpha_stacked > 0:
         sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
         stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
-                                           wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db)
+                                           wavelength_tolerance, frequency_tolerance_hz, alpha_stacked, min_runs,
+                                           min_stacked_db, one_speed)
     resonances = None
     out = []
     for (kind, members), stacked in [(g, False) for g in groups] + [(g, True) for g in stacked_groups]:
@@ -376,25 +396,29 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     return lines + sorted(broadband, key=lambda u: -u.excess_db)
 
 
-def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, tolerance, alpha, min_runs, min_db):
-    """The weak lines of :func:`_stacked_lines` as groups of :class:`_Peak` (located as the single-run
-    lines are), away from the lines ``groups`` the single runs found."""
-    known = [float(np.median([k * speeds[p.run] / p.frequency_hz for p in m])) for kind, m in groups
-             if kind == "speed_proportional"]
+def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelength_tolerance,
+                      frequency_tolerance_hz, alpha, min_runs, min_db, one_speed):
+    """The weak lines of :func:`_stacked_lines` as ``(kind, [_Peak, …])`` groups (located as the
+    single-run lines are), away from the lines ``groups`` the single runs found."""
+    known = {kind: [float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional"
+                                     else p.frequency_hz for p in m])) for kd, m in groups if kd == kind]
+             for kind in ("speed_proportional", "fixed_frequency")}
     excluded = {s: np.zeros(v.shape, bool) for s, v in meas.items()}
     for _, m in groups:
         for p in m:
             excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
+    searches = [] if one_speed else [_wavelength_search(f, speeds, k, band_hz, wavelength_tolerance)]
+    searches.append(_frequency_search(f, speeds.size, band_hz, frequency_tolerance_hz))
     out = []
-    for s, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, speeds, k, band_hz, r, known,
-                                     excluded, tolerance, alpha, min_runs, min_db):
-        p_meas, p_model = metrics.from_db(meas[s]), metrics.from_db(model[s])
+    for kind, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, band_hz, r, searches, known,
+                                        excluded, alpha, min_runs, min_db):
         located = []
-        for i, j, e, z in members:
-            excess = np.maximum(p_meas[i] - p_model[i], p_meas[i] * 1e-3)
-            pk = peak_frequency(f, metrics.to_db(excess), j, sd[s][i], r, background=p_model[i])
+        for s, i, j, e, z in members:
+            p_meas, p_model = metrics.from_db(meas[s][i]), metrics.from_db(model[s][i])
+            excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
+            pk = peak_frequency(f, metrics.to_db(excess), j, sd[s][i], r, background=p_model)
             located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
-        out.append(("speed_proportional", located))
+        out.append((kind, located))
     return out
 
 
@@ -434,51 +458,98 @@ def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_b
     return Z, z, np.where(valid, excess, np.nan), j + near[best], n
 
 
-def _stacked_lines(f, d, sd, speeds, k, band_hz, r, known_wavelengths, excluded, tolerance, alpha, min_runs,
-                   min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
-    """Weak speed-proportional lines found on the runs together (module docstring): a list of
-    ``(signal, [(run, bin, excess_db, z), …])``, largest ``Z`` first, none within
-    ``tolerance`` of ``known_wavelengths`` (the lines the single runs found) or of each other, nor on
-    the ``excluded`` bins ({signal: (runs, bins)}, the single runs' lines)."""
+@dataclass(frozen=True)
+class _Search:
+    """One grid of the search on the runs together: ``key`` (a wavelength, m, or a frequency, Hz)
+    per row, ``run_frequencies_hz`` (rows, runs; NaN where a run's line leaves the band), and the
+    tolerance within which two keys are one line: ``tolerance`` relative or ``tolerance_abs``."""
+
+    kind: str
+    key: np.ndarray
+    run_frequencies_hz: np.ndarray
+    tolerance: float
+    tolerance_abs: float = 0.0
+
+    def near(self, a: float, b: float) -> bool:
+        return abs(a - b) <= max(self.tolerance_abs, self.tolerance * abs(b))
+
+
+def _search_floor_hz(f, band_hz) -> float:
+    # within 4 bins of 0 Hz the Welch segments' mean removal skews the residual
+    return max(band_hz[0], 4 * float(f[1] - f[0]))
+
+
+def _wavelength_search(f, speeds, k, band_hz, tolerance) -> _Search:
+    """Wavelengths ``λ = k v_max / f`` on a half-bin grid of the fastest run, each run at ``k v / λ``."""
     df = float(f[1] - f[0])
-    lo_hz = max(band_hz[0], 4 * df)
-    fastest = float(np.max(speeds))
-    f_fast = np.arange(lo_hz, band_hz[1], df / 2)
-    lam = k * fastest / f_fast                                        # the search grid
+    lo_hz = _search_floor_hz(f, band_hz)
+    lam = k * float(np.max(speeds)) / np.arange(lo_hz, band_hz[1], df / 2)
     fr = k * speeds[None, :] / lam[:, None]
-    fr = np.where((fr >= lo_hz) & (fr < band_hz[1]), fr, np.nan)
+    return _Search("speed_proportional", lam, np.where((fr >= lo_hz) & (fr < band_hz[1]), fr, np.nan), tolerance)
+
+
+def _frequency_search(f, n_runs, band_hz, tolerance_hz) -> _Search:
+    """Fixed frequencies on a half-bin grid, the same in every run; two within ``tolerance_hz`` (or
+    6 %) are one line, as the single-run lines are grouped."""
+    df = float(f[1] - f[0])
+    fr = np.arange(_search_floor_hz(f, band_hz), band_hz[1], df / 2)
+    return _Search("fixed_frequency", fr, np.repeat(fr[:, None], n_runs, axis=1), 0.06, tolerance_hz)
+
+
+def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Mapping[str, list[float]], excluded,
+                   alpha, min_runs, min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
+    """Weak lines found on the runs together (module docstring), over every grid of ``searches``
+    and every signal under one look-elsewhere threshold: a list of ``(kind, [(signal, run, bin,
+    excess_db, z), …])``, largest ``Z`` first.  A line is in every signal whose ``Z`` at its key
+    passes (the signals of a run see one input: :func:`_combine` averages them per run without a
+    √n gain), none within its search's tolerance of ``known[kind]`` (the lines the single runs
+    found) or of each other, nor on the ``excluded`` bins ({signal: (runs, bins)})."""
+    df = float(f[1] - f[0])
     w = 2 * max(int(round(1.0 / df)), 3)                              # ±2 Hz of background at 0.25 Hz
     sigs = list(d)
     n_runs, n_bins = next(iter(d.values())).shape
-    # the threshold: the largest Z over every λ and signal on noise of the same sd and bin correlation
+    # the threshold: the largest Z over every search, key and signal on noise of the same sd and bin correlation
     L = np.linalg.cholesky(metrics._correlation_matrix(n_bins, r) + 1e-9 * np.eye(n_bins))
     rng = np.random.default_rng(seed)
     null_max = np.full(n_null, -np.inf)
     for s in sigs:
         noise = (rng.standard_normal((n_null, n_runs, n_bins)) @ L.T) * sd[s]
-        Z0, *_ = stacked_line_statistic(noise, sd[s], f, fr, w)
-        null_max = np.maximum(null_max, np.where(_ok(fr, min_runs), Z0, -np.inf).max(axis=-1))
+        for g in searches:
+            Z0, *_ = stacked_line_statistic(noise, sd[s], f, g.run_frequencies_hz, w)
+            null_max = np.maximum(null_max, np.where(_ok(g.run_frequencies_hz, min_runs), Z0, -np.inf).max(axis=-1))
     threshold = float(np.quantile(null_max, 1 - alpha))
     found = []
-    stats_by_signal = {s: stacked_line_statistic(d[s], sd[s], f, fr, w, excluded=excluded[s]) for s in sigs}
-    taken = list(known_wavelengths)
+    taken = {g.kind: list(known.get(g.kind, [])) for g in searches}
+    used: set[tuple[str, int, int]] = set()
     options = []
-    for s, (Z, _, excess, _, n) in stats_by_signal.items():
-        for i in np.flatnonzero((n >= min_runs) & (Z > threshold)):
-            if np.nanmean(excess[i]) >= min_db:
-                options.append((float(Z[i]), s, i))
-    for _, s, i in sorted(options, reverse=True):
+    for g in searches:
+        by_signal = {s: stacked_line_statistic(d[s], sd[s], f, g.run_frequencies_hz, w, excluded=excluded[s])
+                     for s in sigs}
+        # the mean excess over the runs with the line in the band (NaN elsewhere)
+        passes = {s: (st[4] >= min_runs) & (st[0] > threshold)
+                  & (np.nansum(st[2], axis=-1) / np.maximum(st[4], 1) >= min_db) for s, st in by_signal.items()}
+        for s, (Z, *_) in by_signal.items():
+            for i in np.flatnonzero(passes[s]):
+                options.append((float(Z[i]), g, i, by_signal, passes))
+    for _, g, i, by_signal, passes in sorted(options, key=lambda o: -o[0]):
         if len(found) >= max_lines:
             break
-        if any(abs(lam[i] / t - 1) <= tolerance for t in taken):
+        if any(g.near(g.key[i], t) for t in taken[g.kind]):
             continue
-        _, z, excess, j, _ = stats_by_signal[s]
-        members = [(run, int(j[i, run]), float(excess[i, run]), float(z[i, run]))
-                   for run in range(n_runs) if np.isfinite(fr[i, run]) and excess[i, run] > 0]
-        if len({m[0] for m in members}) < min_runs:
+        members = []
+        for s in sigs:
+            if not passes[s][i]:
+                continue
+            _, z, excess, j, _ = by_signal[s]
+            # a run's bin is one line's: neighbouring keys snap to the same bins (the nearest three)
+            members += [(s, run, int(j[i, run]), float(excess[i, run]), float(z[i, run])) for run in range(n_runs)
+                        if np.isfinite(g.run_frequencies_hz[i, run]) and excess[i, run] > 0
+                        and not any((s, run, int(j[i, run]) + o) in used for o in (-1, 0, 1))]
+        if len({m[1] for m in members}) < min_runs:
             continue
-        found.append((s, members))
-        taken.append(float(lam[i]))
+        found.append((g.kind, members))
+        taken[g.kind].append(float(g.key[i]))
+        used.update((s, run, jj) for s, run, jj, _, _ in members)
     return found
 
 
