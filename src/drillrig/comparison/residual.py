@@ -330,12 +330,13 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         out.append(item)
 
     # -- broadband --------------------------------------------------------------------------
-    line_bins = {s: [set() for _ in speeds] for s in sigs}
+    # a line is left out where it is in every run and signal, seen there or not (a fixed line on a
+    # resonance's shoulder is not a local maximum in every run, and would make a broadband excess there)
+    on_lines = np.zeros((speeds.size, f.size), bool)
     for item in out:
-        for s, row in item.per_signal.items():
-            for i, fr in enumerate(row["frequency_hz"]):
-                if np.isfinite(fr):
-                    line_bins[s][i].update(np.flatnonzero(np.abs(f - fr) <= 3 * df).tolist())
+        key = item.wavelength_m if item.kind == "speed_proportional" else item.frequency_hz
+        on_lines |= _line_bins(f, speeds, k, item.kind, key)
+    line_bins = [set(np.flatnonzero(row).tolist()) for row in on_lines]
     bands = metrics.band_edges(band_hz, 1.0)
     masks = metrics.band_masks(f, bands)
     ranges = []   # (signal, lo, hi, per-run mean excess, per-run z)
@@ -346,7 +347,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
             d = meas[s][i] - model[s][i]
             for b, m in enumerate(masks):
                 sel = np.flatnonzero(m)
-                sel = np.array([j for j in sel if j not in line_bins[s][i]], dtype=int)
+                sel = np.array([j for j in sel if j not in line_bins[i]], dtype=int)
                 if sel.size == 0:
                     continue
                 C = metrics._correlation_matrix(sel.size, r) if np.all(np.diff(sel) == 1) else np.eye(sel.size)
@@ -359,7 +360,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         for start, stop, _ in metrics.merge_runs((count >= min_runs).astype(int)):
             lo, hi = bands[start][0], bands[stop - 1][1]
             sel = np.flatnonzero(np.any(masks[start:stop], axis=0))
-            per_run = [float(np.mean([meas[s][i][j] - model[s][i][j] for j in sel if j not in line_bins[s][i]] or
+            per_run = [float(np.mean([meas[s][i][j] - model[s][i][j] for j in sel if j not in line_bins[i]] or
                                      [np.nan])) for i in range(speeds.size)]
             zs = [float(max(row[np.isfinite(row)], default=np.nan)) for row in zval[:, start:stop]]
             ranges.append((s, lo, hi, per_run, zs))
@@ -400,13 +401,15 @@ def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelen
                       frequency_tolerance_hz, alpha, min_runs, min_db, one_speed):
     """The weak lines of :func:`_stacked_lines` as ``(kind, [_Peak, …])`` groups (located as the
     single-run lines are), away from the lines ``groups`` the single runs found."""
-    known = {kind: [float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional"
-                                     else p.frequency_hz for p in m])) for kd, m in groups if kd == kind]
-             for kind in ("speed_proportional", "fixed_frequency")}
-    excluded = {s: np.zeros(v.shape, bool) for s, v in meas.items()}
-    for _, m in groups:
-        for p in m:
-            excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
+    centres = [(kind, float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional"
+                                       else p.frequency_hz for p in m]))) for kind, m in groups]
+    known = {kind: [c for kd, c in centres if kd == kind] for kind in ("speed_proportional", "fixed_frequency")}
+    # a found line is where it is in every run and signal, seen there or not: no weak line of the
+    # other kind may be made of its bins
+    on_lines = np.zeros((speeds.size, f.size), bool)
+    for kind, centre in centres:
+        on_lines |= _line_bins(f, speeds, k, kind, centre)
+    excluded = {s: on_lines for s in meas}
     searches = [] if one_speed else [_wavelength_search(f, speeds, k, band_hz, wavelength_tolerance)]
     searches.append(_frequency_search(f, speeds.size, band_hz, frequency_tolerance_hz))
     out = []
@@ -420,6 +423,14 @@ def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelen
             located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
         out.append((kind, located))
     return out
+
+
+def _line_bins(f, speeds, k: float, kind: str, centre: float, half_bins: int = 3) -> np.ndarray:
+    """(runs, bins): the bins within ``half_bins`` of a line in each run — at ``centre`` Hz (fixed)
+    or at ``k v / centre`` (speed-proportional, ``centre`` its wavelength)."""
+    df = float(f[1] - f[0])
+    at = k * np.asarray(speeds, float) / centre if kind == "speed_proportional" else np.full(len(speeds), centre)
+    return np.abs(f[None, :] - at[:, None]) <= half_bins * df + 1e-9
 
 
 def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_bins: int, cap: float = 3.0,
@@ -704,15 +715,16 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     ``frequency_hz``; ``params``/``effects``: the model (baseline parameter set, effects on).  A
     speed-proportional line gets a :class:`TerrainProbe` of ``probe_amplitude_m`` on ``tracks`` at the
     wavelength that puts it at the measured frequency in each simulated run; a fixed line a
-    :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per run and signal where the line
-    was seen: ``size = probe · sqrt((P_measured − P_model) / (P_probe − P_model))``, line powers over
+    :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per signal, over the runs where
+    the line was seen (a fixed line: every run, since a fixed input is in all of them):
+    ``size = probe · sqrt(Σ (P_measured − P_model) / Σ (P_probe − P_model))``, line powers over
     ``± half_width_bins`` bins, model powers the mean over ``seeds`` (common seeds with and without
     the probe).  With ``refine`` a second probe at the first estimate's size is run when the two
     differ by more than a factor 2 (the response need not be linear).
 
     Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
-    where, per_signal, probe, plugin}``: ``value`` the geometric mean over run and signal,
-    ``uncertainty_factor`` ``exp`` of the log-spread (at least 1.1)."""
+    where, per_signal, probe, plugin}``: ``value`` the geometric mean over the signals (``per_signal``
+    each one's), ``uncertainty_factor`` ``exp`` of their log-spread (at least 1.1; 2 with one signal)."""
     from drillrig.comparison.targets import WelchSummary
     from drillrig.simulation import simulate_many
 
@@ -720,7 +732,13 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         raise DrillrigError(f"estimate_input_size: a {item.kind} excess has no single frequency or wavelength to probe")
     f = np.asarray(frequency_hz, dtype=float)
     conditions = list(conditions)
-    pairs = [(i, s) for s, row in item.per_signal.items() for i, e in enumerate(row["excess_db"]) if np.isfinite(e)]
+    if item.kind == "fixed_frequency":
+        # a fixed input is in every run, seen there or not: sizing it on the runs where it was seen
+        # would pick those where the noise lifted it (a weak line's size came out 4× too large)
+        pairs = [(i, s) for s in item.per_signal for i in range(len(conditions))]
+    else:
+        pairs = [(i, s) for s, row in item.per_signal.items() for i, e in enumerate(row["excess_db"])
+                 if np.isfinite(e)]
     runs = sorted({i for i, _ in pairs})
     if not runs:
         raise DrillrigError("estimate_input_size: the line is seen in no run")
@@ -728,7 +746,8 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         raise DrillrigError(f"estimate_input_size: the line is seen in run {max(runs)}, but only {len(conditions)} "
                             f"conditions were given")
     half = half_width_bins * resolution_hz
-    line_f = {i: float(np.nanmean([item.per_signal[s]["frequency_hz"][i] for s in item.per_signal])) for i in runs}
+    line_f = {i: item.frequency_hz if item.kind == "fixed_frequency" else
+              float(np.nanmean([item.per_signal[s]["frequency_hz"][i] for s in item.per_signal])) for i in runs}
     spatial = item.kind == "speed_proportional"
     if spatial:
         mask = track_mask(tracks)
@@ -770,14 +789,25 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
             probe_f = lambda i: item.frequency_hz   # noqa: E731
         with_probe = line_powers([*effects, spec], probe_f)
         est = {}
-        for i, s in pairs:
-            excess, response = measured[i, s] - base[i, s], with_probe[i, s] - base[i, s]
+        # per signal, the line powers summed over its runs: a run whose noise took the line below the
+        # model's own counts against one that lifted it
+        for sig in sigs:
+            own = [(i, s) for i, s in pairs if s == sig]
+            excess = sum(measured[key] - base[key] for key in own)
+            response = sum(with_probe[key] - base[key] for key in own)
             if excess > 0 and response > 0:
-                est[i, s] = size * math.sqrt(excess / response)
+                est[sig] = size * math.sqrt(excess / response)
         return est
 
     size = probe_amplitude_m if spatial else probe_force_n
     est = probe(size)
+    for _ in range(2):
+        if est:
+            break
+        # a probe line much weaker than the model's own is lost in their cross term (common seeds
+        # cancel the model's power, not the cross term): ten times the probe
+        size *= 10.0
+        est = probe(size)
     if refine and est:
         first = float(np.exp(np.mean(np.log(list(est.values())))))
         if not 0.5 <= first / size <= 2.0:
@@ -790,7 +820,7 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     value = float(np.exp(np.mean(logs)))
     factor = float(max(1.1, np.exp(np.std(logs, ddof=1)) if logs.size > 1 else 2.0))
     scale, units = (1e3, "mm") if spatial else (1.0, "N")
-    per_signal = {s: [est.get((i, s), float("nan")) * scale for i in range(len(conditions))] for s in sigs}
+    per_signal = {s: est.get(s, float("nan")) * scale for s in sigs}
     if spatial:
         plugin = (f"an effect adding {value * scale:.2g} mm · sin(2π x / {item.wavelength_m:.3g} m + φ) to the "
                   f"terrain tracks ({', '.join(tracks)}) with inputs.add_height")
