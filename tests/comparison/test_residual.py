@@ -112,6 +112,51 @@ def test_the_search_on_the_runs_together_keeps_its_false_alarm_rate_over_every_w
     assert false <= 7
 
 
+def _hann_line_excess_db(amplitude, noise_psd, nperseg=400):
+    """The excess (dB) a sinusoid of ``amplitude`` on a bin makes over a flat ``noise_psd`` in a Hann
+    Welch estimate: its power ``A²/2`` over the window's noise bandwidth ``1.5 fs / nperseg``."""
+    return 10 * np.log10(1 + amplitude**2 / 2 / (1.5 * FS / nperseg) / noise_psd)
+
+
+def test_a_weak_fixed_line_below_the_single_run_floor_is_found_on_the_runs_together_at_its_frequency(rng):
+    """A 6.25 Hz sinusoid in every run, 2.6 dB over a flat continuum (analytic, Hann window) in runs of
+    120 s: below the single-run floor of 3 dB, read at one frequency over the four runs it stands out,
+    at 6.25 ± 0.1 Hz, with its excess, marked ``stacked``; without the search on the runs together it
+    is rarely found."""
+    expected_db = _hann_line_excess_db(0.11, 2 / FS)
+    assert 2.3 < expected_db < 2.9
+
+    def found(alpha_stacked, trials=30):
+        out = []
+        for _ in range(trials):
+            items = _describe(rng, [[6.25] for _ in SPEEDS_MPS], amplitude=0.11, n=12000, shaped=False,
+                              alpha_stacked=alpha_stacked)
+            out += [u for u in items if u.kind == "fixed_frequency" and abs(u.frequency_hz - 6.25) < 0.3][:1]
+        return out
+
+    together, alone = found(0.05), found(0.0)
+    assert len(together) >= 24 and len(alone) <= 6
+    assert sum(u.stacked for u in together) >= 0.6 * len(together)
+    assert np.mean([abs(u.frequency_hz - 6.25) <= 0.1 for u in together]) >= 0.9
+    assert np.median([u.excess_db for u in together]) == pytest.approx(expected_db, abs=1.0)
+
+
+def test_a_fixed_line_on_a_broad_excess_is_a_line_at_its_frequency_and_out_of_the_broadband_range(rng):
+    """A +3 dB excess over 2–4 Hz (a mistuned resonance's shoulder) with a line at 2.6 Hz on it, the
+    line about 2 dB over the shoulder in each run: the line is reported at 2.6 ± 0.1 Hz and the
+    broadband range, if any, is the shoulder's without the line (its excess about the shoulder's)."""
+    hits, shoulder = 0, []
+    trials = 20
+    for _ in range(trials):
+        items = _describe(rng, [[2.625] for _ in SPEEDS_MPS], amplitude=0.14, n=12000, shaped=False,
+                          band_gain=(2.0, 4.0, 10 ** 0.3))
+        lines = [u for u in items if u.kind == "fixed_frequency"]
+        hits += bool(lines) and abs(lines[0].frequency_hz - 2.625) <= 0.1
+        shoulder += [u.excess_db for u in items if u.kind == "broadband" and u.band_hz[0] <= 2.625 < u.band_hz[1]]
+    assert hits >= 0.8 * trials
+    assert all(e == pytest.approx(3.0, abs=0.8) for e in shoulder)
+
+
 def test_a_line_at_a_fixed_frequency_is_fixed_frequency_with_its_frequency():
     rng = np.random.default_rng(5)
     items = _describe(rng, [[7.3] for _ in SPEEDS_MPS], amplitude=0.25)
