@@ -162,8 +162,8 @@ def register(subparsers) -> None:
                    help="false-positive rate over all candidates (default 0.05)")
     p.add_argument("--max-effects", type=arg_number(lo=1, integer=True), default=2,
                    help="forward selection stops after this many (default 2)")
-    p.add_argument("--input-sizes", type=arg_number(lo=0, integer=True), default=2, metavar="N",
-                   help="size the N largest unexplained lines through the model's response (default 2; 0: none)")
+    p.add_argument("--input-sizes", type=arg_number(lo=0, integer=True), default=4, metavar="N",
+                   help="size the N largest unexplained lines through the model's response (default 4; 0: none)")
     p.add_argument("--power", type=arg_number(lo=0, integer=True), default=25, metavar="N",
                    help="null data sets (of --bootstrap) with each candidate added, for the strength these runs "
                         "find it from (default 25; 0: none)")

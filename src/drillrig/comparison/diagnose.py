@@ -16,7 +16,9 @@ simulated at fresh seeds, the summary error a log-spectral distance in dB):
 3. **Peaks across speeds and broadband excess** (:mod:`.peaks_tracking`): measured peaks followed
    from run to run (wavelength ``v/f`` or a fixed resonance, matched against machine lengths as
    hints) and the broadband excess over the calibrated model regressed on speed; what the final
-   model leaves unexplained (:mod:`.residual`), with the input size that would make its largest lines.
+   model leaves unexplained (:mod:`.residual`), with the input size that would make its largest lines,
+   and the lines the residual against the baseline *before* calibration shows that the calibration
+   took in by moving a resonance onto them (:mod:`.lines`).
 
 Model runs last as long as each run's steady window, capped at ``max_duration_s``, in every step
 alike: the calibration, the candidates' grids and the recalibrations are one fitting problem on one
@@ -86,7 +88,7 @@ class Settings(AnalysisSettings, SelectionSettings):
     calibrate_params: tuple[str, ...] | None = None   # None: every parameter with a prior
     ground_speed: bool = True             # estimate each run's ground-speed factor and use those that differ from 1
     ground_speed_prior_sd: float = 0.075  # the set speed believed within about ±15 % (2 sd) of the true one
-    estimate_inputs: int = 2              # size the largest unexplained lines through the model (0: none)
+    estimate_inputs: int = 4              # size the largest unexplained lines through the model (0: none)
     workers: int | None = None
     peak_prominence_db: float = 6.0
     wavelength_tolerance: float = 0.1
@@ -629,30 +631,44 @@ def check_ground_speed(set_fit, scaled_fit) -> dict:
 
 
 def describe_unexplained(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
-                         s: Settings, gsf: dict | None, params, effects, workers) -> list[dict]:
+                         s: Settings, gsf: dict | None, params, effects, workers, before=None) -> list[dict]:
     """What the final model (calibrated, selected effects on) leaves unexplained (:mod:`.residual`), and
-    the size of the input that would make the largest lines (``s.estimate_inputs`` of them)."""
-    from drillrig.comparison import residual
+    the size of the input that would make the largest lines (``s.estimate_inputs`` of them: a fixed
+    line's force at the body whose signal shows it, :func:`.lines.force_point`).  ``before``:
+    ``(model_psd_full, params, effects)`` of the baseline before calibration, whose residual gives
+    the lines the calibration took in (:func:`.lines.swallowed_by_calibration`; sized against it)."""
+    from drillrig.comparison import lines, residual
 
     f = target.frequency_hz_full
     measured_db = _to_db_dict(np.log(np.maximum(target.measured_psd_full, 1e-300)), target.signals)
-    model_db = _to_db_dict(np.log(np.maximum(model_psd_full, 1e-300)), target.signals)
     s0 = target.runs[0].spectrum
-    items = residual.describe_residual(
-        f, measured_db, model_db, _sigma_db(target, mu)[:, None], [r.speed_mps for r in target.runs], lengths_m,
-        signals=target.signals, band_hz=s.band_of_interest_hz, resolution_hz=s0.resolution_hz, window=s0.window,
-        ground_speed_factor=gsf["value"] if gsf and gsf["used"] else None)   # the runs' mean factor
-    sized = 0
-    for item in items:
-        if sized >= s.estimate_inputs or item.kind not in ("speed_proportional", "fixed_frequency"):
+
+    def describe(psd_full):
+        model_db = _to_db_dict(np.log(np.maximum(psd_full, 1e-300)), target.signals)
+        return model_db, residual.describe_residual(
+            f, measured_db, model_db, _sigma_db(target, mu)[:, None], [r.speed_mps for r in target.runs], lengths_m,
+            signals=target.signals, band_hz=s.band_of_interest_hz, resolution_hz=s0.resolution_hz, window=s0.window,
+            ground_speed_factor=gsf["value"] if gsf and gsf["used"] else None)   # the runs' mean factor
+
+    model_db, items = describe(model_psd_full)
+    if before is not None:
+        before_db, before_items = describe(before[0])
+        items = lines.swallowed_by_calibration(f, before_db, model_db, before_items, items)
+    found = [u for u in items if u.kind != "broadband"]
+    for n, item in enumerate(sorted(found, key=lambda u: -u.excess_db)):
+        if n >= s.estimate_inputs:
+            item.input_estimate = {"skipped": f"the {s.estimate_inputs} largest lines are sized (estimate_inputs)"
+                                   if s.estimate_inputs else "no line is sized (estimate_inputs = 0)"}
             continue
+        against_before = item.swallowed_by_calibration and not item.swallowed_by_calibration["seen_after"]
+        p, e = (before[1], before[2]) if against_before else (params, effects)
         try:
-            residual.estimate_input_size(item, target.conditions(), f, measured_db, params=params, effects=effects,
-                                         seeds=s.seeds[:1], resolution_hz=s0.resolution_hz, overlap=s0.overlap,
-                                         window=s0.window, workers=workers)
-            sized += 1
-        except DrillrigError as e:
-            item.input_estimate = {"failed": str(e)}
+            residual.estimate_input_size(item, target.conditions(), f, measured_db, params=p, effects=e,
+                                         seeds=s.seeds[:1], force_point=lines.force_point(item.signals),
+                                         resolution_hz=s0.resolution_hz, overlap=s0.overlap, window=s0.window,
+                                         workers=workers)
+        except DrillrigError as err:
+            item.input_estimate = {"failed": str(err)}
     return [{**item.to_json(), "text": item.sentence()} for item in items]
 
 
@@ -756,6 +772,15 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         cal = fit(problem.problem, options, progress) if calibration is None else \
             given_calibration(problem.problem, options, progress)
         t_cal = time.perf_counter() - t0
+        before = None
+        if calibration is None and cal.keys:    # the baseline before calibration, for the lines it took in
+            start_point = problem.problem.point(np.asarray(cal.start_z))
+            (start_model,) = problem.problem.summaries([start_point], desc="model before calibration")
+            if not isinstance(start_model, Failure):
+                before = (target.ensemble_mean(start_model, band=False),
+                          problem.problem.base.with_overrides(dict(start_point.overrides)) if start_point.overrides
+                          else problem.problem.base,
+                          start_point.effect_list())
         sel = select_effects(problem, cal, cands, progress)
         # the final model: the last calibration, every selected effect on at its jointly fitted value
         final_point = sel.problem.problem.point(np.asarray(sel.final.z))
@@ -771,7 +796,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     final_base = sel.problem.problem.base
     final_params = final_base.with_overrides(dict(final_point.overrides)) if final_point.overrides else final_base
     unexplained = describe_unexplained(target, target.ensemble_mean(final, band=False), mu, lengths, s, gsf,
-                                       final_params, final_point.effect_list(), s.workers)
+                                       final_params, final_point.effect_list(), s.workers, before)
     timing["unexplained_s"] = time.perf_counter() - t_unexplained
     det0 = details[0]
     f = target.frequency_hz
