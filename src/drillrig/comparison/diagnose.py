@@ -392,6 +392,8 @@ class Diagnosis:
         out += [_strength_sentence(c) for c in self.selected if c.strength_spread]
         out += _relief_sentences(r0, self.selected)
         out += _power_sentences(r0, self.selected)
+        # a line the calibration took in is a finding about the calibration, not only a residual
+        out += [u["text"] for u in self.unexplained if u.get("swallowed_by_calibration")]
         return out
 
     def table(self) -> str:
