@@ -115,3 +115,26 @@ def test_a_force_on_the_boom_beside_its_resonance_is_a_fixed_line_with_its_frequ
     est = estimate_input_size(u, [Conditions(v, 5500.0, 25.0, 24.0) for v in SPEEDS_MPS], f, meas, seeds=(0,),
                               force_point=lines.force_point(u.signals))
     assert BOOM_FORCE_N / 1.5 < est["value"] < BOOM_FORCE_N * 1.5, est
+
+
+@pytest.mark.slow
+def test_diagnose_leaves_the_force_unclaimed_and_reports_its_frequency_and_force(tmp_path):
+    """End to end: field-like runs with the boom force, a calibration free to move the boom's mass
+    (the resonance it could pull onto the line); no library effect is claimed, and the line is in
+    diagnose's JSON with its frequency within 5 % and its force within a factor 1.5 — said as taken
+    in by the calibration when the calibration moved the resonance onto it."""
+    from drillrig.comparison.diagnose import diagnose
+    from drillrig.datasets.hidden import HiddenDataset, write_hidden_dataset
+
+    spec = HiddenDataset("boom_force", "power_plugins:BoomVibration", {"frequency_hz": LINE_HZ,
+                                                                        "force_n": BOOM_FORCE_N}, first_seed=9800)
+    runs = write_hidden_dataset(tmp_path, spec, steady_s=16.0)
+    d = diagnose(runs, ["residue_clumps"], seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20,
+                 power_replicates=0, max_effects=1, workers=2, progress=False, calibrate_params=("masses.boom_kg",))
+    assert not d.selected, d.table()
+    rows = [u for u in d.to_json()["unexplained"]
+            if u["kind"] == "fixed_frequency" and abs(u["frequency_hz"] / LINE_HZ - 1) <= 0.05]
+    assert rows, d.table()
+    est = rows[0]["input_estimate"]
+    assert est["units"] == "N" and BOOM_FORCE_N / 1.5 < est["value"] < BOOM_FORCE_N * 1.5, rows[0]["text"]
+    assert all(u["text"] in d.sentences() for u in rows if u["swallowed_by_calibration"])

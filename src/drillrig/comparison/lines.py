@@ -107,10 +107,13 @@ def swallowed_by_calibration(frequency_hz, before_db: Mapping[str, np.ndarray], 
         _, s, fb, fa = best
         info = {"signal": s, "resonance_before_hz": fb, "resonance_after_hz": fa, "model_rose_db": rose,
                 "line_hz": line.frequency_hz, "excess_before_db": line.excess_db, "seen_after": after is not None}
+        # a fixed line's hint beside a resonance ("a mistuned baseline?") is what the calibration acted
+        # on; a moving line's machine-length hint still holds
         if after is None:
-            out.append(replace(line, swallowed_by_calibration=info, hint="", input_estimate=None))
-        else:
-            after.swallowed_by_calibration = info
+            after = replace(line, input_estimate=None)
+            out.append(after)
+        after.swallowed_by_calibration = info
+        if after.kind == "fixed_frequency":
             after.hint = ""
         for u in out:
             if u.kind == "broadband" and u.band_hz[0] <= line.frequency_hz < u.band_hz[1]:
