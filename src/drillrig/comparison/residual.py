@@ -717,14 +717,16 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     wavelength that puts it at the measured frequency in each simulated run; a fixed line a
     :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per signal, over the runs where
     the line was seen (a fixed line: every run, since a fixed input is in all of them):
-    ``size = probe · sqrt(Σ (P_measured − P_model) / Σ (P_probe − P_model))``, line powers over
+    ``size = probe · sqrt(Σ (P_measured − g P_model) / Σ (P_probe − P_model))``, line powers over
     ``± half_width_bins`` bins, model powers the mean over ``seeds`` (common seeds with and without
-    the probe).  With ``refine`` a second probe at the first estimate's size is run when the two
+    the probe), ``g`` the median measured/model PSD ratio 3–8 bins either side of the line (the
+    model's misfit of the continuum there, which is no part of the line).  With ``refine`` a second probe at the first estimate's size is run when the two
     differ by more than a factor 2 (the response need not be linear).
 
     Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
     where, per_signal, probe, plugin}``: ``value`` the geometric mean over the signals (``per_signal``
-    each one's), ``uncertainty_factor`` ``exp`` of their log-spread (at least 1.1; 2 with one signal)."""
+    each one's), each weighted by the runs that show the line in it, ``uncertainty_factor`` ``exp`` of
+    their weighted log-spread (at least 1.1; 2 with one signal)."""
     from drillrig.comparison.targets import WelchSummary
     from drillrig.simulation import simulate_many
 
@@ -764,20 +766,24 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     # the workers reduce each simulation to its Welch PSDs of the line's signals
     welch = WelchSummary(tuple(sigs), resolution_hz, overlap, window, slice(0, f.size))
 
-    def line_powers(effects_on, probe_f=None):
-        """{(run, signal): mean over seeds of the line power} of the model with ``effects_on``."""
+    def mean_psds(effects_on):
+        """{(run, signal): mean over seeds of the PSD} of the model with ``effects_on``."""
         psds = simulate_many(conds, workers=workers, params=params, effects=effects_on, transform=welch)
-        out = {}
-        for n, i in enumerate(runs):
-            for k, s in enumerate(sigs):
-                out[i, s] = float(np.mean([line_power(f, p[k], line_f[i] if probe_f is None else probe_f(i), half)
-                                           for p in psds[n * len(seeds):(n + 1) * len(seeds)]]))
-        return out
+        return {(i, s): np.mean([p[k] for p in psds[n * len(seeds):(n + 1) * len(seeds)]], axis=0)
+                for n, i in enumerate(runs) for k, s in enumerate(sigs)}
 
     conds = [replace(conditions[i], seed=int(sd), run_id=f"probe_r{i}_s{sd}") for i in runs for sd in seeds]
-    base = line_powers(list(effects))
-    measured = {(i, s): line_power(f, metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size]), line_f[i], half)
-                for i, s in pairs}
+    base_psd = mean_psds(list(effects))
+    df = float(f[1] - f[0])
+    measured, base, level = {}, {}, {}
+    for i, s in pairs:
+        meas_psd = metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size])
+        measured[i, s] = line_power(f, meas_psd, line_f[i], half)
+        base[i, s] = line_power(f, base_psd[i, s], line_f[i], half)
+        # the model's misfit of the continuum beside the line (a calibration's shoulder) is not the
+        # line: the model's line power is taken at the measured/model level 3-8 bins either side
+        side = (np.abs(f - line_f[i]) >= 3 * df) & (np.abs(f - line_f[i]) <= 8 * df)
+        level[i, s] = float(np.median(meas_psd[side] / base_psd[i, s][side]))
 
     def probe(size):
         if spatial:
@@ -787,14 +793,14 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
             spec = (f"{__name__}:ForceProbe", {"frequency_hz": item.frequency_hz, "force_n": size,
                                                "point": FORCE_POINTS.index(force_point)})
             probe_f = lambda i: item.frequency_hz   # noqa: E731
-        with_probe = line_powers([*effects, spec], probe_f)
+        with_probe = mean_psds([*effects, spec])
         est = {}
         # per signal, the line powers summed over its runs: a run whose noise took the line below the
         # model's own counts against one that lifted it
         for sig in sigs:
             own = [(i, s) for i, s in pairs if s == sig]
-            excess = sum(measured[key] - base[key] for key in own)
-            response = sum(with_probe[key] - base[key] for key in own)
+            excess = sum(measured[key] - level[key] * base[key] for key in own)
+            response = sum(line_power(f, with_probe[key] - base_psd[key], probe_f(key[0]), half) for key in own)
             if excess > 0 and response > 0:
                 est[sig] = size * math.sqrt(excess / response)
         return est
@@ -816,9 +822,13 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     if not est:
         raise DrillrigError("estimate_input_size: the probe produced no line where the excess is, or there is no "
                             "excess over the model's own line power")
+    # each signal weighs by the runs that show the line in it: one that shows it once sizes it on
+    # the others' noise as much as on the line
     logs = np.log(list(est.values()))
-    value = float(np.exp(np.mean(logs)))
-    factor = float(max(1.1, np.exp(np.std(logs, ddof=1)) if logs.size > 1 else 2.0))
+    w = np.array([max(1, int(np.isfinite(item.per_signal[sig]["excess_db"]).sum())) for sig in est], dtype=float)
+    value = float(np.exp(np.average(logs, weights=w)))
+    spread = np.sqrt(np.average((logs - np.log(value)) ** 2, weights=w) * logs.size / max(logs.size - 1, 1))
+    factor = float(max(1.1, np.exp(spread)) if logs.size > 1 else 2.0)
     scale, units = (1e3, "mm") if spatial else (1.0, "N")
     per_signal = {s: est.get(s, float("nan")) * scale for s in sigs}
     if spatial:
