@@ -719,6 +719,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         baseline's null, the effects selected, what remains unexplained and the ground-speed
         factor; ``to_json()`` and ``report()``.
     """
+    from drillrig.comparison import lines
     from drillrig.simulation.parameters import Parameters
     from drillrig.simulation.priors import select_priors
 
@@ -774,15 +775,8 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         cal = fit(problem.problem, options, progress) if calibration is None else \
             given_calibration(problem.problem, options, progress)
         t_cal = time.perf_counter() - t0
-        before = None
-        if calibration is None and cal.keys:    # the baseline before calibration, for the lines it took in
-            start_point = problem.problem.point(np.asarray(cal.start_z))
-            (start_model,) = problem.problem.summaries([start_point], desc="model before calibration")
-            if not isinstance(start_model, Failure):
-                before = (target.ensemble_mean(start_model, band=False),
-                          problem.problem.base.with_overrides(dict(start_point.overrides)) if start_point.overrides
-                          else problem.problem.base,
-                          start_point.effect_list())
+        # the baseline before calibration, for the lines the calibration took in
+        before = lines.baseline_before(problem.problem, cal, target) if calibration is None else None
         sel = select_effects(problem, cal, cands, progress)
         # the final model: the last calibration, every selected effect on at its jointly fitted value
         final_point = sel.problem.problem.point(np.asarray(sel.final.z))

@@ -13,6 +13,7 @@ after calibration still shows, or added from the residual before (its size then 
 the model before calibration, whose response does not already make part of it).  A broadband
 range after calibration that holds such a line says so in its hint.
 
+:func:`baseline_before` is that model (the calibration's start, on its own model runs);
 :func:`force_point` names the body a fixed line's force is probed at (:class:`~.residual.ForceProbe`).
 """
 from __future__ import annotations
@@ -25,6 +26,22 @@ import numpy as np
 from drillrig.comparison import metrics
 from drillrig.comparison.ground_speed import peak_frequency
 from drillrig.comparison.residual import Unexplained
+
+
+def baseline_before(problem, calibration, target) -> tuple | None:
+    """``(model PSD from 0 Hz (runs, signals, bins), parameters, effects)`` of the baseline
+    ``calibration`` started from, on the fitting ``problem`` (:class:`~.calibrate.FitProblem`) and
+    its ``target``; None when nothing was calibrated or that model failed."""
+    from drillrig.comparison.engine import Failure
+
+    if not calibration.keys:
+        return None
+    point = problem.point(np.asarray(calibration.start_z))
+    (summaries,) = problem.summaries([point], desc="model before calibration")
+    if isinstance(summaries, Failure):
+        return None
+    params = problem.base.with_overrides(dict(point.overrides)) if point.overrides else problem.base
+    return target.ensemble_mean(summaries, band=False), params, point.effect_list()
 
 
 def force_point(signals: Sequence[str]) -> str:
