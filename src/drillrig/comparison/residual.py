@@ -261,16 +261,12 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
             # prominence within ±line_half_width_hz: a line stands out of its neighbourhood (not a plateau's top)
             idx, props = find_peaks(d, prominence=min_line_db, wlen=2 * int(round(line_half_width_hz / df)) + 1)
             meas_max = set(find_peaks(meas[s][i])[0].tolist())
-            p_meas, p_model = metrics.from_db(meas[s][i]), metrics.from_db(model[s][i])
             for j, prom in zip(idx, props["prominences"]):
                 if not in_band[j] or prom < z_line * sd[j] or d[j] < max(min_line_db, z_line * sd[j]):
                     continue
                 if not meas_max & {j - 1, j, j + 1}:
                     continue    # no line in the measurement: the model has a notch there
-                # locate the line on the excess power, so the model's slope does not pull it (its dB
-                # scatter grows where the model's power is most of the measured)
-                excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
-                pk = peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
+                pk = _locate(f, meas[s][i], model[s][i], j, sd, r)
                 peaks[s][i].append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, float(d[j]), float(d[j] / sd[j]), j))
     groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
                           frequency_tolerance_hz, min_runs)
@@ -397,6 +393,15 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     return lines + sorted(broadband, key=lambda u: -u.excess_db)
 
 
+def _locate(f, meas_db, model_db, j: int, sd, r):
+    """Sub-bin frequency of the line at bin ``j`` of one run's residual, on the excess power, so the
+    model's slope does not pull it (its dB scatter grows where the model's power is most of the
+    measured)."""
+    p_meas, p_model = metrics.from_db(meas_db), metrics.from_db(model_db)
+    excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
+    return peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
+
+
 def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelength_tolerance,
                       frequency_tolerance_hz, alpha, min_runs, min_db, one_speed):
     """The weak lines of :func:`_stacked_lines` as ``(kind, [_Peak, …])`` groups (located as the
@@ -417,9 +422,7 @@ def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelen
                                         excluded, alpha, min_runs, min_db):
         located = []
         for s, i, j, e, z in members:
-            p_meas, p_model = metrics.from_db(meas[s][i]), metrics.from_db(model[s][i])
-            excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
-            pk = peak_frequency(f, metrics.to_db(excess), j, sd[s][i], r, background=p_model)
+            pk = _locate(f, meas[s][i], model[s][i], j, sd[s][i], r)
             located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
         out.append((kind, located))
     return out
