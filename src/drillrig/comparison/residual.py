@@ -723,8 +723,10 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     ``size = probe · sqrt(Σ (P_measured − g P_model) / Σ (P_probe − P_model))``, line powers over
     ``± half_width_bins`` bins, model powers the mean over ``seeds`` (common seeds with and without
     the probe), ``g`` the median measured/model PSD ratio 3–8 bins either side of the line (the
-    model's misfit of the continuum there, which is no part of the line).  With ``refine`` a second probe at the first estimate's size is run when the two
-    differ by more than a factor 2 (the response need not be linear).
+    model's misfit of the continuum there, which is no part of the line).  A probe that makes no
+    line over the model's own is tried ten and a hundred times stronger; with ``refine`` a second
+    probe at the first estimate's size is run when the two differ by more than a factor 2 (the
+    response need not be linear).
 
     Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
     where, per_signal, probe, plugin}``: ``value`` the geometric mean over the signals (``per_signal``
