@@ -298,9 +298,11 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
                            frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
                            per_signal=per_signal, stacked=stacked)
-        # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards:
-        # such members locate the line only when there are no others
-        located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)] or members
+        # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards, and
+        # an estimate more than a bin from its own residual peak was pulled there (by a resonance
+        # the model has at another level): such members locate the line only when there are no others
+        located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)
+                   and abs(p.frequency_hz - f[p.index]) <= df] or members
         if kind == "speed_proportional":
             lam = [k * speeds[p.run] / p.frequency_hz for p in located]
             lam_u = [lv * p.uncertainty_hz / p.frequency_hz for lv, p in zip(lam, located)]
@@ -534,7 +536,7 @@ def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Map
     threshold = float(np.quantile(null_max, 1 - alpha))
     found = []
     taken = {g.kind: list(known.get(g.kind, [])) for g in searches}
-    used: set[tuple[str, int, int]] = set()
+    used: set[tuple[int, int]] = set()
     options = []
     for g in searches:
         by_signal = {s: stacked_line_statistic(d[s], sd[s], f, g.run_frequencies_hz, w, excluded=excluded[s])
@@ -542,10 +544,12 @@ def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Map
         # the mean excess over the runs with the line in the band (NaN elsewhere)
         passes = {s: (st[4] >= min_runs) & (st[0] > threshold)
                   & (np.nansum(st[2], axis=-1) / np.maximum(st[4], 1) >= min_db) for s, st in by_signal.items()}
-        for s, (Z, *_) in by_signal.items():
+        for s, (Z, _, _, _, n) in by_signal.items():
             for i in np.flatnonzero(passes[s]):
-                options.append((float(Z[i]), g, i, by_signal, passes))
-    for _, g, i, by_signal, passes in sorted(options, key=lambda o: -o[0]):
+                options.append(((int(n[i]), float(Z[i])), g, i, by_signal, passes))
+    # the line seen in the most runs first (then the largest Z), as the single runs' lines are
+    # grouped: where a line of one kind crosses the other kind's keys, it is seen in fewer runs there
+    for _, g, i, by_signal, passes in sorted(options, key=lambda o: o[0], reverse=True):
         if len(found) >= max_lines:
             break
         if any(g.near(g.key[i], t) for t in taken[g.kind]):
@@ -555,15 +559,19 @@ def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Map
             if not passes[s][i]:
                 continue
             _, z, excess, j, _ = by_signal[s]
-            # a run's bin is one line's: neighbouring keys snap to the same bins (the nearest three)
+            # a run's bin is one line's, in every signal: neighbouring keys snap to the same bins (the
+            # nearest three), and a line of one kind crosses the other kind's keys
             members += [(s, run, int(j[i, run]), float(excess[i, run]), float(z[i, run])) for run in range(n_runs)
                         if np.isfinite(g.run_frequencies_hz[i, run]) and excess[i, run] > 0
-                        and not any((s, run, int(j[i, run]) + o) in used for o in (-1, 0, 1))]
+                        and not any((run, int(j[i, run]) + o) in used for o in (-1, 0, 1))]
         if len({m[1] for m in members}) < min_runs:
             continue
         found.append((g.kind, members))
         taken[g.kind].append(float(g.key[i]))
-        used.update((s, run, jj) for s, run, jj, _, _ in members)
+        # the line is where it is in every run, seen there or not
+        used.update((run, jj) for _, run, jj, _, _ in members)
+        used.update((run, int(round((fr - f[0]) / df))) for run, fr in enumerate(g.run_frequencies_hz[i])
+                    if np.isfinite(fr))
     return found
 
 
