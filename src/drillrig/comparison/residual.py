@@ -28,8 +28,14 @@ over runs at several speeds and describes what is left:
   ``1 − alpha_stacked`` quantile of the largest ``Z`` over the whole search on Gaussian noise of
   the same per-bin sd and bin correlation (Monte Carlo), so the look-elsewhere effect is in it;
   the dB scatter of a χ² estimate has a lighter upper tail than the Gaussian, which makes the
-  threshold a little conservative.  Such a line is marked ``stacked``.
-* **broadband excess** — 1 Hz bands (line bins left out) whose mean residual exceeds
+  threshold a little conservative.  Such a line is marked ``stacked``.  The same statistic reads
+  every run at one *fixed* frequency (on a half-bin grid), so a force at a fixed frequency that
+  is weak in each run, or sits on a resonance's shoulder where no single run shows a local maximum
+  of its own, is a line with its frequency (located to a fraction of a bin, as above) rather than
+  part of a broadband excess.  One threshold covers both grids and every signal (the null's largest
+  ``Z`` over all of them), so the two searches together keep ``alpha_stacked``; a line is in every
+  signal that passes at its key, their estimates combined per run as correlated.
+* **broadband excess** — 1 Hz bands (the bins of every line found, weak ones too, left out) whose mean residual exceeds
   ``min_broadband_db`` and ``z_broadband`` times its standard error (bin correlation included)
   in at least ``min_runs`` runs, merged into frequency ranges; with three or more speeds the
   trend with speed is reported (growing: impulsive inputs).
@@ -87,7 +93,9 @@ class Unexplained:
     its runs (``run_frequencies_hz`` per run, NaN where unseen); a broadband range's centre
     (``band_hz`` its edges).  ``excess_db``: the largest over ``signals`` of the median excess over
     runs; ``per_signal[signal]``: ``excess_db``, ``z`` and ``frequency_hz`` per run (NaN where not
-    seen).  ``input_estimate``: filled by :func:`estimate_input_size`.
+    seen).  ``input_estimate``: filled by :func:`estimate_input_size` (or ``{"failed"|"skipped": why}``);
+    ``swallowed_by_calibration``: the resonance a calibration moved towards the line
+    (:func:`drillrig.comparison.lines.swallowed_by_calibration`).
     """
 
     kind: str
@@ -106,6 +114,7 @@ class Unexplained:
     input_estimate: dict | None = None
     stacked: bool = False       # found on the runs together, below the single-run floor in each
     one_speed: bool = False     # every run at one speed: fixed or moving with speed cannot be told
+    swallowed_by_calibration: dict | None = None
 
     def sentence(self) -> str:
         sig = ", ".join(self.signals)
@@ -123,13 +132,23 @@ class Unexplained:
             what = f"broadband excess over {self.band_hz[0]:g}–{self.band_hz[1]:g} Hz"
             if np.isfinite(self.slope_db_per_mps):
                 what += f" ({self.slope_db_per_mps:+.1f} dB per m/s)"
-        out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above the model in {sig}"
+        sw = self.swallowed_by_calibration
+        model = "the model before calibration" if sw and not sw["seen_after"] else "the model"
+        out = f"unexplained: {what}, up to {self.excess_db:.1f} dB above {model} in {sig}"
         if self.stacked:
             out += " (weak: seen on the runs together, not in any run alone)"
-        if self.input_estimate:
-            e = self.input_estimate
+        if sw:
+            out += (f"; the calibration moved the model's resonance in {sw['signal']} from "
+                    f"{sw['resonance_before_hz']:.2f} to {sw['resonance_after_hz']:.2f} Hz towards this line (the "
+                    f"model rose {sw['model_rose_db']:.1f} dB at it), so the calibration took in part of an input "
+                    f"outside the library" + ("" if sw["seen_after"] else ", and the calibrated model's residual "
+                                                                          "no longer shows it as a line"))
+        e = self.input_estimate
+        if e and "value" in e:
             out += (f"; as {e['quantity']} about {e['value']:.3g} {e['units']} (within a factor "
                     f"{e['uncertainty_factor']:.2g}, {e['where']})")
+        elif e:
+            out += f"; not sized: {e.get('failed') or e.get('skipped')}"
         return out + (f" — hint: {self.hint}" if self.hint else "")
 
     def to_json(self) -> dict:
@@ -241,25 +260,22 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
             # prominence within ±line_half_width_hz: a line stands out of its neighbourhood (not a plateau's top)
             idx, props = find_peaks(d, prominence=min_line_db, wlen=2 * int(round(line_half_width_hz / df)) + 1)
             meas_max = set(find_peaks(meas[s][i])[0].tolist())
-            p_meas, p_model = metrics.from_db(meas[s][i]), metrics.from_db(model[s][i])
             for j, prom in zip(idx, props["prominences"]):
                 if not in_band[j] or prom < z_line * sd[j] or d[j] < max(min_line_db, z_line * sd[j]):
                     continue
                 if not meas_max & {j - 1, j, j + 1}:
                     continue    # no line in the measurement: the model has a notch there
-                # locate the line on the excess power, so the model's slope does not pull it (its dB
-                # scatter grows where the model's power is most of the measured)
-                excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
-                pk = peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
+                pk = _locate(f, meas[s][i], model[s][i], j, sd, r)
                 peaks[s][i].append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, float(d[j]), float(d[j] / sd[j]), j))
     groups = _group_lines([p for s in sigs for run in peaks[s] for p in run], speeds, k, wavelength_tolerance,
                           frequency_tolerance_hz, min_runs)
     stacked_groups = []
     one_speed = len(set(speeds.tolist())) < 2
-    if alpha_stacked > 0 and not one_speed:
+    if alpha_stacked > 0:
         sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
         stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
-                                           wavelength_tolerance, alpha_stacked, min_runs, min_stacked_db)
+                                           wavelength_tolerance, frequency_tolerance_hz, alpha_stacked, min_runs,
+                                           min_stacked_db, one_speed)
     resonances = None
     out = []
     for (kind, members), stacked in [(g, False) for g in groups] + [(g, True) for g in stacked_groups]:
@@ -281,9 +297,11 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         item = Unexplained(kind=kind, signals=tuple(per_signal), excess_db=excess,
                            frequency_hz=float(np.nanmedian(run_f)), runs=tuple(runs), run_frequencies_hz=tuple(run_f),
                            per_signal=per_signal, stacked=stacked)
-        # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards:
-        # such members locate the line only when there are no others
-        located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)] or members
+        # within 4 resolution bins of 0 Hz the Welch segments' mean removal skews a peak upwards, and
+        # an estimate more than a bin from its own residual peak was pulled there (by a resonance
+        # the model has at another level): such members locate the line only when there are no others
+        located = [p for p in members if p.frequency_hz >= 4 * (resolution_hz or df)
+                   and abs(p.frequency_hz - f[p.index]) <= df] or members
         if kind == "speed_proportional":
             lam = [k * speeds[p.run] / p.frequency_hz for p in located]
             lam_u = [lv * p.uncertainty_hz / p.frequency_hz for lv, p in zip(lam, located)]
@@ -309,12 +327,13 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         out.append(item)
 
     # -- broadband --------------------------------------------------------------------------
-    line_bins = {s: [set() for _ in speeds] for s in sigs}
+    # a line is left out where it is in every run and signal, seen there or not (a fixed line on a
+    # resonance's shoulder is not a local maximum in every run, and would make a broadband excess there)
+    on_lines = np.zeros((speeds.size, f.size), bool)
     for item in out:
-        for s, row in item.per_signal.items():
-            for i, fr in enumerate(row["frequency_hz"]):
-                if np.isfinite(fr):
-                    line_bins[s][i].update(np.flatnonzero(np.abs(f - fr) <= 3 * df).tolist())
+        key = item.wavelength_m if item.kind == "speed_proportional" else item.frequency_hz
+        on_lines |= _line_bins(f, speeds, k, item.kind, key)
+    line_bins = [set(np.flatnonzero(row).tolist()) for row in on_lines]
     bands = metrics.band_edges(band_hz, 1.0)
     masks = metrics.band_masks(f, bands)
     ranges = []   # (signal, lo, hi, per-run mean excess, per-run z)
@@ -325,7 +344,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
             d = meas[s][i] - model[s][i]
             for b, m in enumerate(masks):
                 sel = np.flatnonzero(m)
-                sel = np.array([j for j in sel if j not in line_bins[s][i]], dtype=int)
+                sel = np.array([j for j in sel if j not in line_bins[i]], dtype=int)
                 if sel.size == 0:
                     continue
                 C = metrics._correlation_matrix(sel.size, r) if np.all(np.diff(sel) == 1) else np.eye(sel.size)
@@ -338,7 +357,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         for start, stop, _ in metrics.merge_runs((count >= min_runs).astype(int)):
             lo, hi = bands[start][0], bands[stop - 1][1]
             sel = np.flatnonzero(np.any(masks[start:stop], axis=0))
-            per_run = [float(np.mean([meas[s][i][j] - model[s][i][j] for j in sel if j not in line_bins[s][i]] or
+            per_run = [float(np.mean([meas[s][i][j] - model[s][i][j] for j in sel if j not in line_bins[i]] or
                                      [np.nan])) for i in range(speeds.size)]
             zs = [float(max(row[np.isfinite(row)], default=np.nan)) for row in zval[:, start:stop]]
             ranges.append((s, lo, hi, per_run, zs))
@@ -375,26 +394,47 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     return lines + sorted(broadband, key=lambda u: -u.excess_db)
 
 
-def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, tolerance, alpha, min_runs, min_db):
-    """The weak lines of :func:`_stacked_lines` as groups of :class:`_Peak` (located as the single-run
-    lines are), away from the lines ``groups`` the single runs found."""
-    known = [float(np.median([k * speeds[p.run] / p.frequency_hz for p in m])) for kind, m in groups
-             if kind == "speed_proportional"]
-    excluded = {s: np.zeros(v.shape, bool) for s, v in meas.items()}
-    for _, m in groups:
-        for p in m:
-            excluded[p.signal][p.run, max(p.index - 3, 0):p.index + 4] = True
+def _locate(f, meas_db, model_db, j: int, sd, r):
+    """Sub-bin frequency of the line at bin ``j`` of one run's residual, on the excess power, so the
+    model's slope does not pull it (its dB scatter grows where the model's power is most of the
+    measured)."""
+    p_meas, p_model = metrics.from_db(meas_db), metrics.from_db(model_db)
+    excess = np.maximum(p_meas - p_model, p_meas * 1e-3)
+    return peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
+
+
+def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelength_tolerance,
+                      frequency_tolerance_hz, alpha, min_runs, min_db, one_speed):
+    """The weak lines of :func:`_stacked_lines` as ``(kind, [_Peak, …])`` groups (located as the
+    single-run lines are), away from the lines ``groups`` the single runs found."""
+    centres = [(kind, float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional"
+                                       else p.frequency_hz for p in m]))) for kind, m in groups]
+    known = {kind: [c for kd, c in centres if kd == kind] for kind in ("speed_proportional", "fixed_frequency")}
+    # a found line is where it is in every run and signal, seen there or not: no weak line of the
+    # other kind may be made of its bins
+    on_lines = np.zeros((speeds.size, f.size), bool)
+    for kind, centre in centres:
+        on_lines |= _line_bins(f, speeds, k, kind, centre)
+    excluded = {s: on_lines for s in meas}
+    searches = [] if one_speed else [_wavelength_search(f, speeds, k, band_hz, wavelength_tolerance)]
+    searches.append(_frequency_search(f, speeds.size, band_hz, frequency_tolerance_hz))
     out = []
-    for s, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, speeds, k, band_hz, r, known,
-                                     excluded, tolerance, alpha, min_runs, min_db):
-        p_meas, p_model = metrics.from_db(meas[s]), metrics.from_db(model[s])
+    for kind, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, band_hz, r, searches, known,
+                                        excluded, alpha, min_runs, min_db):
         located = []
-        for i, j, e, z in members:
-            excess = np.maximum(p_meas[i] - p_model[i], p_meas[i] * 1e-3)
-            pk = peak_frequency(f, metrics.to_db(excess), j, sd[s][i], r, background=p_model[i])
+        for s, i, j, e, z in members:
+            pk = _locate(f, meas[s][i], model[s][i], j, sd[s][i], r)
             located.append(_Peak(s, i, pk.frequency_hz, pk.uncertainty_hz, e, z, j))
-        out.append(("speed_proportional", located))
+        out.append((kind, located))
     return out
+
+
+def _line_bins(f, speeds, k: float, kind: str, centre: float, half_bins: int = 3) -> np.ndarray:
+    """(runs, bins): the bins within ``half_bins`` of a line in each run — at ``centre`` Hz (fixed)
+    or at ``k v / centre`` (speed-proportional, ``centre`` its wavelength)."""
+    df = float(f[1] - f[0])
+    at = k * np.asarray(speeds, float) / centre if kind == "speed_proportional" else np.full(len(speeds), centre)
+    return np.abs(f[None, :] - at[:, None]) <= half_bins * df + 1e-9
 
 
 def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_bins: int, cap: float = 3.0,
@@ -433,51 +473,104 @@ def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_b
     return Z, z, np.where(valid, excess, np.nan), j + near[best], n
 
 
-def _stacked_lines(f, d, sd, speeds, k, band_hz, r, known_wavelengths, excluded, tolerance, alpha, min_runs,
-                   min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
-    """Weak speed-proportional lines found on the runs together (module docstring): a list of
-    ``(signal, [(run, bin, excess_db, z), …])``, largest ``Z`` first, none within
-    ``tolerance`` of ``known_wavelengths`` (the lines the single runs found) or of each other, nor on
-    the ``excluded`` bins ({signal: (runs, bins)}, the single runs' lines)."""
+@dataclass(frozen=True)
+class _Search:
+    """One grid of the search on the runs together: ``key`` (a wavelength, m, or a frequency, Hz)
+    per row, ``run_frequencies_hz`` (rows, runs; NaN where a run's line leaves the band), and the
+    tolerance within which two keys are one line: ``tolerance`` relative or ``tolerance_abs``."""
+
+    kind: str
+    key: np.ndarray
+    run_frequencies_hz: np.ndarray
+    tolerance: float
+    tolerance_abs: float = 0.0
+
+    def near(self, a: float, b: float) -> bool:
+        return abs(a - b) <= max(self.tolerance_abs, self.tolerance * abs(b))
+
+
+def _search_floor_hz(f, band_hz) -> float:
+    # within 4 bins of 0 Hz the Welch segments' mean removal skews the residual
+    return max(band_hz[0], 4 * float(f[1] - f[0]))
+
+
+def _wavelength_search(f, speeds, k, band_hz, tolerance) -> _Search:
+    """Wavelengths ``λ = k v_max / f`` on a half-bin grid of the fastest run, each run at ``k v / λ``."""
     df = float(f[1] - f[0])
-    lo_hz = max(band_hz[0], 4 * df)
-    fastest = float(np.max(speeds))
-    f_fast = np.arange(lo_hz, band_hz[1], df / 2)
-    lam = k * fastest / f_fast                                        # the search grid
+    lo_hz = _search_floor_hz(f, band_hz)
+    lam = k * float(np.max(speeds)) / np.arange(lo_hz, band_hz[1], df / 2)
     fr = k * speeds[None, :] / lam[:, None]
-    fr = np.where((fr >= lo_hz) & (fr < band_hz[1]), fr, np.nan)
+    return _Search("speed_proportional", lam, np.where((fr >= lo_hz) & (fr < band_hz[1]), fr, np.nan), tolerance)
+
+
+def _frequency_search(f, n_runs, band_hz, tolerance_hz) -> _Search:
+    """Fixed frequencies on a half-bin grid, the same in every run; two within ``tolerance_hz`` (or
+    6 %) are one line, as the single-run lines are grouped."""
+    df = float(f[1] - f[0])
+    fr = np.arange(_search_floor_hz(f, band_hz), band_hz[1], df / 2)
+    return _Search("fixed_frequency", fr, np.repeat(fr[:, None], n_runs, axis=1), 0.06, tolerance_hz)
+
+
+def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Mapping[str, list[float]], excluded,
+                   alpha, min_runs, min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
+    """Weak lines found on the runs together (module docstring), over every grid of ``searches``
+    and every signal under one look-elsewhere threshold: a list of ``(kind, [(signal, run, bin,
+    excess_db, z), …])``, largest ``Z`` first.  A line is in every signal whose ``Z`` at its key
+    passes (the signals of a run see one input: :func:`_combine` averages them per run without a
+    √n gain), none within its search's tolerance of ``known[kind]`` (the lines the single runs
+    found) or of each other, nor on the ``excluded`` bins ({signal: (runs, bins)})."""
+    df = float(f[1] - f[0])
     w = 2 * max(int(round(1.0 / df)), 3)                              # ±2 Hz of background at 0.25 Hz
     sigs = list(d)
     n_runs, n_bins = next(iter(d.values())).shape
-    # the threshold: the largest Z over every λ and signal on noise of the same sd and bin correlation
+    # the threshold: the largest Z over every search, key and signal on noise of the same sd and bin correlation
     L = np.linalg.cholesky(metrics._correlation_matrix(n_bins, r) + 1e-9 * np.eye(n_bins))
     rng = np.random.default_rng(seed)
     null_max = np.full(n_null, -np.inf)
     for s in sigs:
         noise = (rng.standard_normal((n_null, n_runs, n_bins)) @ L.T) * sd[s]
-        Z0, *_ = stacked_line_statistic(noise, sd[s], f, fr, w)
-        null_max = np.maximum(null_max, np.where(_ok(fr, min_runs), Z0, -np.inf).max(axis=-1))
+        for g in searches:
+            Z0, *_ = stacked_line_statistic(noise, sd[s], f, g.run_frequencies_hz, w)
+            null_max = np.maximum(null_max, np.where(_ok(g.run_frequencies_hz, min_runs), Z0, -np.inf).max(axis=-1))
     threshold = float(np.quantile(null_max, 1 - alpha))
     found = []
-    stats_by_signal = {s: stacked_line_statistic(d[s], sd[s], f, fr, w, excluded=excluded[s]) for s in sigs}
-    taken = list(known_wavelengths)
+    taken = {g.kind: list(known.get(g.kind, [])) for g in searches}
+    used: set[tuple[int, int]] = set()
     options = []
-    for s, (Z, _, excess, _, n) in stats_by_signal.items():
-        for i in np.flatnonzero((n >= min_runs) & (Z > threshold)):
-            if np.nanmean(excess[i]) >= min_db:
-                options.append((float(Z[i]), s, i))
-    for _, s, i in sorted(options, reverse=True):
+    for g in searches:
+        by_signal = {s: stacked_line_statistic(d[s], sd[s], f, g.run_frequencies_hz, w, excluded=excluded[s])
+                     for s in sigs}
+        # the mean excess over the runs with the line in the band (NaN elsewhere)
+        passes = {s: (st[4] >= min_runs) & (st[0] > threshold)
+                  & (np.nansum(st[2], axis=-1) / np.maximum(st[4], 1) >= min_db) for s, st in by_signal.items()}
+        for s, (Z, _, _, _, n) in by_signal.items():
+            for i in np.flatnonzero(passes[s]):
+                options.append(((int(n[i]), float(Z[i])), g, i, by_signal, passes))
+    # the line seen in the most runs first (then the largest Z), as the single runs' lines are
+    # grouped: where a line of one kind crosses the other kind's keys, it is seen in fewer runs there
+    for _, g, i, by_signal, passes in sorted(options, key=lambda o: o[0], reverse=True):
         if len(found) >= max_lines:
             break
-        if any(abs(lam[i] / t - 1) <= tolerance for t in taken):
+        if any(g.near(g.key[i], t) for t in taken[g.kind]):
             continue
-        _, z, excess, j, _ = stats_by_signal[s]
-        members = [(run, int(j[i, run]), float(excess[i, run]), float(z[i, run]))
-                   for run in range(n_runs) if np.isfinite(fr[i, run]) and excess[i, run] > 0]
-        if len({m[0] for m in members}) < min_runs:
+        members = []
+        for s in sigs:
+            if not passes[s][i]:
+                continue
+            _, z, excess, j, _ = by_signal[s]
+            # a run's bin is one line's, in every signal: neighbouring keys snap to the same bins (the
+            # nearest three), and a line of one kind crosses the other kind's keys
+            members += [(s, run, int(j[i, run]), float(excess[i, run]), float(z[i, run])) for run in range(n_runs)
+                        if np.isfinite(g.run_frequencies_hz[i, run]) and excess[i, run] > 0
+                        and not any((run, int(j[i, run]) + o) in used for o in (-1, 0, 1))]
+        if len({m[1] for m in members}) < min_runs:
             continue
-        found.append((s, members))
-        taken.append(float(lam[i]))
+        found.append((g.kind, members))
+        taken[g.kind].append(float(g.key[i]))
+        # the line is where it is in every run, seen there or not
+        used.update((run, jj) for _, run, jj, _, _ in members)
+        used.update((run, int(round((fr - f[0]) / df))) for run, fr in enumerate(g.run_frequencies_hz[i])
+                    if np.isfinite(fr))
     return found
 
 
@@ -632,15 +725,20 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     ``frequency_hz``; ``params``/``effects``: the model (baseline parameter set, effects on).  A
     speed-proportional line gets a :class:`TerrainProbe` of ``probe_amplitude_m`` on ``tracks`` at the
     wavelength that puts it at the measured frequency in each simulated run; a fixed line a
-    :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per run and signal where the line
-    was seen: ``size = probe · sqrt((P_measured − P_model) / (P_probe − P_model))``, line powers over
+    :class:`ForceProbe` of ``probe_force_n`` at ``force_point``.  Per signal, over the runs where
+    the line was seen (a fixed line: every run, since a fixed input is in all of them):
+    ``size = probe · sqrt(Σ (P_measured − g P_model) / Σ (P_probe − P_model))``, line powers over
     ``± half_width_bins`` bins, model powers the mean over ``seeds`` (common seeds with and without
-    the probe).  With ``refine`` a second probe at the first estimate's size is run when the two
-    differ by more than a factor 2 (the response need not be linear).
+    the probe), ``g`` the median measured/model PSD ratio 3–8 bins either side of the line (the
+    model's misfit of the continuum there, which is no part of the line).  A probe that makes no
+    line over the model's own is tried ten and a hundred times stronger; with ``refine`` a second
+    probe at the first estimate's size is run when the two differ by more than a factor 2 (the
+    response need not be linear).
 
     Returns (and stores in ``item.input_estimate``) ``{quantity, value, units, uncertainty_factor,
-    where, per_signal, probe, plugin}``: ``value`` the geometric mean over run and signal,
-    ``uncertainty_factor`` ``exp`` of the log-spread (at least 1.1)."""
+    where, per_signal, probe, plugin}``: ``value`` the geometric mean over the signals (``per_signal``
+    each one's), each weighted by the runs that show the line in it, ``uncertainty_factor`` ``exp`` of
+    their weighted log-spread (at least 1.1; 2 with one signal)."""
     from drillrig.comparison.targets import WelchSummary
     from drillrig.simulation import simulate_many
 
@@ -648,7 +746,13 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         raise DrillrigError(f"estimate_input_size: a {item.kind} excess has no single frequency or wavelength to probe")
     f = np.asarray(frequency_hz, dtype=float)
     conditions = list(conditions)
-    pairs = [(i, s) for s, row in item.per_signal.items() for i, e in enumerate(row["excess_db"]) if np.isfinite(e)]
+    if item.kind == "fixed_frequency":
+        # a fixed input is in every run, seen there or not: sizing it on the runs where it was seen
+        # would pick those where the noise lifted it (a weak line's size came out 4× too large)
+        pairs = [(i, s) for s in item.per_signal for i in range(len(conditions))]
+    else:
+        pairs = [(i, s) for s, row in item.per_signal.items() for i, e in enumerate(row["excess_db"])
+                 if np.isfinite(e)]
     runs = sorted({i for i, _ in pairs})
     if not runs:
         raise DrillrigError("estimate_input_size: the line is seen in no run")
@@ -656,7 +760,8 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
         raise DrillrigError(f"estimate_input_size: the line is seen in run {max(runs)}, but only {len(conditions)} "
                             f"conditions were given")
     half = half_width_bins * resolution_hz
-    line_f = {i: float(np.nanmean([item.per_signal[s]["frequency_hz"][i] for s in item.per_signal])) for i in runs}
+    line_f = {i: item.frequency_hz if item.kind == "fixed_frequency" else
+              float(np.nanmean([item.per_signal[s]["frequency_hz"][i] for s in item.per_signal])) for i in runs}
     spatial = item.kind == "speed_proportional"
     if spatial:
         mask = track_mask(tracks)
@@ -673,20 +778,24 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     # the workers reduce each simulation to its Welch PSDs of the line's signals
     welch = WelchSummary(tuple(sigs), resolution_hz, overlap, window, slice(0, f.size))
 
-    def line_powers(effects_on, probe_f=None):
-        """{(run, signal): mean over seeds of the line power} of the model with ``effects_on``."""
+    def mean_psds(effects_on):
+        """{(run, signal): mean over seeds of the PSD} of the model with ``effects_on``."""
         psds = simulate_many(conds, workers=workers, params=params, effects=effects_on, transform=welch)
-        out = {}
-        for n, i in enumerate(runs):
-            for k, s in enumerate(sigs):
-                out[i, s] = float(np.mean([line_power(f, p[k], line_f[i] if probe_f is None else probe_f(i), half)
-                                           for p in psds[n * len(seeds):(n + 1) * len(seeds)]]))
-        return out
+        return {(i, s): np.mean([p[k] for p in psds[n * len(seeds):(n + 1) * len(seeds)]], axis=0)
+                for n, i in enumerate(runs) for k, s in enumerate(sigs)}
 
     conds = [replace(conditions[i], seed=int(sd), run_id=f"probe_r{i}_s{sd}") for i in runs for sd in seeds]
-    base = line_powers(list(effects))
-    measured = {(i, s): line_power(f, metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size]), line_f[i], half)
-                for i, s in pairs}
+    base_psd = mean_psds(list(effects))
+    df = float(f[1] - f[0])
+    measured, base, level = {}, {}, {}
+    for i, s in pairs:
+        meas_psd = metrics.from_db(np.asarray(measured_db[s], float)[i, : f.size])
+        measured[i, s] = line_power(f, meas_psd, line_f[i], half)
+        base[i, s] = line_power(f, base_psd[i, s], line_f[i], half)
+        # the model's misfit of the continuum beside the line (a calibration's shoulder) is not the
+        # line: the model's line power is taken at the measured/model level 3-8 bins either side
+        side = (np.abs(f - line_f[i]) >= 3 * df) & (np.abs(f - line_f[i]) <= 8 * df)
+        level[i, s] = float(np.median(meas_psd[side] / base_psd[i, s][side]))
 
     def probe(size):
         if spatial:
@@ -696,16 +805,27 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
             spec = (f"{__name__}:ForceProbe", {"frequency_hz": item.frequency_hz, "force_n": size,
                                                "point": FORCE_POINTS.index(force_point)})
             probe_f = lambda i: item.frequency_hz   # noqa: E731
-        with_probe = line_powers([*effects, spec], probe_f)
+        with_probe = mean_psds([*effects, spec])
         est = {}
-        for i, s in pairs:
-            excess, response = measured[i, s] - base[i, s], with_probe[i, s] - base[i, s]
+        # per signal, the line powers summed over its runs: a run whose noise took the line below the
+        # model's own counts against one that lifted it
+        for sig in sigs:
+            own = [(i, s) for i, s in pairs if s == sig]
+            excess = sum(measured[key] - level[key] * base[key] for key in own)
+            response = sum(line_power(f, with_probe[key] - base_psd[key], probe_f(key[0]), half) for key in own)
             if excess > 0 and response > 0:
-                est[i, s] = size * math.sqrt(excess / response)
+                est[sig] = size * math.sqrt(excess / response)
         return est
 
     size = probe_amplitude_m if spatial else probe_force_n
     est = probe(size)
+    for _ in range(2):
+        if est:
+            break
+        # a probe line much weaker than the model's own is lost in their cross term (common seeds
+        # cancel the model's power, not the cross term): ten times the probe
+        size *= 10.0
+        est = probe(size)
     if refine and est:
         first = float(np.exp(np.mean(np.log(list(est.values())))))
         if not 0.5 <= first / size <= 2.0:
@@ -714,11 +834,15 @@ def estimate_input_size(item: Unexplained, conditions: Sequence, frequency_hz, m
     if not est:
         raise DrillrigError("estimate_input_size: the probe produced no line where the excess is, or there is no "
                             "excess over the model's own line power")
+    # each signal weighs by the runs that show the line in it: one that shows it once sizes it on
+    # the others' noise as much as on the line
     logs = np.log(list(est.values()))
-    value = float(np.exp(np.mean(logs)))
-    factor = float(max(1.1, np.exp(np.std(logs, ddof=1)) if logs.size > 1 else 2.0))
+    w = np.array([max(1, int(np.isfinite(item.per_signal[sig]["excess_db"]).sum())) for sig in est], dtype=float)
+    value = float(np.exp(np.average(logs, weights=w)))
+    spread = np.sqrt(np.average((logs - np.log(value)) ** 2, weights=w) * logs.size / max(logs.size - 1, 1))
+    factor = float(max(1.1, np.exp(spread)) if logs.size > 1 else 2.0)
     scale, units = (1e3, "mm") if spatial else (1.0, "N")
-    per_signal = {s: [est.get((i, s), float("nan")) * scale for i in range(len(conditions))] for s in sigs}
+    per_signal = {s: est.get(s, float("nan")) * scale for s in sigs}
     if spatial:
         plugin = (f"an effect adding {value * scale:.2g} mm · sin(2π x / {item.wavelength_m:.3g} m + φ) to the "
                   f"terrain tracks ({', '.join(tracks)}) with inputs.add_height")
