@@ -340,3 +340,18 @@ def test_with_few_replicates_the_interval_says_the_lower_level_it_reaches():
     t = analyse_all(log_y, rng, n_boot=19, candidates={"line": CANDIDATES["line"]})
     iv = effect_test.strength_interval(t["reps"], t["base"], t["grids"][0], log_y)
     assert iv["replicates"] == 19 and iv["level"] == pytest.approx(18 / 20)     # between the extremes of 19
+
+
+def test_a_baseline_taken_as_given_is_not_moved_and_its_candidates_still_fit():
+    """``diagnose(calibration=False)``: no baseline parameter, so no refit — the fit and the held-out
+    gain run on the grid alone."""
+    rng = np.random.default_rng(3)
+    log_y = data(rng, np.zeros(2), "line", 0.6)
+    x0 = np.log(spectrum(np.zeros(2)))
+    base = effect_test.Baseline(np.zeros(0), np.zeros(x0.shape + (0,)), likelihood.FisherZ(np.full(4, NU),
+                                                                                            np.full(4, MU)))
+    assert base.shift(np.zeros((3, 0))).shape == (3,) + x0.shape and not base.shift(np.zeros((3, 0))).any()
+    v = grid_values(*CANDIDATES["line"])
+    grid = effect_test.Grid("line", v, np.array([np.log(spectrum(np.zeros(2), "line", x)) for x in v]), 0)
+    f = effect_test.fit_candidate(log_y[None], base, grid)
+    assert f.gain[0] > 0 and 0.2 < f.value[0] < 1.5

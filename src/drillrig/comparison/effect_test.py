@@ -84,6 +84,8 @@ class Baseline:
 
     def shift(self, delta: np.ndarray) -> np.ndarray:
         """``J δ`` for refits ``delta`` (..., p): the model's first-order change, (..., units, …)."""
+        if not self.n_params:        # a baseline taken as given: no refit moves it
+            return np.zeros(np.shape(delta)[:-1] + self.jacobian.shape[:-1])
         return np.einsum("...p,np->n...", self.jacobian, np.reshape(delta, (-1, self.n_params))).reshape(
             np.shape(delta)[:-1] + self.jacobian.shape[:-1])
 
