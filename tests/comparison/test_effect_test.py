@@ -80,7 +80,7 @@ def analyse_all(log_y, rng, n_boot=100, alpha=0.05, candidates=CANDIDATES):
     thr = effect_test.threshold(effect_test.null_gains(reps, base, grids, model(z_cal)), alpha)
     bf = effect_test.baseline_fit(log_y[None], base, model(z_cal))
     gains = np.array([thr.statistic(effect_test.fit_candidate(log_y[None], base, g, bf))[0] for g in grids])
-    return {"gains": gains, "thr": thr, "grids": grids, "base": base, "reps": reps, "z_cal": z_cal}
+    return {"gains": gains, "thr": thr, "grids": grids, "base": base, "reps": reps, "z_cal": z_cal, "model": model}
 
 
 def data(rng, z_true, effect=None, value=0.0):
@@ -299,12 +299,18 @@ def test_the_share_explained_is_of_the_excess_over_a_right_model_and_none_when_t
     assert np.isnan(thr.explained(101.0, 80.0))                       # 1 over the median: within the null's spread
 
 
-def _interval_trial(rng, value, n_boot=40):
+def _interval_trial(rng, value, n_boot=40, simulate_between=True):
+    """One data set with the line at ``value``, calibrated, and its strength interval; as the engine does,
+    the model is "simulated" at each grid segment's middle (``simulate_between``)."""
     z_true = rng.uniform(-1.0, 1.0, 2)
     log_y = data(rng, z_true, "line", value)
     t = analyse_all(log_y, rng, n_boot=n_boot, candidates={"line": CANDIDATES["line"]})
     (grid,) = t["grids"]
-    return effect_test.strength_interval(t["reps"], t["base"], grid, log_y), grid
+    u_mid = np.arange(grid.values.size - 1) + 0.5
+    between = (u_mid, np.array([t["model"](t["z_cal"], "line", v) for v in grid.interpolate(u_mid)[0]]))
+    iv = effect_test.strength_interval(t["reps"], t["base"], grid, log_y,
+                                       simulated=between if simulate_between else None)
+    return iv, grid
 
 
 @pytest.mark.slow
@@ -312,7 +318,8 @@ def test_the_strength_interval_covers_the_planted_strength_at_its_level():
     """Monte Carlo over fresh data sets, each calibrated first (which takes part of the line into the
     baseline), the strength between grid points (where the emulator interpolates): the 95 % interval
     covers the planted strength about 95 % of the time, while being narrower than the grid — an
-    interval spanning the whole range would cover always and say nothing."""
+    interval spanning the whole range would cover always and say nothing.  (On the emulator alone,
+    without the model between grid points, it covers 0.83: the emulator reads the line high there.)"""
     rng = np.random.default_rng(90210)
     value, n = 0.4, 60
     covered, widths = [], []
@@ -355,3 +362,11 @@ def test_a_baseline_taken_as_given_is_not_moved_and_its_candidates_still_fit():
     grid = effect_test.Grid("line", v, np.array([np.log(spectrum(np.zeros(2), "line", x)) for x in v]), 0)
     f = effect_test.fit_candidate(log_y[None], base, grid)
     assert f.gain[0] > 0 and 0.2 < f.value[0] < 1.5
+
+
+def test_the_profile_minimum_is_found_between_grid_points():
+    u = np.linspace(0.0, 4.0, 33)
+    true = np.array([1.23, 2.0, 3.97])
+    obj = (u[None, :] - true[:, None]) ** 2 + 5.0
+    np.testing.assert_allclose(effect_test.profile_minimum(u, obj)[:2], true[:2], atol=1e-9)   # exact for a parabola
+    assert effect_test.profile_minimum(u, obj)[2] == 4.0          # beyond the last point: the grid's end

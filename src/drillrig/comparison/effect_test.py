@@ -234,11 +234,12 @@ def fit_candidate(log_y: np.ndarray, base: Baseline, grid: Grid, base_fit=None, 
                         held_dev, base_held, profile=obj, u_grid=u)
 
 
-def effect_signature(base: Baseline, grid: Grid, u: np.ndarray, observed: np.ndarray | None = None) -> np.ndarray:
+def effect_signature(base: Baseline, grid: Grid, u: np.ndarray, observed: np.ndarray | None = None,
+                     log_x: np.ndarray | None = None) -> np.ndarray:
     """``ln X(u) − ln X(off)`` (n_u, units, …): what the effect at grid coordinates ``u`` adds to data the
     baseline made, with the baseline moved as the runs ``observed`` ask for at that strength (see
-    :func:`detection_rates`)."""
-    _, lx = grid.interpolate(u)
+    :func:`detection_rates`); ``log_x``: the model at those strengths (default: the emulator's)."""
+    lx = grid.interpolate(u)[1] if log_x is None else np.asarray(log_x, dtype=float)
     signature = lx - grid.log_x[grid.off]
     if observed is not None and base.n_params:
         every_run = np.ones(observed.shape[0], bool)
@@ -248,37 +249,70 @@ def effect_signature(base: Baseline, grid: Grid, u: np.ndarray, observed: np.nda
     return signature
 
 
-def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observed: np.ndarray,
-                      level: float = 0.95, per_segment: int = 4, fit_per_segment: int = 8) -> dict:
-    """The confidence interval of the candidate's strength on the data ``observed`` (units, …), by
-    inverting the fit (Neyman's construction, on the emulator): at strengths ``u`` of the grid
-    (``per_segment`` a segment), the null data sets with the effect's signature at ``u`` added
-    (:func:`effect_signature`) are fitted as the data were, which gives the central range of the fit
-    at ``u`` (its bounds interpolated linearly between those strengths); ``u`` is in the interval when
-    the data's own fit lies within it.  The range is between order statistics ``a`` and ``B + 1 − a``
-    of the ``B`` fits, which hold a new fit with probability ``(B + 1 − 2a)/(B + 1)``: ``a`` is the
-    largest that keeps this at least ``level`` (quantiles interpolated between order statistics
-    would hold less: 90 % for a "95 %" range of 40), and with too few replicates for ``level``
-    (fewer than 39 for 95 %) it is the extremes and ``"level"`` says the lower one reached.
+def profile_minimum(u: np.ndarray, objective: np.ndarray) -> np.ndarray:
+    """The grid coordinate (sets,) at which each row of ``objective`` (sets, n_u) on the even grid ``u`` is
+    least, refined between grid points by the parabola through the least point and its neighbours: a
+    precise fit moves less than the grid's step, and its spread is what an interval is made of."""
+    obj = np.atleast_2d(objective)
+    i = np.clip(np.argmin(obj, axis=1), 1, u.size - 2) if u.size > 2 else np.argmin(obj, axis=1)
+    best = u[np.argmin(obj, axis=1)]
+    if u.size < 3:
+        return best
+    rows = np.arange(obj.shape[0])
+    a, b, c = obj[rows, i - 1], obj[rows, i], obj[rows, i + 1]
+    curvature = a - 2.0 * b + c
+    h = u[1] - u[0]
+    inside = (curvature > 0) & (b <= np.minimum(a, c))          # a minimum inside, not at an end of the grid
+    shift = np.where(inside, 0.5 * h * (a - c) / np.where(curvature > 0, curvature, 1.0), 0.0)
+    return np.where(inside, u[i] + np.clip(shift, -h, h), best)
 
-    The fit's bias is in the construction (a baseline refit that takes part of the effect, the grid's
-    interpolation, a bound), so the interval covers the strength the emulator describes at ``level``
-    whatever the bias — which neither the fit ± its spread nor a bias correction does.  Returns
-    ``{"low", "high"}`` (the main parameter), ``"low_open"``/``"high_open"`` (the interval reaches the
-    grid's end: it may go on beyond), ``"fitted"``, ``"level"`` (the one reached) and ``"replicates"``;
-    an empty set (no strength puts the fit where the data's is) gives NaN bounds."""
-    u_test = subgrid(grid.values.size, per_segment)
+
+def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observed: np.ndarray,
+                      level: float = 0.95, simulated: tuple[np.ndarray, np.ndarray] | None = None,
+                      per_segment: int = 4, fit_per_segment: int = 8) -> dict:
+    """The confidence interval of the candidate's strength on the data ``observed`` (units, …), by
+    inverting the fit (Neyman's construction): at test strengths ``u``, the null data sets with the
+    effect's signature at ``u`` added (:func:`effect_signature`) are fitted as the data were, which
+    gives the central range of the fit at ``u`` (its bounds interpolated linearly between test
+    strengths); ``u`` is in the interval when the data's own fit lies within it.
+
+    The test strengths are where the model was simulated: the grid's points and ``simulated`` —
+    ``(u, ln X(u))`` at strengths between them (the engine simulates the winner at every segment's
+    middle) — so the data sets are made by the model and fitted by the emulator, as the runs were,
+    and the fit's bias is inside the construction: the baseline refit taking part of the effect, a
+    bound, and the emulator's own reading between grid points (it interpolates ln X linearly, which
+    reads an additive effect high).  Without ``simulated``, ``per_segment`` emulated strengths a
+    segment stand in for them and the last of these is not held.  The fit is the profile's minimum
+    refined between its points (:func:`profile_minimum`).
+
+    The range is between order statistics ``a`` and ``B + 1 − a`` of the ``B`` fits, which hold a new
+    fit with probability ``(B + 1 − 2a)/(B + 1)``: ``a`` is the largest that keeps this at least
+    ``level`` (quantiles interpolated between order statistics would hold less: 90 % for a "95 %"
+    range of 40), and with too few replicates for ``level`` (fewer than 39 for 95 %) it is the
+    extremes and ``"level"`` says the lower one reached.  Returns ``{"low", "high"}`` (the main
+    parameter), ``"low_open"``/``"high_open"`` (the interval reaches the grid's end: it may go on
+    beyond), ``"fitted"``, ``"level"`` (the one reached) and ``"replicates"``; an empty set (no strength
+    puts the fit where the data's is) gives NaN bounds."""
+    if simulated is None:
+        u_test = subgrid(grid.values.size, per_segment)
+        lx_test = grid.interpolate(u_test)[1]
+    else:
+        u_sim, lx_sim = np.atleast_1d(np.asarray(simulated[0], dtype=float)), np.asarray(simulated[1], dtype=float)
+        u_all = np.concatenate([np.arange(grid.values.size, dtype=float), u_sim])
+        lx_all = np.concatenate([grid.log_x, lx_sim.reshape((u_sim.size,) + grid.log_x.shape[1:])])
+        order = np.argsort(u_all, kind="stable")
+        u_test, lx_test = u_all[order], lx_all[order]
     u_fit_grid, _, _, obj, _ = profile(observed[None], base, grid, fit_per_segment)
-    u_obs = float(u_fit_grid[np.argmin(obj[0])])
-    signature = effect_signature(base, grid, u_test, observed)
+    u_obs = float(profile_minimum(u_fit_grid, obj)[0])
+    signature = effect_signature(base, grid, u_test, observed, lx_test)
     n = replicates.shape[0]
     a = max(1, int(np.floor(0.5 * (n + 1) * (1.0 - level) + 1e-9)))
     band = np.empty((u_test.size, 2))
     for i in range(u_test.size):
         u_g, _, _, o, _ = profile(replicates + signature[i], base, grid, fit_per_segment)
-        fits = np.sort(u_g[np.argmin(o, axis=1)])
+        fits = np.sort(profile_minimum(u_g, o))
         band[i] = fits[a - 1], fits[n - a]
-    fine = subgrid(grid.values.size, 16 * per_segment)
+    fine = subgrid(grid.values.size, 64)
     lo, hi = (np.interp(fine, u_test, band[:, k]) for k in (0, 1))
     inside = (lo - 1e-9 <= u_obs) & (u_obs <= hi + 1e-9)
     out = {"level": float((n + 1 - 2 * a) / (n + 1)), "replicates": int(n),

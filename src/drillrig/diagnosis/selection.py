@@ -598,6 +598,20 @@ def verify(problem: DiagnosisProblem, cal: Calibration, c: CandidateResult, deta
             "predicted_deviance": float(f.objective[0] - np.sum(z ** 2))}
 
 
+def strength_interval(problem: DiagnosisProblem, cal: Calibration, c: CandidateResult, detail: dict) -> dict:
+    """The winner's strength interval on its round (:func:`effect_test.strength_interval`), with the model
+    simulated at the middle of each segment of its grid, so the emulator's reading between grid points
+    is inside the interval too (a segment whose middle fails to simulate is emulated)."""
+    grid = detail["grids"][c.effect]
+    u_mid = np.arange(grid.values.size - 1) + 0.5
+    points = [problem.problem.point(np.asarray(cal.z, dtype=float), [(c.effect, {c.main_parameter: float(v)})])
+              for v in grid.interpolate(u_mid)[0]]
+    curves = problem.curves(points, f"{c.effect} between its grid points")
+    ok = [i for i, x in enumerate(curves) if not isinstance(x, Failure)]
+    simulated = (u_mid[ok], np.array([curves[i] for i in ok])) if ok else None
+    return effect_test.strength_interval(detail["replicates"], detail["base"], grid, problem.y, simulated=simulated)
+
+
 def strength_spread(problem: DiagnosisProblem, z_final: np.ndarray, c: CandidateResult, detail: dict, n: int,
                     first_seed: int) -> dict:
     """How far the winner's fitted strength moves between data sets like these: ``n`` data sets made at
@@ -669,8 +683,7 @@ def select_effects(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
             break
         best.verified = verify(problem, cal, best, det)
         if best.main_parameter:
-            best.strength_interval = effect_test.strength_interval(det["replicates"], det["base"],
-                                                                   det["grids"][best.effect], problem.y)
+            best.strength_interval = strength_interval(problem, cal, best, det)
         problem, cal = recalibrated
         remaining = [c for c in remaining if c != best.effect]
         taken.append(best.effect)
