@@ -78,7 +78,7 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     seeds = tuple(range(a.seeds))
     packaged = a.baseline == PACKAGED_BASELINE
-    baseline = str(resolve(a.baseline, what="parameter set"))
+    baseline = str(resolve(a.baseline, what="parameter set").resolve())     # a models file elsewhere finds it
 
     out = data / CALIBRATED if packaged else work / "calibrated.yaml"
     calibration_record = work / "calibration.json"
