@@ -1,4 +1,5 @@
 """Shared fixtures: repository and packaged-data paths, and small run files built through the schema module."""
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -7,6 +8,12 @@ import pytest
 from drillrig.utils.resources import data_dir
 
 REPO = Path(__file__).resolve().parents[1]
+
+# A runner started in the background (`&`, nohup, some CI agents) ignores SIGINT, and every child it
+# starts inherits that: NI's examples and `simdaq serve`, which the tests stop with Ctrl-C as a user
+# does, would never see it.  A handled signal is reset to its default in a child, an ignored one is not.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 DATA = data_dir()   # the packaged sim/, calibrations/, daq_configs/
 
 
