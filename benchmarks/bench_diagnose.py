@@ -4,8 +4,11 @@ for the calibration and 60 s for the candidates, the full bootstrap), where the 
 speed-up on a Dask cluster of 1 vs 2 workers reached through ``scheduler`` (the same code path as
 ``drillrig diagnose --scheduler ADDR``).
 
-    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2]
+    .venv/bin/python benchmarks/bench_diagnose.py [--dataset hidden_a] [--workers 2] [--steady-s 120]
                                                   [--bootstrap 100] [--scaling-only] [--no-scaling]
+
+``--steady-s``: the dataset's runs made that long (its own length otherwise); issue 28 asks for 4 runs
+of 120 s diagnosed in under 10 minutes on two cores at low load.
 
 The target (issue 9): the full diagnosis in < 5 min on this 2-core machine; near-linear speed-up
 from 1 to 2 Dask workers.  The load average is printed beside each figure: the machine is shared.
@@ -79,10 +82,12 @@ def main() -> None:
     ap.add_argument("--scaling-bootstrap", type=int, default=19)
     ap.add_argument("--scaling-only", action="store_true")
     ap.add_argument("--no-scaling", action="store_true")
+    ap.add_argument("--steady-s", type=float, default=None, help="steady seconds of each run (default: the dataset's)")
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
-        runs = write_hidden_dataset(tmp, next(s for s in HIDDEN_DATASETS if s.name == a.dataset))   # raw runs
+        spec = next(s for s in HIDDEN_DATASETS if s.name == a.dataset)
+        runs = write_hidden_dataset(tmp, spec, **({} if a.steady_s is None else {"steady_s": a.steady_s}))   # raw
         print(f"(made the {len(runs)} raw runs of {a.dataset} in {time.perf_counter() - t:.1f} s, not counted)")
         if not a.scaling_only:
             _full(runs, a)
