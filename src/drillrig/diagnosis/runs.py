@@ -153,14 +153,16 @@ def bias_corrected(spread: dict | None) -> dict | None:
 
 
 def _interval_text(c: CandidateResult) -> str:
-    """``; 90 % interval 0.21 .. 0.94 clumps/m`` (effect_test.strength_interval), or nothing."""
+    """``; the round's own fit 0.5, 90 % interval 0.21 .. 0.94 clumps/m …`` (effect_test.strength_interval)."""
     iv = c.strength_interval
     if not iv or not np.isfinite(iv["low"]):
         return ""
     low = f"{iv['low']:.3g}" + (" or less" if iv["low_open"] else "")
     high = f"{iv['high']:.3g}" + (" or more" if iv["high_open"] else "")
-    return (f"; {100 * iv['level']:.0f} % interval {low} .. {high} {c.units}".rstrip()
-            + f" (the fit inverted over {iv['replicates']} null data sets with the effect added, bias included)")
+    # the interval is of the round's linearised fit, which can differ from the jointly fitted value stated
+    return (f"; the round's own fit {iv['fitted']:.3g}, {100 * iv['level']:.0f} % interval {low} .. {high} "
+            f"{c.units}".rstrip() + f" (that fit inverted over {iv['replicates']} null data sets made by the model "
+            f"with the effect added, its bias included; not yet checked on data made another way)")
 
 
 def _strength_sentence(c: CandidateResult) -> str:
