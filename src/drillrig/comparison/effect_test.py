@@ -84,10 +84,10 @@ class Baseline:
 
     def shift(self, delta: np.ndarray) -> np.ndarray:
         """``J δ`` for refits ``delta`` (..., p): the model's first-order change, (..., units, …)."""
-        if not self.n_params:        # a baseline taken as given: no refit moves it
-            return np.zeros(np.shape(delta)[:-1] + self.jacobian.shape[:-1])
-        return np.einsum("...p,np->n...", self.jacobian, np.reshape(delta, (-1, self.n_params))).reshape(
-            np.shape(delta)[:-1] + self.jacobian.shape[:-1])
+        lead = np.shape(delta)[:-1]
+        # the count spelt out, not -1: with no parameter (a baseline taken as given) -1 is ambiguous
+        flat = np.reshape(delta, (int(np.prod(lead)), self.n_params))
+        return np.einsum("...p,np->n...", self.jacobian, flat).reshape(lead + self.jacobian.shape[:-1])
 
     def deviance(self, t: np.ndarray) -> np.ndarray:
         """Per-entry deviance of ``t = y − x`` (..., units, …)."""
@@ -254,10 +254,11 @@ def profile_minimum(u: np.ndarray, objective: np.ndarray) -> np.ndarray:
     least, refined between grid points by the parabola through the least point and its neighbours: a
     precise fit moves less than the grid's step, and its spread is what an interval is made of."""
     obj = np.atleast_2d(objective)
-    i = np.clip(np.argmin(obj, axis=1), 1, u.size - 2) if u.size > 2 else np.argmin(obj, axis=1)
-    best = u[np.argmin(obj, axis=1)]
+    least = np.argmin(obj, axis=1)
+    best = u[least]
     if u.size < 3:
         return best
+    i = np.clip(least, 1, u.size - 2)
     rows = np.arange(obj.shape[0])
     a, b, c = obj[rows, i - 1], obj[rows, i], obj[rows, i + 1]
     curvature = a - 2.0 * b + c
