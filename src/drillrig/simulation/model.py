@@ -336,8 +336,7 @@ def static_equilibrium(m: Machine, laws: np.record | None = None) -> StaticState
     laws = m.laws if laws is None else laws
     name = rest_cache.key_of("equilibrium", m.geometry.tobytes(), m.contacts.tobytes(), laws.tobytes(),
                              m.params["numerics.dt_s"], m.params["numerics.grid_dx_m"])
-    arrays = rest_cache.memo(name, lambda: {k: np.asarray(v) for k, v in
-                                            asdict(_solve_static_equilibrium(m, laws)).items()})
+    arrays = rest_cache.memo(name, lambda: asdict(_solve_static_equilibrium(m, laws)))     # memo makes arrays
     return StaticState(**{k: (float(v) if k == "residual" else v) for k, v in arrays.items()})
 
 
