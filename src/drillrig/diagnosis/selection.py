@@ -114,7 +114,7 @@ class CandidateResult:
     main_parameter: str
     units: str
     bounds: tuple[float, float]
-    grid: list[float]
+    grid: list[float]               # every value simulated this round, the initial grid's and those added
     error_before_db: float
     error_after_db: float
     before_per_run_db: list[float]
@@ -141,6 +141,7 @@ class CandidateResult:
     strength_spread: dict | None = None   # the fitted strength's spread over data re-made at the final model
     strength_interval: dict | None = None  # the round's interval of its strength (effect_test.strength_interval)
     off: bool = False                # fitted at "effect off"
+    grid_added: list[dict] = field(default_factory=list)   # values added where the fit sat at an end (widen_grids)
     confirmed: bool | None = None    # its recalibrated model gains what the threshold asks (None: not simulated)
     objective_simulated_before: float = float("nan")   # the round's calibrated baseline (deviance + prior)
     objective_simulated_after: float = float("nan")    # the model recalibrated with this effect
@@ -388,26 +389,125 @@ def candidate_points(problem: DiagnosisProblem, z, name: str, s: SelectionSettin
     return eff, main, units, (float(lo), float(hi)), values, off, points
 
 
-def _at_bound_reasons(g: effect_test.Grid, u: float, value: float, main: str, units: str, bounds, n_values: int,
-                      usable: tuple[int, int]) -> list[str]:
-    lo_i, hi_i = usable
-    reasons = []
-    if u >= g.values.size - 1 - 1e-9 and g.values.size > 1:
-        if hi_i < n_values - 1:
-            reasons.append(f"fitted at the largest value that simulated ({value_text(main, value, units)}); "
-                           f"the next one failed")
-        elif g.off < g.values.size - 1:
-            reasons.append(f"{main or 'the effect'} fitted at the bound of its range "
-                           f"({value_text(main, value, units)}; range {bounds[0]:g} .. {bounds[1]:g} {units})"
-                           .replace(" )", ")"))
+WIDEN_POINTS = 3   # the most values one round adds to a candidate's grid: each is a simulation of every run
+
+
+@dataclass
+class SimulatedGrid:
+    """A candidate's main parameter as simulated this round: every value tried (sorted), the model's
+    curve at each or its :class:`Failure`, "effect off"'s value, the declared range and the values the
+    round added to the initial grid (:func:`widen_grids`), each with why."""
+
+    name: str
+    values: list[float]
+    curves: list
+    off_value: float
+    bounds: tuple[float, float]
+    added: list[dict] = field(default_factory=list)
+
+    def usable(self) -> tuple[effect_test.Grid, tuple[int, int]]:
+        """The grid the emulator fits on — the contiguous values around "off" that simulated — and its
+        first and last index in :attr:`values`."""
+        off = self.values.index(self.off_value)
+        lo_i, hi_i = off, off
+        while lo_i - 1 >= 0 and not isinstance(self.curves[lo_i - 1], Failure):
+            lo_i -= 1
+        while hi_i + 1 < len(self.values) and not isinstance(self.curves[hi_i + 1], Failure):
+            hi_i += 1
+        return (effect_test.Grid(self.name, np.array(self.values[lo_i:hi_i + 1]),
+                                 np.array(self.curves[lo_i:hi_i + 1]), off - lo_i), (lo_i, hi_i))
+
+    def add(self, value: float, curve, why: str, end: int) -> None:
+        i = int(np.searchsorted(self.values, value))
+        self.values.insert(i, float(value))
+        self.curves.insert(i, curve)
+        self.added.append({"value": float(value), "why": why, "end": end, "failed": isinstance(curve, Failure)})
+
+    def next_value(self, end: int) -> tuple[float, str] | None:
+        """The value to simulate for a fit at an ``end`` of the usable grid (+1 its top, −1 its bottom),
+        and why: halfway to a value beyond it that failed; else the next value geometric by 3
+        (capped at the declared bound) when the end is inside the declared range; else, at the
+        bound, the middle of the last segment once (the emulator's linear interpolation there,
+        which reads an additive effect high, is what puts a strong effect's fit at the bound).
+        None: nothing left to try."""
+        _, (lo_i, hi_i) = self.usable()
+        e = hi_i if end > 0 else lo_i
+        v_end, beyond = self.values[e], e + end
+        bound = self.bounds[1] if end > 0 else self.bounds[0]
+        if 0 <= beyond < len(self.values):
+            return 0.5 * (v_end + self.values[beyond]), "towards a failure"
+        if not math.isclose(v_end, bound, rel_tol=1e-9, abs_tol=1e-12):
+            return float(np.clip(3.0 * v_end, *self.bounds)), "extended"
+        if any(a["why"] == "refined" and a["end"] == end for a in self.added):
+            return None
+        return 0.5 * (self.values[e - end] + v_end), "refined"
+
+
+def fitted_end(g: effect_test.Grid, u: float) -> int:
+    """+1 when a fit at grid coordinate ``u`` sits at the top of grid ``g``, −1 at its bottom, 0 inside
+    (the end that is "effect off" is no bound: the fit there is "off")."""
+    if g.values.size > 1 and u >= g.values.size - 1 - 1e-9 and g.off < g.values.size - 1:
+        return 1
     if u <= 1e-9 and g.off > 0:
-        if lo_i > 0:
-            reasons.append(f"fitted at the smallest value that simulated ({value_text(main, value, units)}); "
-                           f"the next one failed")
-        else:
-            reasons.append(f"{main} fitted at the bound of its range ({value_text(main, value, units)}; "
-                           f"range {bounds[0]:g} .. {bounds[1]:g} {units})".replace(" )", ")"))
-    return reasons
+        return -1
+    return 0
+
+
+def widen_grids(y: np.ndarray, base: effect_test.Baseline, bf, grids: dict[str, SimulatedGrid],
+                simulate: Callable, max_points: int = WIDEN_POINTS) -> dict[str, effect_test.CandidateFit]:
+    """Each candidate fitted to the data ``y`` on its usable grid, the grid widened where the fit sits at
+    an end (:meth:`SimulatedGrid.next_value`) and the candidate refitted, until its fit leaves the end,
+    nothing is left to try or ``max_points`` values were added.  ``simulate([(name, value), …])`` gives
+    the model's curves (or :class:`Failure`), the candidates that ask in one batch a step.
+
+    The widening is decided on the data alone; the round's null is then computed on the grids it left
+    (the null data fitted by the same emulator, on the same grids, as the data were), so the threshold
+    is that of the family tested.  It is not the null of the data-dependent rule itself (that would
+    widen each null data set's grids as its own fit asks, simulations per replicate): a widening adds
+    only values inside the declared range, where the initial grid's emulator already interpolated,
+    and only at the end where the data put a candidate — on data without the effect rarely, and then
+    the null, fitted on the widened grid too, gains what the wider family gains.  The false-positive
+    rate with it is measured on the synthetic world of ``tests/comparison/test_effect_test.py``."""
+    fits = {}
+    for name, sg in grids.items():
+        fits[name] = effect_test.fit_candidate(y[None], base, sg.usable()[0], bf)
+    for _ in range(max_points):
+        asks = {}
+        for name, sg in grids.items():
+            end = fitted_end(sg.usable()[0], float(fits[name].u[0]))
+            nxt = sg.next_value(end) if end and len(sg.added) < max_points else None
+            if nxt is not None:
+                asks[name] = (end, *nxt)
+        if not asks:
+            break
+        curves = simulate([(name, value) for name, (_, value, _) in asks.items()])
+        for (name, (end, value, why)), curve in zip(asks.items(), curves):
+            grids[name].add(value, curve, why, end)
+            fits[name] = effect_test.fit_candidate(y[None], base, grids[name].usable()[0], bf)
+    return fits
+
+
+def _at_bound_reasons(sg: SimulatedGrid, u: float, main: str, units: str) -> list[str]:
+    """Why a fit at an end of its widened grid stays suspect (empty inside)."""
+    g, (lo_i, hi_i) = sg.usable()
+    end = fitted_end(g, u)
+    if not end:
+        return []
+    e = hi_i if end > 0 else lo_i
+    value, beyond = sg.values[e], e + end
+    at = value_text(main, value, units)
+    if 0 <= beyond < len(sg.values):
+        side = "largest" if end > 0 else "smallest"
+        return [f"fitted at the {side} value that simulated ({at}); the next one "
+                f"({value_text(main, sg.values[beyond], units)}) failed"]
+    lo, hi = sg.bounds
+    if math.isclose(value, hi if end > 0 else lo, rel_tol=1e-9, abs_tol=1e-12):
+        refined = [a["value"] for a in sg.added if a["why"] == "refined" and a["end"] == end]
+        also = f", also with its last segment refined at {value_text(main, refined[0], units)}" if refined else ""
+        return [f"{main or 'the effect'} fitted at the bound of its range ({at}; range {lo:g} .. {hi:g} {units})"
+                .replace(" )", ")") + also]
+    return [f"fitted at the end of its grid ({at}), inside its range, after the {len(sg.added)} values "
+            f"a round may add"]
 
 
 def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequence[str], round_index: int
@@ -423,23 +523,26 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
     curves = dict(zip(all_points, problem.curves(all_points, f"candidates (round {round_index + 1})")))
     x0_point = problem.problem.point(z)
     (x0,) = problem.curves([x0_point], "model")
-    grids, info = [], {}
+    simulated, info = {}, {}
     for name, (eff, main, units, bounds, values, off, points) in specs.items():
-        got = [curves[p] for p in points]
-        # the usable grid: contiguous points around "off" that simulated
-        lo_i, hi_i = off, off
-        while lo_i - 1 >= 0 and not isinstance(got[lo_i - 1], Failure):
-            lo_i -= 1
-        while hi_i + 1 < len(got) and not isinstance(got[hi_i + 1], Failure):
-            hi_i += 1
-        failures = [{"value": float(v), "value_text": value_text(main, float(v), units), "message": str(g)}
-                    for v, g in zip(values, got) if isinstance(g, Failure)]
-        grids.append(effect_test.Grid(name, values[lo_i:hi_i + 1], np.array(got[lo_i:hi_i + 1]), off - lo_i))
-        info[name] = (eff, main, units, bounds, values, failures, (lo_i, hi_i))
-    t_grid = time.perf_counter()
+        simulated[name] = SimulatedGrid(name, [float(v) for v in values], [curves[p] for p in points],
+                                        float(values[off]), bounds)
+        info[name] = (eff, main, units)
     y = problem.y
     bf = effect_test.baseline_fit(y[None], base, x0)
-    fits = {g.name: effect_test.fit_candidate(y[None], base, g, bf) for g in grids}
+
+    def simulate(asks):
+        return problem.curves([problem.problem.point(z, [(name, {info[name][1]: value})]) for name, value in asks],
+                              f"grid ends (round {round_index + 1})")
+
+    # an effect without a parameter is off or on: there is nothing between to simulate
+    widenable = {name: sg for name, sg in simulated.items() if info[name][1]}
+    fits = widen_grids(y, base, bf, widenable, simulate)
+    for name, sg in simulated.items():
+        if name not in fits:
+            fits[name] = effect_test.fit_candidate(y[None], base, sg.usable()[0], bf)
+    grids = [simulated[name].usable()[0] for name in specs]
+    t_grid = time.perf_counter()
     reps = problem.null_data(x0_point, s.bootstrap, s.null_first_seed + 10_000 * round_index)
     t_null_data = time.perf_counter()
     null = effect_test.null_gains(reps, base, grids, x0)
@@ -448,7 +551,8 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
     before = held_out_baseline_error(problem, base, x0)
     ranking = []
     for g in grids:
-        eff, main, units, bounds, values, failures, usable = info[g.name]
+        eff, main, units = info[g.name]
+        sg = simulated[g.name]
         f = fits[g.name]
         value = float(f.value[0])
         params = eff.resolve({main: value} if main else {})
@@ -457,11 +561,13 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
             _, lx = g.interpolate(np.array([f.held_out_u[0, k]]))
             after[k] = problem.unit_error(lx[0] + base.shift(f.held_out_delta[0, k]))[k]
         u = float(f.u[0])
-        reasons = _at_bound_reasons(g, u, value, main, units, bounds, len(values), usable)
+        reasons = _at_bound_reasons(sg, u, main, units)
         at_bound = "; ".join(reasons)
         pushed = pushed_to_bound(z, f.delta[0], cal.sd_z, cal.keys)
         if pushed:
             reasons.append(pushed_reason(pushed))
+        failures = [{"value": v, "value_text": value_text(main, v, units), "message": str(x)}
+                    for v, x in zip(sg.values, sg.curves) if isinstance(x, Failure)]
         gain = float(thr.statistic(f)[0])
         is_off = bool(abs(u - g.off) < 1e-12)
         power = None
@@ -473,8 +579,8 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
                      "nine_tenths": effect_test.detectable_values(g, rate, 0.9)}
         ev = [{"value": float(v), "objective": float(o)} for v, o in zip(g.interpolate(f.u_grid)[0], f.profile[0])]
         ranking.append(CandidateResult(
-            effect=g.name, params=params, main_parameter=main, units=units, bounds=bounds,
-            grid=[float(v) for v in values], error_before_db=float(before.mean()), error_after_db=float(after.mean()),
+            effect=g.name, params=params, main_parameter=main, units=units, bounds=sg.bounds,
+            grid=list(sg.values), grid_added=list(sg.added), error_before_db=float(before.mean()), error_after_db=float(after.mean()),
             before_per_run_db=before.tolist(), after_per_run_db=after.tolist(),
             held_out_params=[float(v) for v in f.held_out_values[0]], gain=gain,
             in_sample_gain=float(f.in_sample_gain[0]), p_value=thr.p_value(gain),
