@@ -272,29 +272,46 @@ def test_a_leader_suspect_only_for_its_linear_push_is_taken_when_the_joint_calib
     assert stays.suspect and stays.push_check["inside"] is False and "stays suspect" in _push_check_text(stays)
 
 
-def test_only_a_significant_first_ranked_candidate_suspect_for_nothing_but_a_push_is_checked():
+def test_only_significant_candidates_suspect_for_nothing_but_a_push_are_checked_best_first():
     from drillrig.diagnosis.selection import Round, take_winner
 
     def never(c):
         raise AssertionError(f"{c.effect} should not be recalibrated")
 
-    for ranking in ([_pushed("at_range_bound_too", 900.0, ["soil.kphi"], "x fitted at the bound of its range")],
-                    [_candidate("first_not_significant", 500.0, significant=False),
-                     _pushed("second", 300.0, ["soil.kphi"])]):
-        assert take_winner(Round([], None, ranking, 100.0, [], 19, 0.05), never) == (None, None)
+    at_bound_too = _pushed("at_range_bound_too", 900.0, ["soil.kphi"], "x fitted at the bound of its range")
     pushed_low = _pushed("pushed_low", 150.0, ["soil.kphi"])
     pushed_low.significant = False
-    assert take_winner(Round([], None, [pushed_low], 100.0, [], 19, 0.05), never) == (None, None)
-    # a pushed leader the model does not clear gives way to the best clean candidate, which carries no check
+    for ranking in ([at_bound_too], [pushed_low]):
+        assert take_winner(Round([], None, ranking, 100.0, [], 19, 0.05), never) == (None, None)
+    # below a first-ranked candidate that is not significant, a pushed one is checked and taken when cleared
     asked = []
 
-    def outside(c):
-        asked.append(c.effect)
-        return _joint_calibration(k=3.0)
+    def calibrated(**z):
+        def recalibrate(c):
+            asked.append(c.effect)
+            return _joint_calibration(**z[c.effect])
+        return recalibrate
 
-    leader, clean = _pushed("pushed", 900.0, ["k"]), _candidate("clean", 400.0)
-    best, _ = take_winner(Round([], None, [leader, clean], 100.0, [], 19, 0.05), outside)
-    assert best is clean and asked == ["pushed", "clean"] and leader.suspect and clean.push_check is None
+    second = _pushed("second", 300.0, ["soil.kphi"])
+    first = _candidate("first_not_significant", 500.0, significant=False)
+    best, _ = take_winner(Round([], None, [first, second], 100.0, [], 19, 0.05),
+                          calibrated(second={"soil.kphi": 1.2}))
+    assert best is second and asked == ["second"] and not second.suspect
+    # a pushed leader the model does not clear gives way to the next, pushed or clean, in rank order;
+    # the clean one carries no check and nothing below the one taken is recalibrated
+    asked.clear()
+    leader, runner_up, clean = _pushed("pushed", 900.0, ["k"]), _pushed("pushed_too", 600.0, ["k"]), \
+        _candidate("clean", 400.0)
+    best, _ = take_winner(Round([], None, [leader, runner_up, clean], 100.0, [], 19, 0.05),
+                          calibrated(pushed={"k": 3.0}, pushed_too={"k": -2.5}, clean={"k": 0.0}))
+    assert best is clean and asked == ["pushed", "pushed_too", "clean"] and clean.push_check is None
+    assert leader.suspect and runner_up.suspect and runner_up.push_check == {"calibrated_z": {"k": -2.5},
+                                                                              "inside": False}
+    asked.clear()
+    runner_up = _pushed("pushed_too", 600.0, ["k"])
+    best, _ = take_winner(Round([], None, [_pushed("pushed", 900.0, ["k"]), runner_up, _candidate("clean", 400.0)],
+                                100.0, [], 19, 0.05), calibrated(pushed={"k": 3.0}, pushed_too={"k": 1.5}))
+    assert best is runner_up and asked == ["pushed", "pushed_too"]
 
 
 def _push_check_text(c):

@@ -210,13 +210,11 @@ class Round:
         return next((c for c in self.ranking if c.effect == self.taken), None)
 
     @property
-    def push_suspect_lead(self) -> CandidateResult | None:
-        """The first-ranked candidate when it is significant and suspect only because its linear
-        baseline refit reaches a prior bound: the refit is first order about a calibration made
+    def push_suspects(self) -> list[CandidateResult]:
+        """The significant candidates, best first, suspect only because their linear baseline refit
+        reaches a prior bound and not yet checked: the refit is first order about a calibration made
         without the effect, so the model itself (the joint calibration) decides."""
-        c = self.ranking[0] if self.ranking else None
-        only_pushed = c is not None and c.pushed and not c.at_bound
-        return c if only_pushed and c.significant and c.push_check is None else None
+        return [c for c in self.ranking if c.significant and c.pushed and not c.at_bound and c.push_check is None]
 
     @property
     def not_told_apart(self) -> list[str]:
@@ -606,16 +604,19 @@ def take_winner(rnd: Round, recalibrate: Callable, confirm: Callable | None = No
     """The effect round ``rnd`` adds to the model, and ``recalibrate(c)`` (the model with ``c`` on,
     recalibrated: ``(problem, calibration)``) for it; ``(None, None)`` ends the selection.
 
-    Tried in order: a first-ranked candidate suspect only for its linear refit's push
-    (:attr:`Round.push_suspect_lead`), taken if the joint calibration keeps the pushed parameters
-    inside their prior range (recorded in its ``push_check``); then the significant candidates that
-    are not suspect, best first.  With ``confirm(c, recalibrated)`` a candidate is taken only when it
-    returns True (:func:`confirm_by_simulation`)."""
-    lead = rnd.push_suspect_lead
-    tried = ([lead] if lead is not None else []) + [c for c in rnd.ranking if c.significant and not c.suspect]
-    for c in tried:
+    Tried best first: the significant candidates that are not suspect, and those suspect only for
+    their linear refit's push (:attr:`Round.push_suspects`), each of these taken only if the joint
+    calibration keeps the pushed parameters inside their prior range (recorded in its ``push_check``).
+    A push says the first-order refit ran out of prior range, which a strong effect's refit does
+    whatever its rank, so the rank below the first does not excuse it from the check; the check costs
+    a calibration only for candidates ranked above the one taken.  With ``confirm(c, recalibrated)``
+    a candidate is taken only when it returns True (:func:`confirm_by_simulation`)."""
+    pushed = {id(c) for c in rnd.push_suspects}
+    for c in rnd.ranking:
+        if not c.significant or (c.suspect and id(c) not in pushed):
+            continue
         recalibrated = recalibrate(c)
-        if c is lead and not judge_push(c, recalibrated[1]):
+        if id(c) in pushed and not judge_push(c, recalibrated[1]):
             continue
         if confirm is None or confirm(c, recalibrated):
             rnd.taken = c.effect
