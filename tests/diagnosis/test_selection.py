@@ -85,3 +85,34 @@ def test_a_fit_beside_a_value_that_failed_is_looked_for_halfway_towards_it():
     assert [round(a["value"], 9) for a in sg.added] == [round(4 / 3, 9), 1.0, round(7 / 6, 9)]
     assert value == pytest.approx(1.0)
     assert reasons == ["fitted at the largest value that simulated (x = 1 mm); the next one (x = 1.17 mm) failed"]
+
+
+def tilt(v):
+    return 10.0 * v * np.tile(np.linspace(-1.0, 1.0, SHAPE.shape[1]), (SHAPE.shape[0], 1))
+
+
+@pytest.mark.slow
+def test_a_widening_decided_on_the_data_keeps_the_family_wise_rate_at_most_alpha():
+    """Data without an effect, a baseline level refitted; the "linear" grid starts far short of its
+    range, so the data widen it often.  The null is fitted on the grids the data left, as the engine does."""
+    models = {"linear": (linear, [0.0, 0.01, 0.03], (0.0, 2.0)),
+              "saturating": (saturating, [0.0, 2 / 27, 2 / 9, 2 / 3, 2.0], (0.0, 2.0)),
+              "tilt": (tilt, [-0.03, -0.01, 0.0, 0.01, 0.03], (-1.0, 1.0))}
+    base = effect_test.Baseline(np.zeros(1), np.ones(SHAPE.shape + (1,)), likelihood.Gaussian())
+    x0 = np.zeros(SHAPE.shape)
+    rng = np.random.default_rng(7)
+    n, n_null, alpha = 400, 40, 0.05
+    p_values, widened_sets = [], 0
+    for _ in range(n):
+        y = rng.standard_normal(SHAPE.shape)
+        bf = effect_test.baseline_fit(y[None], base, x0)
+        sgs = {k: SimulatedGrid(k, list(v), [m(x) for x in v], 0.0, b) for k, (m, v, b) in models.items()}
+        fits = widen_grids(y, base, bf, sgs, lambda asks: [models[k][0](v) for k, v in asks])
+        widened_sets += any(sg.added for sg in sgs.values())
+        grids = [sg.usable()[0] for sg in sgs.values()]
+        thr = effect_test.threshold(effect_test.null_gains(rng.standard_normal((n_null,) + SHAPE.shape), base,
+                                                           grids, x0), alpha)
+        p_values.append(thr.p_value(max(float(thr.statistic(f)[0]) for f in fits.values())))
+    assert widened_sets > 0.1 * n                    # the rule was exercised
+    rate = np.mean(np.array(p_values) <= alpha)
+    assert rate <= alpha + 3 * np.sqrt(alpha * (1 - alpha) / n) + 1 / (n_null + 1), rate

@@ -10,8 +10,12 @@ data drawn with the measurement's joint errors); a target supplies what differs
    "effect off" (the baseline itself) and reaches both ends of its range, every point simulated on
    the target's conditions with the *same* terrain seeds; between grid points the model is
    interpolated, and at every point the baseline is re-fitted jointly through its Jacobian
-   (:mod:`drillrig.comparison.effect_test`).  A fit at a bound of the range, next to a value where the model failed,
-   or that pushes a baseline parameter to its prior's bound is marked suspect.
+   (:mod:`drillrig.comparison.effect_test`).  A fit at an end of its grid widens it for that candidate
+   and is refitted (:func:`widen_grids`): inside the declared range by the next value geometric by 3,
+   towards a value that failed by halfway, and at the declared bound by halving the last segment once
+   (linear interpolation there reads a strong saturating effect high, onto the bound).  A fit still
+   at the range's bound or beside a failure after that, or one that pushes a baseline parameter to
+   its prior's bound, is marked suspect.  The round's null is computed on the grids used.
 2. **A statistic whose false-positive rate is measured**: the held-out (leave-one-unit-out) gain
    in deviance over the calibrated baseline, divided by the dispersion the fit leaves; its
    threshold the (1 − alpha) quantile of the largest statistic over all candidates on the target's
@@ -21,7 +25,8 @@ data drawn with the measurement's joint errors); a target supplies what differs
    is recalibrated jointly with the baseline (its main parameter fitted too) and *confirmed* only
    if that simulated model gains over the round's calibrated baseline what the threshold asks
    (its simulated deviance drop ÷ the fit's dispersion); one suspect only for its linear refit's
-   push to a prior bound is taken if the joint calibration keeps the pushed parameters inside.
+   push to a prior bound, at any rank, is taken if the joint calibration keeps the pushed parameters
+   inside.
    A candidate not confirmed gives way to the next significant one.
 4. **Stepwise selection**: the winner joins the model, the candidates left are tested on top of
    it; after each addition every effect taken earlier is tested again without it (a *backward*
@@ -463,9 +468,10 @@ def widen_grids(y: np.ndarray, base: effect_test.Baseline, bf, grids: dict[str, 
     is that of the family tested.  It is not the null of the data-dependent rule itself (that would
     widen each null data set's grids as its own fit asks, simulations per replicate): a widening adds
     only values inside the declared range, where the initial grid's emulator already interpolated,
-    and only at the end where the data put a candidate — on data without the effect rarely, and then
-    the null, fitted on the widened grid too, gains what the wider family gains.  The false-positive
-    rate with it is measured on the synthetic world of ``tests/comparison/test_effect_test.py``."""
+    and only at the end where the data put a candidate, and every null data set is then fitted with
+    that freedom too.  Measured rather than proven: on a closed-form world where one grid starts short
+    of its range and about one data set in five without an effect widens a grid, the family-wise
+    rate at 5 % is 3.2 % against 4.2 % on the fixed grids (``tests/diagnosis/test_selection.py``)."""
     fits = {}
     for name, sg in grids.items():
         fits[name] = effect_test.fit_candidate(y[None], base, sg.usable()[0], bf)
