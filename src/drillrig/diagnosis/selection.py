@@ -584,7 +584,8 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
         ev = [{"value": float(v), "objective": float(o)} for v, o in zip(g.interpolate(f.u_grid)[0], f.profile[0])]
         ranking.append(CandidateResult(
             effect=g.name, params=params, main_parameter=main, units=units, bounds=sg.bounds,
-            grid=list(sg.values), grid_added=list(sg.added), error_before_db=float(before.mean()), error_after_db=float(after.mean()),
+            grid=list(sg.values), grid_added=list(sg.added), error_before_db=float(before.mean()),
+            error_after_db=float(after.mean()),
             before_per_run_db=before.tolist(), after_per_run_db=after.tolist(),
             held_out_params=[float(v) for v in f.held_out_values[0]], gain=gain,
             in_sample_gain=float(f.in_sample_gain[0]), p_value=thr.p_value(gain),
