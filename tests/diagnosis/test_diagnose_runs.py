@@ -34,6 +34,9 @@ TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, firs
                     more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
 CLUMPS = HiddenDataset("clumps", "residue_clumps", {"clumps_per_m": 0.8}, first_seed=9650,
                        nuisance={"masses.row_unit_kg": -0.1})
+# near the top of its range (0 .. 5 /m); stone_impacts stands in for part of it at its own range's bound
+STRONG_CLUMPS = HiddenDataset("strong_clumps", "residue_clumps", {"clumps_per_m": 4.6}, first_seed=9770,
+                              nuisance={"masses.row_unit_kg": 0.06})
 OUTSIDE = HiddenDataset("outside", "power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
@@ -150,6 +153,23 @@ def test_the_fitted_strengths_land_near_the_planted_ones(two_effects):
     assert winner.verified is not None and "error_db" in winner.verified
     assert winner.verified["error_db"] < winner.error_before_db                # the model, not the emulator
     assert sum(a < b for a, b in zip(winner.after_per_run_db, winner.before_per_run_db)) >= 3   # held out
+
+
+@pytest.mark.slow
+def test_a_strong_effect_near_the_top_of_its_range_is_taken_and_a_stand_in_at_its_bound_is_refined_first(made):
+    d = diagnose(made(STRONG_CLUMPS), ["residue_clumps", "stone_impacts"], **{**FAST, "max_effects": 1})
+    first = d.rounds[0]
+    clumps, stones = (next(c for c in first.ranking if c.effect == e) for e in ("residue_clumps", "stone_impacts"))
+    assert first.taken == "residue_clumps" and not clumps.suspect, d.table()
+    assert 3.0 < clumps.params["clumps_per_m"] <= 5.0
+    # the stones' fit reached its range's bound: the last segment of its grid was halved and the fit made again
+    grid, _ = parameter_grid(0.0, 2.0, FAST["grid_points"])
+    middle = 0.5 * (grid[-2] + grid[-1])
+    assert stones.params["stones_per_m"] == pytest.approx(2.0), d.table()
+    assert [(a["value"], a["why"]) for a in stones.grid_added] == [(pytest.approx(middle), "refined")]
+    assert stones.grid == pytest.approx(sorted([*grid, middle]))
+    assert stones.suspect and f"also with its last segment refined at stones_per_m = {middle:.3g} 1/m" in \
+        stones.suspect_reason
 
 
 # ------------------------------------------------------------------------------------------
