@@ -94,25 +94,31 @@ def tilt(v):
 @pytest.mark.slow
 def test_a_widening_decided_on_the_data_keeps_the_family_wise_rate_at_most_alpha():
     """Data without an effect, a baseline level refitted; the "linear" grid starts far short of its
-    range, so the data widen it often.  The null is fitted on the grids the data left, as the engine does."""
+    range, so the data widen it often.  The null is fitted on the grids the data left, as the engine
+    does; beside it, the same data on the grids as they started, whose rate is alpha by construction."""
     models = {"linear": (linear, [0.0, 0.01, 0.03], (0.0, 2.0)),
               "saturating": (saturating, [0.0, 2 / 27, 2 / 9, 2 / 3, 2.0], (0.0, 2.0)),
               "tilt": (tilt, [-0.03, -0.01, 0.0, 0.01, 0.03], (-1.0, 1.0))}
     base = effect_test.Baseline(np.zeros(1), np.ones(SHAPE.shape + (1,)), likelihood.Gaussian())
     x0 = np.zeros(SHAPE.shape)
     rng = np.random.default_rng(7)
-    n, n_null, alpha = 400, 40, 0.05
-    p_values, widened_sets = [], 0
+    n, n_null, alpha = 1000, 40, 0.05
+    p_fixed, p_widened, widened_sets = [], [], 0
     for _ in range(n):
         y = rng.standard_normal(SHAPE.shape)
+        replicates = rng.standard_normal((n_null,) + SHAPE.shape)
         bf = effect_test.baseline_fit(y[None], base, x0)
         sgs = {k: SimulatedGrid(k, list(v), [m(x) for x in v], 0.0, b) for k, (m, v, b) in models.items()}
+        initial = [sg.usable()[0] for sg in sgs.values()]
         fits = widen_grids(y, base, bf, sgs, lambda asks: [models[k][0](v) for k, v in asks])
         widened_sets += any(sg.added for sg in sgs.values())
-        grids = [sg.usable()[0] for sg in sgs.values()]
-        thr = effect_test.threshold(effect_test.null_gains(rng.standard_normal((n_null,) + SHAPE.shape), base,
-                                                           grids, x0), alpha)
-        p_values.append(thr.p_value(max(float(thr.statistic(f)[0]) for f in fits.values())))
+        for grids, out in ((initial, p_fixed), ([sg.usable()[0] for sg in sgs.values()], p_widened)):
+            thr = effect_test.threshold(effect_test.null_gains(replicates, base, grids, x0), alpha)
+            observed = [effect_test.fit_candidate(y[None], base, g, bf) for g in grids] if out is p_fixed \
+                else list(fits.values())
+            out.append(thr.p_value(max(float(thr.statistic(f)[0]) for f in observed)))
     assert widened_sets > 0.1 * n                    # the rule was exercised
-    rate = np.mean(np.array(p_values) <= alpha)
-    assert rate <= alpha + 3 * np.sqrt(alpha * (1 - alpha) / n) + 1 / (n_null + 1), rate
+    se = np.sqrt(alpha * (1 - alpha) / n)
+    fixed, widened = (np.mean(np.array(p) <= alpha) for p in (p_fixed, p_widened))
+    assert abs(fixed - alpha) < 3 * se + 1 / (n_null + 1), fixed
+    assert widened <= alpha + 3 * se, (widened, fixed)
