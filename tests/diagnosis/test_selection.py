@@ -27,9 +27,9 @@ def saturating(v):
     return 10.0 * np.log1p(5.0 * v) * SHAPE
 
 
-def widened(model, values, y, bounds=(0.0, 2.0), fails_above=np.inf):
+def widened(model, values, y, bounds=(0.0, 2.0), fails=lambda v: False):
     def curve(v):
-        return Failure("x", f"x = {v:g} failed") if v > fails_above else model(v)
+        return Failure("x", f"x = {v:g} failed") if fails(v) else model(v)
 
     sg = SimulatedGrid("x", list(values), [curve(v) for v in values], 0.0, bounds)
     bf = effect_test.baseline_fit(y[None], BASE, model(0.0))
@@ -73,15 +73,24 @@ def test_refining_the_last_segment_takes_a_strong_saturating_effect_off_the_boun
     assert reasons == []
 
 
+def test_a_refinement_that_fails_is_a_failure_but_keeps_the_bound_in_the_grid():
+    values = [0.0, 2 / 27, 2 / 9, 2 / 3, 2.0]
+    sg, value, reasons = widened(saturating, values, saturating(1.9), fails=lambda v: abs(v - 4 / 3) < 1e-9)
+    assert sg.values == values and [v for v, _ in sg.failures()] == [pytest.approx(4 / 3)]
+    assert value == pytest.approx(2.0)
+    assert reasons == ["x fitted at the bound of its range (x = 2 mm; range 0 .. 2 mm), "
+                       "also with its last segment refined at x = 1.33 mm (which failed to simulate)"]
+
+
 def test_a_fit_beside_a_value_that_failed_is_looked_for_halfway_towards_it():
     # the model fails above 1.0: the initial grid's 2 fails, halfway to it (4/3) fails too, then 1.0 runs
-    sg, value, reasons = widened(linear, [0.0, 2 / 9, 2 / 3, 2.0], linear(0.9), fails_above=1.0)
+    sg, value, reasons = widened(linear, [0.0, 2 / 9, 2 / 3, 2.0], linear(0.9), fails=lambda v: v > 1.0)
     assert [(round(a["value"], 9), a["why"], a["failed"]) for a in sg.added] == [
         (round(4 / 3, 9), "towards a failure", True), (1.0, "towards a failure", False)]
     assert abs(value - 0.9) <= 0.5 * STEP_U * (1.0 - 2 / 3) + 1e-9
     assert reasons == []
     # where even that is short of the data, halfway again (7/6) fails and the reason names it
-    sg, value, reasons = widened(linear, [0.0, 2 / 9, 2 / 3, 2.0], linear(1.5), fails_above=1.0)
+    sg, value, reasons = widened(linear, [0.0, 2 / 9, 2 / 3, 2.0], linear(1.5), fails=lambda v: v > 1.0)
     assert [round(a["value"], 9) for a in sg.added] == [round(4 / 3, 9), 1.0, round(7 / 6, 9)]
     assert value == pytest.approx(1.0)
     assert reasons == ["fitted at the largest value that simulated (x = 1 mm); the next one (x = 1.17 mm) failed"]

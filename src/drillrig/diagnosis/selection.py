@@ -119,7 +119,7 @@ class CandidateResult:
     main_parameter: str
     units: str
     bounds: tuple[float, float]
-    grid: list[float]               # every value simulated this round, the initial grid's and those added
+    grid: list[float]               # this round's values, the initial grid's and those added (failures: below)
     error_before_db: float
     error_after_db: float
     before_per_run_db: list[float]
@@ -407,6 +407,7 @@ class SimulatedGrid:
     off_value: float
     bounds: tuple[float, float]
     added: list[dict] = field(default_factory=list)
+    failed_between: list[tuple[float, Failure]] = field(default_factory=list)   # refinements that failed
 
     def usable(self) -> tuple[effect_test.Grid, tuple[int, int]]:
         """The grid the emulator fits on — the contiguous values around "off" that simulated — and its
@@ -421,10 +422,20 @@ class SimulatedGrid:
                                  np.array(self.curves[lo_i:hi_i + 1]), off - lo_i), (lo_i, hi_i))
 
     def add(self, value: float, curve, why: str, end: int) -> None:
+        failed = isinstance(curve, Failure)
+        self.added.append({"value": float(value), "why": why, "end": end, "failed": failed})
+        if failed and why == "refined":
+            # between two values that simulated: its failure says nothing of the bound beyond, so it cuts no grid
+            self.failed_between.append((float(value), curve))
+            return
         i = int(np.searchsorted(self.values, value))
         self.values.insert(i, float(value))
         self.curves.insert(i, curve)
-        self.added.append({"value": float(value), "why": why, "end": end, "failed": isinstance(curve, Failure)})
+
+    def failures(self) -> list[tuple[float, Failure]]:
+        """Every value that failed to simulate, in order."""
+        cut = [(v, x) for v, x in zip(self.values, self.curves) if isinstance(x, Failure)]
+        return sorted(cut + self.failed_between, key=lambda vx: vx[0])
 
     def next_value(self, end: int) -> tuple[float, str] | None:
         """The value to simulate for a fit at an ``end`` of the usable grid (+1 its top, −1 its bottom),
@@ -506,8 +517,10 @@ def _at_bound_reasons(sg: SimulatedGrid, u: float, main: str, units: str) -> lis
                 f"({value_text(main, sg.values[beyond], units)}) failed"]
     lo, hi = sg.bounds
     if math.isclose(value, hi if end > 0 else lo, rel_tol=1e-9, abs_tol=1e-12):
-        refined = [a["value"] for a in sg.added if a["why"] == "refined" and a["end"] == end]
-        also = f", also with its last segment refined at {value_text(main, refined[0], units)}" if refined else ""
+        refined = [a for a in sg.added if a["why"] == "refined" and a["end"] == end]
+        also = "" if not refined else (f", also with its last segment refined at "
+                                       f"{value_text(main, refined[0]['value'], units)}"
+                                       + (" (which failed to simulate)" if refined[0]["failed"] else ""))
         return [f"{main or 'the effect'} fitted at the bound of its range ({at}; range {lo:g} .. {hi:g} {units})"
                 .replace(" )", ")") + also]
     return [f"fitted at the end of its grid ({at}), inside its range, after the {len(sg.added)} values "
@@ -570,8 +583,7 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
         pushed = pushed_to_bound(z, f.delta[0], cal.sd_z, cal.keys)
         if pushed:
             reasons.append(pushed_reason(pushed))
-        failures = [{"value": v, "value_text": value_text(main, v, units), "message": str(x)}
-                    for v, x in zip(sg.values, sg.curves) if isinstance(x, Failure)]
+        failures = [{"value": v, "value_text": value_text(main, v, units), "message": str(x)} for v, x in sg.failures()]
         gain = float(thr.statistic(f)[0])
         is_off = bool(abs(u - g.off) < 1e-12)
         power = None
