@@ -34,6 +34,9 @@ TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, firs
                     more_effects=(("furrow_soil_strength", {"packer_amplitude": 0.25}),))
 CLUMPS = HiddenDataset("clumps", "residue_clumps", {"clumps_per_m": 0.8}, first_seed=9650,
                        nuisance={"masses.row_unit_kg": -0.1})
+# near the top of its range (0 .. 5 /m); stone_impacts stands in for part of it at its own range's bound
+STRONG_CLUMPS = HiddenDataset("strong_clumps", "residue_clumps", {"clumps_per_m": 4.6}, first_seed=9770,
+                              nuisance={"masses.row_unit_kg": 0.06})
 OUTSIDE = HiddenDataset("outside", "power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.004},
                         first_seed=9700, nuisance=draw_nuisance(np.random.default_rng(9700), 0.1))
 
@@ -150,6 +153,23 @@ def test_the_fitted_strengths_land_near_the_planted_ones(two_effects):
     assert winner.verified is not None and "error_db" in winner.verified
     assert winner.verified["error_db"] < winner.error_before_db                # the model, not the emulator
     assert sum(a < b for a, b in zip(winner.after_per_run_db, winner.before_per_run_db)) >= 3   # held out
+
+
+@pytest.mark.slow
+def test_a_strong_effect_near_the_top_of_its_range_is_taken_and_a_stand_in_at_its_bound_is_refined_first(made):
+    d = diagnose(made(STRONG_CLUMPS), ["residue_clumps", "stone_impacts"], **{**FAST, "max_effects": 1})
+    first = d.rounds[0]
+    clumps, stones = (next(c for c in first.ranking if c.effect == e) for e in ("residue_clumps", "stone_impacts"))
+    assert first.taken == "residue_clumps" and not clumps.suspect, d.table()
+    assert 3.0 < clumps.params["clumps_per_m"] <= 5.0
+    # the stones' fit reached its range's bound: the last segment of its grid was halved and the fit made again
+    grid, _ = parameter_grid(0.0, 2.0, FAST["grid_points"])
+    middle = 0.5 * (grid[-2] + grid[-1])
+    assert stones.params["stones_per_m"] == pytest.approx(2.0), d.table()
+    assert [(a["value"], a["why"]) for a in stones.grid_added] == [(pytest.approx(middle), "refined")]
+    assert stones.grid == pytest.approx(sorted([*grid, middle]))
+    assert stones.suspect and f"also with its last segment refined at stones_per_m = {middle:.3g} 1/m" in \
+        stones.suspect_reason
 
 
 # ------------------------------------------------------------------------------------------
@@ -272,29 +292,46 @@ def test_a_leader_suspect_only_for_its_linear_push_is_taken_when_the_joint_calib
     assert stays.suspect and stays.push_check["inside"] is False and "stays suspect" in _push_check_text(stays)
 
 
-def test_only_a_significant_first_ranked_candidate_suspect_for_nothing_but_a_push_is_checked():
+def test_only_significant_candidates_suspect_for_nothing_but_a_push_are_checked_best_first():
     from drillrig.diagnosis.selection import Round, take_winner
 
     def never(c):
         raise AssertionError(f"{c.effect} should not be recalibrated")
 
-    for ranking in ([_pushed("at_range_bound_too", 900.0, ["soil.kphi"], "x fitted at the bound of its range")],
-                    [_candidate("first_not_significant", 500.0, significant=False),
-                     _pushed("second", 300.0, ["soil.kphi"])]):
-        assert take_winner(Round([], None, ranking, 100.0, [], 19, 0.05), never) == (None, None)
+    at_bound_too = _pushed("at_range_bound_too", 900.0, ["soil.kphi"], "x fitted at the bound of its range")
     pushed_low = _pushed("pushed_low", 150.0, ["soil.kphi"])
     pushed_low.significant = False
-    assert take_winner(Round([], None, [pushed_low], 100.0, [], 19, 0.05), never) == (None, None)
-    # a pushed leader the model does not clear gives way to the best clean candidate, which carries no check
+    for ranking in ([at_bound_too], [pushed_low]):
+        assert take_winner(Round([], None, ranking, 100.0, [], 19, 0.05), never) == (None, None)
+    # below a first-ranked candidate that is not significant, a pushed one is checked and taken when cleared
     asked = []
 
-    def outside(c):
-        asked.append(c.effect)
-        return _joint_calibration(k=3.0)
+    def calibrated(**z):
+        def recalibrate(c):
+            asked.append(c.effect)
+            return _joint_calibration(**z[c.effect])
+        return recalibrate
 
-    leader, clean = _pushed("pushed", 900.0, ["k"]), _candidate("clean", 400.0)
-    best, _ = take_winner(Round([], None, [leader, clean], 100.0, [], 19, 0.05), outside)
-    assert best is clean and asked == ["pushed", "clean"] and leader.suspect and clean.push_check is None
+    second = _pushed("second", 300.0, ["soil.kphi"])
+    first = _candidate("first_not_significant", 500.0, significant=False)
+    best, _ = take_winner(Round([], None, [first, second], 100.0, [], 19, 0.05),
+                          calibrated(second={"soil.kphi": 1.2}))
+    assert best is second and asked == ["second"] and not second.suspect
+    # a pushed leader the model does not clear gives way to the next, pushed or clean, in rank order;
+    # the clean one carries no check and nothing below the one taken is recalibrated
+    asked.clear()
+    leader, runner_up, clean = _pushed("pushed", 900.0, ["k"]), _pushed("pushed_too", 600.0, ["k"]), \
+        _candidate("clean", 400.0)
+    best, _ = take_winner(Round([], None, [leader, runner_up, clean], 100.0, [], 19, 0.05),
+                          calibrated(pushed={"k": 3.0}, pushed_too={"k": -2.5}, clean={"k": 0.0}))
+    assert best is clean and asked == ["pushed", "pushed_too", "clean"] and clean.push_check is None
+    assert leader.suspect and runner_up.suspect and runner_up.push_check == {"calibrated_z": {"k": -2.5},
+                                                                              "inside": False}
+    asked.clear()
+    runner_up = _pushed("pushed_too", 600.0, ["k"])
+    best, _ = take_winner(Round([], None, [_pushed("pushed", 900.0, ["k"]), runner_up, _candidate("clean", 400.0)],
+                                100.0, [], 19, 0.05), calibrated(pushed={"k": 3.0}, pushed_too={"k": 1.5}))
+    assert best is runner_up and asked == ["pushed", "pushed_too"]
 
 
 def _push_check_text(c):
