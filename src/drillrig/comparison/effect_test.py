@@ -97,6 +97,11 @@ class Baseline:
     def weights(self) -> np.ndarray:
         return np.ones(self.n_params) if self.prior_weight is None else np.asarray(self.prior_weight, dtype=float)
 
+    def joined(self, other: Baseline) -> Baseline:
+        """The units of ``other`` (the same parameters ``z``, its Jacobian and likelihood) after these."""
+        return Baseline(self.z, np.concatenate([self.jacobian, other.jacobian]), self.likelihood.joined(other.likelihood),
+                        self.prior_weight)
+
 
 @dataclass(frozen=True)
 class Grid:
@@ -107,6 +112,12 @@ class Grid:
     values: np.ndarray
     log_x: np.ndarray
     off: int
+
+    def joined(self, other: Grid) -> Grid:
+        """The units of ``other`` (the same parameter values) after these."""
+        if other.values.shape != self.values.shape or not np.allclose(other.values, self.values) or other.off != self.off:
+            raise ValueError(f"{self.name}: grids on other values cannot be joined")
+        return Grid(self.name, self.values, np.concatenate([self.log_x, other.log_x], axis=1), self.off)
 
     def interpolate(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Parameter values and models at grid coordinates ``u`` (0 … n-1)."""
@@ -395,6 +406,21 @@ def detectable_values(grid: Grid, rate, level: float = 0.5, bisections: int = 2)
                 break
             i = j
     return out
+
+
+def separation_rates(log_y: np.ndarray, base: Baseline, grids: list[Grid], thr: Threshold, truth: int,
+                     log_x0: np.ndarray, per_segment: int = 4) -> dict:
+    """How often data sets ``log_y`` (sets, units, …) made with candidate ``grids[truth]`` say so: the
+    share on which its statistic passes the threshold and beats every other candidate's (``wins``), and
+    on which it beats them by the threshold too (``told_apart``: the others are then not within what
+    chance gives one candidate: the rule by which a diagnosis says two are not told apart)."""
+    bf = baseline_fit(log_y, base, log_x0)
+    stats = np.array([thr.statistic(fit_candidate(log_y, base, g, bf, per_segment)) for g in grids])
+    own = stats[truth]
+    others = np.delete(stats, truth, axis=0).max(axis=0) if len(grids) > 1 else np.full_like(own, -np.inf)
+    passes = own > thr.value
+    return {"wins": float(np.mean(passes & (own > others))),
+            "told_apart": float(np.mean(passes & (own - others > thr.value)))}
 
 
 def dispersion(held_out_deviance, reference: float) -> np.ndarray:

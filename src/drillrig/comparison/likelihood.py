@@ -99,6 +99,11 @@ class FisherZ:
     def masked(self, mask) -> FisherZ:
         return FisherZ(self.dof_measured[mask], self.dof_model[mask])
 
+    def joined(self, other: FisherZ) -> FisherZ:
+        """The units of ``other`` after these (a planned run beside the measured ones)."""
+        return FisherZ(np.concatenate([self.dof_measured, other.dof_measured]),
+                       np.concatenate([self.dof_model, other.dof_model]))
+
     def deviance(self, t) -> np.ndarray:
         nu, mu = self.dof_measured, self.dof_model
         if np.all(np.isfinite(mu)):          # the log-F form, overflow-safe for large t

@@ -40,6 +40,9 @@ def run_diagnose(args) -> int:
         raise DrillrigError("give --calibration FILE or --no-calibrate, not both")
     if bool(args.runs) == bool(args.reference):
         raise DrillrigError("give the run files to diagnose or --reference NAME|FILE (one of them)")
+    if args.plan and args.reference:
+        raise DrillrigError("--plan goes with run files: it plans a run beside the runs diagnosed; a reference's "
+                            "statements are figures already published. Diagnose runs with --plan")
     if args.measurement and not args.reference:
         raise DrillrigError("--measurement goes with --reference (a reference's ground speeds and instrument gains)")
     candidates = [e for item in args.effects for e in item.split(",") if e] if args.effects else None
@@ -58,6 +61,7 @@ def run_diagnose(args) -> int:
                  grid_points=args.grid, bootstrap=args.bootstrap or 100, alpha=args.alpha,
                  max_effects=args.max_effects,
                  estimate_inputs=args.input_sizes, power_replicates=args.power, ground_speed=not args.no_ground_speed,
+                 plan_runs=args.plan or 0,
                  calibrate_params=None if names is None else tuple(names), **kw)
     _show(d, args)
     if args.out:
@@ -167,6 +171,10 @@ def register(subparsers) -> None:
     p.add_argument("--power", type=arg_number(lo=0, integer=True), default=25, metavar="N",
                    help="null data sets (of --bootstrap) with each candidate added, for the strength these runs "
                         "find it from (default 25; 0: none)")
+    p.add_argument("--plan", nargs="?", const=2, type=arg_number(lo=1, hi=2, integer=True), metavar="1|2",
+                   help="propose the next run (and a second beside it, the default 2) that most raises the power to "
+                        "tell the leading candidates apart or to show those these runs cannot, with that power and "
+                        "the command to simulate it")
     p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")

@@ -136,6 +136,8 @@ def write_report(d, directory: str | os.PathLike) -> Path:
          + "".join(f"<li>{s}</li>" for s in sel) + "</ul>") if sel else "",
         ("<h2>Unexplained</h2><ul>" + "".join(f"<li>{esc(u.get('text', u))}</li>" for u in d.unexplained)
          + "</ul>") if d.unexplained else "",
+        ("<h2>The next run</h2><ul>" + "".join(f"<li>{esc(x)}</li>" for x in d.plan_sentences) + "</ul>"
+         + _plan_table(d.plan)) if d.plan_sentences else "",
         "<h2>Candidates</h2>", *rounds,
         "<h2>Calibrated baseline</h2>",
         f"<p>χ² {cal.chi2_start:.0f} → {cal.chi2:.0f} over {cal.n_residuals} bins "
@@ -210,3 +212,13 @@ def write_reference_report(d: Mapping, directory: str | os.PathLike) -> Path:
     name = esc(d.get("reference"))
     return write_page(directory, f"{d.get('reference')}: reference diagnosis",
                       [f"<h1>Reference {name}: which effect the model lacks</h1>", *reference_sections(d)])
+
+
+def _plan_table(plan) -> str:
+    """Every planned condition's power for each question, best first (the proposals' runs are among them)."""
+    if plan is None or not plan.singles:
+        return ""
+    heads = [q.text() for q in plan.questions]
+    rows = [[esc(p.runs[0].text()), *(f"{100 * w['power']:.0f} %" for w in p.powers)] for p in plan.singles]
+    return "<p>Each planned run alone:</p>" + table(["planned run", *map(esc, heads)], rows)
+

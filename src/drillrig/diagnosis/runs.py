@@ -48,6 +48,7 @@ from drillrig.comparison.result import Result, plain
 from drillrig.comparison.settings import MODEL_DURATION_CAP_S, SUMMARY_SIGNALS, AnalysisSettings
 from drillrig.comparison.targets import MeasuredRun, SpectralTarget
 from drillrig.comparison.words import ground_speed_text
+from drillrig.diagnosis.plan import Plan, open_questions, plan_next_runs
 from drillrig.diagnosis.selection import (
     CandidateResult,
     DiagnosisProblem,
@@ -90,6 +91,7 @@ class Settings(AnalysisSettings, SelectionSettings):
     wavelength_tolerance: float = 0.1
     length_tolerance: float = 0.12
     broadband_min_db: float = 3.0
+    plan_runs: int = 0                    # propose the next run (1) and a second beside it (2): diagnosis.plan; 0: none
 
 
 def make_settings(settings: Settings | None = None, **overrides) -> Settings:
@@ -237,6 +239,7 @@ class Diagnosis(Result):
     ground_speed_factor: dict | None = None
     unexplained: list[dict] = field(default_factory=list)
     final: Calibration | None = None        # the last calibration: baseline and every selected effect fitted
+    plan: Plan | None = None                # the next run(s), with plan_runs (diagnosis.plan)
 
     # ---------------------------------------------------------------- shortcuts
     @property
@@ -441,12 +444,25 @@ class Diagnosis(Result):
         lines += ["", "diagnosis:"] + [f"  {x}" for x in self.sentences()]
         if self.unexplained:
             lines += ["", "unexplained by the model:"] + [f"  {u.get('text', u)}" for u in self.unexplained]
+        if self.plan_sentences:
+            lines += ["", "next run:"] + [f"  {x}" for x in self.plan_sentences]
         t = self.timing
         lines += ["", f"time: {t['total_s']:.1f} s ({t['n_simulations']} simulations on {t['workers']} workers; "
                       f"calibration {t['calibration_s']:.1f} s, recalibration with the effects taken "
                       f"{t.get('recalibration_s', 0.0):.1f} s, candidates {t['candidates_s']:.1f} s, "
                       f"null {t['null_s']:.1f} s, unexplained and input sizes {t.get('unexplained_s', 0.0):.1f} s)"]
         return "\n".join(lines)
+
+    @property
+    def plan_sentences(self) -> list[str]:
+        """The plan's words; without one, what ``--plan`` would answer (nothing when nothing is open)."""
+        if self.plan is not None:
+            return self.plan.sentences()
+        open_ = open_questions(self.rounds, [c.effect for c in self.selected])
+        if not open_:
+            return []
+        return [f"To {'; to '.join(q.text() for q in open_)}: `diagnose … --plan` (plan_runs=2 in Python) proposes "
+                f"the run that would, with its expected power."]
 
     # ---------------------------------------------------------------- JSON
     def to_json(self) -> dict:
@@ -462,6 +478,7 @@ class Diagnosis(Result):
             "final_calibration": None if self.final is None else calibration_json(self.final),
             "rounds": [r.to_json() for r in self.rounds],
             "unexplained": self.unexplained,
+            "plan": None if self.plan is None else self.plan.to_json(), "next_run": self.plan_sentences,
             "peaks": self.peaks, "broadband": self.broadband, "diagnosis": self.sentences(), "timing": self.timing,
             "spectra": {"frequency_hz": self.frequency_hz, "measured_db": self.measured_db,
                         "baseline_db": self.baseline_db, "winner_db": self.winner_db},
@@ -780,6 +797,9 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         # the baseline before calibration, for the lines the calibration took in
         before = lines.baseline_before(problem.problem, cal, target) if calibration is None else None
         sel = select_effects(problem, cal, cands, progress)
+        t_plan = time.perf_counter()
+        plan = plan_next_runs(sel, target, s.plan_runs) if s.plan_runs else None
+        t_plan = time.perf_counter() - t_plan
         # the final model: the last calibration, every selected effect on at its jointly fitted value
         final_point = sel.problem.problem.point(np.asarray(sel.final.z))
         (final,) = sel.problem.problem.summaries([final_point], desc="model")
@@ -789,7 +809,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         if own:
             pool.close()
     rounds, details = sel.rounds, sel.details
-    timing = {"calibration_s": t_cal, **sel.timing}
+    timing = {"calibration_s": t_cal, **sel.timing, "plan_s": t_plan}
     t_unexplained = time.perf_counter()
     final_base = sel.problem.problem.base
     final_params = final_base.with_overrides(dict(final_point.overrides)) if final_point.overrides else final_base
@@ -813,7 +833,7 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
         peaks=_peaks(target.runs, f, baseline_db, s, known_lengths_m(base)),
         broadband=_broadband(target.runs, f, measured_db, baseline_db, s),
         timing={}, frequency_hz=f, measured_db=measured_db, baseline_db=baseline_db, winner_db=winner_db,
-        ground_speed_factor=gsf, unexplained=unexplained, final=sel.final)
+        ground_speed_factor=gsf, unexplained=unexplained, final=sel.final, plan=plan)
     diag.timing = {"total_s": time.perf_counter() - t_start, "processing_s": t_loaded - t_start,
                    "n_simulations": n_sim, "workers": workers, **timing}
     return diag

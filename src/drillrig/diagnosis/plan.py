@@ -1,0 +1,317 @@
+"""The next run: the conditions that most raise the power to tell the leading candidates apart, or to
+show a candidate these runs cannot (issue 28 §3).  ``diagnose(..., plan_runs=2)``, ``diagnose --plan``.
+
+A diagnosis leaves two kinds of open question (:func:`open_questions`): candidates it does not tell
+apart (the one a round took and those whose gain falls short of it by less than the threshold,
+:attr:`~.selection.Round.not_told_apart`), and candidates these runs cannot show at any strength of
+their range (found less than half the time at its end, the power statement's "cannot show").
+
+A planned run is one unit more.  Its model is simulated at the planned conditions as the measured
+runs' was (the round's calibrated baseline and its Jacobian, each candidate in question on its grid,
+the diagnosis' terrain seeds), and its null data sets at fresh seeds, each as long as the planned
+steady window.  Its data under a hypothesis are those null data with the candidate's signature at
+the strength the measured runs fitted added — the power statement's construction
+(:func:`drillrig.comparison.effect_test.detection_rates`) — beside the measured runs as they are.  So
+a plan's power is the power statement's machinery, conditional on what is already measured:
+
+- *tell apart*: each candidate in question taken in turn as the truth, the share of data sets on
+  which it passes the threshold and beats the others by the threshold too
+  (:func:`~drillrig.comparison.effect_test.separation_rates`); the plan's power is the least of these:
+  whichever is true, it is found;
+- *show*: the detection rate at the strongest value of the range, with the planned run and without.
+
+The threshold is the (1 − alpha) quantile of the largest statistic over the candidates in question,
+on the null data of the measured and the planned runs together: a family smaller than the
+diagnosis' own (every candidate), since the other candidates' grids at every planned condition would
+cost as much again as the diagnosis; a plan answers its question, and the diagnosis of the runs once
+recorded tests them against every candidate again.
+
+The planned conditions are the corners of the thesis' test matrix (its lowest and highest speed, both
+pressures, both depths: :func:`drillrig.simulation.test_matrix`), each as long as the longest measured
+steady window.  The best run is proposed, then the best second beside it (the same conditions again
+is a run twice as long, or a repeat); the second costs no simulation more.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from drillrig.comparison import effect_test
+from drillrig.comparison.model_pool import Failure
+from drillrig.comparison.targets import MeasuredRun, SpectralTarget
+from drillrig.utils.errors import DrillrigError
+
+SHOW_AT_MOST = 3            # "cannot show" questions planned for (the first-ranked), each costs its grid per condition
+PLAN_SEED_OFFSET = 700_000  # the planned runs' null data seeds, past the diagnosis' own
+
+
+@dataclass(frozen=True)
+class Question:
+    """What the runs leave open: ``tell_apart`` the ``candidates`` (the first the one the round took), or
+    ``show`` the one candidate; asked on the model of round ``round_index``."""
+
+    kind: str
+    candidates: tuple[str, ...]
+    round_index: int
+
+    def text(self) -> str:
+        if self.kind == "tell_apart":
+            return f"tell {self.candidates[0]} from {', '.join(self.candidates[1:])}"
+        return f"show {self.candidates[0]}"
+
+
+@dataclass(frozen=True)
+class PlannedConditions:
+    speed_mps: float
+    pressure_kpa: float
+    depth_mm: float
+    duration_s: float
+
+    def text(self) -> str:
+        return f"{self.speed_mps:g} m/s, {self.pressure_kpa:g} kPa, {self.depth_mm:g} mm, {self.duration_s:g} s steady"
+
+
+@dataclass
+class Proposal:
+    """One or two planned runs and the power they give each question (``powers``: per question, its
+    ``power``, and per hypothesis the rates; ``without`` for a ``show`` question)."""
+
+    runs: list[PlannedConditions]
+    powers: list[dict]
+    score: float
+    commands: list[str] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score,
+                "commands": self.commands}
+
+
+@dataclass
+class Plan:
+    """The next run(s) (:attr:`proposals`: the best run, then it with the best second), every planned
+    condition's own power (:attr:`singles`), the questions and how many null data sets made each power."""
+
+    questions: list[Question]
+    proposals: list[Proposal]
+    singles: list[Proposal]
+    replicates: int
+    failed: dict = field(default_factory=dict)     # planned conditions the model could not run, and why
+
+    def sentences(self) -> list[str]:
+        if not self.questions:
+            return ["Nothing to plan for: these runs tell the candidates apart and can show each of them."]
+        out = []
+        for k, p in enumerate(self.proposals):
+            said = "; ".join(_power_text(w) for w in p.powers)
+            if k == 0:
+                out.append(f"The next run: {p.runs[0].text()}: {said} (from {self.replicates} null data sets of "
+                           f"each planned run, beside the runs as measured).")
+            else:
+                again = " again (as good as one run twice as long)" if p.runs[1] == p.runs[0] else ""
+                out.append(f"With a second run at {p.runs[1].text()}{again}: {said}.")
+        if self.proposals and self.proposals[0].commands:
+            out.append(f"Simulate it with the model found: {self.proposals[0].commands[0]}")
+        out += [f"Not planned at {c}: the model fails there ({why})." for c, why in self.failed.items()]
+        return out
+
+    def to_json(self) -> dict:
+        return {"questions": [{"kind": q.kind, "candidates": list(q.candidates), "round": q.round_index,
+                               "text": q.text()} for q in self.questions],
+                "proposals": [p.to_json() for p in self.proposals], "singles": [p.to_json() for p in self.singles],
+                "replicates": self.replicates, "failed": self.failed, "sentences": self.sentences()}
+
+
+def _power_text(w: dict) -> str:
+    if w["kind"] == "tell_apart":
+        return f"{w['question']} in {100 * w['power']:.0f} % of data sets whichever is true"
+    return f"{w['question']} in {100 * w['power']:.0f} % at its range's end (now {100 * w['without']:.0f} %)"
+
+
+# ------------------------------------------------------------------------------------------
+def open_questions(rounds, selected: Sequence[str] = ()) -> list[Question]:
+    """The questions a diagnosis leaves open (module docstring): each forward round's winner and the
+    candidates not told apart from it; the candidates of the first round these runs cannot show at any
+    strength (at most :data:`SHOW_AT_MOST`, the first-ranked), none of them selected."""
+    out = [Question("tell_apart", (r.winner.effect, *r.not_told_apart), i) for i, r in enumerate(rounds)
+           if r.kind == "forward" and r.winner is not None and r.not_told_apart]
+    never = [c.effect for c in rounds[0].ranking
+             if c.power is not None and not c.detectable and c.main_parameter and c.effect not in selected]
+    return out + [Question("show", (name,), 0) for name in never[:SHOW_AT_MOST]]
+
+
+def planned_conditions(target: SpectralTarget) -> list[PlannedConditions]:
+    """The corners of the thesis' test matrix, as long as the longest measured steady window."""
+    from drillrig.simulation import test_matrix
+
+    matrix = test_matrix()
+    speeds = sorted({c.speed_mps for c in matrix})
+    duration = max(r.duration_s for r in target.runs)
+    return [PlannedConditions(v, p, d, duration) for v in (speeds[0], speeds[-1])
+            for p in sorted({c.pressure_kpa for c in matrix}) for d in sorted({c.depth_mm for c in matrix})]
+
+
+def planned_run(like: MeasuredRun, c: PlannedConditions, run_id: str) -> MeasuredRun:
+    """A run not yet recorded, as a target's unit: its conditions and window, and a spectrum on ``like``'s
+    axis and settings with its own Welch segment count (so its dof) — and unit PSDs, since it has no data:
+    a plan reads only its model and null data."""
+    from drillrig.processing import spectra
+
+    s0 = like.spectrum
+    n = spectra.n_welch_segments(int(round(c.duration_s * 100.0)), 100.0, s0.resolution_hz, s0.overlap)
+    spectrum = replace(s0, psd={k: np.ones_like(v) for k, v in s0.psd.items()}, n_segments=n, run_id=run_id)
+    return MeasuredRun("", run_id, c.speed_mps, c.pressure_kpa, c.depth_mm, (0.0, c.duration_s), spectrum)
+
+
+@dataclass
+class PlannedUnit:
+    """A planned run's model on one round: its linearised baseline, the candidates' grids, its null data,
+    and each candidate simulated at the strength the measured runs fitted (``at_fit``: the hypothesis'
+    signature is the model's there, not the emulator's — between grid points 3× apart a linear
+    interpolation of ln PSD misreads an effect that adds power, and the power with it)."""
+
+    base: effect_test.Baseline
+    log_x0: np.ndarray
+    grids: dict
+    replicates: np.ndarray
+    at_fit: dict = field(default_factory=dict)
+
+
+def simulate_planned(problem, rnd, round_index: int, detail: dict, names: Sequence[str], c: PlannedConditions,
+                     index: int, target: SpectralTarget, n_replicates: int) -> PlannedUnit:
+    """The planned run ``c`` (the ``index``-th planned condition) on the model of round ``rnd`` (its
+    calibration, effects and the grids of ``names`` in its ``detail``): raises :class:`DrillrigError` when
+    the model fails there."""
+    from drillrig.diagnosis.selection import DiagnosisProblem
+    from drillrig.simulation import get_effect
+
+    cal = rnd.calibration
+    run = planned_run(target.runs[-1], c, f"planned_{index + 1}")
+    planned = SpectralTarget([run], signals=target.signals, band_of_interest_hz=target.band_of_interest_hz,
+                             max_duration_s=target.max_duration_s, speed_factor=float(np.mean(target.speed_factors)))
+    p = DiagnosisProblem(planned, cal.base, cal.priors, problem.settings, problem.pool, rnd.model_effects)
+    z = np.asarray(cal.z, dtype=float)
+    base = p.baseline(z) if z.size else effect_test.Baseline(z, np.zeros((1,) + detail["x0"].shape[1:] + (0,)),
+                                                            p.likelihood, p.problem.weights)
+    (x0,) = p.curves([p.problem.point(z)], "planned run")
+    grids = {}
+    for name in names:
+        g = detail["grids"][name]
+        main = next(iter(get_effect(name).parameters), "")
+        points = [p.problem.point(z) if i == g.off else p.problem.point(z, [(name, {main: float(v)} if main else {})])
+                  for i, v in enumerate(g.values)]
+        curves = p.curves(points, f"{name} at the planned run")
+        bad = next((x for x in curves if isinstance(x, Failure)), None)
+        if bad is not None:
+            raise DrillrigError(f"{name}: {bad}")
+        grids[name] = effect_test.Grid(name, g.values, np.array(curves), g.off)
+    at_fit = {}
+    for name in names:
+        value = float(detail["fits"][name].value[0])
+        main = next(iter(get_effect(name).parameters), "")
+        (x,) = p.curves([p.problem.point(z, [(name, {main: value} if main else {})])], f"{name} at its fit")
+        if isinstance(x, Failure):
+            raise DrillrigError(f"{name} at its fit: {x}")
+        at_fit[name] = x[None]
+    first_seed = problem.settings.null_first_seed + PLAN_SEED_OFFSET + 10_000 * index + 1_000 * round_index
+    return PlannedUnit(base, x0, grids, p.null_data(p.problem.point(z), n_replicates, first_seed), at_fit)
+
+
+def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tuple[PlannedUnit, int]],
+                   alpha: float, n: int) -> dict:
+    """The power of question ``q`` with the planned ``units`` (each with the shift of its null data sets,
+    so a repeat draws other ones) beside the measured runs ``y`` (module docstring)."""
+    base, x0 = detail["base"], detail["x0"]
+    grids = [detail["grids"][name] for name in q.candidates]
+    measured_reps = detail["replicates"][:n]
+    new_reps = [np.roll(u.replicates, shift, axis=0)[:n] for u, shift in units]
+    m = min([measured_reps.shape[0]] + [r.shape[0] for r in new_reps])
+    measured_reps, new_reps = measured_reps[:m], [r[:m] for r in new_reps]
+    for u, _ in units:
+        base, x0 = base.joined(u.base), np.concatenate([x0, u.log_x0])
+        grids = [g.joined(u.grids[g.name]) for g in grids]
+    null = np.concatenate([measured_reps, *new_reps], axis=1)
+    thr = effect_test.threshold(effect_test.null_gains(null, base, grids, x0), alpha)
+    out = {"kind": q.kind, "question": q.text(), "replicates": int(m), "threshold": thr.value}
+    if q.kind == "tell_apart":
+        rates = {}
+        for t, name in enumerate(q.candidates):
+            u_fit = detail["fits"][name].u[:1]
+            made = [r + effect_test.effect_signature(u.base, u.grids[name], u_fit, log_x=u.at_fit.get(name))[0]
+                    for (u, _), r in zip(units, new_reps)]
+            ys = np.concatenate([np.broadcast_to(y, (m,) + y.shape), *made], axis=1)
+            rates[name] = effect_test.separation_rates(ys, base, grids, thr, t, x0)
+        return {**out, "power": min(r["told_apart"] for r in rates.values()), "rates": rates}
+    g = grids[0]
+    end = np.array([float(g.values.size - 1 if g.off == 0 else 0)])
+    single = detail["grids"][q.candidates[0]]
+    thr_now = effect_test.threshold(effect_test.null_gains(measured_reps, detail["base"], [single], detail["x0"]), alpha)
+    return {**out, "power": float(effect_test.detection_rates(null, base, g, thr, end)[0]),
+            "without": float(effect_test.detection_rates(measured_reps, detail["base"], single, thr_now, end)[0])}
+
+
+def simulate_command(problem, final_z, c: PlannedConditions, out: str) -> str:
+    """The ``drillrig simulate`` of a planned run with the model a diagnosis found (its calibrated values
+    and its effects at their fits)."""
+    from drillrig.utils.shell import shell_command
+
+    point = problem.problem.point(np.asarray(final_z, dtype=float))
+    argv = ["drillrig", "simulate", "--speed", f"{c.speed_mps:g}", "--pressure", f"{c.pressure_kpa:g}",
+            "--depth", f"{c.depth_mm:g}", "--duration", f"{c.duration_s:g}"]
+    origin = str(problem.problem.base.origin or "")
+    if origin and not origin.endswith("plotdrill.yaml"):
+        argv += ["--params", origin]
+    for k, v in point.overrides:
+        argv += ["--set", f"{k}={v:.6g}"]
+    for name, params in point.effect_list():
+        argv += ["--effect", name + (":" + ",".join(f"{k}={v:.4g}" for k, v in params.items()) if params else "")]
+    return shell_command(argv + ["--out", out])
+
+
+def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
+    """The next run (and, with ``n_runs=2``, the second beside it) for the open questions of a
+    :class:`~.selection.Selection` on ``target``'s runs (module docstring)."""
+    rounds, details, problem = selection.rounds, selection.details, selection.problem
+    s = problem.settings
+    from drillrig.diagnosis.selection import selected_candidates
+
+    questions = open_questions(rounds, [c.effect for c in selected_candidates(rounds)])
+    n = max(s.power_replicates, 19)
+    if not questions:
+        return Plan([], [], [], n)
+    conditions = planned_conditions(target)
+    by_round: dict[int, list[str]] = {}
+    for q in questions:
+        by_round.setdefault(q.round_index, [])
+        by_round[q.round_index] += [c for c in q.candidates if c not in by_round[q.round_index]]
+    units: dict[tuple[int, int], PlannedUnit] = {}
+    failed = {}
+    for k, c in enumerate(conditions):
+        for r, names in by_round.items():
+            try:
+                units[k, r] = simulate_planned(problem, rounds[r], r, details[r], names, c, k, target, n)
+            except DrillrigError as e:
+                failed[c.text()] = str(e)
+    ok = [k for k in range(len(conditions)) if all((k, r) in units for r in by_round)]
+    if not ok:
+        return Plan(questions, [], [], n, failed)
+    y = problem.y
+
+    def evaluate(ks: Sequence[int]) -> Proposal:
+        powers = []
+        for q in questions:
+            planned = [(units[k, q.round_index], i) for i, k in enumerate(ks)]     # a repeat: other null data
+            powers.append(question_power(q, details[q.round_index], y, planned, s.alpha, n))
+        return Proposal([conditions[k] for k in ks], powers, float(np.mean([w["power"] for w in powers])))
+
+    singles = sorted((evaluate([k]) for k in ok), key=lambda p: -p.score)
+    best = singles[0]
+    proposals = [best]
+    if n_runs > 1:
+        k0 = conditions.index(best.runs[0])
+        proposals.append(max((evaluate([k0, k]) for k in ok), key=lambda p: p.score))
+    final_z = selection.final.z
+    for p in proposals:
+        p.commands = [simulate_command(problem, final_z, r, f"planned_{i + 1}.h5") for i, r in enumerate(p.runs)]
+    return Plan(questions, proposals, singles, n, failed)
