@@ -13,7 +13,9 @@ import numpy as np
 import pytest
 
 from drillrig.comparison import effect_test, likelihood
+from drillrig.datasets.hidden import HiddenDataset, write_hidden_dataset, write_hidden_run
 from drillrig.diagnosis.plan import PlannedUnit, Question, question_power
+from drillrig.diagnosis.runs import diagnose
 
 F = np.arange(1.0, 12.0, 0.5)
 SPEEDS = np.array([1.1, 2.2, 3.3, 4.4])
@@ -122,3 +124,40 @@ def test_a_show_question_says_the_rate_with_the_planned_run_and_without():
     y, detail = measured(rng, None, 0.0)
     w = question_power(Question("show", ("with_depth",), 0), detail, y, [(planned(50.0, rng, detail), 0)], alpha=0.05, n=60)
     assert 0.0 <= w["without"] <= 1.0 and w["power"] >= w["without"] - 0.1
+
+
+# ------------------------------------------------------------------------------------------
+# on the simulator: the proposed run, made by the hidden truth, decides
+# ------------------------------------------------------------------------------------------
+TILLED = HiddenDataset("tilled", "tillage_smoothing", {"smoothed_fraction": 0.8}, first_seed=9800,
+                       nuisance={"masses.row_unit_kg": 0.08, "tires.packer.stiffness_n_per_m": -0.1})
+CANDIDATES = ["tillage_smoothing", "furrow_smoothing", "residue_clumps", "stone_impacts", "furrow_soil_strength"]
+FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
+            calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0,
+            max_effects=1)
+
+
+@pytest.mark.slow
+def test_the_proposed_run_made_by_the_truth_makes_the_true_candidate_win(tmp_path):
+    """Four runs at 25 mm on a baseline 8-10 % off, the opener's tillage hidden: tillage_smoothing and
+    furrow_smoothing (speed only) are not told apart.  The plan proposes a run; recorded from the hidden
+    machine (its effect, its nuisance baseline, its instrument, a new terrain) and diagnosed with the
+    others, it tells the truth apart from the stand-in."""
+    runs = write_hidden_dataset(tmp_path, TILLED, steady_s=16.0)
+    before = diagnose(runs, CANDIDATES, plan_runs=1, **FAST)
+    r0 = before.rounds[0]
+    assert {r0.taken, *r0.not_told_apart} >= {"tillage_smoothing", "furrow_smoothing"}   # the premise
+    plan = before.plan
+    assert [q.text() for q in plan.questions][0].startswith(f"tell {r0.taken} from")
+    best = plan.proposals[0]
+    assert best.score == max(p.score for p in plan.singles) and 0.0 <= best.score <= 1.0
+    assert "drillrig simulate" in best.commands[0] and f"--depth {best.runs[0].depth_mm:g}" in best.commands[0]
+    said = before.to_json()
+    assert said["plan"]["proposals"][0]["runs"][0]["depth_mm"] == best.runs[0].depth_mm
+    assert any(x.startswith("The next run:") for x in said["next_run"])
+    c = best.runs[0]
+    new = write_hidden_run(tmp_path / "tilled" / "run_planned.h5", TILLED, speed_mps=c.speed_mps,
+                           pressure_kpa=c.pressure_kpa, depth_mm=c.depth_mm, steady_s=c.duration_s, seed=9850)
+    after = diagnose([*runs, new], CANDIDATES, **FAST).rounds[0]
+    assert after.taken == "tillage_smoothing"
+    assert "furrow_smoothing" not in after.not_told_apart

@@ -160,6 +160,22 @@ def write_hidden_dataset(out_dir: str | os.PathLike, spec: HiddenDataset, *, spe
     return paths
 
 
+def write_hidden_run(path: str | os.PathLike, spec: HiddenDataset, *, speed_mps: float, pressure_kpa: float,
+                     depth_mm: float, steady_s: float, seed: int,
+                     daq_config: str | os.PathLike = DEFAULT_DAQ_CONFIG) -> Path:
+    """One more run of ``spec``'s machine (its hidden effects and nuisance baseline) at other conditions,
+    on terrain ``seed``, recorded by the same instrument (the dataset's calibration errors): the run a
+    plan proposed, as the field would give it."""
+    from drillrig.simulation import Conditions, simulate
+
+    res = simulate(Conditions(speed_mps * spec.speed_factor, pressure_kpa, depth_mm, steady_s, seed),
+                   effects=spec.effects, overrides=spec.overrides())
+    errors = draw_channel_errors(DaqConfig.from_file(daq_config), np.random.default_rng(spec.first_seed))
+    return write_fieldlike_run(path, res, run_id=f"{spec.name}_{Path(path).stem}", seed=seed, errors=errors,
+                               daq_config=daq_config, overwrite=True, field="test area (field-like)",
+                               operator="drillrig", speed_mps=float(speed_mps))
+
+
 def dataset_complete(directory: str | os.PathLike, spec: HiddenDataset | None = None, speeds_mps=SPEEDS_MPS) -> bool:
     """All runs and truth.json present (and, given ``spec``, made by the current model)."""
     d = Path(directory)

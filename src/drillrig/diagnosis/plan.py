@@ -20,11 +20,12 @@ a plan's power is the power statement's machinery, conditional on what is alread
   whichever is true, it is found;
 - *show*: the detection rate at the strongest value of the range, with the planned run and without.
 
-The threshold is the (1 − alpha) quantile of the largest statistic over the candidates in question,
-on the null data of the measured and the planned runs together: a family smaller than the
-diagnosis' own (every candidate), since the other candidates' grids at every planned condition would
-cost as much again as the diagnosis; a plan answers its question, and the diagnosis of the runs once
-recorded tests them against every candidate again.
+The threshold is the diagnosis' own rule, the (1 − alpha) quantile of the largest statistic over
+every candidate of the round, on the null data of the measured and the planned runs together, and
+the truth must beat every other candidate by it.  Every candidate's grid at every planned condition
+would cost a diagnosis again, so the conditions are first screened on the candidates in question
+alone (a smaller family: a lower threshold, so an upper bound of the power), and the best
+:data:`VERIFY_AT_MOST` are judged on the whole family; the proposals are among those.
 
 The planned conditions are the corners of the thesis' test matrix (its lowest and highest speed, both
 pressures, both depths: :func:`drillrig.simulation.test_matrix`), each as long as the longest measured
@@ -44,6 +45,7 @@ from drillrig.comparison.targets import MeasuredRun, SpectralTarget
 from drillrig.utils.errors import DrillrigError
 
 SHOW_AT_MOST = 3            # "cannot show" questions planned for (the first-ranked), each costs its grid per condition
+VERIFY_AT_MOST = 3          # planned conditions judged on the whole family, after the screen on the question's
 PLAN_SEED_OFFSET = 700_000  # the planned runs' null data seeds, past the diagnosis' own
 
 
@@ -81,11 +83,12 @@ class Proposal:
     runs: list[PlannedConditions]
     powers: list[dict]
     score: float
+    screened: bool = False          # judged on the question's candidates only (an upper bound of the power)
     commands: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
         return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score,
-                "commands": self.commands}
+                "screened": self.screened, "commands": self.commands}
 
 
 @dataclass
@@ -113,6 +116,8 @@ class Plan:
                 out.append(f"With a second run at {p.runs[1].text()}{again}: {said}.")
         if self.proposals and self.proposals[0].commands:
             out.append(f"Simulate it with the model found: {self.proposals[0].commands[0]}")
+        if len(self.proposals) > 1 and len(self.proposals[1].commands) > 1:
+            out.append(f"and the second: {self.proposals[1].commands[1]}")
         out += [f"Not planned at {c}: the model fails there ({why})." for c, why in self.failed.items()]
         return out
 
@@ -147,7 +152,7 @@ def planned_conditions(target: SpectralTarget) -> list[PlannedConditions]:
 
     matrix = test_matrix()
     speeds = sorted({c.speed_mps for c in matrix})
-    duration = max(r.duration_s for r in target.runs)
+    duration = float(np.ceil(max(r.duration_s for r in target.runs)))
     return [PlannedConditions(v, p, d, duration) for v in (speeds[0], speeds[-1])
             for p in sorted({c.pressure_kpa for c in matrix}) for d in sorted({c.depth_mm for c in matrix})]
 
@@ -167,24 +172,52 @@ def planned_run(like: MeasuredRun, c: PlannedConditions, run_id: str) -> Measure
 @dataclass
 class PlannedUnit:
     """A planned run's model on one round: its linearised baseline, the candidates' grids, its null data,
-    and each candidate simulated at the strength the measured runs fitted (``at_fit``: the hypothesis'
-    signature is the model's there, not the emulator's — between grid points 3× apart a linear
-    interpolation of ln PSD misreads an effect that adds power, and the power with it)."""
+    and each hypothesis simulated at the strength the measured runs fitted (``at_fit``: its signature
+    is the model's there, not the emulator's — between grid points 3× apart a linear interpolation of
+    ln PSD misreads an effect that adds power, and the power with it).  ``problem``: the planned run's
+    own fitting problem (its simulations cached), for the grids :meth:`add` simulates later."""
 
     base: effect_test.Baseline
     log_x0: np.ndarray
     grids: dict
     replicates: np.ndarray
     at_fit: dict = field(default_factory=dict)
+    problem: object = field(default=None, repr=False)
+    z: np.ndarray = field(default=None, repr=False)
+
+    def add(self, detail: dict, names: Sequence[str] = (), hypotheses: Sequence[str] = ()) -> dict[str, str]:
+        """Simulate the grids of ``names`` (the round's values, from its ``detail``) and the ``hypotheses``
+        at their fits, in one batch; returns the names the model failed at, with why (left out)."""
+        from drillrig.simulation import get_effect
+
+        p, z = self.problem, self.z
+
+        def at(name, value):
+            main = next(iter(get_effect(name).parameters), "")
+            return p.problem.point(z, [(name, {main: float(value)} if main else {})])
+
+        todo = [(self.grids, n, [p.problem.point(z) if i == detail["grids"][n].off else at(n, v)
+                                 for i, v in enumerate(detail["grids"][n].values)]) for n in names if n not in self.grids]
+        todo += [(self.at_fit, n, [at(n, detail["fits"][n].value[0])]) for n in hypotheses if n not in self.at_fit]
+        flat = p.curves([q for _, _, points in todo for q in points], "candidates at the planned run")
+        k, failed = 0, {}
+        for into, n, points in todo:
+            got, k = flat[k:k + len(points)], k + len(points)
+            bad = next((x for x in got if isinstance(x, Failure)), None)
+            if bad is not None:
+                failed[n] = str(bad)
+                continue
+            g = detail["grids"][n]
+            into[n] = effect_test.Grid(n, g.values, np.array(got), g.off) if into is self.grids else np.array(got)
+        return failed
 
 
 def simulate_planned(problem, rnd, round_index: int, detail: dict, names: Sequence[str], c: PlannedConditions,
                      index: int, target: SpectralTarget, n_replicates: int) -> PlannedUnit:
     """The planned run ``c`` (the ``index``-th planned condition) on the model of round ``rnd`` (its
-    calibration, effects and the grids of ``names`` in its ``detail``): raises :class:`DrillrigError` when
-    the model fails there."""
+    calibration and effects; the grids of ``names`` from its ``detail``, each also at its fit): raises
+    :class:`DrillrigError` when the model fails there."""
     from drillrig.diagnosis.selection import DiagnosisProblem
-    from drillrig.simulation import get_effect
 
     cal = rnd.calibration
     run = planned_run(target.runs[-1], c, f"planned_{index + 1}")
@@ -192,38 +225,29 @@ def simulate_planned(problem, rnd, round_index: int, detail: dict, names: Sequen
                              max_duration_s=target.max_duration_s, speed_factor=float(np.mean(target.speed_factors)))
     p = DiagnosisProblem(planned, cal.base, cal.priors, problem.settings, problem.pool, rnd.model_effects)
     z = np.asarray(cal.z, dtype=float)
+    (x0,) = p.curves([p.problem.point(z)], "planned run")
+    if isinstance(x0, Failure):
+        raise DrillrigError(str(x0))
     base = p.baseline(z) if z.size else effect_test.Baseline(z, np.zeros((1,) + detail["x0"].shape[1:] + (0,)),
                                                             p.likelihood, p.problem.weights)
-    (x0,) = p.curves([p.problem.point(z)], "planned run")
-    grids = {}
-    for name in names:
-        g = detail["grids"][name]
-        main = next(iter(get_effect(name).parameters), "")
-        points = [p.problem.point(z) if i == g.off else p.problem.point(z, [(name, {main: float(v)} if main else {})])
-                  for i, v in enumerate(g.values)]
-        curves = p.curves(points, f"{name} at the planned run")
-        bad = next((x for x in curves if isinstance(x, Failure)), None)
-        if bad is not None:
-            raise DrillrigError(f"{name}: {bad}")
-        grids[name] = effect_test.Grid(name, g.values, np.array(curves), g.off)
-    at_fit = {}
-    for name in names:
-        value = float(detail["fits"][name].value[0])
-        main = next(iter(get_effect(name).parameters), "")
-        (x,) = p.curves([p.problem.point(z, [(name, {main: value} if main else {})])], f"{name} at its fit")
-        if isinstance(x, Failure):
-            raise DrillrigError(f"{name} at its fit: {x}")
-        at_fit[name] = x[None]
     first_seed = problem.settings.null_first_seed + PLAN_SEED_OFFSET + 10_000 * index + 1_000 * round_index
-    return PlannedUnit(base, x0, grids, p.null_data(p.problem.point(z), n_replicates, first_seed), at_fit)
+    unit = PlannedUnit(base, x0, {}, p.null_data(p.problem.point(z), n_replicates, first_seed), problem=p, z=z)
+    failed = unit.add(detail, names, names)
+    if failed:
+        raise DrillrigError("; ".join(f"{n}: {why}" for n, why in failed.items()))
+    return unit
 
 
 def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tuple[PlannedUnit, int]],
-                   alpha: float, n: int) -> dict:
+                   alpha: float, n: int, family: Sequence[str] | None = None) -> dict:
     """The power of question ``q`` with the planned ``units`` (each with the shift of its null data sets,
-    so a repeat draws other ones) beside the measured runs ``y`` (module docstring)."""
+    so a repeat draws other ones) beside the measured runs ``y`` (module docstring).  ``family``: the
+    candidates whose largest statistic sets the threshold and any of which the truth must beat
+    (default the question's own; those without a grid at every planned run are left out)."""
+    names = [f for f in (family or q.candidates) if all(f in u.grids for u, _ in units)]
+    names = list(q.candidates) + [f for f in names if f not in q.candidates]
     base, x0 = detail["base"], detail["x0"]
-    grids = [detail["grids"][name] for name in q.candidates]
+    grids = [detail["grids"][name] for name in names]
     measured_reps = detail["replicates"][:n]
     new_reps = [np.roll(u.replicates, shift, axis=0)[:n] for u, shift in units]
     m = min([measured_reps.shape[0]] + [r.shape[0] for r in new_reps])
@@ -233,7 +257,7 @@ def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tup
         grids = [g.joined(u.grids[g.name]) for g in grids]
     null = np.concatenate([measured_reps, *new_reps], axis=1)
     thr = effect_test.threshold(effect_test.null_gains(null, base, grids, x0), alpha)
-    out = {"kind": q.kind, "question": q.text(), "replicates": int(m), "threshold": thr.value}
+    out = {"kind": q.kind, "question": q.text(), "replicates": int(m), "threshold": thr.value, "family": names}
     if q.kind == "tell_apart":
         rates = {}
         for t, name in enumerate(q.candidates):
@@ -245,10 +269,12 @@ def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tup
         return {**out, "power": min(r["told_apart"] for r in rates.values()), "rates": rates}
     g = grids[0]
     end = np.array([float(g.values.size - 1 if g.off == 0 else 0)])
-    single = detail["grids"][q.candidates[0]]
-    thr_now = effect_test.threshold(effect_test.null_gains(measured_reps, detail["base"], [single], detail["x0"]), alpha)
+    measured_grids = [detail["grids"][name] for name in names]
+    thr_now = effect_test.threshold(effect_test.null_gains(measured_reps, detail["base"], measured_grids,
+                                                           detail["x0"]), alpha)
     return {**out, "power": float(effect_test.detection_rates(null, base, g, thr, end)[0]),
-            "without": float(effect_test.detection_rates(measured_reps, detail["base"], single, thr_now, end)[0])}
+            "without": float(effect_test.detection_rates(measured_reps, detail["base"], measured_grids[0], thr_now,
+                                                         end)[0])}
 
 
 def simulate_command(problem, final_z, c: PlannedConditions, out: str) -> str:
@@ -298,20 +324,30 @@ def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
         return Plan(questions, [], [], n, failed)
     y = problem.y
 
-    def evaluate(ks: Sequence[int]) -> Proposal:
+    def evaluate(ks: Sequence[int], family: bool) -> Proposal:
         powers = []
         for q in questions:
             planned = [(units[k, q.round_index], i) for i, k in enumerate(ks)]     # a repeat: other null data
-            powers.append(question_power(q, details[q.round_index], y, planned, s.alpha, n))
-        return Proposal([conditions[k] for k in ks], powers, float(np.mean([w["power"] for w in powers])))
+            every = list(details[q.round_index]["grids"]) if family else None
+            powers.append(question_power(q, details[q.round_index], y, planned, s.alpha, n, every))
+        return Proposal([conditions[k] for k in ks], powers, float(np.mean([w["power"] for w in powers])),
+                        screened=not family)
 
-    singles = sorted((evaluate([k]) for k in ok), key=lambda p: -p.score)
-    best = singles[0]
+    # screen every condition on the candidates in question, then judge the best few on the whole family
+    screened = sorted((evaluate([k], False) for k in ok), key=lambda p: -p.score)
+    verify = [conditions.index(p.runs[0]) for p in screened[:VERIFY_AT_MOST]]
+    for k in verify:
+        for r in by_round:
+            units[k, r].add(details[r], list(details[r]["grids"]))
+    judged = sorted((evaluate([k], True) for k in verify), key=lambda p: -p.score)
+    singles = judged + screened[len(verify):]
+    best = judged[0]
     proposals = [best]
     if n_runs > 1:
         k0 = conditions.index(best.runs[0])
-        proposals.append(max((evaluate([k0, k]) for k in ok), key=lambda p: p.score))
+        proposals.append(max((evaluate([k0, k], True) for k in verify), key=lambda p: p.score))
     final_z = selection.final.z
     for p in proposals:
         p.commands = [simulate_command(problem, final_z, r, f"planned_{i + 1}.h5") for i, r in enumerate(p.runs)]
-    return Plan(questions, proposals, singles, n, failed)
+    used = min(w["replicates"] for p in singles for w in p.powers)     # the measured runs' null may hold fewer
+    return Plan(questions, proposals, singles, used, failed)
