@@ -196,6 +196,8 @@ def _cases(f, repo):
                                        "60–100 Hz is not within the spectra's axis, 0–50 Hz"),
         "diagnose unknown effect": (["diagnose", str(f["good"]), "--effects", "nosuch"], "known effects"),
         "diagnose grid 0": (["diagnose", str(f["good"]), "--grid", "0"], "--grid"),
+        "diagnose plan 3": (["diagnose", str(f["good"]), "--plan", "3"], "--plan"),
+        "diagnose plan a reference": (["diagnose", "--reference", "thesis", "--plan"], "--plan goes with run files"),
         "diagnose text file": (["diagnose", str(f["text"])], "cannot be read as HDF5"),
         "sweep missing study": (["sweep", str(f["dir"] / "missing.yaml")], "missing.yaml"),
         "sweep study typo": (["sweep", str(f["bad_study"])], "did you mean 'pressure_kpa'"),

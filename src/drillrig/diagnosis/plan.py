@@ -82,12 +82,13 @@ class Proposal:
 
     runs: list[PlannedConditions]
     powers: list[dict]
-    score: float
+    score: float                    # the mean power over the questions
+    first: float = float("nan")     # the mean over tell-apart questions of the least share in which the truth ranks first
     screened: bool = False          # judged on the question's candidates only (an upper bound of the power)
     commands: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score,
+        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score, "first": self.first,
                 "screened": self.screened, "commands": self.commands}
 
 
@@ -104,7 +105,8 @@ class Plan:
 
     def sentences(self) -> list[str]:
         if not self.questions:
-            return ["Nothing to plan for: these runs tell the candidates apart and can show each of them."]
+            return ["Nothing open to plan for: no candidate taken is left untold apart from another, and these runs "
+                    "can show every candidate somewhere in its range."]
         out = []
         for k, p in enumerate(self.proposals):
             said = "; ".join(_power_text(w) for w in p.powers)
@@ -130,7 +132,8 @@ class Plan:
 
 def _power_text(w: dict) -> str:
     if w["kind"] == "tell_apart":
-        return f"{w['question']} in {100 * w['power']:.0f} % of data sets whichever is true"
+        return (f"{w['question']} in {100 * w['power']:.0f} % of data sets whichever is true, and ranks the true "
+                f"one first in {100 * w['first']:.0f} %")
     return f"{w['question']} in {100 * w['power']:.0f} % at its range's end (now {100 * w['without']:.0f} %)"
 
 
@@ -266,7 +269,8 @@ def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tup
                     for (u, _), r in zip(units, new_reps)]
             ys = np.concatenate([np.broadcast_to(y, (m,) + y.shape), *made], axis=1)
             rates[name] = effect_test.separation_rates(ys, base, grids, thr, t, x0)
-        return {**out, "power": min(r["told_apart"] for r in rates.values()), "rates": rates}
+        return {**out, "power": min(r["told_apart"] for r in rates.values()),
+                "first": min(r["wins"] for r in rates.values()), "rates": rates}
     g = grids[0]
     end = np.array([float(g.values.size - 1 if g.off == 0 else 0)])
     measured_grids = [detail["grids"][name] for name in names]
@@ -330,22 +334,27 @@ def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
             planned = [(units[k, q.round_index], i) for i, k in enumerate(ks)]     # a repeat: other null data
             every = list(details[q.round_index]["grids"]) if family else None
             powers.append(question_power(q, details[q.round_index], y, planned, s.alpha, n, every))
+        first = [w["first"] for w in powers if w["kind"] == "tell_apart"]
         return Proposal([conditions[k] for k in ks], powers, float(np.mean([w["power"] for w in powers])),
-                        screened=not family)
+                        float(np.mean(first)) if first else float("nan"), screened=not family)
+
+    def rank(p: Proposal):
+        """Best first: the power, then how often the truth at least ranks first (when no run tells them apart)."""
+        return -p.score, -np.nan_to_num(p.first)
 
     # screen every condition on the candidates in question, then judge the best few on the whole family
-    screened = sorted((evaluate([k], False) for k in ok), key=lambda p: -p.score)
+    screened = sorted((evaluate([k], False) for k in ok), key=rank)
     verify = [conditions.index(p.runs[0]) for p in screened[:VERIFY_AT_MOST]]
     for k in verify:
         for r in by_round:
             units[k, r].add(details[r], list(details[r]["grids"]))
-    judged = sorted((evaluate([k], True) for k in verify), key=lambda p: -p.score)
+    judged = sorted((evaluate([k], True) for k in verify), key=rank)
     singles = judged + screened[len(verify):]
     best = judged[0]
     proposals = [best]
     if n_runs > 1:
         k0 = conditions.index(best.runs[0])
-        proposals.append(max((evaluate([k0, k], True) for k in verify), key=lambda p: p.score))
+        proposals.append(min((evaluate([k0, k], True) for k in verify), key=rank))
     final_z = selection.final.z
     for p in proposals:
         p.commands = [simulate_command(problem, final_z, r, f"planned_{i + 1}.h5") for i, r in enumerate(p.runs)]
