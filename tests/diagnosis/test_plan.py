@@ -110,8 +110,8 @@ def test_the_planned_power_predicts_how_often_the_truth_wins_on_fresh_runs():
         value = float(detail["fits"][name].value[0])
         fresh = np.log(spectrum([4.4], [50.0], name, value)[None] * rng.chisquare(NU, (n, 1, 2, F.size)) / NU)
         ys = np.concatenate([np.broadcast_to(y, (n,) + y.shape), fresh], axis=1)
-        counted = effect_test.separation_rates(ys, base, grids, thr, t, x0)["told_apart"]
-        p = predicted["rates"][name]["told_apart"]
+        counted = effect_test.separation_rates(ys, base, grids, thr, t, x0)["wins"]
+        p = predicted["rates"][name]["wins"]
         se = np.sqrt(p * (1 - p) / 100 + counted * (1 - counted) / n)
         assert abs(counted - p) < 3 * se + 0.05, (name, p, counted)
         shares.append(p)

@@ -2,9 +2,10 @@
 show a candidate these runs cannot (issue 28 §3).  ``diagnose(..., plan_runs=2)``, ``diagnose --plan``.
 
 A diagnosis leaves two kinds of open question (:func:`open_questions`): candidates it does not tell
-apart (the one a round took and those whose gain falls short of it by less than the threshold,
-:attr:`~.selection.Round.not_told_apart`), and candidates these runs cannot show at any strength of
-their range (found less than half the time at its end, the power statement's "cannot show").
+apart (the one a round took, or its first-ranked significant one, and those whose gain falls short
+of it by less than the threshold, significant or not: :func:`leading_candidates`), and candidates
+these runs cannot show at any strength of their range (found less than half the time at its end,
+the power statement's "cannot show").
 
 A planned run is one unit more.  Its model is simulated at the planned conditions as the measured
 runs' was (the round's calibrated baseline and its Jacobian, each candidate in question on its grid,
@@ -14,10 +15,11 @@ the strength the measured runs fitted added — the power statement's constructi
 (:func:`drillrig.comparison.effect_test.detection_rates`) — beside the measured runs as they are.  So
 a plan's power is the power statement's machinery, conditional on what is already measured:
 
-- *tell apart*: each candidate in question taken in turn as the truth, the share of data sets on
-  which it passes the threshold and beats the others by the threshold too
-  (:func:`~drillrig.comparison.effect_test.separation_rates`); the plan's power is the least of these:
-  whichever is true, it is found;
+- *tell apart*: each of the two leading candidates taken in turn as the truth, the share of data
+  sets on which it passes the threshold and beats every other candidate — the one the diagnosis
+  would take (:func:`~drillrig.comparison.effect_test.separation_rates`; beating them by the threshold
+  too, so that the diagnosis no longer says they are not told apart, is said beside it); the
+  plan's power is the least of the two: whichever is true, it is taken;
 - *show*: the detection rate at the strongest value of the range, with the planned run and without.
 
 The threshold is the diagnosis' own rule, the (1 − alpha) quantile of the largest statistic over
@@ -83,12 +85,12 @@ class Proposal:
     runs: list[PlannedConditions]
     powers: list[dict]
     score: float                    # the mean power over the questions
-    first: float = float("nan")     # the mean over tell-apart questions of the least share in which the truth ranks first
+    told_apart: float = float("nan")  # the mean over tell-apart questions of the least share told apart by the threshold
     screened: bool = False          # judged on the question's candidates only (an upper bound of the power)
     commands: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score, "first": self.first,
+        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score, "told_apart": self.told_apart,
                 "screened": self.screened, "commands": self.commands}
 
 
@@ -132,18 +134,31 @@ class Plan:
 
 def _power_text(w: dict) -> str:
     if w["kind"] == "tell_apart":
-        return (f"{w['question']} in {100 * w['power']:.0f} % of data sets whichever is true, and ranks the true "
-                f"one first in {100 * w['first']:.0f} %")
+        return (f"{w['question']}: the true one taken in {100 * w['power']:.0f} % of data sets whichever it is, "
+                f"and ahead of the other by the threshold in {100 * w['told_apart']:.0f} %")
     return f"{w['question']} in {100 * w['power']:.0f} % at its range's end (now {100 * w['without']:.0f} %)"
 
 
 # ------------------------------------------------------------------------------------------
+def leading_candidates(r) -> list[str]:
+    """A round's two leading candidates: the one it took, else its first-ranked significant one, and the
+    best other (not suspect, with a positive gain) short of it by less than the threshold — what chance
+    alone gives one candidate, so these runs do not order the two, significant or not.  Empty when
+    there is no such pair."""
+    lead = r.winner or next((c for c in r.ranking if c.significant), None)
+    if lead is None:
+        return []
+    near = [c.effect for c in r.ranking if c is not lead and not c.suspect and c.gain > 0
+            and lead.gain - c.gain < r.threshold]
+    return [lead.effect, near[0]] if near else []
+
+
 def open_questions(rounds, selected: Sequence[str] = ()) -> list[Question]:
-    """The questions a diagnosis leaves open (module docstring): each forward round's winner and the
-    candidates not told apart from it; the candidates of the first round these runs cannot show at any
+    """The questions a diagnosis leaves open (module docstring): each forward round's leading candidates
+    (:func:`leading_candidates`); the candidates of the first round these runs cannot show at any
     strength (at most :data:`SHOW_AT_MOST`, the first-ranked), none of them selected."""
-    out = [Question("tell_apart", (r.winner.effect, *r.not_told_apart), i) for i, r in enumerate(rounds)
-           if r.kind == "forward" and r.winner is not None and r.not_told_apart]
+    out = [Question("tell_apart", tuple(leading_candidates(r)), i) for i, r in enumerate(rounds)
+           if r.kind == "forward" and leading_candidates(r)]
     never = [c.effect for c in rounds[0].ranking
              if c.power is not None and not c.detectable and c.main_parameter and c.effect not in selected]
     return out + [Question("show", (name,), 0) for name in never[:SHOW_AT_MOST]]
@@ -269,8 +284,8 @@ def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tup
                     for (u, _), r in zip(units, new_reps)]
             ys = np.concatenate([np.broadcast_to(y, (m,) + y.shape), *made], axis=1)
             rates[name] = effect_test.separation_rates(ys, base, grids, thr, t, x0)
-        return {**out, "power": min(r["told_apart"] for r in rates.values()),
-                "first": min(r["wins"] for r in rates.values()), "rates": rates}
+        return {**out, "power": min(r["wins"] for r in rates.values()),
+                "told_apart": min(r["told_apart"] for r in rates.values()), "rates": rates}
     g = grids[0]
     end = np.array([float(g.values.size - 1 if g.off == 0 else 0)])
     measured_grids = [detail["grids"][name] for name in names]
@@ -334,13 +349,13 @@ def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
             planned = [(units[k, q.round_index], i) for i, k in enumerate(ks)]     # a repeat: other null data
             every = list(details[q.round_index]["grids"]) if family else None
             powers.append(question_power(q, details[q.round_index], y, planned, s.alpha, n, every))
-        first = [w["first"] for w in powers if w["kind"] == "tell_apart"]
+        apart = [w["told_apart"] for w in powers if w["kind"] == "tell_apart"]
         return Proposal([conditions[k] for k in ks], powers, float(np.mean([w["power"] for w in powers])),
-                        float(np.mean(first)) if first else float("nan"), screened=not family)
+                        float(np.mean(apart)) if apart else float("nan"), screened=not family)
 
     def rank(p: Proposal):
-        """Best first: the power, then how often the truth at least ranks first (when no run tells them apart)."""
-        return -p.score, -np.nan_to_num(p.first)
+        """Best first: the power, then how often the truth is ahead by the threshold too."""
+        return -p.score, -np.nan_to_num(p.told_apart)
 
     # screen every condition on the candidates in question, then judge the best few on the whole family
     screened = sorted((evaluate([k], False) for k in ok), key=rank)
