@@ -129,9 +129,9 @@ def test_a_show_question_says_the_rate_with_the_planned_run_and_without():
 # ------------------------------------------------------------------------------------------
 # on the simulator: the proposed run, made by the hidden truth, decides
 # ------------------------------------------------------------------------------------------
-TILLED = HiddenDataset("tilled", "tillage_smoothing", {"smoothed_fraction": 0.8}, first_seed=9800,
+DAMPED = HiddenDataset("damped", "opener_soil_damping", {"side_viscosity_ns_per_m3": 1.0e5}, first_seed=9800,
                        nuisance={"masses.row_unit_kg": 0.08, "tires.packer.stiffness_n_per_m": -0.1})
-CANDIDATES = ["tillage_smoothing", "furrow_smoothing", "residue_clumps", "stone_impacts", "furrow_soil_strength"]
+CANDIDATES = ["opener_soil_damping", "coulomb_friction", "residue_clumps", "stone_impacts", "tillage_smoothing"]
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0,
             max_effects=1)
@@ -139,25 +139,26 @@ FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, worker
 
 @pytest.mark.slow
 def test_the_proposed_run_made_by_the_truth_makes_the_true_candidate_win(tmp_path):
-    """Four runs at 25 mm on a baseline 8-10 % off, the opener's tillage hidden: tillage_smoothing and
-    furrow_smoothing (speed only) are not told apart.  The plan proposes a run; recorded from the hidden
-    machine (its effect, its nuisance baseline, its instrument, a new terrain) and diagnosed with the
-    others, it tells the truth apart from the stand-in."""
-    runs = write_hidden_dataset(tmp_path, TILLED, steady_s=16.0)
+    """Four runs at 25 mm, 5500 kPa on a baseline 8-10 % off, with the soil's resistance to the buried
+    opener hidden (it grows with depth): joint friction, which damps the row unit at every depth, ranks
+    first and the hidden effect second, not told apart.  The plan proposes a run; recorded from the
+    hidden machine (its effect, its nuisance baseline, its instrument, a new terrain) and diagnosed with
+    the others, it makes the diagnosis take the true one."""
+    runs = write_hidden_dataset(tmp_path, DAMPED, steady_s=16.0)
     before = diagnose(runs, CANDIDATES, plan_runs=1, **FAST)
     r0 = before.rounds[0]
-    assert {r0.taken, *r0.not_told_apart} >= {"tillage_smoothing", "furrow_smoothing"}   # the premise
+    assert r0.ranking[0].effect == "coulomb_friction" and r0.taken != "opener_soil_damping"     # the premise
     plan = before.plan
-    assert [q.text() for q in plan.questions][0].startswith(f"tell {r0.taken} from")
+    assert plan.questions[0].candidates == ("coulomb_friction", "opener_soil_damping")
     best = plan.proposals[0]
-    assert best.score == max(p.score for p in plan.singles) and 0.0 <= best.score <= 1.0
-    assert "drillrig simulate" in best.commands[0] and f"--depth {best.runs[0].depth_mm:g}" in best.commands[0]
+    assert not best.screened and best.score == max(p.score for p in plan.singles if not p.screened)
+    assert best.runs[0].depth_mm == 50.0            # the depth the runs lack, where the two differ
+    assert "drillrig simulate" in best.commands[0] and "--depth 50" in best.commands[0]
     said = before.to_json()
-    assert said["plan"]["proposals"][0]["runs"][0]["depth_mm"] == best.runs[0].depth_mm
+    assert said["plan"]["proposals"][0]["runs"][0]["depth_mm"] == 50.0
     assert any(x.startswith("The next run:") for x in said["next_run"])
     c = best.runs[0]
-    new = write_hidden_run(tmp_path / "tilled" / "run_planned.h5", TILLED, speed_mps=c.speed_mps,
+    new = write_hidden_run(tmp_path / "damped" / "run_planned.h5", DAMPED, speed_mps=c.speed_mps,
                            pressure_kpa=c.pressure_kpa, depth_mm=c.depth_mm, steady_s=c.duration_s, seed=9850)
     after = diagnose([*runs, new], CANDIDATES, **FAST).rounds[0]
-    assert after.taken == "tillage_smoothing"
-    assert "furrow_smoothing" not in after.not_told_apart
+    assert after.taken == "opener_soil_damping"
