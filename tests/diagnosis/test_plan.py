@@ -25,14 +25,17 @@ VALUES = np.array([0.0, 0.1, 0.3, 0.9])
 
 def spectrum(speeds, depths_mm, effect=None, value=0.0):
     """(units, signals, bins): a resonance rising with speed, and ``speed_only`` broadband power in
-    proportion to speed, or ``with_depth`` the same times depth / 25 mm (the two alike at 25 mm)."""
+    proportion to speed, or ``with_depth`` the same times depth / 25 mm (the two alike at 25 mm), or
+    ``deep_only`` times depth / 25 mm − 1 (nothing at 25 mm)."""
     speeds, depths = np.asarray(speeds, float), np.asarray(depths_mm, float)
     r = F[None, :] / 4.0
     a = speeds[:, None] / ((1 - r**2) ** 2 + (0.4 * r) ** 2) + 0.05
     s = np.stack([a, 0.5 * a * (1 + F / 5.0)], axis=1)
-    scale = {None: 0.0, "speed_only": 1.0, "with_depth": 1.0}[effect] * value * (speeds / 4.4)[:, None, None]
+    scale = (0.0 if effect is None else value) * (speeds / 4.4)[:, None, None]
     if effect == "with_depth":
         scale = scale * (depths / 25.0)[:, None, None]
+    elif effect == "deep_only":
+        scale = scale * (depths / 25.0 - 1.0)[:, None, None]
     return s + scale * s.mean(axis=2, keepdims=True)
 
 
@@ -42,7 +45,7 @@ def world(speeds, depths, rng, n_null):
     base = effect_test.Baseline(np.zeros(0), np.zeros(x0.shape + (0,)),
                                 likelihood.FisherZ(np.full(len(speeds), NU), np.full(len(speeds), np.inf)))
     grids = {name: effect_test.Grid(name, VALUES, np.log([spectrum(speeds, depths, name, v) for v in VALUES]), 0)
-             for name in ("speed_only", "with_depth")}
+             for name in ("speed_only", "with_depth", "deep_only")}
     reps = np.log(spectrum(speeds, depths)[None] * rng.chisquare(NU, (n_null, len(speeds), 2, F.size)) / NU)
     return base, x0, grids, reps
 
@@ -119,11 +122,20 @@ def test_the_planned_power_predicts_how_often_the_truth_wins_on_fresh_runs():
     assert predicted["power"] == min(shares)
 
 
-def test_a_show_question_says_the_rate_with_the_planned_run_and_without():
+def test_what_the_runs_cannot_show_two_planned_runs_at_another_depth_can():
+    """An effect that is nothing at the runs' 25 mm is found on them at chance level only, whatever its
+    strength.  One planned run at 50 mm cannot show it either: the statistic holds out one run at a
+    time, and an effect seen in one run only has nothing to be fitted on when that run is held out.
+    Two at 50 mm show it at its range's end; two more at 25 mm add nothing."""
     rng = np.random.default_rng(31)
     y, detail = measured(rng, None, 0.0)
-    w = question_power(Question("show", ("with_depth",), 0), detail, y, [(planned(50.0, rng, detail), 0)], alpha=0.05, n=60)
-    assert 0.0 <= w["without"] <= 1.0 and w["power"] >= w["without"] - 0.1
+    show = Question("show", ("deep_only",), 0)
+    deep, shallow = planned(50.0, rng, detail), planned(25.0, rng, detail)
+    one = question_power(show, detail, y, [(deep, 0)], alpha=0.05, n=60)
+    two = question_power(show, detail, y, [(deep, 0), (deep, 1)], alpha=0.05, n=60)
+    same = question_power(show, detail, y, [(shallow, 0), (shallow, 1)], alpha=0.05, n=60)
+    assert one["without"] <= 0.15 and one["power"] <= 0.15 and same["power"] <= 0.15
+    assert two["power"] >= 0.9
 
 
 # ------------------------------------------------------------------------------------------

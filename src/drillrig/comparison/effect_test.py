@@ -99,8 +99,8 @@ class Baseline:
 
     def joined(self, other: Baseline) -> Baseline:
         """The units of ``other`` (the same parameters ``z``, its Jacobian and likelihood) after these."""
-        return Baseline(self.z, np.concatenate([self.jacobian, other.jacobian]), self.likelihood.joined(other.likelihood),
-                        self.prior_weight)
+        return Baseline(self.z, np.concatenate([self.jacobian, other.jacobian]),
+                        self.likelihood.joined(other.likelihood), self.prior_weight)
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,8 @@ class Grid:
 
     def joined(self, other: Grid) -> Grid:
         """The units of ``other`` (the same parameter values) after these."""
-        if other.values.shape != self.values.shape or not np.allclose(other.values, self.values) or other.off != self.off:
+        same = other.values.shape == self.values.shape and np.allclose(other.values, self.values)
+        if not same or other.off != self.off:
             raise ValueError(f"{self.name}: grids on other values cannot be joined")
         return Grid(self.name, self.values, np.concatenate([self.log_x, other.log_x], axis=1), self.off)
 

@@ -32,7 +32,8 @@ alone (a smaller family: a lower threshold, so an upper bound of the power), and
 The planned conditions are the corners of the thesis' test matrix (its lowest and highest speed, both
 pressures, both depths: :func:`drillrig.simulation.test_matrix`), each as long as the longest measured
 steady window.  The best run is proposed, then the best second beside it (the same conditions again
-is a run twice as long, or a repeat); the second costs no simulation more.
+is a run twice as long, or a repeat; two at a condition the runs lack are what an effect seen only
+there needs, since the statistic holds out one run at a time); the second costs no simulation more.
 """
 from __future__ import annotations
 
@@ -85,13 +86,13 @@ class Proposal:
     runs: list[PlannedConditions]
     powers: list[dict]
     score: float                    # the mean power over the questions
-    told_apart: float = float("nan")  # the mean over tell-apart questions of the least share told apart by the threshold
+    told_apart: float = float("nan")  # over tell-apart questions, the mean least share told apart by the threshold
     screened: bool = False          # judged on the question's candidates only (an upper bound of the power)
     commands: list[str] = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score, "told_apart": self.told_apart,
-                "screened": self.screened, "commands": self.commands}
+        return {"runs": [vars(r) for r in self.runs], "powers": self.powers, "score": self.score,
+                "told_apart": self.told_apart, "screened": self.screened, "commands": self.commands}
 
 
 @dataclass
@@ -214,8 +215,11 @@ class PlannedUnit:
             main = next(iter(get_effect(name).parameters), "")
             return p.problem.point(z, [(name, {main: float(value)} if main else {})])
 
-        todo = [(self.grids, n, [p.problem.point(z) if i == detail["grids"][n].off else at(n, v)
-                                 for i, v in enumerate(detail["grids"][n].values)]) for n in names if n not in self.grids]
+        def grid_points(n):
+            g = detail["grids"][n]
+            return [p.problem.point(z) if i == g.off else at(n, v) for i, v in enumerate(g.values)]
+
+        todo = [(self.grids, n, grid_points(n)) for n in names if n not in self.grids]
         todo += [(self.at_fit, n, [at(n, detail["fits"][n].value[0])]) for n in hypotheses if n not in self.at_fit]
         flat = p.curves([q for _, _, points in todo for q in points], "candidates at the planned run")
         k, failed = 0, {}
@@ -357,9 +361,14 @@ def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
         """Best first: the power, then how often the truth is ahead by the threshold too."""
         return -p.score, -np.nan_to_num(p.told_apart)
 
-    # screen every condition on the candidates in question, then judge the best few on the whole family
-    screened = sorted((evaluate([k], False) for k in ok), key=rank)
-    verify = [conditions.index(p.runs[0]) for p in screened[:VERIFY_AT_MOST]]
+    # screen every condition on the candidates in question (alone, then twice: an effect seen at one
+    # condition only needs two runs there, the statistic holding out one run at a time), then judge the
+    # best few on the whole family
+    alone = {k: evaluate([k], False) for k in ok}
+    twice = {k: evaluate([k, k], False) for k in ok}
+    order = sorted(ok, key=lambda k: (rank(alone[k]), rank(twice[k])))
+    screened = [alone[k] for k in order]
+    verify = order[:VERIFY_AT_MOST]
     for k in verify:
         for r in by_round:
             units[k, r].add(details[r], list(details[r]["grids"]))
@@ -369,7 +378,8 @@ def plan_next_runs(selection, target: SpectralTarget, n_runs: int = 2) -> Plan:
     proposals = [best]
     if n_runs > 1:
         k0 = conditions.index(best.runs[0])
-        proposals.append(min((evaluate([k0, k], True) for k in verify), key=rank))
+        pairs = [(k0, k) for k in verify] + [(k, k) for k in verify if k != k0]
+        proposals.append(min((evaluate(list(ks), True) for ks in pairs), key=rank))
     final_z = selection.final.z
     for p in proposals:
         p.commands = [simulate_command(problem, final_z, r, f"planned_{i + 1}.h5") for i, r in enumerate(p.runs)]

@@ -219,7 +219,8 @@ def _plan_table(plan) -> str:
     if plan is None or not plan.singles:
         return ""
     heads = [q.text() for q in plan.questions]
-    rows = [[esc(p.runs[0].text()) + (" (screened: the candidates in question only, an upper bound)" if p.screened
-                                       else ""), *(f"{100 * w['power']:.0f} %" for w in p.powers)] for p in plan.singles]
+    screened = " (screened: the candidates in question only, an upper bound)"
+    rows = [[esc(p.runs[0].text()) + (screened if p.screened else ""), *(f"{100 * w['power']:.0f} %" for w in p.powers)]
+            for p in plan.singles]
     return "<p>Each planned run alone:</p>" + table(["planned run", *map(esc, heads)], rows)
 
