@@ -14,6 +14,10 @@ boom's and the subframe's masses — a resonance it can pull onto the line).  Pe
 * **sized** — that line's force (N) or height (mm) within a factor 1.5 of the input's;
 * **swallowed** — the line is marked as taken in by the calibration (said, not scored).
 
+And ``control`` datasets (no input, the same nuisance machines): every line reported on them —
+single-run, weak (on the runs together) or taken in by the calibration — is a false alarm; their
+share is what the rows above are read against.
+
 Resumable: each dataset's result is cached in ``CACHE/<input>_<i>.json``.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_outside_inputs.py [--cache DIR] [--datasets 10]
@@ -46,7 +50,10 @@ INPUTS = {
                        ("speed_proportional", "wavelength_m", 1.5), (3.0, "mm")),
     "undulation_1p5mm": ("power_plugins:FieldUndulation", {"wavelength_m": 1.5, "amplitude_m": 0.0015},
                          ("speed_proportional", "wavelength_m", 1.5), (1.5, "mm")),
+    # no input: every line reported is a false alarm (the yardstick of the rows above)
+    "control": (None, {}, None, None),
 }
+LINES = ("fixed_frequency", "speed_proportional")
 CANDIDATES = ("residue_clumps", "stone_impacts", "furrow_soil_strength")
 CALIBRATE = ("masses.boom_kg", "masses.subframe_kg", "masses.row_unit_kg", "tires.packer.stiffness_n_per_m")
 SETTINGS = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, power_replicates=0, max_effects=1,
@@ -74,7 +81,7 @@ def one(name: str, i: int, cache: Path, workers: int) -> dict:
     out = cache / f"{name}_{i}.json"
     if out.exists():
         return json.loads(out.read_text())
-    effect, params, (kind, key, value), (size, units) = INPUTS[name]
+    effect, params, line, size_units = INPUTS[name]
     seed = 11000 + 100 * list(INPUTS).index(name) + 4 * i
     spec = HiddenDataset(f"{name}_{i}", effect, params, first_seed=seed,
                          nuisance=draw_nuisance(np.random.default_rng([seed, 1]), 0.1))
@@ -82,8 +89,13 @@ def one(name: str, i: int, cache: Path, workers: int) -> dict:
     with tempfile.TemporaryDirectory() as d:
         runs = write_hidden_dataset(d, spec, workers=workers)
         dg = diagnose(runs, list(CANDIDATES), workers=workers, **SETTINGS)
+    lines = [u for u in dg.unexplained if u["kind"] in LINES]
+    found = score(dg.unexplained, *line, *size_units) if line else {"located": False, "sized": False, "found": None,
+                                                                    "size": None, "swallowed": False}
     row = {"input": name, "dataset": i, "unclaimed": not dg.selected, "selected": [c.effect for c in dg.selected],
-           **score(dg.unexplained, kind, key, value, size, units), "wall_s": time.perf_counter() - t}
+           **found, "lines": len(lines), "weak_lines": sum(bool(u.get("stacked")) for u in lines),
+           "swallowed_lines": sum(bool(u.get("swallowed_by_calibration")) for u in lines),
+           "line_texts": [u.get("text", "") for u in lines], "wall_s": time.perf_counter() - t}
     out.write_text(json.dumps(row) + "\n")
     return row
 
@@ -92,6 +104,12 @@ def summary(rows: list[dict]) -> None:
     for name in dict.fromkeys(r["input"] for r in rows):
         rs = [r for r in rows if r["input"] == name]
         n = len(rs)
+        if INPUTS[name][0] is None:
+            any_line = sum(r["lines"] > 0 for r in rs)
+            print(f"{name}: {n} datasets; unclaimed {sum(r['unclaimed'] for r in rs) / n:.0%}; a line reported on "
+                  f"{any_line} ({sum(r['lines'] for r in rs)} lines, {sum(r['weak_lines'] for r in rs)} weak, "
+                  f"{sum(r['swallowed_lines'] for r in rs)} said taken in by the calibration)")
+            continue
         frac = {k: sum(r[k] for r in rs) / n for k in ("unclaimed", "located", "sized", "swallowed")}
         sizes = [r["size"] for r in rs if r["size"] is not None]
         print(f"{name}: {n} datasets; unclaimed {frac['unclaimed']:.0%}, located within 5 % {frac['located']:.0%}, "
@@ -117,7 +135,8 @@ def main() -> None:
             r = rows[-1]
             print(f"  {name} #{i}: {'unclaimed' if r['unclaimed'] else 'claimed by ' + ', '.join(r['selected'])}; "
                   f"line {r['found']} (located {r['located']}), size {r['size']} (sized {r['sized']})"
-                  f"{', swallowed' if r['swallowed'] else ''}, {r['wall_s']:.0f} s", flush=True)
+                  f"{', swallowed' if r['swallowed'] else ''}; {r.get('lines', 0)} lines reported, "
+                  f"{r['wall_s']:.0f} s", flush=True)
     summary(rows)
 
 
