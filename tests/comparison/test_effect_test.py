@@ -333,6 +333,56 @@ def test_the_strength_interval_covers_the_planted_strength_at_its_level():
     assert np.median(widths) < 0.5 * (grid.values[-1] - grid.values[0])
 
 
+def _made_trial(rng, value, share, made_too, n_boot=39):
+    """A data set with the line at ``value`` and its strength interval, on a model whose own realisation of
+    the line carries only ``share`` of its mean power (a sparse effect met on the model's few seeds, or a
+    route that reads the effect otherwise): the null data plus that model's signature are not data the
+    line makes; with ``made_too`` the data sets at each test strength are made as the data were."""
+    z = np.array([0.3, -0.3])
+    e_model = np.log(rng.chisquare(MU, (4, 2, F.size)) / MU)
+
+    def model(v):
+        return np.log(spectrum(z, "line", share * v)) + e_model
+
+    def made_at(v):
+        return np.log(spectrum(z, "line", v)[None] * rng.chisquare(NU, (n_boot, 4, 2, F.size)) / NU)
+
+    h = 1e-4
+    J = np.stack([(np.log(spectrum(z + h * e)) - np.log(spectrum(z))) / h for e in np.eye(2)], axis=-1)
+    base = effect_test.Baseline(z, J, likelihood.FisherZ(np.full(4, NU), np.full(4, MU)))
+    grid = effect_test.Grid("line", grid_values(*CANDIDATES["line"]), np.array([model(v) for v in
+                                                                               grid_values(*CANDIDATES["line"])]), 0)
+    u_mid = np.arange(grid.values.size - 1) + 0.5
+    between = (u_mid, np.array([model(v) for v in grid.interpolate(u_mid)[0]]))
+    u_test = np.concatenate([np.arange(grid.values.size, dtype=float), u_mid])
+    made = {float(u): made_at(v) for u, v in zip(u_test, grid.interpolate(u_test)[0])} if made_too else None
+    iv = effect_test.strength_interval(made_at(0.0), base, grid, made_at(value)[0], simulated=between, made=made)
+    return iv, grid
+
+
+@pytest.mark.slow
+def test_data_made_at_the_test_strengths_give_the_interval_its_level_where_the_signature_does_not():
+    """Monte Carlo over fresh data sets: the model reads the line at 0.6 of its power, so the fit reads
+    it high, and the interval inverted over the null data plus the model's signature holds the truth
+    rarely; inverted over data made at each test strength as the data were, it holds it at least at
+    its level, and is still narrower than the grid."""
+    rng = np.random.default_rng(4)
+    value, n = 0.4, 40
+    for made_too in (False, True):
+        trials = [_made_trial(rng, value, 0.6, made_too) for _ in range(n)]
+        covered = np.mean([iv["low"] <= value <= iv["high"] for iv, _ in trials])
+        level = trials[0][0]["level"]
+        assert level == pytest.approx(38 / 40)
+        floor = level - 3 * np.sqrt(level * (1 - level) / n)
+        if made_too:
+            assert covered >= floor, f"coverage {covered:.2f} of a {level:.3f} interval"
+            grid = trials[0][1]
+            assert np.median([iv["high"] - iv["low"] for iv, _ in trials]) < 0.5 * (grid.values[-1] - grid.values[0])
+            assert len(trials[0][0]["made_at"]) == 2 * grid.values.size - 1
+        else:
+            assert covered < 0.5
+
+
 def test_without_the_effect_the_interval_reaches_off_and_a_strong_one_excludes_it():
     rng = np.random.default_rng(7)
     none, grid = _interval_trial(rng, 0.0)

@@ -157,3 +157,31 @@ def test_a_signal_a_runs_processing_left_out_is_left_out_of_the_fit_with_why(dea
     with pytest.raises(DrillrigError, match=rf"run lacks pw_force: processing left it out \({why}.*Leave them out: "
                                             rf"--signals ru_accel_z"):
         SpectralTarget([dead], signals=("ru_accel_z", "pw_force"))
+
+
+def test_a_raw_runs_replicates_are_reduced_as_the_run_itself_was(tmp_path):
+    """A simulation reduced for a raw run (:class:`FieldlikeSummary`) gives the spectrum that the run's own
+    route gives the same simulation written as a measurement — its instrument, its calibration errors,
+    the processing that :func:`load_run` applies to a raw file — and the errors it is given are the
+    ones carried: a 25 % gain on the row-unit accelerometer is 1.25² the power there, and no other
+    signal moves."""
+    from drillrig.comparison.targets import FieldlikeSummary, recorded_raw
+    from drillrig.datasets.fieldlike import ChannelError, write_fieldlike_run
+    from drillrig.simulation import Conditions, simulate
+
+    sim = simulate(Conditions(2.2, 5500.0, 25.0, duration_s=16.0, seed=5))
+    errors = {"ru_accel_z": ChannelError(0.25, 0.1), "loadcell_pw": ChannelError(-0.02, 3.0)}
+    measured = load_run(write_fieldlike_run(tmp_path / "measured.h5", sim, errors=errors))
+    assert recorded_raw(measured) and not recorded_raw(replace(measured, path=""))
+    s, signals = measured.spectrum, ("ru_accel_z", "sf_accel_z", "pw_force")
+
+    def reduced(errs):
+        return FieldlikeSummary(measured.path, tuple(errs.items()), signals, s.resolution_hz, s.overlap, s.window,
+                                slice(None))(sim)
+
+    want = np.array([s.psd[k] for k in signals])
+    np.testing.assert_allclose(reduced(errors), want, rtol=1e-6)
+    without = reduced({**errors, "ru_accel_z": ChannelError(0.0, 0.1)})
+    band = (s.frequency_hz > 0.5) & (s.frequency_hz < 15.0)
+    assert np.median(want[0, band] / without[0, band]) == pytest.approx(1.25 ** 2, rel=0.02)
+    np.testing.assert_allclose(without[1:], want[1:], rtol=1e-6)

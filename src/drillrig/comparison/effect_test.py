@@ -242,11 +242,18 @@ def effect_signature(base: Baseline, grid: Grid, u: np.ndarray, observed: np.nda
     lx = grid.interpolate(u)[1] if log_x is None else np.asarray(log_x, dtype=float)
     signature = lx - grid.log_x[grid.off]
     if observed is not None and base.n_params:
-        every_run = np.ones(observed.shape[0], bool)
-        _, delta_u, _ = refit(observed, lx, base, every_run)
-        _, delta_off, _ = refit(observed, grid.log_x[grid.off], base, every_run)
-        signature = signature + base.shift(delta_u - delta_off)
+        signature = signature + base.shift(baseline_move(base, grid, observed, lx))
     return signature
+
+
+def baseline_move(base: Baseline, grid: Grid, observed: np.ndarray, log_x: np.ndarray) -> np.ndarray:
+    """``δ(u) − δ(off)`` (n_u, p): how the runs ``observed`` move the baseline when the effect is at the
+    strengths whose models are ``log_x`` (n_u, units, …) rather than off — the baseline that goes with
+    the effect there (:func:`effect_signature`)."""
+    every_run = np.ones(observed.shape[0], bool)
+    _, delta_u, _ = refit(observed, log_x, base, every_run)
+    _, delta_off, _ = refit(observed, grid.log_x[grid.off], base, every_run)
+    return delta_u - delta_off
 
 
 def profile_minimum(u: np.ndarray, objective: np.ndarray) -> np.ndarray:
@@ -270,7 +277,7 @@ def profile_minimum(u: np.ndarray, objective: np.ndarray) -> np.ndarray:
 
 def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observed: np.ndarray,
                       level: float = 0.95, simulated: tuple[np.ndarray, np.ndarray] | None = None,
-                      per_segment: int = 4, fit_per_segment: int = 8) -> dict:
+                      per_segment: int = 4, fit_per_segment: int = 8, made: dict | None = None) -> dict:
     """The confidence interval of the candidate's strength on the data ``observed`` (units, …), by
     inverting the fit (Neyman's construction): at test strengths ``u``, the null data sets with the
     effect's signature at ``u`` added (:func:`effect_signature`) are fitted as the data were, which
@@ -286,13 +293,20 @@ def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observ
     segment stand in for them and the last of these is not held.  The fit is the profile's minimum
     refined between its points (:func:`profile_minimum`).
 
+    ``made``: {u: data sets (B_u, units, …)} made by the model itself at test strengths ``u`` — the
+    effect simulated on fresh seeds and reduced as the measurement was — used there instead of the
+    null data with the signature added.  The signature is the model's own realisation of the effect
+    (its seeds) reduced the model's way; a sparse effect's fresh realisations, and a measurement's
+    route (its instrument's errors, its processing), read otherwise, and only data made so carry that.
+
     The range is between order statistics ``a`` and ``B + 1 − a`` of the ``B`` fits, which hold a new
     fit with probability ``(B + 1 − 2a)/(B + 1)``: ``a`` is the largest that keeps this at least
     ``level`` (quantiles interpolated between order statistics would hold less: 90 % for a "95 %"
     range of 40), and with too few replicates for ``level`` (fewer than 39 for 95 %) it is the
     extremes and ``"level"`` says the lower one reached.  Returns ``{"low", "high"}`` (the main
     parameter), ``"low_open"``/``"high_open"`` (the interval reaches the grid's end: it may go on
-    beyond), ``"fitted"``, ``"level"`` (the one reached) and ``"replicates"``; an empty set (no strength
+    beyond), ``"fitted"``, ``"level"`` (the one reached), ``"replicates"`` (the fewest at a strength) and
+    ``"made_at"`` (the main parameter's values of ``made``); an empty set (no strength
     puts the fit where the data's is) gives NaN bounds."""
     if simulated is None:
         u_test = subgrid(grid.values.size, per_segment)
@@ -305,19 +319,27 @@ def strength_interval(replicates: np.ndarray, base: Baseline, grid: Grid, observ
         u_test, lx_test = u_all[order], lx_all[order]
     u_fit_grid, _, _, obj, _ = profile(observed[None], base, grid, fit_per_segment)
     u_obs = float(profile_minimum(u_fit_grid, obj)[0])
-    signature = effect_signature(base, grid, u_test, observed, lx_test)
-    n = replicates.shape[0]
-    a = max(1, int(np.floor(0.5 * (n + 1) * (1.0 - level) + 1e-9)))
-    band = np.empty((u_test.size, 2))
-    for i in range(u_test.size):
-        u_g, _, _, o, _ = profile(replicates + signature[i], base, grid, fit_per_segment)
+    made = {float(u): np.asarray(d, dtype=float) for u, d in (made or {}).items()}
+    cheap = np.array([u not in made for u in u_test], dtype=bool)
+    data_at = dict(zip(u_test[cheap], replicates + effect_signature(base, grid, u_test[cheap], observed,
+                                                                    lx_test[cheap])[:, None])) if cheap.any() else {}
+    data_at.update(made)
+    u_test = np.array(sorted(data_at))
+    band, reached, fewest = np.empty((u_test.size, 2)), 1.0, replicates.shape[0]
+    for i, u in enumerate(u_test):
+        data = data_at[u]
+        n = data.shape[0]          # a data set made at a strength may fail to simulate
+        a = max(1, int(np.floor(0.5 * (n + 1) * (1.0 - level) + 1e-9)))
+        reached, fewest = min(reached, (n + 1 - 2 * a) / (n + 1)), min(fewest, n)
+        u_g, _, _, o, _ = profile(data, base, grid, fit_per_segment)
         fits = np.sort(profile_minimum(u_g, o))
         band[i] = fits[a - 1], fits[n - a]
     fine = subgrid(grid.values.size, 64)
     lo, hi = (np.interp(fine, u_test, band[:, k]) for k in (0, 1))
     inside = (lo - 1e-9 <= u_obs) & (u_obs <= hi + 1e-9)
-    out = {"level": float((n + 1 - 2 * a) / (n + 1)), "replicates": int(n),
-           "fitted": float(grid.interpolate(np.array([u_obs]))[0][0])}
+    out = {"level": float(reached), "replicates": int(fewest),
+           "fitted": float(grid.interpolate(np.array([u_obs]))[0][0]),
+           "made_at": grid.interpolate(np.array(sorted(made)))[0].tolist() if made else []}
     if not inside.any():
         return {**out, "low": float("nan"), "high": float("nan"), "low_open": False, "high_open": False}
     idx = np.flatnonzero(inside)

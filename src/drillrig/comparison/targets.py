@@ -163,6 +163,57 @@ class WelchSummary:
         return p[:, self.bins]
 
 
+@dataclass(frozen=True)
+class FieldlikeSummary:
+    """Reduces a simulation the way a raw measured run was reduced (picklable): played back through the
+    run's own instrument — the DAQ config and calibration tables stored in ``run_path`` — with the
+    calibration ``errors`` of one instrument, sensor noise and the lowering/raising ramps
+    (:func:`~drillrig.datasets.fieldlike.write_fieldlike_run`), then processed by the real chain
+    (:func:`~drillrig.processing.pipeline.process_run`: calibration, FIR decimation, gravity correction,
+    the steady window found, Welch), in a temporary file that is removed.  So data the model makes carry
+    what the measurement's route does to a spectrum; ``errors`` ((channel, ChannelError) pairs) are
+    drawn per data set, since the measurement's own are unknown."""
+
+    run_path: str
+    errors: tuple
+    signals: tuple[str, ...]
+    resolution_hz: float
+    overlap: float
+    window: str
+    bins: slice
+
+    def __call__(self, result) -> np.ndarray:
+        import tempfile
+
+        from drillrig.datasets.fieldlike import write_fieldlike_run
+        from drillrig.instrument.calibration import CalibrationSet
+        from drillrig.instrument.daqconfig import DaqConfig
+        from drillrig.processing.pipeline import process_run
+        from drillrig.runfile import open_run
+
+        run = open_run(self.run_path)
+        with tempfile.TemporaryDirectory(prefix="drillrig_replicate_") as d:
+            path = write_fieldlike_run(Path(d) / "replicate.h5", result, daq_config=DaqConfig.from_run(run),
+                                       calibrations=CalibrationSet.from_run(run), errors=dict(self.errors))
+            try:
+                spectrum = process_run(path, write=False, resolution_hz=self.resolution_hz, overlap=self.overlap,
+                                       psd_window=self.window).spectrum
+            except DrillrigError as e:     # a sensor out of its range, no steady window: that data set fails
+                return Failure(result.conditions.label(), str(e))
+        return np.array([spectrum.psd[s] for s in self.signals])[:, self.bins]
+
+
+def recorded_raw(run: MeasuredRun) -> bool:
+    """Whether ``run`` was reduced from raw channels by the processing chain, with its instrument in the file
+    (then the model's data for it are made the same way: :class:`FieldlikeSummary`)."""
+    from drillrig.runfile import open_run
+
+    if not run.path or not Path(run.path).is_file():
+        return False
+    r = open_run(run.path)
+    return bool(r.raw_channels) and r.daq_config_text is not None
+
+
 class SpectralTarget:
     """Measured runs (paths or :class:`MeasuredRun`) as a calibration target.
 
@@ -327,14 +378,31 @@ class SpectralTarget:
 
     def null_data(self, problem, point, n: int, first_seed: int) -> np.ndarray:
         """``ln Y`` of ``n`` data sets simulated at ``point`` on fresh seeds, each run as long as the
-        measured window (so with its Welch dof) and reduced as the measurement was."""
+        measured window (so with its Welch dof) and reduced as the measurement was: a raw run's through
+        its own instrument and the processing chain (:class:`FieldlikeSummary`, one instrument's
+        calibration errors drawn per data set and shared by its runs, as one instrument records them
+        all), a processed one as the model's runs are (:class:`WelchSummary`)."""
         from drillrig.comparison.model_pool import Task
         from drillrig.simulation import Conditions
 
         conds = [Conditions(c.speed_mps, c.pressure_kpa, c.depth_mm, r.duration_s, 0, run_id=f"{r.run_id}_null")
                  for c, r in zip(self.conditions(), self.runs)]
         n_runs = len(conds)
-        tasks = [Task(with_seed(c, first_seed + b * n_runs + i), point, self.summarise, problem.problem.base)
+        reduce = [[self.summarise] * n_runs for _ in range(n)]
+        raw = [i for i, r in enumerate(self.runs) if recorded_raw(r)]
+        if raw:
+            from drillrig.datasets.fieldlike import draw_channel_errors
+            from drillrig.instrument.daqconfig import DaqConfig
+            from drillrig.runfile import open_run
+
+            cfg = DaqConfig.from_run(open_run(self.runs[raw[0]].path))
+            s = self.summarise
+            for b in range(n):
+                errors = tuple(draw_channel_errors(cfg, np.random.default_rng([first_seed, b, 11])).items())
+                for i in raw:
+                    reduce[b][i] = FieldlikeSummary(self.runs[i].path, errors, s.signals, s.resolution_hz,
+                                                    s.overlap, s.window, s.bins)
+        tasks = [Task(with_seed(c, first_seed + b * n_runs + i), point, reduce[b][i], problem.problem.base)
                  for b in range(n) for i, c in enumerate(conds)]
         flat = problem.pool.map(tasks, desc="null data")
         reps = []

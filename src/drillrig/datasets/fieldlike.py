@@ -207,8 +207,8 @@ def fieldlike_raw(result, cfg: DaqConfig, calibrations: CalibrationSet, rng: np.
 
 
 def write_fieldlike_run(path: str | os.PathLike, result, *, run_id: str | None = None, seed: int | None = None,
-                        daq_config: str | os.PathLike = DEFAULT_DAQ_CONFIG,
-                        calibrations: str | os.PathLike = DEFAULT_CALIBRATIONS,
+                        daq_config: str | os.PathLike | DaqConfig = DEFAULT_DAQ_CONFIG,
+                        calibrations: str | os.PathLike | CalibrationSet = DEFAULT_CALIBRATIONS,
                         timeline: FieldTimeline = FieldTimeline(),
                         errors: Mapping[str, ChannelError] | None = None, dtype: str = "f4",
                         overwrite: bool = False, **meta) -> Path:
@@ -216,12 +216,14 @@ def write_fieldlike_run(path: str | os.PathLike, result, *, run_id: str | None =
     (see the module docstring; ``drillrig simulate --fieldlike``), which ``drillrig process`` and the
     simulated cDAQ's playback (``acquire --scenario``) treat like a measurement.  ``run_id`` defaults
     to the conditions' label and ``seed`` (the sensor noise's) to their terrain seed; ``meta`` adds
-    free-form ``/meta`` attrs (field, operator, notes …)."""
+    free-form ``/meta`` attrs (field, operator, notes …).  ``daq_config`` and ``calibrations`` may be
+    loaded already (a measured run's own, :meth:`DaqConfig.from_run`, :meth:`CalibrationSet.from_run`)."""
     path = Path(path)
     run_id = result.conditions.label() if run_id is None else run_id
     seed = int(result.conditions.seed) if seed is None else seed
-    cfg = DaqConfig.from_file(daq_config)
-    cal = CalibrationSet.from_directory(calibrations).subset(c.sensor for c in cfg.channels)
+    cfg = daq_config if isinstance(daq_config, DaqConfig) else DaqConfig.from_file(daq_config)
+    cal = (calibrations if isinstance(calibrations, CalibrationSet) else
+           CalibrationSet.from_directory(calibrations)).subset(c.sensor for c in cfg.channels)
     raw = fieldlike_raw(result, cfg, cal, np.random.default_rng([seed, 7]), timeline=timeline, errors=errors)
     c = result.conditions
     fs = float(cfg.sample_rate_hz)

@@ -161,8 +161,8 @@ def _interval_text(c: CandidateResult) -> str:
     high = f"{iv['high']:.3g}" + (" or more" if iv["high_open"] else "")
     # the interval is of the round's linearised fit, which can differ from the jointly fitted value stated
     return (f"; the round's own fit {iv['fitted']:.3g}, {100 * iv['level']:.0f} % interval {low} .. {high} "
-            f"{c.units}".rstrip() + f" (that fit inverted over {iv['replicates']} null data sets made by the model "
-            f"with the effect added, its bias included; not yet checked on data made another way)")
+            f"{c.units}".rstrip() + f" (that fit inverted over {iv['replicates']} data sets the model made at "
+            f"each strength near it, reduced as the runs were, so its bias is included)")
 
 
 def _strength_sentence(c: CandidateResult) -> str:

@@ -490,7 +490,7 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
     timing = {"candidates_s": t_grid - t0, "null_s": time.perf_counter() - t_grid,
               "null_simulation_s": t_null_data - t_grid}
     return rnd, {"x0": x0, "J": base.jacobian, "base": base, "grids": {g.name: g for g in grids}, "fits": fits,
-                 "replicates": reps, "timing": timing}
+                 "replicates": reps, "null_first_seed": s.null_first_seed + 10_000 * round_index, "timing": timing}
 
 
 # ------------------------------------------------------------------------------------------
@@ -601,15 +601,44 @@ def verify(problem: DiagnosisProblem, cal: Calibration, c: CandidateResult, deta
 def strength_interval(problem: DiagnosisProblem, cal: Calibration, c: CandidateResult, detail: dict) -> dict:
     """The winner's strength interval on its round (:func:`effect_test.strength_interval`), with the model
     simulated at the middle of each segment of its grid, so the emulator's reading between grid points
-    is inside the interval too (a segment whose middle fails to simulate is emulated)."""
-    grid = detail["grids"][c.effect]
+    is inside the interval too (a segment whose middle fails to simulate is emulated).
+
+    Near the interval the data sets it is inverted over are made by the model at each test strength (the
+    grid's points and middles) — the effect on, the round's null seeds, reduced as the measurement was
+    (:meth:`DiagnosisProblem.null_data`: for raw runs through their instrument and processing) — rather
+    than the null data with the model's signature added: a sparse effect's realisation and the
+    measurement's route read otherwise than the model's own runs do.  Made at the strengths within one
+    test strength of the interval (found first with the signature), and again until the interval's ends
+    lie between strengths so made; at "off" the null data are the data made there."""
+    grid, base, reps = detail["grids"][c.effect], detail["base"], detail["replicates"]
+    z = np.asarray(cal.z, dtype=float)
     u_mid = np.arange(grid.values.size - 1) + 0.5
-    points = [problem.problem.point(np.asarray(cal.z, dtype=float), [(c.effect, {c.main_parameter: float(v)})])
-              for v in grid.interpolate(u_mid)[0]]
+    points = [problem.problem.point(z, [(c.effect, {c.main_parameter: float(v)})]) for v in grid.interpolate(u_mid)[0]]
     curves = problem.curves(points, f"{c.effect} between its grid points")
     ok = [i for i, x in enumerate(curves) if not isinstance(x, Failure)]
     simulated = (u_mid[ok], np.array([curves[i] for i in ok])) if ok else None
-    return effect_test.strength_interval(detail["replicates"], detail["base"], grid, problem.y, simulated=simulated)
+    u_test = np.concatenate([np.arange(grid.values.size, dtype=float), u_mid[ok]])
+    lx_test = np.concatenate([grid.log_x, simulated[1]]) if ok else grid.log_x
+    made = {float(grid.off): reps}
+    tried = set(made)
+    while True:
+        iv = effect_test.strength_interval(reps, base, grid, problem.y, simulated=simulated, made=made)
+        ends = [iv["low"], iv["high"]] if np.isfinite(iv["low"]) else [iv["fitted"]]
+        u_lo, u_hi = (float(np.interp(v, grid.values, np.arange(grid.values.size))) for v in (min(ends), max(ends)))
+        todo = [i for i, u in enumerate(u_test) if u_lo - 0.5 - 1e-9 <= u <= u_hi + 0.5 + 1e-9 and u not in tried]
+        if not todo:
+            return iv
+        move = effect_test.baseline_move(base, grid, problem.y, lx_test[todo]) if base.n_params else \
+            np.zeros((len(todo), 0))
+        for i, dz, v in zip(todo, move, grid.interpolate(u_test[todo])[0]):
+            # the baseline that goes with the effect at this strength (effect_test.effect_signature)
+            point = problem.problem.point(np.clip(z + dz, -effect_test.Z_BOUND, effect_test.Z_BOUND),
+                                          [(c.effect, {c.main_parameter: float(v)})])
+            tried.add(float(u_test[i]))
+            try:
+                made[float(u_test[i])] = problem.null_data(point, reps.shape[0], detail["null_first_seed"])
+            except DrillrigError:      # every data set failed there: that strength keeps the signature's data
+                pass
 
 
 def strength_spread(problem: DiagnosisProblem, z_final: np.ndarray, c: CandidateResult, detail: dict, n: int,
