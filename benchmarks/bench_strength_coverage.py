@@ -11,8 +11,9 @@ the fit with the uncertainty diagnose gives it (the larger of the calibration's 
 spread) and with the calibration's alone, and for the strength diagnose states: the fit corrected
 for its bias (û² / median of the refits) when the re-simulation finds one.  An honest 1σ covers the
 truth in 68 % of the datasets and 2σ in 95 %.  And the share of datasets whose stated interval
-(``selected_effects[].interval``: the fit inverted over the null data, at the level it states, 90 %
-with 19 null replicates) holds the hidden strength.
+(``selected_effects[].interval``: the fit inverted over data sets the model makes at the strengths
+near it, reduced as the runs were, at the level it states, 90 % with 19 replicates) holds the hidden
+strength, per effect and over all.
 
 Resumable: each dataset's result is cached in ``CACHE/<name>.json``.
 
@@ -104,6 +105,11 @@ def summary(rows: list[dict]) -> None:
             print(f"  the {100 * min(iv['level'] for iv in ivs):.0f} % interval covers the hidden strength in "
                   f"{sum(hit)} of {len(ivs)} ({np.mean(hit):.0%}); median width {width:.3g}; "
                   + ", ".join(f"{iv['low']:.3g}..{iv['high']:.3g}" for iv in ivs))
+    ivs = [(r["interval"], r["hidden"]) for r in rows if r["selected"] and r.get("interval")]
+    if ivs:
+        hit = [iv["low"] <= hidden <= iv["high"] for iv, hidden in ivs]
+        print(f"every effect: the {100 * min(iv['level'] for iv, _ in ivs):.0f} % interval covers the hidden "
+              f"strength in {sum(hit)} of {len(hit)} ({np.mean(hit):.0%})")
     walls = [r["wall_s"] for r in rows]
     print(f"median {np.median(walls) / 60:.1f} min per dataset")
 
