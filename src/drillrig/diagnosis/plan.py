@@ -179,13 +179,14 @@ def planned_conditions(target: SpectralTarget) -> list[PlannedConditions]:
 def planned_run(like: MeasuredRun, c: PlannedConditions, run_id: str) -> MeasuredRun:
     """A run not yet recorded, as a target's unit: its conditions and window, and a spectrum on ``like``'s
     axis and settings with its own Welch segment count (so its dof) — and unit PSDs, since it has no data:
-    a plan reads only its model and null data."""
+    a plan reads only its model and null data.  Its path is ``like``'s: it will be recorded by the same
+    instrument, so its null data go the route ``like``'s do (a raw run's through its instrument)."""
     from drillrig.processing import spectra
 
     s0 = like.spectrum
     n = spectra.n_welch_segments(int(round(c.duration_s * 100.0)), 100.0, s0.resolution_hz, s0.overlap)
     spectrum = replace(s0, psd={k: np.ones_like(v) for k, v in s0.psd.items()}, n_segments=n, run_id=run_id)
-    return MeasuredRun("", run_id, c.speed_mps, c.pressure_kpa, c.depth_mm, (0.0, c.duration_s), spectrum)
+    return MeasuredRun(like.path, run_id, c.speed_mps, c.pressure_kpa, c.depth_mm, (0.0, c.duration_s), spectrum)
 
 
 @dataclass
