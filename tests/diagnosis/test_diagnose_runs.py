@@ -26,7 +26,9 @@ from drillrig.simulation import Conditions, Parameters, simulate
 from drillrig.utils.errors import DrillrigError
 
 STEADY_S = 16.0
-FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
+# the null data by the model's own sensors (null_route="model"): the measurement's route is tested in
+# tests/comparison/test_targets.py and costs about 0.3 s a run, which these tests' many diagnoses would pay
+FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False, null_route="model",
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0)
 # the two effects on a baseline off in the parameters the test calibrates (the others: see OUTSIDE)
 TWO = HiddenDataset("two_effects", "residue_clumps", {"clumps_per_m": 0.6}, first_seed=9600,

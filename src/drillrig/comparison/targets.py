@@ -214,6 +214,11 @@ def recorded_raw(run: MeasuredRun) -> bool:
     return bool(r.raw_channels) and r.daq_config_text is not None
 
 
+# how a raw run's null data are reduced: through its instrument and the processing chain, as it was
+# ("measurement"), or by the model's own sensors (``"model"``: about 0.3 s a run less, for quick looks)
+NULL_ROUTES = ("measurement", "model")
+
+
 class SpectralTarget:
     """Measured runs (paths or :class:`MeasuredRun`) as a calibration target.
 
@@ -233,11 +238,16 @@ class SpectralTarget:
     speed_factor : float or sequence of float
         The ground-speed factor the model runs use (true ground speed / set speed): one for every run,
         or one per run in the target's order (:attr:`runs`, sorted by speed, pressure and depth).
+    null_route : {"measurement", "model"}
+        How a raw run's null data are reduced (:data:`NULL_ROUTES`, :meth:`null_data`).
     """
 
     def __init__(self, runs: Sequence[str | os.PathLike | MeasuredRun], *, signals: Sequence[str] | None = None,
                  band_of_interest_hz: tuple[float, float] = (0.5, 15.0), max_duration_s: float = MODEL_DURATION_CAP_S,
-                 speed_factor: float | Sequence[float] = 1.0):
+                 speed_factor: float | Sequence[float] = 1.0, null_route: str = "measurement"):
+        if null_route not in NULL_ROUTES:
+            raise DrillrigError(f"null_route: one of {', '.join(NULL_ROUTES)}, got {null_route!r}")
+        self.null_route = null_route
         loaded = [r if isinstance(r, MeasuredRun) else load_run(r) for r in runs]
         if not loaded:
             raise DrillrigError("a spectral target needs at least one run")
@@ -304,7 +314,8 @@ class SpectralTarget:
         or run at ``speed_factor`` instead (``None``: as here)."""
         return SpectralTarget(self.runs, signals=self.signals, band_of_interest_hz=self.band_of_interest_hz,
                               max_duration_s=self.max_duration_s if max_duration_s is None else max_duration_s,
-                              speed_factor=self.speed_factors if speed_factor is None else speed_factor)
+                              speed_factor=self.speed_factors if speed_factor is None else speed_factor,
+                              null_route=self.null_route)
 
     # -- CalibrationTarget ------------------------------------------------------------------
     def describe(self) -> str:
@@ -389,7 +400,7 @@ class SpectralTarget:
                  for c, r in zip(self.conditions(), self.runs)]
         n_runs = len(conds)
         reduce = [[self.summarise] * n_runs for _ in range(n)]
-        raw = [i for i, r in enumerate(self.runs) if recorded_raw(r)]
+        raw = [i for i, r in enumerate(self.runs) if self.null_route == "measurement" and recorded_raw(r)]
         if raw:
             from drillrig.datasets.fieldlike import draw_channel_errors
             from drillrig.instrument.daqconfig import DaqConfig

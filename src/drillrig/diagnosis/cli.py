@@ -61,7 +61,7 @@ def run_diagnose(args) -> int:
                  grid_points=args.grid, bootstrap=args.bootstrap or 100, alpha=args.alpha,
                  max_effects=args.max_effects,
                  estimate_inputs=args.input_sizes, power_replicates=args.power, ground_speed=not args.no_ground_speed,
-                 plan_runs=args.plan or 0,
+                 plan_runs=args.plan or 0, null_route=args.null_route,
                  calibrate_params=None if names is None else tuple(names), **kw)
     _show(d, args)
     if args.out:
@@ -175,6 +175,10 @@ def register(subparsers) -> None:
                    help="propose the next run (and a second beside it, the default 2) that most raises the power to "
                         "tell the leading candidates apart or to show those these runs cannot, with that power and "
                         "the command to simulate it")
+    p.add_argument("--null-route", choices=("measurement", "model"), default="measurement",
+                   help="how a raw run's null data are reduced: through its own instrument and the processing "
+                        "chain, as the run was (default), or by the model's sensors (about 0.3 s a run quicker; "
+                        "the threshold then misses what the measurement's route does to a spectrum)")
     p.add_argument("--jobs", type=arg_number(lo=1, integer=True), help=argparse.SUPPRESS)   # old name of --workers
     p.add_argument("--json", metavar="FILE", help="write the ranking, calibration, peaks and diagnosis as JSON")
     p.add_argument("--report", metavar="DIR", help="write before/after PSD figures and an HTML page")

@@ -245,7 +245,8 @@ def simulate_planned(problem, rnd, round_index: int, detail: dict, names: Sequen
     cal = rnd.calibration
     run = planned_run(target.runs[-1], c, f"planned_{index + 1}")
     planned = SpectralTarget([run], signals=target.signals, band_of_interest_hz=target.band_of_interest_hz,
-                             max_duration_s=target.max_duration_s, speed_factor=float(np.mean(target.speed_factors)))
+                             max_duration_s=target.max_duration_s, speed_factor=float(np.mean(target.speed_factors)),
+                             null_route=target.null_route)
     p = DiagnosisProblem(planned, cal.base, cal.priors, problem.settings, problem.pool, rnd.model_effects)
     z = np.asarray(cal.z, dtype=float)
     (x0,) = p.curves([p.problem.point(z)], "planned run")

@@ -91,6 +91,7 @@ class Settings(AnalysisSettings, SelectionSettings):
     wavelength_tolerance: float = 0.1
     length_tolerance: float = 0.12
     broadband_min_db: float = 3.0
+    null_route: str = "measurement"       # a raw run's null data through its instrument, or "model" (quicker)
     plan_runs: int = 0                    # propose the next run (1) and a second beside it (2): diagnosis.plan; 0: none
 
 
@@ -746,7 +747,8 @@ def diagnose(runs: Sequence[str | os.PathLike | MeasuredRun], candidates: Sequen
     s = make_settings(settings, **overrides)
     # the default signals: the target leaves out those a run's processing left out (dead channels), and says so
     target = SpectralTarget(runs, signals=None if s.signals == SUMMARY_SIGNALS else s.signals,
-                            band_of_interest_hz=s.band_of_interest_hz, max_duration_s=s.max_duration_s)
+                            band_of_interest_hz=s.band_of_interest_hz, max_duration_s=s.max_duration_s,
+                            null_route=s.null_route)
     s = replace(s, signals=target.signals)
     t_loaded = time.perf_counter()
     model_effects = [(n, dict(p)) for n, p in model_effects]
