@@ -144,9 +144,10 @@ def test_what_the_runs_cannot_show_two_planned_runs_at_another_depth_can():
 DAMPED = HiddenDataset("damped", "opener_soil_damping", {"side_viscosity_ns_per_m3": 1.0e5}, first_seed=9800,
                        nuisance={"masses.row_unit_kg": 0.08, "tires.packer.stiffness_n_per_m": -0.1})
 CANDIDATES = ["opener_soil_damping", "coulomb_friction", "residue_clumps", "stone_impacts", "tillage_smoothing"]
+# the null data by the model's own sensors, as in test_diagnose_runs.py (the measurement's route doubles the time)
 FAST = dict(seeds=(0,), max_duration_s=12.0, grid_points=3, bootstrap=20, workers=2, progress=False,
             calibrate_params=("masses.row_unit_kg", "tires.packer.stiffness_n_per_m"), estimate_inputs=0,
-            max_effects=1)
+            max_effects=1, null_route="model")
 
 
 @pytest.mark.slow
