@@ -252,8 +252,7 @@ def simulate_planned(problem, rnd, round_index: int, detail: dict, names: Sequen
     (x0,) = p.curves([p.problem.point(z)], "planned run")
     if isinstance(x0, Failure):
         raise DrillrigError(str(x0))
-    base = p.baseline(z) if z.size else effect_test.Baseline(z, np.zeros((1,) + detail["x0"].shape[1:] + (0,)),
-                                                            p.likelihood, p.problem.weights)
+    base = p.baseline(z)
     first_seed = problem.settings.null_first_seed + PLAN_SEED_OFFSET + 10_000 * index + 1_000 * round_index
     unit = PlannedUnit(base, x0, {}, p.null_data(p.problem.point(z), n_replicates, first_seed), problem=p, z=z)
     failed = unit.add(detail, names, names)

@@ -316,7 +316,8 @@ class DiagnosisProblem:
                 for p, s in zip(points, self.problem.summaries(points, desc=desc))]
 
     def baseline(self, z: np.ndarray) -> effect_test.Baseline:
-        """The baseline linearised at ``z`` (its Jacobian by forward differences)."""
+        """The baseline linearised at ``z`` (its Jacobian by forward differences; with no parameter, an empty
+        one: a baseline taken as given)."""
         return effect_test.Baseline(z, self.jacobian(z), self.likelihood, self.problem.weights)
 
     def jacobian(self, z: np.ndarray) -> np.ndarray:
@@ -533,8 +534,7 @@ def evaluate_round(problem: DiagnosisProblem, cal: Calibration, candidates: Sequ
     s = problem.settings
     t0 = time.perf_counter()
     z = np.asarray(cal.z, dtype=float)
-    base = problem.baseline(z) if len(z) else effect_test.Baseline(
-        z, np.zeros(problem.y.shape + (0,)), problem.likelihood, problem.problem.weights)
+    base = problem.baseline(z)
     specs = {name: candidate_points(problem, z, name, s) for name in candidates}
     all_points = [p for spec in specs.values() for p in spec[-1]]
     curves = dict(zip(all_points, problem.curves(all_points, f"candidates (round {round_index + 1})")))
