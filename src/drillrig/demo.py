@@ -285,4 +285,6 @@ def _spec_list(effects) -> str:
 
 
 def _spec(e) -> str:
-    return e.name + (":" + ",".join(f"{k}={v:.6g}" for k, v in e.params.items()) if e.params else "")
+    from drillrig.simulation.effects import effect_spec_text
+
+    return effect_spec_text(e.name, e.params, digits=6)

@@ -40,6 +40,16 @@ def test_effect_specs_parse_to_name_and_typed_parameters(spec, expected):
     assert [type(v) for v in got.params.values()] == [type(v) for v in expected.params.values()]
 
 
+def test_an_effect_written_for_the_command_line_parses_back_to_itself():
+    from drillrig.simulation.effects import effect_spec_text
+
+    params = {"clumps_per_m": 0.329616, "mean_height_m": 0.008}
+    written = effect_spec_text("residue_clumps", params, digits=6)
+    assert parse_effect_spec(written) == EffectSpec("residue_clumps", params)
+    assert effect_spec_text("residue_clumps", {"clumps_per_m": 0.329616}) == "residue_clumps:clumps_per_m=0.3296"
+    assert effect_spec_text("coulomb_friction", {}) == "coulomb_friction"
+
+
 @pytest.mark.parametrize("spec, what", [(":a=1", "no effect name"), ("x:a=1,b", "'b' is not key=value"),
                                         ("x:a=", "not key=value"), ("x:a=1,a=2", "given twice")])
 def test_bad_effect_specs_say_what_is_wrong_and_the_form_expected(spec, what):

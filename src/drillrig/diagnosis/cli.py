@@ -85,6 +85,7 @@ def next_compare_command(d, run, parameter_set=None) -> str:
     """The ``drillrig compare`` that checks the model ``d`` found on ``run``: the selected effects at their
     fitted values, the final parameter set, the run's ground-speed factor when diagnose used one; paths quoted
     for the shell the user is in."""
+    from drillrig.simulation.effects import effect_spec_text
     from drillrig.utils.shell import shell_command
 
     argv = ["drillrig", "compare", str(run), "--sim"]
@@ -95,7 +96,7 @@ def next_compare_command(d, run, parameter_set=None) -> str:
         argv += ["--speed-factor", f"{k:.4g}"]
     for e in d.selected_effects:
         main = e["main_parameter"]
-        argv += ["--effect", e["effect"] + (f":{main}={e['params'][main]:.4g}" if main else "")]
+        argv += ["--effect", effect_spec_text(e["effect"], {main: e["params"][main]} if main else {})]
     return shell_command(argv)
 
 
@@ -120,13 +121,14 @@ def _diagnose_reference(args, candidates, names, kw) -> int:
                            progress=kw["progress"], measurement=measurement)
     _show(d, args)
     if d.selected:
+        from drillrig.simulation.effects import effect_spec_text
         from drillrig.utils.shell import shell_command
 
         argv = ["drillrig", "compare", "--reference", str(args.reference), "--parameter-set",
                 str(args.calibration or args.parameter_set or "sim/plotdrill.yaml")]
         argv += ["--measurement", args.measurement] if args.measurement else []
         for n, p in d.selected:
-            argv += ["--effect", f"{n}:" + ",".join(f"{k}={v:.4g}" for k, v in p.items())]
+            argv += ["--effect", effect_spec_text(n, p)]
         print(f"\nnext: {shell_command(argv)}  (the effects alone; a models file also carries the baseline refit, "
               f"the JSON's baseline_values)")
     return 0

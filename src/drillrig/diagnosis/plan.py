@@ -304,6 +304,7 @@ def question_power(q: Question, detail: dict, y: np.ndarray, units: Sequence[tup
 def simulate_command(problem, final_z, c: PlannedConditions, out: str) -> str:
     """The ``drillrig simulate`` of a planned run with the model a diagnosis found (its calibrated values
     and its effects at their fits)."""
+    from drillrig.simulation.effects import effect_spec_text
     from drillrig.utils.shell import shell_command
 
     point = problem.problem.point(np.asarray(final_z, dtype=float))
@@ -315,7 +316,7 @@ def simulate_command(problem, final_z, c: PlannedConditions, out: str) -> str:
     for k, v in point.overrides:
         argv += ["--set", f"{k}={v:.6g}"]
     for name, params in point.effect_list():
-        argv += ["--effect", name + (":" + ",".join(f"{k}={v:.4g}" for k, v in params.items()) if params else "")]
+        argv += ["--effect", effect_spec_text(name, params)]
     return shell_command(argv + ["--out", out])
 
 

@@ -144,6 +144,12 @@ def parse_effect_spec(spec: str) -> EffectSpec:
     return EffectSpec(name, params)
 
 
+def effect_spec_text(name: str, params: dict, digits: int = 4) -> str:
+    """``NAME[:param=value,…]``, what :func:`parse_effect_spec` reads back: an effect as a command line
+    names it, its values to ``digits`` significant digits."""
+    return name + (":" + ",".join(f"{k}={v:.{digits}g}" for k, v in params.items()) if params else "")
+
+
 def parse_effect_specs(specs: Iterable[str], option: str = "--effect") -> list[EffectSpec]:
     """Every ``option`` given, as :func:`parse_effect_spec` reads it; an effect named twice is refused
     (it would be applied twice, doubling it).
