@@ -165,7 +165,7 @@ def test_a_raw_runs_replicates_are_reduced_as_the_run_itself_was(tmp_path):
     the processing that :func:`load_run` applies to a raw file — and the errors it is given are the
     ones carried: a 25 % gain on the row-unit accelerometer is 1.25² the power there, and no other
     signal moves."""
-    from drillrig.comparison.targets import FieldlikeSummary, recorded_raw
+    from drillrig.comparison.targets import FieldlikeSummary, WelchSummary, recorded_raw
     from drillrig.datasets.fieldlike import ChannelError, write_fieldlike_run
     from drillrig.simulation import Conditions, simulate
 
@@ -176,8 +176,8 @@ def test_a_raw_runs_replicates_are_reduced_as_the_run_itself_was(tmp_path):
     s, signals = measured.spectrum, ("ru_accel_z", "sf_accel_z", "pw_force")
 
     def reduced(errs):
-        return FieldlikeSummary(measured.path, tuple(errs.items()), signals, s.resolution_hz, s.overlap, s.window,
-                                slice(None))(sim)
+        welch = WelchSummary(signals, s.resolution_hz, s.overlap, s.window, slice(None))
+        return FieldlikeSummary(measured.path, tuple(errs.items()), welch)(sim)
 
     want = np.array([s.psd[k] for k in signals])
     np.testing.assert_allclose(reduced(errors), want, rtol=1e-6)

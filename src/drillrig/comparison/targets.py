@@ -172,15 +172,12 @@ class FieldlikeSummary:
     (:func:`~drillrig.processing.pipeline.process_run`: calibration, FIR decimation, gravity correction,
     the steady window found, Welch), in a temporary file that is removed.  So data the model makes carry
     what the measurement's route does to a spectrum; ``errors`` ((channel, ChannelError) pairs) are
-    drawn per data set, since the measurement's own are unknown."""
+    drawn per data set, since the measurement's own are unknown; ``welch``: the target's signals, Welch
+    settings and bins."""
 
     run_path: str
     errors: tuple
-    signals: tuple[str, ...]
-    resolution_hz: float
-    overlap: float
-    window: str
-    bins: slice
+    welch: WelchSummary
 
     def __call__(self, result) -> np.ndarray:
         import tempfile
@@ -195,12 +192,13 @@ class FieldlikeSummary:
         with tempfile.TemporaryDirectory(prefix="drillrig_replicate_") as d:
             path = write_fieldlike_run(Path(d) / "replicate.h5", result, daq_config=DaqConfig.from_run(run),
                                        calibrations=CalibrationSet.from_run(run), errors=dict(self.errors))
+            w = self.welch
             try:
-                spectrum = process_run(path, write=False, resolution_hz=self.resolution_hz, overlap=self.overlap,
-                                       psd_window=self.window).spectrum
+                spectrum = process_run(path, write=False, resolution_hz=w.resolution_hz, overlap=w.overlap,
+                                       psd_window=w.window).spectrum
             except DrillrigError as e:     # a sensor out of its range, no steady window: that data set fails
                 return Failure(result.conditions.label(), str(e))
-        return np.array([spectrum.psd[s] for s in self.signals])[:, self.bins]
+        return np.array([spectrum.psd[s] for s in w.signals])[:, w.bins]
 
 
 def recorded_raw(run: MeasuredRun) -> bool:
@@ -407,12 +405,10 @@ class SpectralTarget:
             from drillrig.runfile import open_run
 
             cfg = DaqConfig.from_run(open_run(self.runs[raw[0]].path))
-            s = self.summarise
             for b in range(n):
                 errors = tuple(draw_channel_errors(cfg, np.random.default_rng([first_seed, b, 11])).items())
                 for i in raw:
-                    reduce[b][i] = FieldlikeSummary(self.runs[i].path, errors, s.signals, s.resolution_hz,
-                                                    s.overlap, s.window, s.bins)
+                    reduce[b][i] = FieldlikeSummary(self.runs[i].path, errors, self.summarise)
         tasks = [Task(with_seed(c, first_seed + b * n_runs + i), point, reduce[b][i], problem.problem.base)
                  for b in range(n) for i, c in enumerate(conds)]
         flat = problem.pool.map(tasks, desc="null data")
