@@ -83,3 +83,39 @@ def test_bin_correlation_matrix_is_the_banded_toeplitz_of_the_window_correlation
     assert R.shape == (5, 5) and np.allclose(R, R.T)
     assert R[0, 1] == pytest.approx(4 / 9) and R[1, 3] == pytest.approx(1 / 36) and R[0, 4] == 0.0
     assert np.all(np.linalg.eigvalsh(R) > 0)
+
+
+@pytest.mark.parametrize("nu,mu", [(13.4, 9.6), (28.0, np.inf)])
+def test_the_residuals_tail_level_is_scipys_F_quantile_and_heavier_than_a_gaussians(nu, mu):
+    """The level ``measured − model`` exceeds with probability p is 10·log10 of F(ν, μ)'s upper
+    quantile (scipy's, an independent implementation; χ²_ν/ν for μ = ∞).  Against a model ensemble
+    of few dof it lies above the Gaussian's of the same sd (the ensemble's chance notches), which
+    is why the line searches draw their null from it; against an exact model, below."""
+    from drillrig.comparison import metrics
+
+    p = np.array([0.05, 0.01, 0.00135])
+    expected = 10 * np.log10(stats.chi2.isf(p, nu) / nu if np.isinf(mu) else stats.f.isf(p, nu, mu))
+    got = likelihood.log_ratio_isf_db(p, nu, mu)
+    assert got == pytest.approx(expected, rel=1e-9)
+    sd = np.hypot(metrics.db_std(nu), metrics.db_std(mu))
+    gaussian = stats.norm.isf(p[-1]) * sd
+    assert got[-1] > 1.04 * gaussian if np.isfinite(mu) else got[-1] < 0.97 * gaussian
+
+
+@pytest.mark.parametrize("nu,mu", [(13.4, 9.6), (28.0, np.inf)])
+def test_the_residual_drawn_from_normals_is_the_ratio_of_two_welch_estimates(nu, mu):
+    """Drawn from standard normals (a Gaussian copula), ``measured − model`` has the distribution of
+    10·log10 of χ²_ν/ν over χ²_μ/μ drawn directly (Kolmogorov–Smirnov against scipy's F), and
+    normals correlated across bins give residuals correlated across bins."""
+    rng = np.random.default_rng(7)
+    g = rng.standard_normal((2, 200_000))
+    d = likelihood.log_ratio_noise_db(g[0], g[1], nu, mu)
+    cdf = (lambda x: stats.chi2.cdf(nu * 10 ** (x / 10), nu)) if np.isinf(mu) else \
+        (lambda x: stats.f.cdf(10 ** (x / 10), nu, mu))
+    assert stats.kstest(d, cdf).pvalue > 0.01
+    rho = 0.6
+    a = rng.standard_normal((2, 200_000))
+    b = rho * a + np.sqrt(1 - rho**2) * rng.standard_normal((2, 200_000))    # the next bin
+    da = likelihood.log_ratio_noise_db(a[0], a[1], nu, mu)
+    db = likelihood.log_ratio_noise_db(b[0], b[1], nu, mu)
+    assert 0.5 < np.corrcoef(da, db)[0, 1] < 0.62

@@ -47,17 +47,27 @@ def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None, n=N, shaped=True)
     return f, metrics.to_db(p)
 
 
+def _dof(n):
+    return metrics.welch_dof((n - 400) // 200 + 1, FS)
+
+
 def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=True, n_signals=1, speeds=SPEEDS_MPS,
-              **kw):
-    """The residual of ``n_signals`` signals (the lines in the first only) against the exact PSD."""
+              model_n=None, **kw):
+    """The residual of ``n_signals`` signals (the lines in the first only) against the exact PSD, or
+    (``model_n``) against a model that is itself a Welch estimate of ``model_n`` samples of the same
+    process, both sides' dof then given."""
     meas, model = {}, {}
     for k in range(n_signals):
         rows = [_measured(rng, lines if k == 0 else (), amplitude, band_gain, n, shaped) for lines in per_run_lines]
         f = rows[0][0]
         meas[f"s{k}"] = np.array([db for _, db in rows])
-        model[f"s{k}"] = np.array([metrics.to_db(_true_psd(f) if shaped else np.full(f.size, 2 / FS))] * len(rows))
-    sigma = metrics.db_std(metrics.welch_dof((n - 400) // 200 + 1, FS))
-    return describe_residual(f, meas, model, sigma, speeds, LENGTHS, **kw)
+        if model_n is None:
+            model[f"s{k}"] = np.array([metrics.to_db(_true_psd(f) if shaped else np.full(f.size, 2 / FS))] * len(rows))
+        else:
+            model[f"s{k}"] = np.array([_measured(rng, (), 0.0, None, model_n, shaped)[1] for _ in per_run_lines])
+    if model_n is None:
+        return describe_residual(f, meas, model, metrics.db_std(_dof(n)), speeds, LENGTHS, **kw)
+    return describe_residual(f, meas, model, None, speeds, LENGTHS, dof=(_dof(n), _dof(model_n)), **kw)
 
 
 def test_a_line_moving_with_speed_is_found_and_its_stated_wavelength_uncertainty_covers_the_truth(rng):
@@ -110,6 +120,38 @@ def test_the_search_on_the_runs_together_keeps_its_false_alarm_rate_over_every_w
     false = sum(bool(_describe(rng, [[] for _ in SPEEDS_MPS], n=12000, shaped=False, n_signals=4))
                 for _ in range(trials))
     assert false <= 7
+
+
+def test_against_a_model_that_is_itself_a_short_welch_estimate_the_searches_keep_their_false_alarm_rate(rng):
+    """Runs of 16 s against one 12-s model run (ν 13, μ 10: diagnose's small settings), four signals,
+    no line anywhere: the residual is Fisher's z, whose upper tail the model's chance notches make
+    heavy, and the single-run floor and the search on the runs together are drawn from it — a line
+    is reported in about 5 % of the data sets (binomial 95 % bound at 60).  On a Gaussian null of
+    the same sd the same data sets reported one in 22 % (docs/validation.md)."""
+    trials = 60
+    false = sum(bool([u for u in _describe(rng, [[] for _ in SPEEDS_MPS], n=1600, shaped=False, n_signals=4,
+                                           model_n=1200) if u.kind != "broadband"])
+                for _ in range(trials))
+    assert false <= 7
+
+
+def test_at_many_dof_the_fisher_z_null_costs_the_weak_line_search_no_power(rng):
+    """120-s runs against a 120-s model Welch estimate (ν = μ = 110: Fisher's z is nearly Gaussian),
+    a weak 1.5 m line of amplitude 0.13 (about 3 dB): read on the null drawn from both sides' dof it
+    is found in as many data sets as on the Gaussian null of the same sd."""
+    n, trials = 12000, 30
+    hits = {"dof": 0, "gaussian": 0}
+    for _ in range(trials):
+        rows = [_measured(rng, [v / 1.5], 0.13, None, n, False) for v in SPEEDS_MPS]
+        f = rows[0][0]
+        meas = {"s0": np.array([db for _, db in rows])}
+        model = {"s0": np.array([_measured(rng, (), 0.0, None, n, False)[1] for _ in SPEEDS_MPS])}
+        for how, sigma, dof in (("dof", None, (_dof(n), _dof(n))),
+                                ("gaussian", float(np.hypot(*metrics.db_std([_dof(n)] * 2))), None)):
+            items = describe_residual(f, meas, model, sigma, SPEEDS_MPS, LENGTHS, dof=dof)
+            hits[how] += any(u.kind == "speed_proportional" and abs(u.wavelength_m / 1.5 - 1) < 0.05 for u in items)
+    assert hits["gaussian"] >= 0.5 * trials             # the case has power to lose
+    assert hits["dof"] >= hits["gaussian"] - 3
 
 
 def _hann_line_excess_db(amplitude, noise_psd, nperseg=400):

@@ -23,7 +23,7 @@ covariance must correct (the calibration's sandwich estimate does).
 from __future__ import annotations
 
 import numpy as np
-from scipy import linalg
+from scipy import linalg, special
 
 from drillrig.comparison import metrics
 
@@ -60,6 +60,30 @@ def log_likelihood(measured_psd, model_psd, dof_measured, dof_model=np.inf) -> f
     """``ln L`` of the measured bins given the model ensemble mean, up to a model-independent constant
     (``−½ Σ D``): larger is better; differences between models are log-likelihood ratios."""
     return float(-0.5 * np.sum(deviance(log_ratio(measured_psd, model_psd), dof_measured, dof_model)))
+
+
+def log_ratio_isf_db(p_upper, dof_measured, dof_model=np.inf) -> np.ndarray:
+    """The level (dB) that ``measured − model`` exceeds with probability ``p_upper`` when the model is
+    right: ``10·log10`` of the upper quantile of F(ν, μ) (of χ²_ν/ν for ``μ = inf``).  Heavier than a
+    Gaussian's of the same sd at few dof (ν 13, μ 10: 9.2 dB at 0.1 % against 8.4)."""
+    p, nu, mu = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (p_upper, dof_measured, dof_model)))
+    fin = np.isfinite(mu)
+    q = np.where(fin, special.fdtri(nu, np.where(fin, mu, 1.0), 1.0 - p), special.chdtri(nu, p) / nu)
+    return metrics.to_db(q)
+
+
+def log_ratio_noise_db(gaussian_measured, gaussian_model, dof_measured, dof_model=np.inf) -> np.ndarray:
+    """``measured − model`` (dB) when the model is right, from two independent standard-normal draws
+    whose correlation across bins is the Welch bins' (a Gaussian copula): each side is
+    ``10·log10(χ²/dof)`` at its own dof, so the residual has Fisher's z tails rather than a
+    Gaussian's — the model ensemble's deep chance notches make its upper tail heavy."""
+    def side(g, dof):
+        dof = np.asarray(dof, dtype=float)
+        inf = ~np.isfinite(dof)
+        half = np.where(inf, 1.0, dof / 2.0)
+        x = special.gammaincinv(half, special.ndtr(np.asarray(g, dtype=float))) / half
+        return np.where(inf, 0.0, metrics.to_db(np.where(inf, 1.0, x)))
+    return side(gaussian_measured, dof_measured) - side(gaussian_model, dof_model)
 
 
 def bin_correlation_matrix(n_bins: int, r) -> np.ndarray:

@@ -23,12 +23,16 @@ over runs at several speeds and describes what is left:
 * **weak lines, on the runs together** — a speed-proportional line below the single-run floor in
   every run (a 1.5 mm packer run-out: 2–4 dB per run) still stands out when the runs are read at
   one wavelength: :func:`stacked_line_statistic` sums each run's excess at ``k v / λ`` (over the
-  higher of the median residuals either side of it, in sd units, at most 3) over the runs,
+  higher of the median residuals either side of it — the side that fits near the band's ends, so
+  a slow run's line below 2 Hz counts — in sd units, at most 3) over the runs,
   ``Z(λ) = Σ z_i / √n``, for every ``λ`` the band allows and every signal.  The threshold is the
-  ``1 − alpha_stacked`` quantile of the largest ``Z`` over the whole search on Gaussian noise of
-  the same per-bin sd and bin correlation (Monte Carlo), so the look-elsewhere effect is in it;
-  the dB scatter of a χ² estimate has a lighter upper tail than the Gaussian, which makes the
-  threshold a little conservative.  Such a line is marked ``stacked``.  The same statistic reads
+  ``1 − alpha_stacked`` quantile of the largest ``Z`` over the whole search on the residual of a
+  right model with the bins' correlation (Monte Carlo), so the look-elsewhere effect is in it.
+  That residual is measured − model of two Welch estimates when their dof are given — Fisher's z,
+  whose upper tail the model ensemble's chance notches make heavier than a Gaussian's of the
+  same sd: on Gaussian noise, pure-noise runs of 16 s against one 12-s model run reported a line
+  in 22 % of the data sets instead of 5 % — and Gaussian of the sd otherwise.  Such a line is
+  marked ``stacked``.  The same statistic reads
   every run at one *fixed* frequency (on a half-bin grid), so a force at a fixed frequency that
   is weak in each run, or sits on a resonance's shoulder where no single run shows a local maximum
   of its own, is a line with its frequency (located to a fraction of a bin, as above) rather than
@@ -67,7 +71,7 @@ import numpy as np
 from scipy import stats
 from scipy.signal import find_peaks
 
-from drillrig.comparison import metrics, peaks_tracking
+from drillrig.comparison import likelihood, metrics, peaks_tracking
 from drillrig.comparison.ground_speed import combine_correlated, machine_length_keys, peak_frequency
 from drillrig.comparison.result import plain
 from drillrig.simulation.effects import Effect
@@ -214,12 +218,17 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
                       min_broadband_db: float = 2.0, min_runs: int = 2, wavelength_tolerance: float = 0.08,
                       frequency_tolerance_hz: float = 0.3, line_half_width_hz: float = 1.0,
                       ground_speed_factor=None, hint_tolerance: float = 0.02, alpha_stacked: float = 0.05,
-                      min_stacked_db: float = 1.0) -> list[Unexplained]:
+                      min_stacked_db: float = 1.0, dof=None) -> list[Unexplained]:
     """Describe the residual ``measured_db − model_db`` over runs at several speeds (module docstring).
 
     ``measured_db``, ``model_db``: ``{signal: (n_runs, n_bins)}`` levels (dB) on ``frequency_hz``;
     ``sigma_db``: per-bin standard uncertainty of their difference (scalar, per run, per bin, or
-    ``{signal: …}``); ``speeds_mps``: each run's set speed; ``known_lengths_m``: name → length for
+    ``{signal: …}``; None with ``dof``: from it); ``dof``: ``(ν measured, μ model)``, scalars or per
+    run, when both sides are Welch estimates — the difference is then Fisher's z, whose tails are
+    heavier than a Gaussian's of the same sd at few dof, and the single-run floor (the Gaussian
+    tail of ``z_line``) and the null of the search on the runs together are drawn from it
+    (:func:`~drillrig.comparison.likelihood.log_ratio_isf_db`,
+    :func:`~drillrig.comparison.likelihood.log_ratio_noise_db`); None: Gaussian; ``speeds_mps``: each run's set speed; ``known_lengths_m``: name → length for
     the hints (:func:`drillrig.simulation.parameters.machine_lengths_m`); ``alpha_stacked``: the chance
     that noise alone makes a weak line found on the runs together (``0``: no such search), whose
     excess must also reach ``min_stacked_db`` in the mean over its runs;
@@ -240,7 +249,20 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     shape = (speeds.size, f.size)
     meas = _per_signal({s: np.asarray(measured_db[s], float)[:, : f.size] for s in sigs}, sigs, shape, "measured_db")
     model = _per_signal({s: np.asarray(model_db[s], float)[:, : f.size] for s in sigs}, sigs, shape, "model_db")
+    if dof is not None:
+        nu, mu = (np.broadcast_to(np.asarray(x, dtype=float).reshape(-1), speeds.shape) for x in dof)
+        dof = (nu, mu)
+        if sigma_db is None:
+            sigma_db = np.hypot(metrics.db_std(nu), metrics.db_std(mu))[:, None]
+    elif sigma_db is None:
+        raise DrillrigError("describe_residual: give sigma_db, or dof to derive it from")
     sig_bin = _per_signal(sigma_db, sigs, shape, "sigma_db")
+    # a single-run line reaches the Gaussian tail of z_line sd in the residual's own distribution
+    if dof is None:
+        floor_db = {s: z_line * np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
+    else:
+        tail = likelihood.log_ratio_isf_db(stats.norm.sf(z_line), *dof)[:, None]
+        floor_db = {s: np.broadcast_to(np.hypot(tail, z_line * extra_sigma_db), shape) for s in sigs}
     df = float(f[1] - f[0])
     r = metrics.bin_correlation(resolution_hz or df, df, window)
     if ground_speed_factor is None:
@@ -257,11 +279,12 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         for i in range(speeds.size):
             d = meas[s][i] - model[s][i]
             sd = np.sqrt(sig_bin[s][i] ** 2 + extra_sigma_db**2)
+            floor = floor_db[s][i]
             # prominence within ±line_half_width_hz: a line stands out of its neighbourhood (not a plateau's top)
             idx, props = find_peaks(d, prominence=min_line_db, wlen=2 * int(round(line_half_width_hz / df)) + 1)
             meas_max = set(find_peaks(meas[s][i])[0].tolist())
             for j, prom in zip(idx, props["prominences"]):
-                if not in_band[j] or prom < z_line * sd[j] or d[j] < max(min_line_db, z_line * sd[j]):
+                if not in_band[j] or prom < floor[j] or d[j] < max(min_line_db, floor[j]):
                     continue
                 if not meas_max & {j - 1, j, j + 1}:
                     continue    # no line in the measurement: the model has a notch there
@@ -275,7 +298,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
         sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
         stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
                                            wavelength_tolerance, frequency_tolerance_hz, alpha_stacked, min_runs,
-                                           min_stacked_db, one_speed)
+                                           min_stacked_db, one_speed, _null_noise(sd_by_signal, dof, extra_sigma_db))
     resonances = None
     out = []
     for (kind, members), stacked in [(g, False) for g in groups] + [(g, True) for g in stacked_groups]:
@@ -403,8 +426,21 @@ def _locate(f, meas_db, model_db, j: int, sd, r):
     return peak_frequency(f, metrics.to_db(excess), j, sd, r, background=p_model)
 
 
+def _null_noise(sd, dof, extra_sigma_db: float):
+    """``draw(rng, signal, correlated_normal)`` → the residual (n, runs, bins; dB) of a right model:
+    Gaussian of ``sd[signal]`` (``dof`` None) or Fisher's z at ``dof`` plus a Gaussian of ``extra_sigma_db``,
+    from ``correlated_normal(rng, n)`` (standard normals with the bins' correlation)."""
+    def draw(rng, s, n, correlated_normal):
+        if dof is None:
+            return correlated_normal(rng, n) * sd[s]
+        nu, mu = (x[:, None] for x in dof)
+        out = likelihood.log_ratio_noise_db(correlated_normal(rng, n), correlated_normal(rng, n), nu, mu)
+        return out + correlated_normal(rng, n) * extra_sigma_db if extra_sigma_db else out
+    return draw
+
+
 def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelength_tolerance,
-                      frequency_tolerance_hz, alpha, min_runs, min_db, one_speed):
+                      frequency_tolerance_hz, alpha, min_runs, min_db, one_speed, draw_null):
     """The weak lines of :func:`_stacked_lines` as ``(kind, [_Peak, …])`` groups (located as the
     single-run lines are), away from the lines ``groups`` the single runs found."""
     centres = [(kind, float(np.median([k * speeds[p.run] / p.frequency_hz if kind == "speed_proportional"
@@ -420,7 +456,7 @@ def _weak_line_groups(f, meas, model, sd, groups, speeds, k, band_hz, r, wavelen
     searches.append(_frequency_search(f, speeds.size, band_hz, frequency_tolerance_hz))
     out = []
     for kind, members in _stacked_lines(f, {s: meas[s] - model[s] for s in meas}, sd, band_hz, r, searches, known,
-                                        excluded, alpha, min_runs, min_db):
+                                        excluded, alpha, min_runs, min_db, draw_null):
         located = []
         for s, i, j, e, z in members:
             pk = _locate(f, meas[s][i], model[s][i], j, sd[s][i], r)
@@ -442,7 +478,8 @@ def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_b
     """``Z`` of a line at ``run_frequencies_hz`` (n_λ, runs; NaN where a run has none) in residuals ``d``
     (..., runs, bins; dB) of per-bin sd ``sd`` (runs, bins): each run's largest of the three bins
     nearest its frequency, less the higher of the median residuals over ``background_bins`` bins on
-    either side (the nearest two left out), in sd units and at most ``cap`` (one strong run — a line of another
+    either side (the nearest two left out; the one side that fits where the other would leave the
+    bins, so a slow run's line below 2 Hz counts), in sd units and at most ``cap`` (one strong run — a line of another
     kind crossing — does not make a weak line of all of them), summed over the runs with a
     frequency and divided by √n.  ``excluded`` (runs, bins): bins no run's line may sit on (the
     lines already found).  Returns ``(Z (..., n_λ), z (..., n_λ, runs), excess_db (..., n_λ, runs),
@@ -453,7 +490,8 @@ def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_b
     n_bins, w = f.size, int(background_bins)
     valid = np.isfinite(fr)
     j = np.where(valid, np.rint((np.nan_to_num(fr) - f[0]) / df), 0).astype(int)
-    valid &= (j - w >= 0) & (j + w < n_bins)
+    has_left, has_right = j - w >= 0, j + w < n_bins
+    valid &= (j - 2 >= 0) & (j + 2 < n_bins) & (has_left | has_right)
     j = np.where(valid, j, w)
     if excluded is not None:
         valid &= ~np.asarray(excluded, bool)[np.arange(fr.shape[1])[None, :], j]
@@ -465,8 +503,10 @@ def stacked_line_statistic(d, sd, frequency_hz, run_frequencies_hz, background_b
     best = np.argmax(top, axis=-1)
     peak = np.take_along_axis(top, best[..., None], axis=-1)[..., 0]
     # over the higher side's median: a line stands out of both sides, the edge of a step out of one
-    excess = peak - np.maximum(np.median(d[..., runs, j[..., None] + left], axis=-1),
-                               np.median(d[..., runs, j[..., None] + right], axis=-1))
+    def side(offsets, fits):
+        idx = np.clip(j[..., None] + offsets, 0, n_bins - 1)
+        return np.where(fits, np.median(d[..., runs, idx], axis=-1), -np.inf)
+    excess = peak - np.maximum(side(left, has_left), side(right, has_right))
     z = np.where(valid, np.minimum(excess / np.asarray(sd, dtype=float)[np.arange(fr.shape[1])[None, :], j], cap), 0.0)
     n = valid.sum(axis=1)
     Z = z.sum(axis=-1) / np.sqrt(np.maximum(n, 1))
@@ -512,7 +552,7 @@ def _frequency_search(f, n_runs, band_hz, tolerance_hz) -> _Search:
 
 
 def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Mapping[str, list[float]], excluded,
-                   alpha, min_runs, min_db, n_null: int = 400, max_lines: int = 3, seed: int = 0):
+                   alpha, min_runs, min_db, draw_null, n_null: int = 400, max_lines: int = 3, seed: int = 0):
     """Weak lines found on the runs together (module docstring), over every grid of ``searches``
     and every signal under one look-elsewhere threshold: a list of ``(kind, [(signal, run, bin,
     excess_db, z), …])``, largest ``Z`` first.  A line is in every signal whose ``Z`` at its key
@@ -523,12 +563,17 @@ def _stacked_lines(f, d, sd, band_hz, r, searches: Sequence[_Search], known: Map
     w = 2 * max(int(round(1.0 / df)), 3)                              # ±2 Hz of background at 0.25 Hz
     sigs = list(d)
     n_runs, n_bins = next(iter(d.values())).shape
-    # the threshold: the largest Z over every search, key and signal on noise of the same sd and bin correlation
+    # the threshold: the largest Z over every search, key and signal on a right model's residual
+    # (``draw_null``: :func:`_null_noise`) with the bins' correlation
     L = np.linalg.cholesky(metrics._correlation_matrix(n_bins, r) + 1e-9 * np.eye(n_bins))
+
+    def correlated_normal(rng, n):
+        return rng.standard_normal((n, n_runs, n_bins)) @ L.T
+
     rng = np.random.default_rng(seed)
     null_max = np.full(n_null, -np.inf)
     for s in sigs:
-        noise = (rng.standard_normal((n_null, n_runs, n_bins)) @ L.T) * sd[s]
+        noise = draw_null(rng, s, n_null, correlated_normal)
         for g in searches:
             Z0, *_ = stacked_line_statistic(noise, sd[s], f, g.run_frequencies_hz, w)
             null_max = np.maximum(null_max, np.where(_ok(g.run_frequencies_hz, min_runs), Z0, -np.inf).max(axis=-1))

@@ -597,11 +597,6 @@ def _trimmed_spectra(target: SpectralTarget) -> list:
                     psd={sig: r.spectrum.psd[sig][:n] for sig in target.signals}) for r in target.runs]
 
 
-def _sigma_db(target: SpectralTarget, mu: np.ndarray) -> np.ndarray:
-    """Per-run standard uncertainty (dB) of measured − model in one bin: both sides' χ² spread."""
-    return np.sqrt(metrics.db_std(target.dof_measured) ** 2 + metrics.db_std(mu) ** 2)
-
-
 def estimate_ground_speed(target: SpectralTarget, model_psd_full: np.ndarray, mu: np.ndarray, lengths_m: dict,
                           s: Settings) -> dict | None:
     """Each run's ground-speed factor (true / set speed) from its own known-length lines
@@ -670,7 +665,8 @@ def describe_unexplained(target: SpectralTarget, model_psd_full: np.ndarray, mu:
     def describe(psd_full):
         model_db = _to_db_dict(np.log(np.maximum(psd_full, 1e-300)), target.signals)
         return model_db, residual.describe_residual(
-            f, measured_db, model_db, _sigma_db(target, mu)[:, None], [r.speed_mps for r in target.runs], lengths_m,
+            f, measured_db, model_db, None, [r.speed_mps for r in target.runs], lengths_m,
+            dof=(target.dof_measured, mu),   # both sides are Welch estimates: Fisher's z, not Gaussian
             signals=target.signals, band_hz=s.band_of_interest_hz, resolution_hz=s0.resolution_hz, window=s0.window,
             ground_speed_factor=gsf["value"] if gsf and gsf["used"] else None)   # the runs' mean factor
 
