@@ -228,10 +228,11 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     heavier than a Gaussian's of the same sd at few dof, and the single-run floor (the Gaussian
     tail of ``z_line``) and the null of the search on the runs together are drawn from it
     (:func:`~drillrig.comparison.likelihood.log_ratio_isf_db`,
-    :func:`~drillrig.comparison.likelihood.log_ratio_noise_db`); None: Gaussian; ``speeds_mps``: each run's set speed; ``known_lengths_m``: name → length for
-    the hints (:func:`drillrig.simulation.parameters.machine_lengths_m`); ``alpha_stacked``: the chance
-    that noise alone makes a weak line found on the runs together (``0``: no such search), whose
-    excess must also reach ``min_stacked_db`` in the mean over its runs;
+    :func:`~drillrig.comparison.likelihood.log_ratio_noise_db`); None: Gaussian; ``speeds_mps``: each
+    run's set speed; ``known_lengths_m``: name → length for the hints
+    (:func:`drillrig.simulation.parameters.machine_lengths_m`); ``alpha_stacked``: the chance that noise
+    alone makes a weak line found on the runs together (``0``: no such search), whose excess must
+    also reach ``min_stacked_db`` in the mean over its runs;
     ``ground_speed_factor``: a :class:`~drillrig.comparison.ground_speed.GroundSpeedFactor` or a
     number (true / set speed) for the wavelengths.  A length within ``max(hint_tolerance, 2 σ)``
     (relative) of a line's wavelength, or of one of its first three subharmonics, makes its hint.
