@@ -125,14 +125,15 @@ def test_the_search_on_the_runs_together_keeps_its_false_alarm_rate_over_every_w
 def test_against_a_model_that_is_itself_a_short_welch_estimate_the_searches_keep_their_false_alarm_rate(rng):
     """Runs of 16 s against one 12-s model run (ν 13, μ 10: diagnose's small settings), four signals,
     no line anywhere: the residual is Fisher's z, whose upper tail the model's chance notches make
-    heavy, and the single-run floor and the search on the runs together are drawn from it — a line
-    is reported in about 5 % of the data sets (binomial 95 % bound at 60).  On a Gaussian null of
-    the same sd the same data sets reported one in 22 % (docs/validation.md)."""
+    heavy, and the single-run floor and the search on the runs together are drawn from it: each
+    search keeps about 5 %, so a line is reported in at most about 10 % of the data sets (18 of 200
+    measured; the bound is binomial at 60).  On a Gaussian null of the same sd, 38 of 200
+    (docs/validation.md)."""
     trials = 60
     false = sum(bool([u for u in _describe(rng, [[] for _ in SPEEDS_MPS], n=1600, shaped=False, n_signals=4,
                                            model_n=1200) if u.kind != "broadband"])
                 for _ in range(trials))
-    assert false <= 7
+    assert false <= 10
 
 
 def test_at_many_dof_the_fisher_z_null_costs_the_weak_line_search_no_power(rng):
