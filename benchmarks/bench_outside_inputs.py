@@ -21,7 +21,15 @@ share is what the rows above are read against.
 Resumable: each dataset's result is cached in ``CACHE/<input>_<i>.json``.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_outside_inputs.py [--cache DIR] [--datasets 10]
-        [--workers 1] [--inputs boom_1500n boom_750n undulation_3mm undulation_1p5mm]
+        [--workers 1] [--seeds 1] [--independent-model-seeds]
+        [--inputs boom_1500n boom_750n undulation_3mm undulation_1p5mm control]
+
+``--seeds 2`` runs the model on two terrain seeds per condition instead of one (the model's spread
+halves in power; cached apart).  diagnose's model seeds are 0, 1, … on every dataset, so the
+datasets share the model's chance features (a notch in seed 0's boom spectrum at 13 Hz is excess in
+every one of them) and their false alarms are not independent; ``--independent-model-seeds`` gives
+dataset i the seeds 1000 i, 1000 i + 1, … so the controls are independent trials of the whole
+residual.
 """
 from __future__ import annotations
 
@@ -74,11 +82,14 @@ def score(unexplained: list[dict], kind: str, key: str, value: float, size: floa
             "swallowed": bool(u.get("swallowed_by_calibration")), "text": u.get("text", "")}
 
 
-def one(name: str, i: int, cache: Path, workers: int) -> dict:
+def one(name: str, i: int, cache: Path, workers: int, seeds: int = 1, independent_seeds: bool = False) -> dict:
     from drillrig.datasets.hidden import HiddenDataset, draw_nuisance, write_hidden_dataset
     from drillrig.diagnosis import diagnose
 
-    out = cache / f"{name}_{i}.json"
+    tag = (f"_seeds{seeds}" if seeds > 1 else "") + ("_independent" if independent_seeds else "")
+    out = cache / f"{name}_{i}{tag}.json"
+    first = 1000 * i if independent_seeds else 0
+    model_seeds = tuple(range(first, first + seeds))
     if out.exists():
         return json.loads(out.read_text())
     effect, params, line, size_units = INPUTS[name]
@@ -88,7 +99,7 @@ def one(name: str, i: int, cache: Path, workers: int) -> dict:
     t = time.perf_counter()
     with tempfile.TemporaryDirectory() as d:
         runs = write_hidden_dataset(d, spec, workers=workers)
-        dg = diagnose(runs, list(CANDIDATES), workers=workers, **SETTINGS)
+        dg = diagnose(runs, list(CANDIDATES), workers=workers, **{**SETTINGS, "seeds": model_seeds})
     lines = [u for u in dg.unexplained if u["kind"] in LINES]
     found = score(dg.unexplained, *line, *size_units) if line else {"located": False, "sized": False, "found": None,
                                                                     "size": None, "swallowed": False}
@@ -124,6 +135,9 @@ def main() -> None:
     ap.add_argument("--cache", default=str(Path(tempfile.gettempdir()) / "drillrig_outside_inputs"))
     ap.add_argument("--datasets", type=int, default=10, help="datasets per input")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=1, help="model terrain seeds per condition")
+    ap.add_argument("--independent-model-seeds", action="store_true",
+                    help="dataset i's model seeds start at 1000 i (independent controls)")
     ap.add_argument("--inputs", nargs="+", default=list(INPUTS), choices=list(INPUTS))
     args = ap.parse_args()
     cache = Path(args.cache)
@@ -131,7 +145,7 @@ def main() -> None:
     rows = []
     for i in range(args.datasets):          # inputs interleaved, so a stopped run has some of each
         for name in args.inputs:
-            rows.append(one(name, i, cache, args.workers))
+            rows.append(one(name, i, cache, args.workers, args.seeds, args.independent_model_seeds))
             r = rows[-1]
             print(f"  {name} #{i}: {'unclaimed' if r['unclaimed'] else 'claimed by ' + ', '.join(r['selected'])}; "
                   f"line {r['found']} (located {r['located']}), size {r['size']} (sized {r['sized']})"
