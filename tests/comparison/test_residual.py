@@ -127,7 +127,7 @@ def test_against_a_model_that_is_itself_a_short_welch_estimate_the_searches_keep
     no line anywhere: the residual is Fisher's z, whose upper tail the model's chance notches make
     heavy, and the single-run floor and the search on the runs together are drawn from it: each
     search keeps about 5 %, so a line is reported in at most about 10 % of the data sets (18 of 200
-    measured; the bound is binomial at 60).  On a Gaussian null of the same sd, 38 of 200
+    measured; the bound is binomial at 60).  On a Gaussian null of the same sd, 37 of 200
     (docs/validation.md)."""
     trials = 60
     false = sum(bool([u for u in _describe(rng, [[] for _ in SPEEDS_MPS], n=1600, shaped=False, n_signals=4,

@@ -31,7 +31,7 @@ over runs at several speeds and describes what is left:
   That residual is measured − model of two Welch estimates when their dof are given — Fisher's z,
   whose upper tail the model ensemble's chance notches make heavier than a Gaussian's of the
   same sd: on a Gaussian null, pure-noise runs of 16 s against one 12-s model run reported a line
-  in 19 % of the data sets, on Fisher's z in 9 % (its two searches about 5 % each) — and
+  in 18.5 % of the data sets, on Fisher's z in 9 % (its two searches about 5 % each) — and
   Gaussian of the sd otherwise.  Such a line is
   marked ``stacked``.  The same statistic reads
   every run at one *fixed* frequency (on a half-bin grid), so a force at a fixed frequency that
