@@ -19,6 +19,7 @@ from scipy import signal
 
 from drillrig.comparison import metrics
 from drillrig.comparison.residual import describe_residual
+from drillrig.processing.spectra import n_welch_segments
 from drillrig.simulation.parameters import machine_lengths_m
 
 FS_HZ = 100.0
@@ -33,7 +34,7 @@ def welch_db(rng, n_samples: int) -> np.ndarray:
 
 
 def dof(n_samples: int) -> float:
-    return float(metrics.welch_dof((n_samples - NPERSEG) // (NPERSEG // 2) + 1, FS_HZ))
+    return float(metrics.welch_dof(n_welch_segments(n_samples, FS_HZ), FS_HZ))
 
 
 def main() -> None:

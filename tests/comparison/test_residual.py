@@ -11,6 +11,7 @@ from scipy import signal
 
 from drillrig.comparison import metrics
 from drillrig.comparison.residual import Unexplained, describe_residual, estimate_input_size
+from drillrig.processing.spectra import n_welch_segments
 from drillrig.simulation import Conditions
 from drillrig.simulation.parameters import machine_lengths_m
 
@@ -48,7 +49,7 @@ def _measured(rng, lines_hz=(), amplitude=0.0, band_gain=None, n=N, shaped=True)
 
 
 def _dof(n):
-    return metrics.welch_dof((n - 400) // 200 + 1, FS)
+    return metrics.welch_dof(n_welch_segments(n, FS), FS)
 
 
 def _describe(rng, per_run_lines, amplitude=0.0, band_gain=None, n=N, shaped=True, n_signals=1, speeds=SPEEDS_MPS,

@@ -259,9 +259,10 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     elif sigma_db is None:
         raise DrillrigError("describe_residual: give sigma_db, or dof to derive it from")
     sig_bin = _per_signal(sigma_db, sigs, shape, "sigma_db")
+    sd_total = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}     # (runs, bins)
     # a single-run line reaches the Gaussian tail of z_line sd in the residual's own distribution
     if dof is None:
-        floor_db = {s: z_line * np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
+        floor_db = {s: z_line * sd_total[s] for s in sigs}
     else:
         tail = likelihood.log_ratio_isf_db(stats.norm.sf(z_line), *dof)[:, None]
         floor_db = {s: np.broadcast_to(np.hypot(tail, z_line * extra_sigma_db), shape) for s in sigs}
@@ -280,8 +281,7 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     for s in sigs:
         for i in range(speeds.size):
             d = meas[s][i] - model[s][i]
-            sd = np.sqrt(sig_bin[s][i] ** 2 + extra_sigma_db**2)
-            floor = floor_db[s][i]
+            sd, floor = sd_total[s][i], floor_db[s][i]
             # prominence within ±line_half_width_hz: a line stands out of its neighbourhood (not a plateau's top)
             idx, props = find_peaks(d, prominence=min_line_db, wlen=2 * int(round(line_half_width_hz / df)) + 1)
             meas_max = set(find_peaks(meas[s][i])[0].tolist())
@@ -297,10 +297,9 @@ def describe_residual(frequency_hz, measured_db: Mapping[str, np.ndarray], model
     stacked_groups = []
     one_speed = len(set(speeds.tolist())) < 2
     if alpha_stacked > 0:
-        sd_by_signal = {s: np.sqrt(sig_bin[s] ** 2 + extra_sigma_db**2) for s in sigs}
-        stacked_groups = _weak_line_groups(f, meas, model, sd_by_signal, groups, speeds, k, band_hz, r,
+        stacked_groups = _weak_line_groups(f, meas, model, sd_total, groups, speeds, k, band_hz, r,
                                            wavelength_tolerance, frequency_tolerance_hz, alpha_stacked, min_runs,
-                                           min_stacked_db, one_speed, _null_noise(sd_by_signal, dof, extra_sigma_db))
+                                           min_stacked_db, one_speed, _null_noise(sd_total, dof, extra_sigma_db))
     resonances = None
     out = []
     for (kind, members), stacked in [(g, False) for g in groups] + [(g, True) for g in stacked_groups]:
